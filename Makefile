@@ -1,0 +1,44 @@
+# bonepose: the two commands a new user needs are `make reproduce` and `make test`.
+# Both build the environment from the lock file (uv.lock) on a machine that has
+# only Python 3.11 and pip: uv is bootstrapped, pinned, into .tools/.
+
+PYTHON      ?= python3.11
+UV_VERSION  := 0.13.8
+TOOLS       := .tools
+UV          := $(TOOLS)/bin/uv
+VENV        := .venv
+CORES       ?= all
+export UV_PYTHON := $(PYTHON)
+export UV_PYTHON_DOWNLOADS := never
+export UV_PROJECT_ENVIRONMENT := $(VENV)
+
+.PHONY: env reproduce test test-fast clean lock
+
+$(UV):
+	$(PYTHON) -m venv $(TOOLS)
+	$(TOOLS)/bin/pip install --quiet --disable-pip-version-check uv==$(UV_VERSION)
+
+$(VENV)/.synced: $(UV) uv.lock pyproject.toml
+	$(UV) sync --frozen --extra test
+	@touch $@
+
+env: $(VENV)/.synced
+
+## Reproduce the paper with the default config.yaml.
+reproduce: env
+	$(VENV)/bin/snakemake --cores $(CORES)
+
+## Run the whole test suite (slow end-to-end group included).
+test: env
+	$(VENV)/bin/python -m pytest
+
+## The fast tests only, for the edit loop.
+test-fast: env
+	$(VENV)/bin/python -m pytest -m "not slow"
+
+## Refresh uv.lock after changing pyproject.toml.
+lock: $(UV)
+	$(UV) lock
+
+clean:
+	rm -rf results .snakemake

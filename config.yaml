@@ -1,0 +1,48 @@
+# bonepose: every knob of the Lu & O'Connor (1999) reproduction.
+# Paths are relative to the project root. Units are in the key names.
+
+# Seed of every random draw: trial k uses SeedSequence(seed).spawn(trials)[k].
+seed: 1999
+# Number of simulated gait trials (the paper: 20).
+trials: 20
+
+data:
+  # Static (calibration) and walking trials, and the marker map (YAML).
+  static: resources/opensim_subject01/subject01_static.trc
+  walk: resources/opensim_subject01/subject01_walk1.trc
+  marker_map: resources/markermaps/paper_simulation.yaml
+  # right | left | both (the paper: one leg, the right)
+  side: right
+
+truth:
+  # One right gait cycle of the walking trial, heel strike to heel strike.
+  cycle_start_s: 0.618
+  cycle_end_s: 1.853
+  # Zero-lag Butterworth low-pass of the experimental kinematics.
+  cutoff_hz: 6.0
+  filter_order: 4
+  # The cycle is time-normalised onto this many frames at this rate (the paper: 47 at 50 Hz).
+  frames: 47
+  rate_hz: 50.0
+
+artefact:
+  # The paper's model: A sin(w t + phi) on every marker coordinate.
+  model: sinusoid
+  # A ~ U(0, limit) per segment kind (the paper: 3 cm thigh, 1 cm pelvis and shank).
+  amplitude_max_m:
+    pelvis: 0.01
+    thigh: 0.03
+    shank: 0.01
+  # w ~ U(0, k * 2 pi * gait frequency) (the paper: k = 3).
+  frequency_max_gait_multiple: 3.0
+  # phi ~ U(0, phase_max_rad) (the paper: 2 pi).
+  phase_max_rad: 6.283185307179586
+
+# Reconstruction methods, by registry name.
+methods: [dm, som, ta, ba, gom]
+
+gom:
+  # W_i = I / e_i with e_i the SOM residual: trial_mean | per_frame | equal
+  weighting: trial_mean
+  max_iter: 50
+  xtol: 1.0e-10

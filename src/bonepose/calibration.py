@@ -1,0 +1,164 @@
+"""Subject calibration from a static trial.
+
+Anatomical frames from palpated landmarks, in the manner of Cappozzo et al.
+(1995), oriented as ISB recommends (Wu et al. 2002): X anterior, Y superior,
+Z to the right, on both sides.
+
+- **Pelvis:** origin at mid-ASIS; Z along LASIS→RASIS; X the component of
+  (mid-PSIS or sacrum → mid-ASIS) orthogonal to Z; Y = Z × X.
+- **Hip joint centre** (Bell et al. 1990): (−0.19, −0.30, ±0.36) × the
+  inter-ASIS width from mid-ASIS in the pelvis frame (+ right, − left).
+- **Thigh:** origin at the HJC; Y from the knee joint centre (mid-epicondyles)
+  to the HJC; Z the component of the epicondylar axis, pointing right,
+  orthogonal to Y; X = Y × Z.
+- **Shank:** origin at the KJC; Y from the ankle joint centre (mid-malleoli)
+  to the KJC; Z from the malleoli like the thigh's; X = Y × Z.
+
+Each cluster marker is then expressed in its segment's frame (the paper's
+P*), and each joint centre in its parent's frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import InputError
+from .io.markermap import MarkerMap
+from .io.trial import MarkerTrial
+from .model import BallJoint, FreeJoint, Model, Segment
+from .so3 import frame_from_axes
+
+Array = NDArray[np.float64]
+
+__all__ = ["calibrate", "static_positions", "BELL_HJC"]
+
+#: Bell et al. (1990) hip joint centre, as a fraction of the inter-ASIS width,
+#: in the pelvis frame (X anterior, Y superior, Z right) for the right hip.
+BELL_HJC = np.array([-0.19, -0.30, 0.36])
+
+_SUFFIX = {"right": "_r", "left": "_l"}
+_SIGN = {"right": 1.0, "left": -1.0}
+
+
+def static_positions(static: MarkerTrial, labels: list[str]) -> dict[str, Array]:
+    """Mean position (3,) in m of each label over the static trial's frames."""
+    xyz = static.select(labels, what="static-trial marker")
+    out = {}
+    for k, lab in enumerate(labels):
+        col = xyz[:, k]
+        ok = np.all(np.isfinite(col), axis=-1)
+        if not ok.any():
+            raise InputError(static.source, f"marker {lab}", "missing in every frame of the static trial")
+        out[lab] = col[ok].mean(axis=0)
+    return out
+
+
+def _local(R: Array, o: Array, x: Array) -> Array:
+    return (x - o) @ R
+
+
+def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] = ("right",)) -> Model:
+    """Build a calibrated pelvis–thigh–shank model from a static trial.
+
+    Parameters
+    ----------
+    static : MarkerTrial
+        The standing trial, averaged over its frames.
+    markermap : MarkerMap
+        Clusters and landmarks per segment.
+    sides : tuple of str
+        ``("right",)`` is the paper's model; ``("right", "left")`` the
+        bilateral one.
+
+    Returns
+    -------
+    Model
+        Root ``pelvis`` (free), then per side ``thigh_x`` on a ball hip and
+        ``shank_x`` on a ball knee; points ``AJC_x`` on each shank.
+    """
+    for side in sides:
+        if side not in markermap.sides:
+            raise InputError(markermap.source, side, f"side {side!r} is not in the marker map")
+    labels: set[str] = set(markermap.pelvis.cluster) | set(markermap.pelvis.landmarks.values())
+    for side in sides:
+        for seg in markermap.sides[side].values():
+            labels |= set(seg.cluster) | set(seg.landmarks.values())
+    pos = static_positions(static, sorted(labels))
+
+    def lm(seg_landmarks: dict[str, str], key: str) -> Array:
+        return pos[seg_landmarks[key]]
+
+    pl = markermap.pelvis.landmarks
+    asis_r, asis_l = lm(pl, "asis_r"), lm(pl, "asis_l")
+    back = lm(pl, "sacrum") if "sacrum" in pl else 0.5 * (lm(pl, "psis_r") + lm(pl, "psis_l"))
+    mid_asis = 0.5 * (asis_r + asis_l)
+    width = float(np.linalg.norm(asis_r - asis_l))
+    if width < 1e-3:
+        raise InputError(static.source, "pelvis landmarks", "the two ASIS markers coincide")
+    R_pel = frame_from_axes(asis_r - asis_l, mid_asis - back, "zx")
+    if not np.all(np.isfinite(R_pel)):
+        raise InputError(static.source, "pelvis landmarks", "the ASIS and sacrum markers are collinear")
+    segments = [
+        Segment(
+            name="pelvis",
+            parent=None,
+            joint=FreeJoint(),
+            joint_name="root",
+            joint_centre=np.zeros(3),
+            markers=markermap.pelvis.cluster,
+            marker_local=np.array([_local(R_pel, mid_asis, pos[m]) for m in markermap.pelvis.cluster]),
+            side="none",
+        )
+    ]
+    points: dict[str, tuple[str, Array]] = {}
+    for side in sides:
+        sfx, sign = _SUFFIX[side], _SIGN[side]
+        thigh, shank = markermap.sides[side]["thigh"], markermap.sides[side]["shank"]
+        hjc_local = BELL_HJC * np.array([1.0, 1.0, sign]) * width
+        hjc = R_pel @ hjc_local + mid_asis
+        e_lat, e_med = lm(thigh.landmarks, "epicondyle_lat"), lm(thigh.landmarks, "epicondyle_med")
+        m_lat, m_med = lm(shank.landmarks, "malleolus_lat"), lm(shank.landmarks, "malleolus_med")
+        kjc = 0.5 * (e_lat + e_med)
+        ajc = 0.5 * (m_lat + m_med)
+        R_th = frame_from_axes(hjc - kjc, sign * (e_lat - e_med), "yz")
+        R_sh = frame_from_axes(kjc - ajc, sign * (m_lat - m_med), "yz")
+        for name, R in ((f"thigh{sfx}", R_th), (f"shank{sfx}", R_sh)):
+            if not np.all(np.isfinite(R)):
+                raise InputError(static.source, f"{name} landmarks", "the landmarks do not define a frame (coincident or collinear)")
+        segments.append(
+            Segment(
+                name=f"thigh{sfx}",
+                parent="pelvis",
+                joint=BallJoint(),
+                joint_name=f"hip{sfx}",
+                joint_centre=hjc_local,
+                markers=thigh.cluster,
+                marker_local=np.array([_local(R_th, hjc, pos[m]) for m in thigh.cluster]),
+                side=side,
+            )
+        )
+        segments.append(
+            Segment(
+                name=f"shank{sfx}",
+                parent=f"thigh{sfx}",
+                joint=BallJoint(),
+                joint_name=f"knee{sfx}",
+                joint_centre=_local(R_th, hjc, kjc),
+                markers=shank.cluster,
+                marker_local=np.array([_local(R_sh, kjc, pos[m]) for m in shank.cluster]),
+                side=side,
+            )
+        )
+        points[f"AJC{sfx}"] = (f"shank{sfx}", _local(R_sh, kjc, ajc))
+    return Model(
+        segments=tuple(segments),
+        points=points,
+        meta={
+            "static_trial": static.source,
+            "marker_map": markermap.name,
+            "sides": list(sides),
+            "inter_asis_width_m": width,
+            "hip_joint_centre": "Bell et al. 1990",
+        },
+    )

@@ -1,0 +1,24 @@
+"""The one exception type a user sees.
+
+Every problem with user input (a file, a config key, a marker map) is raised
+as :class:`InputError`, whose message names the source, the field and what
+was expected. The CLI and the workflow scripts turn it into one line on
+stderr and a non-zero exit, without a traceback.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["InputError"]
+
+
+class InputError(ValueError):
+    """Bad user input: ``<source>: <field>: <problem>``."""
+
+    def __init__(self, source: str | Path | None, field: str | None, problem: str) -> None:
+        self.source = None if source is None else str(source)
+        self.field = field
+        self.problem = problem
+        parts = [p for p in (self.source, field, problem) if p]
+        super().__init__(": ".join(parts))

@@ -1,0 +1,90 @@
+"""The paper's computer experiment, as plain functions of a config mapping.
+
+The workflow's scripts and the tests call these, so there is one place
+where a config becomes a calibrated model, a true motion and a simulated
+trial. The config keys are documented in ``config.yaml`` and checked by
+``workflow/schemas/config.schema.yaml``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .artefacts import SinusoidArtefact, amplitude_limits, sinusoid, trial_generators
+from .calibration import calibrate
+from .io.markermap import load_markermap
+from .io.trc import read_trc
+from .model import Model
+from .truth import Truth, experimental_motion
+
+Array = NDArray[np.float64]
+
+__all__ = ["calibrate_from_config", "truth_from_config", "simulate_trial", "SimulatedTrial", "sides_of"]
+
+
+def sides_of(cfg: dict) -> tuple[str, ...]:
+    side = cfg["data"].get("side", "right")
+    return ("right", "left") if side == "both" else (side,)
+
+
+def _path(cfg: dict, key: str, root: Path | None) -> Path:
+    p = Path(cfg["data"][key])
+    return p if p.is_absolute() or root is None else root / p
+
+
+def calibrate_from_config(cfg: dict, root: Path | None = None) -> Model:
+    """Calibrate the model from ``cfg["data"]["static"]`` and the marker map."""
+    static = read_trc(_path(cfg, "static", root))
+    mmap = load_markermap(_path(cfg, "marker_map", root))
+    model = calibrate(static, mmap, sides_of(cfg))
+    model.meta["static_trial"] = str(cfg["data"]["static"])
+    return model
+
+
+def truth_from_config(model: Model, cfg: dict, root: Path | None = None) -> Truth:
+    """The true motion from ``cfg["data"]["walk"]`` and ``cfg["truth"]``."""
+    t = cfg["truth"]
+    walk = read_trc(_path(cfg, "walk", root))
+    return experimental_motion(
+        model,
+        walk,
+        cycle_start_s=float(t["cycle_start_s"]),
+        cycle_end_s=float(t["cycle_end_s"]),
+        cutoff_hz=float(t["cutoff_hz"]),
+        n_frames=int(t["frames"]),
+        rate_hz=float(t["rate_hz"]),
+        filter_order=int(t.get("filter_order", 4)),
+    )
+
+
+@dataclass
+class SimulatedTrial:
+    """One simulated trial: measured markers (N, M, 3) in m and the artefact drawn."""
+
+    index: int
+    markers: Array
+    artefact: SinusoidArtefact
+
+
+def simulate_trial(model: Model, truth: Truth, cfg: dict, index: int) -> SimulatedTrial:
+    """Trial ``index`` (0-based): the true markers plus its own artefact draw.
+
+    The generator is the ``index``-th child of ``SeedSequence(cfg["seed"])``
+    spawned ``cfg["trials"]`` times, so each trial is rebuilt alone, byte for
+    byte, whatever else runs.
+    """
+    a = cfg["artefact"]
+    if a.get("model", "sinusoid") != "sinusoid":
+        raise ValueError(f"unknown artefact model {a.get('model')!r}; expected 'sinusoid'")
+    n_trials = int(cfg["trials"])
+    if not 0 <= index < n_trials:
+        raise IndexError(f"trial index {index} outside 0..{n_trials - 1}")
+    rng = trial_generators(int(cfg["seed"]), n_trials)[index]
+    limits = amplitude_limits(model, {k: float(v) for k, v in a["amplitude_max_m"].items()})
+    omega_max = float(a["frequency_max_gait_multiple"]) * 2.0 * np.pi * truth.gait_frequency_hz
+    art = sinusoid(rng, limits, omega_max, float(a.get("phase_max_rad", 2.0 * np.pi)))
+    return SimulatedTrial(index=index, markers=truth.markers + art.displacement(truth.time_s), artefact=art)

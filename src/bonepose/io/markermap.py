@@ -1,0 +1,130 @@
+"""Marker maps: which markers sit on which segment, in YAML.
+
+A map names, for the pelvis and for each side's thigh and shank, the
+*cluster* markers tracked during movement and the *landmarks* palpated in
+the static trial. Format (see ``resources/markermaps/`` for complete ones)::
+
+    name: OpenSim Gait2354 marker set
+    pelvis:
+      cluster: [R.ASIS, L.ASIS, V.Sacral]
+      landmarks: {asis_r: R.ASIS, asis_l: L.ASIS, sacrum: V.Sacral}
+    right:
+      thigh:
+        cluster: [R.Thigh.Upper, R.Thigh.Front, R.Thigh.Rear]
+        landmarks: {epicondyle_lat: R.Knee.Lat, epicondyle_med: R.Knee.Med}
+      shank:
+        cluster: [R.Shank.Upper, R.Shank.Front, R.Shank.Rear]
+        landmarks: {malleolus_lat: R.Ankle.Lat, malleolus_med: R.Ankle.Med}
+    left: {...}
+
+The pelvis needs ``asis_r``, ``asis_l`` and either ``sacrum`` or both
+``psis_r`` and ``psis_l``. The order of a cluster matters for DM, which builds
+its frame from the first three markers. YAML is read with ``safe_load``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from ..errors import InputError
+
+__all__ = ["SegmentMarkers", "MarkerMap", "load_markermap", "LANDMARKS", "SIDES"]
+
+SIDES = ("right", "left")
+LANDMARKS = {
+    "pelvis": (("asis_r", "asis_l"), ("sacrum", "psis_r", "psis_l")),
+    "thigh": (("epicondyle_lat", "epicondyle_med"), ()),
+    "shank": (("malleolus_lat", "malleolus_med"), ()),
+}
+
+
+@dataclass(frozen=True)
+class SegmentMarkers:
+    cluster: tuple[str, ...]
+    landmarks: dict[str, str]
+
+
+@dataclass(frozen=True)
+class MarkerMap:
+    name: str
+    pelvis: SegmentMarkers
+    sides: dict[str, dict[str, SegmentMarkers]]
+    source: str = "<memory>"
+
+    def segment(self, kind: str, side: str | None = None) -> SegmentMarkers:
+        if kind == "pelvis":
+            return self.pelvis
+        if side not in self.sides or kind not in self.sides[side]:
+            raise InputError(self.source, f"{side}.{kind}", "not in the marker map")
+        return self.sides[side][kind]
+
+
+def _segment(raw: object, source: str, key: str, kind: str) -> SegmentMarkers:
+    if not isinstance(raw, dict):
+        raise InputError(source, key, "expected a mapping with 'cluster' and 'landmarks'")
+    unknown = set(raw) - {"cluster", "landmarks"}
+    if unknown:
+        raise InputError(source, f"{key}.{sorted(unknown)[0]}", "unknown key; expected 'cluster' and 'landmarks'")
+    cluster = raw.get("cluster")
+    if not isinstance(cluster, list) or not all(isinstance(c, str) for c in cluster) or not cluster:
+        raise InputError(source, f"{key}.cluster", "expected a non-empty list of marker labels")
+    if len(set(cluster)) != len(cluster):
+        raise InputError(source, f"{key}.cluster", "a marker is listed twice")
+    lm = raw.get("landmarks", {}) or {}
+    if not isinstance(lm, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in lm.items()):
+        raise InputError(source, f"{key}.landmarks", "expected a mapping of landmark name to marker label")
+    required, alternatives = LANDMARKS[kind]
+    for r in required:
+        if r not in lm:
+            raise InputError(source, f"{key}.landmarks.{r}", "required landmark is missing")
+    if kind == "pelvis" and "sacrum" not in lm and not {"psis_r", "psis_l"} <= set(lm):
+        raise InputError(source, f"{key}.landmarks", "expected 'sacrum' or both 'psis_r' and 'psis_l'")
+    allowed = set(required) | set(alternatives)
+    extra = sorted(set(lm) - allowed)
+    if extra:
+        raise InputError(source, f"{key}.landmarks.{extra[0]}", f"unknown landmark; expected {', '.join(sorted(allowed))}")
+    return SegmentMarkers(cluster=tuple(cluster), landmarks=dict(lm))
+
+
+def load_markermap(path: str | Path) -> MarkerMap:
+    """Read and check a marker map YAML file."""
+    path = Path(path)
+    src = str(path)
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(path, None, "marker map not found") from None
+    except yaml.YAMLError as e:
+        raise InputError(path, None, f"not valid YAML ({e.__class__.__name__})") from None
+    return markermap_from_dict(raw, src)
+
+
+def markermap_from_dict(raw: object, source: str = "<memory>") -> MarkerMap:
+    if not isinstance(raw, dict):
+        raise InputError(source, None, "expected a mapping at the top level")
+    unknown = set(raw) - {"name", "pelvis", *SIDES}
+    if unknown:
+        raise InputError(source, sorted(unknown)[0], "unknown key; expected name, pelvis, right, left")
+    if "pelvis" not in raw:
+        raise InputError(source, "pelvis", "required")
+    pelvis = _segment(raw["pelvis"], source, "pelvis", "pelvis")
+    sides: dict[str, dict[str, SegmentMarkers]] = {}
+    for side in SIDES:
+        if side not in raw:
+            continue
+        s = raw[side]
+        if not isinstance(s, dict):
+            raise InputError(source, side, "expected a mapping with 'thigh' and 'shank'")
+        bad = set(s) - {"thigh", "shank"}
+        if bad:
+            raise InputError(source, f"{side}.{sorted(bad)[0]}", "unknown segment; expected thigh, shank")
+        sides[side] = {k: _segment(s[k], source, f"{side}.{k}", k) for k in ("thigh", "shank") if k in s}
+        for k in ("thigh", "shank"):
+            if k not in sides[side]:
+                raise InputError(source, f"{side}.{k}", "required")
+    if not sides:
+        raise InputError(source, "right/left", "the map needs at least one side")
+    return MarkerMap(name=str(raw.get("name", Path(source).stem)), pelvis=pelvis, sides=sides, source=source)

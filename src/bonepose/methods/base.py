@@ -1,0 +1,68 @@
+"""What every reconstruction method returns."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..model import Poses
+
+__all__ = ["Reconstruction", "cluster_markers"]
+
+
+@dataclass
+class Reconstruction:
+    """Segment poses from one method, with per-frame flags.
+
+    Attributes
+    ----------
+    method : str
+    poses : Poses
+        (N, S, 3, 3) rotations and (N, S, 3) origins in m; NaN where the
+        method could not define a pose.
+    valid : (N,) bool
+        Every segment's pose is defined.
+    converged : (N,) bool
+        The optimiser met its tolerance (True for closed-form methods).
+    iterations : (N,) int
+        Iterations taken (0 for closed-form methods).
+    cost : (N,) float
+        The objective at the solution: for GOM Eq. (3), weighted, in m²
+        times the weight unit; for the per-segment methods the sum of the
+        SOM residuals of their segments, m².
+    initial_cost : (N,) float
+        The objective at the start (equal to ``cost`` for closed-form methods).
+    markers_used : (N,) int
+        Present (finite) markers that entered the fit.
+    extra : dict
+        Method-specific per-frame arrays, e.g. ``som_residual`` (N, S) m².
+    """
+
+    method: str
+    poses: Poses
+    valid: NDArray[np.bool_]
+    converged: NDArray[np.bool_]
+    iterations: NDArray[np.int64]
+    cost: NDArray[np.float64]
+    initial_cost: NDArray[np.float64]
+    markers_used: NDArray[np.int64]
+    extra: dict[str, NDArray] = field(default_factory=dict)
+
+    @property
+    def n_frames(self) -> int:
+        return self.poses.n_frames
+
+
+def cluster_markers(model, markers: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+    """Split (N, M, 3) measured markers, in ``model.marker_labels`` order, per segment."""
+    n_m = len(model.marker_labels)
+    if markers.ndim != 3 or markers.shape[1:] != (n_m, 3):
+        raise ValueError(f"markers must have shape (N, {n_m}, 3) in model.marker_labels order, got {markers.shape}")
+    out = []
+    start = 0
+    for s in model.segments:
+        out.append(markers[:, start : start + len(s.markers)])
+        start += len(s.markers)
+    return out

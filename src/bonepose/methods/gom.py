@@ -1,0 +1,311 @@
+"""GOM, the global optimisation method (Lu & O'Connor 1999, Eq. 3–6).
+
+For every frame, find the generalised coordinates ξ of the linked model
+that minimise ``f(ξ) = [P − P'(ξ)]ᵀ W [P − P'(ξ)]``, with
+``W_i = I / e_i`` per segment and ``e_i`` the segment's SOM residual. The
+joint constraints are part of the model, so joints never dislocate.
+
+The solver is a Levenberg–Marquardt iteration batched over frames: every
+array carries the frame axis first, and frames that have converged drop
+out of the active set. The Jacobian is analytic. A rotation increment δ
+about world axis ``a`` at a joint centre ``c`` moves every marker ``x``
+downstream of it by ``δ a × (x − c)``; a root translation moves every
+marker by the same amount. Rotations are updated multiplicatively (on
+SO(3)), so no Euler-angle singularity is met.
+
+:func:`reconstruct_reference` solves the same problem one frame at a time
+with :func:`scipy.optimize.least_squares`. It is slow, and serves as the
+reference that the batched solver is tested against.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..model import Coordinates, Model
+from .base import Reconstruction
+from .som import segment_fits
+
+Array = NDArray[np.float64]
+
+__all__ = ["GomOptions", "reconstruct", "reconstruct_reference", "weights_from_residuals", "objective", "solve"]
+
+#: Floor of the SOM residual (m²) used in the weights, so a noise-free
+#: segment (e = 0) gets a large but finite weight.
+RESIDUAL_FLOOR_M2 = 1e-12
+
+
+@dataclass(frozen=True)
+class GomOptions:
+    """Solver settings.
+
+    Attributes
+    ----------
+    weighting : {"trial_mean", "per_frame", "equal"}
+        ``W_i = I / e_i`` with ``e_i`` the SOM residual of segment i averaged
+        over the trial (the paper's "average degree of skin movement
+        artefacts"), or taken frame by frame, or all weights 1.
+    max_iter : int
+        Iteration cap per frame; a frame that hits it is flagged as not
+        converged.
+    xtol : float
+        Converged when the largest step component is below this (m or rad).
+    gtol : float
+        Converged when the largest gradient component, relative to the cost,
+        is below this.
+    """
+
+    weighting: str = "trial_mean"
+    max_iter: int = 50
+    xtol: float = 1e-10
+    gtol: float = 1e-12
+
+
+def weights_from_residuals(model: Model, e: Array, weighting: str) -> Array:
+    """Per-marker weights (N, M) from SOM residuals ``e`` (N, S) in m².
+
+    A segment whose residual is undefined (fewer than three markers) gets
+    the smallest weight of the other segments; residuals are floored at
+    :data:`RESIDUAL_FLOOR_M2`. Weights are scaled so the largest per frame
+    is 1, which leaves the minimiser unchanged.
+    """
+    n = e.shape[0]
+    seg = model.marker_segment
+    if weighting == "equal":
+        return np.ones((n, len(seg)))
+    finite = np.isfinite(e)
+    if weighting == "per_frame":
+        ee = np.where(finite, e, np.nan)
+    elif weighting == "trial_mean":
+        counts = finite.sum(axis=0)
+        mean = np.where(counts > 0, np.where(finite, e, 0.0).sum(axis=0) / np.maximum(counts, 1), np.nan)
+        ee = np.broadcast_to(mean, e.shape).copy()
+    else:
+        raise ValueError(f"unknown GOM weighting {weighting!r}; expected trial_mean, per_frame or equal")
+    any_finite = np.isfinite(ee).any(axis=1, keepdims=True)
+    worst = np.max(np.where(np.isfinite(ee), ee, -np.inf), axis=1, keepdims=True)
+    ee = np.where(np.isfinite(ee), ee, np.where(any_finite, worst, 1.0))
+    w_seg = 1.0 / np.maximum(ee, RESIDUAL_FLOOR_M2)
+    w_seg = w_seg / w_seg.max(axis=1, keepdims=True)
+    return w_seg[:, seg]
+
+
+def _columns(model: Model) -> list[slice]:
+    """Parameter columns per segment: the root gets 3 translations + 3 rotations."""
+    cols = []
+    start = 0
+    for i, s in enumerate(model.segments):
+        d = s.joint.n_dof + (3 if i == 0 else 0)
+        cols.append(slice(start, start + d))
+        start += d
+    return cols
+
+
+def _subset(q: Coordinates, idx: NDArray) -> Coordinates:
+    return Coordinates(root_position=q.root_position[idx], rotations=q.rotations[idx])
+
+
+def objective(model: Model, q: Coordinates, markers: Array, w: Array) -> Array:
+    """Eq. (3) per frame: sum of weighted squared marker distances, (N,)."""
+    x = model.markers(model.forward(q))
+    present = np.all(np.isfinite(markers), axis=-1)
+    d2 = np.where(present, np.sum((x - np.where(present[..., None], markers, 0.0)) ** 2, axis=-1), 0.0)
+    return np.sum(w * d2, axis=1)
+
+
+def _retract(model: Model, q: Coordinates, delta: Array, cols: list[slice]) -> Coordinates:
+    rot = q.rotations.copy()
+    root = q.root_position + delta[:, 0:3]
+    for i, s in enumerate(model.segments):
+        d = delta[:, cols[i]]
+        if i == 0:
+            d = d[:, 3:]
+        rot[:, i] = s.joint.retract(q.rotations[:, i], d)
+    return Coordinates(root_position=root, rotations=rot)
+
+
+def _normal_equations(
+    model: Model, q: Coordinates, markers: Array, w: Array, cols: list[slice], subtrees: list[NDArray]
+) -> tuple[Array, Array, Array]:
+    """Gauss–Newton H (N, P, P), gradient g (N, P), cost (N,)."""
+    poses = model.forward(q)
+    x = model.markers(poses)
+    n, m, _ = x.shape
+    P = cols[-1].stop
+    present = np.all(np.isfinite(markers), axis=-1)
+    wm = np.where(present, w, 0.0)
+    r = np.where(present[..., None], x - np.where(present[..., None], markers, 0.0), 0.0)
+    J = np.zeros((n, m, 3, P))
+    J[:, :, 0, 0] = 1.0
+    J[:, :, 1, 1] = 1.0
+    J[:, :, 2, 2] = 1.0
+    par = model.parent_index()
+    for i, s in enumerate(model.segments):
+        sub = subtrees[i]
+        if i == 0:
+            A = np.broadcast_to(np.eye(3), (n, 3, 3))
+            first = cols[0].start + 3
+        else:
+            A = poses.R[:, par[i]] @ s.joint.axes(q.rotations[:, i])
+            first = cols[i].start
+        lever = x[:, sub] - poses.p[:, i][:, None, :]
+        d = A.shape[-1]
+        J[:, sub, :, first : first + d] = np.stack([np.cross(A[:, None, :, k], lever) for k in range(d)], axis=-1)
+    Jf = J.reshape(n, 3 * m, P)
+    w3 = np.repeat(wm, 3, axis=1)
+    rf = r.reshape(n, 3 * m)
+    H = np.einsum("nkp,nk,nkq->npq", Jf, w3, Jf)
+    g = np.einsum("nkp,nk->np", Jf, w3 * rf)
+    cost = np.einsum("nk,nk->n", w3, rf * rf)
+    return H, g, cost
+
+
+def solve(
+    model: Model,
+    markers: Array,
+    q0: Coordinates,
+    w: Array,
+    options: GomOptions = GomOptions(),
+) -> tuple[Coordinates, dict[str, NDArray]]:
+    """Minimise Eq. (3) from ``q0`` for every frame at once.
+
+    Parameters
+    ----------
+    markers : (N, M, 3) array, m
+        Measured markers in ``model.marker_labels`` order; NaN = missing
+        (its residual is dropped for that frame).
+    q0 : Coordinates
+        Start (N frames).
+    w : (N, M) array
+        Marker weights.
+
+    Returns
+    -------
+    q : Coordinates
+        The solution.
+    info : dict
+        ``converged`` (N,) bool, ``iterations`` (N,) int, ``cost`` and
+        ``initial_cost`` (N,) float.
+    """
+    n = markers.shape[0]
+    cols = _columns(model)
+    P = cols[-1].stop
+    seg_of = model.marker_segment
+    subtrees = [np.flatnonzero(np.isin(seg_of, model.subtree(i))) for i in range(model.n_segments)]
+    q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
+    initial_cost = objective(model, q, markers, w)
+    cost = initial_cost.copy()
+    lam = np.full(n, 1e-3)
+    converged = np.zeros(n, dtype=bool)
+    iterations = np.zeros(n, dtype=np.int64)
+    ok = np.isfinite(initial_cost) & np.all(np.isfinite(q.rotations), axis=(1, 2, 3))
+    active = np.flatnonzero(ok)
+    eye = np.eye(P)
+    for _ in range(options.max_iter):
+        if active.size == 0:
+            break
+        qa = _subset(q, active)
+        H, g, c = _normal_equations(model, qa, markers[active], w[active], cols, subtrees)
+        diag = np.einsum("npp->np", H)
+        damp = lam[active, None] * (diag + 1e-9 * diag.max(axis=1, keepdims=True) + 1e-15)
+        A = H + damp[:, :, None] * eye
+        delta = -np.linalg.solve(A, g[..., None])[..., 0]
+        q_new = _retract(model, qa, delta, cols)
+        c_new = objective(model, q_new, markers[active], w[active])
+        accept = c_new <= c
+        iterations[active] += 1
+        q.root_position[active[accept]] = q_new.root_position[accept]
+        q.rotations[active[accept]] = q_new.rotations[accept]
+        cost[active[accept]] = c_new[accept]
+        lam[active] = np.where(accept, np.maximum(lam[active] / 3.0, 1e-12), np.minimum(lam[active] * 4.0, 1e12))
+        step = np.max(np.abs(delta), axis=1)
+        grad = np.max(np.abs(g), axis=1)
+        done = (step < options.xtol) | (grad <= options.gtol * np.maximum(c, 1e-300)) | (c == 0.0)
+        converged[active[done]] = True
+        active = active[~done]
+    return q, {"converged": converged, "iterations": iterations, "cost": cost, "initial_cost": initial_cost}
+
+
+def _start(model: Model, markers: Array, options: GomOptions) -> tuple[Coordinates, Array, Array]:
+    som, e = segment_fits(model, markers)
+    q0 = model.coordinates(som)
+    # a segment SOM cannot place (fewer than three markers, or a gap) starts
+    # in the calibration posture relative to its parent (identity rotation)
+    for i in range(1, model.n_segments):
+        bad = ~np.all(np.isfinite(q0.rotations[:, i]), axis=(1, 2))
+        if bad.any():
+            q0.rotations[bad, i] = model.segments[i].joint.project(np.broadcast_to(np.eye(3), (int(bad.sum()), 3, 3)))
+    w = weights_from_residuals(model, e, options.weighting)
+    return q0, w, e
+
+
+def reconstruct(model: Model, markers: Array, options: GomOptions = GomOptions()) -> Reconstruction:
+    """GOM reconstruction of (N, M, 3) markers, started from the SOM/TA pose."""
+    q0, w, e = _start(model, markers, options)
+    q, info = solve(model, markers, q0, w, options)
+    poses = model.forward(q)
+    valid = np.all(np.isfinite(poses.p), axis=(1, 2))
+    return Reconstruction(
+        method="gom",
+        poses=poses,
+        valid=valid,
+        converged=info["converged"],
+        iterations=info["iterations"],
+        cost=info["cost"],
+        initial_cost=info["initial_cost"],
+        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
+        extra={"som_residual": e, "weights": w},
+    )
+
+
+def reconstruct_reference(model: Model, markers: Array, options: GomOptions = GomOptions()) -> Reconstruction:
+    """The same problem, one frame at a time, by :func:`scipy.optimize.least_squares`.
+
+    The unknowns are an increment about the SOM/TA start (translations in m,
+    rotation vectors in rad, applied as in :func:`solve`), with scipy's
+    finite-difference Jacobian and its trust-region solver. Slow; for tests.
+    """
+    from scipy.optimize import least_squares
+
+    q0, w, e = _start(model, markers, options)
+    cols = _columns(model)
+    P = cols[-1].stop
+    n = markers.shape[0]
+    q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
+    cost = np.empty(n)
+    conv = np.zeros(n, dtype=bool)
+    nit = np.zeros(n, dtype=np.int64)
+    for k in range(n):
+        qk = _subset(q0, [k])
+        mk = markers[k : k + 1]
+        present = np.all(np.isfinite(mk[0]), axis=-1)
+        sw = np.sqrt(w[k, present])
+
+        def resid(d: Array, qk=qk, mk=mk, present=present, sw=sw) -> Array:
+            qq = _retract(model, qk, d[None, :], cols)
+            x = model.markers(model.forward(qq))[0]
+            return ((x[present] - mk[0, present]) * sw[:, None]).ravel()
+
+        sol = least_squares(resid, np.zeros(P), method="trf", x_scale=1.0, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)
+        qq = _retract(model, qk, sol.x[None, :], cols)
+        q.root_position[k] = qq.root_position[0]
+        q.rotations[k] = qq.rotations[0]
+        cost[k] = 2.0 * sol.cost
+        conv[k] = sol.status > 0
+        nit[k] = sol.nfev
+    poses = model.forward(q)
+    return Reconstruction(
+        method="gom_reference",
+        poses=poses,
+        valid=np.all(np.isfinite(poses.p), axis=(1, 2)),
+        converged=conv,
+        iterations=nit,
+        cost=cost,
+        initial_cost=objective(model, q0, markers, w),
+        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
+        extra={"som_residual": e, "weights": w},
+    )
+

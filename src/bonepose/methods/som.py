@@ -1,0 +1,50 @@
+"""SOM, the segmental optimisation method: a least-squares rigid fit per segment.
+
+Each segment's cluster, as calibrated (P*), is fitted to the measured
+markers by SVD (Eq. 1–2 of the paper). Segments are independent, so joints
+may dislocate. The minimum of the fit is the segmental residual ``e``
+(m², sum of squared distances), which GOM uses for its weights.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..model import Model, Poses
+from ..so3 import rigid_fit
+from .base import Reconstruction, cluster_markers
+
+__all__ = ["reconstruct", "segment_fits"]
+
+
+def segment_fits(model: Model, markers: NDArray[np.float64]) -> tuple[Poses, NDArray[np.float64]]:
+    """SOM poses and residuals (N, S) in m² for (N, M, 3) markers."""
+    clusters = cluster_markers(model, markers)
+    n = markers.shape[0]
+    S = model.n_segments
+    R = np.empty((n, S, 3, 3))
+    p = np.empty((n, S, 3))
+    e = np.empty((n, S))
+    for i, (seg, y) in enumerate(zip(model.segments, clusters)):
+        R[:, i], p[:, i], e[:, i] = rigid_fit(seg.marker_local, y)
+    return Poses(R=R, p=p, segments=model.names), e
+
+
+def reconstruct(model: Model, markers: NDArray[np.float64]) -> Reconstruction:
+    """SOM reconstruction of (N, M, 3) markers in ``model.marker_labels`` order."""
+    poses, e = segment_fits(model, markers)
+    n = markers.shape[0]
+    valid = np.all(np.isfinite(e), axis=1)
+    cost = e.sum(axis=1)
+    return Reconstruction(
+        method="som",
+        poses=poses,
+        valid=valid,
+        converged=valid.copy(),
+        iterations=np.zeros(n, dtype=np.int64),
+        cost=cost,
+        initial_cost=cost.copy(),
+        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
+        extra={"som_residual": e},
+    )

@@ -1,0 +1,128 @@
+"""The "true" motion: real experimental kinematics applied to the calibrated model.
+
+As in the paper, a real walking trial drives the simulation:
+
+1. GOM reconstructs the whole walking trial with the calibrated model;
+2. the generalised coordinates (root position, and every rotation as a
+   rotation vector — the root's relative to its mean orientation) are
+   low-passed by a zero-lag Butterworth filter (``scipy.signal.sosfiltfilt``);
+3. one gait cycle, heel strike to heel strike, is time-normalised onto the
+   requested number of frames by a cubic spline, and labelled at the
+   requested rate (the paper: 47 frames at 50 Hz, so the simulated cycle
+   lasts 0.92 s and the gait frequency is 50/46 Hz);
+4. the result is applied to the model; the true markers are the cluster
+   markers rigidly attached to it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import CubicSpline
+from scipy.signal import butter, sosfiltfilt
+from scipy.spatial.transform import Rotation
+
+from .errors import InputError
+from .io.trial import MarkerTrial
+from .methods import gom
+from .model import Coordinates, Model, Poses
+
+Array = NDArray[np.float64]
+
+__all__ = ["Truth", "experimental_motion", "lowpass"]
+
+
+@dataclass
+class Truth:
+    """The true motion.
+
+    Attributes
+    ----------
+    coordinates : Coordinates
+        (n_frames) generalised coordinates.
+    poses : Poses
+    markers : (n_frames, M, 3) array, m
+        True cluster marker positions, in ``model.marker_labels`` order.
+    time_s : (n_frames,) array, s
+        From 0 at the first heel strike.
+    gait_frequency_hz : float
+        1 / duration of the simulated cycle.
+    """
+
+    coordinates: Coordinates
+    poses: Poses
+    markers: Array
+    time_s: Array
+    gait_frequency_hz: float
+
+
+def lowpass(x: Array, rate_hz: float, cutoff_hz: float, order: int = 4) -> Array:
+    """Zero-lag Butterworth low-pass of ``x`` (N, ...) along time."""
+    if not 0 < cutoff_hz < rate_hz / 2:
+        raise InputError(None, "truth.cutoff_hz", f"expected 0 < cut-off < Nyquist ({rate_hz / 2} Hz), got {cutoff_hz}")
+    sos = butter(order, cutoff_hz, btype="low", fs=rate_hz, output="sos")
+    return sosfiltfilt(sos, x, axis=0)
+
+
+def _to_vectors(q: Coordinates, R_ref: Array) -> Array:
+    n, S = q.rotations.shape[:2]
+    rel = q.rotations.copy()
+    rel[:, 0] = R_ref.T @ q.rotations[:, 0]
+    rv = Rotation.from_matrix(rel.reshape(-1, 3, 3)).as_rotvec().reshape(n, S * 3)
+    return np.concatenate([q.root_position, rv], axis=1)
+
+
+def _from_vectors(model: Model, v: Array, R_ref: Array) -> Coordinates:
+    n = v.shape[0]
+    S = model.n_segments
+    rot = Rotation.from_rotvec(v[:, 3:].reshape(-1, 3)).as_matrix().reshape(n, S, 3, 3)
+    rot[:, 0] = R_ref @ rot[:, 0]
+    for i in range(1, S):
+        rot[:, i] = model.segments[i].joint.project(rot[:, i])
+    return Coordinates(root_position=v[:, :3].copy(), rotations=rot)
+
+
+def experimental_motion(
+    model: Model,
+    walk: MarkerTrial,
+    *,
+    cycle_start_s: float,
+    cycle_end_s: float,
+    cutoff_hz: float,
+    n_frames: int,
+    rate_hz: float,
+    filter_order: int = 4,
+) -> Truth:
+    """Build the true motion from a real walking trial (see the module docstring)."""
+    if not cycle_end_s > cycle_start_s:
+        raise InputError(walk.source, "truth.cycle", f"the cycle must end after it starts ({cycle_start_s} s to {cycle_end_s} s)")
+    if cycle_start_s < walk.time_s[0] - 1e-9 or cycle_end_s > walk.time_s[-1] + 1e-9:
+        raise InputError(
+            walk.source, "truth.cycle", f"{cycle_start_s}–{cycle_end_s} s is outside the trial ({walk.time_s[0]:.3f}–{walk.time_s[-1]:.3f} s)"
+        )
+    if n_frames < 4:
+        raise InputError(None, "truth.n_frames", f"expected at least 4 frames, got {n_frames}")
+    markers = walk.select(list(model.marker_labels), what="walking-trial marker", absent="nan")
+    # markers the model carries but the walk lacks (landmarks kept on in the
+    # simulation) are missing values: GOM drops their residuals
+    rec = gom.reconstruct(model, markers)
+    if not rec.valid.all():
+        bad = int((~rec.valid).sum())
+        raise InputError(walk.source, "markers", f"GOM could not reconstruct {bad} frames of the walking trial (missing markers)")
+    q = model.coordinates(rec.poses)
+    R_ref = Rotation.from_matrix(q.rotations[:, 0]).mean().as_matrix()
+    v = lowpass(_to_vectors(q, R_ref), walk.rate_hz, cutoff_hz, filter_order)
+    spline = CubicSpline(walk.time_s, v, axis=0)
+    t_src = np.linspace(cycle_start_s, cycle_end_s, n_frames)
+    q_true = _from_vectors(model, spline(t_src), R_ref)
+    poses = model.forward(q_true)
+    time_s = np.arange(n_frames) / rate_hz
+    return Truth(
+        coordinates=q_true,
+        poses=poses,
+        markers=model.markers(poses),
+        time_s=time_s,
+        gait_frequency_hz=float(rate_hz / (n_frames - 1)),
+    )

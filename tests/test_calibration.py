@@ -1,0 +1,69 @@
+import numpy as np
+import pytest
+
+from bonepose.calibration import BELL_HJC, calibrate
+from bonepose.errors import InputError
+from bonepose.io import load_markermap, read_trc
+from bonepose.io.trial import MarkerTrial
+from conftest import RESOURCES
+
+STATIC = RESOURCES / "opensim_subject01" / "subject01_static.trc"
+GAIT2354 = RESOURCES / "markermaps" / "opensim_gait2354.yaml"
+
+
+@pytest.fixture(scope="module")
+def static():
+    return read_trc(STATIC)
+
+
+def test_paper_model_shape(model):
+    assert model.names == ("pelvis", "thigh_r", "shank_r")
+    assert [s.joint.kind for s in model.segments] == ["free", "ball", "ball"]
+    assert model.n_dof == 12
+    assert "AJC_r" in model.points
+
+
+def test_bell_hip_centre_and_isb_frames(static):
+    model = calibrate(static, load_markermap(GAIT2354), ("right", "left"))
+    width = model.meta["inter_asis_width_m"]
+    assert 0.2 < width < 0.3
+    np.testing.assert_allclose(model.segment("thigh_r").joint_centre, BELL_HJC * width, atol=1e-12)
+    np.testing.assert_allclose(model.segment("thigh_l").joint_centre, BELL_HJC * [1, 1, -1] * width, atol=1e-12)
+    # ASIS markers lie on the pelvis Z axis, at +-width/2; the sacrum is posterior
+    pel = dict(zip(model.segment("pelvis").markers, model.segment("pelvis").marker_local))
+    np.testing.assert_allclose(pel["R.ASIS"], [0, 0, width / 2], atol=1e-12)
+    assert pel["V.Sacral"][0] < -0.1
+    # knee centre straight below the hip on the thigh's Y axis, at a plausible length
+    for side in "rl":
+        kjc = model.segment(f"shank_{side}").joint_centre
+        np.testing.assert_allclose(kjc[[0, 2]], 0.0, atol=1e-12)
+        assert -0.55 < kjc[1] < -0.35
+    # lateral markers are lateral: +Z on the right, -Z on the left
+    assert dict(zip(model.segment("thigh_r").markers, model.segment("thigh_r").marker_local))["R.Thigh.Upper"][2] > 0
+    assert dict(zip(model.segment("thigh_l").markers, model.segment("thigh_l").marker_local))["L.Thigh.Upper"][2] < 0
+
+
+def test_static_calibration_reproduces_the_static_markers(static):
+    """SOM on the static trial itself gives residuals near zero (the subject stood still)."""
+    from bonepose.methods import som
+
+    model = calibrate(static, load_markermap(GAIT2354))
+    markers = static.select(list(model.marker_labels))
+    rec = som.reconstruct(model, markers)
+    rms = np.sqrt(rec.extra["som_residual"] / 3).mean(axis=0)
+    assert np.all(rms < 0.002), rms
+
+
+def test_missing_landmark_is_named(static):
+    labels = tuple(lab if lab != "R.Knee.Med" else "R.Knee.Gone" for lab in static.labels)
+    broken = MarkerTrial(labels, static.positions, static.rate_hz, static.time_s, source="static.trc")
+    with pytest.raises(InputError, match=r"static.trc: static-trial marker R.Knee.Med: not in the file"):
+        calibrate(broken, load_markermap(GAIT2354))
+
+
+def test_all_nan_landmark_is_named(static):
+    pos = static.positions.copy()
+    pos[:, static.labels.index("R.ASIS")] = np.nan
+    broken = MarkerTrial(static.labels, pos, static.rate_hz, static.time_s, source="static.trc")
+    with pytest.raises(InputError, match=r"marker R.ASIS: missing in every frame"):
+        calibrate(broken, load_markermap(GAIT2354))

@@ -1,0 +1,65 @@
+import numpy as np
+import pytest
+
+from bonepose.errors import InputError
+from bonepose.io import MarkerTrial, load_markermap, read_trc, write_trc
+from conftest import RESOURCES
+
+WALK = RESOURCES / "opensim_subject01" / "subject01_walk1.trc"
+
+
+def test_reads_subject01_walk():
+    t = read_trc(WALK)
+    assert t.rate_hz == 60.0
+    assert t.positions.shape == (151, 41, 3)
+    assert t.labels[:3] == ("R.ASIS", "L.ASIS", "V.Sacral")
+    assert t.meta["units"] == "mm"
+    # first frame, R.ASIS, converted from mm to m
+    np.testing.assert_allclose(t.positions[0, 0], [0.61724762, 1.05527502, 0.17078198], atol=1e-12)
+    np.testing.assert_allclose(t.time_s[-1], 150 / 60.0)
+
+
+def test_trc_round_trip_with_gaps(tmp_path, rng):
+    pos = rng.normal(size=(12, 4, 3))
+    pos[3:5, 2] = np.nan
+    t = MarkerTrial(("A", "B", "C", "D"), pos, 100.0, np.arange(12) / 100.0)
+    write_trc(tmp_path / "x.trc", t, units="m")
+    back = read_trc(tmp_path / "x.trc")
+    assert back.labels == t.labels
+    np.testing.assert_array_equal(np.isnan(back.positions), np.isnan(pos))
+    np.testing.assert_allclose(back.positions, pos, atol=1e-15, equal_nan=True)
+
+
+def _lines():
+    return WALK.read_text().splitlines()
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda L: L[:60], "rows (truncated?)"),
+        (lambda L: ["Nope"] + L[1:], "line 1: expected 'PathFileType"),
+        (lambda L: L[:2] + [L[2].replace("mm", "furlongs")] + L[3:], "Units: expected one of mm, cm, m, found 'furlongs'"),
+        (lambda L: L[:10] + [L[10].replace("\t", "\tabc\t", 3)] + L[11:], "line 11"),
+        (lambda L: L[:3] + [L[3].replace("L.ASIS", "R.ASIS")] + L[4:], "duplicated marker labels: R.ASIS"),
+    ],
+)
+def test_bad_trc_is_named(tmp_path, edit, message):
+    p = tmp_path / "bad.trc"
+    p.write_text("\n".join(edit(_lines())) + "\n")
+    with pytest.raises(InputError) as e:
+        read_trc(p)
+    assert str(p) in str(e.value) and message in str(e.value)
+
+
+def test_markermaps_shipped_are_valid():
+    for p in (RESOURCES / "markermaps").glob("*.yaml"):
+        mm = load_markermap(p)
+        assert "right" in mm.sides
+
+
+def test_bad_markermap_names_the_key(tmp_path):
+    p = tmp_path / "m.yaml"
+    p.write_text("pelvis: {cluster: [A, B, C], landmarks: {asis_r: A, asis_l: B}}\nright: {thigh: {cluster: [D]}, shank: {cluster: [E]}}\n")
+    with pytest.raises(InputError, match=r"m.yaml: pelvis.landmarks: expected 'sacrum' or both"):
+        load_markermap(p)

@@ -1,0 +1,113 @@
+"""The methods against analytic truths: exact recovery without artefact, and
+GOM's guarantees under artefact."""
+
+import numpy as np
+import pytest
+
+from bonepose.angles import joint_angles
+from bonepose.methods import METHODS, reconstruct
+from bonepose.methods.gom import GomOptions, reconstruct_reference
+from bonepose.metrics import dislocation, summarise
+from bonepose.model import Coordinates, HingeJoint
+
+
+def _pose_error(poses, truth_poses):
+    dR = np.abs(poses.R - truth_poses.R).max()
+    dp = np.abs(poses.p - truth_poses.p).max()
+    return dR, dp
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_zero_artefact_exact_recovery(method, model, truth):
+    rec = reconstruct(method, model, truth.markers)
+    dR, dp = _pose_error(rec.poses, truth.poses)
+    assert dR < 1e-6 and dp < 1e-6, (dR, dp)
+    assert rec.valid.all() and rec.converged.all()
+    s = summarise(model, rec.poses, truth.poses)
+    for group in ("angle_mean_abs", "angle_rms"):
+        for v in s[group].values():
+            assert np.all(v <= 1e-6)
+    for group in ("dislocation_mean", "joint_centre_error_mean"):
+        for v in s[group].values():
+            assert v <= 1e-6
+
+
+def test_gom_never_dislocates(model, trials):
+    for t in trials[:5]:
+        rec = reconstruct("gom", model, t.markers)
+        for d in dislocation(model, rec.poses).values():
+            assert d.max() <= 1e-9
+
+
+def test_ta_ba_never_dislocate_but_dm_som_do(model, trials):
+    t = trials[0]
+    for m in ("ta", "ba"):
+        for d in dislocation(model, reconstruct(m, model, t.markers).poses).values():
+            assert d.max() <= 1e-9
+    for m in ("dm", "som"):
+        for d in dislocation(model, reconstruct(m, model, t.markers).poses).values():
+            assert d.mean() > 1e-3
+
+
+def test_gom_cost_never_rises_and_all_frames_converge(model, trials):
+    for t in trials:
+        rec = reconstruct("gom", model, t.markers)
+        assert np.all(rec.cost <= rec.initial_cost)
+        assert rec.converged.all()
+        assert np.all(rec.iterations >= 1) and np.all(rec.iterations < GomOptions().max_iter)
+
+
+@pytest.mark.parametrize("k", [0, 7, 13])
+def test_batched_gom_matches_least_squares_reference(model, trials, k):
+    markers = trials[k].markers
+    fast = reconstruct("gom", model, markers)
+    ref = reconstruct_reference(model, markers)
+    a_fast = joint_angles(model, fast.poses)
+    a_ref = joint_angles(model, ref.poses)
+    for j in a_fast:
+        np.testing.assert_allclose(a_fast[j], a_ref[j], atol=1e-6)
+    np.testing.assert_allclose(fast.poses.p, ref.poses.p, atol=1e-6)
+    # the fast solver's optimum is at least as good as the reference's
+    assert np.all(fast.cost <= ref.cost * (1 + 1e-9) + 1e-15)
+
+
+def test_gom_with_missing_marker_uses_the_rest(model, truth):
+    markers = truth.markers.copy()
+    markers[10:20, model.marker_labels.index(model.segment("thigh_r").markers[0])] = np.nan
+    rec = reconstruct("gom", model, markers)
+    assert rec.valid.all()
+    assert np.all(rec.markers_used[10:20] == len(model.marker_labels) - 1)
+    _, dp = _pose_error(rec.poses, truth.poses)
+    assert dp < 1e-6
+
+
+def test_hinge_knee_recovers_a_hinge_truth(model, truth, rng):
+    """A hinge joint plugs into GOM unchanged: a hinge-knee truth is recovered exactly."""
+    hinge = model.with_joint("shank_r", HingeJoint(axis=(0.0, 0.0, 1.0)))
+    q = truth.coordinates
+    i = hinge.names.index("shank_r")
+    rot = q.rotations.copy()
+    rot[:, i] = hinge.segments[i].joint.project(rot[:, i])
+    q_h = Coordinates(q.root_position, rot)
+    poses = hinge.forward(q_h)
+    markers = hinge.markers(poses)
+    # start away from the truth: the SOM start is exact here, so perturb the markers' start via noise-free GOM on shifted data
+    rec = reconstruct("gom", hinge, markers)
+    dR, dp = _pose_error(rec.poses, poses)
+    assert dR < 1e-6 and dp < 1e-6
+    ang = joint_angles(hinge, rec.poses)["knee_r"]
+    np.testing.assert_allclose(ang[:, 1:], 0.0, atol=1e-6)  # no knee ab/adduction or rotation
+
+
+def test_dm_refuses_a_two_marker_segment(model, truth):
+    seg = model.segments[1]
+    from bonepose.model import Model, Segment
+
+    two = Segment(seg.name, seg.parent, seg.joint, seg.joint_name, seg.joint_centre, seg.markers[:2], seg.marker_local[:2], seg.side)
+    m2 = Model(segments=(model.segments[0], two, model.segments[2]), points=model.points)
+    markers = m2.markers(m2.forward(truth.coordinates))
+    with pytest.raises(ValueError, match="thigh_r.*2 cluster markers"):
+        reconstruct("dm", m2, markers)
+    # GOM still works on it: the joint constraints carry the thigh
+    rec = reconstruct("gom", m2, markers)
+    assert np.abs(rec.poses.p - m2.forward(truth.coordinates).p).max() < 1e-6

@@ -1,0 +1,45 @@
+"""On the 20 default trials, the ordering of the methods matches Lu & O'Connor (1999)."""
+
+import numpy as np
+import pytest
+
+from bonepose.methods import METHODS, reconstruct
+from bonepose.metrics import ensemble, summarise
+
+
+@pytest.fixture(scope="module")
+def results(model, truth, trials):
+    out = {}
+    for m in METHODS:
+        out[m] = [summarise(model, reconstruct(m, model, t.markers).poses, truth.poses) for t in trials]
+    return out
+
+
+def _angle(results, method, joint, comp):
+    k = ("flexion", "adduction", "rotation").index(comp)
+    return ensemble(np.array([s["angle_mean_abs"][joint][k] for s in results[method]]))[0]
+
+
+def test_twenty_trials(results):
+    assert all(len(v) == 20 for v in results.values())
+
+
+@pytest.mark.parametrize("joint", ["hip_r", "knee_r"])
+@pytest.mark.parametrize("comp", ["adduction", "rotation"])
+def test_gom_smallest_dm_largest_in_frontal_and_transverse_planes(results, joint, comp):
+    err = {m: _angle(results, m, joint, comp) for m in METHODS}
+    assert min(err, key=err.get) == "gom", err
+    assert max(err, key=err.get) == "dm", err
+
+
+def test_dislocations(results):
+    for joint in ("hip_r", "knee_r"):
+        d = {m: ensemble(np.array([s["dislocation_mean"][joint] for s in results[m]]))[0] for m in METHODS}
+        assert d["dm"] > d["som"] > 0.005, d
+        assert d["ta"] < 1e-9 and d["ba"] < 1e-9 and d["gom"] < 1e-9, d
+
+
+def test_gom_hip_centre_beats_som_and_ta(results):
+    h = {m: ensemble(np.array([s["joint_centre_error_mean"]["HJC_r"] for s in results[m]]))[0] for m in METHODS}
+    assert h["gom"] < h["som"] and h["gom"] < h["ta"], h
+    assert h["dm"] == max(h.values()), h  # the paper: DM's hip centre is worst

@@ -1,0 +1,61 @@
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from bonepose.so3 import exp_so3, frame_from_axes, rigid_fit, skew
+from conftest import random_rotations
+
+
+def test_exp_matches_scipy(rng):
+    w = rng.normal(size=(200, 3)) * 1.5
+    w[:5] *= 1e-9  # the series branch
+    np.testing.assert_allclose(exp_so3(w), Rotation.from_rotvec(w).as_matrix(), atol=1e-13)
+    np.testing.assert_array_equal(exp_so3(np.zeros(3)), np.eye(3))
+
+
+def test_skew_is_cross(rng):
+    a, b = rng.normal(size=(2, 10, 3))
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", skew(a), b), np.cross(a, b), atol=1e-14)
+
+
+def test_frame_from_axes_is_right_handed(rng):
+    u, v = rng.normal(size=(2, 50, 3))
+    for order in ("xy", "zx", "yz", "yx", "xz", "zy"):
+        F = frame_from_axes(u, v, order)
+        np.testing.assert_allclose(np.linalg.det(F), 1.0, atol=1e-12)
+        np.testing.assert_allclose(F.transpose(0, 2, 1) @ F, np.broadcast_to(np.eye(3), F.shape), atol=1e-12)
+        i = "xyz".index(order[0])
+        np.testing.assert_allclose(F[:, :, i], u / np.linalg.norm(u, axis=1, keepdims=True), atol=1e-12)
+
+
+def test_rigid_fit_recovers_random_transform_exactly(rng):
+    """SOM recovers a random rigid transform of a random marker array, to 1e-9."""
+    n, m = 100, 5
+    local = rng.normal(scale=0.1, size=(m, 3))
+    R = random_rotations(rng, n)
+    v = rng.normal(size=(n, 3))
+    y = np.einsum("nij,mj->nmi", R, local) + v[:, None]
+    R_fit, v_fit, e = rigid_fit(local, y)
+    np.testing.assert_allclose(R_fit, R, atol=1e-9)
+    np.testing.assert_allclose(v_fit, v, atol=1e-9)
+    assert np.all(e < 1e-18)
+
+
+def test_rigid_fit_handles_reflection_case(rng):
+    # a planar array, where the SVD can return a reflection: det must be +1
+    local = np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0.1, 0.1, 0]], float)
+    R = random_rotations(rng, 20)
+    y = np.einsum("nij,mj->nmi", R, local)
+    R_fit, _, _ = rigid_fit(local, y)
+    np.testing.assert_allclose(np.linalg.det(R_fit), 1.0, atol=1e-12)
+    np.testing.assert_allclose(R_fit, R, atol=1e-9)
+
+
+def test_rigid_fit_flags_too_few_or_collinear_markers(rng):
+    local = rng.normal(scale=0.1, size=(4, 3))
+    y = np.broadcast_to(local, (3, 4, 3)).copy()
+    y[0, 1:3] = np.nan  # only two markers left
+    y[1, :, :] = np.linspace(0, 1, 4)[:, None] * np.array([1.0, 2.0, 3.0])  # collinear
+    R, v, e = rigid_fit(local, y)
+    assert np.isnan(R[0]).all() and np.isnan(e[0])
+    assert np.isnan(R[1]).all()
+    assert np.isfinite(R[2]).all() and e[2] < 1e-20
