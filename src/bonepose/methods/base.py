@@ -54,6 +54,30 @@ class Reconstruction:
     def n_frames(self) -> int:
         return self.poses.n_frames
 
+    @classmethod
+    def closed_form(
+        cls,
+        method: str,
+        poses: Poses,
+        markers: NDArray[np.float64],
+        valid: NDArray[np.bool_],
+        cost: NDArray[np.float64],
+        extra: dict[str, NDArray] | None = None,
+    ) -> Reconstruction:
+        """The result of a method without iterations: converged where valid."""
+        n = markers.shape[0]
+        return cls(
+            method=method,
+            poses=poses,
+            valid=valid,
+            converged=valid.copy(),
+            iterations=np.zeros(n, dtype=np.int64),
+            cost=cost,
+            initial_cost=cost.copy(),
+            markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
+            extra=extra or {},
+        )
+
 
 def cluster_markers(model, markers: NDArray[np.float64]) -> list[NDArray[np.float64]]:
     """Split (N, M, 3) measured markers, in ``model.marker_labels`` order, per segment."""

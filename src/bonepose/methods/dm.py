@@ -43,13 +43,4 @@ def reconstruct(model: Model, markers: NDArray[np.float64]) -> Reconstruction:
     fitted = model.markers(poses)
     sq = np.nansum((fitted - markers) ** 2, axis=-1)
     cost = np.where(valid, sq.sum(axis=1), np.nan)
-    return Reconstruction(
-        method="dm",
-        poses=poses,
-        valid=valid,
-        converged=valid.copy(),
-        iterations=np.zeros(n, dtype=np.int64),
-        cost=cost,
-        initial_cost=cost.copy(),
-        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
-    )
+    return Reconstruction.closed_form("dm", poses, markers, valid, cost)

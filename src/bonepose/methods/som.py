@@ -34,17 +34,5 @@ def segment_fits(model: Model, markers: NDArray[np.float64]) -> tuple[Poses, NDA
 def reconstruct(model: Model, markers: NDArray[np.float64]) -> Reconstruction:
     """SOM reconstruction of (N, M, 3) markers in ``model.marker_labels`` order."""
     poses, e = segment_fits(model, markers)
-    n = markers.shape[0]
     valid = np.all(np.isfinite(e), axis=1)
-    cost = e.sum(axis=1)
-    return Reconstruction(
-        method="som",
-        poses=poses,
-        valid=valid,
-        converged=valid.copy(),
-        iterations=np.zeros(n, dtype=np.int64),
-        cost=cost,
-        initial_cost=cost.copy(),
-        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
-        extra={"som_residual": e},
-    )
+    return Reconstruction.closed_form("som", poses, markers, valid, e.sum(axis=1), {"som_residual": e})

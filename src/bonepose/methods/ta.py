@@ -35,21 +35,10 @@ def first_leaf(model: Model) -> int:
 
 
 def _result(method: str, model: Model, markers: NDArray, poses: Poses, e: NDArray) -> Reconstruction:
-    n = markers.shape[0]
     valid = np.all(np.isfinite(e), axis=1)
     fitted = model.markers(poses)
     cost = np.where(valid, np.nansum((fitted - markers) ** 2, axis=(1, 2)), np.nan)
-    return Reconstruction(
-        method=method,
-        poses=poses,
-        valid=valid,
-        converged=valid.copy(),
-        iterations=np.zeros(n, dtype=np.int64),
-        cost=cost,
-        initial_cost=cost.copy(),
-        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
-        extra={"som_residual": e},
-    )
+    return Reconstruction.closed_form(method, poses, markers, valid, cost, {"som_residual": e})
 
 
 def reconstruct_ta(model: Model, markers: NDArray[np.float64]) -> Reconstruction:
