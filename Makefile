@@ -27,6 +27,7 @@ env: $(VENV)/.synced
 ## Reproduce the paper with the default config.yaml.
 reproduce: env
 	$(VENV)/bin/snakemake --cores $(CORES)
+	$(VENV)/bin/snakemake --report results/report.html
 
 ## Run the whole test suite (slow end-to-end group included).
 test: env

@@ -9,6 +9,8 @@ trial. The config keys are documented in ``config.yaml`` and checked by
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+import json
 from pathlib import Path
 
 import numpy as np
@@ -19,11 +21,33 @@ from .calibration import calibrate
 from .io.markermap import load_markermap
 from .io.trc import read_trc
 from .model import Model
-from .truth import Truth, experimental_motion
+from ._atomic import atomic_write_text
+
+if TYPE_CHECKING:
+    from .truth import Truth
+
+# scipy (for the truth) and pyarrow (for the result files) are imported where
+# they are used: every workflow job imports this module, and those imports
+# would cost a per-trial job more time than its work.
 
 Array = NDArray[np.float64]
 
-__all__ = ["calibrate_from_config", "truth_from_config", "simulate_trial", "SimulatedTrial", "sides_of"]
+__all__ = [
+    "calibrate_from_config",
+    "truth_from_config",
+    "simulate_trial",
+    "SimulatedTrial",
+    "sides_of",
+    "save_truth",
+    "load_truth",
+    "trial_names",
+]
+
+
+def trial_names(n_trials: int) -> list[str]:
+    """``trial01`` ... (1-based, at least two digits), the workflow's trial ids."""
+    width = max(2, len(str(n_trials)))
+    return [f"trial{k + 1:0{width}d}" for k in range(n_trials)]
 
 
 def sides_of(cfg: dict) -> tuple[str, ...]:
@@ -47,6 +71,8 @@ def calibrate_from_config(cfg: dict, root: Path | None = None) -> Model:
 
 def truth_from_config(model: Model, cfg: dict, root: Path | None = None) -> Truth:
     """The true motion from ``cfg["data"]["walk"]`` and ``cfg["truth"]``."""
+    from .truth import experimental_motion
+
     t = cfg["truth"]
     walk = read_trc(_path(cfg, "walk", root))
     return experimental_motion(
@@ -88,3 +114,35 @@ def simulate_trial(model: Model, truth: Truth, cfg: dict, index: int) -> Simulat
     omega_max = float(a["frequency_max_gait_multiple"]) * 2.0 * np.pi * truth.gait_frequency_hz
     art = sinusoid(rng, limits, omega_max, float(a.get("phase_max_rad", 2.0 * np.pi)))
     return SimulatedTrial(index=index, markers=truth.markers + art.displacement(truth.time_s), artefact=art)
+
+
+def joint_sides(model: Model) -> dict[str, str]:
+    """Side of each joint (``hip_r`` -> ``right``)."""
+    return {name: model.segments[ic].side for name, _ip, ic in model.joints()}
+
+
+def save_truth(truth: Truth, model: Model, folder: str | Path) -> None:
+    """Write ``poses.parquet``, ``markers.parquet``, ``angles.csv`` and ``truth.json``."""
+    from .angles import joint_angles
+    from .io.results import write_angles, write_markers, write_poses
+
+    folder = Path(folder)
+    write_poses(folder / "poses.parquet", truth.poses, truth.time_s)
+    write_markers(folder / "markers.parquet", model.marker_labels, truth.markers, truth.time_s)
+    write_angles(folder / "angles.csv", joint_angles(model, truth.poses), joint_sides(model), truth.time_s)
+    meta = {"frames": int(truth.time_s.size), "rate_hz": float(1.0 / (truth.time_s[1] - truth.time_s[0])), "gait_frequency_hz": truth.gait_frequency_hz}
+    atomic_write_text(folder / "truth.json", json.dumps(meta, indent=2) + "\n")
+
+
+def load_truth(model: Model, folder: str | Path) -> Truth:
+    """Read what :func:`save_truth` wrote."""
+    from .io.results import read_markers, read_poses
+    from .truth import Truth
+
+    folder = Path(folder)
+    poses, time_s, _ = read_poses(folder / "poses.parquet")
+    labels, markers, _ = read_markers(folder / "markers.parquet")
+    if labels != model.marker_labels:
+        raise ValueError(f"{folder}: truth markers {labels} do not match the model's {model.marker_labels}")
+    meta = json.loads((folder / "truth.json").read_text(encoding="utf-8"))
+    return Truth(coordinates=model.coordinates(poses), poses=poses, markers=markers, time_s=time_s, gait_frequency_hz=float(meta["gait_frequency_hz"]))

@@ -20,9 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import CubicSpline
-from scipy.signal import butter, sosfiltfilt
-from scipy.spatial.transform import Rotation
 
 from .errors import InputError
 from .io.trial import MarkerTrial
@@ -30,6 +27,9 @@ from .methods import gom
 from .model import Coordinates, Model, Poses
 
 Array = NDArray[np.float64]
+
+# scipy is imported inside the functions that use it: the workflow's
+# per-trial jobs load a saved Truth and should not pay for scipy's import.
 
 __all__ = ["Truth", "experimental_motion", "lowpass"]
 
@@ -60,6 +60,8 @@ class Truth:
 
 def lowpass(x: Array, rate_hz: float, cutoff_hz: float, order: int = 4) -> Array:
     """Zero-lag Butterworth low-pass of ``x`` (N, ...) along time."""
+    from scipy.signal import butter, sosfiltfilt
+
     if not 0 < cutoff_hz < rate_hz / 2:
         raise InputError(None, "truth.cutoff_hz", f"expected 0 < cut-off < Nyquist ({rate_hz / 2} Hz), got {cutoff_hz}")
     sos = butter(order, cutoff_hz, btype="low", fs=rate_hz, output="sos")
@@ -67,6 +69,8 @@ def lowpass(x: Array, rate_hz: float, cutoff_hz: float, order: int = 4) -> Array
 
 
 def _to_vectors(q: Coordinates, R_ref: Array) -> Array:
+    from scipy.spatial.transform import Rotation
+
     n, S = q.rotations.shape[:2]
     rel = q.rotations.copy()
     rel[:, 0] = R_ref.T @ q.rotations[:, 0]
@@ -75,6 +79,8 @@ def _to_vectors(q: Coordinates, R_ref: Array) -> Array:
 
 
 def _from_vectors(model: Model, v: Array, R_ref: Array) -> Coordinates:
+    from scipy.spatial.transform import Rotation
+
     n = v.shape[0]
     S = model.n_segments
     rot = Rotation.from_rotvec(v[:, 3:].reshape(-1, 3)).as_matrix().reshape(n, S, 3, 3)
@@ -96,6 +102,9 @@ def experimental_motion(
     filter_order: int = 4,
 ) -> Truth:
     """Build the true motion from a real walking trial (see the module docstring)."""
+    from scipy.interpolate import CubicSpline
+    from scipy.spatial.transform import Rotation
+
     if not cycle_end_s > cycle_start_s:
         raise InputError(walk.source, "truth.cycle", f"the cycle must end after it starts ({cycle_start_s} s to {cycle_end_s} s)")
     if cycle_start_s < walk.time_s[0] - 1e-9 or cycle_end_s > walk.time_s[-1] + 1e-9:

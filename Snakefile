@@ -1,0 +1,26 @@
+# bonepose: reproduce Lu & O'Connor (1999) from config.yaml.
+#   snakemake --cores all                      # the whole paper
+#   snakemake --report results/report.html     # the captioned HTML report
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/calibrate.smk"
+include: "workflow/rules/truth.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/reconstruct.smk"
+include: "workflow/rules/errors.smk"
+include: "workflow/rules/aggregate.smk"
+include: "workflow/rules/figures.smk"
+
+
+rule all:
+    input:
+        TABLES,
+        FIGURES,
+        "results/truth/angles.csv",

@@ -1,0 +1,189 @@
+"""The workflow's documented result files: poses and markers (Parquet), angles (CSV).
+
+Every writer is deterministic (fixed column order, fixed Parquet writer
+options, no timestamps) and atomic (temporary file, then rename).
+
+**Poses** (Parquet, long form, one row per frame and segment)::
+
+    frame, time_s, segment, R11..R33, px, py, pz,
+    valid, converged, iterations, cost, markers_used
+
+``R`` is the segment-to-lab rotation, row-major; ``p`` the segment origin
+in m. The last five columns are the method's per-frame flags, repeated on
+each segment's row.
+
+**Markers** (Parquet, long form)::
+
+    frame, time_s, marker, x_m, y_m, z_m
+
+**Angles** (CSV)::
+
+    frame, time_s, joint, side, flexion_deg, adduction_deg, rotation_deg
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+from numpy.typing import NDArray
+
+from .._atomic import atomic_path
+from ..model import Poses
+
+__all__ = [
+    "write_poses",
+    "read_poses",
+    "write_markers",
+    "read_markers",
+    "write_csv",
+    "read_csv",
+    "write_angles",
+    "read_table",
+    "read_angle_table",
+    "POSE_COLUMNS",
+]
+
+POSE_COLUMNS = ["frame", "time_s", "segment"] + [f"R{i}{j}" for i in range(1, 4) for j in range(1, 4)] + ["px", "py", "pz"]
+FLAG_COLUMNS = ["valid", "converged", "iterations", "cost", "markers_used"]
+
+_PARQUET_OPTIONS = dict(compression="zstd", compression_level=3, use_dictionary=True, write_statistics=False, store_schema=False)
+
+
+def _write_table(path: str | Path, table: pa.Table) -> None:
+    with atomic_path(path) as tmp:
+        pq.write_table(table.replace_schema_metadata(None), tmp, **_PARQUET_OPTIONS)
+
+
+def write_poses(path: str | Path, poses: Poses, time_s: NDArray, flags: dict[str, NDArray] | None = None) -> None:
+    """Write (N, S) poses in the documented long form."""
+    n, S = poses.p.shape[:2]
+    cols: dict[str, object] = {
+        "frame": np.repeat(np.arange(n, dtype=np.int32), S),
+        "time_s": np.repeat(np.asarray(time_s, dtype=float), S),
+        "segment": pa.array(np.tile(np.array(poses.segments, dtype=object), n), pa.string()),
+    }
+    Rf = poses.R.reshape(n * S, 9)
+    for k, name in enumerate(POSE_COLUMNS[3:12]):
+        cols[name] = Rf[:, k]
+    pf = poses.p.reshape(n * S, 3)
+    for k, name in enumerate(("px", "py", "pz")):
+        cols[name] = pf[:, k]
+    if flags is not None:
+        for name in FLAG_COLUMNS:
+            cols[name] = np.repeat(np.asarray(flags[name]), S)
+    _write_table(path, pa.table(cols))
+
+
+def read_poses(path: str | Path) -> tuple[Poses, NDArray, dict[str, NDArray]]:
+    """Read a poses file: (Poses, time_s (N,), flags per frame)."""
+    t = pq.read_table(path)
+    seg_all = t.column("segment").to_pylist()
+    frames = t.column("frame").to_numpy()
+    n = int(frames.max()) + 1
+    S = len(seg_all) // n
+    segments = tuple(seg_all[:S])
+    R = np.column_stack([t.column(c).to_numpy() for c in POSE_COLUMNS[3:12]]).reshape(n, S, 3, 3)
+    p = np.column_stack([t.column(c).to_numpy() for c in ("px", "py", "pz")]).reshape(n, S, 3)
+    time_s = t.column("time_s").to_numpy()[::S]
+    flags = {c: t.column(c).to_numpy()[::S] for c in FLAG_COLUMNS if c in t.column_names}
+    return Poses(R=R, p=p, segments=segments), time_s, flags
+
+
+def write_markers(path: str | Path, labels: tuple[str, ...], markers: NDArray, time_s: NDArray) -> None:
+    """Write (N, M, 3) marker positions (m) in the documented long form."""
+    n, m, _ = markers.shape
+    xyz = markers.reshape(n * m, 3)
+    _write_table(
+        path,
+        pa.table(
+            {
+                "frame": np.repeat(np.arange(n, dtype=np.int32), m),
+                "time_s": np.repeat(np.asarray(time_s, dtype=float), m),
+                "marker": pa.array(np.tile(np.array(labels, dtype=object), n), pa.string()),
+                "x_m": xyz[:, 0],
+                "y_m": xyz[:, 1],
+                "z_m": xyz[:, 2],
+            }
+        ),
+    )
+
+
+def read_markers(path: str | Path) -> tuple[tuple[str, ...], NDArray, NDArray]:
+    """Read a markers file: (labels, (N, M, 3) positions in m, time_s (N,))."""
+    t = pq.read_table(path)
+    lab_all = t.column("marker").to_pylist()
+    n = int(t.column("frame").to_numpy().max()) + 1
+    m = len(lab_all) // n
+    xyz = np.column_stack([t.column(c).to_numpy() for c in ("x_m", "y_m", "z_m")]).reshape(n, m, 3)
+    return tuple(lab_all[:m]), xyz, t.column("time_s").to_numpy()[::m]
+
+
+def _cell(v: object) -> str:
+    if isinstance(v, (float, np.floating)):
+        f = float(v)
+        return "" if np.isnan(f) else repr(f)
+    if isinstance(v, (bool, np.bool_)):
+        return "true" if v else "false"
+    return str(v)
+
+
+def write_csv(path: str | Path, columns: dict[str, list | NDArray]) -> None:
+    """Write columns as CSV (RFC 4180 quoting), floats as their shortest round-trip repr."""
+    names = list(columns)
+    cols = [list(columns[c]) for c in names]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(names)
+    for row in zip(*cols):
+        w.writerow([_cell(v) for v in row])
+    with atomic_path(path) as tmp:
+        tmp.write_text(buf.getvalue(), encoding="utf-8")
+
+
+def read_csv(path: str | Path) -> dict[str, list[str]]:
+    """Read a CSV written by :func:`write_csv` as columns of strings."""
+    with open(path, encoding="utf-8", newline="") as f:
+        rows = list(csv.reader(f))
+    names = rows[0]
+    return {c: [r[k] for r in rows[1:]] for k, c in enumerate(names)}
+
+
+def write_angles(path: str | Path, angles: dict[str, NDArray], sides: dict[str, str], time_s: NDArray) -> None:
+    """Write joint angles ({joint name: (N, 3) rad}) in the documented CSV, in degrees."""
+    cols: dict[str, list] = {k: [] for k in ("frame", "time_s", "joint", "side", "flexion_deg", "adduction_deg", "rotation_deg")}
+    for name, a in angles.items():
+        deg = np.degrees(a)
+        n = a.shape[0]
+        cols["frame"] += list(range(n))
+        cols["time_s"] += [float(t) for t in time_s]
+        cols["joint"] += [name.split("_")[0]] * n
+        cols["side"] += [sides[name]] * n
+        for k, c in enumerate(("flexion_deg", "adduction_deg", "rotation_deg")):
+            cols[c] += [float(x) for x in deg[:, k]]
+    write_csv(path, cols)
+
+
+def read_table(path: str | Path) -> dict[str, list]:
+    """Read a CSV of :func:`write_csv`; columns whose cells all parse become floats."""
+    cols: dict[str, list] = dict(read_csv(path))
+    for c, vals in cols.items():
+        try:
+            cols[c] = [float(v) if v != "" else float("nan") for v in vals]
+        except ValueError:
+            pass
+    return cols
+
+
+def read_angle_table(path: str | Path, *, side: str) -> dict[str, NDArray]:
+    """Angles CSV -> {``hip``/``knee``: (N, 3) degrees} for one side."""
+    t = read_csv(path)
+    out: dict[str, list] = {}
+    for j, s, f, a, r in zip(t["joint"], t["side"], t["flexion_deg"], t["adduction_deg"], t["rotation_deg"]):
+        if s == side:
+            out.setdefault(j, []).append((float(f), float(a), float(r)))
+    return {j: np.asarray(v) for j, v in out.items()}

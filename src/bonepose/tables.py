@@ -1,0 +1,175 @@
+"""Per-trial error records and the ensemble result tables.
+
+A trial's errors are a long table of records ``(measure, joint, side,
+component, value)`` with the value in the unit the measure names:
+
+=========================  ==========================================
+measure                    value
+=========================  ==========================================
+``angle_mean_abs_deg``     time-averaged |estimated − true| angle
+``angle_rms_deg``          RMS over time of the same
+``dislocation_cm``         time-averaged joint dislocation
+``joint_centre_error_cm``  time-averaged distance from the true centre
+=========================  ==========================================
+
+:func:`ensemble_tables` turns the records of all trials into the documented
+tables (``results/tables/*.csv``): the mean and sample SD over trials.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+from .angles import COMPONENTS
+from .metrics import summarise
+from .model import Model, Poses
+
+__all__ = ["trial_records", "ensemble_tables", "paper_comparison", "PAPER", "RECORD_COLUMNS"]
+
+RECORD_COLUMNS = ("measure", "joint", "side", "component", "value")
+
+#: Headline numbers stated in the text of Lu & O'Connor (1999), Results.
+PAPER = {
+    ("dislocation_cm", "dm", "hip"): 3.88,
+    ("dislocation_cm", "dm", "knee"): 3.24,
+    ("dislocation_cm", "som", "hip"): 1.33,
+    ("dislocation_cm", "som", "knee"): 0.69,
+    ("dislocation_cm", "ta", "hip"): 0.0,
+    ("dislocation_cm", "ta", "knee"): 0.0,
+    ("dislocation_cm", "gom", "hip"): 0.0,
+    ("dislocation_cm", "gom", "knee"): 0.0,
+}
+
+_SIDE = {"r": "right", "l": "left"}
+
+
+def trial_records(model: Model, poses: Poses, truth: Poses) -> dict[str, list]:
+    """One trial's error records, as columns (see the module docstring)."""
+    s = summarise(model, poses, truth)
+    cols: dict[str, list] = {c: [] for c in RECORD_COLUMNS}
+
+    def add(measure: str, name: str, component: str, value: float) -> None:
+        joint, sfx = name.split("_", 1)
+        cols["measure"].append(measure)
+        cols["joint"].append(joint)
+        cols["side"].append(_SIDE.get(sfx, sfx))
+        cols["component"].append(component)
+        cols["value"].append(float(value))
+
+    for name, v in s["angle_mean_abs"].items():
+        for k, c in enumerate(COMPONENTS):
+            add("angle_mean_abs_deg", name, c, np.degrees(v[k]))
+    for name, v in s["angle_rms"].items():
+        for k, c in enumerate(COMPONENTS):
+            add("angle_rms_deg", name, c, np.degrees(v[k]))
+    for name, v in s["dislocation_mean"].items():
+        add("dislocation_cm", name, "", 100.0 * v)
+    for name, v in s["joint_centre_error_mean"].items():
+        add("joint_centre_error_cm", name, "", 100.0 * v)
+    return cols
+
+
+def _mean_sd(values: list[float]) -> tuple[float, float]:
+    v = np.asarray(values, dtype=float)
+    return float(np.mean(v)), float(np.std(v, ddof=1)) if v.size > 1 else 0.0
+
+
+def ensemble_tables(records: dict[str, list[dict[str, list]]]) -> dict[str, dict[str, list]]:
+    """The documented tables from ``{method: [trial records, ...]}``.
+
+    Returns columns for ``joint_angle_errors``, ``joint_dislocation`` and
+    ``joint_centre_errors``, methods in the given order.
+    """
+    groups: dict[tuple, list[float]] = defaultdict(list)
+    order: list[tuple] = []  # first-seen order, so the tables' row order is deterministic
+    for method, trials in records.items():
+        for rec in trials:
+            for *key, value in zip(*(rec[c] for c in RECORD_COLUMNS)):
+                full = (method, *key)
+                if full not in groups:
+                    order.append(full)
+                groups[full].append(float(value))
+
+    ang: dict[str, list] = {c: [] for c in ("method", "joint", "side", "component", "mean_abs_deg", "sd_deg", "rms_deg", "n_trials")}
+    dis: dict[str, list] = {c: [] for c in ("method", "joint", "side", "mean_cm", "sd_cm", "n_trials")}
+    jce: dict[str, list] = {c: [] for c in ("method", "joint_centre", "side", "mean_cm", "sd_cm", "n_trials")}
+    for method, measure, joint, side, comp in order:
+        vals = groups[(method, measure, joint, side, comp)]
+        mean, sd = _mean_sd(vals)
+        if measure == "angle_mean_abs_deg":
+            rms = float(np.mean(groups[(method, "angle_rms_deg", joint, side, comp)]))
+            for c, v in zip(ang, (method, joint, side, comp, mean, sd, rms, len(vals))):
+                ang[c].append(v)
+        elif measure == "dislocation_cm":
+            for c, v in zip(dis, (method, joint, side, mean, sd, len(vals))):
+                dis[c].append(v)
+        elif measure == "joint_centre_error_cm":
+            for c, v in zip(jce, (method, joint, side, mean, sd, len(vals))):
+                jce[c].append(v)
+    return {"joint_angle_errors": ang, "joint_dislocation": dis, "joint_centre_errors": jce}
+
+
+def paper_comparison(tables: dict[str, dict[str, list]], side: str = "right") -> dict[str, list]:
+    """Our ensemble numbers beside the paper's stated figures and orderings."""
+    out: dict[str, list] = {c: [] for c in ("quantity", "method", "joint", "ours", "paper", "unit", "note")}
+
+    def row(q, m, j, ours, paper, unit, note):
+        for c, v in zip(out, (q, m, j, ours, paper, unit, note)):
+            out[c].append(v)
+
+    dis = tables["joint_dislocation"]
+    for i, (m, j, s) in enumerate(zip(dis["method"], dis["joint"], dis["side"])):
+        if s == side and ("dislocation_cm", m, j) in PAPER:
+            row("dislocation", m, j, dis["mean_cm"][i], PAPER[("dislocation_cm", m, j)], "cm", "Results and Fig. 3a")
+    ang = tables["joint_angle_errors"]
+    for joint in ("hip", "knee"):
+        for comp in ("adduction", "rotation"):
+            errs = {m: v for m, j, s, c, v in zip(ang["method"], ang["joint"], ang["side"], ang["component"], ang["mean_abs_deg"]) if j == joint and s == side and c == comp}
+            if not errs:
+                continue
+            best, worst = min(errs, key=errs.get), max(errs, key=errs.get)
+            row(f"{comp} error: smallest", best, joint, errs[best], "gom", "deg", "Fig. 2 gives bars, no numbers; the text says GOM is best")
+            row(f"{comp} error: largest", worst, joint, errs[worst], "dm", "deg", "Fig. 2 gives bars, no numbers; the text says DM is worst")
+    jce = tables["joint_centre_errors"]
+    hjc = {m: v for m, c, s, v in zip(jce["method"], jce["joint_centre"], jce["side"], jce["mean_cm"]) if c == "HJC" and s == side}
+    if hjc:
+        best, worst = min(hjc, key=hjc.get), max(hjc, key=hjc.get)
+        row("HJC error: smallest", best, "hip", hjc[best], "gom", "cm", "Fig. 3b gives bars, no numbers; the text says GOM is best")
+        row("HJC error: largest", worst, "hip", hjc[worst], "dm", "cm", "Fig. 3b gives bars, no numbers; the text says DM is worst")
+    return out
+
+
+def flag_records(flags: dict) -> dict[str, list]:
+    """Per-trial convergence records from a method's per-frame flags."""
+    import numpy as np
+
+    valid = np.asarray(flags["valid"], dtype=bool)
+    conv = np.asarray(flags["converged"], dtype=bool)
+    it = np.asarray(flags["iterations"], dtype=float)
+    rows = [("frames", float(valid.size)), ("frames_flagged", float(np.sum(~valid | ~conv))), ("iterations_mean", float(it.mean()))]
+    return {
+        "measure": [r[0] for r in rows],
+        "joint": [""] * len(rows),
+        "side": [""] * len(rows),
+        "component": [""] * len(rows),
+        "value": [r[1] for r in rows],
+    }
+
+
+def convergence_table(records: dict[str, list[dict[str, list]]]) -> dict[str, list]:
+    """Per method: frames, frames flagged (invalid or not converged), mean iterations."""
+    out: dict[str, list] = {c: [] for c in ("method", "frames", "frames_flagged", "mean_iterations", "n_trials")}
+    for method, trials in records.items():
+        tot = {"frames": 0.0, "frames_flagged": 0.0, "iterations_mean": 0.0}
+        for rec in trials:
+            for m, v in zip(rec["measure"], rec["value"]):
+                if m in tot:
+                    tot[m] += float(v)
+        out["method"].append(method)
+        out["frames"].append(int(tot["frames"]))
+        out["frames_flagged"].append(int(tot["frames_flagged"]))
+        out["mean_iterations"].append(tot["iterations_mean"] / max(len(trials), 1))
+        out["n_trials"].append(len(trials))
+    return out

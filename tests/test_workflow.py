@@ -1,0 +1,126 @@
+"""End to end: the Snakemake workflow on the default config, in a scratch copy."""
+
+from __future__ import annotations
+
+import csv
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+from bonepose.codehash import dependencies
+from workflow_helpers import ROOT, scratch_copy, snakemake
+
+pytestmark = pytest.mark.slow
+
+TABLE_COLUMNS = {
+    "joint_angle_errors": ["method", "joint", "side", "component", "mean_abs_deg", "sd_deg", "rms_deg", "n_trials"],
+    "joint_dislocation": ["method", "joint", "side", "mean_cm", "sd_cm", "n_trials"],
+    "joint_centre_errors": ["method", "joint_centre", "side", "mean_cm", "sd_cm", "n_trials"],
+    "paper_comparison": ["quantity", "method", "joint", "ours", "paper", "unit", "note"],
+    "convergence": ["method", "frames", "frames_flagged", "mean_iterations", "n_trials"],
+}
+
+
+@pytest.fixture(scope="session")
+def run_dir(tmp_path_factory):
+    d = scratch_copy(tmp_path_factory.mktemp("workflow"))
+    r = snakemake(d)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return d
+
+
+def _rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_tables_have_the_documented_columns_and_twenty_trials(run_dir):
+    for name, cols in TABLE_COLUMNS.items():
+        with open(run_dir / "results" / "tables" / f"{name}.csv", newline="") as f:
+            header = next(csv.reader(f))
+        assert header == cols, name
+    for name in ("joint_angle_errors", "joint_dislocation", "joint_centre_errors", "convergence"):
+        rows = _rows(run_dir / "results" / "tables" / f"{name}.csv")
+        assert rows and all(r["n_trials"] == "20" for r in rows)
+    conv = {r["method"]: r for r in _rows(run_dir / "results" / "tables" / "convergence.csv")}
+    assert all(r["frames"] == "940" and r["frames_flagged"] == "0" for r in conv.values())
+
+
+def test_the_papers_ordering_holds_in_the_tables(run_dir):
+    t = run_dir / "results" / "tables"
+    ang = _rows(t / "joint_angle_errors.csv")
+    for joint in ("hip", "knee"):
+        for comp in ("adduction", "rotation"):
+            e = {r["method"]: float(r["mean_abs_deg"]) for r in ang if r["joint"] == joint and r["component"] == comp}
+            assert min(e, key=e.get) == "gom" and max(e, key=e.get) == "dm", (joint, comp, e)
+    dis = {(r["method"], r["joint"]): float(r["mean_cm"]) for r in _rows(t / "joint_dislocation.csv")}
+    for joint in ("hip", "knee"):
+        assert dis[("dm", joint)] > dis[("som", joint)] > 0
+        assert dis[("ta", joint)] == 0.0 and dis[("gom", joint)] == 0.0
+    hjc = {r["method"]: float(r["mean_cm"]) for r in _rows(t / "joint_centre_errors.csv") if r["joint_centre"] == "HJC"}
+    assert hjc["gom"] < hjc["som"] and hjc["gom"] < hjc["ta"]
+    paper = _rows(t / "paper_comparison.csv")
+    assert {r["paper"] for r in paper if r["quantity"] == "dislocation" and r["method"] == "dm"} == {"3.88", "3.24"}
+
+
+def test_figures_are_valid_images(run_dir):
+    for name in ("fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres"):
+        png = run_dir / "results" / "figures" / f"{name}.png"
+        img = matplotlib.image.imread(png)
+        assert img.ndim == 3 and img.shape[0] > 200 and img.shape[1] > 400
+        assert np.std(img[..., :3]) > 0.05  # not blank
+        svg = (run_dir / "results" / "figures" / f"{name}.svg").read_text()
+        assert svg.lstrip().startswith("<?xml") and "</svg>" in svg
+        assert "<dc:date>" not in svg
+
+
+def test_documented_outputs_exist(run_dir):
+    r = run_dir / "results"
+    assert (r / "calibration" / "model.json").is_file()
+    for f in ("poses.parquet", "markers.parquet", "angles.csv", "truth.json"):
+        assert (r / "truth" / f).is_file()
+    for m in ("dm", "som", "ta", "ba", "gom"):
+        assert len(list((r / "reconstructions" / m).glob("trial*.parquet"))) == 20
+        assert len(list((r / "angles" / m).glob("trial*.csv"))) == 20
+    assert len(list((r / "trials").glob("trial*/markers.parquet"))) == 20
+
+
+def test_a_second_run_does_nothing(run_dir):
+    r = snakemake(run_dir, "-n")
+    assert r.returncode == 0
+    assert "Nothing to be done" in r.stdout + r.stderr
+
+
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("trials=0", "instance['trials']"),
+        ("methods=[dm,xyz]", "instance['methods'][1]"),
+    ],
+)
+def test_bad_config_is_rejected_before_any_job(tmp_path, override, key):
+    d = scratch_copy(tmp_path / "w")
+    r = snakemake(d, "--config", override)
+    assert r.returncode != 0
+    assert key in r.stderr and "Error validating config file" in r.stderr
+    assert not (d / "results").exists()
+
+
+def test_negative_amplitude_is_rejected(tmp_path):
+    d = scratch_copy(tmp_path / "w")
+    cfg = (d / "config.yaml").read_text().replace("thigh: 0.03", "thigh: -0.03")
+    (d / "config.yaml").write_text(cfg)
+    r = snakemake(d)
+    assert r.returncode != 0
+    assert "instance['artefact']['amplitude_max_m']['thigh']" in r.stderr and "-0.03 is less than the minimum of 0" in r.stderr
+    assert not (d / "results").exists()
+
+
+def test_code_hash_follows_the_imports():
+    scripts = ROOT / "workflow" / "scripts"
+    rec = {p.name for p in dependencies(scripts / "reconstruct.py")}
+    assert {"gom.py", "som.py", "dm.py", "model.py"} <= rec
+    assert "figures.py" not in rec
+    fig = {p.name for p in dependencies(scripts / "figures.py")}
+    assert "figures.py" in fig and "gom.py" not in fig

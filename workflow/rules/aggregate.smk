@@ -1,0 +1,19 @@
+rule aggregate:
+    """Ensemble mean and SD over trials: the result tables."""
+    input:
+        errors=expand("results/errors/{method}/{trial}.csv", method=METHODS, trial=TRIALS),
+    output:
+        angle_errors=report("results/tables/joint_angle_errors.csv", caption="../report/joint_angle_errors.rst", category="Tables"),
+        dislocation=report("results/tables/joint_dislocation.csv", caption="../report/joint_dislocation.rst", category="Tables"),
+        centres=report("results/tables/joint_centre_errors.csv", caption="../report/joint_centre_errors.rst", category="Tables"),
+        paper=report("results/tables/paper_comparison.csv", caption="../report/paper_comparison.rst", category="Tables"),
+        convergence=report("results/tables/convergence.csv", caption="../report/convergence.rst", category="Tables"),
+    log:
+        "results/logs/aggregate.log",
+    params:
+        methods=METHODS,
+        trials=TRIALS,
+        side="left" if config["data"]["side"] == "left" else "right",
+        code=code("aggregate"),
+    script:
+        "../scripts/aggregate.py"

@@ -1,0 +1,14 @@
+rule calibrate:
+    """Static trial -> calibrated pelvis-thigh-shank model (anatomical frames, joint centres, P*)."""
+    input:
+        static=config["data"]["static"],
+        marker_map=config["data"]["marker_map"],
+    output:
+        model="results/calibration/model.json",
+    log:
+        "results/logs/calibrate.log",
+    params:
+        data=config["data"],
+        code=code("calibrate"),
+    script:
+        "../scripts/calibrate.py"

@@ -1,0 +1,25 @@
+# Config validation, the trial list, the code hash and the output lists.
+from pathlib import Path
+
+from snakemake.utils import validate
+
+validate(config, "../schemas/config.schema.yaml")
+
+from bonepose.codehash import code_hash
+from bonepose.experiment import trial_names  # a light import
+
+TRIALS = trial_names(int(config["trials"]))
+METHODS = list(config["methods"])
+TABLE_NAMES = ["joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison", "convergence"]
+TABLES = expand("results/tables/{name}.csv", name=TABLE_NAMES)
+FIGURE_NAMES = ["fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres"]
+FIGURES = expand("results/figures/{name}.{ext}", name=FIGURE_NAMES, ext=["png", "svg"])
+
+
+def code(script: str) -> str:
+    """Hash of the bonepose sources that workflow/scripts/<script>.py imports.
+
+    Used as a param, so that a change to the library reruns exactly the jobs
+    whose code changed (Snakemake does not track an installed package).
+    """
+    return code_hash(Path(workflow.basedir) / "workflow" / "scripts" / f"{script}.py")

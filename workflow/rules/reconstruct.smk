@@ -1,0 +1,19 @@
+# One job per method, each reconstructing every trial: a job costs ~0.5 s of
+# Python start-up and imports, more than reconstructing 20 trials does, so
+# per-(method, trial) jobs would spend most of the workflow starting up.
+rule reconstruct:
+    """Every trial reconstructed by one method: poses and per-frame flags."""
+    input:
+        model=rules.calibrate.output.model,
+        trials=expand("results/trials/{trial}/markers.parquet", trial=TRIALS),
+    output:
+        poses=expand("results/reconstructions/{{method}}/{trial}.parquet", trial=TRIALS),
+    log:
+        "results/logs/reconstruct/{method}.log",
+    wildcard_constraints:
+        method="|".join(METHODS),
+    params:
+        gom=config["gom"],
+        code=code("reconstruct"),
+    script:
+        "../scripts/reconstruct.py"

@@ -1,0 +1,22 @@
+rule simulate:
+    """One simulated trial: the true markers plus the trial's own skin-movement artefact."""
+    input:
+        model=rules.calibrate.output.model,
+        truth=rules.truth.output.markers,
+        poses=rules.truth.output.poses,
+        meta=rules.truth.output.meta,
+    output:
+        markers="results/trials/{trial}/markers.parquet",
+        artefact="results/trials/{trial}/artefact.json",
+    log:
+        "results/logs/simulate/{trial}.log",
+    wildcard_constraints:
+        trial=r"trial\d+",
+    params:
+        index=lambda wc: TRIALS.index(wc.trial),
+        seed=config["seed"],
+        trials=config["trials"],
+        artefact=config["artefact"],
+        code=code("simulate"),
+    script:
+        "../scripts/simulate.py"

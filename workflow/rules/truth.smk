@@ -1,0 +1,18 @@
+rule truth:
+    """Walking trial -> the true motion: GOM on the real gait cycle, low-passed, resampled, applied to the model."""
+    input:
+        model=rules.calibrate.output.model,
+        walk=config["data"]["walk"],
+    output:
+        poses="results/truth/poses.parquet",
+        markers="results/truth/markers.parquet",
+        angles="results/truth/angles.csv",
+        meta="results/truth/truth.json",
+    log:
+        "results/logs/truth.log",
+    params:
+        data=config["data"],
+        truth=config["truth"],
+        code=code("truth"),
+    script:
+        "../scripts/truth.py"

@@ -1,0 +1,62 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: bonepose workflow configuration (config.yaml)
+type: object
+additionalProperties: false
+required: [seed, trials, data, truth, artefact, methods, gom]
+properties:
+  seed:
+    type: integer
+    minimum: 0
+    description: seed of numpy.random.SeedSequence; trial k uses spawn(trials)[k]
+  trials:
+    type: integer
+    minimum: 1
+    maximum: 100000
+  data:
+    type: object
+    additionalProperties: false
+    required: [static, walk, marker_map, side]
+    properties:
+      static: {type: string, minLength: 1}
+      walk: {type: string, minLength: 1}
+      marker_map: {type: string, minLength: 1}
+      side: {enum: [right, left, both]}
+  truth:
+    type: object
+    additionalProperties: false
+    required: [cycle_start_s, cycle_end_s, cutoff_hz, frames, rate_hz]
+    properties:
+      cycle_start_s: {type: number, minimum: 0}
+      cycle_end_s: {type: number, exclusiveMinimum: 0}
+      cutoff_hz: {type: number, exclusiveMinimum: 0}
+      filter_order: {type: integer, minimum: 1, maximum: 10, default: 4}
+      frames: {type: integer, minimum: 4, maximum: 1000000}
+      rate_hz: {type: number, exclusiveMinimum: 0}
+  artefact:
+    type: object
+    additionalProperties: false
+    required: [model, amplitude_max_m, frequency_max_gait_multiple]
+    properties:
+      model: {enum: [sinusoid]}
+      amplitude_max_m:
+        type: object
+        additionalProperties: false
+        required: [pelvis, thigh, shank]
+        properties:
+          pelvis: {type: number, minimum: 0, maximum: 0.5}
+          thigh: {type: number, minimum: 0, maximum: 0.5}
+          shank: {type: number, minimum: 0, maximum: 0.5}
+      frequency_max_gait_multiple: {type: number, minimum: 0}
+      phase_max_rad: {type: number, minimum: 0, default: 6.283185307179586}
+  methods:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {enum: [dm, som, ta, ba, gom]}
+  gom:
+    type: object
+    additionalProperties: false
+    properties:
+      weighting: {enum: [trial_mean, per_frame, equal], default: trial_mean}
+      max_iter: {type: integer, minimum: 1, maximum: 10000, default: 50}
+      xtol: {type: number, exclusiveMinimum: 0, default: 1.0e-10}

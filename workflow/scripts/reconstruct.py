@@ -1,0 +1,22 @@
+"""Snakemake wrapper: every trial reconstructed by one method."""
+from bonepose.io.results import read_markers, write_poses
+from bonepose.methods import reconstruct
+from bonepose.model import Model
+from bonepose.scripting import log, run
+
+
+def main() -> None:
+    model = Model.load(snakemake.input.model)
+    method = snakemake.wildcards.method
+    options = dict(snakemake.params.gom) if method == "gom" else {}
+    for src, dst in zip(snakemake.input.trials, snakemake.output.poses):
+        labels, markers, time_s = read_markers(src)
+        if labels != model.marker_labels:
+            raise ValueError(f"{src}: markers {labels} differ from the model's")
+        rec = reconstruct(method, model, markers, **options)
+        flags = {"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations, "cost": rec.cost, "markers_used": rec.markers_used}
+        write_poses(dst, rec.poses, time_s, flags)
+        log.info("%s %s: %d/%d frames converged", method, src, int(rec.converged.sum()), rec.n_frames)
+
+
+run(main, snakemake.log[0])
