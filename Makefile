@@ -12,14 +12,14 @@ export UV_PYTHON := $(PYTHON)
 export UV_PYTHON_DOWNLOADS := never
 export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-.PHONY: env reproduce test test-fast clean lock
+.PHONY: env reproduce test test-fast baselines clean lock
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
 	$(TOOLS)/bin/pip install --quiet --disable-pip-version-check uv==$(UV_VERSION)
 
 $(VENV)/.synced: $(UV) uv.lock pyproject.toml
-	$(UV) sync --frozen --extra test
+	$(UV) sync --frozen --compile-bytecode --extra test
 	@touch $@
 
 env: $(VENV)/.synced
@@ -36,6 +36,13 @@ test: env
 ## The fast tests only, for the edit loop.
 test-fast: env
 	$(VENV)/bin/python -m pytest -m "not slow"
+
+## Regenerate the default workflow and write its tables, figures and recording
+## hashes as the new regression baselines (tests/baselines/). Only for a deliberate
+## change of method or figure; review the diff before committing.
+baselines: env
+	$(VENV)/bin/snakemake --cores $(CORES)
+	$(VENV)/bin/python -m bonepose.regression --update --results results --baselines tests/baselines
 
 ## Refresh uv.lock after changing pyproject.toml.
 lock: $(UV)

@@ -17,6 +17,7 @@ include: "workflow/rules/reconstruct.smk"
 include: "workflow/rules/errors.smk"
 include: "workflow/rules/aggregate.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/record.smk"
 
 
 rule all:
@@ -24,3 +25,4 @@ rule all:
         TABLES,
         FIGURES,
         "results/truth/angles.csv",
+        RECORDINGS,

@@ -47,3 +47,14 @@ def random_rotations(rng: np.random.Generator, n: int) -> np.ndarray:
     from scipy.spatial.transform import Rotation
 
     return Rotation.random(n, random_state=rng).as_matrix()
+
+
+@pytest.fixture(scope="session")
+def run_dir(tmp_path_factory):
+    """The default workflow, run once per session in a scratch copy."""
+    from workflow_helpers import scratch_copy, snakemake
+
+    d = scratch_copy(tmp_path_factory.mktemp("workflow"))
+    r = snakemake(d)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return d

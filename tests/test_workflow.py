@@ -22,14 +22,6 @@ TABLE_COLUMNS = {
 }
 
 
-@pytest.fixture(scope="session")
-def run_dir(tmp_path_factory):
-    d = scratch_copy(tmp_path_factory.mktemp("workflow"))
-    r = snakemake(d)
-    assert r.returncode == 0, r.stderr[-3000:]
-    return d
-
-
 def _rows(path):
     with open(path, newline="") as f:
         return list(csv.DictReader(f))

@@ -51,7 +51,7 @@ def save(fig: plt.Figure, stem: str | Path) -> list[Path]:
     out = []
     for ext, meta in (("png", {"Software": None}), ("svg", {"Date": None, "Creator": None, "Format": None, "Type": None})):
         path = stem.with_suffix(f".{ext}")
-        with atomic_path(path) as tmp:
+        with atomic_path(path) as tmp, plt.rc_context(STYLE):  # svg.hashsalt is read at save time
             fig.savefig(tmp, format=ext, metadata=meta)
         out.append(path)
     plt.close(fig)

@@ -13,6 +13,7 @@ METHODS = list(config["methods"])
 TABLE_NAMES = ["joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison", "convergence"]
 TABLES = expand("results/tables/{name}.csv", name=TABLE_NAMES)
 FIGURE_NAMES = ["fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres"]
+RECORDINGS = expand("results/recordings/{trial}.rrd", trial=TRIALS)
 FIGURES = expand("results/figures/{name}.{ext}", name=FIGURE_NAMES, ext=["png", "svg"])
 
 

@@ -54,6 +54,47 @@ FLAG_COLUMNS = ["valid", "converged", "iterations", "cost", "markers_used"]
 _PARQUET_OPTIONS = dict(compression="zstd", compression_level=3, use_dictionary=True, write_statistics=False, store_schema=False)
 
 
+_NUMPY_TYPES = {pa.float64(): np.float64, pa.int32(): np.int32, pa.int64(): np.int64, pa.bool_(): None}
+
+
+def _numpy(table: pa.Table, name: str) -> NDArray:
+    """A column as a numpy array, read from the Arrow buffers.
+
+    pyarrow's own ``to_numpy`` imports pandas (about 1 s), which would
+    dominate a per-trial workflow job.
+    """
+    a = table.column(name).combine_chunks()
+    if a.type == pa.bool_():
+        return np.asarray(a.to_pylist(), dtype=bool)
+    dtype = _NUMPY_TYPES.get(a.type)
+    if dtype is None or a.null_count:
+        raise ValueError(f"column {name!r}: unsupported type {a.type} or nulls")
+    return np.frombuffer(a.buffers()[1], dtype=dtype, count=len(a), offset=a.offset * np.dtype(dtype).itemsize).copy()
+
+
+def _array(x: NDArray) -> pa.Array:
+    """A numeric Arrow array over a numpy array's buffer (``pa.array`` imports pandas)."""
+    x = np.ascontiguousarray(x)
+    types = {np.dtype(np.float64): pa.float64(), np.dtype(np.int32): pa.int32(), np.dtype(np.int64): pa.int64()}
+    if x.dtype == np.bool_:
+        bits = np.packbits(x, bitorder="little")
+        return pa.Array.from_buffers(pa.bool_(), len(x), [None, pa.py_buffer(bits)])
+    return pa.Array.from_buffers(types[x.dtype], len(x), [None, pa.py_buffer(x)])
+
+
+def _strings(values: list[str]) -> pa.Array:
+    """A UTF-8 Arrow array built from its offsets and data buffers."""
+    raw = [v.encode("utf-8") for v in values]
+    offsets = np.zeros(len(raw) + 1, dtype=np.int32)
+    np.cumsum([len(b) for b in raw], out=offsets[1:])
+    return pa.Array.from_buffers(pa.string(), len(raw), [None, pa.py_buffer(offsets), pa.py_buffer(b"".join(raw))])
+
+
+def _table(columns: dict[str, NDArray | list[str]]) -> pa.Table:
+    arrays = [_strings(v) if isinstance(v, list) else _array(np.asarray(v)) for v in columns.values()]
+    return pa.Table.from_arrays(arrays, names=list(columns))
+
+
 def _write_table(path: str | Path, table: pa.Table) -> None:
     with atomic_path(path) as tmp:
         pq.write_table(table.replace_schema_metadata(None), tmp, **_PARQUET_OPTIONS)
@@ -62,10 +103,10 @@ def _write_table(path: str | Path, table: pa.Table) -> None:
 def write_poses(path: str | Path, poses: Poses, time_s: NDArray, flags: dict[str, NDArray] | None = None) -> None:
     """Write (N, S) poses in the documented long form."""
     n, S = poses.p.shape[:2]
-    cols: dict[str, object] = {
+    cols: dict[str, NDArray | list[str]] = {
         "frame": np.repeat(np.arange(n, dtype=np.int32), S),
         "time_s": np.repeat(np.asarray(time_s, dtype=float), S),
-        "segment": pa.array(np.tile(np.array(poses.segments, dtype=object), n), pa.string()),
+        "segment": list(poses.segments) * n,
     }
     Rf = poses.R.reshape(n * S, 9)
     for k, name in enumerate(POSE_COLUMNS[3:12]):
@@ -75,22 +116,24 @@ def write_poses(path: str | Path, poses: Poses, time_s: NDArray, flags: dict[str
         cols[name] = pf[:, k]
     if flags is not None:
         for name in FLAG_COLUMNS:
-            cols[name] = np.repeat(np.asarray(flags[name]), S)
-    _write_table(path, pa.table(cols))
+            v = np.asarray(flags[name])
+            v = v.astype(np.int64) if v.dtype.kind in "iu" else v.astype(float) if v.dtype.kind == "f" else v.astype(bool)
+            cols[name] = np.repeat(v, S)
+    _write_table(path, _table(cols))
 
 
 def read_poses(path: str | Path) -> tuple[Poses, NDArray, dict[str, NDArray]]:
     """Read a poses file: (Poses, time_s (N,), flags per frame)."""
-    t = pq.read_table(path)
+    t = pq.ParquetFile(path).read()  # not read_table: it imports pyarrow.dataset and pandas (~1 s)
     seg_all = t.column("segment").to_pylist()
-    frames = t.column("frame").to_numpy()
+    frames = _numpy(t, "frame")
     n = int(frames.max()) + 1
     S = len(seg_all) // n
     segments = tuple(seg_all[:S])
-    R = np.column_stack([t.column(c).to_numpy() for c in POSE_COLUMNS[3:12]]).reshape(n, S, 3, 3)
-    p = np.column_stack([t.column(c).to_numpy() for c in ("px", "py", "pz")]).reshape(n, S, 3)
-    time_s = t.column("time_s").to_numpy()[::S]
-    flags = {c: t.column(c).to_numpy()[::S] for c in FLAG_COLUMNS if c in t.column_names}
+    R = np.column_stack([_numpy(t, c) for c in POSE_COLUMNS[3:12]]).reshape(n, S, 3, 3)
+    p = np.column_stack([_numpy(t, c) for c in ("px", "py", "pz")]).reshape(n, S, 3)
+    time_s = _numpy(t, "time_s")[::S]
+    flags = {c: _numpy(t, c)[::S] for c in FLAG_COLUMNS if c in t.column_names}
     return Poses(R=R, p=p, segments=segments), time_s, flags
 
 
@@ -100,11 +143,11 @@ def write_markers(path: str | Path, labels: tuple[str, ...], markers: NDArray, t
     xyz = markers.reshape(n * m, 3)
     _write_table(
         path,
-        pa.table(
+        _table(
             {
                 "frame": np.repeat(np.arange(n, dtype=np.int32), m),
                 "time_s": np.repeat(np.asarray(time_s, dtype=float), m),
-                "marker": pa.array(np.tile(np.array(labels, dtype=object), n), pa.string()),
+                "marker": list(labels) * n,
                 "x_m": xyz[:, 0],
                 "y_m": xyz[:, 1],
                 "z_m": xyz[:, 2],
@@ -115,12 +158,12 @@ def write_markers(path: str | Path, labels: tuple[str, ...], markers: NDArray, t
 
 def read_markers(path: str | Path) -> tuple[tuple[str, ...], NDArray, NDArray]:
     """Read a markers file: (labels, (N, M, 3) positions in m, time_s (N,))."""
-    t = pq.read_table(path)
+    t = pq.ParquetFile(path).read()  # not read_table: it imports pyarrow.dataset and pandas (~1 s)
     lab_all = t.column("marker").to_pylist()
-    n = int(t.column("frame").to_numpy().max()) + 1
+    n = int(_numpy(t, "frame").max()) + 1
     m = len(lab_all) // n
-    xyz = np.column_stack([t.column(c).to_numpy() for c in ("x_m", "y_m", "z_m")]).reshape(n, m, 3)
-    return tuple(lab_all[:m]), xyz, t.column("time_s").to_numpy()[::m]
+    xyz = np.column_stack([_numpy(t, c) for c in ("x_m", "y_m", "z_m")]).reshape(n, m, 3)
+    return tuple(lab_all[:m]), xyz, _numpy(t, "time_s")[::m]
 
 
 def _cell(v: object) -> str:

@@ -1,0 +1,200 @@
+"""Regression checks of a workflow run against committed baselines.
+
+- **Tables:** every cell of every result table; numbers within an absolute
+  tolerance (1e-9 by default), text exactly.
+- **Figures:** ``matplotlib.testing.compare.compare_images`` with a small
+  RMS tolerance; the new image and the difference image are kept for a
+  person to look at.
+- **Recordings:** a SHA-256 of each recording's logical content (entities,
+  components, frames and values, not the container's bytes, which Rerun
+  does not keep stable), against the committed hashes.
+
+Each check returns a list of :class:`Difference`; an empty list is a pass.
+``python -m bonepose.regression`` runs them and, with ``--update``, writes
+new baselines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import shutil
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from ._atomic import atomic_write_text
+from .io.results import read_csv
+
+__all__ = [
+    "Difference",
+    "TABLES",
+    "FIGURES",
+    "compare_tables",
+    "compare_figures",
+    "recording_digest",
+    "compare_recordings",
+    "check",
+    "update_baselines",
+]
+
+TABLES = ("joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison", "convergence")
+FIGURES = ("fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres")
+TABLE_ATOL = 1e-9
+FIGURE_RMS_TOL = 0.5
+RECORDING_HASHES = "recordings.sha256.json"
+
+
+@dataclass(frozen=True)
+class Difference:
+    """One regression: where, what the baseline says, what the run says, and the tolerance."""
+
+    where: str
+    baseline: str
+    new: str
+    tolerance: str = ""
+
+    def __str__(self) -> str:
+        tol = f" (tolerance {self.tolerance})" if self.tolerance else ""
+        return f"{self.where}: baseline {self.baseline}, new {self.new}{tol}"
+
+
+def _number(s: str) -> float | None:
+    try:
+        return float(s)
+    except ValueError:
+        return None
+
+
+def _pairs(out: list[Difference], baseline_dir: Path, results_dir: Path, sub: str, names, ext: str, kind: str):
+    """Yield (name, baseline path, new path), recording a Difference where either is missing."""
+    for name in names:
+        base_p = baseline_dir / sub / f"{name}.{ext}"
+        new_p = results_dir / sub / f"{name}.{ext}"
+        what = f"{kind} {name}" + (f".{ext}" if kind == "figure" else "")
+        if not base_p.is_file():
+            out.append(Difference(what, "missing from the baselines", str(new_p)))
+        elif not new_p.is_file():
+            out.append(Difference(what, str(base_p), "missing from the run"))
+        else:
+            yield name, base_p, new_p
+
+
+def compare_tables(baseline_dir: Path, results_dir: Path, *, atol: float = TABLE_ATOL, names=TABLES) -> list[Difference]:
+    """Compare ``results_dir/tables/<name>.csv`` with ``baseline_dir/tables/<name>.csv``."""
+    out: list[Difference] = []
+    for name, base_p, new_p in _pairs(out, baseline_dir, results_dir, "tables", names, "csv", "table"):
+        base, new = read_csv(base_p), read_csv(new_p)
+        if list(base) != list(new):
+            out.append(Difference(f"table {name} columns", ",".join(base), ",".join(new)))
+            continue
+        n_b, n_n = len(next(iter(base.values()), [])), len(next(iter(new.values()), []))
+        if n_b != n_n:
+            out.append(Difference(f"table {name} rows", str(n_b), str(n_n)))
+            continue
+        for col in base:
+            for row, (b, n) in enumerate(zip(base[col], new[col])):
+                fb, fn = _number(b), _number(n)
+                if fb is not None and fn is not None:
+                    same = (math.isnan(fb) and math.isnan(fn)) or abs(fb - fn) <= atol
+                    if not same:
+                        out.append(Difference(f"table {name} row {row + 1} column {col}", b, n, f"abs {atol:g}, off by {abs(fb - fn):.3g}"))
+                elif b != n:
+                    out.append(Difference(f"table {name} row {row + 1} column {col}", repr(b), repr(n), "exact"))
+    return out
+
+
+def compare_figures(baseline_dir: Path, results_dir: Path, diff_dir: Path, *, tol: float = FIGURE_RMS_TOL, names=FIGURES) -> list[Difference]:
+    """Compare PNG figures; on a mismatch, copy the new image and the diff into ``diff_dir``."""
+    from matplotlib.testing.compare import compare_images
+
+    out: list[Difference] = []
+    for name, base_p, new_p in _pairs(out, baseline_dir, results_dir, "figures", names, "png", "figure"):
+        diff_dir.mkdir(parents=True, exist_ok=True)
+        work = diff_dir / f"{name}.png"
+        shutil.copyfile(new_p, work)
+        try:
+            res = compare_images(str(base_p), str(work), tol, in_decorator=True)
+        except Exception as e:  # noqa: BLE001 - a size mismatch raises ImageComparisonFailure
+            out.append(Difference(f"figure {name}.png", str(base_p), f"not comparable: {e}", f"RMS {tol}"))
+            continue
+        if res is None:
+            work.unlink()
+        else:
+            out.append(Difference(f"figure {name}.png", str(base_p), f"RMS {res['rms']:.3f}; diff image {res['diff']}", f"RMS {tol}"))
+    return out
+
+
+def recording_digest(path: Path) -> str:
+    """SHA-256 of a recording's logical content (the blueprint excluded)."""
+    from .recording import read_recording
+
+    data = read_recording(path)
+    h = hashlib.sha256()
+    for entity in sorted(data):
+        for comp in sorted(data[entity]):
+            frames, values = data[entity][comp]
+            order = sorted(range(len(values)), key=lambda k: int(frames[k]) if len(frames) else k)
+            payload = [[int(frames[k]) if len(frames) else None, values[k]] for k in order]
+            h.update(json.dumps([entity, comp, payload], separators=(",", ":")).encode())
+    return h.hexdigest()
+
+
+def compare_recordings(baseline_dir: Path, results_dir: Path) -> list[Difference]:
+    base_p = baseline_dir / RECORDING_HASHES
+    if not base_p.is_file():
+        return [Difference("recordings", "no committed hashes", str(base_p))]
+    base = json.loads(base_p.read_text(encoding="utf-8"))
+    out = []
+    for name, digest in base.items():
+        p = results_dir / "recordings" / f"{name}.rrd"
+        if not p.is_file():
+            out.append(Difference(f"recording {name}.rrd", digest[:16], "missing from the run"))
+            continue
+        new = recording_digest(p)
+        if new != digest:
+            out.append(Difference(f"recording {name}.rrd logical content", digest[:16], new[:16], "exact"))
+    return out
+
+
+def check(baseline_dir: Path, results_dir: Path, diff_dir: Path) -> list[Difference]:
+    """All three checks."""
+    return compare_tables(baseline_dir, results_dir) + compare_figures(baseline_dir, results_dir, diff_dir) + compare_recordings(baseline_dir, results_dir)
+
+
+def update_baselines(baseline_dir: Path, results_dir: Path) -> None:
+    """Copy a run's tables and figures, and hash its recordings, into ``baseline_dir``."""
+    for name in TABLES:
+        dst = baseline_dir / "tables" / f"{name}.csv"
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(results_dir / "tables" / f"{name}.csv", dst)
+    for name in FIGURES:
+        dst = baseline_dir / "figures" / f"{name}.png"
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(results_dir / "figures" / f"{name}.png", dst)
+    hashes = {p.stem: recording_digest(p) for p in sorted((results_dir / "recordings").glob("*.rrd"))}
+    atomic_write_text(baseline_dir / RECORDING_HASHES, json.dumps(hashes, indent=2) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m bonepose.regression", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--baselines", type=Path, default=Path("tests/baselines"))
+    ap.add_argument("--results", type=Path, default=Path("results"))
+    ap.add_argument("--diff-dir", type=Path, default=Path("results/regression"))
+    ap.add_argument("--update", action="store_true", help="write the run's outputs as the new baselines")
+    a = ap.parse_args(argv)
+    if a.update:
+        update_baselines(a.baselines, a.results)
+        print(f"baselines updated in {a.baselines} from {a.results}: review them with git diff before committing")
+        return 0
+    diffs = check(a.baselines, a.results, a.diff_dir)
+    for d in diffs:
+        print(d, file=sys.stderr)
+    print(f"regression: {len(diffs)} difference(s) against {a.baselines}")
+    return 1 if diffs else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

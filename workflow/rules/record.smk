@@ -1,0 +1,19 @@
+rule record:
+    """One trial's Rerun recording: truth, measured markers and every method, every frame."""
+    input:
+        model=rules.calibrate.output.model,
+        truth=rules.truth.output.poses,
+        truth_markers=rules.truth.output.markers,
+        markers="results/trials/{trial}/markers.parquet",
+        poses=expand("results/reconstructions/{method}/{{trial}}.parquet", method=METHODS),
+    output:
+        rrd="results/recordings/{trial}.rrd",
+    log:
+        "results/logs/record/{trial}.log",
+    wildcard_constraints:
+        trial=r"trial\d+",
+    params:
+        methods=METHODS,
+        code=code("record"),
+    script:
+        "../scripts/record.py"
