@@ -12,7 +12,7 @@ export UV_PYTHON := $(PYTHON)
 export UV_PYTHON_DOWNLOADS := never
 export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-.PHONY: env reproduce test test-fast baselines clean lock
+.PHONY: env reproduce test test-fast bench baselines clean lock
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
@@ -36,6 +36,10 @@ test: env
 ## The fast tests only, for the edit loop.
 test-fast: env
 	$(VENV)/bin/python -m pytest -m "not slow"
+
+## Benchmarks (never part of the tests): results/bench/*.csv
+bench: env
+	$(VENV)/bin/python benchmarks/bench_workflow.py --cores 2
 
 ## Regenerate the default workflow and write its tables, figures and recording
 ## hashes as the new regression baselines (tests/baselines/). Only for a deliberate

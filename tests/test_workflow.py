@@ -116,3 +116,19 @@ def test_code_hash_follows_the_imports():
     assert "figures.py" not in rec
     fig = {p.name for p in dependencies(scripts / "figures.py")}
     assert "figures.py" in fig and "gom.py" not in fig
+
+
+def test_report_holds_every_figure_and_table(run_dir):
+    import subprocess
+
+    from workflow_helpers import SNAKEMAKE
+
+    r = subprocess.run([str(SNAKEMAKE), "--report", "results/report.html"], cwd=run_dir, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    html = (run_dir / "results" / "report.html").read_text(errors="replace")
+    for name in ("fig1_typical_trial.png", "fig2_angle_errors.png", "fig3_joint_centres.png"):
+        assert name in html
+    for name in TABLE_COLUMNS:
+        assert f"{name}.csv" in html
+    for caption in ("Equivalent of the paper", "Ensemble joint-angle errors", "Ensemble time-averaged joint dislocation"):
+        assert caption in html, caption

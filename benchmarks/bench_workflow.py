@@ -1,0 +1,96 @@
+"""Benchmark: the whole default workflow from clean, and a no-op rerun.
+
+Runs `snakemake --cores N` in a scratch copy of the project, three times from
+clean and three times with nothing to do, and reports the medians. Each job's
+own work is read from its log ("done in X s"), so the breakdown separates the
+work of each stage from Snakemake's and Python's start-up.
+
+Writes results/bench/workflow.csv (one row per run), results/bench/workflow_stages.csv,
+and the rows workflow_clean_s and workflow_noop_s of results/bench/summary.csv.
+Never part of the tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+from workflow_helpers import scratch_copy  # noqa: E402
+
+SNAKEMAKE = Path(sys.executable).with_name("snakemake")
+
+
+def run(workdir: Path, cores: int) -> float:
+    t = time.perf_counter()
+    r = subprocess.run([str(SNAKEMAKE), "--cores", str(cores), "-q"], cwd=workdir, capture_output=True, text=True)
+    dt = time.perf_counter() - t
+    if r.returncode:
+        sys.exit(f"snakemake failed:\n{r.stderr[-2000:]}")
+    return dt
+
+
+def stage_work(workdir: Path) -> dict[str, tuple[int, float]]:
+    out: dict[str, list[float]] = defaultdict(list)
+    for log in (workdir / "results" / "logs").rglob("*.log"):
+        stage = log.parent.name if log.parent.name != "logs" else log.stem
+        m = re.search(r"done in ([0-9.]+) s", log.read_text())
+        if m:
+            out[stage].append(float(m.group(1)))
+    return {k: (len(v), sum(v)) for k, v in sorted(out.items())}
+
+
+def update_summary(path: Path, rows: dict[str, tuple[float, str]]) -> None:
+    lines = path.read_text().splitlines()[1:] if path.is_file() else []
+    kept = [ln for ln in lines if ln.split(",")[0] not in rows]
+    kept += [f"{k},{v:.3f},{u}" for k, (v, u) in rows.items()]
+    path.write_text("name,value,unit\n" + "\n".join(sorted(kept)) + "\n")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--cores", type=int, default=2)
+    ap.add_argument("--repeats", type=int, default=3)
+    a = ap.parse_args()
+    out = ROOT / "results" / "bench"
+    out.mkdir(parents=True, exist_ok=True)
+    clean, noop = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        d = scratch_copy(Path(tmp) / "w")
+        for _ in range(a.repeats):
+            shutil.rmtree(d / "results", ignore_errors=True)
+            shutil.rmtree(d / ".snakemake", ignore_errors=True)
+            clean.append(run(d, a.cores))
+            stages = stage_work(d)
+        for _ in range(a.repeats):
+            noop.append(run(d, a.cores))
+    with open(out / "workflow.csv", "w") as f:
+        f.write("kind,run,wall_s,cores\n")
+        for kind, vals in (("clean", clean), ("noop", noop)):
+            for k, v in enumerate(vals):
+                f.write(f"{kind},{k + 1},{v:.3f},{a.cores}\n")
+    with open(out / "workflow_stages.csv", "w") as f:
+        f.write("stage,jobs,work_s\n")
+        for s, (n, w) in stages.items():
+            f.write(f"{s},{n},{w:.3f}\n")
+    c, n = statistics.median(clean), statistics.median(noop)
+    work = sum(w for _n, w in stages.values())
+    jobs = sum(n_ for n_, _w in stages.values())
+    update_summary(out / "summary.csv", {"workflow_clean_s": (c, "s"), "workflow_noop_s": (n, "s")})
+    print(f"clean run, --cores {a.cores}: median {c:.1f} s of {clean}; no-op: median {n:.2f} s of {noop}")
+    print(f"{jobs} jobs did {work:.1f} s of work in all; the rest of {a.cores} x {c:.1f} s is start-up and scheduling")
+    for s, (nj, w) in stages.items():
+        print(f"  {s:12s} {nj:3d} jobs  {w:6.2f} s work")
+
+
+if __name__ == "__main__":
+    main()
