@@ -12,7 +12,7 @@ export UV_PYTHON := $(PYTHON)
 export UV_PYTHON_DOWNLOADS := never
 export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-.PHONY: env reproduce test test-fast bench baselines clean lock
+.PHONY: env browser-env reproduce test test-fast bench view view-web gallery baselines clean lock
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
@@ -29,8 +29,17 @@ reproduce: env
 	$(VENV)/bin/snakemake --cores $(CORES)
 	$(VENV)/bin/snakemake --report results/report.html
 
-## Run the whole test suite (slow end-to-end group included).
-test: env
+## Debian's chromium and tesseract, and the locked playwright-core, for the browser test.
+browser-env: tests/browser/node_modules/.installed
+
+tests/browser/node_modules/.installed: tests/browser/package-lock.json
+	@command -v chromium >/dev/null && command -v tesseract >/dev/null || \
+	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends chromium tesseract-ocr >/dev/null; }
+	cd tests/browser && npm ci --no-audit --no-fund --loglevel=error
+	@touch $@
+
+## Run the whole test suite (slow end-to-end and browser groups included).
+test: env browser-env
 	$(VENV)/bin/python -m pytest
 
 ## The fast tests only, for the edit loop.
@@ -40,6 +49,25 @@ test-fast: env
 ## Benchmarks (never part of the tests): results/bench/*.csv
 bench: env
 	$(VENV)/bin/python benchmarks/bench_workflow.py --cores 2
+
+## Open a trial's recording in the native viewer (TRIAL=01), building it first if needed.
+TRIAL ?= 01
+WEB_PORT ?= 9090
+GRPC_PORT ?= 9876
+view: env
+	$(VENV)/bin/snakemake --cores $(CORES) --quiet all -- results/recordings/trial$(TRIAL).rrd
+	$(VENV)/bin/rerun results/recordings/trial$(TRIAL).rrd
+
+## Serve it through the wheel's web viewer on 127.0.0.1 instead.
+view-web: env
+	$(VENV)/bin/snakemake --cores $(CORES) --quiet all -- results/recordings/trial$(TRIAL).rrd
+	@echo "open http://127.0.0.1:$(WEB_PORT)/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A$(GRPC_PORT)%2Fproxy"
+	$(VENV)/bin/rerun --serve-web --bind 127.0.0.1 --web-viewer-port $(WEB_PORT) --port $(GRPC_PORT) results/recordings/trial$(TRIAL).rrd
+
+## Regenerate the README gallery (docs/gallery/) from real viewer captures.
+gallery: env browser-env
+	$(VENV)/bin/snakemake --cores $(CORES) --quiet all -- results/recordings/trial01.rrd
+	$(VENV)/bin/python tests/gallery.py
 
 ## Regenerate the default workflow and write its tables, figures and recording
 ## hashes as the new regression baselines (tests/baselines/). Only for a deliberate

@@ -34,7 +34,9 @@ from .angles import COMPONENTS, joint_angles
 from .metrics import dislocation, joint_centres
 from .model import Model, Poses
 
-__all__ = ["MethodResult", "record_trial", "Paths", "COLOURS"]
+__all__ = ["MethodResult", "record_trial", "Paths", "COLOURS", "save_gallery_blueprint", "APP_ID"]
+
+APP_ID = "bonepose"
 
 #: RGB colour of each source, shared by markers, skeletons and series.
 COLOURS: dict[str, tuple[int, int, int]] = {
@@ -47,6 +49,8 @@ COLOURS: dict[str, tuple[int, int, int]] = {
     "gom": (255, 127, 14),
 }
 _OTHER = (148, 103, 189)
+#: Dislocation lines are magenta, whatever the method, so they stand out.
+DISLOCATION_COLOUR = (230, 0, 230)
 
 
 class Paths:
@@ -160,6 +164,37 @@ def _blueprint(model: Model, sources: list[str]):
     )
 
 
+def save_gallery_blueprint(path: str | Path, look_target: NDArray, methods: tuple[str, ...] = ("gom", "dm")) -> None:
+    """A blueprint (``.rbl``) showing only the truth and ``methods`` in 3D, with their dislocations.
+
+    Open it beside a recording (``rerun trial01.rrd gallery.rbl``) to get the
+    README gallery's view: GOM against DM, DM's joint dislocations drawn. The
+    camera looks at ``look_target`` (3,) m from the front right, fixed, so
+    that two captures frame the scene alike.
+    """
+    import rerun.blueprint as rrb
+
+    target = np.asarray(look_target, dtype=float) - np.array([0.0, 0.2, 0.0])  # about the knee
+    eye = rrb.EyeControls3D(position=(target + np.array([0.6, 0.0, 1.3])).tolist(), look_target=target.tolist(), eye_up=[0.0, 1.0, 0.0])
+
+    contents = ["+ /world/markers/measured/**", "+ /world/truth/skeleton/**", "+ /world/truth/joint_centres/**"]
+    for m in methods:
+        contents += [f"+ /world/{m}/skeleton/**", f"+ /world/{m}/joint_centres/**", f"+ /world/{m}/dislocation/**", f"+ /world/{m}/segments/**"]
+    bp = rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin=Paths.WORLD, contents=contents, name=f"3D: truth, {', '.join(m.upper() for m in methods)}", eye_controls=eye),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="/angles/hip_r/adduction", name="hip adduction (deg)", contents=["+ $origin/truth/**"] + [f"+ $origin/{m}/**" for m in methods]),
+                rrb.TimeSeriesView(origin="/errors/dislocation", name="dislocation (cm)"),
+            ),
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(timeline="frame", state="collapsed"),
+        collapse_panels=True,
+    )
+    bp.save(APP_ID, str(path))
+
+
 def record_trial(
     path: str | Path,
     *,
@@ -194,7 +229,7 @@ def record_trial(
 
     with atomic_path(path) as tmp:
         # no wall-clock anywhere: no log_time timeline, no start-time property
-        rec = rr.RecordingStream("bonepose", recording_id=recording_id, send_properties=False)
+        rec = rr.RecordingStream(APP_ID, recording_id=recording_id, send_properties=False)
         rec.set_log_time_enabled(False)
         rec.save(tmp, default_blueprint=_blueprint(model, sources))
         rec.send_recording_name(recording_id)
@@ -230,7 +265,7 @@ def record_trial(
             centres = joint_centres(model, poses)
             points(Paths.joint_centres(src), np.stack(list(centres.values()), axis=1), colour, 0.012, list(centres))
             if src in ("dm", "som"):
-                strips(Paths.dislocation_lines(src), _dislocation_lines(model, poses), colour, 0.008)
+                strips(Paths.dislocation_lines(src), _dislocation_lines(model, poses), DISLOCATION_COLOUR, 0.007)
             angles = true_angles if src == "truth" else joint_angles(model, poses)
             for joint, a in angles.items():
                 deg = np.degrees(a)
