@@ -18,6 +18,7 @@ include: "workflow/rules/errors.smk"
 include: "workflow/rules/aggregate.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/record.smk"
+include: "workflow/rules/realdata.smk"
 
 
 rule all:
@@ -26,3 +27,4 @@ rule all:
         FIGURES,
         "results/truth/angles.csv",
         RECORDINGS,
+        REALDATA,

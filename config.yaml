@@ -46,3 +46,18 @@ gom:
   weighting: trial_mean
   max_iter: 50
   xtol: 1.0e-10
+
+# Real trials: bonepose GOM (both legs) beside OpenSim IK and Vicon Plug-in Gait.
+realdata:
+  enabled: true
+  opensim:
+    static: resources/opensim_subject01/subject01_static.trc
+    trial: resources/opensim_subject01/subject01_walk1.trc
+    marker_map: resources/markermaps/opensim_gait2354.yaml
+    ik_reference: resources/opensim_subject01/subject01_walk1_ik_reference.mot
+    body_poses: resources/opensim_subject01/subject01_walk1_body_poses_opensim46.csv
+  pig:
+    static: resources/pycgm_vicon/Static_trial.c3d
+    trial: resources/pycgm_vicon/Movement_trial.c3d
+    marker_map: resources/markermaps/plugin_gait.yaml
+    vsk: resources/pycgm_vicon/Test.vsk

@@ -1,7 +1,9 @@
 """Capture the README gallery from the real Rerun web viewer (make gallery).
 
 docs/gallery/trial01_gom_dm.png: trial01 with the gallery blueprint (truth, GOM
-and DM in 3D, DM's joint dislocations in magenta). Run from the project root.
+and DM in 3D, DM's joint dislocations in magenta).
+docs/gallery/subject01_gom.png: the real-data recording (subject01's walk, both
+legs, by GOM) with its default blueprint. Run from the project root.
 """
 
 from __future__ import annotations
@@ -34,7 +36,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         bp = Path(tmp) / "gallery.rbl"
         capture(ROOT / "results", bp, out / "trial01_gom_dm.png")
-    print(f"wrote {out / 'trial01_gom_dm.png'}")
+    with serve(ROOT / "results" / "realdata" / "subject01" / "recording.rrd") as url:
+        screenshot(url, out / "subject01_gom.png")
+    print(f"wrote {out / 'trial01_gom_dm.png'} and {out / 'subject01_gom.png'}")
 
 
 if __name__ == "__main__":

@@ -87,3 +87,11 @@ def test_gallery_is_a_real_capture(run_dir, tmp_path):
     committed = ROOT / "docs" / "gallery" / "trial01_gom_dm.png"
     res = compare_images(str(committed), str(SHOTS / "gallery_trial01.png"), tol=8.0, in_decorator=True)
     assert res is None, res
+
+
+def test_real_data_recording_renders(run_dir, blank_rrd):
+    img, info, words = _shoot("subject01", run_dir / "results" / "realdata" / "subject01" / "recording.rrd")
+    blank, _, _ = _shoot("blank", blank_rrd)
+    assert not _real_errors(info), _real_errors(info)
+    assert img[VIEW_3D].var() > 5 * blank[VIEW_3D].var()
+    assert "frame" in words and "markers and methods" in words and "residuals (mm)" in words

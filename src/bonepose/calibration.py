@@ -117,8 +117,19 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
         thigh, shank = markermap.sides[side]["thigh"], markermap.sides[side]["shank"]
         hjc_local = BELL_HJC * np.array([1.0, 1.0, sign]) * width
         hjc = R_pel @ hjc_local + mid_asis
-        e_lat, e_med = lm(thigh.landmarks, "epicondyle_lat"), lm(thigh.landmarks, "epicondyle_med")
-        m_lat, m_med = lm(shank.landmarks, "malleolus_lat"), lm(shank.landmarks, "malleolus_med")
+        # a marker set without medial landmarks gives the joint width instead:
+        # the medial point is a width plus a marker diameter medial of the
+        # lateral marker (so the centre is width/2 + radius in), along the
+        # pelvis's medio-lateral axis
+        medial = -sign * R_pel[:, 2]
+
+        def med(seg, lat_key: str, med_key: str) -> Array:
+            if med_key in seg.landmarks:
+                return lm(seg.landmarks, med_key)
+            return lm(seg.landmarks, lat_key) + (seg.width_m + markermap.marker_diameter_m) * medial
+
+        e_lat, e_med = lm(thigh.landmarks, "epicondyle_lat"), med(thigh, "epicondyle_lat", "epicondyle_med")
+        m_lat, m_med = lm(shank.landmarks, "malleolus_lat"), med(shank, "malleolus_lat", "malleolus_med")
         kjc = 0.5 * (e_lat + e_med)
         ajc = 0.5 * (m_lat + m_med)
         R_th = frame_from_axes(hjc - kjc, sign * (e_lat - e_med), "yz")

@@ -149,3 +149,35 @@ def fig3_joint_centres(dislocation: dict[str, list], centres: dict[str, list], *
         b.set_title("(b) joint-centre position errors", fontsize=10)
         fig.suptitle(f"Ensemble time-averaged values over {n_trials} trials (mean ± SD)", fontsize=10)
     return fig
+
+
+def fig_realdata_overlay(
+    curves: dict[str, dict[tuple[str, str], tuple[NDArray, NDArray, NDArray, NDArray]]],
+    *,
+    reference: str,
+    title: str,
+) -> plt.Figure:
+    """bonepose GOM against another tool on a real trial.
+
+    ``curves[side][(joint, component)] = (t_ours, ours_deg, t_ref, ref_deg)``;
+    one row per side, one column per (joint, component).
+    """
+    sides = list(curves)
+    keys = list(dict.fromkeys(k for side in sides for k in curves[side]))
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(len(sides), len(keys), figsize=(2.6 * len(keys), 2.4 * len(sides) + 0.6), squeeze=False, layout="constrained")
+        for r, side in enumerate(sides):
+            for c, key in enumerate(keys):
+                ax = axes[r, c]
+                if key in curves[side]:
+                    t_o, o, t_r, ref = curves[side][key]
+                    ax.plot(t_r, ref, color="black", lw=2.2, label=reference)
+                    ax.plot(t_o, o, color=COLOURS["gom"], lw=1.2, label="bonepose GOM")
+                ax.set_title(f"{side} {key[0]} {key[1]}", fontsize=9)
+                if r == len(sides) - 1:
+                    ax.set_xlabel("time (s)")
+                if c == 0:
+                    ax.set_ylabel("angle (deg)")
+        axes[0, 0].legend(fontsize=7, frameon=False)
+        fig.suptitle(title, fontsize=10)
+    return fig

@@ -16,6 +16,7 @@ two timelines, ``frame`` (sequence) and ``time`` (duration), no
 ``/errors/angle/{joint}/{component}/{method}``  estimated − true, deg
 ``/errors/dislocation/{joint}/{method}``        cm
 ``/gom/cost``, ``/gom/iterations``     GOM's per-frame objective and iterations
+``/residuals/{method}/{marker}``       real data only: marker residual, mm
 =====================================  ==========================================
 
 ``{src}`` is ``truth`` or a method name; ``{joint}`` is e.g. ``hip_r``.
@@ -94,6 +95,10 @@ class Paths:
     def dislocation(joint: str, method: str) -> str:
         return f"/errors/dislocation/{joint}/{method}"
 
+    @staticmethod
+    def residual(method: str, marker: str) -> str:
+        return f"/residuals/{method}/{marker}"
+
 
 @dataclass
 class MethodResult:
@@ -144,18 +149,24 @@ def _dislocation_lines(model: Model, poses: Poses) -> NDArray:
     return np.stack(lines, axis=1)
 
 
-def _blueprint(model: Model, sources: list[str]):
+def _blueprint(model: Model, simulated: bool):
     import rerun.blueprint as rrb
 
     joints = [name for name, _ip, _ic in model.joints()]
     angle_views = [rrb.TimeSeriesView(origin=f"/angles/{j}", name=f"{j} angles (deg)") for j in joints]
-    error_views = [
-        rrb.TimeSeriesView(origin="/errors/angle", name="angle errors (deg)"),
-        rrb.TimeSeriesView(origin="/errors/dislocation", name="dislocation (cm)"),
-    ]
+    if simulated:
+        error_views = [
+            rrb.TimeSeriesView(origin="/errors/angle", name="angle errors (deg)"),
+            rrb.TimeSeriesView(origin="/errors/dislocation", name="dislocation (cm)"),
+        ]
+    else:
+        error_views = [
+            rrb.TimeSeriesView(origin="/residuals", name="marker residuals (mm)"),
+            rrb.TimeSeriesView(origin="/errors/dislocation", name="dislocation (cm)"),
+        ]
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin=Paths.WORLD, name="3D: truth and methods"),
+            rrb.Spatial3DView(origin=Paths.WORLD, name="3D: truth and methods" if simulated else "3D: markers and methods"),
             rrb.Vertical(*angle_views, rrb.Tabs(*error_views, rrb.TimeSeriesView(origin="/gom", name="GOM cost and iterations"))),
             column_shares=[3, 2],
         ),
@@ -201,37 +212,39 @@ def record_trial(
     recording_id: str,
     model: Model,
     time_s: NDArray,
-    truth: Poses,
-    true_markers: NDArray,
     measured_markers: NDArray,
     methods: dict[str, MethodResult],
+    truth: Poses | None = None,
+    true_markers: NDArray | None = None,
 ) -> None:
     """Write one trial's recording to ``path`` (atomically).
 
     Parameters
     ----------
     time_s : (N,) array, s
-    truth : Poses
-        The true poses (N frames).
-    true_markers, measured_markers : (N, M, 3) arrays, m
-        In ``model.marker_labels`` order.
+    measured_markers : (N, M, 3) array, m
+        In ``model.marker_labels`` order; NaN where missing.
     methods : dict
         Method name -> :class:`MethodResult`, in the order to show them.
+    truth : Poses, optional
+        The true poses of a simulated trial; with it come ``true_markers``
+        and the error series. Without it (real data), each marker's residual
+        ``|P' − P|`` in mm is logged under ``/residuals/{method}/{marker}``.
     """
     import rerun as rr
 
     n = time_s.shape[0]
     labels = list(model.marker_labels)
 
-    sources = ["truth", *methods]
-    all_poses = {"truth": truth, **{k: v.poses for k, v in methods.items()}}
+    sources = (["truth"] if truth is not None else []) + list(methods)
+    all_poses = {**({"truth": truth} if truth is not None else {}), **{k: v.poses for k, v in methods.items()}}
     index = [rr.TimeColumn("frame", sequence=np.arange(n)), rr.TimeColumn("time", duration=np.asarray(time_s, dtype=float))]
 
     with atomic_path(path) as tmp:
         # no wall-clock anywhere: no log_time timeline, no start-time property
         rec = rr.RecordingStream(APP_ID, recording_id=recording_id, send_properties=False)
         rec.set_log_time_enabled(False)
-        rec.save(tmp, default_blueprint=_blueprint(model, sources))
+        rec.save(tmp, default_blueprint=_blueprint(model, simulated=truth is not None))
         rec.send_recording_name(recording_id)
 
         def points(entity: str, xyz: NDArray, colour, radius: float, point_labels=None) -> None:
@@ -249,10 +262,11 @@ def record_trial(
             rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
 
         rec.log(Paths.WORLD, rr.ViewCoordinates.RIGHT_HAND_Y_UP, static=True)
-        points(Paths.TRUE_MARKERS, true_markers, _colour("truth"), 0.008, labels)
+        if truth is not None:
+            points(Paths.TRUE_MARKERS, true_markers, _colour("truth"), 0.008, labels)
         points(Paths.MEASURED_MARKERS, measured_markers, _colour("measured"), 0.010, labels)
 
-        true_angles = joint_angles(model, truth)
+        true_angles = joint_angles(model, truth) if truth is not None else {}
         for src in sources:
             poses, colour = all_poses[src], _colour(src)
             if src != "truth":
@@ -271,8 +285,12 @@ def record_trial(
                 deg = np.degrees(a)
                 for k, comp in enumerate(COMPONENTS):
                     series(Paths.angle(joint, comp, src), deg[:, k], colour, src)
-                    if src != "truth":
+                    if src != "truth" and truth is not None:
                         series(Paths.angle_error(joint, comp, src), deg[:, k] - np.degrees(true_angles[joint][:, k]), colour, src)
+            if truth is None:
+                resid = 1000.0 * np.linalg.norm(model.markers(poses) - measured_markers, axis=-1)
+                for k, lab in enumerate(labels):
+                    series(Paths.residual(src, lab), resid[:, k], colour, lab)
             if src != "truth":
                 for joint, d in dislocation(model, poses).items():
                     series(Paths.dislocation(joint, src), 100.0 * d, colour, src)

@@ -60,3 +60,28 @@ properties:
       weighting: {enum: [trial_mean, per_frame, equal], default: trial_mean}
       max_iter: {type: integer, minimum: 1, maximum: 10000, default: 50}
       xtol: {type: number, exclusiveMinimum: 0, default: 1.0e-10}
+  realdata:
+    type: object
+    additionalProperties: false
+    required: [enabled]
+    properties:
+      enabled: {type: boolean}
+      opensim:
+        type: object
+        additionalProperties: false
+        required: [static, trial, marker_map, ik_reference, body_poses]
+        properties:
+          static: {type: string}
+          trial: {type: string}
+          marker_map: {type: string}
+          ik_reference: {type: string}
+          body_poses: {type: string}
+      pig:
+        type: object
+        additionalProperties: false
+        required: [static, trial, marker_map]
+        properties:
+          static: {type: string}
+          trial: {type: string}
+          marker_map: {type: string}
+          vsk: {type: string}

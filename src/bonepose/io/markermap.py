@@ -20,6 +20,14 @@ the static trial. Format (see ``resources/markermaps/`` for complete ones)::
 The pelvis needs ``asis_r``, ``asis_l`` and either ``sacrum`` or both
 ``psis_r`` and ``psis_l``. The order of a cluster matters for DM, which builds
 its frame from the first three markers. YAML is read with ``safe_load``.
+
+**Marker sets without medial landmarks** (Plug-in Gait): give the thigh a
+``width_m`` (the knee width) instead of ``epicondyle_med``, and the shank a
+``width_m`` (the ankle width) instead of ``malleolus_med``, plus the map's
+``marker_diameter_m``. Calibration then puts the joint centre
+``width/2 + diameter/2`` medial of the lateral marker, along the pelvis's
+medio-lateral axis. The widths can also come from a Vicon ``.vsk``
+(:func:`bonepose.io.vsk.read_vsk`; the CLI's ``--vsk``).
 """
 
 from __future__ import annotations
@@ -45,6 +53,7 @@ LANDMARKS = {
 class SegmentMarkers:
     cluster: tuple[str, ...]
     landmarks: dict[str, str]
+    width_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -53,6 +62,15 @@ class MarkerMap:
     pelvis: SegmentMarkers
     sides: dict[str, dict[str, SegmentMarkers]]
     source: str = "<memory>"
+    marker_diameter_m: float = 0.014
+
+    def with_widths(self, widths: dict[tuple[str, str], float]) -> MarkerMap:
+        """A copy with ``{(side, "thigh"|"shank"): width_m}`` set (e.g. from a .vsk)."""
+        sides = {
+            side: {k: SegmentMarkers(v.cluster, v.landmarks, widths.get((side, k), v.width_m)) for k, v in segs.items()}
+            for side, segs in self.sides.items()
+        }
+        return MarkerMap(self.name, self.pelvis, sides, self.source, self.marker_diameter_m)
 
     def segment(self, kind: str, side: str | None = None) -> SegmentMarkers:
         if kind == "pelvis":
@@ -65,9 +83,12 @@ class MarkerMap:
 def _segment(raw: object, source: str, key: str, kind: str) -> SegmentMarkers:
     if not isinstance(raw, dict):
         raise InputError(source, key, "expected a mapping with 'cluster' and 'landmarks'")
-    unknown = set(raw) - {"cluster", "landmarks"}
+    unknown = set(raw) - {"cluster", "landmarks", "width_m"}
     if unknown:
-        raise InputError(source, f"{key}.{sorted(unknown)[0]}", "unknown key; expected 'cluster' and 'landmarks'")
+        raise InputError(source, f"{key}.{sorted(unknown)[0]}", "unknown key; expected 'cluster', 'landmarks' and 'width_m'")
+    width = raw.get("width_m")
+    if width is not None and (not isinstance(width, (int, float)) or not 0.02 < float(width) < 0.3):
+        raise InputError(source, f"{key}.width_m", f"expected a joint width in m between 0.02 and 0.3, found {width!r}")
     cluster = raw.get("cluster")
     if not isinstance(cluster, list) or not all(isinstance(c, str) for c in cluster) or not cluster:
         raise InputError(source, f"{key}.cluster", "expected a non-empty list of marker labels")
@@ -78,15 +99,16 @@ def _segment(raw: object, source: str, key: str, kind: str) -> SegmentMarkers:
         raise InputError(source, f"{key}.landmarks", "expected a mapping of landmark name to marker label")
     required, alternatives = LANDMARKS[kind]
     for r in required:
-        if r not in lm:
-            raise InputError(source, f"{key}.landmarks.{r}", "required landmark is missing")
+        if r not in lm and not (r.endswith("_med") and width is not None):
+            hint = " (or give the segment a width_m)" if r.endswith("_med") else ""
+            raise InputError(source, f"{key}.landmarks.{r}", f"required landmark is missing{hint}")
     if kind == "pelvis" and "sacrum" not in lm and not {"psis_r", "psis_l"} <= set(lm):
         raise InputError(source, f"{key}.landmarks", "expected 'sacrum' or both 'psis_r' and 'psis_l'")
     allowed = set(required) | set(alternatives)
     extra = sorted(set(lm) - allowed)
     if extra:
         raise InputError(source, f"{key}.landmarks.{extra[0]}", f"unknown landmark; expected {', '.join(sorted(allowed))}")
-    return SegmentMarkers(cluster=tuple(cluster), landmarks=dict(lm))
+    return SegmentMarkers(cluster=tuple(cluster), landmarks=dict(lm), width_m=None if width is None else float(width))
 
 
 def load_markermap(path: str | Path) -> MarkerMap:
@@ -105,9 +127,12 @@ def load_markermap(path: str | Path) -> MarkerMap:
 def markermap_from_dict(raw: object, source: str = "<memory>") -> MarkerMap:
     if not isinstance(raw, dict):
         raise InputError(source, None, "expected a mapping at the top level")
-    unknown = set(raw) - {"name", "pelvis", *SIDES}
+    unknown = set(raw) - {"name", "pelvis", "marker_diameter_m", *SIDES}
     if unknown:
-        raise InputError(source, sorted(unknown)[0], "unknown key; expected name, pelvis, right, left")
+        raise InputError(source, sorted(unknown)[0], "unknown key; expected name, marker_diameter_m, pelvis, right, left")
+    diameter = raw.get("marker_diameter_m", 0.014)
+    if not isinstance(diameter, (int, float)) or not 0 <= float(diameter) < 0.05:
+        raise InputError(source, "marker_diameter_m", f"expected a marker diameter in m below 0.05, found {diameter!r}")
     if "pelvis" not in raw:
         raise InputError(source, "pelvis", "required")
     pelvis = _segment(raw["pelvis"], source, "pelvis", "pelvis")
@@ -127,4 +152,4 @@ def markermap_from_dict(raw: object, source: str = "<memory>") -> MarkerMap:
                 raise InputError(source, f"{side}.{k}", "required")
     if not sides:
         raise InputError(source, "right/left", "the map needs at least one side")
-    return MarkerMap(name=str(raw.get("name", Path(source).stem)), pelvis=pelvis, sides=sides, source=source)
+    return MarkerMap(name=str(raw.get("name", Path(source).stem)), pelvis=pelvis, sides=sides, source=source, marker_diameter_m=float(diameter))

@@ -31,7 +31,7 @@ from .som import segment_fits
 
 Array = NDArray[np.float64]
 
-__all__ = ["GomOptions", "reconstruct", "reconstruct_reference", "weights_from_residuals", "objective", "solve"]
+__all__ = ["GomOptions", "reconstruct", "reconstruct_chunked", "reconstruct_reference", "weights_from_residuals", "objective", "solve"]
 
 #: Floor of the SOM residual (m²) used in the weights, so a noise-free
 #: segment (e = 0) gets a large but finite weight.
@@ -244,21 +244,7 @@ def _start(model: Model, markers: Array, options: GomOptions) -> tuple[Coordinat
 
 def reconstruct(model: Model, markers: Array, options: GomOptions = GomOptions()) -> Reconstruction:
     """GOM reconstruction of (N, M, 3) markers, started from the SOM/TA pose."""
-    q0, w, e = _start(model, markers, options)
-    q, info = solve(model, markers, q0, w, options)
-    poses = model.forward(q)
-    valid = np.all(np.isfinite(poses.p), axis=(1, 2))
-    return Reconstruction(
-        method="gom",
-        poses=poses,
-        valid=valid,
-        converged=info["converged"],
-        iterations=info["iterations"],
-        cost=info["cost"],
-        initial_cost=info["initial_cost"],
-        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
-        extra={"som_residual": e, "weights": w},
-    )
+    return reconstruct_chunked(model, markers, options, chunk_frames=max(markers.shape[0], 1))
 
 
 def reconstruct_reference(model: Model, markers: Array, options: GomOptions = GomOptions()) -> Reconstruction:
@@ -309,3 +295,45 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
         extra={"som_residual": e, "weights": w},
     )
 
+
+
+def reconstruct_chunked(
+    model: Model,
+    markers: Array,
+    options: GomOptions = GomOptions(),
+    *,
+    chunk_frames: int = 5000,
+    progress=None,
+) -> Reconstruction:
+    """:func:`reconstruct` for long trials: the same result, solved ``chunk_frames`` at a time.
+
+    The weights come from the whole trial's SOM residuals, as in
+    :func:`reconstruct`, so chunking changes nothing but the memory held and
+    the progress reported (``progress(done, total)`` after each chunk).
+    """
+    if chunk_frames < 1:
+        raise ValueError(f"chunk_frames must be at least 1, got {chunk_frames}")
+    q0, w, e = _start(model, markers, options)
+    n = markers.shape[0]
+    q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
+    info = {k: np.empty(n, dtype=t) for k, t in (("converged", bool), ("iterations", np.int64), ("cost", float), ("initial_cost", float))}
+    for start in range(0, n, chunk_frames):
+        sl = slice(start, min(start + chunk_frames, n))
+        qc, ic = solve(model, markers[sl], _subset(q0, np.arange(sl.start, sl.stop)), w[sl], options)
+        q.root_position[sl], q.rotations[sl] = qc.root_position, qc.rotations
+        for k in info:
+            info[k][sl] = ic[k]
+        if progress is not None:
+            progress(sl.stop, n)
+    poses = model.forward(q)
+    return Reconstruction(
+        method="gom",
+        poses=poses,
+        valid=np.all(np.isfinite(poses.p), axis=(1, 2)),
+        converged=info["converged"],
+        iterations=info["iterations"],
+        cost=info["cost"],
+        initial_cost=info["initial_cost"],
+        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
+        extra={"som_residual": e, "weights": w},
+    )

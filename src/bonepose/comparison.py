@@ -1,0 +1,104 @@
+"""Side-by-side comparisons of bonepose's real-data angles with other tools.
+
+- **OpenSim IK** (Gait2354): ``hip_flexion``, ``hip_adduction``,
+  ``hip_rotation`` have bonepose's clinical signs; ``knee_angle`` is
+  negative in flexion. Its knee is one DOF with coupled translations, so
+  only knee flexion is compared. Joint centres: the femur's origin is the
+  hip centre, the tibia's the knee's (``*_body_poses_*.csv``).
+- **Vicon Plug-in Gait**: ``RHipAngles``/``RKneeAngles`` (X flexion,
+  Y adduction/varus, Z internal rotation), stored as C3D points.
+
+Each measure is computed over the frames both have: the RMS difference,
+the RMS difference after removing each curve's mean (the offset that
+different anatomical frame definitions cause), and Pearson's correlation.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["rows_for_angles", "row_for_centre", "angle_agreement", "opensim_reference", "opensim_joint_centres", "pig_reference", "match_times", "COLUMNS"]
+
+COLUMNS = ("reference", "side", "quantity", "unit", "n_frames", "rms", "rms_offset_removed", "mean_offset", "correlation", "mean_distance")
+
+
+def rows_for_angles(reference: str, side: str, agreement: dict[tuple[str, str], dict[str, float]]) -> list[dict]:
+    """Table rows (see :data:`COLUMNS`) for angle agreements."""
+    return [
+        {
+            "reference": reference,
+            "side": side,
+            "quantity": f"{j}_{c}",
+            "unit": "deg",
+            "n_frames": a["n_frames"],
+            "rms": a["rms_deg"],
+            "rms_offset_removed": a["rms_offset_removed_deg"],
+            "mean_offset": a["mean_offset_deg"],
+            "correlation": a["correlation"],
+            "mean_distance": float("nan"),
+        }
+        for (j, c), a in agreement.items()
+    ]
+
+
+def row_for_centre(reference: str, side: str, name: str, ours: NDArray, ref: NDArray) -> dict:
+    """A table row: mean distance (cm) between two (N, 3) joint-centre trajectories in m."""
+    d = np.linalg.norm(ours - ref, axis=1)
+    ok = np.isfinite(d)
+    nan = float("nan")
+    return {"reference": reference, "side": side, "quantity": f"{name}_distance", "unit": "cm", "n_frames": int(ok.sum()), "rms": nan, "rms_offset_removed": nan, "mean_offset": nan, "correlation": nan, "mean_distance": float(100 * d[ok].mean())}
+
+
+def angle_agreement(ours: NDArray, ref: NDArray) -> dict[str, float]:
+    """RMS, offset-removed RMS, mean offset (ours − ref) and correlation of two (N,) curves in deg."""
+    ok = np.isfinite(ours) & np.isfinite(ref)
+    d = ours[ok] - ref[ok]
+    return {
+        "n_frames": int(ok.sum()),
+        "rms_deg": float(np.sqrt(np.mean(d * d))),
+        "rms_offset_removed_deg": float(np.sqrt(np.mean((d - d.mean()) ** 2))),
+        "mean_offset_deg": float(d.mean()),
+        "correlation": float(np.corrcoef(ours[ok], ref[ok])[0, 1]),
+    }
+
+
+def match_times(ours_t: NDArray, ref_t: NDArray, tol: float = 1e-4) -> tuple[NDArray, NDArray]:
+    """Indices (i_ours, i_ref) of the frames whose times agree within ``tol`` s."""
+    j = np.searchsorted(ours_t, ref_t - tol)
+    j = np.clip(j, 0, len(ours_t) - 1)
+    ok = np.abs(ours_t[j] - ref_t) <= tol
+    return j[ok], np.flatnonzero(ok)
+
+
+def opensim_reference(mot_time: NDArray, mot: dict[str, NDArray], side: str) -> dict[tuple[str, str], NDArray]:
+    """{(joint, component): (N,) deg} in bonepose's signs, from an OpenSim IK .mot."""
+    s = "r" if side == "right" else "l"
+    return {
+        ("hip", "flexion"): mot[f"hip_flexion_{s}"],
+        ("hip", "adduction"): mot[f"hip_adduction_{s}"],
+        ("hip", "rotation"): mot[f"hip_rotation_{s}"],
+        ("knee", "flexion"): -mot[f"knee_angle_{s}"],
+    }
+
+
+def opensim_joint_centres(csv_path: str | Path, side: str) -> tuple[NDArray, dict[str, NDArray]]:
+    """(time, {"HJC": (N, 3), "KJC": (N, 3)}) in m from OpenSim's body-pose CSV (femur and tibia origins)."""
+    data = np.genfromtxt(csv_path, delimiter=",", names=True)
+    s = "r" if side == "right" else "l"
+    pick = lambda body: np.column_stack([data[f"{body}_{s}_p{x}"] for x in "xyz"])  # noqa: E731
+    return data["time"], {"HJC": pick("femur"), "KJC": pick("tibia")}
+
+
+def pig_reference(points: dict[str, NDArray], side: str) -> dict[tuple[str, str], NDArray]:
+    """{(joint, component): (N,) deg} from Plug-in Gait's angle points; an all-zero frame is a gap."""
+    p = "R" if side == "right" else "L"
+    out = {}
+    for joint, name in (("hip", f"{p}HipAngles"), ("knee", f"{p}KneeAngles")):
+        a = np.array(points[name], dtype=float)
+        a[np.all(a == 0.0, axis=1)] = np.nan
+        for k, comp in enumerate(("flexion", "adduction", "rotation")):
+            out[(joint, comp)] = a[:, k]
+    return out
