@@ -45,7 +45,7 @@ gom:
   # W_i = I / e_i with e_i the SOM residual: trial_mean | per_frame | equal
   weighting: trial_mean
   max_iter: 50
-  xtol: 1.0e-10
+  xtol: 1.0e-12
 
 # Real trials: bonepose GOM (both legs) beside OpenSim IK and Vicon Plug-in Gait.
 realdata:

@@ -111,3 +111,20 @@ def test_dm_refuses_a_two_marker_segment(model, truth):
     # GOM still works on it: the joint constraints carry the thigh
     rec = reconstruct("gom", m2, markers)
     assert np.abs(rec.poses.p - m2.forward(truth.coordinates).p).max() < 1e-6
+
+
+def test_moment_normal_equations_equal_the_dense_jacobian(model, trials, rng):
+    """The structured JᵀWJ / JᵀWr (per-segment moments) equals the explicit Jacobian's, also with a hinge and a gap."""
+    from bonepose.methods import gom
+
+    for m in (model, model.with_joint("shank_r", HingeJoint(axis=(0.0, 0.0, 1.0)))):
+        markers = trials[2].markers.copy()
+        markers[5:9, 4] = np.nan
+        q0, w, _ = gom._start(m, markers, GomOptions())
+        cols = gom._columns(m)
+        subtrees = [np.flatnonzero(np.isin(m.marker_segment, m.subtree(i))) for i in range(m.n_segments)]
+        H1, g1, c1 = gom._normal_equations(m, q0, markers, w, cols, subtrees)
+        H2, g2, c2 = gom._normal_equations_dense(m, q0, markers, w, cols, subtrees)
+        np.testing.assert_allclose(H1, H2, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(g1, g2, rtol=1e-10, atol=1e-14)
+        np.testing.assert_allclose(c1, c2, rtol=1e-12)

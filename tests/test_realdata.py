@@ -157,3 +157,32 @@ def test_cli_bad_input_is_one_line(tmp_path):
     r = _cli("--static", str(tmp_path / "nope.trc"), "--trial", str(S01 / "subject01_walk1.trc"), "--markers", str(MAPS / "opensim_gait2354.yaml"), "--out", str(out))
     assert r.returncode == 1 and "nope.trc: file not found" in r.stderr and "Traceback" not in r.stderr
     assert not out.exists()
+
+
+@pytest.mark.parametrize("ankle", ["ball", "hinge"])
+def test_feet_on_subject01(tmp_path, ankle):
+    out = tmp_path / "o"
+    r = _cli("--static", str(S01 / "subject01_static.trc"), "--trial", str(S01 / "subject01_walk1.trc"), "--markers", str(MAPS / "opensim_gait2354.yaml"), "--feet", ankle, "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    model = Model.load(out / "model.json")
+    assert model.names == ("pelvis", "thigh_r", "shank_r", "foot_r", "thigh_l", "shank_l", "foot_l")
+    assert model.segment("foot_r").joint.kind == ankle
+    s = json.loads((out / "summary.json").read_text())
+    assert s["frames_converged"] == 151 and s["residual_rms_mm"]["foot_r"] < 20
+
+
+def test_feet_zero_noise_recovery(rng):
+    """A model with feet and hinge ankles recovers its own noise-free motion exactly."""
+    from bonepose.model import Coordinates
+    from bonepose.so3 import exp_so3
+
+    model = calibrate(read_trc(S01 / "subject01_static.trc"), load_markermap(MAPS / "opensim_gait2354.yaml"), ("right", "left"), feet="hinge")
+    n = 20
+    # modest joint rotations about the calibration posture, so the SOM start is meaningful
+    rot = exp_so3(rng.normal(scale=0.3, size=(n, model.n_segments, 3)))
+    for i, s in enumerate(model.segments[1:], start=1):
+        rot[:, i] = s.joint.project(rot[:, i])
+    q = Coordinates(rng.normal(scale=0.1, size=(n, 3)), rot)
+    poses = model.forward(q)
+    rec = reconstruct("gom", model, model.markers(poses))
+    assert np.abs(rec.poses.R - poses.R).max() < 1e-6 and np.abs(rec.poses.p - poses.p).max() < 1e-6

@@ -18,6 +18,9 @@ right:
     cluster: [RTIB, RANK]
     landmarks: {malleolus_lat: RANK}
     width_m: 0.085
+  foot:
+    cluster: [RHEE, RTOE]
+    landmarks: {heel: RHEE, toe: RTOE}
 left:
   thigh:
     cluster: [LTHI, LKNE]
@@ -27,3 +30,6 @@ left:
     cluster: [LTIB, LANK]
     landmarks: {malleolus_lat: LANK}
     width_m: 0.085
+  foot:
+    cluster: [LHEE, LTOE]
+    landmarks: {heel: LHEE, toe: LTOE}

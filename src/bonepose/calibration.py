@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from .errors import InputError
 from .io.markermap import MarkerMap
 from .io.trial import MarkerTrial
-from .model import BallJoint, FreeJoint, Model, Segment
+from .model import BallJoint, FreeJoint, HingeJoint, Model, Segment
 from .so3 import frame_from_axes
 
 Array = NDArray[np.float64]
@@ -58,7 +58,7 @@ def _local(R: Array, o: Array, x: Array) -> Array:
     return (x - o) @ R
 
 
-def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] = ("right",)) -> Model:
+def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] = ("right",), *, feet: str | None = None) -> Model:
     """Build a calibrated pelvis–thigh–shank model from a static trial.
 
     Parameters
@@ -70,6 +70,11 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
     sides : tuple of str
         ``("right",)`` is the paper's model; ``("right", "left")`` the
         bilateral one.
+    feet : {None, "ball", "hinge"}
+        Add a foot on each side whose map has one, on a ball ankle or on a
+        hinge about the shank's medio-lateral axis. The foot frame has its
+        origin at the ankle centre, X from heel to toe, Z the shank's Z made
+        orthogonal to it, Y = Z × X.
 
     Returns
     -------
@@ -81,8 +86,12 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
         if side not in markermap.sides:
             raise InputError(markermap.source, side, f"side {side!r} is not in the marker map")
     labels: set[str] = set(markermap.pelvis.cluster) | set(markermap.pelvis.landmarks.values())
+    if feet not in (None, "ball", "hinge"):
+        raise InputError(markermap.source, "feet", f"expected None, 'ball' or 'hinge', got {feet!r}")
     for side in sides:
-        for seg in markermap.sides[side].values():
+        for kind, seg in markermap.sides[side].items():
+            if kind == "foot" and feet is None:
+                continue
             labels |= set(seg.cluster) | set(seg.landmarks.values())
     pos = static_positions(static, sorted(labels))
 
@@ -137,31 +146,22 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
         for name, R in ((f"thigh{sfx}", R_th), (f"shank{sfx}", R_sh)):
             if not np.all(np.isfinite(R)):
                 raise InputError(static.source, f"{name} landmarks", "the landmarks do not define a frame (coincident or collinear)")
-        segments.append(
-            Segment(
-                name=f"thigh{sfx}",
-                parent="pelvis",
-                joint=BallJoint(),
-                joint_name=f"hip{sfx}",
-                joint_centre=hjc_local,
-                markers=thigh.cluster,
-                marker_local=np.array([_local(R_th, hjc, pos[m]) for m in thigh.cluster]),
-                side=side,
-            )
-        )
-        segments.append(
-            Segment(
-                name=f"shank{sfx}",
-                parent=f"thigh{sfx}",
-                joint=BallJoint(),
-                joint_name=f"knee{sfx}",
-                joint_centre=_local(R_th, hjc, kjc),
-                markers=shank.cluster,
-                marker_local=np.array([_local(R_sh, kjc, pos[m]) for m in shank.cluster]),
-                side=side,
-            )
-        )
+        def child(name: str, parent: str, joint, joint_name: str, centre_in_parent: Array, cluster, R: Array, origin: Array) -> Segment:
+            return Segment(name, parent, joint, joint_name, centre_in_parent, cluster, np.array([_local(R, origin, pos[m]) for m in cluster]), side)
+
+        segments.append(child(f"thigh{sfx}", "pelvis", BallJoint(), f"hip{sfx}", hjc_local, thigh.cluster, R_th, hjc))
+        segments.append(child(f"shank{sfx}", f"thigh{sfx}", BallJoint(), f"knee{sfx}", _local(R_th, hjc, kjc), shank.cluster, R_sh, kjc))
         points[f"AJC{sfx}"] = (f"shank{sfx}", _local(R_sh, kjc, ajc))
+        foot = markermap.sides[side].get("foot")
+        if feet is not None and foot is not None:
+            heel, toe = lm(foot.landmarks, "heel"), lm(foot.landmarks, "toe")
+            R_ft = frame_from_axes(toe - heel, R_sh[:, 2], "xz")
+            if not np.all(np.isfinite(R_ft)):
+                raise InputError(static.source, f"foot{sfx} landmarks", "the heel and toe coincide")
+            rel0 = R_sh.T @ R_ft
+            joint = BallJoint() if feet == "ball" else HingeJoint(axis=(0.0, 0.0, 1.0), offset=tuple(tuple(float(x) for x in r) for r in rel0))
+            segments.append(child(f"foot{sfx}", f"shank{sfx}", joint, f"ankle{sfx}", _local(R_sh, kjc, ajc), foot.cluster, R_ft, ajc))
+            points[f"TOE{sfx}"] = (f"foot{sfx}", _local(R_ft, ajc, toe))
     return Model(
         segments=tuple(segments),
         points=points,

@@ -52,9 +52,11 @@ def reconstruct_files(
     out: Path,
     method: str = "gom",
     side: str = "both",
+    feet: str | None = None,
     vsk: Path | None = None,
     vertical: str | None = None,
     weighting: str = "trial_mean",
+    max_iter: int = 50,
     chunk_frames: int = 5000,
 ) -> dict:
     """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out``; return the summary."""
@@ -80,7 +82,7 @@ def reconstruct_files(
         mmap = mmap.with_widths(joint_widths(vsk))
     st = read_trial(static, vertical=vertical)
     tr = read_trial(trial, vertical=vertical)
-    model = calibrate(st, mmap, sides)
+    model = calibrate(st, mmap, sides, feet=feet)
     log.info("calibrated %s from %s (%d markers)", ", ".join(model.names), static, len(model.marker_labels))
     mk = tr.select(list(model.marker_labels), what="movement-trial marker")
     if method != "gom":
@@ -90,7 +92,7 @@ def reconstruct_files(
     n = mk.shape[0]
     log.info("reconstructing %d frames of %s with %s", n, trial, method.upper())
     if method == "gom":
-        rec = gom.reconstruct_chunked(model, mk, gom.GomOptions(weighting=weighting), chunk_frames=chunk_frames, progress=lambda done, total: log.info("  %d/%d frames", done, total))
+        rec = gom.reconstruct_chunked(model, mk, gom.GomOptions(weighting=weighting, max_iter=max_iter), chunk_frames=chunk_frames, progress=lambda done, total: log.info("  %d/%d frames", done, total))
     else:
         rec = run_method(method, model, mk)
     out.mkdir(parents=True, exist_ok=True)
@@ -121,4 +123,6 @@ def reconstruct_files(
     }
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     log.info("wrote %s in %.2f s: %d/%d frames converged", ", ".join(OUTPUTS), summary["seconds"], summary["frames_converged"], n)
+    if summary["frames_flagged"]:
+        log.warning("warning: %d frames flagged (no pose, or not converged in %d iterations); see poses.parquet's flags", summary["frames_flagged"], max_iter)
     return summary

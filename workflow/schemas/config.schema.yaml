@@ -59,7 +59,7 @@ properties:
     properties:
       weighting: {enum: [trial_mean, per_frame, equal], default: trial_mean}
       max_iter: {type: integer, minimum: 1, maximum: 10000, default: 50}
-      xtol: {type: number, exclusiveMinimum: 0, default: 1.0e-10}
+      xtol: {type: number, exclusiveMinimum: 0, default: 1.0e-12}
   realdata:
     type: object
     additionalProperties: false

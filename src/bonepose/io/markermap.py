@@ -17,6 +17,9 @@ the static trial. Format (see ``resources/markermaps/`` for complete ones)::
         landmarks: {malleolus_lat: R.Ankle.Lat, malleolus_med: R.Ankle.Med}
     left: {...}
 
+A side may also have a ``foot`` with landmarks ``heel`` and ``toe``; the
+model then gets a foot segment when asked (``calibrate(..., feet=...)``).
+
 The pelvis needs ``asis_r``, ``asis_l`` and either ``sacrum`` or both
 ``psis_r`` and ``psis_l``. The order of a cluster matters for DM, which builds
 its frame from the first three markers. YAML is read with ``safe_load``.
@@ -46,6 +49,7 @@ LANDMARKS = {
     "pelvis": (("asis_r", "asis_l"), ("sacrum", "psis_r", "psis_l")),
     "thigh": (("epicondyle_lat", "epicondyle_med"), ()),
     "shank": (("malleolus_lat", "malleolus_med"), ()),
+    "foot": (("heel", "toe"), ()),
 }
 
 
@@ -143,10 +147,10 @@ def markermap_from_dict(raw: object, source: str = "<memory>") -> MarkerMap:
         s = raw[side]
         if not isinstance(s, dict):
             raise InputError(source, side, "expected a mapping with 'thigh' and 'shank'")
-        bad = set(s) - {"thigh", "shank"}
+        bad = set(s) - {"thigh", "shank", "foot"}
         if bad:
-            raise InputError(source, f"{side}.{sorted(bad)[0]}", "unknown segment; expected thigh, shank")
-        sides[side] = {k: _segment(s[k], source, f"{side}.{k}", k) for k in ("thigh", "shank") if k in s}
+            raise InputError(source, f"{side}.{sorted(bad)[0]}", "unknown segment; expected thigh, shank, foot")
+        sides[side] = {k: _segment(s[k], source, f"{side}.{k}", k) for k in ("thigh", "shank", "foot") if k in s}
         for k in ("thigh", "shank"):
             if k not in sides[side]:
                 raise InputError(source, f"{side}.{k}", "required")

@@ -53,6 +53,9 @@ class GomOptions:
         converged.
     xtol : float
         Converged when the largest step component is below this (m or rad).
+        Tight (1e-12), so the solution does not move with rounding: a change
+        of summation order then moves the result tables by far less than
+        their 1e-9 regression tolerance.
     gtol : float
         Converged when the largest gradient component, relative to the cost,
         is below this.
@@ -60,8 +63,8 @@ class GomOptions:
 
     weighting: str = "trial_mean"
     max_iter: int = 50
-    xtol: float = 1e-10
-    gtol: float = 1e-12
+    xtol: float = 1e-12
+    gtol: float = 1e-14
 
 
 def weights_from_residuals(model: Model, e: Array, weighting: str) -> Array:
@@ -127,10 +130,97 @@ def _retract(model: Model, q: Coordinates, delta: Array, cols: list[slice]) -> C
     return Coordinates(root_position=root, rotations=rot)
 
 
+def _cross_matrix_sum(W: Array, m: Array, M: Array, ca: Array, cb: Array) -> Array:
+    """sum_k w_k [x_k - ca]_x^T [x_k - cb]_x (N, 3, 3) from the moments W (N,), m (N, 3), M (N, 3, 3)."""
+    dot = np.trace(M, axis1=1, axis2=2) - np.einsum("ni,ni->n", m, cb) - np.einsum("ni,ni->n", ca, m) + W * np.einsum("ni,ni->n", ca, cb)
+    outer = M - m[:, :, None] * ca[:, None, :] - cb[:, :, None] * m[:, None, :] + W[:, None, None] * cb[:, :, None] * ca[:, None, :]
+    return dot[:, None, None] * np.eye(3) - outer
+
+
 def _normal_equations(
     model: Model, q: Coordinates, markers: Array, w: Array, cols: list[slice], subtrees: list[NDArray]
 ) -> tuple[Array, Array, Array]:
-    """Gauss–Newton H (N, P, P), gradient g (N, P), cost (N,)."""
+    """Gauss–Newton H (N, P, P), gradient g (N, P), cost (N,), from per-segment marker moments.
+
+    No Jacobian is formed. A rotation about world axis a at pivot c moves a
+    marker x by a × (x − c), so every block of JᵀWJ and JᵀWr is a function of
+    the weighted moments of the markers downstream of the joints involved:
+    ΣW, Σw x, Σw x xᵀ, Σw r and Σw x × r. They are summed once per segment
+    and accumulated up the tree; the cost per frame is then independent of
+    the number of markers. :func:`_normal_equations_dense` builds J and is
+    the check of this one.
+    """
+    poses = model.forward(q)
+    x = model.markers(poses)
+    n = x.shape[0]
+    P = cols[-1].stop
+    present = np.all(np.isfinite(markers), axis=-1)
+    wm = np.where(present, w, 0.0)
+    r = np.where(present[..., None], x - np.where(present[..., None], markers, 0.0), 0.0)
+    S = model.n_segments
+    par = model.parent_index()
+    seg_of = model.marker_segment
+    # per-segment moments, then subtree sums (children come after parents)
+    W = np.zeros((S, n))
+    m1 = np.zeros((S, n, 3))
+    M2 = np.zeros((S, n, 3, 3))
+    qs = np.zeros((S, n, 3))
+    ps = np.zeros((S, n, 3))
+    for i in range(S):
+        k = seg_of == i
+        wk, xk, rk = wm[:, k], x[:, k], r[:, k]
+        wx = xk * wk[:, :, None]
+        W[i] = wk.sum(axis=1)
+        m1[i] = wx.sum(axis=1)
+        M2[i] = wx.transpose(0, 2, 1) @ xk
+        qs[i] = np.einsum("nk,nki->ni", wk, rk)
+        ps[i] = np.cross(wx, rk).sum(axis=1)
+    for i in range(S - 1, 0, -1):
+        j = par[i]
+        W[j] += W[i]
+        m1[j] += m1[i]
+        M2[j] += M2[i]
+        qs[j] += qs[i]
+        ps[j] += ps[i]
+    # rotation blocks: world axes A (N, 3, d) and pivots c (N, 3)
+    axes, pivots, rcols = [], [], []
+    for i, seg in enumerate(model.segments):
+        if i == 0:
+            axes.append(np.broadcast_to(np.eye(3), (n, 3, 3)))
+            rcols.append(slice(cols[0].start + 3, cols[0].start + 6))
+        else:
+            axes.append(poses.R[:, par[i]] @ seg.joint.axes(q.rotations[:, i]))
+            rcols.append(cols[i])
+        pivots.append(poses.p[:, i])
+    H = np.zeros((n, P, P))
+    g = np.zeros((n, P))
+    H[:, 0:3, 0:3] = W[0][:, None, None] * np.eye(3)
+    g[:, 0:3] = qs[0]
+    inside = [set(model.subtree(i)) for i in range(S)]
+    for a in range(S):
+        Aa, ca, sa = axes[a], pivots[a], rcols[a]
+        lever = m1[a] - W[a][:, None] * ca
+        # translation-rotation block: sum w (a x (x - c)) = -[m - W c]_x A
+        Hta = -np.cross(lever[:, :, None], Aa, axis=1)
+        H[:, 0:3, sa] = Hta
+        H[:, sa, 0:3] = Hta.transpose(0, 2, 1)
+        g[:, sa] = np.einsum("nij,ni->nj", Aa, ps[a] - np.cross(ca, qs[a]))
+        for b in range(a, S):
+            if b not in inside[a]:
+                continue
+            B = _cross_matrix_sum(W[b], m1[b], M2[b], ca, pivots[b])
+            Hab = Aa.transpose(0, 2, 1) @ B @ axes[b]
+            H[:, sa, rcols[b]] = Hab
+            if b != a:
+                H[:, rcols[b], sa] = Hab.transpose(0, 2, 1)
+    cost = np.einsum("nk,nk->n", wm, np.einsum("nki,nki->nk", r, r))
+    return H, g, cost
+
+
+def _normal_equations_dense(
+    model: Model, q: Coordinates, markers: Array, w: Array, cols: list[slice], subtrees: list[NDArray]
+) -> tuple[Array, Array, Array]:
+    """Gauss–Newton H (N, P, P), gradient g (N, P), cost (N,), from the explicit Jacobian (the check)."""
     poses = model.forward(q)
     x = model.markers(poses)
     n, m, _ = x.shape
@@ -157,8 +247,9 @@ def _normal_equations(
     Jf = J.reshape(n, 3 * m, P)
     w3 = np.repeat(wm, 3, axis=1)
     rf = r.reshape(n, 3 * m)
-    H = np.einsum("nkp,nk,nkq->npq", Jf, w3, Jf)
-    g = np.einsum("nkp,nk->np", Jf, w3 * rf)
+    JwT = (Jf * w3[:, :, None]).transpose(0, 2, 1)  # a three-operand einsum is ~5x slower than matmul here
+    H = JwT @ Jf
+    g = (JwT @ rf[:, :, None])[:, :, 0]
     cost = np.einsum("nk,nk->n", w3, rf * rf)
     return H, g, cost
 
@@ -223,7 +314,10 @@ def solve(
         lam[active] = np.where(accept, np.maximum(lam[active] / 3.0, 1e-12), np.minimum(lam[active] * 4.0, 1e12))
         step = np.max(np.abs(delta), axis=1)
         grad = np.max(np.abs(g), axis=1)
-        done = (step < options.xtol) | (grad <= options.gtol * np.maximum(c, 1e-300)) | (c == 0.0)
+        # at the rounding floor a step can neither lower the cost nor be told
+        # from zero: stop there rather than damp the step down to xtol
+        floor = ~accept & (np.abs(c_new - c) <= 1e-13 * np.maximum(c, 1e-300))
+        done = (step < options.xtol) | (grad <= options.gtol * np.maximum(c, 1e-300)) | (c == 0.0) | floor
         converged[active[done]] = True
         active = active[~done]
     return q, {"converged": converged, "iterations": iterations, "cost": cost, "initial_cost": initial_cost}
