@@ -11,6 +11,8 @@ data:
   static: resources/opensim_subject01/subject01_static.trc
   walk: resources/opensim_subject01/subject01_walk1.trc
   marker_map: resources/markermaps/paper_simulation.yaml
+  # The walking trial's sampling rate, checked against the file (optional).
+  walk_rate_hz: 60.0
   # right | left | both (the paper: one leg, the right)
   side: right
 

@@ -6,7 +6,6 @@ import contextlib
 import json
 import os
 import shutil
-import signal
 import socket
 import subprocess
 import sys
@@ -17,6 +16,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from workflow_helpers import stop_group  # noqa: E402
+
 BROWSER_DIR = HERE / "browser"
 
 
@@ -67,13 +69,7 @@ def serve(*files: Path) -> Iterator[str]:
         source = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc}/proxy", safe="")
         yield f"http://127.0.0.1:{web}/?url={source}"
     finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+        stop_group(proc, timeout=10)
 
 
 def screenshot(url: str, out: Path, wait_ms: int = 9000) -> dict:

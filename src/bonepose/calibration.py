@@ -162,6 +162,11 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
             joint = BallJoint() if feet == "ball" else HingeJoint(axis=(0.0, 0.0, 1.0), offset=tuple(tuple(float(x) for x in r) for r in rel0))
             segments.append(child(f"foot{sfx}", f"shank{sfx}", joint, f"ankle{sfx}", _local(R_sh, kjc, ajc), foot.cluster, R_ft, ajc))
             points[f"TOE{sfx}"] = (f"foot{sfx}", _local(R_ft, ajc, toe))
+    for seg in segments:
+        for a in range(len(seg.markers)):
+            for b in range(a + 1, len(seg.markers)):
+                if np.linalg.norm(seg.marker_local[a] - seg.marker_local[b]) < 1e-3:
+                    raise InputError(static.source, f"markers {seg.markers[a]} and {seg.markers[b]}", f"coincide (< 1 mm apart) in the static trial; segment {seg.name} needs distinct markers")
     return Model(
         segments=tuple(segments),
         points=points,

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from .errors import InputError
 from .artefacts import SinusoidArtefact, amplitude_limits, sinusoid, trial_generators
 from .calibration import calibrate
 from .io.markermap import load_markermap
@@ -75,6 +76,9 @@ def truth_from_config(model: Model, cfg: dict, root: Path | None = None) -> Trut
 
     t = cfg["truth"]
     walk = read_trc(_path(cfg, "walk", root))
+    expected = cfg["data"].get("walk_rate_hz")
+    if expected is not None and abs(walk.rate_hz - float(expected)) > 1e-9:
+        raise InputError(walk.source, "DataRate", f"the trial is sampled at {walk.rate_hz:g} Hz; config data.walk_rate_hz expects {float(expected):g} Hz")
     return experimental_motion(
         model,
         walk,

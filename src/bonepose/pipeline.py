@@ -85,10 +85,9 @@ def reconstruct_files(
     model = calibrate(st, mmap, sides, feet=feet)
     log.info("calibrated %s from %s (%d markers)", ", ".join(model.names), static, len(model.marker_labels))
     mk = tr.select(list(model.marker_labels), what="movement-trial marker")
-    if method != "gom":
-        for s in model.segments:
-            if len(s.markers) < 3:
-                raise InputError(markers, f"segment {s.name}", f"has {len(s.markers)} cluster markers; {method.upper()} needs 3 per segment (GOM does not: use --method gom)")
+    from .methods import check_clusters
+
+    check_clusters(model, method, str(markers))
     n = mk.shape[0]
     log.info("reconstructing %d frames of %s with %s", n, trial, method.upper())
     if method == "gom":

@@ -20,6 +20,7 @@ properties:
       static: {type: string, minLength: 1}
       walk: {type: string, minLength: 1}
       marker_map: {type: string, minLength: 1}
+      walk_rate_hz: {type: number, exclusiveMinimum: 0}
       side: {enum: [right, left, both]}
   truth:
     type: object

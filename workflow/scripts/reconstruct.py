@@ -1,6 +1,6 @@
 """Snakemake wrapper: every trial reconstructed by one method."""
 from bonepose.io.results import read_markers, write_poses
-from bonepose.methods import reconstruct
+from bonepose.methods import check_clusters, reconstruct
 from bonepose.model import Model
 from bonepose.scripting import log, run
 
@@ -9,6 +9,7 @@ def main() -> None:
     model = Model.load(snakemake.input.model)
     method = snakemake.wildcards.method
     options = dict(snakemake.params.gom) if method == "gom" else {}
+    check_clusters(model, method, snakemake.input.model)
     for src, dst in zip(snakemake.input.trials, snakemake.output.poses):
         labels, markers, time_s = read_markers(src)
         if labels != model.marker_labels:

@@ -13,7 +13,10 @@ from ..model import Model
 from . import dm, gom, som, ta
 from .base import Reconstruction
 
-__all__ = ["METHODS", "Reconstruction", "reconstruct", "method_names"]
+__all__ = ["METHODS", "Reconstruction", "reconstruct", "method_names", "check_clusters", "PER_SEGMENT"]
+
+#: Methods that need every segment's own frame from its cluster.
+PER_SEGMENT = ("dm", "som", "ta", "ba")
 
 METHODS: dict[str, Callable[..., Reconstruction]] = {
     "dm": dm.reconstruct,
@@ -35,3 +38,23 @@ def reconstruct(method: str, model: Model, markers, **options) -> Reconstruction
     if method == "gom":
         return gom.reconstruct(model, markers, gom.GomOptions(**options))
     return METHODS[method](model, markers)
+
+
+def check_clusters(model: Model, method: str, source: str = "marker map") -> None:
+    """Refuse, by name, a segment whose cluster cannot define a frame for a per-segment method.
+
+    DM, SOM, TA and BA need three non-collinear markers on every segment;
+    GOM needs none of that, because the joints carry a poorly marked segment.
+    """
+    import numpy as np
+
+    from ..errors import InputError
+
+    if method not in PER_SEGMENT:
+        return
+    for s in model.segments:
+        if len(s.markers) < 3:
+            raise InputError(source, f"segment {s.name}", f"has {len(s.markers)} cluster markers; {method.upper()} needs 3 per segment (GOM does not: use --method gom)")
+        sv = np.linalg.svd(s.marker_local - s.marker_local.mean(axis=0), compute_uv=False)
+        if sv[1] < 1e-3 * sv[0]:
+            raise InputError(source, f"segment {s.name}", f"its cluster markers {', '.join(s.markers)} are collinear; {method.upper()} cannot define a frame from them (GOM can)")

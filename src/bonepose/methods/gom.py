@@ -326,11 +326,26 @@ def solve(
 def _start(model: Model, markers: Array, options: GomOptions) -> tuple[Coordinates, Array, Array]:
     som, e = segment_fits(model, markers)
     q0 = model.coordinates(som)
-    # a segment SOM cannot place (fewer than three markers, or a gap) starts
-    # in the calibration posture relative to its parent (identity rotation)
-    for i in range(1, model.n_segments):
+    # a segment SOM cannot place in a frame (a gap, or fewer than three
+    # markers) starts from its relative rotation in the nearest frame where
+    # SOM could, or in the calibration posture (identity) if there is none;
+    # a root SOM cannot place starts from the nearest placed root likewise
+    n = markers.shape[0]
+    for i in range(model.n_segments):
         bad = ~np.all(np.isfinite(q0.rotations[:, i]), axis=(1, 2))
-        if bad.any():
+        if i == 0:
+            bad |= ~np.all(np.isfinite(q0.root_position), axis=1)
+        if not bad.any():
+            continue
+        good = np.flatnonzero(~bad)
+        if good.size:
+            k = np.clip(np.searchsorted(good, np.arange(n)), 0, good.size - 1)
+            prev = good[np.maximum(k - 1, 0)]
+            nearest = np.where(np.abs(good[k] - np.arange(n)) <= np.abs(prev - np.arange(n)), good[k], prev)
+            q0.rotations[bad, i] = q0.rotations[nearest[bad], i]
+            if i == 0:
+                q0.root_position[bad] = q0.root_position[nearest[bad]]
+        elif i > 0:
             q0.rotations[bad, i] = model.segments[i].joint.project(np.broadcast_to(np.eye(3), (int(bad.sum()), 3, 3)))
     w = weights_from_residuals(model, e, options.weighting)
     return q0, w, e

@@ -1,0 +1,178 @@
+"""Reliability: gaps, non-convergence, interrupted runs, byte-identical reruns, and properties."""
+
+from __future__ import annotations
+
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+from bonepose.angles import cardan_zxy, rotation_from_cardan_zxy
+from bonepose.io import read_trc, write_trc
+from bonepose.io.trial import MarkerTrial
+from bonepose.methods import reconstruct
+from bonepose.methods.gom import GomOptions
+from bonepose.regression import recording_digest
+from bonepose.so3 import rigid_fit
+from workflow_helpers import SNAKEMAKE, scratch_copy, snakemake, stop_group
+
+# ---- gaps ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("removed", [1, 2])
+def test_gom_bridges_thigh_gaps_som_flags_them(model, truth, trials, removed):
+    """Remove 1, then 2, of the thigh's 4 markers over frames 10-29 of a noisy trial.
+
+    GOM solves from the rest: its thigh stays within 1 cm (origin, the hip
+    centre) and 15 deg (orientation) of the truth there. Measured on this
+    trial: 5.4 mm and 4.0 deg without the gap, 5.5 mm and 5.8 deg with one
+    marker gone, 5.5 mm and 12.6 deg with two. SOM still fits 3 markers,
+    and flags the frames where only 2 are left.
+    """
+    thigh = model.names.index("thigh_r")
+    cols = [model.marker_labels.index(m) for m in model.segment("thigh_r").markers[:removed]]
+    markers = trials[4].markers.copy()
+    markers[10:30, cols] = np.nan
+    gom = reconstruct("gom", model, markers)
+    som = reconstruct("som", model, markers)
+    assert gom.valid.all() and gom.converged.all()
+    assert np.all(gom.markers_used[10:30] == len(model.marker_labels) - removed)
+    gap = slice(10, 30)
+    dp = np.linalg.norm(gom.poses.p[gap, thigh] - truth.poses.p[gap, thigh], axis=-1)
+    dR = Rotation.from_matrix(np.swapaxes(gom.poses.R[gap, thigh], -1, -2) @ truth.poses.R[gap, thigh]).magnitude()
+    assert dp.max() < 0.01 and np.degrees(dR.max()) < 15.0, (dp.max(), np.degrees(dR.max()))
+    if removed == 2:
+        assert not som.valid[gap].any() and som.valid[:10].all() and som.valid[30:].all()
+        assert np.isnan(som.poses.R[gap, thigh]).all()
+    else:
+        assert som.valid.all()
+
+
+def test_non_convergence_is_flagged(model, trials):
+    rec = reconstruct("gom", model, trials[0].markers, max_iter=1)
+    assert (~rec.converged).sum() >= 40  # a single LM step does not reach 1e-12
+    assert np.all(rec.iterations == 1)
+    assert np.all(rec.cost <= rec.initial_cost)
+    from bonepose.tables import flag_records
+
+    rec_flags = flag_records({"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations})
+    assert rec_flags["value"][rec_flags["measure"].index("frames_flagged")] == float((~rec.converged).sum())
+
+
+def test_cli_counts_flagged_frames(tmp_path, capsys):
+    import json
+
+    from bonepose.cli import main
+    from conftest import RESOURCES
+
+    s01 = RESOURCES / "opensim_subject01"
+    out = tmp_path / "o"
+    rc = main(["reconstruct", "--static", str(s01 / "subject01_static.trc"), "--trial", str(s01 / "subject01_walk1.trc"), "--markers", str(RESOURCES / "markermaps" / "opensim_gait2354.yaml"), "--max-iter", "1", "--out", str(out)])
+    err = capsys.readouterr().err
+    s = json.loads((out / "summary.json").read_text())
+    assert rc == 0 and s["frames_flagged"] > 100 and f"warning: {s['frames_flagged']} frames flagged" in err
+
+
+# ---- interrupted runs and determinism ----------------------------------------------
+
+COMPARED = ("tables/*.csv", "figures/*.png", "reconstructions/*/*.parquet", "trials/*/*", "angles/*/*.csv", "errors/*/*.csv", "truth/*", "calibration/model.json", "realdata/*/*.parquet", "realdata/*/*.json")
+
+
+def _same_outputs(a: Path, b: Path) -> None:
+    files = sorted({p.relative_to(a) for pat in COMPARED for p in a.glob(pat)})
+    assert len(files) > 250
+    for rel in files:
+        if rel.name == "summary.json":
+            continue  # holds the time taken
+        assert (a / rel).read_bytes() == (b / rel).read_bytes(), rel
+    for rrd in sorted(a.glob("recordings/*.rrd")):
+        assert recording_digest(rrd) == recording_digest(b / "recordings" / rrd.name), rrd.name
+
+
+@pytest.mark.slow
+def test_interrupted_run_completes_identically(run_dir, tmp_path):
+    """SIGTERM mid-run (then SIGKILL for whatever is left); the next plain `snakemake` completes, with the same bytes."""
+    d = scratch_copy(tmp_path / "w")
+    proc = subprocess.Popen([str(SNAKEMAKE), "--cores", "2", "-q"], cwd=d, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while len(list((d / "results").glob("trials/*/markers.parquet"))) < 8 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    stop_group(proc, timeout=30)
+    assert not (d / "results" / "tables" / "joint_angle_errors.csv").exists()  # it really stopped half way
+    r = snakemake(d)
+    assert r.returncode == 0, r.stderr[-2000:]
+    _same_outputs(run_dir / "results", d / "results")
+
+
+@pytest.mark.slow
+def test_one_core_gives_the_same_bytes_as_two(run_dir, tmp_path):
+    d = scratch_copy(tmp_path / "w")
+    r = subprocess.run([str(SNAKEMAKE), "--cores", "1", "-q"], cwd=d, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    _same_outputs(run_dir / "results", d / "results")
+
+
+# ---- properties -------------------------------------------------------------------
+
+finite = st.floats(-1.0, 1.0, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(3, 8))
+def test_som_is_invariant_under_a_rigid_motion_of_its_data(seed, m):
+    rng = np.random.default_rng(seed)
+    local = rng.normal(scale=0.1, size=(m, 3))
+    y = local[None] + rng.normal(scale=0.01, size=(5, m, 3))
+    R = Rotation.random(random_state=rng).as_matrix()
+    t = rng.normal(size=3)
+    R1, v1, e1 = rigid_fit(local, y)
+    R2, v2, e2 = rigid_fit(local, y @ R.T + t)
+    np.testing.assert_allclose(R2, R @ R1, atol=1e-9)
+    np.testing.assert_allclose(v2, v1 @ R.T + t, atol=1e-9)
+    np.testing.assert_allclose(e2, e1, rtol=1e-7, atol=1e-15)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-3.1, 3.1), st.floats(-1.5, 1.5), st.floats(-3.1, 3.1))
+def test_grood_suntay_round_trip(a, b, c):
+    abc = np.array([[a, b, c]])
+    back = cardan_zxy(np.eye(3)[None], rotation_from_cardan_zxy(abc))
+    np.testing.assert_allclose(back, abc, atol=1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 0.05))
+def test_gom_cost_never_rises(model, truth, seed, scale):
+    rng = np.random.default_rng(seed)
+    markers = truth.markers[:8] + rng.normal(scale=scale + 1e-9, size=truth.markers[:8].shape)
+    rec = reconstruct("gom", model, markers, **{"max_iter": int(rng.integers(1, 30))})
+    assert np.all(rec.cost <= rec.initial_cost)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from(["mm", "m"]))
+def test_trc_reader_round_trips_the_writer(tmp_path_factory, seed, units):
+    rng = np.random.default_rng(seed)
+    n, m = int(rng.integers(1, 12)), int(rng.integers(1, 6))
+    pos = rng.normal(size=(n, m, 3))
+    pos[rng.random((n, m)) < 0.2] = np.nan
+    t = MarkerTrial(tuple(f"M{k}" for k in range(m)), pos, float(rng.integers(10, 500)), np.arange(n) / 100.0)
+    p = tmp_path_factory.mktemp("trc") / "x.trc"
+    write_trc(p, t, units=units)
+    back = read_trc(p)
+    assert back.labels == t.labels and back.rate_hz == t.rate_hz
+    np.testing.assert_allclose(back.positions, pos, rtol=1e-12, atol=1e-15, equal_nan=True)
+
+
+def test_yaml_is_only_safe_loaded():
+    from workflow_helpers import ROOT
+
+    for p in (ROOT / "src" / "bonepose").rglob("*.py"):
+        text = p.read_text()
+        assert "yaml.load(" not in text and "eval(" not in text and "exec(" not in text, p
