@@ -12,14 +12,14 @@ export UV_PYTHON := $(PYTHON)
 export UV_PYTHON_DOWNLOADS := never
 export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-.PHONY: env browser-env reproduce test test-fast bench view view-web gallery baselines clean lock
+.PHONY: env browser-env slurm-env reproduce test test-fast bench view view-web gallery baselines clean lock
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
 	$(TOOLS)/bin/pip install --quiet --disable-pip-version-check uv==$(UV_VERSION)
 
 $(VENV)/.synced: $(UV) uv.lock pyproject.toml
-	$(UV) sync --frozen --compile-bytecode --extra test
+	$(UV) sync --frozen --compile-bytecode --extra test --extra cluster
 	@touch $@
 
 env: $(VENV)/.synced
@@ -38,8 +38,14 @@ tests/browser/node_modules/.installed: tests/browser/package-lock.json
 	cd tests/browser && npm ci --no-audit --no-fund --loglevel=error
 	@touch $@
 
-## Run the whole test suite (slow end-to-end and browser groups included).
-test: env browser-env
+## Debian's slurm-wlm and munge, for the SLURM test (root; skipped where they cannot be had).
+slurm-env:
+	@command -v slurmctld >/dev/null && command -v munged >/dev/null || \
+	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null; } || \
+	  echo "slurm-wlm could not be installed: the SLURM test will be skipped"
+
+## Run the whole test suite (slow, browser and SLURM groups included).
+test: env browser-env slurm-env
 	$(VENV)/bin/python -m pytest
 
 ## The fast tests only, for the edit loop.

@@ -27,7 +27,7 @@ def capture(results: Path, bp: Path, out: Path) -> dict:
     truth, _, _ = read_poses(results / "truth" / "poses.parquet")
     save_gallery_blueprint(bp, look_target=truth.p.reshape(-1, 3).mean(axis=0))
     with serve(results / "recordings" / "trial01.rrd", bp) as url:
-        return screenshot(url, out)
+        return screenshot(url, out, wait_ms=14000)
 
 
 def main() -> None:

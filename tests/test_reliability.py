@@ -83,9 +83,10 @@ def test_cli_counts_flagged_frames(tmp_path, capsys):
 COMPARED = ("tables/*.csv", "figures/*.png", "reconstructions/*/*.parquet", "trials/*/*", "angles/*/*.csv", "errors/*/*.csv", "truth/*", "calibration/model.json", "realdata/*/*.parquet", "realdata/*/*.json")
 
 
-def _same_outputs(a: Path, b: Path) -> None:
+def same_outputs(a: Path, b: Path, *, at_least: int = 250) -> None:
+    """Every result file of run ``a`` equals run ``b``'s byte for byte (recordings: logical content)."""
     files = sorted({p.relative_to(a) for pat in COMPARED for p in a.glob(pat)})
-    assert len(files) > 250
+    assert len(files) >= at_least
     for rel in files:
         if rel.name == "summary.json":
             continue  # holds the time taken
@@ -107,7 +108,7 @@ def test_interrupted_run_completes_identically(run_dir, tmp_path):
     assert not (d / "results" / "tables" / "joint_angle_errors.csv").exists()  # it really stopped half way
     r = snakemake(d)
     assert r.returncode == 0, r.stderr[-2000:]
-    _same_outputs(run_dir / "results", d / "results")
+    same_outputs(run_dir / "results", d / "results")
 
 
 @pytest.mark.slow
@@ -115,7 +116,7 @@ def test_one_core_gives_the_same_bytes_as_two(run_dir, tmp_path):
     d = scratch_copy(tmp_path / "w")
     r = subprocess.run([str(SNAKEMAKE), "--cores", "1", "-q"], cwd=d, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
-    _same_outputs(run_dir / "results", d / "results")
+    same_outputs(run_dir / "results", d / "results")
 
 
 # ---- properties -------------------------------------------------------------------

@@ -195,12 +195,19 @@ def save_gallery_blueprint(path: str | Path, look_target: NDArray, methods: tupl
         rrb.Horizontal(
             rrb.Spatial3DView(origin=Paths.WORLD, contents=contents, name=f"3D: truth, {', '.join(m.upper() for m in methods)}", eye_controls=eye),
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="/angles/hip_r/adduction", name="hip adduction (deg)", contents=["+ $origin/truth/**"] + [f"+ $origin/{m}/**" for m in methods]),
-                rrb.TimeSeriesView(origin="/errors/dislocation", name="dislocation (cm)"),
+                # fixed ranges, so a capture does not depend on how much data had streamed in
+                rrb.TimeSeriesView(
+                    origin="/angles/hip_r/adduction",
+                    name="hip adduction (deg)",
+                    contents=["+ $origin/truth/**"] + [f"+ $origin/{m}/**" for m in methods],
+                    axis_y=rrb.ScalarAxis(range=(-15.0, 25.0), zoom_lock=True),
+                ),
+                rrb.TimeSeriesView(origin="/errors/dislocation", name="dislocation (cm)", axis_y=rrb.ScalarAxis(range=(0.0, 12.0), zoom_lock=True)),
             ),
             column_shares=[3, 2],
         ),
         rrb.TimePanel(timeline="frame", state="collapsed"),
+        rrb.TopPanel(state="hidden"),
         collapse_panels=True,
     )
     bp.save(APP_ID, str(path))

@@ -8,6 +8,11 @@ rule aggregate:
         centres=report("results/tables/joint_centre_errors.csv", caption="../report/joint_centre_errors.rst", category="Tables"),
         paper=report("results/tables/paper_comparison.csv", caption="../report/paper_comparison.rst", category="Tables"),
         convergence=report("results/tables/convergence.csv", caption="../report/convergence.rst", category="Tables"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
     log:
         "results/logs/aggregate.log",
     params:

@@ -5,6 +5,11 @@ rule calibrate:
         marker_map=config["data"]["marker_map"],
     output:
         model="results/calibration/model.json",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
     log:
         "results/logs/calibrate.log",
     params:

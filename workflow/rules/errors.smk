@@ -7,6 +7,11 @@ rule errors:
     output:
         angles=expand("results/angles/{{method}}/{trial}.csv", trial=TRIALS),
         errors=expand("results/errors/{{method}}/{trial}.csv", trial=TRIALS),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+        cpus_per_task=1,
     log:
         "results/logs/errors/{method}.log",
     wildcard_constraints:

@@ -13,6 +13,11 @@ rule figures:
         fig2_svg="results/figures/fig2_angle_errors.svg",
         fig3_png=report("results/figures/fig3_joint_centres.png", caption="../report/fig3.rst", category="Figures"),
         fig3_svg="results/figures/fig3_joint_centres.svg",
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=10,
+        cpus_per_task=1,
     log:
         "results/logs/figures.log",
     params:

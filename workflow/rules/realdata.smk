@@ -25,6 +25,11 @@ rule realdata_opensim:
         summary="results/realdata/subject01/summary.json",
         table=report("results/tables/realdata_opensim.csv", caption="../report/realdata_opensim.rst", category="Real data"),
         figure=report("results/figures/realdata_opensim.png", caption="../report/realdata_opensim_fig.rst", category="Real data"),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=15,
+        cpus_per_task=1,
     log:
         "results/logs/realdata_opensim.log",
     params:
@@ -46,6 +51,11 @@ rule realdata_pig:
         summary="results/realdata/pig/summary.json",
         table=report("results/tables/realdata_pig.csv", caption="../report/realdata_pig.rst", category="Real data"),
         figure=report("results/figures/realdata_pig.png", caption="../report/realdata_pig_fig.rst", category="Real data"),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=15,
+        cpus_per_task=1,
     log:
         "results/logs/realdata_pig.log",
     params:

@@ -8,6 +8,11 @@ rule reconstruct:
         trials=expand("results/trials/{trial}/markers.parquet", trial=TRIALS),
     output:
         poses=expand("results/reconstructions/{{method}}/{trial}.parquet", trial=TRIALS),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=15,
+        cpus_per_task=1,
     log:
         "results/logs/reconstruct/{method}.log",
     wildcard_constraints:

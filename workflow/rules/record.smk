@@ -8,6 +8,13 @@ rule record:
         poses=expand("results/reconstructions/{method}/{{trial}}.parquet", method=METHODS),
     output:
         rrd="results/recordings/{trial}.rrd",
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=10,
+        cpus_per_task=1,
+    group:
+        "record"
     log:
         "results/logs/record/{trial}.log",
     wildcard_constraints:

@@ -8,6 +8,13 @@ rule simulate:
     output:
         markers="results/trials/{trial}/markers.parquet",
         artefact="results/trials/{trial}/artefact.json",
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+        cpus_per_task=1,
+    group:
+        "simulate"
     log:
         "results/logs/simulate/{trial}.log",
     wildcard_constraints:

@@ -8,6 +8,11 @@ rule truth:
         markers="results/truth/markers.parquet",
         angles="results/truth/angles.csv",
         meta="results/truth/truth.json",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+        cpus_per_task=1,
     log:
         "results/logs/truth.log",
     params:

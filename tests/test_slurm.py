@@ -1,0 +1,53 @@
+"""The workflow on a real one-node SLURM cluster, through snakemake-executor-plugin-slurm,
+gives the same bytes as a local run of the same config."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import time
+
+import pytest
+
+from slurm_helpers import cluster, slurm_missing
+from test_reliability import same_outputs
+from workflow_helpers import SNAKEMAKE, scratch_copy
+
+pytestmark = [pytest.mark.slurm, pytest.mark.slow]
+
+
+def _reduced(d):
+    cfg = (d / "config.yaml").read_text()
+    assert "trials: 20" in cfg and "  enabled: true" in cfg
+    (d / "config.yaml").write_text(cfg.replace("trials: 20", "trials: 4").replace("  enabled: true", "  enabled: false"))
+    return d
+
+
+def test_slurm_run_equals_the_local_run(tmp_path):
+    why = slurm_missing()
+    if why:
+        pytest.skip(why)
+    local = _reduced(scratch_copy(tmp_path / "local"))
+    t0 = time.perf_counter()
+    r = subprocess.run([str(SNAKEMAKE), "--workflow-profile", "profiles/local", "--cores", "2", "-q"], cwd=local, capture_output=True, text=True, timeout=600)
+    t_local = time.perf_counter() - t0
+    assert r.returncode == 0, r.stderr[-2000:]
+    remote = _reduced(scratch_copy(tmp_path / "slurm"))
+    with cluster(tmp_path / "cluster") as env:
+        t0 = time.perf_counter()
+        r = subprocess.run(
+            [str(SNAKEMAKE), "--workflow-profile", "profiles/slurm", "--slurm-no-account", "--slurm-init-seconds-before-status-checks", "4"],
+            cwd=remote,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=1200,
+        )
+        t_slurm = time.perf_counter() - t0
+        out = r.stdout + r.stderr
+        assert r.returncode == 0, out[-3000:]
+        submitted = out.count("has been submitted with SLURM jobid")
+        assert submitted >= 20, out[-2000:]
+    print(f"\nSLURM: {submitted} sbatch submissions in {t_slurm:.1f} s; local: {t_local:.1f} s; overhead {(t_slurm - t_local) / submitted:.1f} s per job")
+    same_outputs(local / "results", remote / "results", at_least=60)
+    assert not os.path.exists("/etc/slurm/slurm.conf") or "bonepose" not in open("/etc/slurm/slurm.conf").read()
