@@ -16,7 +16,6 @@ from bonepose.angles import cardan_zxy, rotation_from_cardan_zxy
 from bonepose.io import read_trc, write_trc
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods import reconstruct
-from bonepose.methods.gom import GomOptions
 from bonepose.regression import recording_digest
 from bonepose.so3 import rigid_fit
 from workflow_helpers import SNAKEMAKE, scratch_copy, snakemake, stop_group
@@ -121,7 +120,6 @@ def test_one_core_gives_the_same_bytes_as_two(run_dir, tmp_path):
 
 # ---- properties -------------------------------------------------------------------
 
-finite = st.floats(-1.0, 1.0, allow_nan=False)
 
 
 @settings(max_examples=60, deadline=None)
