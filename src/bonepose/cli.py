@@ -17,7 +17,6 @@ from .errors import InputError
 
 __all__ = ["main"]
 
-log = logging.getLogger("bonepose")
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="bonepose", description="Bone poses from skin markers by global optimisation under joint constraints.")

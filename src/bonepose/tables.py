@@ -143,8 +143,6 @@ def paper_comparison(tables: dict[str, dict[str, list]], side: str = "right") ->
 
 def flag_records(flags: dict) -> dict[str, list]:
     """Per-trial convergence records from a method's per-frame flags."""
-    import numpy as np
-
     valid = np.asarray(flags["valid"], dtype=bool)
     conv = np.asarray(flags["converged"], dtype=bool)
     it = np.asarray(flags["iterations"], dtype=float)

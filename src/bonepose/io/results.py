@@ -54,7 +54,7 @@ FLAG_COLUMNS = ["valid", "converged", "iterations", "cost", "markers_used"]
 _PARQUET_OPTIONS = dict(compression="zstd", compression_level=3, use_dictionary=True, write_statistics=False, store_schema=False)
 
 
-_NUMPY_TYPES = {pa.float64(): np.float64, pa.int32(): np.int32, pa.int64(): np.int64, pa.bool_(): None}
+_NUMPY_TYPES = {pa.float64(): np.float64, pa.int32(): np.int32, pa.int64(): np.int64}
 
 
 def _numpy(table: pa.Table, name: str) -> NDArray:
