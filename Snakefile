@@ -14,6 +14,7 @@ include: "workflow/rules/calibrate.smk"
 include: "workflow/rules/truth.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/reconstruct.smk"
+include: "workflow/rules/peers.smk"
 include: "workflow/rules/errors.smk"
 include: "workflow/rules/aggregate.smk"
 include: "workflow/rules/figures.smk"
@@ -28,3 +29,4 @@ rule all:
         "results/truth/angles.csv",
         RECORDINGS,
         REALDATA,
+        SPEED,

@@ -41,7 +41,17 @@ LINES = {
     "ba": dict(color="tab:olive", lw=1.0, ls=(0, (5, 1, 1, 1, 1, 1)), label="BA"),
     "gom": dict(color="tab:orange", lw=1.0, ls="-", label="GOM"),
 }
-COLOURS = {k: v["color"] for k, v in LINES.items()}
+#: Bar colours of the peers and of the methods beyond the paper (no line style: not in Fig. 1).
+_BAR_ONLY = {
+    "opensim_ik": "tab:purple",
+    "opensim_ik_w": "tab:pink",
+    "biorbd_lsq": "tab:brown",
+    "biorbd_ekf": "tab:cyan",
+    "gom_ks": "gold",
+    "gom_irls": "tab:gray",
+    "gom_hinge": "darkkhaki",
+}
+COLOURS = {k: v["color"] for k, v in LINES.items()} | _BAR_ONLY
 COMPONENT_TITLES = {"flexion": "flexion(+)/extension", "adduction": "adduction(+)/abduction", "rotation": "internal(+)/external rotation"}
 
 

@@ -48,6 +48,10 @@ COLOURS: dict[str, tuple[int, int, int]] = {
     "ta": (44, 160, 44),
     "ba": (188, 189, 34),
     "gom": (255, 127, 14),
+    "opensim_ik": (117, 112, 179),
+    "opensim_ik_w": (227, 119, 194),
+    "biorbd_lsq": (140, 86, 75),
+    "biorbd_ekf": (23, 190, 207),
 }
 _OTHER = (148, 103, 189)
 #: Dislocation lines are magenta, whatever the method, so they stand out.

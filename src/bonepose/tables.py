@@ -111,8 +111,16 @@ def ensemble_tables(records: dict[str, list[dict[str, list]]]) -> dict[str, dict
     return {"joint_angle_errors": ang, "joint_dislocation": dis, "joint_centre_errors": jce}
 
 
+#: The methods of the paper (DM, SOM, TA, GOM) and the BA variant of TA.
+PAPER_METHODS = ("dm", "som", "ta", "ba", "gom")
+
+
 def paper_comparison(tables: dict[str, dict[str, list]], side: str = "right") -> dict[str, list]:
-    """Our ensemble numbers beside the paper's stated figures and orderings."""
+    """Our ensemble numbers beside the paper's stated figures and orderings.
+
+    The orderings are taken among the paper's own methods (and BA); peers
+    and methods beyond the paper are compared in their own tables.
+    """
     out: dict[str, list] = {c: [] for c in ("quantity", "method", "joint", "ours", "paper", "unit", "note")}
 
     def row(q, m, j, ours, paper, unit, note):
@@ -126,14 +134,14 @@ def paper_comparison(tables: dict[str, dict[str, list]], side: str = "right") ->
     ang = tables["joint_angle_errors"]
     for joint in ("hip", "knee"):
         for comp in ("adduction", "rotation"):
-            errs = {m: v for m, j, s, c, v in zip(ang["method"], ang["joint"], ang["side"], ang["component"], ang["mean_abs_deg"]) if j == joint and s == side and c == comp}
+            errs = {m: v for m, j, s, c, v in zip(ang["method"], ang["joint"], ang["side"], ang["component"], ang["mean_abs_deg"]) if j == joint and s == side and c == comp and m in PAPER_METHODS}
             if not errs:
                 continue
             best, worst = min(errs, key=errs.get), max(errs, key=errs.get)
             row(f"{comp} error: smallest", best, joint, errs[best], "gom", "deg", "Fig. 2 gives bars, no numbers; the text says GOM is best")
             row(f"{comp} error: largest", worst, joint, errs[worst], "dm", "deg", "Fig. 2 gives bars, no numbers; the text says DM is worst")
     jce = tables["joint_centre_errors"]
-    hjc = {m: v for m, c, s, v in zip(jce["method"], jce["joint_centre"], jce["side"], jce["mean_cm"]) if c == "HJC" and s == side}
+    hjc = {m: v for m, c, s, v in zip(jce["method"], jce["joint_centre"], jce["side"], jce["mean_cm"]) if c == "HJC" and s == side and m in PAPER_METHODS}
     if hjc:
         best, worst = min(hjc, key=hjc.get), max(hjc, key=hjc.get)
         row("HJC error: smallest", best, "hip", hjc[best], "gom", "cm", "Fig. 3b gives bars, no numbers; the text says GOM is best")

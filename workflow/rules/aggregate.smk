@@ -1,7 +1,7 @@
 rule aggregate:
     """Ensemble mean and SD over trials: the result tables."""
     input:
-        errors=expand("results/errors/{method}/{trial}.csv", method=METHODS, trial=TRIALS),
+        errors=expand("results/errors/{method}/{trial}.csv", method=ALL_METHODS, trial=TRIALS),
     output:
         angle_errors=report("results/tables/joint_angle_errors.csv", caption="../report/joint_angle_errors.rst", category="Tables"),
         dislocation=report("results/tables/joint_dislocation.csv", caption="../report/joint_dislocation.rst", category="Tables"),
@@ -16,7 +16,7 @@ rule aggregate:
     log:
         "results/logs/aggregate.log",
     params:
-        methods=METHODS,
+        methods=ALL_METHODS,
         trials=TRIALS,
         side="left" if config["data"]["side"] == "left" else "right",
         code=code("aggregate"),

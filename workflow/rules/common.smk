@@ -10,8 +10,13 @@ from bonepose.experiment import trial_names  # a light import
 
 TRIALS = trial_names(int(config["trials"]))
 METHODS = list(config["methods"])
+# The peers (OpenSim IK, biorbd) are reconstructions like the methods once run.
+PEERS = list(config.get("peers", []))
+ALL_METHODS = METHODS + PEERS
 TABLE_NAMES = ["joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison", "convergence"]
 TABLES = expand("results/tables/{name}.csv", name=TABLE_NAMES)
+# frames/s per method and peer; a measurement, so not regression-checked
+SPEED = ["results/tables/speed.csv"] if PEERS else []
 FIGURE_NAMES = ["fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres"]
 RECORDINGS = expand("results/recordings/{trial}.rrd", trial=TRIALS)
 FIGURES = expand("results/figures/{name}.{ext}", name=FIGURE_NAMES, ext=["png", "svg"])

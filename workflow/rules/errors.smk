@@ -15,7 +15,7 @@ rule errors:
     log:
         "results/logs/errors/{method}.log",
     wildcard_constraints:
-        method="|".join(METHODS),
+        method="|".join(ALL_METHODS),
     params:
         code=code("errors"),
     script:

@@ -5,7 +5,7 @@ rule figures:
         dislocation=rules.aggregate.output.dislocation,
         centres=rules.aggregate.output.centres,
         truth_angles=rules.truth.output.angles,
-        trial_angles=expand("results/angles/{method}/{trial}.csv", method=METHODS, trial=TRIALS[0]),
+        trial_angles=expand("results/angles/{method}/{trial}.csv", method=ALL_METHODS, trial=TRIALS[0]),
     output:
         fig1_png=report("results/figures/fig1_typical_trial.png", caption="../report/fig1.rst", category="Figures"),
         fig1_svg="results/figures/fig1_typical_trial.svg",
@@ -21,7 +21,7 @@ rule figures:
     log:
         "results/logs/figures.log",
     params:
-        methods=METHODS,
+        methods=ALL_METHODS,
         typical=TRIALS[0],
         n_trials=len(TRIALS),
         side="left" if config["data"]["side"] == "left" else "right",

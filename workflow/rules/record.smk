@@ -5,7 +5,7 @@ rule record:
         truth=rules.truth.output.poses,
         truth_markers=rules.truth.output.markers,
         markers="results/trials/{trial}/markers.parquet",
-        poses=expand("results/reconstructions/{method}/{{trial}}.parquet", method=METHODS),
+        poses=expand("results/reconstructions/{method}/{{trial}}.parquet", method=ALL_METHODS),
     output:
         rrd="results/recordings/{trial}.rrd",
     threads: 1
@@ -20,7 +20,7 @@ rule record:
     wildcard_constraints:
         trial=r"trial\d+",
     params:
-        methods=METHODS,
+        methods=ALL_METHODS,
         code=code("record"),
     script:
         "../scripts/record.py"

@@ -54,6 +54,17 @@ properties:
     minItems: 1
     uniqueItems: true
     items: {enum: [dm, som, ta, ba, gom]}
+  peers:
+    description: peer tools run beside the methods (needs the peers extra); [] in the default reproduction
+    type: array
+    uniqueItems: true
+    default: []
+    items: {enum: [opensim_ik, opensim_ik_w, biorbd_lsq, biorbd_ekf]}
+  speed_repeats:
+    description: repeats of each timing in results/tables/speed.csv (the median is reported)
+    type: integer
+    minimum: 1
+    default: 3
   gom:
     type: object
     additionalProperties: false

@@ -13,7 +13,7 @@ from ..model import Model
 from . import dm, gom, som, ta
 from .base import Reconstruction
 
-__all__ = ["METHODS", "Reconstruction", "reconstruct", "method_names", "check_clusters", "PER_SEGMENT"]
+__all__ = ["METHODS", "Reconstruction", "reconstruct", "reconstruct_trials", "method_names", "check_clusters", "PER_SEGMENT"]
 
 #: Methods that need every segment's own frame from its cluster.
 PER_SEGMENT = ("dm", "som", "ta", "ba")
@@ -38,6 +38,18 @@ def reconstruct(method: str, model: Model, markers, **options) -> Reconstruction
     if method == "gom":
         return gom.reconstruct(model, markers, gom.GomOptions(**options))
     return METHODS[method](model, markers)
+
+
+def reconstruct_trials(method: str, model: Model, trials: list, **options) -> list[Reconstruction]:
+    """Run the named method on several trials, [(N_k, M, 3) markers, ...], one result each.
+
+    GOM solves the frames of all trials in one batch, each trial with its
+    own weights, which is the same result as one trial at a time (every
+    frame is its own problem) at a fraction of the per-call overhead.
+    """
+    if method == "gom":
+        return gom.reconstruct_many(model, trials, gom.GomOptions(**options))
+    return [reconstruct(method, model, m, **options) for m in trials]
 
 
 def check_clusters(model: Model, method: str, source: str = "marker map") -> None:

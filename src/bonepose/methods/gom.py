@@ -31,7 +31,7 @@ from .som import segment_fits
 
 Array = NDArray[np.float64]
 
-__all__ = ["GomOptions", "reconstruct", "reconstruct_chunked", "reconstruct_reference", "weights_from_residuals", "objective", "solve"]
+__all__ = ["GomOptions", "reconstruct", "reconstruct_chunked", "reconstruct_many", "reconstruct_reference", "weights_from_residuals", "objective", "solve"]
 
 #: Floor of the SOM residual (m²) used in the weights, so a noise-free
 #: segment (e = 0) gets a large but finite weight.
@@ -356,6 +356,46 @@ def reconstruct(model: Model, markers: Array, options: GomOptions = GomOptions()
     return reconstruct_chunked(model, markers, options, chunk_frames=max(markers.shape[0], 1))
 
 
+def reconstruct_many(model: Model, trials: list[Array], options: GomOptions = GomOptions()) -> list[Reconstruction]:
+    """GOM on several trials, [(N_k, M, 3) markers, ...], solved in one batch.
+
+    Each trial gets its own SOM start and weights, exactly as
+    :func:`reconstruct` would give it; the frames are then solved together.
+    """
+    starts = [_start(model, m, options) for m in trials]
+    if not trials:
+        return []
+    markers = np.concatenate(trials, axis=0)
+    q0 = Coordinates(
+        root_position=np.concatenate([s[0].root_position for s in starts], axis=0),
+        rotations=np.concatenate([s[0].rotations for s in starts], axis=0),
+    )
+    w = np.concatenate([s[1] for s in starts], axis=0)
+    q, info = solve(model, markers, q0, w, options)
+    out = []
+    start = 0
+    for m, (_, wk, ek) in zip(trials, starts):
+        sl = slice(start, start + len(m))
+        start = sl.stop
+        out.append(_result(model, _subset(q, np.arange(sl.start, sl.stop)), {k: v[sl] for k, v in info.items()}, m, wk, ek))
+    return out
+
+
+def _result(model: Model, q: Coordinates, info: dict[str, NDArray], markers: Array, w: Array, e: Array) -> Reconstruction:
+    poses = model.forward(q)
+    return Reconstruction(
+        method="gom",
+        poses=poses,
+        valid=np.all(np.isfinite(poses.p), axis=(1, 2)),
+        converged=info["converged"],
+        iterations=info["iterations"],
+        cost=info["cost"],
+        initial_cost=info["initial_cost"],
+        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
+        extra={"som_residual": e, "weights": w},
+    )
+
+
 def reconstruct_reference(model: Model, markers: Array, options: GomOptions = GomOptions()) -> Reconstruction:
     """The same problem, one frame at a time, by :func:`scipy.optimize.least_squares`.
 
@@ -434,15 +474,4 @@ def reconstruct_chunked(
             info[k][sl] = ic[k]
         if progress is not None:
             progress(sl.stop, n)
-    poses = model.forward(q)
-    return Reconstruction(
-        method="gom",
-        poses=poses,
-        valid=np.all(np.isfinite(poses.p), axis=(1, 2)),
-        converged=info["converged"],
-        iterations=info["iterations"],
-        cost=info["cost"],
-        initial_cost=info["initial_cost"],
-        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
-        extra={"som_residual": e, "weights": w},
-    )
+    return _result(model, q, info, markers, w, e)

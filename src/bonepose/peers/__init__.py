@@ -1,0 +1,10 @@
+"""The peers (OpenSim IK, biorbd) on our model and trials: optional, behind the ``peers`` extra.
+
+:mod:`.models` generates their model files from a bonepose model;
+:mod:`.solvers` runs them and returns our :class:`Reconstruction`. Neither
+package is imported until a peer is run.
+"""
+
+from .solvers import PEERS, reconstruct_peer
+
+__all__ = ["PEERS", "reconstruct_peer"]

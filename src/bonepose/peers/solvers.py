@@ -1,0 +1,188 @@
+"""The peers' reconstructions: OpenSim IK and biorbd, on our model and our trials.
+
+Each function takes the calibrated :class:`~bonepose.model.Model`, (N, M, 3)
+markers in ``model.marker_labels`` order (m) with their times (s), and
+returns a :class:`~bonepose.methods.base.Reconstruction` in our pose schema,
+so the same measures, tables and figures apply. ``cost`` is Eq. (3) with
+GOM's weights evaluated at the peer's solution, so that it can be set
+beside GOM's own; ``extra["solve_s"]`` holds the solver's wall time
+without start-up (model building, file reading), for the speed table.
+
+- ``opensim_ik``: OpenSim 4.6's ``InverseKinematicsSolver``, which is what
+  ``InverseKinematicsTool.run`` drives: the trial is written as a TRC, read
+  by a ``MarkersReference``, assembled at the first frame and tracked frame
+  by frame (each frame starts from the previous one). Equal marker weights,
+  the tool's default accuracy (1e-5).
+- ``opensim_ik_w``: the same with the marker weights set to GOM's
+  ``W_i = 1/e_i``, and accuracy 1e-9, so it minimises GOM's objective.
+- ``biorbd_lsq``: ``biorbd.InverseKinematics(...).solve()``, per-frame
+  ``scipy.optimize.least_squares`` with biorbd's analytic Jacobian.
+- ``biorbd_ekf``: ``biorbd.KalmanReconsMarkers`` at the trial's rate,
+  one filter step per frame.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from ..methods import gom
+from ..methods.base import Reconstruction
+from ..model import Model
+from . import models
+
+Array = NDArray[np.float64]
+
+__all__ = ["PEERS", "reconstruct_peer", "require"]
+
+#: OpenSim's default IK accuracy, and the one used to match GOM's objective.
+OPENSIM_DEFAULT_ACCURACY = 1e-5
+OPENSIM_MATCHED_ACCURACY = 1e-9
+
+_EXTRA = {"opensim": "opensim==4.6", "biorbd": "biorbd==1.12.4"}
+
+
+def require(module: str):
+    """Import a peer's package, or fail with one line that says how to get it."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as e:
+        raise InputError("config.yaml", "peers", f"needs {_EXTRA[module]}, which is not installed ({e}); install the extra: uv sync --extra peers") from None
+
+
+def _result(name: str, model: Model, v: Array, layout: str, markers: Array, solve_s: float, converged: Array | None = None) -> Reconstruction:
+    q = models.from_vector(model, v, layout)
+    poses = model.forward(q)
+    _, w, e = gom._start(model, markers, gom.GomOptions())
+    cost = gom.objective(model, q, markers, w)
+    valid = np.all(np.isfinite(poses.p), axis=(1, 2)) & np.all(np.isfinite(poses.R), axis=(1, 2, 3))
+    return Reconstruction(
+        method=name,
+        poses=poses,
+        valid=valid,
+        converged=valid.copy() if converged is None else converged & valid,
+        iterations=np.zeros(len(v), dtype=np.int64),
+        cost=cost,
+        initial_cost=cost.copy(),
+        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
+        extra={"som_residual": e, "weights": w, "solve_s": np.array([solve_s])},
+    )
+
+
+def _opensim(model: Model, markers: Array, time_s: Array, weights: Array | None, accuracy: float, name: str) -> Reconstruction:
+    osim = require("opensim")
+    from ..io.trc import write_trc
+    from ..io.trial import MarkerTrial
+
+    om = models.build_osim(model)
+    labels = model.marker_labels
+    rate = 1.0 / float(np.median(np.diff(time_s))) if len(time_s) > 1 else 1.0
+    with tempfile.TemporaryDirectory(prefix="bonepose-opensim-") as tmp:
+        trc = Path(tmp) / "trial.trc"
+        write_trc(trc, MarkerTrial(labels=labels, positions=markers, rate_hz=rate, time_s=time_s, source=str(trc)), units="m")
+        ws = osim.SetMarkerWeights()
+        for k, label in enumerate(labels):
+            ws.cloneAndAppend(osim.MarkerWeight(label, 1.0 if weights is None else float(weights[k])))
+        mref = osim.MarkersReference(str(trc), ws)
+        state = om.initSystem()
+        solver = osim.InverseKinematicsSolver(om, mref, osim.SimTKArrayCoordinateReference(), float("inf"))
+        solver.setAccuracy(accuracy)
+        cs = om.getCoordinateSet()
+        coords = [cs.get(i) for i in range(cs.getSize())]
+        order = [c.getName() for c in coords]
+        if order != models.opensim_coordinate_names(model):
+            raise RuntimeError(f"OpenSim coordinate order {order} is not the generated one")
+        v = np.empty((len(time_s), len(coords)))
+        t0 = time.perf_counter()
+        state.setTime(float(time_s[0]))
+        solver.assemble(state)
+        for k, tk in enumerate(time_s):
+            state.setTime(float(tk))
+            solver.track(state)
+            v[k] = [c.getValue(state) for c in coords]
+        solve_s = time.perf_counter() - t0
+    return _result(name, model, v, "opensim", markers, solve_s)
+
+
+def opensim_ik(model: Model, markers: Array, time_s: Array) -> Reconstruction:
+    """OpenSim IK with equal marker weights at its default accuracy."""
+    return _opensim(model, markers, time_s, None, OPENSIM_DEFAULT_ACCURACY, "opensim_ik")
+
+
+def opensim_ik_w(model: Model, markers: Array, time_s: Array) -> Reconstruction:
+    """OpenSim IK with GOM's marker weights W_i = 1/e_i, tight accuracy: GOM's objective."""
+    _, w, _ = gom._start(model, markers, gom.GomOptions())
+    if not np.allclose(w, w[:1]):
+        raise ValueError("opensim_ik_w needs one weight per marker over the trial (GOM's trial_mean weighting)")
+    return _opensim(model, markers, time_s, w[0], OPENSIM_MATCHED_ACCURACY, "opensim_ik_w")
+
+
+def _biorbd_model(model: Model, tmp: str):
+    biorbd = require("biorbd")
+    path = Path(tmp) / "model.bioMod"
+    models.write_biomod(model, path)
+    bm = biorbd.Model(str(path))
+    names = [bm.markerNames()[i].to_string() for i in range(bm.nbMarkers())]
+    if tuple(names) != model.marker_labels:
+        raise RuntimeError(f"biorbd marker order {names} is not the model's")
+    return biorbd, bm
+
+
+def biorbd_lsq(model: Model, markers: Array, time_s: Array) -> Reconstruction:
+    """``biorbd.InverseKinematics``: per-frame least squares (its default ``solve()``)."""
+    with tempfile.TemporaryDirectory(prefix="bonepose-biorbd-") as tmp:
+        biorbd, bm = _biorbd_model(model, tmp)
+        ik = biorbd.InverseKinematics(bm, np.ascontiguousarray(markers.transpose(2, 1, 0)))
+        t0 = time.perf_counter()
+        with contextlib.redirect_stdout(io.StringIO()):  # it prints "Frame k/N" every 100 frames
+            q = ik.solve()
+        solve_s = time.perf_counter() - t0
+        ok = np.array([bool(s.success) for s in ik.list_sol])
+    return _result("biorbd_lsq", model, np.asarray(q).T, "biorbd", markers, solve_s, ok)
+
+
+def biorbd_ekf(model: Model, markers: Array, time_s: Array) -> Reconstruction:
+    """``biorbd.KalmanReconsMarkers`` at the trial's rate: one filter step per frame."""
+    if not np.all(np.isfinite(markers)):
+        raise InputError("trial", "markers", "biorbd_ekf is run on complete trials only (a gap was found)")
+    rate = 1.0 / float(np.median(np.diff(time_s))) if len(time_s) > 1 else 1.0
+    with tempfile.TemporaryDirectory(prefix="bonepose-biorbd-") as tmp:
+        biorbd, bm = _biorbd_model(model, tmp)
+        kal = biorbd.KalmanReconsMarkers(bm, biorbd.KalmanParam(rate))
+        Q = biorbd.GeneralizedCoordinates(bm)
+        Qd = biorbd.GeneralizedVelocity(bm)
+        Qdd = biorbd.GeneralizedAcceleration(bm)
+        flat = np.ascontiguousarray(markers.reshape(len(markers), -1))
+        v = np.empty((len(markers), bm.nbQ()))
+        t0 = time.perf_counter()
+        for k in range(len(markers)):
+            kal.reconstructFrame(bm, flat[k], Q, Qd, Qdd)
+            v[k] = Q.to_array()
+        solve_s = time.perf_counter() - t0
+    return _result("biorbd_ekf", model, v, "biorbd", markers, solve_s)
+
+
+PEERS: dict[str, Callable[[Model, Array, Array], Reconstruction]] = {
+    "opensim_ik": opensim_ik,
+    "opensim_ik_w": opensim_ik_w,
+    "biorbd_lsq": biorbd_lsq,
+    "biorbd_ekf": biorbd_ekf,
+}
+
+
+def reconstruct_peer(name: str, model: Model, markers: Array, time_s: Array) -> Reconstruction:
+    """Run the named peer on (N, M, 3) markers (m) at times ``time_s`` (s)."""
+    if name not in PEERS:
+        raise ValueError(f"unknown peer {name!r}; expected one of {', '.join(PEERS)}")
+    models.check_supported(model)
+    return PEERS[name](model, markers, time_s)

@@ -1,0 +1,71 @@
+# The peers on the paper's benchmark (config `peers: [...]`, the peers extra):
+# OpenSim IK and biorbd on the same simulated trials, from models generated
+# from our calibration. Each writes our pose schema, so errors, tables and
+# figures take them as they take the methods.
+rule peer_models:
+    """The OpenSim (.osim) and biorbd (.bioMod) models generated from model.json."""
+    input:
+        model=rules.calibrate.output.model,
+    output:
+        osim="results/peers/model.osim",
+        biomod="results/peers/model.bioMod",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
+    log:
+        "results/logs/peers/models.log",
+    params:
+        code=code("peer_models"),
+    script:
+        "../scripts/peer_models.py"
+
+
+rule peer:
+    """One trial reconstructed by one peer."""
+    input:
+        model=rules.calibrate.output.model,
+        osim=rules.peer_models.output.osim,
+        markers="results/trials/{trial}/markers.parquet",
+    output:
+        poses="results/reconstructions/{peer}/{trial}.parquet",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=15,
+        cpus_per_task=1,
+    log:
+        "results/logs/peers/{peer}/{trial}.log",
+    wildcard_constraints:
+        peer="|".join(PEERS) if PEERS else "(?!)",  # matches nothing without peers
+        trial=r"trial\d+",
+    params:
+        code=code("peer"),
+    script:
+        "../scripts/peer.py"
+
+
+rule speed:
+    """frames/s of every method and peer, timed in one process on the same frames."""
+    input:
+        model=rules.calibrate.output.model,
+        trials=expand("results/trials/{trial}/markers.parquet", trial=TRIALS),
+        poses=expand("results/reconstructions/{method}/{trial}.parquet", method=ALL_METHODS, trial=TRIALS[0]),
+    output:
+        speed=report("results/tables/speed.csv", caption="../report/speed.rst", category="Tables"),
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=30,
+        cpus_per_task=1,
+    log:
+        "results/logs/speed.log",
+    params:
+        methods=METHODS,
+        peers=PEERS,
+        gom=config["gom"],
+        repeats=config.get("speed_repeats", 3),
+        code=code("speed"),
+    script:
+        "../scripts/speed.py"

@@ -1,0 +1,15 @@
+"""Snakemake wrapper: the OpenSim and biorbd models generated from model.json."""
+from bonepose.model import Model
+from bonepose.peers.models import write_biomod, write_osim
+from bonepose.peers.solvers import require
+from bonepose.scripting import run
+
+
+def main() -> None:
+    model = Model.load(snakemake.input.model)
+    require("opensim")
+    write_osim(model, snakemake.output.osim)
+    write_biomod(model, snakemake.output.biomod)
+
+
+run(main, snakemake.log[0])

@@ -1,0 +1,15 @@
+"""Snakemake wrapper: frames/s of every method and peer, in one process, on the same frames."""
+from bonepose.io.results import read_markers, write_csv
+from bonepose.model import Model
+from bonepose.scripting import run
+from bonepose.timing import speed_table
+
+
+def main() -> None:
+    p = snakemake.params
+    model = Model.load(snakemake.input.model)
+    trials = [read_markers(f)[1:] for f in snakemake.input.trials]
+    write_csv(snakemake.output.speed, speed_table(model, trials, p.methods, p.peers, dict(p.gom), int(p.repeats)))
+
+
+run(main, snakemake.log[0])
