@@ -19,7 +19,7 @@ $(UV):
 	$(TOOLS)/bin/pip install --quiet --disable-pip-version-check uv==$(UV_VERSION)
 
 $(VENV)/.synced: $(UV) uv.lock pyproject.toml
-	$(UV) sync --frozen --compile-bytecode --extra test --extra cluster
+	$(UV) sync --frozen --compile-bytecode --extra test --extra cluster --extra peers --extra bench
 	@touch $@
 
 env: $(VENV)/.synced

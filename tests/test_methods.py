@@ -1,11 +1,14 @@
 """The methods against analytic truths: exact recovery without artefact, and
 GOM's guarantees under artefact."""
 
+import warnings
+
 import numpy as np
 import pytest
 
 from bonepose.angles import joint_angles
 from bonepose.methods import METHODS, reconstruct
+from bonepose.methods import gom
 from bonepose.methods.gom import GomOptions, reconstruct_reference
 from bonepose.metrics import dislocation, summarise
 from bonepose.model import Coordinates, HingeJoint
@@ -57,18 +60,76 @@ def test_gom_cost_never_rises_and_all_frames_converge(model, trials):
         assert np.all(rec.iterations >= 1) and np.all(rec.iterations < GomOptions().max_iter)
 
 
+def _distance_to_optimum(model, poses, markers):
+    """The Newton distance |H⁻¹g|∞ (rad or m) from a solution to the optimum of Eq. (3)."""
+    q = model.coordinates(poses, project=False)
+    _, w, _ = gom._start(model, markers, GomOptions())
+    cols = gom._columns(model)
+    subtrees = [np.flatnonzero(np.isin(model.marker_segment, model.subtree(i))) for i in range(model.n_segments)]
+    H, g, _ = gom._normal_equations(model, q, markers, w, cols, subtrees)
+    return np.abs(np.linalg.solve(H, g[..., None])[..., 0]).max()
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
 @pytest.mark.parametrize("k", [0, 7, 13])
-def test_batched_gom_matches_least_squares_reference(model, trials, k):
+def test_batched_gom_matches_least_squares_reference(model, trials, k, backend):
+    """Both GOM backends sit on the optimum to 1e-12; scipy's least_squares agrees to its own floor.
+
+    The reference stops where the cost's last digits are rounding (its
+    trust region then collapses), measured 1-3e-9 rad short of the optimum
+    by its gradient; GOM's steps come from the gradient, so it goes on to
+    ~1e-15. The certificate |H⁻¹g| says which is nearer.
+    """
     markers = trials[k].markers
-    fast = reconstruct("gom", model, markers)
-    ref = reconstruct_reference(model, markers)
+    fast = gom.reconstruct(model, markers, GomOptions(backend=backend))
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ref = reconstruct_reference(model, markers)
     a_fast = joint_angles(model, fast.poses)
     a_ref = joint_angles(model, ref.poses)
     for j in a_fast:
-        np.testing.assert_allclose(a_fast[j], a_ref[j], atol=1e-6)
-    np.testing.assert_allclose(fast.poses.p, ref.poses.p, atol=1e-6)
-    # the fast solver's optimum is at least as good as the reference's
-    assert np.all(fast.cost <= ref.cost * (1 + 1e-9) + 1e-15)
+        np.testing.assert_allclose(a_fast[j], a_ref[j], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(fast.poses.p, ref.poses.p, rtol=0, atol=1e-8)
+    d_fast = _distance_to_optimum(model, fast.poses, markers)
+    assert d_fast < 1e-12
+    assert d_fast < _distance_to_optimum(model, ref.poses, markers)
+    # the fast solver's optimum is at least as good as the reference's, to the cost's rounding
+    assert np.all(fast.cost <= ref.cost * (1 + 1e-12))
+
+
+def test_compiled_kernel_equals_numpy_path(model, trials):
+    """The Numba kernel and the numpy iteration run one algorithm: same poses to rounding, same iterations."""
+    hinge = model.with_joint("shank_r", HingeJoint(axis=(0.0, 0.0, 1.0)))
+    gappy = trials[3].markers.copy()
+    gappy[10:20, 2] = np.nan
+    for m, markers in ((model, np.concatenate([t.markers for t in trials[:4]])), (hinge, trials[1].markers), (model, gappy)):
+        a = gom.reconstruct(m, markers, GomOptions(backend="numba"))
+        b = gom.reconstruct(m, markers, GomOptions(backend="numpy"))
+        assert np.max(np.abs(a.poses.R - b.poses.R)) < 1e-11
+        assert np.max(np.abs(a.poses.p - b.poses.p)) < 1e-11
+        assert a.converged.all() and b.converged.all()
+        assert np.mean(a.iterations == b.iterations) > 0.95
+
+
+def test_newton_hessian_equals_finite_differences(model, trials, rng):
+    """JᵀWJ plus the second-order moment terms is the Hessian of Eq. (3) in the solver's increments."""
+    for m in (model, model.with_joint("shank_r", HingeJoint(axis=(0.3, 0.2, 0.9)))):
+        markers = trials[4].markers[:2]
+        q0, w, _ = gom._start(m, markers, GomOptions())
+        cols = gom._columns(m)
+        subtrees = [np.flatnonzero(np.isin(m.marker_segment, m.subtree(i))) for i in range(m.n_segments)]
+        H, g, c, Hs = gom._normal_equations(m, q0, markers, w, cols, subtrees, newton=True)
+        P = cols[-1].stop
+        h = 1e-4
+        f = lambda d: gom.objective(m, gom._retract(m, q0, d, cols), markers, w)  # noqa: E731
+        fd = np.zeros((2, P, P))
+        for i in range(P):
+            for j in range(P):
+                ei, ej = np.zeros((2, P)), np.zeros((2, P))
+                ei[:, i], ej[:, j] = h, h
+                fd[:, i, j] = (f(ei + ej) - f(ei - ej) - f(-ei + ej) + f(-ei - ej)) / (4 * h * h) / 2
+        np.testing.assert_allclose(H + Hs, fd, rtol=1e-5, atol=1e-7 * np.abs(fd).max())
+        assert np.abs(Hs).max() > 1e-6 * np.abs(H).max()  # the second-order part is not nothing
 
 
 def test_gom_with_missing_marker_uses_the_rest(model, truth):

@@ -173,5 +173,5 @@ def test_yaml_is_only_safe_loaded():
     from workflow_helpers import ROOT
 
     for p in (ROOT / "src" / "bonepose").rglob("*.py"):
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
         assert "yaml.load(" not in text and "eval(" not in text and "exec(" not in text, p

@@ -25,13 +25,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import Coordinates, Model
+from ..model import Coordinates, Model, Poses
+from ..so3 import exp_so3
 from .base import Reconstruction
 from .som import segment_fits
 
 Array = NDArray[np.float64]
 
 __all__ = ["GomOptions", "reconstruct", "reconstruct_chunked", "reconstruct_many", "reconstruct_reference", "weights_from_residuals", "objective", "solve"]
+
+#: Safety factor on the cost's estimated rounding error (see _objective_and_noise).
+NOISE_FACTOR = 8.0
 
 #: Floor of the SOM residual (m²) used in the weights, so a noise-free
 #: segment (e = 0) gets a large but finite weight.
@@ -59,12 +63,17 @@ class GomOptions:
     gtol : float
         Converged when the largest gradient component, relative to the cost,
         is below this.
+    backend : {"auto", "numba", "numpy"}
+        The compiled kernel (:mod:`._gom_kernel`) or the pure-numpy
+        iteration; ``auto`` takes the kernel where Numba is importable.
+        They run the same algorithm and agree to rounding.
     """
 
     weighting: str = "trial_mean"
     max_iter: int = 50
     xtol: float = 1e-12
     gtol: float = 1e-14
+    backend: str = "auto"
 
 
 def weights_from_residuals(model: Model, e: Array, weighting: str) -> Array:
@@ -113,10 +122,25 @@ def _subset(q: Coordinates, idx: NDArray) -> Coordinates:
 
 def objective(model: Model, q: Coordinates, markers: Array, w: Array) -> Array:
     """Eq. (3) per frame: sum of weighted squared marker distances, (N,)."""
+    return _objective_and_noise(model, q, markers, w)[0]
+
+
+def _objective_and_noise(model: Model, q: Coordinates, markers: Array, w: Array) -> tuple[Array, Array]:
+    """Eq. (3) per frame (N,), and the size of its rounding error (N,).
+
+    A residual ``r = x − y`` of a few mm between positions of about 1 m
+    keeps only ~13 significant digits, so the cost is noise below about
+    ``Σ w 2|r| ε (|x| + |y|)``: a step that changes it by less cannot be
+    judged from the cost. (The gradient has no such cancellation.)
+    """
     x = model.markers(model.forward(q))
     present = np.all(np.isfinite(markers), axis=-1)
-    d2 = np.where(present, np.sum((x - np.where(present[..., None], markers, 0.0)) ** 2, axis=-1), 0.0)
-    return np.sum(w * d2, axis=1)
+    y = np.where(present[..., None], markers, 0.0)
+    r = np.where(present[..., None], x - y, 0.0)
+    wm = np.where(present, w, 0.0)
+    cost = np.sum(wm * np.sum(r * r, axis=-1), axis=1)
+    noise = NOISE_FACTOR * np.finfo(float).eps * np.sum(wm * np.sum(np.abs(r) * (np.abs(x) + np.abs(y)), axis=-1), axis=1)
+    return cost, noise
 
 
 def _retract(model: Model, q: Coordinates, delta: Array, cols: list[slice]) -> Coordinates:
@@ -138,9 +162,16 @@ def _cross_matrix_sum(W: Array, m: Array, M: Array, ca: Array, cb: Array) -> Arr
 
 
 def _normal_equations(
-    model: Model, q: Coordinates, markers: Array, w: Array, cols: list[slice], subtrees: list[NDArray]
-) -> tuple[Array, Array, Array]:
+    model: Model, q: Coordinates, markers: Array, w: Array, cols: list[slice], subtrees: list[NDArray], newton: bool = False
+) -> tuple[Array, Array, Array] | tuple[Array, Array, Array, Array]:
     """Gauss–Newton H (N, P, P), gradient g (N, P), cost (N,), from per-segment marker moments.
+
+    With ``newton`` also the second-order part of the Hessian (N, P, P),
+    ``Σ w r · ∂²x``: a rotation increment ω_b at joint b and ω_a at joint
+    a upstream of it (or a = b, symmetrised) move a marker by
+    ``e_a × (e_b × (x − c_b))`` to second order, so the block is
+    ``A_aᵀ [N_b − c_b q_bᵀ − (tr N_b − c_b·q_b) I] A_b`` with the moment
+    ``N = Σ w x rᵀ``. Translations enter linearly and add nothing.
 
     No Jacobian is formed. A rotation about world axis a at pivot c moves a
     marker x by a × (x − c), so every block of JᵀWJ and JᵀWr is a function of
@@ -166,6 +197,7 @@ def _normal_equations(
     M2 = np.zeros((S, n, 3, 3))
     qs = np.zeros((S, n, 3))
     ps = np.zeros((S, n, 3))
+    Nm = np.zeros((S, n, 3, 3)) if newton else None
     for i in range(S):
         k = seg_of == i
         wk, xk, rk = wm[:, k], x[:, k], r[:, k]
@@ -175,6 +207,8 @@ def _normal_equations(
         M2[i] = wx.transpose(0, 2, 1) @ xk
         qs[i] = np.einsum("nk,nki->ni", wk, rk)
         ps[i] = np.cross(wx, rk).sum(axis=1)
+        if Nm is not None:
+            Nm[i] = wx.transpose(0, 2, 1) @ rk
     for i in range(S - 1, 0, -1):
         j = par[i]
         W[j] += W[i]
@@ -182,6 +216,8 @@ def _normal_equations(
         M2[j] += M2[i]
         qs[j] += qs[i]
         ps[j] += ps[i]
+        if Nm is not None:
+            Nm[j] += Nm[i]
     # rotation blocks: world axes A (N, 3, d) and pivots c (N, 3)
     axes, pivots, rcols = [], [], []
     for i, seg in enumerate(model.segments):
@@ -193,6 +229,7 @@ def _normal_equations(
             rcols.append(cols[i])
         pivots.append(poses.p[:, i])
     H = np.zeros((n, P, P))
+    Hs = np.zeros((n, P, P)) if newton else None
     g = np.zeros((n, P))
     H[:, 0:3, 0:3] = W[0][:, None, None] * np.eye(3)
     g[:, 0:3] = qs[0]
@@ -213,21 +250,28 @@ def _normal_equations(
             H[:, sa, rcols[b]] = Hab
             if b != a:
                 H[:, rcols[b], sa] = Hab.transpose(0, 2, 1)
+            if Nm is not None:
+                cb = pivots[b]
+                G = Nm[b] - cb[:, :, None] * qs[b][:, None, :]
+                G = G - (np.trace(Nm[b], axis1=1, axis2=2) - np.einsum("ni,ni->n", cb, qs[b]))[:, None, None] * np.eye(3)
+                K = Aa.transpose(0, 2, 1) @ G @ axes[b]
+                if b == a:
+                    Hs[:, sa, sa] = 0.5 * (K + K.transpose(0, 2, 1))
+                else:
+                    Hs[:, sa, rcols[b]] = K
+                    Hs[:, rcols[b], sa] = K.transpose(0, 2, 1)
     cost = np.einsum("nk,nk->n", wm, np.einsum("nki,nki->nk", r, r))
+    if newton:
+        return H, g, cost, Hs
     return H, g, cost
 
 
-def _normal_equations_dense(
-    model: Model, q: Coordinates, markers: Array, w: Array, cols: list[slice], subtrees: list[NDArray]
-) -> tuple[Array, Array, Array]:
-    """Gauss–Newton H (N, P, P), gradient g (N, P), cost (N,), from the explicit Jacobian (the check)."""
+def _jacobian(model: Model, q: Coordinates, cols: list[slice], subtrees: list[NDArray]) -> Array:
+    """The explicit Jacobian (N, M, 3, P) of the model markers in the solver's increments."""
     poses = model.forward(q)
     x = model.markers(poses)
     n, m, _ = x.shape
     P = cols[-1].stop
-    present = np.all(np.isfinite(markers), axis=-1)
-    wm = np.where(present, w, 0.0)
-    r = np.where(present[..., None], x - np.where(present[..., None], markers, 0.0), 0.0)
     J = np.zeros((n, m, 3, P))
     J[:, :, 0, 0] = 1.0
     J[:, :, 1, 1] = 1.0
@@ -244,7 +288,20 @@ def _normal_equations_dense(
         lever = x[:, sub] - poses.p[:, i][:, None, :]
         d = A.shape[-1]
         J[:, sub, :, first : first + d] = np.stack([np.cross(A[:, None, :, k], lever) for k in range(d)], axis=-1)
-    Jf = J.reshape(n, 3 * m, P)
+    return J
+
+
+def _normal_equations_dense(
+    model: Model, q: Coordinates, markers: Array, w: Array, cols: list[slice], subtrees: list[NDArray]
+) -> tuple[Array, Array, Array]:
+    """Gauss–Newton H (N, P, P), gradient g (N, P), cost (N,), from the explicit Jacobian (the check)."""
+    x = model.markers(model.forward(q))
+    n, m, _ = x.shape
+    P = cols[-1].stop
+    present = np.all(np.isfinite(markers), axis=-1)
+    wm = np.where(present, w, 0.0)
+    r = np.where(present[..., None], x - np.where(present[..., None], markers, 0.0), 0.0)
+    Jf = _jacobian(model, q, cols, subtrees).reshape(n, 3 * m, P)
     w3 = np.repeat(wm, 3, axis=1)
     rf = r.reshape(n, 3 * m)
     JwT = (Jf * w3[:, :, None]).transpose(0, 2, 1)  # a three-operand einsum is ~5x slower than matmul here
@@ -252,6 +309,38 @@ def _normal_equations_dense(
     g = (JwT @ rf[:, :, None])[:, :, 0]
     cost = np.einsum("nk,nk->n", w3, rf * rf)
     return H, g, cost
+
+
+def _kernel():
+    """The compiled kernel module, or None without Numba (imported on first use: Numba takes ~0.4 s)."""
+    from . import _gom_kernel
+
+    return _gom_kernel if _gom_kernel.compiled() else None
+
+
+def _kernel_model(model: Model) -> tuple | None:
+    """The model as the compiled kernel's arrays, or None if a joint's axes are not constant."""
+    S = model.n_segments
+    par = np.array(model.parent_index(), dtype=np.int64)
+    jc = np.array([s.joint_centre for s in model.segments], dtype=float).reshape(S, 3)
+    axes = np.zeros((S, 3, 3))
+    naxes = np.zeros(S, dtype=np.int64)
+    col = np.zeros(S, dtype=np.int64)
+    cols = _columns(model)
+    probe = np.stack([np.eye(3), exp_so3(np.array([0.3, -0.5, 0.7]))])
+    for i, seg in enumerate(model.segments):
+        a = np.asarray(seg.joint.axes(probe), dtype=float)
+        if not np.array_equal(a[0], a[1]):
+            return None
+        d = a.shape[-1]
+        axes[i, :, :d] = a[0]
+        naxes[i] = d
+        col[i] = cols[i].start + (3 if i == 0 else 0)
+    anc = np.zeros((S, S), dtype=np.bool_)
+    for i in range(S):
+        anc[i, model.subtree(i)] = True
+    local = np.ascontiguousarray(model.marker_local, dtype=float)
+    return par, jc, axes, naxes, col, anc, np.ascontiguousarray(model.marker_segment), local
 
 
 def solve(
@@ -272,6 +361,8 @@ def solve(
         Start (N frames).
     w : (N, M) array
         Marker weights.
+    options : GomOptions
+        Tolerances, and the backend (compiled kernel or numpy).
 
     Returns
     -------
@@ -281,15 +372,43 @@ def solve(
         ``converged`` (N,) bool, ``iterations`` (N,) int, ``cost`` and
         ``initial_cost`` (N,) float.
     """
+    if options.backend not in ("auto", "numba", "numpy"):
+        raise ValueError(f"unknown GOM backend {options.backend!r}; expected auto, numba or numpy")
+    if options.backend != "numpy":
+        _gom_kernel = _kernel()
+        enc = _kernel_model(model) if _gom_kernel is not None else None
+        if enc is not None:
+            par, jc, axes, naxes, col, anc, seg_of, local = enc
+            present = np.all(np.isfinite(markers), axis=-1)
+            wm = np.ascontiguousarray(np.where(present, w, 0.0), dtype=float)
+            y = np.ascontiguousarray(np.where(present[..., None], markers, 0.0), dtype=float)
+            R, p, conv, nit, cost, c0 = _gom_kernel.solve_frames(
+                y, wm, np.ascontiguousarray(q0.rotations, dtype=float), np.ascontiguousarray(q0.root_position, dtype=float),
+                par, jc, axes, naxes, col, anc, seg_of, local, int(options.max_iter), float(options.xtol), float(options.gtol), NOISE_FACTOR * float(np.finfo(float).eps),
+            )
+            return Coordinates(root_position=p, rotations=R), {"converged": conv, "iterations": nit, "cost": cost, "initial_cost": c0}
+        if options.backend == "numba":
+            raise RuntimeError("the numba GOM backend is not available (Numba not importable, BONEPOSE_NUMBA=0, or a joint with varying axes)")
+    return _solve_numpy(model, markers, q0, w, options)
+
+
+def _solve_numpy(
+    model: Model,
+    markers: Array,
+    q0: Coordinates,
+    w: Array,
+    options: GomOptions = GomOptions(),
+) -> tuple[Coordinates, dict[str, NDArray]]:
+    """:func:`solve` in numpy, batched over frames (the fallback, and the kernel's check); same arguments and returns."""
     n = markers.shape[0]
     cols = _columns(model)
     P = cols[-1].stop
     seg_of = model.marker_segment
     subtrees = [np.flatnonzero(np.isin(seg_of, model.subtree(i))) for i in range(model.n_segments)]
     q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
-    initial_cost = objective(model, q, markers, w)
+    initial_cost, noise = _objective_and_noise(model, q, markers, w)
     cost = initial_cost.copy()
-    lam = np.full(n, 1e-3)
+    lam = np.full(n, 1e-4)
     converged = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=np.int64)
     ok = np.isfinite(initial_cost) & np.all(np.isfinite(q.rotations), axis=(1, 2, 3))
@@ -299,32 +418,50 @@ def solve(
         if active.size == 0:
             break
         qa = _subset(q, active)
-        H, g, c = _normal_equations(model, qa, markers[active], w[active], cols, subtrees)
+        H, g, c, Hs = _normal_equations(model, qa, markers[active], w[active], cols, subtrees, newton=True)
         diag = np.einsum("npp->np", H)
         damp = lam[active, None] * (diag + 1e-9 * diag.max(axis=1, keepdims=True) + 1e-15)
         A = H + damp[:, :, None] * eye
+        # the Newton step where the full Hessian (damped) is positive definite,
+        # else the Gauss-Newton one, as the kernel's Cholesky test decides
+        An = A + Hs
+        pd = np.linalg.eigvalsh(An)[:, 0] > 0.0
+        A = np.where(pd[:, None, None], An, A)
         delta = -np.linalg.solve(A, g[..., None])[..., 0]
         q_new = _retract(model, qa, delta, cols)
-        c_new = objective(model, q_new, markers[active], w[active])
-        accept = c_new <= c
+        c_new, noise_new = _objective_and_noise(model, q_new, markers[active], w[active])
+        # a step is accepted unless it raises the cost by more than its rounding
+        # noise: the step comes from the gradient, which stays accurate where
+        # the cost's last digits are noise, so the iteration goes on converging
+        accept = c_new <= c + noise[active]
         iterations[active] += 1
         q.root_position[active[accept]] = q_new.root_position[accept]
         q.rotations[active[accept]] = q_new.rotations[accept]
         cost[active[accept]] = c_new[accept]
-        lam[active] = np.where(accept, np.maximum(lam[active] / 3.0, 1e-12), np.minimum(lam[active] * 4.0, 1e12))
+        noise[active[accept]] = noise_new[accept]
+        lam[active] = np.where(accept, np.maximum(lam[active] / 10.0, 1e-12), np.minimum(lam[active] * 4.0, 1e12))
         step = np.max(np.abs(delta), axis=1)
         grad = np.max(np.abs(g), axis=1)
-        # at the rounding floor a step can neither lower the cost nor be told
-        # from zero: stop there rather than damp the step down to xtol
-        floor = ~accept & (np.abs(c_new - c) <= 1e-13 * np.maximum(c, 1e-300))
-        done = (step < options.xtol) | (grad <= options.gtol * np.maximum(c, 1e-300)) | (c == 0.0) | floor
+        done = (step < options.xtol) | (grad <= options.gtol * np.maximum(c, 1e-300)) | (c == 0.0)
         converged[active[done]] = True
         active = active[~done]
     return q, {"converged": converged, "iterations": iterations, "cost": cost, "initial_cost": initial_cost}
 
 
+def _som(model: Model, markers: Array, options: GomOptions) -> tuple[Poses, Array]:
+    """SOM poses and residuals: compiled (QCP) on complete trials where it can, else numpy's SVD."""
+    counts = np.array([len(s.markers) for s in model.segments], dtype=np.int64)
+    _gom_kernel = _kernel() if options.backend != "numpy" else None
+    if _gom_kernel is not None and counts.min() >= 3 and np.all(np.isfinite(markers)):
+        first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+        R, p, e = _gom_kernel.segment_fits(np.ascontiguousarray(markers, dtype=float), np.ascontiguousarray(model.marker_local), first, counts)
+        if np.all(np.isfinite(e)):
+            return Poses(R=R, p=p, segments=model.names), e
+    return segment_fits(model, markers)
+
+
 def _start(model: Model, markers: Array, options: GomOptions) -> tuple[Coordinates, Array, Array]:
-    som, e = segment_fits(model, markers)
+    som, e = _som(model, markers, options)
     q0 = model.coordinates(som)
     # a segment SOM cannot place in a frame (a gap, or fewer than three
     # markers) starts from its relative rotation in the nearest frame where
@@ -361,24 +498,39 @@ def reconstruct_many(model: Model, trials: list[Array], options: GomOptions = Go
 
     Each trial gets its own SOM start and weights, exactly as
     :func:`reconstruct` would give it; the frames are then solved together.
+    Complete trials (no gaps) also share one SOM pass, since a gap-free
+    start never looks across frames.
     """
-    starts = [_start(model, m, options) for m in trials]
     if not trials:
         return []
     markers = np.concatenate(trials, axis=0)
-    q0 = Coordinates(
-        root_position=np.concatenate([s[0].root_position for s in starts], axis=0),
-        rotations=np.concatenate([s[0].rotations for s in starts], axis=0),
-    )
-    w = np.concatenate([s[1] for s in starts], axis=0)
+    bounds = np.cumsum([0] + [len(m) for m in trials])
+    if np.all(np.isfinite(markers)):
+        som, e = _som(model, markers, options)
+        q0 = model.coordinates(som)
+        if not (np.all(np.isfinite(q0.rotations)) and np.all(np.isfinite(q0.root_position))):
+            return [_result(model, *_solve_one(model, m, options)) for m in trials]
+        w = np.concatenate([weights_from_residuals(model, e[a:b], options.weighting) for a, b in zip(bounds[:-1], bounds[1:])], axis=0)
+    else:
+        starts = [_start(model, m, options) for m in trials]
+        q0 = Coordinates(
+            root_position=np.concatenate([s[0].root_position for s in starts], axis=0),
+            rotations=np.concatenate([s[0].rotations for s in starts], axis=0),
+        )
+        w = np.concatenate([s[1] for s in starts], axis=0)
+        e = np.concatenate([s[2] for s in starts], axis=0)
     q, info = solve(model, markers, q0, w, options)
     out = []
-    start = 0
-    for m, (_, wk, ek) in zip(trials, starts):
-        sl = slice(start, start + len(m))
-        start = sl.stop
-        out.append(_result(model, _subset(q, np.arange(sl.start, sl.stop)), {k: v[sl] for k, v in info.items()}, m, wk, ek))
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        sl = slice(int(a), int(b))
+        out.append(_result(model, _subset(q, np.arange(a, b)), {k: v[sl] for k, v in info.items()}, markers[sl], w[sl], e[sl]))
     return out
+
+
+def _solve_one(model: Model, markers: Array, options: GomOptions) -> tuple:
+    q0, w, e = _start(model, markers, options)
+    q, info = solve(model, markers, q0, w, options)
+    return q, info, markers, w, e
 
 
 def _result(model: Model, q: Coordinates, info: dict[str, NDArray], markers: Array, w: Array, e: Array) -> Reconstruction:
@@ -400,8 +552,11 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
     """The same problem, one frame at a time, by :func:`scipy.optimize.least_squares`.
 
     The unknowns are an increment about the SOM/TA start (translations in m,
-    rotation vectors in rad, applied as in :func:`solve`), with scipy's
-    finite-difference Jacobian and its trust-region solver. Slow; for tests.
+    rotation vectors in rad, applied as in :func:`solve`), with the explicit
+    Jacobian (:func:`_jacobian`, not the moments the fast solver uses) and
+    scipy's trust-region solver. It stops on the gradient only: a test of
+    the cost's decrease (``ftol``) would stop where the cost's last digits
+    are rounding, ~1e-8 rad short of the optimum. Slow; for tests.
     """
     from scipy.optimize import least_squares
 
@@ -409,6 +564,7 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
     cols = _columns(model)
     P = cols[-1].stop
     n = markers.shape[0]
+    subtrees = [np.flatnonzero(np.isin(model.marker_segment, model.subtree(i))) for i in range(model.n_segments)]
     q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
     cost = np.empty(n)
     conv = np.zeros(n, dtype=bool)
@@ -424,7 +580,15 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
             x = model.markers(model.forward(qq))[0]
             return ((x[present] - mk[0, present]) * sw[:, None]).ravel()
 
-        sol = least_squares(resid, np.zeros(P), method="trf", x_scale=1.0, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)
+        def jac(d: Array, qk=qk, present=present, sw=sw) -> Array:
+            # increments compose on the left, so at d the Jacobian in d is the
+            # one at the retracted point up to O(|d|): exact at the solution,
+            # where the stopping test is made
+            qq = _retract(model, qk, d[None, :], cols)
+            J = _jacobian(model, qq, cols, subtrees)[0]
+            return (J[present] * sw[:, None, None]).reshape(-1, P)
+
+        sol = least_squares(resid, np.zeros(P), jac=jac, method="trf", x_scale=1.0, ftol=None, xtol=None, gtol=1e-14, max_nfev=200)
         qq = _retract(model, qk, sol.x[None, :], cols)
         q.root_position[k] = qq.root_position[0]
         q.rotations[k] = qq.rotations[0]
