@@ -52,8 +52,9 @@ test: env browser-env slurm-env
 test-fast: env
 	$(VENV)/bin/python -m pytest -m "not slow"
 
-## Benchmarks (never part of the tests): results/bench/*.csv
+## Benchmarks (never part of the tests): results/bench/*.csv, scaling.png, summary.csv
 bench: env
+	$(VENV)/bin/python benchmarks/bench_gom.py
 	$(VENV)/bin/python benchmarks/bench_workflow.py --cores 2
 
 ## Open a trial's recording in the native viewer (TRIAL=01), building it first if needed.

@@ -20,6 +20,7 @@ include: "workflow/rules/aggregate.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/record.smk"
 include: "workflow/rules/realdata.smk"
+include: "workflow/rules/beyond.smk"
 
 
 rule all:
@@ -29,4 +30,5 @@ rule all:
         "results/truth/angles.csv",
         RECORDINGS,
         REALDATA,
-        SPEED,
+        PEER_TABLES,
+        BEYOND_OUT,

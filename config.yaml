@@ -40,14 +40,32 @@ artefact:
   # phi ~ U(0, phase_max_rad) (the paper: 2 pi).
   phase_max_rad: 6.283185307179586
 
-# Reconstruction methods, by registry name.
+# Reconstruction methods, by registry name (also gom_ks, gom_irls, gom_hinge: see beyond).
 methods: [dm, som, ta, ba, gom]
+
+# The peers, run beside the methods on the same trials (needs the peers extra):
+# opensim_ik, opensim_ik_w, biorbd_lsq, biorbd_ekf. Off in the paper reproduction.
+peers: []
 
 gom:
   # W_i = I / e_i with e_i the SOM residual: trial_mean | per_frame | equal
   weighting: trial_mean
   max_iter: 50
   xtol: 1.0e-12
+
+# Beyond the paper: does anything beat GOM? GOM's variants and the classic methods
+# under three artefact models, with bootstrap CIs and Wilcoxon tests (Holm), and a
+# sweep of the amplitude limit. Separate outputs; the paper's do not depend on it.
+beyond:
+  enabled: true
+  trials: 100
+  artefact_models: [sinusoid, joint_driven, rigid_cluster]
+  methods: [dm, som, gom, gom_ks, gom_irls, gom_hinge]
+  # rigid_cluster: the share of the amplitude budget that moves each cluster rigidly
+  rigid_fraction: 0.7
+  # the sweep: the sinusoid's limits times these, sweep_trials trials each
+  amplitude_scales: [0.25, 0.5, 1.0, 1.5, 2.0]
+  sweep_trials: 20
 
 # Real trials: bonepose GOM (both legs) beside OpenSim IK and Vicon Plug-in Gait.
 realdata:

@@ -22,11 +22,19 @@ def _pose_error(poses, truth_poses):
 
 @pytest.mark.parametrize("method", list(METHODS))
 def test_zero_artefact_exact_recovery(method, model, truth):
-    rec = reconstruct(method, model, truth.markers)
-    dR, dp = _pose_error(rec.poses, truth.poses)
+    """Without artefact every method recovers the truth; gom_hinge, whose knee is a hinge, a hinge-knee truth."""
+    true_poses, markers = truth.poses, truth.markers
+    if method == "gom_hinge":
+        from bonepose.methods.beyond import hinge_model
+
+        hm = hinge_model(model)
+        true_poses = hm.forward(hm.coordinates(truth.poses))
+        markers = hm.markers(true_poses)
+    rec = reconstruct(method, model, markers)
+    dR, dp = _pose_error(rec.poses, true_poses)
     assert dR < 1e-6 and dp < 1e-6, (dR, dp)
     assert rec.valid.all() and rec.converged.all()
-    s = summarise(model, rec.poses, truth.poses)
+    s = summarise(model, rec.poses, true_poses)
     for group in ("angle_mean_abs", "angle_rms"):
         for v in s[group].values():
             assert np.all(v <= 1e-6)
@@ -35,9 +43,10 @@ def test_zero_artefact_exact_recovery(method, model, truth):
             assert v <= 1e-6
 
 
-def test_gom_never_dislocates(model, trials):
+@pytest.mark.parametrize("method", ["gom", "gom_ks", "gom_irls", "gom_hinge"])
+def test_gom_family_never_dislocates(method, model, trials):
     for t in trials[:5]:
-        rec = reconstruct("gom", model, t.markers)
+        rec = reconstruct(method, model, t.markers)
         for d in dislocation(model, rec.poses).values():
             assert d.max() <= 1e-9
 

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from bonepose.methods import METHODS, reconstruct
+from bonepose.methods import reconstruct
+from bonepose.tables import PAPER_METHODS as METHODS  # the paper's orderings are among its own methods
 from bonepose.metrics import ensemble, summarise
 
 

@@ -116,3 +116,36 @@ def test_opensim_with_gom_weights_minimises_gom_objective(model, trials):
             assert np.max(np.abs(np.degrees(ag[j] - ao[j]))) < 0.5
         # GOM is never worse on its own objective, beyond the peer's accuracy
         assert np.all(g.cost <= o.cost * (1 + 1e-6))
+
+
+@pytest.mark.slow
+def test_workflow_with_peers(tmp_path):
+    """The peers in the DAG on the 20 default trials: they join the tables and figures, and
+    opensim_ik_w (GOM's objective, by OpenSim) agrees with GOM to 0.05° mean and 0.5° max."""
+    pytest.importorskip("opensim", reason="the peers extra is not installed")
+    pytest.importorskip("biorbd", reason="the peers extra is not installed")
+    import yaml
+    from workflow_helpers import scratch_copy, snakemake
+
+    from bonepose.io.results import read_table
+
+    d = scratch_copy(tmp_path / "w")
+    cfg = yaml.safe_load((d / "config.yaml").read_text(encoding="utf-8"))
+    cfg["peers"] = ["opensim_ik", "opensim_ik_w", "biorbd_lsq", "biorbd_ekf"]
+    cfg["realdata"]["enabled"] = False
+    cfg["speed_repeats"] = 1
+    (d / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
+    r = snakemake(d, "results/tables/peer_agreement.csv", "results/tables/speed.csv", "results/figures/fig2_angle_errors.png", timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert (d / "results" / "peers" / "model.osim").is_file() and (d / "results" / "peers" / "model.bioMod").is_file()
+    ag = read_table(d / "results" / "tables" / "peer_agreement.csv")
+    w = [i for i, m in enumerate(ag["method"]) if m == "opensim_ik_w"]
+    assert len(w) == 6
+    assert max(float(ag["mean_abs_diff_deg"][i]) for i in w) < 0.05
+    assert max(float(ag["max_abs_diff_deg"][i]) for i in w) < 0.5
+    assert int(ag["frames_cost_lower"][w[0]]) == 0  # OpenSim never beats GOM on GOM's objective
+    errs = read_table(d / "results" / "tables" / "joint_angle_errors.csv")
+    assert set(cfg["peers"]) <= set(errs["method"])
+    speed = read_table(d / "results" / "tables" / "speed.csv")
+    assert set(speed["method"]) == set(cfg["methods"]) | set(cfg["peers"])
+    assert all(float(v) > 0 for v in speed["frames_per_s"])

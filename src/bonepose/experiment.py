@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import InputError
-from .artefacts import SinusoidArtefact, amplitude_limits, sinusoid, trial_generators
+from .artefacts import JointDrivenArtefact, RigidClusterArtefact, SinusoidArtefact, amplitude_limits, sinusoid, trial_generators
 from .calibration import calibrate
 from .io.markermap import load_markermap
 from .io.trc import read_trc
@@ -97,7 +97,7 @@ class SimulatedTrial:
 
     index: int
     markers: Array
-    artefact: SinusoidArtefact
+    artefact: SinusoidArtefact | JointDrivenArtefact | RigidClusterArtefact
 
 
 def simulate_trial(model: Model, truth: Truth, cfg: dict, index: int) -> SimulatedTrial:
@@ -107,16 +107,27 @@ def simulate_trial(model: Model, truth: Truth, cfg: dict, index: int) -> Simulat
     spawned ``cfg["trials"]`` times, so each trial is rebuilt alone, byte for
     byte, whatever else runs.
     """
+    from .artefacts import MODELS, joint_driven, rigid_cluster
+
     a = cfg["artefact"]
-    if a.get("model", "sinusoid") != "sinusoid":
-        raise ValueError(f"unknown artefact model {a.get('model')!r}; expected 'sinusoid'")
+    kind = a.get("model", "sinusoid")
+    if kind not in MODELS:
+        raise ValueError(f"unknown artefact model {kind!r}; expected one of {', '.join(MODELS)}")
     n_trials = int(cfg["trials"])
     if not 0 <= index < n_trials:
         raise IndexError(f"trial index {index} outside 0..{n_trials - 1}")
     rng = trial_generators(int(cfg["seed"]), n_trials)[index]
     limits = amplitude_limits(model, {k: float(v) for k, v in a["amplitude_max_m"].items()})
     omega_max = float(a["frequency_max_gait_multiple"]) * 2.0 * np.pi * truth.gait_frequency_hz
-    art = sinusoid(rng, limits, omega_max, float(a.get("phase_max_rad", 2.0 * np.pi)))
+    phase_max = float(a.get("phase_max_rad", 2.0 * np.pi))
+    if kind == "sinusoid":
+        art = sinusoid(rng, limits, omega_max, phase_max)
+    elif kind == "joint_driven":
+        from .angles import joint_angles
+
+        art = joint_driven(rng, model, limits, joint_angles(model, truth.poses), joint_sides(model))
+    else:
+        art = rigid_cluster(rng, model, truth.poses.R, limits, omega_max, float(a.get("rigid_fraction", 0.7)), phase_max)
     return SimulatedTrial(index=index, markers=truth.markers + art.displacement(truth.time_s), artefact=art)
 
 
@@ -150,3 +161,36 @@ def load_truth(model: Model, folder: str | Path) -> Truth:
         raise ValueError(f"{folder}: truth markers {labels} do not match the model's {model.marker_labels}")
     meta = json.loads((folder / "truth.json").read_text(encoding="utf-8"))
     return Truth(coordinates=model.coordinates(poses), poses=poses, markers=markers, time_s=time_s, gait_frequency_hz=float(meta["gait_frequency_hz"]))
+
+
+def beyond_records(model: Model, truth: Truth, cfg: dict, method: str, gom_options: dict | None = None) -> dict[str, list]:
+    """Simulate ``cfg["trials"]`` trials with ``cfg["artefact"]`` and score one method: long records.
+
+    Columns: ``trial`` (1-based) and the columns of
+    :func:`bonepose.tables.trial_records`, one block per trial.
+    """
+    from .methods import reconstruct_trials
+    from .tables import RECORD_COLUMNS, trial_records
+
+    n = int(cfg["trials"])
+    markers = [simulate_trial(model, truth, cfg, k).markers for k in range(n)]
+    opts = (gom_options or {}) if method.startswith("gom") else {}
+    out: dict[str, list] = {c: [] for c in ("trial", *RECORD_COLUMNS)}
+    for k, rec in enumerate(reconstruct_trials(method, model, markers, **opts)):
+        r = trial_records(model, rec.poses, truth.poses)
+        out["trial"] += [k + 1] * len(r["measure"])
+        for c in RECORD_COLUMNS:
+            out[c] += r[c]
+    return out
+
+
+def split_records(long: dict[str, list]) -> list[dict[str, list]]:
+    """The inverse of the ``trial`` blocks of :func:`beyond_records`: one record dict per trial."""
+    from .tables import RECORD_COLUMNS
+
+    trials: dict[str, dict[str, list]] = {}
+    for i, t in enumerate(long["trial"]):
+        d = trials.setdefault(str(t), {c: [] for c in RECORD_COLUMNS})
+        for c in RECORD_COLUMNS:
+            d[c].append(long[c][i])
+    return [trials[k] for k in sorted(trials, key=lambda s: int(float(s)))]

@@ -113,7 +113,7 @@ def _bars(ax, groups: list[str], methods: list[str], mean: NDArray, sd: NDArray,
     ax.set_ylim(0, 1.22 * top if top > 0 else 1.0)  # headroom for the legend
 
 
-def fig2_angle_errors(table: dict[str, list], *, side: str, n_trials: int) -> plt.Figure:
+def fig2_angle_errors(table: dict[str, list], *, side: str, n_trials: int, title: str | None = None) -> plt.Figure:
     """Ensemble time-averaged angle errors per method, with SD error bars."""
     methods = list(dict.fromkeys(table["method"]))
     groups = [(j, c) for j in ("hip", "knee") for c in ("flexion", "adduction", "rotation")]
@@ -127,7 +127,39 @@ def fig2_angle_errors(table: dict[str, list], *, side: str, n_trials: int) -> pl
         fig, ax = plt.subplots(figsize=(9, 4), layout="constrained")
         _bars(ax, [f"{j}\n{c}" for j, c in groups], methods, mean, sd, "mean |error| (deg)")
         ax.legend(ncols=len(methods), fontsize=8, frameon=False, loc="upper left")
-        ax.set_title(f"Ensemble time-averaged joint-angle errors over {n_trials} trials (mean ± SD)", fontsize=10)
+        ax.set_title(title or f"Ensemble time-averaged joint-angle errors over {n_trials} trials (mean ± SD)", fontsize=10)
+    return fig
+
+
+#: The measures of the amplitude sweep: (measure, joint, component, panel title).
+SWEEP_PANELS = (
+    ("angle_mean_abs_deg", "hip", "adduction", "hip adduction error (deg)"),
+    ("angle_mean_abs_deg", "hip", "rotation", "hip rotation error (deg)"),
+    ("angle_mean_abs_deg", "knee", "adduction", "knee adduction error (deg)"),
+    ("angle_mean_abs_deg", "knee", "rotation", "knee rotation error (deg)"),
+    ("joint_centre_error_cm", "HJC", "", "HJC error (cm)"),
+    ("joint_centre_error_cm", "KJC", "", "KJC error (cm)"),
+)
+
+
+def fig_amplitude_sweep(points: dict[str, dict[tuple, list[tuple[float, float]]]], *, side: str, n_trials: int) -> plt.Figure:
+    """Mean error against the artefact amplitude limit (scale of the config's), per method.
+
+    ``points[method][(measure, joint, component)]`` is [(scale, mean over trials), ...].
+    """
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(2, 3, figsize=(10, 5.6), layout="constrained", sharex=True)
+        for ax, (measure, joint, comp, title) in zip(axes.ravel(), SWEEP_PANELS):
+            for m, by in points.items():
+                pts = sorted(by.get((measure, joint, comp), []))
+                if pts:
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", ms=3, lw=1.2, color=COLOURS.get(m, "grey"), label=m.upper())
+            ax.set_title(title, fontsize=9)
+            ax.set_ylim(bottom=0)
+        for ax in axes[1]:
+            ax.set_xlabel("artefact amplitude limit (× the paper's)")
+        axes[0, 0].legend(fontsize=7, frameon=False)
+        fig.suptitle(f"Error against the sinusoid's amplitude limit ({side} side, {n_trials} trials per point)", fontsize=10)
     return fig
 
 

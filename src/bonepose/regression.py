@@ -40,8 +40,11 @@ __all__ = [
     "update_baselines",
 ]
 
-TABLES = ("joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison", "convergence")
-FIGURES = ("fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres")
+_BEYOND = ("sinusoid", "joint_driven", "rigid_cluster")
+TABLES = ("joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison", "convergence") + tuple(
+    f"beyond_{a}{sfx}" for a in _BEYOND for sfx in ("", "_vs_gom")
+)
+FIGURES = ("fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "beyond_amplitude_sweep") + tuple(f"beyond_{a}_angle_errors" for a in _BEYOND)
 TABLE_ATOL = 1e-9
 FIGURE_RMS_TOL = 0.5
 RECORDING_HASHES = "recordings.sha256.json"

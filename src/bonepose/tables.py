@@ -21,6 +21,7 @@ from __future__ import annotations
 from collections import defaultdict
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .angles import COMPONENTS
 from .metrics import summarise
@@ -76,12 +77,18 @@ def _mean_sd(values: list[float]) -> tuple[float, float]:
     return float(np.mean(v)), float(np.std(v, ddof=1)) if v.size > 1 else 0.0
 
 
-def ensemble_tables(records: dict[str, list[dict[str, list]]]) -> dict[str, dict[str, list]]:
+def ensemble_tables(records: dict[str, list[dict[str, list]]], ci_seed: int | None = None) -> dict[str, dict[str, list]]:
     """The documented tables from ``{method: [trial records, ...]}``.
 
     Returns columns for ``joint_angle_errors``, ``joint_dislocation`` and
-    ``joint_centre_errors``, methods in the given order.
+    ``joint_centre_errors``, methods in the given order. With ``ci_seed``
+    each mean also gets a 95% percentile-bootstrap interval over trials
+    (``ci95_low``, ``ci95_high``), drawn from ``default_rng(ci_seed)`` in
+    row order.
     """
+    from .stats import bootstrap_ci
+
+    rng = np.random.default_rng(ci_seed) if ci_seed is not None else None
     groups: dict[tuple, list[float]] = defaultdict(list)
     order: list[tuple] = []  # first-seen order, so the tables' row order is deterministic
     for method, trials in records.items():
@@ -92,21 +99,25 @@ def ensemble_tables(records: dict[str, list[dict[str, list]]]) -> dict[str, dict
                     order.append(full)
                 groups[full].append(float(value))
 
-    ang: dict[str, list] = {c: [] for c in ("method", "joint", "side", "component", "mean_abs_deg", "sd_deg", "rms_deg", "n_trials")}
-    dis: dict[str, list] = {c: [] for c in ("method", "joint", "side", "mean_cm", "sd_cm", "n_trials")}
-    jce: dict[str, list] = {c: [] for c in ("method", "joint_centre", "side", "mean_cm", "sd_cm", "n_trials")}
+    ci = ("ci95_low", "ci95_high") if rng is not None else ()
+    ang: dict[str, list] = {c: [] for c in ("method", "joint", "side", "component", "mean_abs_deg", *ci, "sd_deg", "rms_deg", "n_trials")}
+    dis: dict[str, list] = {c: [] for c in ("method", "joint", "side", "mean_cm", *ci, "sd_cm", "n_trials")}
+    jce: dict[str, list] = {c: [] for c in ("method", "joint_centre", "side", "mean_cm", *ci, "sd_cm", "n_trials")}
     for method, measure, joint, side, comp in order:
         vals = groups[(method, measure, joint, side, comp)]
+        if measure not in ("angle_mean_abs_deg", "dislocation_cm", "joint_centre_error_cm"):
+            continue
         mean, sd = _mean_sd(vals)
+        bounds = bootstrap_ci(vals, rng) if rng is not None else ()
         if measure == "angle_mean_abs_deg":
             rms = float(np.mean(groups[(method, "angle_rms_deg", joint, side, comp)]))
-            for c, v in zip(ang, (method, joint, side, comp, mean, sd, rms, len(vals))):
+            for c, v in zip(ang, (method, joint, side, comp, mean, *bounds, sd, rms, len(vals))):
                 ang[c].append(v)
         elif measure == "dislocation_cm":
-            for c, v in zip(dis, (method, joint, side, mean, sd, len(vals))):
+            for c, v in zip(dis, (method, joint, side, mean, *bounds, sd, len(vals))):
                 dis[c].append(v)
-        elif measure == "joint_centre_error_cm":
-            for c, v in zip(jce, (method, joint, side, mean, sd, len(vals))):
+        else:
+            for c, v in zip(jce, (method, joint, side, mean, *bounds, sd, len(vals))):
                 jce[c].append(v)
     return {"joint_angle_errors": ang, "joint_dislocation": dis, "joint_centre_errors": jce}
 
@@ -179,3 +190,69 @@ def convergence_table(records: dict[str, list[dict[str, list]]]) -> dict[str, li
         out["mean_iterations"].append(tot["iterations_mean"] / max(len(trials), 1))
         out["n_trials"].append(len(trials))
     return out
+
+
+def per_trial_values(records: dict[str, list[dict[str, list]]], measures: tuple[str, ...] = ("angle_mean_abs_deg", "dislocation_cm", "joint_centre_error_cm")) -> dict[str, dict[tuple, NDArray]]:
+    """{method: {(measure, joint, side, component): (n_trials,) values}} from trial records."""
+    out: dict[str, dict[tuple, list]] = {}
+    for method, trials in records.items():
+        d: dict[tuple, list] = {}
+        for rec in trials:
+            for *key, value in zip(*(rec[c] for c in RECORD_COLUMNS)):
+                if key[0] in measures:
+                    d.setdefault(tuple(key), []).append(float(value))
+        out[method] = d
+    return {m: {k: np.asarray(v) for k, v in d.items()} for m, d in out.items()}
+
+
+def agreement_table(reference: str, angles: dict[str, list[dict[str, NDArray]]], costs: dict[str, list[NDArray]]) -> dict[str, list]:
+    """How far each method's angles are from ``reference``'s, over all frames of all trials.
+
+    ``angles[m]`` is one {joint: (N, 3) degrees} per trial; ``costs[m]`` one
+    (N,) array of Eq. (3) per trial, evaluated with GOM's weights (so equal
+    objectives can be compared). Per method, joint and component: the mean
+    and max |difference| (deg); per method, the mean ratio of its cost to
+    the reference's and the frames where it is lower by more than 1e-9.
+    """
+    out: dict[str, list] = {c: [] for c in ("method", "joint", "component", "mean_abs_diff_deg", "max_abs_diff_deg", "frames", "cost_ratio_mean", "frames_cost_lower")}
+    ref_a, ref_c = angles[reference], np.concatenate(costs[reference])
+    for m in angles:
+        if m == reference:
+            continue
+        c = np.concatenate(costs[m])
+        ratio = float(np.mean(c / ref_c))
+        lower = int(np.sum(c < ref_c * (1 - 1e-9)))
+        for j in ref_a[0]:
+            d = np.abs(np.concatenate([a[j] for a in angles[m]]) - np.concatenate([a[j] for a in ref_a]))
+            for k, comp in enumerate(COMPONENTS):
+                for col, v in zip(out, (m, j, comp, float(d[:, k].mean()), float(d[:, k].max()), int(d.shape[0]), ratio, lower)):
+                    out[col].append(v)
+    return out
+
+
+def beat_gom_report(tests: dict[str, dict[str, list]], *, alpha: float = 0.05, side: str = "right") -> str:
+    """"Does anything beat GOM?": plain statements from the paired tests, per artefact model (Markdown).
+
+    ``tests[artefact]`` are the columns of :func:`bonepose.stats.paired_tests`.
+    A method beats GOM on a measure where its mean error is lower and the
+    Holm-adjusted p-value is below ``alpha``; GOM beats it where the
+    reverse holds; the rest are no different at that level.
+    """
+    lines = ["# Does anything beat GOM?", "", f"Paired Wilcoxon signed-rank tests over trials against GOM, Holm-adjusted within each artefact model, at {alpha}. Errors are the per-trial time averages; lower is better. {side} side.", ""]
+    for art, t in tests.items():
+        n = int(t["n_trials"][0]) if t["n_trials"] else 0
+        lines += [f"## Artefact model: {art} ({n} trials)", ""]
+        rows = list(zip(t["method"], t["measure"], t["joint"], t["component"], t["mean_method"], t["mean_reference"], t["p_holm"], t["side"]))
+        rows = [r for r in rows if r[7] in (side, "") and r[1] != "dislocation_cm"]
+        for m in dict.fromkeys(r[0] for r in rows):
+            mine = [r for r in rows if r[0] == m]
+            better = [r for r in mine if r[6] < alpha and r[4] < r[5]]
+            worse = [r for r in mine if r[6] < alpha and r[4] > r[5]]
+            def fmt(r):
+                unit = "deg" if r[1].startswith("angle") else "cm"
+                what = f"{r[2]} {r[3]}".strip()
+                return f"{what} {r[4]:.2f} vs {r[5]:.2f} {unit} (p_holm {r[6]:.2g})"
+            lines.append(f"- **{m}**: beats GOM on {len(better)} of {len(mine)} measures" + (": " + "; ".join(fmt(r) for r in better) if better else "") + ".")
+            lines.append(f"  GOM beats it on {len(worse)}" + (": " + "; ".join(fmt(r) for r in worse) if worse else "") + ".")
+        lines.append("")
+    return "\n".join(lines) + "\n"

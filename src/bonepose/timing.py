@@ -49,7 +49,7 @@ def speed_table(
             for _ in range(repeats):
                 t0 = time.perf_counter()
                 if kind == "method":
-                    reconstruct_trials(name, model, [m for m, _ in trials], **((gom_options or {}) if name == "gom" else {}))
+                    reconstruct_trials(name, model, [m for m, _ in trials], **((gom_options or {}) if name.startswith("gom") else {}))
                     w = time.perf_counter() - t0
                     s = w
                 else:

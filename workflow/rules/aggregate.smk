@@ -17,6 +17,7 @@ rule aggregate:
         "results/logs/aggregate.log",
     params:
         methods=ALL_METHODS,
+        seed=config["seed"],
         trials=TRIALS,
         side="left" if config["data"]["side"] == "left" else "right",
         code=code("aggregate"),

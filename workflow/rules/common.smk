@@ -16,7 +16,9 @@ ALL_METHODS = METHODS + PEERS
 TABLE_NAMES = ["joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison", "convergence"]
 TABLES = expand("results/tables/{name}.csv", name=TABLE_NAMES)
 # frames/s per method and peer; a measurement, so not regression-checked
-SPEED = ["results/tables/speed.csv"] if PEERS else []
+PEER_TABLES = ["results/tables/speed.csv", "results/tables/peer_agreement.csv"] if PEERS else []
+if PEERS and "gom" not in METHODS:
+    raise ValueError("config.yaml: peers are compared with GOM, so methods must include gom")
 FIGURE_NAMES = ["fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres"]
 RECORDINGS = expand("results/recordings/{trial}.rrd", trial=TRIALS)
 FIGURES = expand("results/figures/{name}.{ext}", name=FIGURE_NAMES, ext=["png", "svg"])

@@ -69,3 +69,26 @@ rule speed:
         code=code("speed"),
     script:
         "../scripts/speed.py"
+
+
+rule peer_agreement:
+    """Each peer's joint angles and objective beside GOM's, over every frame of every trial."""
+    input:
+        angles=expand("results/angles/{method}/{trial}.csv", method=["gom"] + PEERS, trial=TRIALS),
+        poses=expand("results/reconstructions/{method}/{trial}.parquet", method=["gom"] + PEERS, trial=TRIALS),
+    output:
+        agreement=report("results/tables/peer_agreement.csv", caption="../report/peer_agreement.rst", category="Tables"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
+    log:
+        "results/logs/peers/agreement.log",
+    params:
+        methods=["gom"] + PEERS,
+        trials=TRIALS,
+        side="left" if config["data"]["side"] == "left" else "right",
+        code=code("peer_agreement"),
+    script:
+        "../scripts/peer_agreement.py"

@@ -1,26 +1,26 @@
+# One job records every trial: a Rerun recording takes ~0.1 s to write in a
+# warm process, and a job's start-up (Python, rerun-sdk) ~0.9 s, so per-trial
+# jobs would spend nine tenths of their time starting.
 rule record:
-    """One trial's Rerun recording: truth, measured markers and every method, every frame."""
+    """Every trial's Rerun recording: truth, measured markers and every method, every frame."""
     input:
         model=rules.calibrate.output.model,
         truth=rules.truth.output.poses,
         truth_markers=rules.truth.output.markers,
-        markers="results/trials/{trial}/markers.parquet",
-        poses=expand("results/reconstructions/{method}/{{trial}}.parquet", method=ALL_METHODS),
+        markers=expand("results/trials/{trial}/markers.parquet", trial=TRIALS),
+        poses=expand("results/reconstructions/{method}/{trial}.parquet", method=ALL_METHODS, trial=TRIALS),
     output:
-        rrd="results/recordings/{trial}.rrd",
+        rrd=RECORDINGS,
     threads: 1
     resources:
         mem_mb=1500,
-        runtime=10,
+        runtime=15,
         cpus_per_task=1,
-    group:
-        "record"
     log:
-        "results/logs/record/{trial}.log",
-    wildcard_constraints:
-        trial=r"trial\d+",
+        "results/logs/record.log",
     params:
         methods=ALL_METHODS,
+        trials=TRIALS,
         code=code("record"),
     script:
         "../scripts/record.py"

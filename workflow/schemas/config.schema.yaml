@@ -38,7 +38,8 @@ properties:
     additionalProperties: false
     required: [model, amplitude_max_m, frequency_max_gait_multiple]
     properties:
-      model: {enum: [sinusoid]}
+      model: {enum: [sinusoid, joint_driven, rigid_cluster]}
+      rigid_fraction: {type: number, minimum: 0, maximum: 1, default: 0.7, description: rigid_cluster only - the share of the amplitude budget that moves the cluster rigidly}
       amplitude_max_m:
         type: object
         additionalProperties: false
@@ -53,7 +54,7 @@ properties:
     type: array
     minItems: 1
     uniqueItems: true
-    items: {enum: [dm, som, ta, ba, gom]}
+    items: {enum: [dm, som, ta, ba, gom, gom_ks, gom_irls, gom_hinge]}
   peers:
     description: peer tools run beside the methods (needs the peers extra); [] in the default reproduction
     type: array
@@ -65,6 +66,28 @@ properties:
     type: integer
     minimum: 1
     default: 3
+  beyond:
+    type: object
+    additionalProperties: false
+    required: [enabled]
+    properties:
+      enabled: {type: boolean}
+      trials: {type: integer, minimum: 2, maximum: 100000, default: 100}
+      artefact_models:
+        type: array
+        uniqueItems: true
+        items: {enum: [sinusoid, joint_driven, rigid_cluster]}
+      methods:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [dm, som, ta, ba, gom, gom_ks, gom_irls, gom_hinge]}
+      rigid_fraction: {type: number, minimum: 0, maximum: 1, default: 0.7}
+      amplitude_scales:
+        type: array
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, maximum: 20}
+      sweep_trials: {type: integer, minimum: 2, maximum: 100000, default: 20}
   gom:
     type: object
     additionalProperties: false

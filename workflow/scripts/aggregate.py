@@ -8,7 +8,7 @@ def main() -> None:
     p = snakemake.params
     n = len(p.trials)
     records = {m: [read_csv(f) for f in snakemake.input.errors[i * n : (i + 1) * n]] for i, m in enumerate(p.methods)}
-    tables = ensemble_tables(records)
+    tables = ensemble_tables(records, ci_seed=int(p.seed))
     out = snakemake.output
     write_csv(out.angle_errors, tables["joint_angle_errors"])
     write_csv(out.dislocation, tables["joint_dislocation"])

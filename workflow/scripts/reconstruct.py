@@ -8,7 +8,7 @@ from bonepose.scripting import log, run
 def main() -> None:
     model = Model.load(snakemake.input.model)
     method = snakemake.wildcards.method
-    options = dict(snakemake.params.gom) if method == "gom" else {}
+    options = dict(snakemake.params.gom) if method.startswith("gom") else {}
     check_clusters(model, method, snakemake.input.model)
     trials = []
     for src in snakemake.input.trials:

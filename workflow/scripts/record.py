@@ -1,30 +1,25 @@
-"""Snakemake wrapper: one trial's Rerun recording."""
+"""Snakemake wrapper: every trial's Rerun recording."""
 from bonepose.io.results import read_markers, read_poses
 from bonepose.model import Model
 from bonepose.recording import MethodResult, record_trial
-from bonepose.scripting import run
+from bonepose.scripting import log, run
 
 
 def main() -> None:
     i = snakemake.input
+    p = snakemake.params
     model = Model.load(i.model)
     truth, _, _ = read_poses(i.truth)
     _, true_markers, _ = read_markers(i.truth_markers)
-    _, measured, time_s = read_markers(i.markers)
-    methods = {}
-    for m, f in zip(snakemake.params.methods, i.poses):
-        poses, _, flags = read_poses(f)
-        methods[m] = MethodResult(poses, flags)
-    record_trial(
-        snakemake.output.rrd,
-        recording_id=snakemake.wildcards.trial,
-        model=model,
-        time_s=time_s,
-        truth=truth,
-        true_markers=true_markers,
-        measured_markers=measured,
-        methods=methods,
-    )
+    n = len(p.trials)
+    for k, (trial, markers, rrd) in enumerate(zip(p.trials, i.markers, snakemake.output.rrd)):
+        _, measured, time_s = read_markers(markers)
+        methods = {}
+        for j, m in enumerate(p.methods):
+            poses, _, flags = read_poses(i.poses[j * n + k])
+            methods[m] = MethodResult(poses, flags)
+        record_trial(rrd, recording_id=trial, model=model, time_s=time_s, truth=truth, true_markers=true_markers, measured_markers=measured, methods=methods)
+        log.info("recorded %s (%d/%d)", rrd, k + 1, n)
 
 
 run(main, snakemake.log[0])

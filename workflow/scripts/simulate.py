@@ -20,9 +20,7 @@ def main() -> None:
         "trial_index": int(p.index),
         "seed": int(p.seed),
         "markers": list(model.marker_labels),
-        "amplitude_m": a.amplitude.tolist(),
-        "omega_rad_s": a.omega.tolist(),
-        "phase_rad": a.phase.tolist(),
+        **a.to_dict(),
     }
     atomic_write_text(snakemake.output.artefact, json.dumps(doc, indent=1) + "\n")
     log.info("trial %d: max |artefact| %.4f m", p.index, float(abs(trial.markers - truth.markers).max()))

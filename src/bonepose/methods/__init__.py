@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ..model import Model
-from . import dm, gom, som, ta
+from . import beyond, dm, gom, som, ta
 from .base import Reconstruction
 
 __all__ = ["METHODS", "Reconstruction", "reconstruct", "reconstruct_trials", "method_names", "check_clusters", "PER_SEGMENT"]
@@ -24,7 +24,14 @@ METHODS: dict[str, Callable[..., Reconstruction]] = {
     "ta": ta.reconstruct_ta,
     "ba": ta.reconstruct_ba,
     "gom": gom.reconstruct,
+    # beyond the paper (methods/beyond.py)
+    "gom_ks": beyond.reconstruct_smoothed,
+    "gom_irls": beyond.reconstruct_irls,
+    "gom_hinge": beyond.reconstruct_hinge,
 }
+
+#: The GOM family: they take GOM's options.
+GOM_FAMILY = ("gom", "gom_ks", "gom_irls", "gom_hinge")
 
 
 def method_names() -> tuple[str, ...]:
@@ -35,8 +42,8 @@ def reconstruct(method: str, model: Model, markers, **options) -> Reconstruction
     """Run the named method; ``options`` go to methods that take them (GOM)."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
-    if method == "gom":
-        return gom.reconstruct(model, markers, gom.GomOptions(**options))
+    if method in GOM_FAMILY:
+        return METHODS[method](model, markers, gom.GomOptions(**options))
     return METHODS[method](model, markers)
 
 
@@ -49,6 +56,10 @@ def reconstruct_trials(method: str, model: Model, trials: list, **options) -> li
     """
     if method == "gom":
         return gom.reconstruct_many(model, trials, gom.GomOptions(**options))
+    if method == "gom_irls":
+        return beyond.irls_many(model, trials, gom.GomOptions(**options))
+    if method == "gom_ks":
+        return beyond.smoothed_many(model, trials, gom.GomOptions(**options))
     return [reconstruct(method, model, m, **options) for m in trials]
 
 

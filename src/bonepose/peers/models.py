@@ -97,7 +97,9 @@ def opensim_coordinate_names(model: Model) -> list[str]:
 
 def build_osim(model: Model):
     """An ``opensim.Model`` with our segments, ball joints and markers (needs the peers extra)."""
-    import opensim as osim
+    from ._deps import require
+
+    osim = require("opensim")
 
     check_supported(model)
     om = osim.Model()

@@ -38,6 +38,7 @@ from ..methods import gom
 from ..methods.base import Reconstruction
 from ..model import Model
 from . import models
+from ._deps import require
 
 Array = NDArray[np.float64]
 
@@ -47,17 +48,6 @@ __all__ = ["PEERS", "reconstruct_peer", "require"]
 OPENSIM_DEFAULT_ACCURACY = 1e-5
 OPENSIM_MATCHED_ACCURACY = 1e-9
 
-_EXTRA = {"opensim": "opensim==4.6", "biorbd": "biorbd==1.12.4"}
-
-
-def require(module: str):
-    """Import a peer's package, or fail with one line that says how to get it."""
-    import importlib
-
-    try:
-        return importlib.import_module(module)
-    except ImportError as e:
-        raise InputError("config.yaml", "peers", f"needs {_EXTRA[module]}, which is not installed ({e}); install the extra: uv sync --extra peers") from None
 
 
 def _result(name: str, model: Model, v: Array, layout: str, markers: Array, solve_s: float, converged: Array | None = None) -> Reconstruction:

@@ -1,0 +1,69 @@
+"""Statistics over trials: bootstrap confidence intervals, paired tests against GOM, Holm's correction.
+
+Every random draw comes from a seeded :class:`numpy.random.Generator`, so the
+intervals are the same, byte for byte, for the same config.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["bootstrap_ci", "holm", "paired_tests", "BOOTSTRAP_RESAMPLES"]
+
+#: Resamples of the percentile bootstrap.
+BOOTSTRAP_RESAMPLES = 2000
+
+
+def bootstrap_ci(values: NDArray | list[float], rng: np.random.Generator, level: float = 0.95, resamples: int = BOOTSTRAP_RESAMPLES) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean over trials (NaN with fewer than two values)."""
+    v = np.asarray(values, dtype=float)
+    if v.size < 2:
+        return float("nan"), float("nan")
+    means = v[rng.integers(0, v.size, size=(resamples, v.size))].mean(axis=1)
+    a = (1.0 - level) / 2.0
+    lo, hi = np.quantile(means, [a, 1.0 - a])
+    return float(lo), float(hi)
+
+
+def holm(p: NDArray | list[float]) -> NDArray:
+    """Holm–Bonferroni adjusted p-values (NaN stays NaN and is not counted)."""
+    p = np.asarray(p, dtype=float)
+    out = np.full(p.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(p))
+    m = ok.size
+    if m == 0:
+        return out
+    order = ok[np.argsort(p[ok], kind="stable")]
+    adj = np.maximum.accumulate(np.minimum(1.0, (m - np.arange(m)) * p[order]))
+    out[order] = adj
+    return out
+
+
+def paired_tests(values: dict[str, dict[tuple, NDArray]], reference: str = "gom") -> dict[str, list]:
+    """Wilcoxon signed-rank test of every method against ``reference``, trial by trial, with Holm's correction.
+
+    ``values[method][key]`` is the (n_trials,) per-trial value of a measure
+    ``key = (measure, joint, side, component)``; trials are paired by index.
+    The family for Holm's correction is every (method, key) test here. A
+    test whose differences are all zero has p = 1.
+    """
+    from scipy.stats import wilcoxon
+
+    rows: dict[str, list] = {c: [] for c in ("method", "measure", "joint", "side", "component", "n_trials", "mean_method", "mean_reference", "mean_difference", "method_better_trials", "p_value", "p_holm")}
+    ref = values[reference]
+    for m, by_key in values.items():
+        if m == reference:
+            continue
+        for key, v in by_key.items():
+            r = ref[key]
+            d = np.asarray(v, float) - np.asarray(r, float)
+            if np.all(np.abs(d) <= 1e-12 * np.maximum(np.abs(r), 1.0)):
+                p = 1.0
+            else:
+                p = float(wilcoxon(v, r, zero_method="wilcox").pvalue)
+            for c, x in zip(rows, (m, *key, int(d.size), float(np.mean(v)), float(np.mean(r)), float(np.mean(d)), int(np.sum(d < 0)), p)):
+                rows[c].append(x)
+            rows["p_holm"].append(float("nan"))
+    rows["p_holm"] = [float(x) for x in holm(rows["p_value"])]
+    return rows
