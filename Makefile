@@ -11,6 +11,8 @@ CORES       ?= all
 export UV_PYTHON := $(PYTHON)
 export UV_PYTHON_DOWNLOADS := never
 export UV_PROJECT_ENVIRONMENT := $(VENV)
+# text files and subprocess output are UTF-8 whatever the machine's locale (CI may have none)
+export PYTHONUTF8 := 1
 
 .PHONY: env browser-env slurm-env reproduce test test-fast bench view view-web gallery baselines clean lock
 

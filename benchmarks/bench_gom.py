@@ -162,6 +162,7 @@ def opensim_vs_gom(repeats: int) -> dict[str, tuple[float, str]]:
         with tempfile.TemporaryDirectory() as tmp:
             for name in ("subject01_simbody.osim", "subject01_Setup_IK.xml", "subject01_walk1.trc"):
                 shutil.copy(res / name, Path(tmp) / name)
+            (Path(tmp) / "out").mkdir()
             cwd = os.getcwd()
             os.chdir(tmp)
             try:
@@ -259,6 +260,7 @@ def scaling(repeats: int) -> dict[str, tuple[float, str]]:
         "frames_scaling_exponent": (slope, "1"),
         "trials_scaling_exponent": (slope_trials, "1"),
         "peak_mem_100k_frames_mb": (peak, "MB"),
+        "peak_mem_47_frames_mb": ([r[4] for r in rows if r[0] == "frames" and r[1] == 47][0], "MB"),
         "gom_100k_frames_s": ([r[3] for r in rows if r[0] == "frames" and r[1] == 100000][0], "s"),
     }
 

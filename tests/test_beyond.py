@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from bonepose.experiment import simulate_trial
-from bonepose.methods.beyond import discrepancy_lambda, whittaker
 from bonepose.stats import bootstrap_ci, holm, paired_tests
 
 
@@ -50,15 +49,39 @@ def test_joint_driven_artefact_is_linear_in_the_angles(model, truth, cfg):
     assert np.abs(X @ coef - d).max() < 1e-12
 
 
-def test_whittaker_smoother_reduces_white_noise_and_keeps_exact_data(rng):
-    x = np.linspace(0, 1, 300)
-    f = np.sin(2 * np.pi * x)
-    z = f + 0.05 * rng.standard_normal(x.size)
-    w = np.full(x.size, 1 / 0.05**2)
-    v = whittaker(z, w, discrepancy_lambda(z, w))
-    assert np.abs(v - f).mean() < 0.7 * np.abs(z - f).mean()
-    exact = np.full(x.size, 1e30)
-    assert discrepancy_lambda(f, exact) < 1e-20 * 1e30
+def test_regularised_step_limits(model, trials):
+    """λ = 0 leaves GOM's solution; a huge λ makes the coordinates linear in time; noise-free data are left alone."""
+    from bonepose.methods import beyond, gom
+
+    m = trials[2].markers
+    rec = gom.reconstruct(model, m)
+    q = model.coordinates(rec.poses, project=False)
+    cols = gom._columns(model)
+    subtrees = [np.flatnonzero(np.isin(model.marker_segment, model.subtree(i))) for i in range(model.n_segments)]
+    H, _, cost = gom._normal_equations(model, q, m, rec.extra["weights"], cols, subtrees)
+    z, J = beyond._chart(model, q), beyond._chart_jacobian(model, q)
+    winv = np.ones(z.shape[1])
+    assert np.abs(beyond._regularised_step(H, J, z, winv, 0.0)).max() < 1e-12
+    d = beyond._regularised_step(H, J, z, winv, 1e12)
+    lin = z + np.einsum("tdp,tp->td", J, d)
+    assert np.abs(np.diff(lin, 2, axis=0)).max() < 1e-6 * np.abs(np.diff(z, 2, axis=0)).max()
+    lam, d0 = beyond._discrepancy(H / 1e-30, J, z, winv, z.size)
+    assert np.abs(d0).max() < 1e-12  # a noise-free fit leaves no budget to move
+
+
+def test_chart_jacobian_matches_finite_differences(model, trials):
+    from bonepose.methods import beyond, gom
+
+    rec = gom.reconstruct(model, trials[0].markers[:3])
+    q = model.coordinates(rec.poses, project=False)
+    cols = gom._columns(model)
+    J = beyond._chart_jacobian(model, q)
+    h = 1e-7
+    for k in range(J.shape[2]):
+        e = np.zeros((3, J.shape[2]))
+        e[:, k] = h
+        fd = (beyond._chart(model, gom._retract(model, q, e, cols)) - beyond._chart(model, gom._retract(model, q, -e, cols))) / (2 * h)
+        np.testing.assert_allclose(J[:, :, k], fd, atol=1e-6)
 
 
 def test_bootstrap_ci_brackets_the_mean_and_is_seeded():

@@ -117,7 +117,7 @@ def test_compiled_kernel_equals_numpy_path(model, trials):
         assert np.max(np.abs(a.poses.R - b.poses.R)) < 1e-11
         assert np.max(np.abs(a.poses.p - b.poses.p)) < 1e-11
         assert a.converged.all() and b.converged.all()
-        assert np.mean(a.iterations == b.iterations) > 0.95
+        assert np.mean(a.iterations == b.iterations) > 0.95  # the same algorithm: the same iterations, bar rounding ties
 
 
 def test_newton_hessian_equals_finite_differences(model, trials, rng):
@@ -198,3 +198,13 @@ def test_moment_normal_equations_equal_the_dense_jacobian(model, trials, rng):
         np.testing.assert_allclose(H1, H2, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(g1, g2, rtol=1e-10, atol=1e-14)
         np.testing.assert_allclose(c1, c2, rtol=1e-12)
+
+
+def test_gom_on_many_trials_equals_gom_one_at_a_time(model, trials):
+    """Batching trials (one SOM pass, one solve) changes nothing but rounding."""
+    many = gom.reconstruct_many(model, [t.markers for t in trials[:5]])
+    for t, b in zip(trials[:5], many):
+        a = gom.reconstruct(model, t.markers)
+        assert np.max(np.abs(a.poses.R - b.poses.R)) < 1e-12
+        np.testing.assert_allclose(a.extra["weights"], b.extra["weights"], rtol=1e-13)
+        assert np.array_equal(a.iterations, b.iterations)

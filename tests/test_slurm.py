@@ -47,7 +47,8 @@ def test_slurm_run_equals_the_local_run(tmp_path):
         out = r.stdout + r.stderr
         assert r.returncode == 0, out[-3000:]
         submitted = out.count("has been submitted with SLURM jobid")
-        assert submitted >= 20, out[-2000:]
+        # every job but the local target went through sbatch (19 for 4 trials: one record job for all)
+        assert submitted == out.count("Finished jobid") - out.count("localrule ") and submitted >= 15, out[-2000:]
     print(f"\nSLURM: {submitted} sbatch submissions in {t_slurm:.1f} s; local: {t_local:.1f} s; overhead {(t_slurm - t_local) / submitted:.1f} s per job")
     same_outputs(local / "results", remote / "results", at_least=60)
     assert not os.path.exists("/etc/slurm/slurm.conf") or "bonepose" not in open("/etc/slurm/slurm.conf").read()

@@ -14,9 +14,9 @@ from workflow_helpers import ROOT, scratch_copy, snakemake
 pytestmark = pytest.mark.slow
 
 TABLE_COLUMNS = {
-    "joint_angle_errors": ["method", "joint", "side", "component", "mean_abs_deg", "sd_deg", "rms_deg", "n_trials"],
-    "joint_dislocation": ["method", "joint", "side", "mean_cm", "sd_cm", "n_trials"],
-    "joint_centre_errors": ["method", "joint_centre", "side", "mean_cm", "sd_cm", "n_trials"],
+    "joint_angle_errors": ["method", "joint", "side", "component", "mean_abs_deg", "ci95_low", "ci95_high", "sd_deg", "rms_deg", "n_trials"],
+    "joint_dislocation": ["method", "joint", "side", "mean_cm", "ci95_low", "ci95_high", "sd_cm", "n_trials"],
+    "joint_centre_errors": ["method", "joint_centre", "side", "mean_cm", "ci95_low", "ci95_high", "sd_cm", "n_trials"],
     "paper_comparison": ["quantity", "method", "joint", "ours", "paper", "unit", "note"],
     "convergence": ["method", "frames", "frames_flagged", "mean_iterations", "n_trials"],
 }
@@ -62,7 +62,7 @@ def test_figures_are_valid_images(run_dir):
         img = matplotlib.image.imread(png)
         assert img.ndim == 3 and img.shape[0] > 200 and img.shape[1] > 400
         assert np.std(img[..., :3]) > 0.05  # not blank
-        svg = (run_dir / "results" / "figures" / f"{name}.svg").read_text()
+        svg = (run_dir / "results" / "figures" / f"{name}.svg").read_text(encoding="utf-8")
         assert svg.lstrip().startswith("<?xml") and "</svg>" in svg
         assert "<dc:date>" not in svg
 

@@ -88,7 +88,7 @@ def screenshot(url: str, out: Path, wait_ms: int = 9000) -> dict:
 
 def ocr(png: Path) -> str:
     """Words tesseract reads in a screenshot (the viewer draws its text on a canvas)."""
-    r = subprocess.run(["tesseract", str(png), "-", "--psm", "11"], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(["tesseract", str(png), "-", "--psm", "11"], capture_output=True, text=True, encoding="utf-8", errors="replace", timeout=120)
     return r.stdout
 
 

@@ -9,18 +9,29 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["bootstrap_ci", "holm", "paired_tests", "BOOTSTRAP_RESAMPLES"]
+__all__ = ["bootstrap_ci", "bootstrap_indices", "holm", "paired_tests", "BOOTSTRAP_RESAMPLES"]
 
 #: Resamples of the percentile bootstrap.
 BOOTSTRAP_RESAMPLES = 2000
 
 
-def bootstrap_ci(values: NDArray | list[float], rng: np.random.Generator, level: float = 0.95, resamples: int = BOOTSTRAP_RESAMPLES) -> tuple[float, float]:
-    """Percentile bootstrap interval of the mean over trials (NaN with fewer than two values)."""
+def bootstrap_indices(rng: np.random.Generator, n: int, resamples: int = BOOTSTRAP_RESAMPLES) -> NDArray[np.int64]:
+    """(resamples, n) trial indices drawn with replacement."""
+    return rng.integers(0, n, size=(resamples, n))
+
+
+def bootstrap_ci(values: NDArray | list[float], rng: np.random.Generator | None = None, level: float = 0.95, resamples: int = BOOTSTRAP_RESAMPLES, indices: NDArray | None = None) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean over trials (NaN with fewer than two values).
+
+    ``indices`` (from :func:`bootstrap_indices`) reuses one set of resamples,
+    so that every row of a table is resampled by the same trials: equal
+    data then get equal intervals, and rows stay comparable.
+    """
     v = np.asarray(values, dtype=float)
     if v.size < 2:
         return float("nan"), float("nan")
-    means = v[rng.integers(0, v.size, size=(resamples, v.size))].mean(axis=1)
+    idx = indices if indices is not None else bootstrap_indices(rng, v.size, resamples)
+    means = v[idx].mean(axis=1)
     a = (1.0 - level) / 2.0
     lo, hi = np.quantile(means, [a, 1.0 - a])
     return float(lo), float(hi)

@@ -83,10 +83,10 @@ def ensemble_tables(records: dict[str, list[dict[str, list]]], ci_seed: int | No
     Returns columns for ``joint_angle_errors``, ``joint_dislocation`` and
     ``joint_centre_errors``, methods in the given order. With ``ci_seed``
     each mean also gets a 95% percentile-bootstrap interval over trials
-    (``ci95_low``, ``ci95_high``), drawn from ``default_rng(ci_seed)`` in
-    row order.
+    (``ci95_low``, ``ci95_high``); one set of 2,000 resamples of the
+    trials, drawn from ``default_rng(ci_seed)``, serves every row.
     """
-    from .stats import bootstrap_ci
+    from .stats import bootstrap_ci, bootstrap_indices
 
     rng = np.random.default_rng(ci_seed) if ci_seed is not None else None
     groups: dict[tuple, list[float]] = defaultdict(list)
@@ -100,6 +100,7 @@ def ensemble_tables(records: dict[str, list[dict[str, list]]], ci_seed: int | No
                 groups[full].append(float(value))
 
     ci = ("ci95_low", "ci95_high") if rng is not None else ()
+    resamples: dict[int, NDArray] = {}
     ang: dict[str, list] = {c: [] for c in ("method", "joint", "side", "component", "mean_abs_deg", *ci, "sd_deg", "rms_deg", "n_trials")}
     dis: dict[str, list] = {c: [] for c in ("method", "joint", "side", "mean_cm", *ci, "sd_cm", "n_trials")}
     jce: dict[str, list] = {c: [] for c in ("method", "joint_centre", "side", "mean_cm", *ci, "sd_cm", "n_trials")}
@@ -108,7 +109,9 @@ def ensemble_tables(records: dict[str, list[dict[str, list]]], ci_seed: int | No
         if measure not in ("angle_mean_abs_deg", "dislocation_cm", "joint_centre_error_cm"):
             continue
         mean, sd = _mean_sd(vals)
-        bounds = bootstrap_ci(vals, rng) if rng is not None else ()
+        if rng is not None and len(vals) not in resamples:
+            resamples[len(vals)] = bootstrap_indices(rng, len(vals))
+        bounds = bootstrap_ci(vals, indices=resamples[len(vals)]) if rng is not None else ()
         if measure == "angle_mean_abs_deg":
             rms = float(np.mean(groups[(method, "angle_rms_deg", joint, side, comp)]))
             for c, v in zip(ang, (method, joint, side, comp, mean, *bounds, sd, rms, len(vals))):

@@ -54,7 +54,8 @@ rule speed:
         poses=expand("results/reconstructions/{method}/{trial}.parquet", method=ALL_METHODS, trial=TRIALS[0]),
     output:
         speed=report("results/tables/speed.csv", caption="../report/speed.rst", category="Tables"),
-    threads: 1
+    # every core, so that no other job runs beside the timings (they are single-threaded)
+    threads: workflow.cores
     resources:
         mem_mb=3000,
         runtime=30,
@@ -65,7 +66,7 @@ rule speed:
         methods=METHODS,
         peers=PEERS,
         gom=config["gom"],
-        repeats=config.get("speed_repeats", 3),
+        repeats=config.get("speed_repeats", 5),
         code=code("speed"),
     script:
         "../scripts/speed.py"

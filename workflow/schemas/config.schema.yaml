@@ -65,7 +65,7 @@ properties:
     description: repeats of each timing in results/tables/speed.csv (the median is reported)
     type: integer
     minimum: 1
-    default: 3
+    default: 5
   beyond:
     type: object
     additionalProperties: false

@@ -249,10 +249,9 @@ def _normal_equations(Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, W,
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _cholesky_solve(A, b, L, out):
-    """Solve A out = b for symmetric positive definite A; False if A is not."""
+def _cholesky_solve(A, b, L, out, inv):
+    """Solve A out = b for symmetric positive definite A; False if A is not (``inv``: scratch (n,))."""
     n = A.shape[0]
-    inv = np.empty(n)
     for j in range(n):
         s = A[j, j]
         for k in range(j):
@@ -334,6 +333,7 @@ def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, se
     L = np.zeros((P, P))
     g = np.empty(P)
     delta = np.empty(P)
+    dinv = np.empty(P)
     E = np.empty((3, 3))
     cz = np.empty(2)
     B = np.empty((3, 3))
@@ -355,7 +355,7 @@ def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, se
         cost_out[n] = c
         if not (finite and math.isfinite(c)):
             continue
-        lam = 1e-4
+        lam = 1e-3
         for _ in range(max_iter):
             _normal_equations(Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, W, m1, M2, qs, ps, Nm, Aw, H, Hs, g, B, T)
             dmax = 0.0
@@ -369,12 +369,12 @@ def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, se
                 for j in range(P):
                     A[i, j] = H[i, j] + Hs[i, j]
                 A[i, i] += lam * (H[i, i] + 1e-9 * dmax + 1e-15)
-            if not _cholesky_solve(A, g, L, delta):
+            if not _cholesky_solve(A, g, L, delta, dinv):
                 for i in range(P):
                     for j in range(P):
                         A[i, j] = H[i, j]
                     A[i, i] += lam * (H[i, i] + 1e-9 * dmax + 1e-15)
-                if not _cholesky_solve(A, g, L, delta):
+                if not _cholesky_solve(A, g, L, delta, dinv):
                     break
             _retract(R[n], p[n], delta, axes, naxes, col, Rn, pn, E)
             _forward(Rn, pn, parent, jc, Rw, pw)
@@ -397,7 +397,7 @@ def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, se
                     p[n, i] = pn[i]
                 c = c_new
                 z = cz[1] * noise_eps
-                lam = max(lam / 10.0, 1e-12)
+                lam = max(lam / 100.0, 1e-12)
             else:
                 lam = min(lam * 4.0, 1e12)
             if done:

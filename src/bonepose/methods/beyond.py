@@ -13,21 +13,25 @@
   (flexion) axis, the frames aligned at zero flexion. Where the true knee
   is a ball, this model is wrong by construction, and the comparison shows
   what a wrong joint model costs.
-- :func:`reconstruct_smoothed` (``gom_ks``): GOM followed by a whole-trial
-  smoother of the generalised coordinates, a Whittaker–Henderson
-  (discrete smoothing-spline) penalty on second differences. In the state
-  space view it is the Rauch–Tung–Striebel smoother of an integrated
-  random walk; solved directly, it is one banded (pentadiagonal) system per
-  coordinate, O(frames). Each coordinate's measurement weight is the
-  inverse of GOM's variance for it (the diagonal of ``s² H⁻¹`` with ``H``
-  the Gauss–Newton normal matrix at the solution and ``s²`` the residual
-  variance), and the penalty λ is the largest that keeps the weighted
-  misfit within the number of frames (Morozov's discrepancy principle):
-  the smoother moves each coordinate by about its own standard deviation
-  at most. A documented rule that never sees the truth. (Generalised
-  cross-validation was tried first: it picks no smoothing under the
-  sinusoid, whose error is as smooth as the motion, and is undefined on
-  noise-free data.)
+- :func:`reconstruct_smoothed` (``gom_ks``): a whole-trial GOM with a
+  temporal regulariser. Around GOM's per-frame optimum the objective is
+  the quadratic ``δᵀ H δ`` (H its Gauss–Newton matrix, in units of the
+  residual variance ``s²``); to it is added ``λ Σ_d |Δ²(z + J δ)_d|² / σ_d²``,
+  the second differences in time of the generalised coordinates ``z``
+  (root position, rotation vectors, hinge angles; J their derivative in
+  the solver's increments), each scaled by the mean square σ_d² of its own
+  second differences in GOM's solution, so that a coordinate that
+  accelerates a lot (knee flexion in swing) is held no tighter than one
+  that barely moves. The minimiser is one sparse block-banded solve over the trial, so
+  O(frames): in the state-space view it is the Rauch–Tung–Striebel
+  smoother of an integrated random walk measured by GOM with GOM's full
+  covariance. λ is the largest that keeps ``Σ δᵀ H δ / s²`` within N·P,
+  the χ² budget of GOM's own noise (Morozov's discrepancy principle): a
+  documented rule that never sees the truth, and that leaves noise-free
+  data untouched. (Generalised cross-validation was tried first: under
+  the sinusoid, whose error is as smooth as the motion, it chose no
+  smoothing; a per-coordinate smoother that ignored the correlations
+  between coordinates moved the knee and ankle centres by ~1-2 cm.)
 
 All three return a :class:`~bonepose.methods.base.Reconstruction` of the
 model they were given (``gom_hinge`` of the same segments), so every
@@ -45,7 +49,7 @@ from .base import Reconstruction
 
 Array = NDArray[np.float64]
 
-__all__ = ["reconstruct_irls", "reconstruct_hinge", "reconstruct_smoothed", "hinge_model", "whittaker", "discrepancy_lambda"]
+__all__ = ["reconstruct_irls", "reconstruct_hinge", "reconstruct_smoothed", "hinge_model", "smoothed_many", "irls_many"]
 
 #: The Cauchy tuning constant for 95% asymptotic efficiency at the normal.
 CAUCHY_C = 2.385
@@ -169,47 +173,76 @@ def _second_difference_band(n: int) -> Array:
     return band
 
 
-def whittaker(z: Array, w: Array, lam: float) -> Array:
-    """Minimise Σ w (v − z)² + λ Σ (Δ² v)² for (N,) ``z`` with weights ``w``: a banded solve, O(N)."""
-    from scipy.linalg import solveh_banded
+def _inv_left_jacobian(phi: Array) -> Array:
+    """(N, 3, 3) inverse left Jacobian of SO(3) at rotation vectors ``phi`` (N, 3)."""
+    from ..so3 import skew
 
-    n = len(z)
-    if n < 3:
-        return z.copy()
-    band = lam * _second_difference_band(n)
-    band[2] += w
-    return solveh_banded(band, w * z)
+    th = np.linalg.norm(phi, axis=-1)
+    K = skew(phi)
+    small = th < 1e-6
+    ts = np.where(small, 1.0, th)
+    c = np.where(small, 1.0 / 12.0, 1.0 / ts**2 - (1.0 + np.cos(ts)) / (2.0 * ts * np.sin(ts)))
+    return np.eye(3) - 0.5 * K + c[:, None, None] * (K @ K)
 
 
-def discrepancy_lambda(z: Array, w: Array, grid: Array | None = None) -> float:
-    """The largest λ of :func:`whittaker` whose weighted misfit Σ w (z − v)² stays within N (Morozov's principle).
+def _chart_jacobian(model: Model, q: Coordinates) -> Array:
+    """(N, D, P) derivative of :func:`_chart`'s coordinates in the solver's increments."""
+    from scipy.spatial.transform import Rotation
 
-    With ``w`` the inverse variances of ``z``, a misfit of N is what noise
-    of that size would leave: the smoother may move each value by about
-    its own standard deviation, no more. Zero noise (w → ∞) gives λ → 0.
-    """
-    n = len(z)
-    if n < 3:
-        return 0.0
-    scale = float(np.median(w))
-    grid = np.logspace(-6, 10, 65) if grid is None else grid
+    cols = gom._columns(model)
+    P = cols[-1].stop
+    J = np.zeros((q.n_frames, P, P))
+    J[:, 0:3, 0:3] = np.eye(3)
+    k = 3
+    for i, s in enumerate(model.segments):
+        c0 = cols[i].start + (3 if i == 0 else 0)
+        if isinstance(s.joint, HingeJoint):
+            J[:, k, c0] = 1.0
+            k += 1
+        else:  # R <- exp(δ) R (left increments): d rotvec / dδ is the inverse left Jacobian
+            J[:, k : k + 3, c0 : c0 + 3] = _inv_left_jacobian(Rotation.from_matrix(q.rotations[:, i]).as_rotvec())
+            k += 3
+    return J
 
-    def fits(k: int) -> bool:
-        v = whittaker(z, w, float(grid[k]) * scale)
-        return float(np.sum(w * (z - v) ** 2)) <= n
 
-    if not fits(0):
-        return 0.0
-    lo, hi = 0, len(grid) - 1  # the misfit grows with λ: bisect for the last grid point that fits
-    if fits(hi):
-        return float(grid[hi]) * scale
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if fits(mid):
-            lo = mid
-        else:
-            hi = mid
-    return float(grid[lo]) * scale
+def _regularised_step(Hs: Array, J: Array, z: Array, winv: Array, lam: float) -> Array:
+    """The increments δ (N, P) minimising Σ δᵀ Hs δ + λ Σ_d winv_d |Δ²(z + J δ)_d|²: one sparse banded solve."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.linalg import spsolve
+
+    n, P, _ = Hs.shape
+    band = _second_difference_band(n)  # DᵀD: band[2] diagonal, band[1] first, band[0] second off-diagonal
+    rows, cols, vals = [], [], []
+    bi, bj = np.meshgrid(np.arange(P), np.arange(P), indexing="ij")
+    for k in range(3):
+        d = band[2 - k, k:] if k else band[2]
+        t = np.arange(n - k)
+        G = np.einsum("tdp,d,tdq->tpq", J[t], winv, J[t + k]) * (lam * d)[:, None, None]
+        if k == 0:
+            G = G + Hs
+        rows.append((t[:, None, None] * P + bi).ravel())
+        cols.append(((t + k)[:, None, None] * P + bj).ravel())
+        vals.append(G.ravel())
+        if k:
+            rows.append(((t + k)[:, None, None] * P + bi).ravel())
+            cols.append((t[:, None, None] * P + bj).ravel())
+            vals.append(G.transpose(0, 2, 1).ravel())
+    A = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n * P, n * P)).tocsc()
+    Dz = np.empty_like(z)
+    for dcol in range(z.shape[1]):
+        Dz[:, dcol] = _band_matvec(band, z[:, dcol])
+    b = -lam * np.einsum("tdp,d,td->tp", J, winv, Dz)
+    return spsolve(A, b.ravel()).reshape(n, P)
+
+
+def _band_matvec(band: Array, x: Array) -> Array:
+    """DᵀD x for the symmetric band of :func:`_second_difference_band`."""
+    y = band[2] * x
+    y[:-1] += band[1, 1:] * x[1:]
+    y[1:] += band[1, 1:] * x[:-1]
+    y[:-2] += band[0, 2:] * x[2:]
+    y[2:] += band[0, 2:] * x[:-2]
+    return y
 
 
 def _chart(model: Model, q: Coordinates) -> Array:
@@ -225,26 +258,8 @@ def _chart(model: Model, q: Coordinates) -> Array:
     return np.concatenate(cols, axis=1)
 
 
-def _unchart(model: Model, v: Array) -> Coordinates:
-    from scipy.spatial.transform import Rotation
-
-    from ..so3 import exp_so3
-
-    n = len(v)
-    rot = np.empty((n, model.n_segments, 3, 3))
-    k = 3
-    for i, s in enumerate(model.segments):
-        if isinstance(s.joint, HingeJoint):
-            rot[:, i] = exp_so3(v[:, k : k + 1] * s.joint._a()) @ np.asarray(s.joint.offset, dtype=float)
-            k += 1
-        else:
-            rot[:, i] = Rotation.from_rotvec(v[:, k : k + 3]).as_matrix()
-            k += 3
-    return Coordinates(root_position=v[:, :3].copy(), rotations=rot)
-
-
 def reconstruct_smoothed(model: Model, markers: Array, options: gom.GomOptions = gom.GomOptions()) -> Reconstruction:
-    """GOM, then a whole-trial smoother of its generalised coordinates, λ by the discrepancy principle (see the module)."""
+    """GOM, then the whole-trial temporal regulariser of its generalised coordinates (see the module)."""
     return smoothed_many(model, [markers], options)[0]
 
 
@@ -254,28 +269,33 @@ def smoothed_many(model: Model, trials: list[Array], options: gom.GomOptions = g
     markers = np.concatenate(trials, axis=0)
     poses = _concat_poses([r.poses for r in recs])
     w_all = np.concatenate([r.extra["weights"] for r in recs], axis=0)
-    q = model.coordinates(poses, project=False)
+    q_all = model.coordinates(poses, project=False)
     cols = gom._columns(model)
+    P = cols[-1].stop
     subtrees = [np.flatnonzero(np.isin(model.marker_segment, model.subtree(i))) for i in range(model.n_segments)]
-    H, _, cost = gom._normal_equations(model, q, markers, w_all, cols, subtrees)
-    diag_inv = np.einsum("npp->np", np.linalg.inv(H + 1e-15 * np.eye(H.shape[-1])))
-    z_all = _chart(model, q)
+    H_all, _, cost = gom._normal_equations(model, q_all, markers, w_all, cols, subtrees)
+    z_all = _chart(model, q_all)
+    J_all = _chart_jacobian(model, q_all)
     out = []
     start = 0
     for rec, m in zip(recs, trials):
         sl = slice(start, start + len(m))
         start = sl.stop
-        z = z_all[sl]
+        n = len(m)
         present = np.all(np.isfinite(m), axis=-1)
-        dof = max(int(present.sum(axis=1).min()) * 3 - cols[-1].stop, 1)
-        s2 = max(float(np.mean(cost[sl])) / dof, 1e-300)
-        w = 1.0 / np.maximum(s2 * diag_inv[sl], 1e-300)  # (N, D) inverse variances, 1/m² or 1/rad²
-        v = np.empty_like(z)
-        lams = np.empty(z.shape[1])
-        for d in range(z.shape[1]):  # banded solves per coordinate, not a loop over frames
-            lams[d] = discrepancy_lambda(z[:, d], w[:, d])
-            v[:, d] = whittaker(z[:, d], w[:, d], lams[d])
-        qs = _unchart(model, v)
+        dof = max(int(present.sum(axis=1).min()) * 3 - P, 1)
+        s2 = max(float(np.mean(cost[sl])) / dof, 1e-300)  # residual variance, weighted m²
+        Hs = H_all[sl] / s2  # inverse covariance of GOM's estimate, per frame
+        J = J_all[sl]
+        # the penalty's scale per coordinate: the variance of its own second
+        # differences in GOM's solution, so a coordinate that accelerates a lot
+        # (knee flexion in swing) is held no tighter than one that barely moves
+        z = z_all[sl]
+        acc2 = np.mean(np.diff(z, 2, axis=0) ** 2, axis=0) if n >= 3 else np.ones(z.shape[1])
+        winv = 1.0 / np.maximum(acc2, 1e-300)
+        lam, delta = _discrepancy(Hs, J, z, winv, n * P)
+        q = gom._subset(q_all, np.arange(sl.start, sl.stop))
+        qs = gom._retract(model, q, delta, cols)
         p = model.forward(qs)
         out.append(
             Reconstruction(
@@ -287,7 +307,44 @@ def smoothed_many(model: Model, trials: list[Array], options: gom.GomOptions = g
                 cost=gom.objective(model, qs, m, rec.extra["weights"]),
                 initial_cost=rec.initial_cost,
                 markers_used=rec.markers_used,
-                extra={"som_residual": rec.extra["som_residual"], "weights": rec.extra["weights"], "lambda": lams},
+                extra={"som_residual": rec.extra["som_residual"], "weights": rec.extra["weights"], "lambda": np.array([lam])},
             )
         )
     return out
+
+
+#: The grid of the smoother's λ (dimensionless: the penalty is scaled by GOM's variances).
+LAMBDA_GRID = np.logspace(-6, 10, 65)
+
+
+def _discrepancy(Hs: Array, J: Array, z: Array, winv: Array, budget: float) -> tuple[float, Array]:
+    """The largest λ on :data:`LAMBDA_GRID` whose step keeps Σ δᵀ Hs δ within ``budget``, and its step.
+
+    Σ δᵀ Hs δ is the rise of GOM's objective in units of its own noise
+    (a χ² with N·P degrees of freedom if GOM's errors were that noise);
+    the budget N·P lets the smoother move each frame by about one
+    standard deviation of GOM's estimate, jointly. It grows with λ, so
+    the grid is bisected. Zero noise leaves no budget: λ = 0, δ = 0.
+    """
+    n, P = J.shape[0], J.shape[2]
+
+    def step(k: int) -> tuple[bool, Array]:
+        d = _regularised_step(Hs, J, z, winv, float(LAMBDA_GRID[k]))
+        return float(np.einsum("tp,tpq,tq->", d, Hs, d)) <= budget, d
+
+    ok, d = step(0)
+    if not ok or n < 3:
+        return 0.0, np.zeros((n, P))
+    lo, best = 0, d
+    hi = len(LAMBDA_GRID) - 1
+    ok, d = step(hi)
+    if ok:
+        return float(LAMBDA_GRID[hi]), d
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        ok, d = step(mid)
+        if ok:
+            lo, best = mid, d
+        else:
+            hi = mid
+    return float(LAMBDA_GRID[lo]), best

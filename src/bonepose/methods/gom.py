@@ -408,7 +408,7 @@ def _solve_numpy(
     q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
     initial_cost, noise = _objective_and_noise(model, q, markers, w)
     cost = initial_cost.copy()
-    lam = np.full(n, 1e-4)
+    lam = np.full(n, 1e-3)
     converged = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=np.int64)
     ok = np.isfinite(initial_cost) & np.all(np.isfinite(q.rotations), axis=(1, 2, 3))
@@ -439,7 +439,7 @@ def _solve_numpy(
         q.rotations[active[accept]] = q_new.rotations[accept]
         cost[active[accept]] = c_new[accept]
         noise[active[accept]] = noise_new[accept]
-        lam[active] = np.where(accept, np.maximum(lam[active] / 10.0, 1e-12), np.minimum(lam[active] * 4.0, 1e12))
+        lam[active] = np.where(accept, np.maximum(lam[active] / 100.0, 1e-12), np.minimum(lam[active] * 4.0, 1e12))
         step = np.max(np.abs(delta), axis=1)
         grad = np.max(np.abs(g), axis=1)
         done = (step < options.xtol) | (grad <= options.gtol * np.maximum(c, 1e-300)) | (c == 0.0)
@@ -510,7 +510,14 @@ def reconstruct_many(model: Model, trials: list[Array], options: GomOptions = Go
         q0 = model.coordinates(som)
         if not (np.all(np.isfinite(q0.rotations)) and np.all(np.isfinite(q0.root_position))):
             return [_result(model, *_solve_one(model, m, options)) for m in trials]
-        w = np.concatenate([weights_from_residuals(model, e[a:b], options.weighting) for a, b in zip(bounds[:-1], bounds[1:])], axis=0)
+        if options.weighting == "trial_mean" and np.all(np.isfinite(e)):
+            # each trial's mean residual per segment, as weights_from_residuals takes it
+            mean = np.add.reduceat(e, bounds[:-1], axis=0) / np.diff(bounds)[:, None]
+            w_seg = 1.0 / np.maximum(mean, RESIDUAL_FLOOR_M2)
+            w_seg = w_seg / w_seg.max(axis=1, keepdims=True)
+            w = np.repeat(w_seg, np.diff(bounds), axis=0)[:, model.marker_segment]
+        else:
+            w = np.concatenate([weights_from_residuals(model, e[a:b], options.weighting) for a, b in zip(bounds[:-1], bounds[1:])], axis=0)
     else:
         starts = [_start(model, m, options) for m in trials]
         q0 = Coordinates(
@@ -520,10 +527,25 @@ def reconstruct_many(model: Model, trials: list[Array], options: GomOptions = Go
         w = np.concatenate([s[1] for s in starts], axis=0)
         e = np.concatenate([s[2] for s in starts], axis=0)
     q, info = solve(model, markers, q0, w, options)
+    poses = model.forward(q)
+    valid = np.all(np.isfinite(poses.p), axis=(1, 2))
+    used = np.all(np.isfinite(markers), axis=-1).sum(axis=1)
     out = []
     for a, b in zip(bounds[:-1], bounds[1:]):
         sl = slice(int(a), int(b))
-        out.append(_result(model, _subset(q, np.arange(a, b)), {k: v[sl] for k, v in info.items()}, markers[sl], w[sl], e[sl]))
+        out.append(
+            Reconstruction(
+                method="gom",
+                poses=Poses(R=poses.R[sl], p=poses.p[sl], segments=poses.segments),
+                valid=valid[sl],
+                converged=info["converged"][sl],
+                iterations=info["iterations"][sl],
+                cost=info["cost"][sl],
+                initial_cost=info["initial_cost"][sl],
+                markers_used=used[sl],
+                extra={"som_residual": e[sl], "weights": w[sl]},
+            )
+        )
     return out
 
 
