@@ -36,7 +36,7 @@ def test_slurm_run_equals_the_local_run(tmp_path):
     with cluster(tmp_path / "cluster") as env:
         t0 = time.perf_counter()
         r = subprocess.run(
-            [str(SNAKEMAKE), "--workflow-profile", "profiles/slurm", "--slurm-no-account", "--slurm-init-seconds-before-status-checks", "4"],
+            [str(SNAKEMAKE), "--workflow-profile", "profiles/slurm", "--slurm-no-account", "--slurm-init-seconds-before-status-checks", "4", "--resources", "cpus_per_task=2"],
             cwd=remote,
             env=env,
             capture_output=True,
@@ -47,8 +47,9 @@ def test_slurm_run_equals_the_local_run(tmp_path):
         out = r.stdout + r.stderr
         assert r.returncode == 0, out[-3000:]
         submitted = out.count("has been submitted with SLURM jobid")
-        # every job but the local target went through sbatch (19 for 4 trials: one record job for all)
-        assert submitted == out.count("Finished jobid") - out.count("localrule ") and submitted >= 15, out[-2000:]
+        # every job but the local target went through sbatch, the 4 simulate jobs as one group job
+        assert submitted == out.count("Finished jobid") - out.count("localrule ") - 3 and submitted >= 12, out[-2000:]
+        assert "slurm_logs/group_simulate" in out, out[-2000:]
     print(f"\nSLURM: {submitted} sbatch submissions in {t_slurm:.1f} s; local: {t_local:.1f} s; overhead {(t_slurm - t_local) / submitted:.1f} s per job")
     same_outputs(local / "results", remote / "results", at_least=60)
     assert not os.path.exists("/etc/slurm/slurm.conf") or "bonepose" not in open("/etc/slurm/slurm.conf").read()

@@ -12,10 +12,15 @@ default-resources:
   runtime: 10
   # slurm_account: "my_lab_account"
   # slurm_partition: "my_partition"
-# The rules put the short per-trial jobs in groups (simulate, record). Batching
-# them with group-components (e.g. simulate=10) is not enabled yet: on the one-node
-# test cluster the summed cpus_per_task of a batch exceeded the node and the group
-# job never started. Until that is solved and tested, every job is submitted alone.
+# The short per-trial simulate jobs are batched, 4 to a SLURM job. A batch asks for
+# the sum of its members' cpus_per_task unless a resource limit makes Snakemake stack
+# them in series, so the limit below must not exceed your largest node's CPUs (it is
+# also the most CPUs all running jobs may hold at once). The one-node test cluster
+# overrides it with --resources cpus_per_task=2.
+group-components:
+  - simulate=4
+resources:
+  - cpus_per_task=32
 # sacct needs SLURM's accounting storage, which small clusters often lack; squeue works everywhere.
 slurm-status-command: squeue
 seconds-between-status-checks: 5

@@ -54,8 +54,9 @@ rule speed:
         poses=expand("results/reconstructions/{method}/{trial}.parquet", method=ALL_METHODS, trial=TRIALS[0]),
     output:
         speed=report("results/tables/speed.csv", caption="../report/speed.rst", category="Tables"),
-    # every core, so that no other job runs beside the timings (they are single-threaded)
-    threads: workflow.cores
+    # two cores (capped at --cores), so that on a 2-core machine no other job
+    # runs beside the timings, which are single-threaded
+    threads: 2
     resources:
         mem_mb=3000,
         runtime=30,
