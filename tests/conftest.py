@@ -58,3 +58,14 @@ def run_dir(tmp_path_factory):
     r = snakemake(d)
     assert r.returncode == 0, r.stderr[-3000:]
     return d
+
+
+#: Lines a test wants in CI's log whatever pytest captures (e.g. the SLURM run's sbatch submissions).
+SUMMARY: list[str] = []
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    if SUMMARY:
+        terminalreporter.section("bonepose summary")
+        for line in SUMMARY:
+            terminalreporter.write_line(line)

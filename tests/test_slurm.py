@@ -50,6 +50,9 @@ def test_slurm_run_equals_the_local_run(tmp_path):
         # every job but the local target went through sbatch, the 4 simulate jobs as one group job
         assert submitted == out.count("Finished jobid") - out.count("localrule ") - 3 and submitted >= 12, out[-2000:]
         assert "slurm_logs/group_simulate" in out, out[-2000:]
-    print(f"\nSLURM: {submitted} sbatch submissions in {t_slurm:.1f} s; local: {t_local:.1f} s; overhead {(t_slurm - t_local) / submitted:.1f} s per job")
+    from conftest import SUMMARY
+
+    SUMMARY.append(f"SLURM: {submitted} sbatch submissions in {t_slurm:.1f} s; local: {t_local:.1f} s; overhead {(t_slurm - t_local) / submitted:.1f} s per submission")
+    SUMMARY += [f"  {ln.strip()}" for ln in out.splitlines() if "has been submitted with SLURM jobid" in ln or ln.strip().startswith("Finished jobid")]
     same_outputs(local / "results", remote / "results", at_least=60)
     assert not os.path.exists("/etc/slurm/slurm.conf") or "bonepose" not in open("/etc/slurm/slurm.conf").read()
