@@ -5,13 +5,23 @@ that minimise ``f(ξ) = [P − P'(ξ)]ᵀ W [P − P'(ξ)]``, with
 ``W_i = I / e_i`` per segment and ``e_i`` the segment's SOM residual. The
 joint constraints are part of the model, so joints never dislocate.
 
-The solver is a Levenberg–Marquardt iteration batched over frames: every
-array carries the frame axis first, and frames that have converged drop
-out of the active set. The Jacobian is analytic. A rotation increment δ
-about world axis ``a`` at a joint centre ``c`` moves every marker ``x``
-downstream of it by ``δ a × (x − c)``; a root translation moves every
-marker by the same amount. Rotations are updated multiplicatively (on
-SO(3)), so no Euler-angle singularity is met.
+The solver is a damped Newton (Levenberg–Marquardt) iteration, every frame
+its own problem. A rotation increment δ about world axis ``a`` at a joint
+centre ``c`` moves every marker ``x`` downstream of it by ``δ a × (x − c)``;
+a root translation moves every marker by the same amount. So JᵀWJ, JᵀWr and
+the second-order part of the Hessian are built from per-segment marker
+moments, with no Jacobian formed; the full (Newton) Hessian is used where
+its damped form is positive definite, Gauss–Newton elsewhere. Rotations are
+updated multiplicatively (on SO(3)), so no Euler-angle singularity is met.
+A step is accepted unless it raises the cost by more than the cost's own
+rounding noise, so frames converge to the optimum rather than stop where
+the cost's last digits are noise; they stop at a step below ``xtol``.
+
+:func:`solve` runs the compiled kernel of :mod:`._gom_kernel` (Numba), or
+the same algorithm in numpy batched over frames (every array carries the
+frame axis first; converged frames drop out of the active set), where
+Numba is missing or ``backend="numpy"``. The start is SOM's pose with TA's
+joint projection; :func:`reconstruct_many` batches several trials.
 
 :func:`reconstruct_reference` solves the same problem one frame at a time
 with :func:`scipy.optimize.least_squares`. It is slow, and serves as the
