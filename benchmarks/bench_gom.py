@@ -80,7 +80,7 @@ def python_gauss_newton(model, markers, xtol=1e-12, max_iter=50):
 
     q0, w, _ = gom._start(model, markers, gom.GomOptions())
     cols = gom._columns(model)
-    subtrees = [np.flatnonzero(np.isin(model.marker_segment, model.subtree(i))) for i in range(model.n_segments)]
+    subtrees = gom._subtrees(model)
     for k in range(len(markers)):
         q = gom._subset(q0, [k])
         for _ in range(max_iter):

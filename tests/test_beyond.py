@@ -57,7 +57,7 @@ def test_regularised_step_limits(model, trials):
     rec = gom.reconstruct(model, m)
     q = model.coordinates(rec.poses, project=False)
     cols = gom._columns(model)
-    subtrees = [np.flatnonzero(np.isin(model.marker_segment, model.subtree(i))) for i in range(model.n_segments)]
+    subtrees = gom._subtrees(model)
     H, _, cost = gom._normal_equations(model, q, m, rec.extra["weights"], cols, subtrees)
     z, J = beyond._chart(model, q), beyond._chart_jacobian(model, q)
     winv = np.ones(z.shape[1])

@@ -74,7 +74,7 @@ def _distance_to_optimum(model, poses, markers):
     q = model.coordinates(poses, project=False)
     _, w, _ = gom._start(model, markers, GomOptions())
     cols = gom._columns(model)
-    subtrees = [np.flatnonzero(np.isin(model.marker_segment, model.subtree(i))) for i in range(model.n_segments)]
+    subtrees = gom._subtrees(model)
     H, g, _ = gom._normal_equations(model, q, markers, w, cols, subtrees)
     return np.abs(np.linalg.solve(H, g[..., None])[..., 0]).max()
 
@@ -126,7 +126,7 @@ def test_newton_hessian_equals_finite_differences(model, trials, rng):
         markers = trials[4].markers[:2]
         q0, w, _ = gom._start(m, markers, GomOptions())
         cols = gom._columns(m)
-        subtrees = [np.flatnonzero(np.isin(m.marker_segment, m.subtree(i))) for i in range(m.n_segments)]
+        subtrees = gom._subtrees(m)
         H, g, c, Hs = gom._normal_equations(m, q0, markers, w, cols, subtrees, newton=True)
         P = cols[-1].stop
         h = 1e-4
@@ -192,7 +192,7 @@ def test_moment_normal_equations_equal_the_dense_jacobian(model, trials, rng):
         markers[5:9, 4] = np.nan
         q0, w, _ = gom._start(m, markers, GomOptions())
         cols = gom._columns(m)
-        subtrees = [np.flatnonzero(np.isin(m.marker_segment, m.subtree(i))) for i in range(m.n_segments)]
+        subtrees = gom._subtrees(m)
         H1, g1, c1 = gom._normal_equations(m, q0, markers, w, cols, subtrees)
         H2, g2, c2 = gom._normal_equations_dense(m, q0, markers, w, cols, subtrees)
         np.testing.assert_allclose(H1, H2, rtol=1e-10, atol=1e-12)

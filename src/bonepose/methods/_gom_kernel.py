@@ -68,6 +68,13 @@ def _exp(w0, w1, w2, out):
     out[2, 2] = 1.0 + b * (-w1 * w1 - w0 * w0)
 
 
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _transform(R, p, v, out):
+    """out = R v + p for one point: R (3, 3), p and v (3,)."""
+    for i in range(3):
+        out[i] = p[i] + R[i, 0] * v[0] + R[i, 1] * v[1] + R[i, 2] * v[2]
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _forward(Rrel, proot, parent, jc, Rw, pw):
     S = parent.shape[0]
@@ -77,11 +84,8 @@ def _forward(Rrel, proot, parent, jc, Rw, pw):
             Rw[0, i, j] = Rrel[0, i, j]
     for s in range(1, S):
         a = parent[s]
+        _transform(Rw[a], pw[a], jc[s], pw[s])
         for i in range(3):
-            acc = pw[a, i]
-            for k in range(3):
-                acc += Rw[a, i, k] * jc[s, k]
-            pw[s, i] = acc
             for j in range(3):
                 v = 0.0
                 for k in range(3):
@@ -96,11 +100,7 @@ def _residuals(Rw, pw, seg_of, local, y, w, x, r, out):
     noise = 0.0
     for k in range(seg_of.shape[0]):
         s = seg_of[k]
-        for i in range(3):
-            v = pw[s, i]
-            for j in range(3):
-                v += Rw[s, i, j] * local[k, j]
-            x[k, i] = v
+        _transform(Rw[s], pw[s], local[k], x[k])
         if w[k] > 0.0:
             c = 0.0
             z = 0.0

@@ -54,6 +54,21 @@ class Reconstruction:
     def n_frames(self) -> int:
         return self.poses.n_frames
 
+    def frames(self, sl: slice) -> Reconstruction:
+        """The same result for the frames ``sl`` only (per-frame extras sliced too)."""
+        n = self.n_frames
+        return Reconstruction(
+            method=self.method,
+            poses=Poses(R=self.poses.R[sl], p=self.poses.p[sl], segments=self.poses.segments),
+            valid=self.valid[sl],
+            converged=self.converged[sl],
+            iterations=self.iterations[sl],
+            cost=self.cost[sl],
+            initial_cost=self.initial_cost[sl],
+            markers_used=self.markers_used[sl],
+            extra={k: v[sl] if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n else v for k, v in self.extra.items()},
+        )
+
     @classmethod
     def closed_form(
         cls,

@@ -40,10 +40,12 @@ measure applies unchanged.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import Coordinates, HingeJoint, Model, Poses
+from ..model import Coordinates, HingeJoint, Model
 from . import gom
 from .base import Reconstruction
 
@@ -78,17 +80,14 @@ def irls_many(model: Model, trials: list[Array], options: gom.GomOptions = gom.G
     A trial stops when none of its weights changes by more than 1e-3, so
     each trial's result is the one it would get alone.
     """
-    first = gom.reconstruct_many(model, trials, options)
-    bounds = np.cumsum([0] + [len(m) for m in trials])
-    markers = np.concatenate(trials, axis=0)
+    first, markers, bounds = gom.reconstruct_batch(model, trials, options)
     present = np.all(np.isfinite(markers), axis=-1)
     y = np.where(present[..., None], markers, 0.0)
-    poses = _concat_poses([r.poses for r in first])
-    q = model.coordinates(poses, project=False)
-    w = np.concatenate([r.extra["weights"] for r in first], axis=0)
-    iters = np.concatenate([r.iterations for r in first])
-    conv = np.concatenate([r.converged for r in first])
-    cost = np.concatenate([r.cost for r in first])
+    q = model.coordinates(first.poses, project=False)
+    w = first.extra["weights"].copy()
+    iters = first.iterations.copy()
+    conv = first.converged.copy()
+    cost = first.cost.copy()
     moving = np.ones(len(trials), dtype=bool)
     n_rounds = np.zeros(len(trials), dtype=np.int64)
     for _ in range(rounds):
@@ -112,29 +111,23 @@ def irls_many(model: Model, trials: list[Array], options: gom.GomOptions = gom.G
         iters[rows] += info["iterations"]
         conv[rows] = info["converged"]
         cost[rows] = info["cost"]
-    out = []
     poses = model.forward(q)
-    for k, rec in enumerate(first):
-        sl = slice(int(bounds[k]), int(bounds[k + 1]))
-        p = Poses(R=poses.R[sl], p=poses.p[sl], segments=poses.segments)
-        out.append(
-            Reconstruction(
-                method="gom_irls",
-                poses=p,
-                valid=np.all(np.isfinite(p.p), axis=(1, 2)),
-                converged=conv[sl],
-                iterations=iters[sl],
-                cost=cost[sl],
-                initial_cost=rec.initial_cost,
-                markers_used=rec.markers_used,
-                extra={"som_residual": rec.extra["som_residual"], "weights": rec.extra["weights"], "irls_weights": w[sl], "irls_rounds": np.array([n_rounds[k]])},
-            )
-        )
+    whole = replace(
+        first,
+        method="gom_irls",
+        poses=poses,
+        valid=np.all(np.isfinite(poses.p), axis=(1, 2)),
+        converged=conv,
+        iterations=iters,
+        cost=cost,
+        extra={**first.extra, "irls_weights": w},
+    )
+    out = []
+    for k in range(len(trials)):
+        rec = whole.frames(slice(int(bounds[k]), int(bounds[k + 1])))
+        rec.extra["irls_rounds"] = np.array([n_rounds[k]])
+        out.append(rec)
     return out
-
-
-def _concat_poses(poses: list[Poses]) -> Poses:
-    return Poses(R=np.concatenate([p.R for p in poses]), p=np.concatenate([p.p for p in poses]), segments=poses[0].segments)
 
 
 def hinge_model(model: Model) -> Model:
@@ -265,14 +258,13 @@ def reconstruct_smoothed(model: Model, markers: Array, options: gom.GomOptions =
 
 def smoothed_many(model: Model, trials: list[Array], options: gom.GomOptions = gom.GomOptions()) -> list[Reconstruction]:
     """:func:`reconstruct_smoothed` on several trials: GOM and its normal matrices batched, the smoothing trial by trial."""
-    recs = gom.reconstruct_many(model, trials, options)
-    markers = np.concatenate(trials, axis=0)
-    poses = _concat_poses([r.poses for r in recs])
-    w_all = np.concatenate([r.extra["weights"] for r in recs], axis=0)
-    q_all = model.coordinates(poses, project=False)
+    whole, markers, bounds = gom.reconstruct_batch(model, trials, options)
+    recs = [whole.frames(slice(int(a), int(b))) for a, b in zip(bounds[:-1], bounds[1:])]
+    w_all = whole.extra["weights"]
+    q_all = model.coordinates(whole.poses, project=False)
     cols = gom._columns(model)
     P = cols[-1].stop
-    subtrees = [np.flatnonzero(np.isin(model.marker_segment, model.subtree(i))) for i in range(model.n_segments)]
+    subtrees = gom._subtrees(model)
     H_all, _, cost = gom._normal_equations(model, q_all, markers, w_all, cols, subtrees)
     z_all = _chart(model, q_all)
     J_all = _chart_jacobian(model, q_all)

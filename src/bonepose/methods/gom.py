@@ -86,10 +86,11 @@ class GomOptions:
     backend: str = "auto"
 
 
-def weights_from_residuals(model: Model, e: Array, weighting: str) -> Array:
+def weights_from_residuals(model: Model, e: Array, weighting: str, bounds: NDArray | None = None) -> Array:
     """Per-marker weights (N, M) from SOM residuals ``e`` (N, S) in m².
 
-    A segment whose residual is undefined (fewer than three markers) gets
+    ``bounds`` (T + 1,) splits the frames into T trials, each with its own
+    ``trial_mean``; without it the frames are one trial. A segment whose residual is undefined (fewer than three markers) gets
     the smallest weight of the other segments; residuals are floored at
     :data:`RESIDUAL_FLOOR_M2`. Weights are scaled so the largest per frame
     is 1, which leaves the minimiser unchanged.
@@ -101,10 +102,15 @@ def weights_from_residuals(model: Model, e: Array, weighting: str) -> Array:
     finite = np.isfinite(e)
     if weighting == "per_frame":
         ee = np.where(finite, e, np.nan)
-    elif weighting == "trial_mean":
+    elif weighting == "trial_mean" and bounds is None:
         counts = finite.sum(axis=0)
         mean = np.where(counts > 0, np.where(finite, e, 0.0).sum(axis=0) / np.maximum(counts, 1), np.nan)
         ee = np.broadcast_to(mean, e.shape).copy()
+    elif weighting == "trial_mean":
+        starts, sizes = np.asarray(bounds[:-1]), np.diff(bounds)
+        counts = np.add.reduceat(finite.astype(np.int64), starts, axis=0)
+        sums = np.add.reduceat(np.where(finite, e, 0.0), starts, axis=0)
+        ee = np.repeat(np.where(counts > 0, sums / np.maximum(counts, 1), np.nan), sizes, axis=0)
     else:
         raise ValueError(f"unknown GOM weighting {weighting!r}; expected trial_mean, per_frame or equal")
     any_finite = np.isfinite(ee).any(axis=1, keepdims=True)
@@ -124,6 +130,11 @@ def _columns(model: Model) -> list[slice]:
         cols.append(slice(start, start + d))
         start += d
     return cols
+
+
+def _subtrees(model: Model) -> list[NDArray]:
+    """Per segment, the indices of the markers on it and on every segment below it."""
+    return [np.flatnonzero(np.isin(model.marker_segment, model.subtree(i))) for i in range(model.n_segments)]
 
 
 def _subset(q: Coordinates, idx: NDArray) -> Coordinates:
@@ -413,8 +424,7 @@ def _solve_numpy(
     n = markers.shape[0]
     cols = _columns(model)
     P = cols[-1].stop
-    seg_of = model.marker_segment
-    subtrees = [np.flatnonzero(np.isin(seg_of, model.subtree(i))) for i in range(model.n_segments)]
+    subtrees = _subtrees(model)
     q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
     initial_cost, noise = _objective_and_noise(model, q, markers, w)
     cost = initial_cost.copy()
@@ -513,56 +523,36 @@ def reconstruct_many(model: Model, trials: list[Array], options: GomOptions = Go
     """
     if not trials:
         return []
+    whole, _, bounds = reconstruct_batch(model, trials, options)
+    return [whole.frames(slice(int(a), int(b))) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def reconstruct_batch(model: Model, trials: list[Array], options: GomOptions = GomOptions()) -> tuple[Reconstruction, Array, NDArray]:
+    """:func:`reconstruct_many` before the split: one result for all frames, the markers (N, M, 3) and the trial bounds (T + 1,)."""
     markers = np.concatenate(trials, axis=0)
     bounds = np.cumsum([0] + [len(m) for m in trials])
     if np.all(np.isfinite(markers)):
         som, e = _som(model, markers, options)
         q0 = model.coordinates(som)
         if not (np.all(np.isfinite(q0.rotations)) and np.all(np.isfinite(q0.root_position))):
-            return [_result(model, *_solve_one(model, m, options)) for m in trials]
-        if options.weighting == "trial_mean" and np.all(np.isfinite(e)):
-            # each trial's mean residual per segment, as weights_from_residuals takes it
-            mean = np.add.reduceat(e, bounds[:-1], axis=0) / np.diff(bounds)[:, None]
-            w_seg = 1.0 / np.maximum(mean, RESIDUAL_FLOOR_M2)
-            w_seg = w_seg / w_seg.max(axis=1, keepdims=True)
-            w = np.repeat(w_seg, np.diff(bounds), axis=0)[:, model.marker_segment]
+            # a degenerate cluster somewhere: each trial's own start fills its gaps
+            q0, w, e = _starts(model, trials, options)
         else:
-            w = np.concatenate([weights_from_residuals(model, e[a:b], options.weighting) for a, b in zip(bounds[:-1], bounds[1:])], axis=0)
+            w = weights_from_residuals(model, e, options.weighting, bounds)
     else:
-        starts = [_start(model, m, options) for m in trials]
-        q0 = Coordinates(
-            root_position=np.concatenate([s[0].root_position for s in starts], axis=0),
-            rotations=np.concatenate([s[0].rotations for s in starts], axis=0),
-        )
-        w = np.concatenate([s[1] for s in starts], axis=0)
-        e = np.concatenate([s[2] for s in starts], axis=0)
+        q0, w, e = _starts(model, trials, options)
     q, info = solve(model, markers, q0, w, options)
-    poses = model.forward(q)
-    valid = np.all(np.isfinite(poses.p), axis=(1, 2))
-    used = np.all(np.isfinite(markers), axis=-1).sum(axis=1)
-    out = []
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        sl = slice(int(a), int(b))
-        out.append(
-            Reconstruction(
-                method="gom",
-                poses=Poses(R=poses.R[sl], p=poses.p[sl], segments=poses.segments),
-                valid=valid[sl],
-                converged=info["converged"][sl],
-                iterations=info["iterations"][sl],
-                cost=info["cost"][sl],
-                initial_cost=info["initial_cost"][sl],
-                markers_used=used[sl],
-                extra={"som_residual": e[sl], "weights": w[sl]},
-            )
-        )
-    return out
+    return _result(model, q, info, markers, w, e), markers, bounds
 
 
-def _solve_one(model: Model, markers: Array, options: GomOptions) -> tuple:
-    q0, w, e = _start(model, markers, options)
-    q, info = solve(model, markers, q0, w, options)
-    return q, info, markers, w, e
+def _starts(model: Model, trials: list[Array], options: GomOptions) -> tuple[Coordinates, Array, Array]:
+    """:func:`_start` of each trial, concatenated."""
+    starts = [_start(model, m, options) for m in trials]
+    q0 = Coordinates(
+        root_position=np.concatenate([s[0].root_position for s in starts], axis=0),
+        rotations=np.concatenate([s[0].rotations for s in starts], axis=0),
+    )
+    return q0, np.concatenate([s[1] for s in starts], axis=0), np.concatenate([s[2] for s in starts], axis=0)
 
 
 def _result(model: Model, q: Coordinates, info: dict[str, NDArray], markers: Array, w: Array, e: Array) -> Reconstruction:
@@ -596,7 +586,7 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
     cols = _columns(model)
     P = cols[-1].stop
     n = markers.shape[0]
-    subtrees = [np.flatnonzero(np.isin(model.marker_segment, model.subtree(i))) for i in range(model.n_segments)]
+    subtrees = _subtrees(model)
     q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
     cost = np.empty(n)
     conv = np.zeros(n, dtype=bool)
