@@ -9,6 +9,14 @@ min_version("9.0")
 configfile: "config.yaml"
 
 
+# The image that Containerfile builds (`podman build -t bonepose -f Containerfile .`),
+# used only where a run asks for containers (--software-deployment-method apptainer).
+container: "docker://localhost/bonepose:latest"
+
+
+report: "workflow/report/workflow.rst"
+
+
 include: "workflow/rules/common.smk"
 include: "workflow/rules/calibrate.smk"
 include: "workflow/rules/truth.smk"

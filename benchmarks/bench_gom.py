@@ -60,33 +60,40 @@ def median_time(f, repeats: int) -> float:
 
 
 def config() -> dict:
+    """config.yaml validated against the workflow's schema, its defaults filled, as the workflow reads it."""
+    from snakemake.utils import validate
+
     with open(ROOT / "config.yaml", encoding="utf-8") as f:
-        return yaml.safe_load(f)
+        cfg = yaml.safe_load(f)
+    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
+    return cfg
 
 
 def paper_setup(n_trials: int):
-    from bonepose.experiment import calibrate_from_config, simulate_trial, truth_from_config
+    from bonepose.methods.gom import GomOptions
+    from bonepose.settings import ArtefactSettings, DataSettings, SimulationSettings, TruthSettings
+    from bonepose.simulation import calibrate_experiment, simulate_trial, true_motion
 
     cfg = config()
-    cfg["trials"] = max(n_trials, int(cfg["trials"]))
-    model = calibrate_from_config(cfg, ROOT)
-    truth = truth_from_config(model, cfg, ROOT)
-    return cfg, model, truth, [simulate_trial(model, truth, cfg, k).markers for k in range(n_trials)]
+    sim = SimulationSettings(seed=int(cfg["seed"]), trials=max(n_trials, int(cfg["trials"])), artefact=ArtefactSettings(**cfg["artefact"]))
+    data = DataSettings(**cfg["data"]).under(ROOT)
+    model = calibrate_experiment(data)
+    truth = true_motion(model, data, TruthSettings(**cfg["truth"]), GomOptions(**cfg["gom"]))
+    return sim, model, truth, [simulate_trial(model, truth, sim, k).markers for k in range(n_trials)]
 
 
 def python_gauss_newton(model, markers, xtol=1e-12, max_iter=50):
     """Per-frame Gauss–Newton in plain numpy: one frame, one iteration at a time."""
     from bonepose.methods import gom
 
-    q0, w, _ = gom._start(model, markers, gom.GomOptions())
-    cols = gom._columns(model)
-    subtrees = gom._subtrees(model)
+    q0, w, _ = gom.start(model, markers, gom.GomOptions())
+    problem = gom.Problem(model)
     for k in range(len(markers)):
-        q = gom._subset(q0, [k])
+        q = q0.take([k])
         for _ in range(max_iter):
-            H, g, _c = gom._normal_equations(model, q, markers[k : k + 1], w[k : k + 1], cols, subtrees)
+            H, g, _c = problem.normal_equations(q, markers[k : k + 1], w[k : k + 1])
             d = -np.linalg.solve(H[0], g[0])
-            q = gom._retract(model, q, d[None], cols)
+            q = problem.retract(q, d[None])
             if np.abs(d).max() < xtol:
                 break
 

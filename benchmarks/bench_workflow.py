@@ -2,8 +2,9 @@
 
 Runs `snakemake --cores N` in a scratch copy of the project, three times from
 clean and three times with nothing to do, and reports the medians. Each job's
-own work is read from its log ("done in X s"), so the breakdown separates the
-work of each stage from Snakemake's and Python's start-up.
+wall time (start-up included) and peak memory are read from the benchmark
+file its rule declares (results/.benchmarks/), so the breakdown separates the
+jobs of each stage from Snakemake's own scheduling.
 
 Writes results/bench/workflow.csv (one row per run), results/bench/workflow_stages.csv,
 and the rows workflow_clean_s and workflow_noop_s of results/bench/summary.csv.
@@ -13,7 +14,7 @@ Never part of the tests.
 from __future__ import annotations
 
 import argparse
-import re
+import csv
 import shutil
 import statistics
 import subprocess
@@ -40,12 +41,12 @@ def run(workdir: Path, cores: int) -> float:
 
 
 def stage_work(workdir: Path) -> dict[str, tuple[int, float]]:
+    """{stage: (jobs, summed wall seconds)} from the rules' benchmark files (the stage: the file's first path part)."""
+    root = workdir / "results" / ".benchmarks"
     out: dict[str, list[float]] = defaultdict(list)
-    for log in (workdir / "results" / "logs").rglob("*.log"):
-        stage = log.parent.name if log.parent.name != "logs" else log.stem
-        m = re.search(r"done in ([0-9.]+) s", log.read_text())
-        if m:
-            out[stage].append(float(m.group(1)))
+    for tsv in root.rglob("*.tsv"):
+        rows = list(csv.DictReader(tsv.open(), delimiter="\t"))
+        out[tsv.relative_to(root).parts[0].removesuffix(".tsv")] += [float(r["s"]) for r in rows]
     return {k: (len(v), sum(v)) for k, v in sorted(out.items())}
 
 
@@ -79,7 +80,7 @@ def main() -> None:
             for k, v in enumerate(vals):
                 f.write(f"{kind},{k + 1},{v:.3f},{a.cores}\n")
     with open(out / "workflow_stages.csv", "w") as f:
-        f.write("stage,jobs,work_s\n")
+        f.write("stage,jobs,job_wall_s\n")
         for s, (n, w) in stages.items():
             f.write(f"{s},{n},{w:.3f}\n")
     c, n = statistics.median(clean), statistics.median(noop)
@@ -87,9 +88,9 @@ def main() -> None:
     jobs = sum(n_ for n_, _w in stages.values())
     update_summary(out / "summary.csv", {"workflow_clean_s": (c, "s"), "workflow_noop_s": (n, "s")})
     print(f"clean run, --cores {a.cores}: median {c:.1f} s of {clean}; no-op: median {n:.2f} s of {noop}")
-    print(f"{jobs} jobs did {work:.1f} s of work in all; the rest of {a.cores} x {c:.1f} s is start-up and scheduling")
+    print(f"{jobs} jobs ran {work:.1f} s in all (start-up included); the rest of {a.cores} x {c:.1f} s is Snakemake's scheduling and idle cores")
     for s, (nj, w) in stages.items():
-        print(f"  {s:12s} {nj:3d} jobs  {w:6.2f} s work")
+        print(f"  {s:16s} {nj:3d} jobs  {w:6.2f} s")
 
 
 if __name__ == "__main__":

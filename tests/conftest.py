@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 import yaml
 
-from bonepose.experiment import calibrate_from_config, simulate_trial, truth_from_config
+from bonepose.methods.gom import GomOptions
+from bonepose.settings import ArtefactSettings, DataSettings, SimulationSettings, TruthSettings
+from bonepose.simulation import calibrate_experiment, simulate_trials, true_motion
 
 ROOT = Path(__file__).resolve().parents[1]
 RESOURCES = ROOT / "resources"
@@ -17,25 +19,49 @@ def root() -> Path:
     return ROOT
 
 
+def load_config(path: Path = ROOT / "config.yaml") -> dict:
+    """A workflow config, validated and with the schema's defaults filled, as the workflow reads it."""
+    from snakemake.utils import validate
+
+    with open(path, encoding="utf-8") as f:
+        cfg = yaml.safe_load(f)
+    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
+    return cfg
+
+
+def simulation_settings(cfg: dict) -> SimulationSettings:
+    """The config's draw of trials, as the simulate rule builds it."""
+    return SimulationSettings(seed=int(cfg["seed"]), trials=int(cfg["trials"]), artefact=ArtefactSettings(**cfg["artefact"]))
+
+
 @pytest.fixture(scope="session")
 def cfg() -> dict:
-    with open(ROOT / "config.yaml", encoding="utf-8") as f:
-        return yaml.safe_load(f)
+    return load_config()
 
 
 @pytest.fixture(scope="session")
-def model(cfg):
-    return calibrate_from_config(cfg, ROOT)
+def data(cfg) -> DataSettings:
+    return DataSettings(**cfg["data"]).under(ROOT)
 
 
 @pytest.fixture(scope="session")
-def truth(model, cfg):
-    return truth_from_config(model, cfg, ROOT)
+def sim(cfg) -> SimulationSettings:
+    return simulation_settings(cfg)
 
 
 @pytest.fixture(scope="session")
-def trials(model, truth, cfg):
-    return [simulate_trial(model, truth, cfg, k) for k in range(int(cfg["trials"]))]
+def model(data):
+    return calibrate_experiment(data)
+
+
+@pytest.fixture(scope="session")
+def truth(model, data, cfg):
+    return true_motion(model, data, TruthSettings(**cfg["truth"]), GomOptions(**cfg["gom"]))
+
+
+@pytest.fixture(scope="session")
+def trials(model, truth, sim):
+    return simulate_trials(model, truth, sim)
 
 
 @pytest.fixture()

@@ -17,7 +17,7 @@ sys.path.insert(0, str(HERE))
 
 from bonepose.io.results import read_poses  # noqa: E402
 from bonepose.recording import save_gallery_blueprint  # noqa: E402
-from viewer_helpers import serve, screenshot  # noqa: E402
+from viewer_helpers import screenshot, serve  # noqa: E402
 
 ROOT = HERE.parent
 

@@ -35,24 +35,24 @@ def test_scipy_builds_the_same_rotation(rng):
 @pytest.mark.parametrize("side", ["right", "left"])
 def test_clinical_signs(side):
     """Flexion, adduction and internal rotation are positive on both sides."""
-    I = np.eye(3)[None]
+    eye = np.eye(3)[None]
     s = 1.0 if side == "right" else -1.0
     deg = np.radians(20.0)
     # hip flexion: the thigh's long axis swings so the knee moves anterior (+X)
     R = rotation_from_cardan_zxy(np.array([[deg, 0, 0]]))
     knee_dir = R[0] @ np.array([0, -1.0, 0])
     assert knee_dir[0] > 0
-    np.testing.assert_allclose(grood_suntay(I, R, joint="hip", side=side)[0], [deg, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(grood_suntay(eye, R, joint="hip", side=side)[0], [deg, 0, 0], atol=1e-12)
     # knee flexion: the ankle moves posterior (-X) relative to the thigh
     R = rotation_from_cardan_zxy(np.array([[-deg, 0, 0]]))
     assert (R[0] @ np.array([0, -1.0, 0]))[0] < 0
-    np.testing.assert_allclose(grood_suntay(I, R, joint="knee", side=side)[0, 0], deg, atol=1e-12)
+    np.testing.assert_allclose(grood_suntay(eye, R, joint="knee", side=side)[0, 0], deg, atol=1e-12)
     # adduction: the distal end moves medially (towards -Z on the right, +Z on the left)
     R = rotation_from_cardan_zxy(np.array([[0, s * deg, 0]]))
     distal = R[0] @ np.array([0, -1.0, 0])
     assert distal[2] * s < 0
-    np.testing.assert_allclose(grood_suntay(I, R, joint="hip", side=side)[0], [0, deg, 0], atol=1e-12)
+    np.testing.assert_allclose(grood_suntay(eye, R, joint="hip", side=side)[0], [0, deg, 0], atol=1e-12)
     # internal rotation: the anterior axis turns medially
     R = rotation_from_cardan_zxy(np.array([[0, 0, s * deg]]))
     assert (R[0] @ np.array([1.0, 0, 0]))[2] * s < 0
-    np.testing.assert_allclose(grood_suntay(I, R, joint="hip", side=side)[0], [0, 0, deg], atol=1e-12)
+    np.testing.assert_allclose(grood_suntay(eye, R, joint="hip", side=side)[0], [0, 0, deg], atol=1e-12)

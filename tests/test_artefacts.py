@@ -1,7 +1,9 @@
+from dataclasses import replace
+
 import numpy as np
 
 from bonepose.artefacts import amplitude_limits, sinusoid, trial_generators
-from bonepose.experiment import simulate_trial
+from bonepose.simulation import simulate_trial, simulate_trials
 
 
 def test_bounds_are_respected(model, truth, cfg):
@@ -18,20 +20,20 @@ def test_bounds_are_respected(model, truth, cfg):
 def test_limits_follow_segments(model, cfg):
     lim = amplitude_limits(model, cfg["artefact"]["amplitude_max_m"])
     for k, s in enumerate(model.marker_segment):
-        kind = model.segments[s].name.split("_")[0]
+        kind = model.segments[s].kind
         assert lim[k] == cfg["artefact"]["amplitude_max_m"][kind]
     assert lim.max() == 0.03
 
 
-def test_same_seed_same_bytes_and_trials_are_independent(model, truth, cfg):
-    a = simulate_trial(model, truth, cfg, 3).markers
-    b = simulate_trial(model, truth, cfg, 3).markers
-    assert a.tobytes() == b.tobytes()
-    # trial 3 does not depend on how many trials are run before it... but on the spawn count, which is config
-    c = simulate_trial(model, truth, cfg, 4).markers
-    assert a.tobytes() != c.tobytes()
-    other = dict(cfg, seed=cfg["seed"] + 1)
-    assert simulate_trial(model, truth, other, 3).markers.tobytes() != a.tobytes()
+def test_same_seed_same_bytes_and_each_trial_is_drawn_alone(model, truth, sim):
+    """A trial drawn on its own is the same bytes as in the whole run (so jobs may run in any order), and the seed matters."""
+    a = simulate_trial(model, truth, sim, 3).markers
+    assert a.tobytes() == simulate_trial(model, truth, sim, 3).markers.tobytes()
+    everything = simulate_trials(model, truth, sim)
+    for k in (0, 3, sim.trials - 1):
+        assert everything[k].markers.tobytes() == simulate_trial(model, truth, sim, k).markers.tobytes()
+    assert a.tobytes() != everything[4].markers.tobytes()
+    assert simulate_trial(model, truth, replace(sim, seed=sim.seed + 1), 3).markers.tobytes() != a.tobytes()
 
 
 def test_artefact_statistics_match_the_model(truth):

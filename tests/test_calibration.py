@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from bonepose.calibration import BELL_HJC, calibrate
-from bonepose.errors import InputError
+from bonepose.exceptions import InputError
 from bonepose.io import load_markermap, read_trc
 from bonepose.io.trial import MarkerTrial
 from conftest import RESOURCES
@@ -30,7 +30,7 @@ def test_bell_hip_centre_and_isb_frames(static):
     np.testing.assert_allclose(model.segment("thigh_r").joint_centre, BELL_HJC * width, atol=1e-12)
     np.testing.assert_allclose(model.segment("thigh_l").joint_centre, BELL_HJC * [1, 1, -1] * width, atol=1e-12)
     # ASIS markers lie on the pelvis Z axis, at +-width/2; the sacrum is posterior
-    pel = dict(zip(model.segment("pelvis").markers, model.segment("pelvis").marker_local))
+    pel = dict(zip(model.segment("pelvis").markers, model.segment("pelvis").marker_local, strict=True))
     np.testing.assert_allclose(pel["R.ASIS"], [0, 0, width / 2], atol=1e-12)
     assert pel["V.Sacral"][0] < -0.1
     # knee centre straight below the hip on the thigh's Y axis, at a plausible length
@@ -39,8 +39,8 @@ def test_bell_hip_centre_and_isb_frames(static):
         np.testing.assert_allclose(kjc[[0, 2]], 0.0, atol=1e-12)
         assert -0.55 < kjc[1] < -0.35
     # lateral markers are lateral: +Z on the right, -Z on the left
-    assert dict(zip(model.segment("thigh_r").markers, model.segment("thigh_r").marker_local))["R.Thigh.Upper"][2] > 0
-    assert dict(zip(model.segment("thigh_l").markers, model.segment("thigh_l").marker_local))["L.Thigh.Upper"][2] < 0
+    assert dict(zip(model.segment("thigh_r").markers, model.segment("thigh_r").marker_local, strict=True))["R.Thigh.Upper"][2] > 0
+    assert dict(zip(model.segment("thigh_l").markers, model.segment("thigh_l").marker_local, strict=True))["L.Thigh.Upper"][2] < 0
 
 
 def test_static_calibration_reproduces_the_static_markers(static):

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from bonepose.errors import InputError
+from bonepose.exceptions import InputError
 from bonepose.io import MarkerTrial, load_markermap, read_trc, write_trc
 from conftest import RESOURCES
 

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 from bonepose.angles import joint_angles
-from bonepose.methods import METHODS, reconstruct
-from bonepose.methods import gom
+from bonepose.methods import gom, method_names, reconstruct
 from bonepose.methods.gom import GomOptions, reconstruct_reference
 from bonepose.metrics import dislocation, summarise
 from bonepose.model import Coordinates, HingeJoint
@@ -20,12 +19,12 @@ def _pose_error(poses, truth_poses):
     return dR, dp
 
 
-@pytest.mark.parametrize("method", list(METHODS))
+@pytest.mark.parametrize("method", method_names())
 def test_zero_artefact_exact_recovery(method, model, truth):
     """Without artefact every method recovers the truth; gom_hinge, whose knee is a hinge, a hinge-knee truth."""
     true_poses, markers = truth.poses, truth.markers
     if method == "gom_hinge":
-        from bonepose.methods.beyond import hinge_model
+        from bonepose.methods.hinge import hinge_model
 
         hm = hinge_model(model)
         true_poses = hm.forward(hm.coordinates(truth.poses))
@@ -72,10 +71,8 @@ def test_gom_cost_never_rises_and_all_frames_converge(model, trials):
 def _distance_to_optimum(model, poses, markers):
     """The Newton distance |H⁻¹g|∞ (rad or m) from a solution to the optimum of Eq. (3)."""
     q = model.coordinates(poses, project=False)
-    _, w, _ = gom._start(model, markers, GomOptions())
-    cols = gom._columns(model)
-    subtrees = gom._subtrees(model)
-    H, g, _ = gom._normal_equations(model, q, markers, w, cols, subtrees)
+    _, w, _ = gom.start(model, markers, GomOptions())
+    H, g, _ = gom.Problem(model).normal_equations(q, markers, w)
     return np.abs(np.linalg.solve(H, g[..., None])[..., 0]).max()
 
 
@@ -124,13 +121,12 @@ def test_newton_hessian_equals_finite_differences(model, trials, rng):
     """JᵀWJ plus the second-order moment terms is the Hessian of Eq. (3) in the solver's increments."""
     for m in (model, model.with_joint("shank_r", HingeJoint(axis=(0.3, 0.2, 0.9)))):
         markers = trials[4].markers[:2]
-        q0, w, _ = gom._start(m, markers, GomOptions())
-        cols = gom._columns(m)
-        subtrees = gom._subtrees(m)
-        H, g, c, Hs = gom._normal_equations(m, q0, markers, w, cols, subtrees, newton=True)
-        P = cols[-1].stop
+        q0, w, _ = gom.start(m, markers, GomOptions())
+        problem = gom.Problem(m)
+        H, g, c, Hs = problem.normal_equations(q0, markers, w, newton=True)
+        P = problem.n_params
         h = 1e-4
-        f = lambda d: gom.objective(m, gom._retract(m, q0, d, cols), markers, w)  # noqa: E731
+        f = lambda d, problem=problem, q0=q0, markers=markers, w=w: problem.objective(problem.retract(q0, d), markers, w)
         fd = np.zeros((2, P, P))
         for i in range(P):
             for j in range(P):
@@ -171,9 +167,11 @@ def test_hinge_knee_recovers_a_hinge_truth(model, truth, rng):
 
 def test_dm_refuses_a_two_marker_segment(model, truth):
     seg = model.segments[1]
-    from bonepose.model import Model, Segment
+    from dataclasses import replace
 
-    two = Segment(seg.name, seg.parent, seg.joint, seg.joint_name, seg.joint_centre, seg.markers[:2], seg.marker_local[:2], seg.side)
+    from bonepose.model import Model
+
+    two = replace(seg, markers=seg.markers[:2], marker_local=seg.marker_local[:2])
     m2 = Model(segments=(model.segments[0], two, model.segments[2]), points=model.points)
     markers = m2.markers(m2.forward(truth.coordinates))
     with pytest.raises(ValueError, match="thigh_r.*2 cluster markers"):
@@ -190,11 +188,10 @@ def test_moment_normal_equations_equal_the_dense_jacobian(model, trials, rng):
     for m in (model, model.with_joint("shank_r", HingeJoint(axis=(0.0, 0.0, 1.0)))):
         markers = trials[2].markers.copy()
         markers[5:9, 4] = np.nan
-        q0, w, _ = gom._start(m, markers, GomOptions())
-        cols = gom._columns(m)
-        subtrees = gom._subtrees(m)
-        H1, g1, c1 = gom._normal_equations(m, q0, markers, w, cols, subtrees)
-        H2, g2, c2 = gom._normal_equations_dense(m, q0, markers, w, cols, subtrees)
+        q0, w, _ = gom.start(m, markers, GomOptions())
+        problem = gom.Problem(m)
+        H1, g1, c1 = problem.normal_equations(q0, markers, w)
+        H2, g2, c2 = problem.normal_equations_dense(q0, markers, w)
         np.testing.assert_allclose(H1, H2, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(g1, g2, rtol=1e-10, atol=1e-14)
         np.testing.assert_allclose(c1, c2, rtol=1e-12)
@@ -203,7 +200,7 @@ def test_moment_normal_equations_equal_the_dense_jacobian(model, trials, rng):
 def test_gom_on_many_trials_equals_gom_one_at_a_time(model, trials):
     """Batching trials (one SOM pass, one solve) changes nothing but rounding."""
     many = gom.reconstruct_many(model, [t.markers for t in trials[:5]])
-    for t, b in zip(trials[:5], many):
+    for t, b in zip(trials[:5], many, strict=True):
         a = gom.reconstruct(model, t.markers)
         assert np.max(np.abs(a.poses.R - b.poses.R)) < 1e-12
         np.testing.assert_allclose(a.extra["weights"], b.extra["weights"], rtol=1e-13)

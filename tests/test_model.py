@@ -38,7 +38,7 @@ def test_json_round_trip(model, tmp_path):
     assert back.names == model.names
     assert back.marker_labels == model.marker_labels
     np.testing.assert_array_equal(back.marker_local, model.marker_local)
-    for a, b in zip(back.segments, model.segments):
+    for a, b in zip(back.segments, model.segments, strict=True):
         np.testing.assert_array_equal(a.joint_centre, b.joint_centre)
         assert a.joint == b.joint
     assert back.points.keys() == model.points.keys()

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from bonepose.methods import reconstruct
-from bonepose.tables import PAPER_METHODS as METHODS  # the paper's orderings are among its own methods
 from bonepose.metrics import ensemble, summarise
+from bonepose.tables import PAPER_METHODS as METHODS  # the paper's orderings are among its own methods
 
 
 @pytest.fixture(scope="module")

@@ -79,7 +79,7 @@ def test_biorbd_model_has_our_forward_kinematics(model, rng, tmp_path):
 
 
 def test_a_hinge_model_is_refused_by_name(model):
-    from bonepose.errors import InputError
+    from bonepose.exceptions import InputError
     from bonepose.model import HingeJoint
 
     hinge = model.with_joint("shank_r", HingeJoint())
@@ -125,9 +125,9 @@ def test_workflow_with_peers(tmp_path):
     pytest.importorskip("opensim", reason="the peers extra is not installed")
     pytest.importorskip("biorbd", reason="the peers extra is not installed")
     import yaml
-    from workflow_helpers import scratch_copy, snakemake
 
     from bonepose.io.results import read_table
+    from workflow_helpers import scratch_copy, snakemake
 
     d = scratch_copy(tmp_path / "w")
     cfg = yaml.safe_load((d / "config.yaml").read_text(encoding="utf-8"))

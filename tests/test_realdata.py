@@ -12,7 +12,6 @@ import pytest
 
 from bonepose.angles import joint_angles
 from bonepose.calibration import calibrate
-from bonepose.comparison import angle_agreement, match_times, opensim_joint_centres, opensim_reference, pig_reference
 from bonepose.io import load_markermap, read_trc
 from bonepose.io.c3d import read_c3d, read_c3d_points, write_c3d
 from bonepose.io.mot import read_mot
@@ -22,6 +21,7 @@ from bonepose.methods import reconstruct
 from bonepose.metrics import joint_centres
 from bonepose.model import Model
 from bonepose.recording import read_recording
+from bonepose.references import angle_agreement, match_times, opensim_joint_centres, opensim_reference, pig_reference
 from conftest import RESOURCES
 
 S01 = RESOURCES / "opensim_subject01"

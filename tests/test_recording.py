@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from bonepose.angles import COMPONENTS, joint_angles
-from bonepose.errors import InputError
+from bonepose.exceptions import InputError
 from bonepose.io.results import read_angle_table, read_markers, read_poses
-from bonepose.methods import METHODS, reconstruct
+from bonepose.methods import method_names, reconstruct
 from bonepose.metrics import dislocation
 from bonepose.model import Model
 from bonepose.recording import MethodResult, Paths, read_recording, record_trial
@@ -39,7 +39,7 @@ def expected_entities(model, methods) -> set[str]:
 def recorded(tmp_path_factory, model, truth, trials):
     measured = trials[0].markers
     results = {}
-    for m in METHODS:
+    for m in method_names():
         rec = reconstruct(m, model, measured)
         results[m] = MethodResult(rec.poses, {"cost": rec.cost, "iterations": rec.iterations})
     path = tmp_path_factory.mktemp("rrd") / "trial01.rrd"

@@ -34,7 +34,7 @@ def test_figures_are_byte_identical_when_drawn_twice(run_dir, tmp_path):
     methods = {m: read_angle_table(r / "angles" / m / "trial01.csv", side="right") for m in ("dm", "som", "gom")}
     a = save(fig1_typical_trial(truth, methods, title="x"), tmp_path / "a")
     b = save(fig1_typical_trial(truth, methods, title="x"), tmp_path / "b")
-    for pa_, pb in zip(a, b):
+    for pa_, pb in zip(a, b, strict=True):
         assert pa_.read_bytes() == pb.read_bytes(), pa_.suffix
 
 

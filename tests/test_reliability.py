@@ -57,10 +57,11 @@ def test_non_convergence_is_flagged(model, trials):
     assert (~rec.converged).sum() >= 40  # a single LM step does not reach 1e-12
     assert np.all(rec.iterations == 1)
     assert np.all(rec.cost <= rec.initial_cost)
-    from bonepose.tables import flag_records
+    from bonepose.tables import convergence_table
 
-    rec_flags = flag_records({"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations})
-    assert rec_flags["value"][rec_flags["measure"].index("frames_flagged")] == float((~rec.converged).sum())
+    table = convergence_table({"gom": [{"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations}]})
+    assert table["frames_flagged"] == [int((~rec.converged).sum())]
+    assert table["frames"] == [rec.n_frames] and table["mean_iterations"] == [1.0]
 
 
 def test_cli_counts_flagged_frames(tmp_path, capsys):

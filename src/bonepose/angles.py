@@ -93,10 +93,7 @@ def joint_angles(model, poses) -> dict[str, Array]:
     Keys are joint names (``hip_r``, ``knee_r``, ...).
     """
     out = {}
-    for name, ip, ic in model.joints():
-        kind = name.split("_")[0]
-        if kind not in ("hip", "knee"):
-            continue
-        side = model.segments[ic].side
-        out[name] = grood_suntay(poses.R[:, ip], poses.R[:, ic], joint=kind, side=side)
+    for j in model.joint_list():
+        if j.kind in ("hip", "knee"):
+            out[j.name] = grood_suntay(poses.R[:, j.parent], poses.R[:, j.child], joint=j.kind, side=j.side)
     return out

@@ -64,7 +64,7 @@ def amplitude_limits(model: Model, limits_m: dict[str, float]) -> Array:
     """
     out = []
     for s in model.segments:
-        kind = s.name.split("_")[0]
+        kind = s.kind
         if s.name in limits_m:
             a = limits_m[s.name]
         elif kind in limits_m:
@@ -152,7 +152,7 @@ class RigidClusterArtefact:
 DRIVERS = {"pelvis": ("hip",), "thigh": ("hip", "knee"), "shank": ("knee",)}
 
 
-def joint_driven(rng: np.random.Generator, model: Model, amplitude_max_m: Array, angles: dict[str, Array], sides: dict[str, str]) -> JointDrivenArtefact:
+def joint_driven(rng: np.random.Generator, model: Model, amplitude_max_m: Array, angles: dict[str, Array]) -> JointDrivenArtefact:
     """Draw a joint-driven artefact; ``angles`` maps joint names (``hip_r``) to (N, 3) rad."""
     names = sorted(angles)
     theta = np.concatenate([angles[j] for j in names], axis=1)
@@ -164,13 +164,13 @@ def joint_driven(rng: np.random.Generator, model: Model, amplitude_max_m: Array,
     C = rng.uniform(-1.0, 1.0, size=(m, 3, J))
     mask = np.zeros((m, J))
     k = 0
+    joints = model.joint_map()
     for s in model.segments:
-        kind = s.name.split("_")[0]
+        kind = s.kind
         for _ in s.markers:
             for jj, name in enumerate(names):
-                joint_kind = name.split("_")[0]
-                same_side = s.side == "none" or sides.get(name) == s.side
-                if joint_kind in DRIVERS.get(kind, ()) and same_side:
+                same_side = s.side == "none" or joints[name].side == s.side
+                if joints[name].kind in DRIVERS.get(kind, ()) and same_side:
                     mask[k, 3 * jj : 3 * jj + 3] = 1.0
             k += 1
     return JointDrivenArtefact(amplitude=A, coefficients=C * mask[:, None, :], angles=theta)

@@ -23,10 +23,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InputError
+from .exceptions import InputError
 from .io.markermap import MarkerMap
 from .io.trial import MarkerTrial
-from .model import BallJoint, FreeJoint, HingeJoint, Model, Segment
+from .model import JOINT_KINDS, SIDE_SIGN, SIDE_SUFFIX, BallJoint, FreeJoint, HingeJoint, Model, Segment
 from .so3 import frame_from_axes
 
 Array = NDArray[np.float64]
@@ -37,8 +37,6 @@ __all__ = ["calibrate", "static_positions", "BELL_HJC"]
 #: in the pelvis frame (X anterior, Y superior, Z right) for the right hip.
 BELL_HJC = np.array([-0.19, -0.30, 0.36])
 
-_SUFFIX = {"right": "_r", "left": "_l"}
-_SIGN = {"right": 1.0, "left": -1.0}
 
 
 def static_positions(static: MarkerTrial, labels: list[str]) -> dict[str, Array]:
@@ -118,11 +116,12 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
             markers=markermap.pelvis.cluster,
             marker_local=np.array([_local(R_pel, mid_asis, pos[m]) for m in markermap.pelvis.cluster]),
             side="none",
+            kind="pelvis",
         )
     ]
     points: dict[str, tuple[str, Array]] = {}
     for side in sides:
-        sfx, sign = _SUFFIX[side], _SIGN[side]
+        sfx, sign = SIDE_SUFFIX[side], SIDE_SIGN[side]
         thigh, shank = markermap.sides[side]["thigh"], markermap.sides[side]["shank"]
         hjc_local = BELL_HJC * np.array([1.0, 1.0, sign]) * width
         hjc = R_pel @ hjc_local + mid_asis
@@ -132,7 +131,7 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
         # pelvis's medio-lateral axis
         medial = -sign * R_pel[:, 2]
 
-        def med(seg, lat_key: str, med_key: str) -> Array:
+        def med(seg, lat_key: str, med_key: str, medial: Array = medial) -> Array:
             if med_key in seg.landmarks:
                 return lm(seg.landmarks, med_key)
             return lm(seg.landmarks, lat_key) + (seg.width_m + markermap.marker_diameter_m) * medial
@@ -146,11 +145,12 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
         for name, R in ((f"thigh{sfx}", R_th), (f"shank{sfx}", R_sh)):
             if not np.all(np.isfinite(R)):
                 raise InputError(static.source, f"{name} landmarks", "the landmarks do not define a frame (coincident or collinear)")
-        def child(name: str, parent: str, joint, joint_name: str, centre_in_parent: Array, cluster, R: Array, origin: Array) -> Segment:
-            return Segment(name, parent, joint, joint_name, centre_in_parent, cluster, np.array([_local(R, origin, pos[m]) for m in cluster]), side)
+        def child(kind: str, parent: str, joint, centre_in_parent: Array, cluster, R: Array, origin: Array, sfx: str = sfx, side: str = side) -> Segment:
+            local = np.array([_local(R, origin, pos[m]) for m in cluster])
+            return Segment(f"{kind}{sfx}", parent, joint, f"{JOINT_KINDS[kind]}{sfx}", centre_in_parent, cluster, local, side, kind)
 
-        segments.append(child(f"thigh{sfx}", "pelvis", BallJoint(), f"hip{sfx}", hjc_local, thigh.cluster, R_th, hjc))
-        segments.append(child(f"shank{sfx}", f"thigh{sfx}", BallJoint(), f"knee{sfx}", _local(R_th, hjc, kjc), shank.cluster, R_sh, kjc))
+        segments.append(child("thigh", "pelvis", BallJoint(), hjc_local, thigh.cluster, R_th, hjc))
+        segments.append(child("shank", f"thigh{sfx}", BallJoint(), _local(R_th, hjc, kjc), shank.cluster, R_sh, kjc))
         points[f"AJC{sfx}"] = (f"shank{sfx}", _local(R_sh, kjc, ajc))
         foot = markermap.sides[side].get("foot")
         if feet is not None and foot is not None:
@@ -160,7 +160,7 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
                 raise InputError(static.source, f"foot{sfx} landmarks", "the heel and toe coincide")
             rel0 = R_sh.T @ R_ft
             joint = BallJoint() if feet == "ball" else HingeJoint(axis=(0.0, 0.0, 1.0), offset=tuple(tuple(float(x) for x in r) for r in rel0))
-            segments.append(child(f"foot{sfx}", f"shank{sfx}", joint, f"ankle{sfx}", _local(R_sh, kjc, ajc), foot.cluster, R_ft, ajc))
+            segments.append(child("foot", f"shank{sfx}", joint, _local(R_sh, kjc, ajc), foot.cluster, R_ft, ajc))
             points[f"TOE{sfx}"] = (f"foot{sfx}", _local(R_ft, ajc, toe))
     for seg in segments:
         for a in range(len(seg.markers)):

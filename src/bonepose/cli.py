@@ -13,7 +13,7 @@ import logging
 import sys
 from pathlib import Path
 
-from .errors import InputError
+from .exceptions import InputError
 
 __all__ = ["main"]
 
@@ -48,7 +48,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def reconstruct_command(a: argparse.Namespace) -> None:
-    from .pipeline import reconstruct_files
+    from .labtrial import reconstruct_files
 
     reconstruct_files(
         static=a.static,

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import ast
 import hashlib
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 __all__ = ["code_hash", "dependencies"]
@@ -57,7 +57,7 @@ def _imports(path: Path) -> set[str]:
     return out
 
 
-@lru_cache(maxsize=None)
+@cache
 def _closure(path: Path) -> frozenset[Path]:
     seen: set[Path] = set()
     todo = [path]

@@ -17,9 +17,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from ._atomic import atomic_path  # noqa: E402
+from .io.atomic import atomic_path  # noqa: E402
+from .methods.registry import REGISTRY  # noqa: E402
 
-__all__ = ["STYLE", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "save"]
+__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "save"]
 
 STYLE = {
     "font.family": "DejaVu Sans",
@@ -32,26 +33,19 @@ STYLE = {
     "savefig.dpi": 100,
 }
 
-#: Line styles of Fig. 1, after the paper's caption.
-LINES = {
-    "truth": dict(color="black", lw=3.0, ls="-", label="True"),
-    "dm": dict(color="tab:red", lw=1.4, ls=":", label="DM"),
-    "som": dict(color="tab:blue", lw=1.2, ls="--", label="SOM"),
-    "ta": dict(color="tab:green", lw=1.0, ls="-.", label="TA"),
-    "ba": dict(color="tab:olive", lw=1.0, ls=(0, (5, 1, 1, 1, 1, 1)), label="BA"),
-    "gom": dict(color="tab:orange", lw=1.0, ls="-", label="GOM"),
+#: Line styles of Fig. 1, after the paper's caption: the truth, and every method the registry gives a line style.
+LINES = {"truth": dict(color="black", lw=3.0, ls="-", label="True")} | {
+    n: dict(color=s.colour, lw=s.line_width, ls=s.line_style, label=s.label) for n, s in REGISTRY.items() if s.line_style is not None
 }
-#: Bar colours of the peers and of the methods beyond the paper (no line style: not in Fig. 1).
-_BAR_ONLY = {
-    "opensim_ik": "tab:purple",
-    "opensim_ik_w": "tab:pink",
-    "biorbd_lsq": "tab:brown",
-    "biorbd_ekf": "tab:cyan",
-    "gom_ks": "gold",
-    "gom_irls": "tab:gray",
-    "gom_hinge": "darkkhaki",
-}
-COLOURS = {k: v["color"] for k, v in LINES.items()} | _BAR_ONLY
+#: The colour of every method and peer, from the registry.
+COLOURS = {"truth": "black"} | {n: s.colour for n, s in REGISTRY.items()}
+
+
+def label(method: str) -> str:
+    """A method's name in figures: the registry's label."""
+    return REGISTRY[method].label if method in REGISTRY else method.upper()
+
+
 COMPONENT_TITLES = {"flexion": "flexion(+)/extension", "adduction": "adduction(+)/abduction", "rotation": "internal(+)/external rotation"}
 
 
@@ -106,7 +100,7 @@ def _bars(ax, groups: list[str], methods: list[str], mean: NDArray, sd: NDArray,
     x = np.arange(len(groups))
     width = 0.8 / max(len(methods), 1)
     for k, m in enumerate(methods):
-        ax.bar(x + (k - (len(methods) - 1) / 2) * width, mean[k], width, yerr=sd[k], capsize=2, color=COLOURS.get(m, "grey"), label=m.upper(), error_kw={"lw": 0.8})
+        ax.bar(x + (k - (len(methods) - 1) / 2) * width, mean[k], width, yerr=sd[k], capsize=2, color=COLOURS.get(m, "grey"), label=label(m), error_kw={"lw": 0.8})
     ax.set_xticks(x, groups)
     ax.set_ylabel(ylabel)
     top = float(np.nanmax(mean + sd)) if mean.size else 1.0
@@ -119,7 +113,7 @@ def fig2_angle_errors(table: dict[str, list], *, side: str, n_trials: int, title
     groups = [(j, c) for j in ("hip", "knee") for c in ("flexion", "adduction", "rotation")]
     mean = np.zeros((len(methods), len(groups)))
     sd = np.zeros_like(mean)
-    for m, j, s, c, v, e in zip(table["method"], table["joint"], table["side"], table["component"], table["mean_abs_deg"], table["sd_deg"]):
+    for m, j, s, c, v, e in zip(table["method"], table["joint"], table["side"], table["component"], table["mean_abs_deg"], table["sd_deg"], strict=True):
         if s == side and (j, c) in groups:
             mean[methods.index(m), groups.index((j, c))] = v
             sd[methods.index(m), groups.index((j, c))] = e
@@ -149,11 +143,11 @@ def fig_amplitude_sweep(points: dict[str, dict[tuple, list[tuple[float, float]]]
     """
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(2, 3, figsize=(10, 5.6), layout="constrained", sharex=True)
-        for ax, (measure, joint, comp, title) in zip(axes.ravel(), SWEEP_PANELS):
+        for ax, (measure, joint, comp, title) in zip(axes.ravel(), SWEEP_PANELS, strict=True):
             for m, by in points.items():
                 pts = sorted(by.get((measure, joint, comp), []))
                 if pts:
-                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", ms=3, lw=1.2, color=COLOURS.get(m, "grey"), label=m.upper())
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", ms=3, lw=1.2, color=COLOURS.get(m, "grey"), label=label(m))
             ax.set_title(title, fontsize=9)
             ax.set_ylim(bottom=0)
         for ax in axes[1]:
@@ -167,11 +161,11 @@ def fig3_joint_centres(dislocation: dict[str, list], centres: dict[str, list], *
     """(a) Dislocation at hip and knee for DM and SOM; (b) HJC/KJC/AJC errors, every method."""
     with plt.rc_context(STYLE):
         fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4), layout="constrained", width_ratios=(1, 1.6))
-        dm_som = [m for m in dict.fromkeys(dislocation["method"]) if m in ("dm", "som")]
+        dm_som = [m for m in dict.fromkeys(dislocation["method"]) if m in REGISTRY and not REGISTRY[m].linked]
         joints = ["hip", "knee"]
         mean = np.zeros((len(dm_som), 2))
         sd = np.zeros_like(mean)
-        for m, j, s, v, e in zip(dislocation["method"], dislocation["joint"], dislocation["side"], dislocation["mean_cm"], dislocation["sd_cm"]):
+        for m, j, s, v, e in zip(dislocation["method"], dislocation["joint"], dislocation["side"], dislocation["mean_cm"], dislocation["sd_cm"], strict=True):
             if s == side and m in dm_som and j in joints:
                 mean[dm_som.index(m), joints.index(j)] = v
                 sd[dm_som.index(m), joints.index(j)] = e
@@ -182,7 +176,7 @@ def fig3_joint_centres(dislocation: dict[str, list], centres: dict[str, list], *
         names = ["HJC", "KJC", "AJC"]
         mean = np.zeros((len(methods), 3))
         sd = np.zeros_like(mean)
-        for m, c, s, v, e in zip(centres["method"], centres["joint_centre"], centres["side"], centres["mean_cm"], centres["sd_cm"]):
+        for m, c, s, v, e in zip(centres["method"], centres["joint_centre"], centres["side"], centres["mean_cm"], centres["sd_cm"], strict=True):
             if s == side and c in names:
                 mean[methods.index(m), names.index(c)] = v
                 sd[methods.index(m), names.index(c)] = e

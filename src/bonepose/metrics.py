@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .angles import joint_angles
-from .model import Model, Poses
+from .model import SIDE_SUFFIX, Model, Poses
 
 Array = NDArray[np.float64]
 
@@ -40,13 +40,26 @@ def joint_centres(model: Model, poses: Poses) -> dict[str, Array]:
 
     Keys: ``HJC_r``, ``KJC_r``, ``AJC_r`` (and ``_l``).
     """
-    out = {}
-    for name, _ip, ic in model.joints():
-        kind, sfx = name.split("_", 1)
-        label = {"hip": "HJC", "knee": "KJC", "ankle": "AJC"}.get(kind, kind.upper())
-        out[f"{label}_{sfx}"] = poses.p[:, ic]
+    out = {j.centre_label: poses.p[:, j.child] for j in model.joint_list()}
     for name in model.points:
         out[name] = model.point(poses, name)
+    return out
+
+
+def measure_sides(model: Model) -> dict[str, tuple[str, str]]:
+    """The name and side of everything measured per joint: ``{"hip_r": ("hip", "right"), "HJC_r": ("HJC", "right"), ...}``.
+
+    Joints by their kind, joint centres (:func:`joint_centres`) by their
+    label, named points by their name less the side suffix of the segment
+    that carries them.
+    """
+    out = {}
+    for j in model.joint_list():
+        out[j.name] = (j.kind, j.side)
+        out[j.centre_label] = (j.centre_label.removesuffix(SIDE_SUFFIX[j.side]), j.side)
+    for name, (seg, _xyz) in model.points.items():
+        side = model.segment(seg).side
+        out[name] = (name.removesuffix(SIDE_SUFFIX[side]) if SIDE_SUFFIX[side] else name, side)
     return out
 
 

@@ -20,7 +20,7 @@ Shapes: N frames, S segments, M markers. Units: m and rad.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Protocol
 
@@ -32,6 +32,12 @@ from .so3 import exp_so3
 Array = NDArray[np.float64]
 
 __all__ = [
+    "SIDE_SUFFIX",
+    "SIDE_SIGN",
+    "SEGMENT_KINDS",
+    "JOINT_KINDS",
+    "CENTRE_LABELS",
+    "JointInfo",
     "Joint",
     "BallJoint",
     "HingeJoint",
@@ -42,6 +48,46 @@ __all__ = [
     "Poses",
     "joint_from_dict",
 ]
+
+
+#: The one side map: each side and the suffix of its segment, joint and point names.
+SIDE_SUFFIX: dict[str, str] = {"right": "_r", "left": "_l", "none": ""}
+#: The sign that mirrors a left-side lateral quantity onto the right's (ISB Z points right).
+SIDE_SIGN: dict[str, float] = {"right": 1.0, "left": -1.0}
+#: The kinds of segment a model is made of.
+SEGMENT_KINDS: tuple[str, ...] = ("pelvis", "thigh", "shank", "foot")
+#: The kind of joint above a segment of each kind (the root has none).
+JOINT_KINDS: dict[str, str] = {"thigh": "hip", "shank": "knee", "foot": "ankle"}
+#: The label of each joint kind's centre in tables and recordings.
+CENTRE_LABELS: dict[str, str] = {"hip": "HJC", "knee": "KJC", "ankle": "AJC"}
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    """A non-root joint of a model: its name, kind, side and the segments it links.
+
+    Attributes
+    ----------
+    name : str
+        ``hip_r``, ``knee_l`` ...
+    kind : str
+        ``hip``, ``knee`` or ``ankle`` (:data:`JOINT_KINDS`).
+    side : str
+        ``right``, ``left`` or ``none``.
+    parent, child : int
+        Indices of the proximal and distal segments.
+    """
+
+    name: str
+    kind: str
+    side: str
+    parent: int
+    child: int
+
+    @property
+    def centre_label(self) -> str:
+        """``HJC_r``, ``KJC_l`` ...: the label of its centre."""
+        return CENTRE_LABELS[self.kind] + SIDE_SUFFIX[self.side]
 
 
 class Joint(Protocol):
@@ -181,6 +227,8 @@ class Segment:
         Cluster marker positions in the segment frame (the paper's P*_i).
     side : str
         ``right``, ``left`` or ``none``.
+    kind : str
+        ``pelvis``, ``thigh``, ``shank`` or ``foot`` (:data:`SEGMENT_KINDS`).
     """
 
     name: str
@@ -191,6 +239,12 @@ class Segment:
     markers: tuple[str, ...]
     marker_local: Array
     side: str = "none"
+    kind: str = "pelvis"
+
+    @property
+    def joint_kind(self) -> str:
+        """The kind of its joint to the parent: ``hip``, ``knee``, ``ankle``, or ``root``."""
+        return JOINT_KINDS.get(self.kind, "root")
 
 
 @dataclass
@@ -212,6 +266,10 @@ class Coordinates:
     @property
     def n_frames(self) -> int:
         return self.root_position.shape[0]
+
+    def take(self, idx: NDArray[np.int64] | list[int]) -> Coordinates:
+        """The coordinates of the frames ``idx`` only (copies)."""
+        return Coordinates(root_position=self.root_position[idx], rotations=self.rotations[idx])
 
 
 @dataclass
@@ -268,6 +326,11 @@ class Model:
         for i, s in enumerate(self.segments[1:], start=1):
             if s.parent not in names[:i]:
                 raise ValueError(f"segment {s.name!r}: parent {s.parent!r} must come before it")
+        for s in self.segments:
+            if s.kind not in SEGMENT_KINDS:
+                raise ValueError(f"segment {s.name!r}: kind {s.kind!r} is not one of {', '.join(SEGMENT_KINDS)}")
+            if s.side not in SIDE_SUFFIX:
+                raise ValueError(f"segment {s.name!r}: side {s.side!r} is not one of {', '.join(SIDE_SUFFIX)}")
 
     # ---- structure -------------------------------------------------------
     @property
@@ -318,6 +381,15 @@ class Model:
         """(joint name, parent index, child index) for every non-root joint."""
         par = self.parent_index()
         return [(s.joint_name, par[i], i) for i, s in enumerate(self.segments) if par[i] >= 0]
+
+    def joint_list(self) -> list[JointInfo]:
+        """Every non-root joint with its kind and side, in model order."""
+        par = self.parent_index()
+        return [JointInfo(s.joint_name, s.joint_kind, s.side, par[i], i) for i, s in enumerate(self.segments) if par[i] >= 0]
+
+    def joint_map(self) -> dict[str, JointInfo]:
+        """:meth:`joint_list` by joint name."""
+        return {j.name: j for j in self.joint_list()}
 
     # ---- kinematics ------------------------------------------------------
     def forward(self, q: Coordinates) -> Poses:
@@ -372,11 +444,12 @@ class Model:
                 {
                     "name": s.name,
                     "parent": s.parent,
+                    "kind": s.kind,
                     "side": s.side,
                     "joint": {"name": s.joint_name, **s.joint.to_dict()},
                     "joint_centre_in_parent_m": [float(x) for x in s.joint_centre],
                     "markers": {
-                        lab: [float(x) for x in xyz] for lab, xyz in zip(s.markers, s.marker_local)
+                        lab: [float(x) for x in xyz] for lab, xyz in zip(s.markers, s.marker_local, strict=True)
                     },
                 }
                 for s in self.segments
@@ -391,6 +464,8 @@ class Model:
             raise ValueError(f"not a bonepose model: format is {d.get('format')!r}, expected 'bonepose.model/1'")
         segs = []
         for s in d["segments"]:
+            if "kind" not in s:
+                raise ValueError(f"segment {s.get('name')!r} has no kind: the model was written by an older bonepose; calibrate again")
             j = dict(s["joint"])
             jname = j.pop("name")
             segs.append(
@@ -403,13 +478,14 @@ class Model:
                     markers=tuple(s["markers"]),
                     marker_local=np.asarray(list(s["markers"].values()), dtype=float).reshape(-1, 3),
                     side=s.get("side", "none"),
+                    kind=s["kind"],
                 )
             )
         pts = {k: (v["segment"], np.asarray(v["xyz_m"], dtype=float)) for k, v in d.get("points", {}).items()}
         return cls(segments=tuple(segs), points=pts, meta=d.get("meta", {}))
 
     def save(self, path: str | Path) -> None:
-        from ._atomic import atomic_write_text
+        from .io.atomic import atomic_write_text
 
         atomic_write_text(path, json.dumps(self.to_dict(), indent=2, sort_keys=False) + "\n")
 
@@ -421,7 +497,7 @@ class Model:
     def with_joint(self, segment: str, joint: Joint) -> Model:
         """A copy with one segment's joint replaced (e.g. a hinge knee)."""
         segs = tuple(
-            Segment(s.name, s.parent, joint, s.joint_name, s.joint_centre, s.markers, s.marker_local, s.side)
+            replace(s, joint=joint)
             if s.name == segment
             else s
             for s in self.segments

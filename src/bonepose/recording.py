@@ -30,8 +30,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ._atomic import atomic_path
 from .angles import COMPONENTS, joint_angles
+from .io.atomic import atomic_path
+from .methods.registry import OTHER_RGB, REGISTRY
 from .metrics import dislocation, joint_centres
 from .model import Model, Poses
 
@@ -40,20 +41,9 @@ __all__ = ["MethodResult", "record_trial", "Paths", "COLOURS", "save_gallery_blu
 APP_ID = "bonepose"
 
 #: RGB colour of each source, shared by markers, skeletons and series.
-COLOURS: dict[str, tuple[int, int, int]] = {
-    "truth": (20, 20, 20),
-    "measured": (150, 150, 150),
-    "dm": (214, 39, 40),
-    "som": (31, 119, 180),
-    "ta": (44, 160, 44),
-    "ba": (188, 189, 34),
-    "gom": (255, 127, 14),
-    "opensim_ik": (117, 112, 179),
-    "opensim_ik_w": (227, 119, 194),
-    "biorbd_lsq": (140, 86, 75),
-    "biorbd_ekf": (23, 190, 207),
+COLOURS: dict[str, tuple[int, int, int]] = {"truth": (20, 20, 20), "measured": (150, 150, 150)} | {
+    n: s.rgb for n, s in REGISTRY.items() if s.rgb != OTHER_RGB
 }
-_OTHER = (148, 103, 189)
 #: Dislocation lines are magenta, whatever the method, so they stand out.
 DISLOCATION_COLOUR = (230, 0, 230)
 
@@ -113,7 +103,7 @@ class MethodResult:
 
 
 def _colour(src: str) -> tuple[int, int, int]:
-    return COLOURS.get(src, _OTHER)
+    return COLOURS.get(src, OTHER_RGB)
 
 
 def _legs(model: Model) -> list[list[int]]:
@@ -197,7 +187,7 @@ def save_gallery_blueprint(path: str | Path, look_target: NDArray, methods: tupl
         contents += [f"+ /world/{m}/skeleton/**", f"+ /world/{m}/joint_centres/**", f"+ /world/{m}/dislocation/**", f"+ /world/{m}/segments/**"]
     bp = rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin=Paths.WORLD, contents=contents, name=f"3D: truth, {', '.join(m.upper() for m in methods)}", eye_controls=eye),
+            rrb.Spatial3DView(origin=Paths.WORLD, contents=contents, name=f"3D: truth, {', '.join(REGISTRY[m].label if m in REGISTRY else m.upper() for m in methods)}", eye_controls=eye),
             rrb.Vertical(
                 # fixed ranges, so a capture does not depend on how much data had streamed in
                 rrb.TimeSeriesView(
@@ -289,7 +279,7 @@ def record_trial(
             strips(Paths.skeleton(src), _skeleton(model, poses), colour, 0.006 if src == "truth" else 0.004)
             centres = joint_centres(model, poses)
             points(Paths.joint_centres(src), np.stack(list(centres.values()), axis=1), colour, 0.012, list(centres))
-            if src in ("dm", "som"):
+            if src in REGISTRY and not REGISTRY[src].linked:
                 strips(Paths.dislocation_lines(src), _dislocation_lines(model, poses), DISLOCATION_COLOUR, 0.007)
             angles = true_angles if src == "truth" else joint_angles(model, poses)
             for joint, a in angles.items():
@@ -308,7 +298,7 @@ def record_trial(
         if "gom" in methods:
             f = methods["gom"].flags
             series(Paths.GOM_COST, f["cost"], _colour("gom"), "cost")
-            series(Paths.GOM_ITERATIONS, f["iterations"], _OTHER, "iterations")
+            series(Paths.GOM_ITERATIONS, f["iterations"], OTHER_RGB, "iterations")
         rec.flush()
         rec.disconnect()
 
@@ -319,12 +309,12 @@ def read_recording(path: str | Path) -> dict[str, dict[str, tuple[NDArray, list]
 
     ``frames`` is the ``frame`` timeline (empty for static data) and
     ``values`` the component's cells in row order. A truncated or corrupt
-    file raises :class:`~bonepose.errors.InputError`, never returns partial
+    file raises :class:`~bonepose.exceptions.InputError`, never returns partial
     content. Meant for tests and quick checks; the viewer is the way to look.
     """
     import rerun as rr
 
-    from .errors import InputError
+    from .exceptions import InputError
 
     out: dict[str, dict[str, tuple[NDArray, list]]] = {}
     try:

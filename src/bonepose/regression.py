@@ -25,7 +25,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from ._atomic import atomic_write_text
+from .io.atomic import atomic_write_text
 from .io.results import read_csv
 
 __all__ = [
@@ -98,7 +98,7 @@ def compare_tables(baseline_dir: Path, results_dir: Path, *, atol: float = TABLE
             out.append(Difference(f"table {name} rows", str(n_b), str(n_n)))
             continue
         for col in base:
-            for row, (b, n) in enumerate(zip(base[col], new[col])):
+            for row, (b, n) in enumerate(zip(base[col], new[col], strict=True)):
                 fb, fn = _number(b), _number(n)
                 if fb is not None and fn is not None:
                     same = (math.isnan(fb) and math.isnan(fn)) or abs(fb - fn) <= atol

@@ -1,6 +1,6 @@
 """Support for thin entry points (workflow scripts, the CLI).
 
-:func:`run` calls a function; an :class:`~bonepose.errors.InputError`
+:func:`run` calls a function; an :class:`~bonepose.exceptions.InputError`
 becomes one line on stderr (and in the job's log) and exit status 1,
 without a traceback unless ``BONEPOSE_DEBUG=1``. Any other exception is a
 bug and keeps its traceback.
@@ -15,7 +15,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from .errors import InputError
+from .exceptions import InputError
 
 __all__ = ["run", "log"]
 

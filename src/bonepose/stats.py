@@ -73,7 +73,7 @@ def paired_tests(values: dict[str, dict[tuple, NDArray]], reference: str = "gom"
                 p = 1.0
             else:
                 p = float(wilcoxon(v, r, zero_method="wilcox").pvalue)
-            for c, x in zip(rows, (m, *key, int(d.size), float(np.mean(v)), float(np.mean(r)), float(np.mean(d)), int(np.sum(d < 0)), p)):
+            for c, x in zip(rows, (m, *key, int(d.size), float(np.mean(v)), float(np.mean(r)), float(np.mean(d)), int(np.sum(d < 0)), p), strict=False):
                 rows[c].append(x)
             rows["p_holm"].append(float("nan"))
     rows["p_holm"] = [float(x) for x in holm(rows["p_value"])]

@@ -24,10 +24,26 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .angles import COMPONENTS
-from .metrics import summarise
+from .methods.registry import paper_methods
+from .metrics import measure_sides, summarise
 from .model import Model, Poses
 
-__all__ = ["trial_records", "ensemble_tables", "paper_comparison", "PAPER", "RECORD_COLUMNS"]
+__all__ = [
+    "trial_records",
+    "ensemble_tables",
+    "paper_comparison",
+    "convergence_table",
+    "per_trial_values",
+    "agreement_table",
+    "beat_gom_report",
+    "long_records",
+    "split_records",
+    "beyond_table",
+    "sweep_points",
+    "PAPER",
+    "PAPER_METHODS",
+    "RECORD_COLUMNS",
+]
 
 RECORD_COLUMNS = ("measure", "joint", "side", "component", "value")
 
@@ -43,19 +59,17 @@ PAPER = {
     ("dislocation_cm", "gom", "knee"): 0.0,
 }
 
-_SIDE = {"r": "right", "l": "left"}
-
-
 def trial_records(model: Model, poses: Poses, truth: Poses) -> dict[str, list]:
     """One trial's error records, as columns (see the module docstring)."""
     s = summarise(model, poses, truth)
     cols: dict[str, list] = {c: [] for c in RECORD_COLUMNS}
+    where = measure_sides(model)
 
     def add(measure: str, name: str, component: str, value: float) -> None:
-        joint, sfx = name.split("_", 1)
+        joint, side = where[name]
         cols["measure"].append(measure)
         cols["joint"].append(joint)
-        cols["side"].append(_SIDE.get(sfx, sfx))
+        cols["side"].append(side)
         cols["component"].append(component)
         cols["value"].append(float(value))
 
@@ -93,7 +107,7 @@ def ensemble_tables(records: dict[str, list[dict[str, list]]], ci_seed: int | No
     order: list[tuple] = []  # first-seen order, so the tables' row order is deterministic
     for method, trials in records.items():
         for rec in trials:
-            for *key, value in zip(*(rec[c] for c in RECORD_COLUMNS)):
+            for *key, value in zip(*(rec[c] for c in RECORD_COLUMNS), strict=True):
                 full = (method, *key)
                 if full not in groups:
                     order.append(full)
@@ -114,19 +128,19 @@ def ensemble_tables(records: dict[str, list[dict[str, list]]], ci_seed: int | No
         bounds = bootstrap_ci(vals, indices=resamples[len(vals)]) if rng is not None else ()
         if measure == "angle_mean_abs_deg":
             rms = float(np.mean(groups[(method, "angle_rms_deg", joint, side, comp)]))
-            for c, v in zip(ang, (method, joint, side, comp, mean, *bounds, sd, rms, len(vals))):
+            for c, v in zip(ang, (method, joint, side, comp, mean, *bounds, sd, rms, len(vals)), strict=True):
                 ang[c].append(v)
         elif measure == "dislocation_cm":
-            for c, v in zip(dis, (method, joint, side, mean, *bounds, sd, len(vals))):
+            for c, v in zip(dis, (method, joint, side, mean, *bounds, sd, len(vals)), strict=True):
                 dis[c].append(v)
         else:
-            for c, v in zip(jce, (method, joint, side, mean, *bounds, sd, len(vals))):
+            for c, v in zip(jce, (method, joint, side, mean, *bounds, sd, len(vals)), strict=True):
                 jce[c].append(v)
     return {"joint_angle_errors": ang, "joint_dislocation": dis, "joint_centre_errors": jce}
 
 
 #: The methods of the paper (DM, SOM, TA, GOM) and the BA variant of TA.
-PAPER_METHODS = ("dm", "som", "ta", "ba", "gom")
+PAPER_METHODS = paper_methods()
 
 
 def paper_comparison(tables: dict[str, dict[str, list]], side: str = "right") -> dict[str, list]:
@@ -138,24 +152,24 @@ def paper_comparison(tables: dict[str, dict[str, list]], side: str = "right") ->
     out: dict[str, list] = {c: [] for c in ("quantity", "method", "joint", "ours", "paper", "unit", "note")}
 
     def row(q, m, j, ours, paper, unit, note):
-        for c, v in zip(out, (q, m, j, ours, paper, unit, note)):
+        for c, v in zip(out, (q, m, j, ours, paper, unit, note), strict=True):
             out[c].append(v)
 
     dis = tables["joint_dislocation"]
-    for i, (m, j, s) in enumerate(zip(dis["method"], dis["joint"], dis["side"])):
+    for i, (m, j, s) in enumerate(zip(dis["method"], dis["joint"], dis["side"], strict=True)):
         if s == side and ("dislocation_cm", m, j) in PAPER:
             row("dislocation", m, j, dis["mean_cm"][i], PAPER[("dislocation_cm", m, j)], "cm", "Results and Fig. 3a")
     ang = tables["joint_angle_errors"]
     for joint in ("hip", "knee"):
         for comp in ("adduction", "rotation"):
-            errs = {m: v for m, j, s, c, v in zip(ang["method"], ang["joint"], ang["side"], ang["component"], ang["mean_abs_deg"]) if j == joint and s == side and c == comp and m in PAPER_METHODS}
+            errs = {m: v for m, j, s, c, v in zip(ang["method"], ang["joint"], ang["side"], ang["component"], ang["mean_abs_deg"], strict=True) if j == joint and s == side and c == comp and m in PAPER_METHODS}
             if not errs:
                 continue
             best, worst = min(errs, key=errs.get), max(errs, key=errs.get)
             row(f"{comp} error: smallest", best, joint, errs[best], "gom", "deg", "Fig. 2 gives bars, no numbers; the text says GOM is best")
             row(f"{comp} error: largest", worst, joint, errs[worst], "dm", "deg", "Fig. 2 gives bars, no numbers; the text says DM is worst")
     jce = tables["joint_centre_errors"]
-    hjc = {m: v for m, c, s, v in zip(jce["method"], jce["joint_centre"], jce["side"], jce["mean_cm"]) if c == "HJC" and s == side and m in PAPER_METHODS}
+    hjc = {m: v for m, c, s, v in zip(jce["method"], jce["joint_centre"], jce["side"], jce["mean_cm"], strict=True) if c == "HJC" and s == side and m in PAPER_METHODS}
     if hjc:
         best, worst = min(hjc, key=hjc.get), max(hjc, key=hjc.get)
         row("HJC error: smallest", best, "hip", hjc[best], "gom", "cm", "Fig. 3b gives bars, no numbers; the text says GOM is best")
@@ -163,34 +177,26 @@ def paper_comparison(tables: dict[str, dict[str, list]], side: str = "right") ->
     return out
 
 
-def flag_records(flags: dict) -> dict[str, list]:
-    """Per-trial convergence records from a method's per-frame flags."""
-    valid = np.asarray(flags["valid"], dtype=bool)
-    conv = np.asarray(flags["converged"], dtype=bool)
-    it = np.asarray(flags["iterations"], dtype=float)
-    rows = [("frames", float(valid.size)), ("frames_flagged", float(np.sum(~valid | ~conv))), ("iterations_mean", float(it.mean()))]
-    return {
-        "measure": [r[0] for r in rows],
-        "joint": [""] * len(rows),
-        "side": [""] * len(rows),
-        "component": [""] * len(rows),
-        "value": [r[1] for r in rows],
-    }
+def convergence_table(flags: dict[str, list[dict[str, NDArray]]]) -> dict[str, list]:
+    """Per method: frames, frames flagged (invalid or not converged), mean iterations, from per-frame flags.
 
-
-def convergence_table(records: dict[str, list[dict[str, list]]]) -> dict[str, list]:
-    """Per method: frames, frames flagged (invalid or not converged), mean iterations."""
+    ``flags[m]`` holds one dict per trial with ``valid``, ``converged`` and
+    ``iterations`` (N,) as :func:`bonepose.io.results.read_poses` returns
+    them; ``mean_iterations`` is the mean over trials of each trial's mean.
+    """
     out: dict[str, list] = {c: [] for c in ("method", "frames", "frames_flagged", "mean_iterations", "n_trials")}
-    for method, trials in records.items():
-        tot = {"frames": 0.0, "frames_flagged": 0.0, "iterations_mean": 0.0}
-        for rec in trials:
-            for m, v in zip(rec["measure"], rec["value"]):
-                if m in tot:
-                    tot[m] += float(v)
+    for method, trials in flags.items():
+        frames = flagged = it_mean = 0.0
+        for f in trials:
+            valid = np.asarray(f["valid"], dtype=bool)
+            conv = np.asarray(f["converged"], dtype=bool)
+            frames += float(valid.size)
+            flagged += float(np.sum(~valid | ~conv))
+            it_mean += float(np.asarray(f["iterations"], dtype=float).mean())
         out["method"].append(method)
-        out["frames"].append(int(tot["frames"]))
-        out["frames_flagged"].append(int(tot["frames_flagged"]))
-        out["mean_iterations"].append(tot["iterations_mean"] / max(len(trials), 1))
+        out["frames"].append(int(frames))
+        out["frames_flagged"].append(int(flagged))
+        out["mean_iterations"].append(it_mean / max(len(trials), 1))
         out["n_trials"].append(len(trials))
     return out
 
@@ -201,7 +207,7 @@ def per_trial_values(records: dict[str, list[dict[str, list]]], measures: tuple[
     for method, trials in records.items():
         d: dict[tuple, list] = {}
         for rec in trials:
-            for *key, value in zip(*(rec[c] for c in RECORD_COLUMNS)):
+            for *key, value in zip(*(rec[c] for c in RECORD_COLUMNS), strict=True):
                 if key[0] in measures:
                     d.setdefault(tuple(key), []).append(float(value))
         out[method] = d
@@ -228,7 +234,7 @@ def agreement_table(reference: str, angles: dict[str, list[dict[str, NDArray]]],
         for j in ref_a[0]:
             d = np.abs(np.concatenate([a[j] for a in angles[m]]) - np.concatenate([a[j] for a in ref_a]))
             for k, comp in enumerate(COMPONENTS):
-                for col, v in zip(out, (m, j, comp, float(d[:, k].mean()), float(d[:, k].max()), int(d.shape[0]), ratio, lower)):
+                for col, v in zip(out, (m, j, comp, float(d[:, k].mean()), float(d[:, k].max()), int(d.shape[0]), ratio, lower), strict=True):
                     out[col].append(v)
     return out
 
@@ -245,7 +251,7 @@ def beat_gom_report(tests: dict[str, dict[str, list]], *, alpha: float = 0.05, s
     for art, t in tests.items():
         n = int(t["n_trials"][0]) if t["n_trials"] else 0
         lines += [f"## Artefact model: {art} ({n} trials)", ""]
-        rows = list(zip(t["method"], t["measure"], t["joint"], t["component"], t["mean_method"], t["mean_reference"], t["p_holm"], t["side"]))
+        rows = list(zip(t["method"], t["measure"], t["joint"], t["component"], t["mean_method"], t["mean_reference"], t["p_holm"], t["side"], strict=True))
         rows = [r for r in rows if r[7] in (side, "") and r[1] != "dislocation_cm"]
         for m in dict.fromkeys(r[0] for r in rows):
             mine = [r for r in rows if r[0] == m]
@@ -259,3 +265,60 @@ def beat_gom_report(tests: dict[str, dict[str, list]], *, alpha: float = 0.05, s
             lines.append(f"  GOM beats it on {len(worse)}" + (": " + "; ".join(fmt(r) for r in worse) if worse else "") + ".")
         lines.append("")
     return "\n".join(lines) + "\n"
+
+
+def long_records(trials: list[dict[str, list]]) -> dict[str, list]:
+    """Per-trial records as one table, with a 1-based ``trial`` column first."""
+    out: dict[str, list] = {c: [] for c in ("trial", *RECORD_COLUMNS)}
+    for k, r in enumerate(trials):
+        out["trial"] += [k + 1] * len(r["measure"])
+        for c in RECORD_COLUMNS:
+            out[c] += r[c]
+    return out
+
+
+def split_records(long: dict[str, list]) -> list[dict[str, list]]:
+    """The inverse of :func:`long_records`: one record dict per trial, in trial order."""
+    trials: dict[str, dict[str, list]] = {}
+    for i, t in enumerate(long["trial"]):
+        d = trials.setdefault(str(t), {c: [] for c in RECORD_COLUMNS})
+        for c in RECORD_COLUMNS:
+            d[c].append(long[c][i])
+    return [trials[k] for k in sorted(trials, key=lambda s: int(float(s)))]
+
+
+def beyond_table(tables: dict[str, dict[str, list]]) -> dict[str, list]:
+    """The three ensemble tables of :func:`ensemble_tables` (with CIs) in one long table.
+
+    Columns: ``table``, ``method``, ``joint`` (the joint, or the joint
+    centre), ``side``, ``component`` (empty for distances), ``mean``,
+    ``ci95_low``, ``ci95_high``, ``sd``, ``unit`` (deg or cm), ``n_trials``.
+    """
+    rows: dict[str, list] = {c: [] for c in ("table", "method", "joint", "side", "component", "mean", "ci95_low", "ci95_high", "sd", "unit", "n_trials")}
+    for name, unit, mean_col, sd_col, joint_col in (
+        ("joint_angle_errors", "deg", "mean_abs_deg", "sd_deg", "joint"),
+        ("joint_dislocation", "cm", "mean_cm", "sd_cm", "joint"),
+        ("joint_centre_errors", "cm", "mean_cm", "sd_cm", "joint_centre"),
+    ):
+        t = tables[name]
+        for i in range(len(t["method"])):
+            comp = t["component"][i] if "component" in t else ""
+            vals = (name, t["method"][i], t[joint_col][i], t["side"][i], comp, t[mean_col][i], t["ci95_low"][i], t["ci95_high"][i], t[sd_col][i], unit, t["n_trials"][i])
+            for c, v in zip(rows, vals, strict=True):
+                rows[c].append(v)
+    return rows
+
+
+def sweep_points(sweep: dict[float, dict[str, list[dict[str, list]]]], *, side: str) -> dict[str, dict[tuple, list[tuple[float, float]]]]:
+    """The amplitude sweep's curves: {method: {(measure, joint, component): [(scale, mean over trials), ...]}}.
+
+    ``sweep`` maps each amplitude scale to ``{method: [trial records]}``;
+    rows of ``side`` (and side-less rows) are kept.
+    """
+    points: dict[str, dict[tuple, list]] = {}
+    for scale, records in sweep.items():
+        for m, vals in per_trial_values(records).items():
+            for (measure, joint, s, comp), v in vals.items():
+                if s in (side, ""):
+                    points.setdefault(m, {}).setdefault((measure, joint, comp), []).append((float(scale), float(np.mean(v))))
+    return points

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InputError
+from .exceptions import InputError
 from .io.trial import MarkerTrial
 from .methods import gom
 from .model import Coordinates, Model, Poses
@@ -100,8 +100,9 @@ def experimental_motion(
     n_frames: int,
     rate_hz: float,
     filter_order: int = 4,
+    gom_options: gom.GomOptions = gom.GomOptions(),
 ) -> Truth:
-    """Build the true motion from a real walking trial (see the module docstring)."""
+    """Build the true motion from a real walking trial (see the module docstring); step 1 runs GOM with ``gom_options``."""
     from scipy.interpolate import CubicSpline
     from scipy.spatial.transform import Rotation
 
@@ -116,7 +117,7 @@ def experimental_motion(
     markers = walk.select(list(model.marker_labels), what="walking-trial marker", absent="nan")
     # markers the model carries but the walk lacks (landmarks kept on in the
     # simulation) are missing values: GOM drops their residuals
-    rec = gom.reconstruct(model, markers)
+    rec = gom.reconstruct(model, markers, gom_options)
     if not rec.valid.all():
         bad = int((~rec.valid).sum())
         raise InputError(walk.source, "markers", f"GOM could not reconstruct {bad} frames of the walking trial (missing markers)")

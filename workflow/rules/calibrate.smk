@@ -11,7 +11,9 @@ rule calibrate:
         runtime=5,
         cpus_per_task=1,
     log:
-        "results/logs/calibrate.log",
+        log_of("calibrate"),
+    benchmark:
+        bench_of("calibrate")
     params:
         data=config["data"],
         code=code("calibrate"),

@@ -1,4 +1,4 @@
-# Config validation, the trial list, the code hash and the output lists.
+# Config validation, the trial and method lists, the code hash, input functions and the output lists.
 from pathlib import Path
 
 from snakemake.utils import validate
@@ -6,22 +6,65 @@ from snakemake.utils import validate
 validate(config, "../schemas/config.schema.yaml")
 
 from bonepose.codehash import code_hash
-from bonepose.experiment import trial_names  # a light import
+from bonepose.simulation import trial_names  # a light import
 
 TRIALS = trial_names(int(config["trials"]))
 METHODS = list(config["methods"])
 # The peers (OpenSim IK, biorbd) are reconstructions like the methods once run.
-PEERS = list(config.get("peers", []))
+PEERS = list(config["peers"])
 ALL_METHODS = METHODS + PEERS
+if PEERS and "gom" not in METHODS:
+    raise ValueError("config.yaml: peers are compared with GOM, so methods must include gom")
+# The side the paper's comparison, the figures and the beyond report show: the
+# modelled side, and with `side: both` the right (the paper's). The tables hold
+# every modelled side.
+REPORT_SIDE = "left" if config["data"]["side"] == "left" else "right"
+
 TABLE_NAMES = ["joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison", "convergence"]
 TABLES = expand("results/tables/{name}.csv", name=TABLE_NAMES)
 # frames/s per method and peer; a measurement, so not regression-checked
 PEER_TABLES = ["results/tables/speed.csv", "results/tables/peer_agreement.csv"] if PEERS else []
-if PEERS and "gom" not in METHODS:
-    raise ValueError("config.yaml: peers are compared with GOM, so methods must include gom")
 FIGURE_NAMES = ["fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres"]
 RECORDINGS = expand("results/recordings/{trial}.rrd", trial=TRIALS)
 FIGURES = expand("results/figures/{name}.{ext}", name=FIGURE_NAMES, ext=["png", "svg"])
+
+# Beyond the paper (beyond.smk): GOM's variants and the classic methods under
+# three artefact models, and a sweep of the amplitude limit.
+BEYOND = config["beyond"]
+BEYOND_ON = bool(BEYOND["enabled"])
+BEYOND_ARTEFACTS = list(BEYOND["artefact_models"]) if BEYOND_ON else []
+BEYOND_METHODS = list(BEYOND["methods"]) if BEYOND_ON else []
+BEYOND_SCALES = [f"{float(s):g}" for s in BEYOND["amplitude_scales"]] if BEYOND_ON else []
+if BEYOND_ON and "gom" not in BEYOND_METHODS:
+    raise ValueError("config.yaml: beyond.methods must include gom, the reference of the paired tests")
+BEYOND_OUT = (
+    expand("results/tables/beyond_{artefact}.csv", artefact=BEYOND_ARTEFACTS)
+    + expand("results/tables/beyond_{artefact}_vs_gom.csv", artefact=BEYOND_ARTEFACTS)
+    + expand("results/figures/beyond_{artefact}_angle_errors.{ext}", artefact=BEYOND_ARTEFACTS, ext=["png", "svg"])
+    + (["results/beyond/does_anything_beat_gom.md", "results/figures/beyond_amplitude_sweep.png", "results/figures/beyond_amplitude_sweep.svg"] if BEYOND_ON else [])
+)
+
+# Real trials (realdata.smk): GOM on both legs beside OpenSim IK and Plug-in Gait.
+REALDATA_ON = bool(config["realdata"]["enabled"])
+REALDATA = (
+    [
+        "results/tables/realdata_opensim.csv",
+        "results/figures/realdata_opensim.png",
+        "results/tables/realdata_pig.csv",
+        "results/figures/realdata_pig.png",
+    ]
+    if REALDATA_ON
+    else []
+)
+
+
+wildcard_constraints:
+    trial=r"trial\d+",
+    method="|".join(METHODS),
+    peer="|".join(PEERS) if PEERS else "(?!)",  # matches nothing without peers
+    anymethod="|".join(ALL_METHODS),
+    artefact="|".join(BEYOND_ARTEFACTS) if BEYOND_ARTEFACTS else "(?!)",
+    scale="|".join(s.replace(".", r"\.") for s in BEYOND_SCALES) if BEYOND_SCALES else "(?!)",
 
 
 def code(script: str) -> str:
@@ -31,3 +74,17 @@ def code(script: str) -> str:
     whose code changed (Snakemake does not track an installed package).
     """
     return code_hash(Path(workflow.basedir) / "workflow" / "scripts" / f"{script}.py")
+
+
+def by_method(pattern: str, methods: list[str], trials: list[str] = TRIALS, prefix: str = ""):
+    """An input function: {prefix + method: [pattern for each trial]}, for `unpack()`."""
+    return lambda wc: {prefix + m: expand(pattern, method=m, trial=trials) for m in methods}
+
+
+def log_of(name: str) -> str:
+    return f"results/logs/{name}.log"
+
+
+def bench_of(name: str) -> str:
+    """A job's benchmark file: in a hidden folder, since `snakemake --list-untracked` counts no benchmark file as the DAG's."""
+    return f"results/.benchmarks/{name}.tsv"

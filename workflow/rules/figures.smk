@@ -1,11 +1,11 @@
 rule figures:
     """The equivalents of the paper's Figs 1-3 (PNG and SVG)."""
     input:
+        unpack(by_method("results/angles/{method}/{trial}.csv", ALL_METHODS, TRIALS[:1])),
         angle_errors=rules.aggregate.output.angle_errors,
         dislocation=rules.aggregate.output.dislocation,
         centres=rules.aggregate.output.centres,
         truth_angles=rules.truth.output.angles,
-        trial_angles=expand("results/angles/{method}/{trial}.csv", method=ALL_METHODS, trial=TRIALS[0]),
     output:
         fig1_png=report("results/figures/fig1_typical_trial.png", caption="../report/fig1.rst", category="Figures"),
         fig1_svg="results/figures/fig1_typical_trial.svg",
@@ -19,12 +19,14 @@ rule figures:
         runtime=10,
         cpus_per_task=1,
     log:
-        "results/logs/figures.log",
+        log_of("figures"),
+    benchmark:
+        bench_of("figures")
     params:
         methods=ALL_METHODS,
         typical=TRIALS[0],
         n_trials=len(TRIALS),
-        side="left" if config["data"]["side"] == "left" else "right",
+        side=REPORT_SIDE,
         code=code("figures"),
     script:
         "../scripts/figures.py"

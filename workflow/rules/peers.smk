@@ -15,7 +15,9 @@ rule peer_models:
         runtime=5,
         cpus_per_task=1,
     log:
-        "results/logs/peers/models.log",
+        log_of("peers/models"),
+    benchmark:
+        bench_of("peers/models")
     params:
         code=code("peer_models"),
     script:
@@ -36,11 +38,11 @@ rule peer:
         runtime=15,
         cpus_per_task=1,
     log:
-        "results/logs/peers/{peer}/{trial}.log",
-    wildcard_constraints:
-        peer="|".join(PEERS) if PEERS else "(?!)",  # matches nothing without peers
-        trial=r"trial\d+",
+        log_of("peers/{peer}/{trial}"),
+    benchmark:
+        bench_of("peers/{peer}/{trial}")
     params:
+        gom=config["gom"],
         code=code("peer"),
     script:
         "../scripts/peer.py"
@@ -49,9 +51,9 @@ rule peer:
 rule speed:
     """frames/s of every method and peer, timed in one process on the same frames."""
     input:
+        unpack(by_method("results/reconstructions/{method}/{trial}.parquet", ALL_METHODS, TRIALS[:1])),
         model=rules.calibrate.output.model,
         trials=expand("results/trials/{trial}/markers.parquet", trial=TRIALS),
-        poses=expand("results/reconstructions/{method}/{trial}.parquet", method=ALL_METHODS, trial=TRIALS[0]),
     output:
         speed=report("results/tables/speed.csv", caption="../report/speed.rst", category="Tables"),
     # two cores (capped at --cores), so that on a 2-core machine no other job
@@ -62,12 +64,14 @@ rule speed:
         runtime=30,
         cpus_per_task=1,
     log:
-        "results/logs/speed.log",
+        log_of("speed"),
+    benchmark:
+        bench_of("speed")
     params:
         methods=METHODS,
         peers=PEERS,
         gom=config["gom"],
-        repeats=config.get("speed_repeats", 5),
+        repeats=config["speed_repeats"],
         code=code("speed"),
     script:
         "../scripts/speed.py"
@@ -76,8 +80,8 @@ rule speed:
 rule peer_agreement:
     """Each peer's joint angles and objective beside GOM's, over every frame of every trial."""
     input:
-        angles=expand("results/angles/{method}/{trial}.csv", method=["gom"] + PEERS, trial=TRIALS),
-        poses=expand("results/reconstructions/{method}/{trial}.parquet", method=["gom"] + PEERS, trial=TRIALS),
+        unpack(by_method("results/angles/{method}/{trial}.csv", ["gom"] + PEERS, prefix="angles_")),
+        unpack(by_method("results/reconstructions/{method}/{trial}.parquet", ["gom"] + PEERS, prefix="poses_")),
     output:
         agreement=report("results/tables/peer_agreement.csv", caption="../report/peer_agreement.rst", category="Tables"),
     threads: 1
@@ -86,11 +90,12 @@ rule peer_agreement:
         runtime=5,
         cpus_per_task=1,
     log:
-        "results/logs/peers/agreement.log",
+        log_of("peers/agreement"),
+    benchmark:
+        bench_of("peers/agreement")
     params:
         methods=["gom"] + PEERS,
-        trials=TRIALS,
-        side="left" if config["data"]["side"] == "left" else "right",
+        side=REPORT_SIDE,
         code=code("peer_agreement"),
     script:
         "../scripts/peer_agreement.py"

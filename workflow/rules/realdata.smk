@@ -1,37 +1,35 @@
 # Real trials: GOM on both legs, beside OpenSim IK (subject01) and Plug-in Gait (Vicon C3D).
-REALDATA = (
-    [
-        "results/tables/realdata_opensim.csv",
-        "results/figures/realdata_opensim.png",
-        "results/tables/realdata_pig.csv",
-        "results/figures/realdata_pig.png",
-    ]
-    if config.get("realdata", {}).get("enabled", False)
-    else []
-)
+# Each writes what `bonepose reconstruct` writes, and its comparison table and figure.
+RD = config["realdata"]
 
 
 rule realdata_opensim:
     """subject01's walk by GOM (both legs) against OpenSim IK: angles and joint centres."""
     input:
-        static=config["realdata"]["opensim"]["static"],
-        trial=config["realdata"]["opensim"]["trial"],
-        marker_map=config["realdata"]["opensim"]["marker_map"],
-        ik=config["realdata"]["opensim"]["ik_reference"],
-        body=config["realdata"]["opensim"]["body_poses"],
+        static=RD["opensim"]["static"],
+        trial=RD["opensim"]["trial"],
+        marker_map=RD["opensim"]["marker_map"],
+        ik=RD["opensim"]["ik_reference"],
+        body=RD["opensim"]["body_poses"],
     output:
         poses="results/realdata/subject01/poses.parquet",
+        angles="results/realdata/subject01/angles.csv",
+        mot="results/realdata/subject01/angles.mot",
         rrd="results/realdata/subject01/recording.rrd",
         summary="results/realdata/subject01/summary.json",
+        model="results/realdata/subject01/model.json",
         table=report("results/tables/realdata_opensim.csv", caption="../report/realdata_opensim.rst", category="Real data"),
         figure=report("results/figures/realdata_opensim.png", caption="../report/realdata_opensim_fig.rst", category="Real data"),
+        figure_svg="results/figures/realdata_opensim.svg",
     threads: 1
     resources:
         mem_mb=2000,
         runtime=15,
         cpus_per_task=1,
     log:
-        "results/logs/realdata_opensim.log",
+        log_of("realdata_opensim"),
+    benchmark:
+        bench_of("realdata_opensim")
     params:
         code=code("realdata_opensim"),
     script:
@@ -41,23 +39,29 @@ rule realdata_opensim:
 rule realdata_pig:
     """The Vicon movement trial by GOM (both legs) against the Plug-in Gait angles stored in it."""
     input:
-        static=config["realdata"]["pig"]["static"],
-        trial=config["realdata"]["pig"]["trial"],
-        marker_map=config["realdata"]["pig"]["marker_map"],
-        vsk=config["realdata"]["pig"]["vsk"],
+        static=RD["pig"]["static"],
+        trial=RD["pig"]["trial"],
+        marker_map=RD["pig"]["marker_map"],
+        vsk=RD["pig"]["vsk"],
     output:
         poses="results/realdata/pig/poses.parquet",
+        angles="results/realdata/pig/angles.csv",
+        mot="results/realdata/pig/angles.mot",
         rrd="results/realdata/pig/recording.rrd",
         summary="results/realdata/pig/summary.json",
+        model="results/realdata/pig/model.json",
         table=report("results/tables/realdata_pig.csv", caption="../report/realdata_pig.rst", category="Real data"),
         figure=report("results/figures/realdata_pig.png", caption="../report/realdata_pig_fig.rst", category="Real data"),
+        figure_svg="results/figures/realdata_pig.svg",
     threads: 1
     resources:
         mem_mb=2000,
         runtime=15,
         cpus_per_task=1,
     log:
-        "results/logs/realdata_pig.log",
+        log_of("realdata_pig"),
+    benchmark:
+        bench_of("realdata_pig")
     params:
         code=code("realdata_pig"),
     script:

@@ -14,9 +14,9 @@ rule reconstruct:
         runtime=15,
         cpus_per_task=1,
     log:
-        "results/logs/reconstruct/{method}.log",
-    wildcard_constraints:
-        method="|".join(METHODS),
+        log_of("reconstruct/{method}"),
+    benchmark:
+        bench_of("reconstruct/{method}")
     params:
         gom=config["gom"],
         code=code("reconstruct"),

@@ -4,11 +4,11 @@
 rule record:
     """Every trial's Rerun recording: truth, measured markers and every method, every frame."""
     input:
+        unpack(by_method("results/reconstructions/{method}/{trial}.parquet", ALL_METHODS)),
         model=rules.calibrate.output.model,
         truth=rules.truth.output.poses,
         truth_markers=rules.truth.output.markers,
         markers=expand("results/trials/{trial}/markers.parquet", trial=TRIALS),
-        poses=expand("results/reconstructions/{method}/{trial}.parquet", method=ALL_METHODS, trial=TRIALS),
     output:
         rrd=RECORDINGS,
     threads: 1
@@ -17,7 +17,9 @@ rule record:
         runtime=15,
         cpus_per_task=1,
     log:
-        "results/logs/record.log",
+        log_of("record"),
+    benchmark:
+        bench_of("record")
     params:
         methods=ALL_METHODS,
         trials=TRIALS,

@@ -2,8 +2,8 @@ rule simulate:
     """One simulated trial: the true markers plus the trial's own skin-movement artefact."""
     input:
         model=rules.calibrate.output.model,
-        truth=rules.truth.output.markers,
         poses=rules.truth.output.poses,
+        markers=rules.truth.output.markers,
         meta=rules.truth.output.meta,
     output:
         markers="results/trials/{trial}/markers.parquet",
@@ -16,9 +16,9 @@ rule simulate:
     group:
         "simulate"
     log:
-        "results/logs/simulate/{trial}.log",
-    wildcard_constraints:
-        trial=r"trial\d+",
+        log_of("simulate/{trial}"),
+    benchmark:
+        bench_of("simulate/{trial}")
     params:
         index=lambda wc: TRIALS.index(wc.trial),
         seed=config["seed"],

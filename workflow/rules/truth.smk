@@ -14,10 +14,13 @@ rule truth:
         runtime=10,
         cpus_per_task=1,
     log:
-        "results/logs/truth.log",
+        log_of("truth"),
+    benchmark:
+        bench_of("truth")
     params:
         data=config["data"],
         truth=config["truth"],
+        gom=config["gom"],
         code=code("truth"),
     script:
         "../scripts/truth.py"

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: bonepose workflow configuration (config.yaml)
 type: object
 additionalProperties: false
-required: [seed, trials, data, truth, artefact, methods, gom]
+required: [seed, trials, data, truth, artefact, methods, gom, beyond, realdata]
 properties:
   seed:
     type: integer
@@ -70,6 +70,8 @@ properties:
     type: object
     additionalProperties: false
     required: [enabled]
+    if: {properties: {enabled: {const: true}}}
+    then: {required: [enabled, artefact_models, methods, amplitude_scales]}
     properties:
       enabled: {type: boolean}
       trials: {type: integer, minimum: 2, maximum: 100000, default: 100}
@@ -89,16 +91,17 @@ properties:
         items: {type: number, exclusiveMinimum: 0, maximum: 20}
       sweep_trials: {type: integer, minimum: 2, maximum: 100000, default: 20}
   gom:
+    description: bonepose.methods.gom.GomOptions; a key left out takes GomOptions' default
     type: object
     additionalProperties: false
     properties:
-      weighting: {enum: [trial_mean, per_frame, equal], default: trial_mean}
-      max_iter: {type: integer, minimum: 1, maximum: 10000, default: 50}
-      xtol: {type: number, exclusiveMinimum: 0, default: 1.0e-12}
+      weighting: {enum: [trial_mean, per_frame, equal]}
+      max_iter: {type: integer, minimum: 1, maximum: 10000}
+      xtol: {type: number, exclusiveMinimum: 0}
   realdata:
     type: object
     additionalProperties: false
-    required: [enabled]
+    required: [enabled, opensim, pig]
     properties:
       enabled: {type: boolean}
       opensim:
@@ -114,7 +117,7 @@ properties:
       pig:
         type: object
         additionalProperties: false
-        required: [static, trial, marker_map]
+        required: [static, trial, marker_map, vsk]
         properties:
           static: {type: string}
           trial: {type: string}

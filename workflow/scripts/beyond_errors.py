@@ -1,18 +1,22 @@
 """Snakemake wrapper: several methods on one artefact model's simulated trials, per-trial error records."""
-from bonepose.experiment import beyond_records, load_truth
 from bonepose.io.results import write_csv
+from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
 from bonepose.scripting import log, run
+from bonepose.settings import ArtefactSettings, SimulationSettings
+from bonepose.simulation import load_truth, score_trials
+from bonepose.tables import long_records
 
 
 def main() -> None:
-    p = snakemake.params
-    model = Model.load(snakemake.input.model)
-    truth = load_truth(model, snakemake.input.truth.rsplit("/", 1)[0])
-    cfg = {"seed": int(p.seed), "trials": int(p.trials), "artefact": dict(p.artefact)}
-    for method, out in zip(p.methods, snakemake.output.errors):
-        write_csv(out, beyond_records(model, truth, cfg, method, dict(p.gom)))
-        log.info("%s: %d trials of %s artefact", method, cfg["trials"], cfg["artefact"]["model"])
+    i, p = snakemake.input, snakemake.params
+    model = Model.load(i.model)
+    truth = load_truth(model, i.poses, i.markers, i.meta)
+    artefact = ArtefactSettings(**p.artefact).with_model(p.model, float(p.rigid_fraction)).scaled(float(p.scale))
+    sim = SimulationSettings(seed=int(p.seed), trials=int(p.trials), artefact=artefact)
+    for method, out in zip(p.methods, snakemake.output.errors, strict=True):
+        write_csv(out, long_records(score_trials(model, truth, sim, method, GomOptions(**p.gom))))
+        log.info("%s: %d trials of %s artefact", method, sim.trials, artefact.model)
 
 
 run(main, snakemake.log[0])

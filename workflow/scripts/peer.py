@@ -1,5 +1,6 @@
 """Snakemake wrapper: one trial reconstructed by one peer, in our pose schema."""
-from bonepose.io.results import read_markers, write_poses
+from bonepose.io.results import read_model_markers, write_reconstruction
+from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
 from bonepose.peers import reconstruct_peer
 from bonepose.scripting import log, run
@@ -8,12 +9,9 @@ from bonepose.scripting import log, run
 def main() -> None:
     model = Model.load(snakemake.input.model)
     peer = snakemake.wildcards.peer
-    labels, markers, time_s = read_markers(snakemake.input.markers)
-    if labels != model.marker_labels:
-        raise ValueError(f"{snakemake.input.markers}: markers {labels} differ from the model's")
-    rec = reconstruct_peer(peer, model, markers, time_s)
-    flags = {"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations, "cost": rec.cost, "markers_used": rec.markers_used}
-    write_poses(snakemake.output.poses, rec.poses, time_s, flags)
+    markers, time_s = read_model_markers(snakemake.input.markers, model)
+    rec = reconstruct_peer(peer, model, markers, time_s, GomOptions(**snakemake.params.gom))
+    write_reconstruction(snakemake.output.poses, rec, time_s)
     log.info("%s %s: %d frames, solver %.3f s", peer, snakemake.input.markers, rec.n_frames, float(rec.extra["solve_s"][0]))
 
 

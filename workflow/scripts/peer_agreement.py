@@ -5,12 +5,9 @@ from bonepose.tables import agreement_table
 
 
 def main() -> None:
-    p = snakemake.params
-    n = len(p.trials)
-    angles, costs = {}, {}
-    for i, m in enumerate(p.methods):
-        angles[m] = [read_angle_table(f, side=p.side) for f in snakemake.input.angles[i * n : (i + 1) * n]]
-        costs[m] = [read_poses(f)[2]["cost"] for f in snakemake.input.poses[i * n : (i + 1) * n]]
+    p, i = snakemake.params, snakemake.input
+    angles = {m: [read_angle_table(f, side=p.side) for f in i[f"angles_{m}"]] for m in p.methods}
+    costs = {m: [read_poses(f)[2]["cost"] for f in i[f"poses_{m}"]] for m in p.methods}
     write_csv(snakemake.output.agreement, agreement_table("gom", angles, costs))
 
 

@@ -1,28 +1,19 @@
 """Snakemake wrapper: one simulated trial's measured markers and its artefact draw."""
-import json
-
-from bonepose._atomic import atomic_write_text
-from bonepose.experiment import load_truth, simulate_trial
 from bonepose.io.results import write_markers
 from bonepose.model import Model
 from bonepose.scripting import log, run
+from bonepose.settings import ArtefactSettings, SimulationSettings
+from bonepose.simulation import load_truth, save_artefact, simulate_trial
 
 
 def main() -> None:
-    model = Model.load(snakemake.input.model)
-    truth = load_truth(model, snakemake.input.meta.rsplit("/", 1)[0])
-    p = snakemake.params
-    cfg = {"seed": p.seed, "trials": p.trials, "artefact": p.artefact}
-    trial = simulate_trial(model, truth, cfg, int(p.index))
+    i, p = snakemake.input, snakemake.params
+    model = Model.load(i.model)
+    truth = load_truth(model, i.poses, i.markers, i.meta)
+    sim = SimulationSettings(seed=int(p.seed), trials=int(p.trials), artefact=ArtefactSettings(**p.artefact))
+    trial = simulate_trial(model, truth, sim, int(p.index))
     write_markers(snakemake.output.markers, model.marker_labels, trial.markers, truth.time_s)
-    a = trial.artefact
-    doc = {
-        "trial_index": int(p.index),
-        "seed": int(p.seed),
-        "markers": list(model.marker_labels),
-        **a.to_dict(),
-    }
-    atomic_write_text(snakemake.output.artefact, json.dumps(doc, indent=1) + "\n")
+    save_artefact(snakemake.output.artefact, trial, sim, model.marker_labels)
     log.info("trial %d: max |artefact| %.4f m", p.index, float(abs(trial.markers - truth.markers).max()))
 
 

@@ -1,14 +1,17 @@
 """Snakemake wrapper: walking trial -> results/truth/ (poses, markers, angles, truth.json)."""
 from pathlib import Path
 
-from bonepose.experiment import save_truth, truth_from_config
+from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
 from bonepose.scripting import log, run
+from bonepose.settings import DataSettings, TruthSettings
+from bonepose.simulation import save_truth, true_motion
 
 
 def main() -> None:
+    p = snakemake.params
     model = Model.load(snakemake.input.model)
-    truth = truth_from_config(model, {"data": snakemake.params.data, "truth": snakemake.params.truth})
+    truth = true_motion(model, DataSettings(**p.data), TruthSettings(**p.truth), GomOptions(**p.gom))
     save_truth(truth, model, Path(snakemake.output.poses).parent)
     log.info("true motion: %d frames, gait frequency %.4f Hz", truth.time_s.size, truth.gait_frequency_hz)
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InputError
+from ..exceptions import InputError
 from .trc import UNIT_SCALE
 from .trial import MarkerTrial
 
@@ -107,7 +107,7 @@ def write_c3d(path: str | Path, trial: MarkerTrial, *, vertical: str = "Z") -> N
     """Write a trial as C3D in mm (NaN becomes a gap: residual −1); for tests and export."""
     import ezc3d
 
-    from .._atomic import atomic_path
+    from .atomic import atomic_path
 
     c = ezc3d.c3d()
     xyz = trial.positions @ Z_UP_TO_Y_UP if vertical == "Z" else trial.positions  # inverse of the read mapping

@@ -40,7 +40,7 @@ from pathlib import Path
 
 import yaml
 
-from ..errors import InputError
+from ..exceptions import InputError
 
 __all__ = ["SegmentMarkers", "MarkerMap", "load_markermap", "LANDMARKS", "SIDES"]
 

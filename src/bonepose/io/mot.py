@@ -9,22 +9,24 @@ and rotation are added as ``knee_adduction_r`` and ``knee_rotation_r``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .._atomic import atomic_path
-from ..errors import InputError
+from ..exceptions import InputError
+from ..model import SIDE_SUFFIX, JointInfo
+from .atomic import atomic_path
 
 __all__ = ["write_mot", "read_mot", "opensim_columns"]
 
 
-def opensim_columns(angles_deg: dict[str, NDArray]) -> dict[str, NDArray]:
-    """OpenSim-named columns from ``{"hip_r": (N, 3) deg, "knee_r": ...}`` (clinical signs)."""
+def opensim_columns(angles_deg: dict[str, NDArray], joints: Mapping[str, JointInfo]) -> dict[str, NDArray]:
+    """OpenSim-named columns from ``{"hip_r": (N, 3) deg, "knee_r": ...}`` (clinical signs); ``joints`` is the model's joint map."""
     out: dict[str, NDArray] = {}
     for name, a in angles_deg.items():
-        joint, sfx = name.split("_", 1)
+        joint, sfx = joints[name].kind, SIDE_SUFFIX[joints[name].side].lstrip("_")
         if joint == "hip":
             out[f"hip_flexion_{sfx}"] = a[:, 0]
             out[f"hip_adduction_{sfx}"] = a[:, 1]

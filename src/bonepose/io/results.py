@@ -25,15 +25,21 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
-from .._atomic import atomic_path
-from ..model import Poses
+from ..exceptions import InputError
+from ..model import JointInfo, Model, Poses
+from .atomic import atomic_path
+
+if TYPE_CHECKING:
+    from ..methods.base import Reconstruction
 
 __all__ = [
     "write_poses",
@@ -45,7 +51,10 @@ __all__ = [
     "write_angles",
     "read_table",
     "read_angle_table",
+    "write_reconstruction",
+    "read_model_markers",
     "POSE_COLUMNS",
+    "FLAG_COLUMNS",
 ]
 
 POSE_COLUMNS = ["frame", "time_s", "segment"] + [f"R{i}{j}" for i in range(1, 4) for j in range(1, 4)] + ["px", "py", "pz"]
@@ -156,6 +165,19 @@ def write_markers(path: str | Path, labels: tuple[str, ...], markers: NDArray, t
     )
 
 
+def write_reconstruction(path: str | Path, rec: Reconstruction, time_s: NDArray) -> None:
+    """:func:`write_poses` of a :class:`~bonepose.methods.base.Reconstruction`, with its per-frame flags."""
+    write_poses(path, rec.poses, time_s, {k: getattr(rec, k) for k in FLAG_COLUMNS})
+
+
+def read_model_markers(path: str | Path, model: Model) -> tuple[NDArray, NDArray]:
+    """The markers (N, M, 3) m and times (N,) s of :func:`write_markers`, checked against the model's marker order."""
+    labels, markers, time_s = read_markers(path)
+    if labels != model.marker_labels:
+        raise InputError(path, "markers", f"{', '.join(labels)} differ from the model's {', '.join(model.marker_labels)}")
+    return markers, time_s
+
+
 def read_markers(path: str | Path) -> tuple[tuple[str, ...], NDArray, NDArray]:
     """Read a markers file: (labels, (N, M, 3) positions in m, time_s (N,))."""
     t = pq.ParquetFile(path).read()  # not read_table: it imports pyarrow.dataset and pandas (~1 s)
@@ -182,7 +204,7 @@ def write_csv(path: str | Path, columns: dict[str, list | NDArray]) -> None:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(names)
-    for row in zip(*cols):
+    for row in zip(*cols, strict=True):
         w.writerow([_cell(v) for v in row])
     with atomic_path(path) as tmp:
         tmp.write_text(buf.getvalue(), encoding="utf-8")
@@ -196,16 +218,16 @@ def read_csv(path: str | Path) -> dict[str, list[str]]:
     return {c: [r[k] for r in rows[1:]] for k, c in enumerate(names)}
 
 
-def write_angles(path: str | Path, angles: dict[str, NDArray], sides: dict[str, str], time_s: NDArray) -> None:
-    """Write joint angles ({joint name: (N, 3) rad}) in the documented CSV, in degrees."""
+def write_angles(path: str | Path, angles: dict[str, NDArray], joints: Mapping[str, JointInfo], time_s: NDArray) -> None:
+    """Write joint angles ({joint name: (N, 3) rad}) in the documented CSV, in degrees; ``joints`` is the model's :meth:`~bonepose.model.Model.joint_map`."""
     cols: dict[str, list] = {k: [] for k in ("frame", "time_s", "joint", "side", "flexion_deg", "adduction_deg", "rotation_deg")}
     for name, a in angles.items():
         deg = np.degrees(a)
         n = a.shape[0]
         cols["frame"] += list(range(n))
         cols["time_s"] += [float(t) for t in time_s]
-        cols["joint"] += [name.split("_")[0]] * n
-        cols["side"] += [sides[name]] * n
+        cols["joint"] += [joints[name].kind] * n
+        cols["side"] += [joints[name].side] * n
         for k, c in enumerate(("flexion_deg", "adduction_deg", "rotation_deg")):
             cols[c] += [float(x) for x in deg[:, k]]
     write_csv(path, cols)
@@ -226,7 +248,7 @@ def read_angle_table(path: str | Path, *, side: str) -> dict[str, NDArray]:
     """Angles CSV -> {``hip``/``knee``: (N, 3) degrees} for one side."""
     t = read_csv(path)
     out: dict[str, list] = {}
-    for j, s, f, a, r in zip(t["joint"], t["side"], t["flexion_deg"], t["adduction_deg"], t["rotation_deg"]):
+    for j, s, f, a, r in zip(t["joint"], t["side"], t["flexion_deg"], t["adduction_deg"], t["rotation_deg"], strict=True):
         if s == side:
             out.setdefault(j, []).append((float(f), float(a), float(r)))
     return {j: np.asarray(v) for j, v in out.items()}

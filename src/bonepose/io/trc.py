@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .._atomic import atomic_path
-from ..errors import InputError
+from ..exceptions import InputError
+from .atomic import atomic_path
 from .trial import MarkerTrial
 
 __all__ = ["read_trc", "write_trc", "UNIT_SCALE"]
@@ -56,7 +56,7 @@ def read_trc(path: str | Path) -> MarkerTrial:
         raise InputError(path, "line 1", f"expected 'PathFileType ...', found {lines[0][:40]!r}")
     keys = lines[1].split("\t")
     vals = lines[2].split("\t")
-    header = {k.strip(): v.strip() for k, v in zip(keys, vals)}
+    header = {k.strip(): v.strip() for k, v in zip(keys, vals, strict=True)}
     for k in ("DataRate", "NumFrames", "NumMarkers", "Units"):
         if k not in header:
             raise InputError(path, f"header field {k}", f"missing from line 2; found {', '.join(h for h in header if h)}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from ..errors import InputError
+from ..exceptions import InputError
 
 __all__ = ["read_vsk", "joint_widths"]
 

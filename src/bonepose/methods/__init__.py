@@ -1,66 +1,68 @@
-"""Reconstruction methods, one per module, behind one registry.
+"""Reconstruction methods, one per module, behind one registry (:mod:`.registry`).
 
-Every method is called as ``METHODS[name](model, markers)`` with (N, M, 3)
-markers in ``model.marker_labels`` order (m), and returns a
-:class:`Reconstruction`.
+Every method is run on (N, M, 3) markers in ``model.marker_labels`` order
+(m) and returns a :class:`Reconstruction`: :func:`reconstruct` for one
+trial, :func:`reconstruct_trials` for several (GOM solves their frames in
+one batch).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
+from ..exceptions import InputError
 from ..model import Model
-from . import beyond, dm, gom, som, ta
 from .base import Reconstruction
+from .registry import REGISTRY, MethodSpec, method_names, paper_methods, peer_names, spec
 
-__all__ = ["METHODS", "Reconstruction", "reconstruct", "reconstruct_trials", "method_names", "check_clusters", "PER_SEGMENT"]
-
-#: Methods that need every segment's own frame from its cluster.
-PER_SEGMENT = ("dm", "som", "ta", "ba")
-
-METHODS: dict[str, Callable[..., Reconstruction]] = {
-    "dm": dm.reconstruct,
-    "som": som.reconstruct,
-    "ta": ta.reconstruct_ta,
-    "ba": ta.reconstruct_ba,
-    "gom": gom.reconstruct,
-    # beyond the paper (methods/beyond.py)
-    "gom_ks": beyond.reconstruct_smoothed,
-    "gom_irls": beyond.reconstruct_irls,
-    "gom_hinge": beyond.reconstruct_hinge,
-}
-
-#: The GOM family: they take GOM's options.
-GOM_FAMILY = ("gom", "gom_ks", "gom_irls", "gom_hinge")
+__all__ = [
+    "REGISTRY",
+    "MethodSpec",
+    "Reconstruction",
+    "reconstruct",
+    "reconstruct_trials",
+    "method_names",
+    "paper_methods",
+    "peer_names",
+    "spec",
+    "check_clusters",
+]
 
 
-def method_names() -> tuple[str, ...]:
-    return tuple(METHODS)
+def _options(name: str, options: Any, kwargs: dict[str, Any]) -> Any:
+    s = spec(name)
+    if s.run is None:
+        raise ValueError(f"{name} is a peer: run it with bonepose.peers.reconstruct_peer")
+    if s.options is None:
+        return None
+    if options is None:
+        return s.options(**kwargs)
+    if kwargs:
+        raise TypeError("give options as an object or as keywords, not both")
+    if not isinstance(options, s.options):
+        raise TypeError(f"{name} takes {s.options.__name__}, got {type(options).__name__}")
+    return options
 
 
-def reconstruct(method: str, model: Model, markers, **options) -> Reconstruction:
-    """Run the named method; ``options`` go to methods that take them (GOM)."""
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
-    if method in GOM_FAMILY:
-        return METHODS[method](model, markers, gom.GomOptions(**options))
-    return METHODS[method](model, markers)
+def reconstruct(method: str, model: Model, markers: NDArray[np.float64], options: Any = None, **kwargs: Any) -> Reconstruction:
+    """Run the named method on one trial; ``options`` (or their fields as keywords) go to methods that take them."""
+    return reconstruct_trials(method, model, [markers], options, **kwargs)[0]
 
 
-def reconstruct_trials(method: str, model: Model, trials: list, **options) -> list[Reconstruction]:
+def reconstruct_trials(method: str, model: Model, trials: list[NDArray[np.float64]], options: Any = None, **kwargs: Any) -> list[Reconstruction]:
     """Run the named method on several trials, [(N_k, M, 3) markers, ...], one result each.
 
     GOM solves the frames of all trials in one batch, each trial with its
     own weights, which is the same result as one trial at a time (every
     frame is its own problem) at a fraction of the per-call overhead.
     """
-    if method == "gom":
-        return gom.reconstruct_many(model, trials, gom.GomOptions(**options))
-    if method == "gom_irls":
-        return beyond.irls_many(model, trials, gom.GomOptions(**options))
-    if method == "gom_ks":
-        return beyond.smoothed_many(model, trials, gom.GomOptions(**options))
-    return [reconstruct(method, model, m, **options) for m in trials]
+    opts = _options(method, options, kwargs)
+    run = spec(method).run
+    assert run is not None
+    return run(model, trials, opts)
 
 
 def check_clusters(model: Model, method: str, source: str = "marker map") -> None:
@@ -69,15 +71,12 @@ def check_clusters(model: Model, method: str, source: str = "marker map") -> Non
     DM, SOM, TA and BA need three non-collinear markers on every segment;
     GOM needs none of that, because the joints carry a poorly marked segment.
     """
-    import numpy as np
-
-    from ..errors import InputError
-
-    if method not in PER_SEGMENT:
+    if not spec(method).per_segment:
         return
+    label = spec(method).label
     for s in model.segments:
         if len(s.markers) < 3:
-            raise InputError(source, f"segment {s.name}", f"has {len(s.markers)} cluster markers; {method.upper()} needs 3 per segment (GOM does not: use --method gom)")
+            raise InputError(source, f"segment {s.name}", f"has {len(s.markers)} cluster markers; {label} needs 3 per segment (GOM does not: use --method gom)")
         sv = np.linalg.svd(s.marker_local - s.marker_local.mean(axis=0), compute_uv=False)
         if sv[1] < 1e-3 * sv[0]:
-            raise InputError(source, f"segment {s.name}", f"its cluster markers {', '.join(s.markers)} are collinear; {method.upper()} cannot define a frame from them (GOM can)")
+            raise InputError(source, f"segment {s.name}", f"its cluster markers {', '.join(s.markers)} are collinear; {label} cannot define a frame from them (GOM can)")

@@ -31,7 +31,7 @@ def reconstruct(model: Model, markers: NDArray[np.float64]) -> Reconstruction:
     S = model.n_segments
     R = np.full((n, S, 3, 3), np.nan)
     p = np.full((n, S, 3), np.nan)
-    for i, (seg, y) in enumerate(zip(model.segments, clusters)):
+    for i, (seg, y) in enumerate(zip(model.segments, clusters, strict=True)):
         if len(seg.markers) < 3:
             raise ValueError(f"DM: segment {seg.name!r} has {len(seg.markers)} cluster markers; DM needs 3")
         Rl, ol = technical_frame(*seg.marker_local[:3])

@@ -15,7 +15,7 @@ from ..model import Model, Poses
 from ..so3 import rigid_fit
 from .base import Reconstruction, cluster_markers
 
-__all__ = ["reconstruct", "segment_fits"]
+__all__ = ["reconstruct", "segment_fits", "segment_fits_compiled"]
 
 
 def segment_fits(model: Model, markers: NDArray[np.float64]) -> tuple[Poses, NDArray[np.float64]]:
@@ -26,7 +26,7 @@ def segment_fits(model: Model, markers: NDArray[np.float64]) -> tuple[Poses, NDA
     R = np.empty((n, S, 3, 3))
     p = np.empty((n, S, 3))
     e = np.empty((n, S))
-    for i, (seg, y) in enumerate(zip(model.segments, clusters)):
+    for i, (seg, y) in enumerate(zip(model.segments, clusters, strict=True)):
         R[:, i], p[:, i], e[:, i] = rigid_fit(seg.marker_local, y)
     return Poses(R=R, p=p, segments=model.names), e
 
@@ -36,3 +36,22 @@ def reconstruct(model: Model, markers: NDArray[np.float64]) -> Reconstruction:
     poses, e = segment_fits(model, markers)
     valid = np.all(np.isfinite(e), axis=1)
     return Reconstruction.closed_form("som", poses, markers, valid, e.sum(axis=1), {"som_residual": e})
+
+
+def segment_fits_compiled(model: Model, markers: NDArray[np.float64]) -> tuple[Poses, NDArray[np.float64]] | None:
+    """:func:`segment_fits` by the compiled QCP (:mod:`.som_kernel`), or None where it cannot serve.
+
+    It serves complete trials (no missing marker) of models whose every
+    cluster has three markers, with Numba importable; elsewhere, and where a
+    fit is undefined (a degenerate cluster), the caller takes the SVD.
+    """
+    from . import som_kernel
+
+    counts = np.array([len(s.markers) for s in model.segments], dtype=np.int64)
+    if not som_kernel.compiled() or counts.min() < 3 or not np.all(np.isfinite(markers)):
+        return None
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    R, p, e = som_kernel.segment_fits(np.ascontiguousarray(markers, dtype=float), np.ascontiguousarray(model.marker_local), first, counts)
+    if not np.all(np.isfinite(e)):
+        return None
+    return Poses(R=R, p=p, segments=model.names), e

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..errors import InputError
+from ..exceptions import InputError
 
 __all__ = ["require"]
 

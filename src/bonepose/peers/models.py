@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .._atomic import atomic_path, atomic_write_text
+from ..io.atomic import atomic_path, atomic_write_text
 from ..model import Coordinates, Model
 
 Array = NDArray[np.float64]
@@ -37,7 +37,7 @@ _INERTIA_KG_M2 = 0.01
 
 def check_supported(model: Model) -> None:
     """The peers take a free root and ball joints; a hinge has no one-to-one map here."""
-    from ..errors import InputError
+    from ..exceptions import InputError
 
     for i, s in enumerate(model.segments):
         kind = s.joint.kind
@@ -128,7 +128,7 @@ def build_osim(model: Model):
             else:
                 coord.setRangeMin(-100.0)
                 coord.setRangeMax(100.0)
-        for label, xyz in zip(s.markers, s.marker_local):
+        for label, xyz in zip(s.markers, s.marker_local, strict=True):
             om.addMarker(osim.Marker(label, body, osim.Vec3(*map(float, xyz))))
     om.finalizeConnections()
     return om
@@ -170,7 +170,7 @@ def biomod_text(model: Model) -> str:
             "endsegment",
             "",
         ]
-        for label, xyz in zip(s.markers, s.marker_local):
+        for label, xyz in zip(s.markers, s.marker_local, strict=True):
             lines += [f"marker {label}", f"    parent {s.name}", f"    position {v(xyz)}", "    technical 1", "endmarker", ""]
     return "\n".join(lines)
 

@@ -4,7 +4,7 @@ Each function takes the calibrated :class:`~bonepose.model.Model`, (N, M, 3)
 markers in ``model.marker_labels`` order (m) with their times (s), and
 returns a :class:`~bonepose.methods.base.Reconstruction` in our pose schema,
 so the same measures, tables and figures apply. ``cost`` is Eq. (3) with
-GOM's weights evaluated at the peer's solution, so that it can be set
+GOM's weights (from the GOM options it is given) at the peer's solution, so that it can be set
 beside GOM's own; ``extra["solve_s"]`` holds the solver's wall time
 without start-up (model building, file reading), for the speed table.
 
@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InputError
+from ..exceptions import InputError
 from ..methods import gom
 from ..methods.base import Reconstruction
 from ..model import Model
@@ -50,11 +50,11 @@ OPENSIM_MATCHED_ACCURACY = 1e-9
 
 
 
-def _result(name: str, model: Model, v: Array, layout: str, markers: Array, solve_s: float, converged: Array | None = None) -> Reconstruction:
+def _result(name: str, model: Model, v: Array, layout: str, markers: Array, solve_s: float, options: gom.GomOptions, converged: Array | None = None) -> Reconstruction:
     q = models.from_vector(model, v, layout)
     poses = model.forward(q)
-    _, w, e = gom._start(model, markers, gom.GomOptions())
-    cost = gom.objective(model, q, markers, w)
+    _, w, e = gom.start(model, markers, options)
+    cost = gom.Problem(model).objective(q, markers, w)
     valid = np.all(np.isfinite(poses.p), axis=(1, 2)) & np.all(np.isfinite(poses.R), axis=(1, 2, 3))
     return Reconstruction(
         method=name,
@@ -69,7 +69,7 @@ def _result(name: str, model: Model, v: Array, layout: str, markers: Array, solv
     )
 
 
-def _opensim(model: Model, markers: Array, time_s: Array, weights: Array | None, accuracy: float, name: str) -> Reconstruction:
+def _opensim(model: Model, markers: Array, time_s: Array, weights: Array | None, accuracy: float, name: str, options: gom.GomOptions) -> Reconstruction:
     osim = require("opensim")
     from ..io.trc import write_trc
     from ..io.trial import MarkerTrial
@@ -101,20 +101,20 @@ def _opensim(model: Model, markers: Array, time_s: Array, weights: Array | None,
             solver.track(state)
             v[k] = [c.getValue(state) for c in coords]
         solve_s = time.perf_counter() - t0
-    return _result(name, model, v, "opensim", markers, solve_s)
+    return _result(name, model, v, "opensim", markers, solve_s, options)
 
 
-def opensim_ik(model: Model, markers: Array, time_s: Array) -> Reconstruction:
+def opensim_ik(model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()) -> Reconstruction:
     """OpenSim IK with equal marker weights at its default accuracy."""
-    return _opensim(model, markers, time_s, None, OPENSIM_DEFAULT_ACCURACY, "opensim_ik")
+    return _opensim(model, markers, time_s, None, OPENSIM_DEFAULT_ACCURACY, "opensim_ik", options)
 
 
-def opensim_ik_w(model: Model, markers: Array, time_s: Array) -> Reconstruction:
+def opensim_ik_w(model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()) -> Reconstruction:
     """OpenSim IK with GOM's marker weights W_i = 1/e_i, tight accuracy: GOM's objective."""
-    _, w, _ = gom._start(model, markers, gom.GomOptions())
+    _, w, _ = gom.start(model, markers, options)
     if not np.allclose(w, w[:1]):
-        raise ValueError("opensim_ik_w needs one weight per marker over the trial (GOM's trial_mean weighting)")
-    return _opensim(model, markers, time_s, w[0], OPENSIM_MATCHED_ACCURACY, "opensim_ik_w")
+        raise InputError("config", "gom.weighting", "opensim_ik_w takes one weight per marker over the trial, so it needs GOM's trial_mean or equal weighting")
+    return _opensim(model, markers, time_s, w[0], OPENSIM_MATCHED_ACCURACY, "opensim_ik_w", options)
 
 
 def _biorbd_model(model: Model, tmp: str):
@@ -128,7 +128,7 @@ def _biorbd_model(model: Model, tmp: str):
     return biorbd, bm
 
 
-def biorbd_lsq(model: Model, markers: Array, time_s: Array) -> Reconstruction:
+def biorbd_lsq(model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()) -> Reconstruction:
     """``biorbd.InverseKinematics``: per-frame least squares (its default ``solve()``)."""
     with tempfile.TemporaryDirectory(prefix="bonepose-biorbd-") as tmp:
         biorbd, bm = _biorbd_model(model, tmp)
@@ -138,10 +138,10 @@ def biorbd_lsq(model: Model, markers: Array, time_s: Array) -> Reconstruction:
             q = ik.solve()
         solve_s = time.perf_counter() - t0
         ok = np.array([bool(s.success) for s in ik.list_sol])
-    return _result("biorbd_lsq", model, np.asarray(q).T, "biorbd", markers, solve_s, ok)
+    return _result("biorbd_lsq", model, np.asarray(q).T, "biorbd", markers, solve_s, options, ok)
 
 
-def biorbd_ekf(model: Model, markers: Array, time_s: Array) -> Reconstruction:
+def biorbd_ekf(model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()) -> Reconstruction:
     """``biorbd.KalmanReconsMarkers`` at the trial's rate: one filter step per frame."""
     if not np.all(np.isfinite(markers)):
         raise InputError("trial", "markers", "biorbd_ekf is run on complete trials only (a gap was found)")
@@ -159,10 +159,10 @@ def biorbd_ekf(model: Model, markers: Array, time_s: Array) -> Reconstruction:
             kal.reconstructFrame(bm, flat[k], Q, Qd, Qdd)
             v[k] = Q.to_array()
         solve_s = time.perf_counter() - t0
-    return _result("biorbd_ekf", model, v, "biorbd", markers, solve_s)
+    return _result("biorbd_ekf", model, v, "biorbd", markers, solve_s, options)
 
 
-PEERS: dict[str, Callable[[Model, Array, Array], Reconstruction]] = {
+PEERS: dict[str, Callable[[Model, Array, Array, gom.GomOptions], Reconstruction]] = {
     "opensim_ik": opensim_ik,
     "opensim_ik_w": opensim_ik_w,
     "biorbd_lsq": biorbd_lsq,
@@ -170,9 +170,14 @@ PEERS: dict[str, Callable[[Model, Array, Array], Reconstruction]] = {
 }
 
 
-def reconstruct_peer(name: str, model: Model, markers: Array, time_s: Array) -> Reconstruction:
-    """Run the named peer on (N, M, 3) markers (m) at times ``time_s`` (s)."""
+def reconstruct_peer(name: str, model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()) -> Reconstruction:
+    """Run the named peer on (N, M, 3) markers (m) at times ``time_s`` (s).
+
+    ``options`` are GOM's: the peer's ``cost`` is Eq. (3) with the weights
+    they give, and ``opensim_ik_w`` tracks with those weights, so that the
+    peers are held against GOM's own objective.
+    """
     if name not in PEERS:
         raise ValueError(f"unknown peer {name!r}; expected one of {', '.join(PEERS)}")
     models.check_supported(model)
-    return PEERS[name](model, markers, time_s)
+    return PEERS[name](model, markers, time_s, options)

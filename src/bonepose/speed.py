@@ -14,6 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from .methods.gom import GomOptions
 from .model import Model
 
 __all__ = ["speed_table"]
@@ -26,7 +27,7 @@ def speed_table(
     trials: Sequence[tuple[NDArray, NDArray]],
     methods: Sequence[str],
     peers: Sequence[str] = (),
-    gom_options: dict | None = None,
+    gom_options: GomOptions = GomOptions(),
     repeats: int = 3,
 ) -> dict[str, list]:
     """Time every method and peer on ``trials`` [(markers (N, M, 3) m, time_s (N,) s), ...].
@@ -38,7 +39,7 @@ def speed_table(
     ``frames_per_s_with_startup`` and ``gom_speedup`` (GOM's frames/s over
     this row's; empty without GOM).
     """
-    from .methods import reconstruct_trials
+    from .methods import reconstruct_trials, spec
     from .peers import reconstruct_peer
 
     frames = int(sum(len(m) for m, _ in trials))
@@ -49,13 +50,13 @@ def speed_table(
             for _ in range(repeats):
                 t0 = time.perf_counter()
                 if kind == "method":
-                    reconstruct_trials(name, model, [m for m, _ in trials], **((gom_options or {}) if name.startswith("gom") else {}))
+                    reconstruct_trials(name, model, [m for m, _ in trials], gom_options if spec(name).options is GomOptions else None)
                     w = time.perf_counter() - t0
                     s = w
                 else:
                     s = 0.0
                     for m, t in trials:
-                        s += float(reconstruct_peer(name, model, m, t).extra["solve_s"][0])
+                        s += float(reconstruct_peer(name, model, m, t, gom_options).extra["solve_s"][0])
                     w = time.perf_counter() - t0
                 solve.append(s)
                 wall.append(w)
@@ -68,6 +69,6 @@ def speed_table(
             rows["wall_s"].append(w)
             rows["frames_per_s"].append(frames / s)
             rows["frames_per_s_with_startup"].append(frames / w)
-    fps = dict(zip(rows["method"], rows["frames_per_s"]))
+    fps = dict(zip(rows["method"], rows["frames_per_s"], strict=True))
     rows["gom_speedup"] = [fps["gom"] / f if "gom" in fps else float("nan") for f in rows["frames_per_s"]]
     return rows

@@ -5,17 +5,31 @@ from __future__ import annotations
 import json
 import logging
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
-from .errors import InputError
+from .exceptions import InputError
+from .methods.base import Reconstruction
+from .model import Model
 
-__all__ = ["read_trial", "reconstruct_files", "OUTPUTS"]
+__all__ = ["read_trial", "reconstruct_files", "TrialRun", "OUTPUTS"]
 
 log = logging.getLogger("bonepose")
 
 OUTPUTS = ("poses.parquet", "angles.csv", "angles.mot", "recording.rrd", "summary.json", "model.json")
+
+
+@dataclass
+class TrialRun:
+    """What :func:`reconstruct_files` calibrated, reconstructed and summarised (what it wrote, in memory)."""
+
+    model: Model
+    reconstruction: Reconstruction
+    time_s: NDArray[np.float64]
+    summary: dict
 
 
 def read_trial(path: str | Path, *, vertical: str | None = None):
@@ -58,12 +72,11 @@ def reconstruct_files(
     weighting: str = "trial_mean",
     max_iter: int = 50,
     chunk_frames: int = 5000,
-) -> dict:
-    """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out``; return the summary."""
-    from ._atomic import atomic_write_text
+) -> TrialRun:
+    """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out``; return what was written."""
     from .angles import joint_angles
     from .calibration import calibrate
-    from .experiment import joint_sides
+    from .io.atomic import atomic_write_text
     from .io.markermap import load_markermap
     from .io.mot import opensim_columns, write_mot
     from .io.results import write_angles, write_poses
@@ -98,8 +111,8 @@ def reconstruct_files(
     flags = {"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations, "cost": rec.cost, "markers_used": rec.markers_used}
     write_poses(out / "poses.parquet", rec.poses, tr.time_s, flags)
     ang = joint_angles(model, rec.poses)
-    write_angles(out / "angles.csv", ang, joint_sides(model), tr.time_s)
-    write_mot(out / "angles.mot", tr.time_s, opensim_columns({k: np.degrees(v) for k, v in ang.items()}), name=f"bonepose {method} {trial.name}")
+    write_angles(out / "angles.csv", ang, model.joint_map(), tr.time_s)
+    write_mot(out / "angles.mot", tr.time_s, opensim_columns({k: np.degrees(v) for k, v in ang.items()}, model.joint_map()), name=f"bonepose {method} {trial.name}")
     record_trial(out / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)})
     model.save(out / "model.json")
     d2 = np.sum((model.markers(rec.poses) - mk) ** 2, axis=-1)
@@ -124,4 +137,4 @@ def reconstruct_files(
     log.info("wrote %s in %.2f s: %d/%d frames converged", ", ".join(OUTPUTS), summary["seconds"], summary["frames_converged"], n)
     if summary["frames_flagged"]:
         log.warning("warning: %d frames flagged (no pose, or not converged in %d iterations); see poses.parquet's flags", summary["frames_flagged"], max_iter)
-    return summary
+    return TrialRun(model=model, reconstruction=rec, time_s=tr.time_s, summary=summary)

@@ -20,7 +20,21 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["rows_for_angles", "row_for_centre", "angle_agreement", "opensim_reference", "opensim_joint_centres", "pig_reference", "match_times", "COLUMNS"]
+from .angles import COMPONENTS
+from .model import CENTRE_LABELS, Model, Poses
+
+__all__ = [
+    "rows_for_angles",
+    "row_for_centre",
+    "angle_agreement",
+    "opensim_reference",
+    "opensim_joint_centres",
+    "pig_reference",
+    "match_times",
+    "opensim_comparison",
+    "pig_comparison",
+    "COLUMNS",
+]
 
 COLUMNS = ("reference", "side", "quantity", "unit", "n_frames", "rms", "rms_offset_removed", "mean_offset", "correlation", "mean_distance")
 
@@ -102,3 +116,66 @@ def pig_reference(points: dict[str, NDArray], side: str) -> dict[tuple[str, str]
         for k, comp in enumerate(("flexion", "adduction", "rotation")):
             out[(joint, comp)] = a[:, k]
     return out
+
+
+def _clinical_deg(model: Model, poses: Poses) -> dict[str, NDArray]:
+    from .angles import joint_angles
+
+    return {k: np.degrees(v) for k, v in joint_angles(model, poses).items()}
+
+
+def _joint_of(model: Model, kind: str, side: str) -> str:
+    return next(j.name for j in model.joint_list() if j.kind == kind and j.side == side)
+
+
+def opensim_comparison(model: Model, poses: Poses, time_s: NDArray, ik_mot: str | Path, body_poses_csv: str | Path) -> tuple[dict[str, list], dict]:
+    """A bilateral reconstruction against OpenSim IK: the table (:data:`COLUMNS`) and the overlay curves.
+
+    Angles against the IK motion file (over the frames both have), and the
+    hip and knee centres against the bodies' origins in ``body_poses_csv``.
+    The curves are ``{side: {(joint, component): (t, ours, t_ref, ref)}}``
+    for :func:`bonepose.figures.fig_realdata_overlay`.
+    """
+    from .io.mot import read_mot
+    from .metrics import joint_centres
+
+    ang = _clinical_deg(model, poses)
+    t_ref, mot = read_mot(ik_mot)
+    io_, ir = match_times(time_s, t_ref)
+    centres = joint_centres(model, poses)
+    rows: list[dict] = []
+    curves: dict = {}
+    for side in ("right", "left"):
+        ref = opensim_reference(t_ref, mot, side)
+        agree, curves[side] = {}, {}
+        for (j, c), r in ref.items():
+            ours = ang[_joint_of(model, j, side)][:, COMPONENTS.index(c)]
+            agree[(j, c)] = angle_agreement(ours[io_], r[ir])
+            curves[side][(j, c)] = (time_s, ours, t_ref, r)
+        rows += rows_for_angles("opensim_ik", side, agree)
+        t_body, body = opensim_joint_centres(body_poses_csv, side)
+        jb, kb = match_times(time_s, t_body, tol=0.25 / 60.0)  # the CSV's times are rounded to 1 ms
+        for kind in ("hip", "knee"):
+            j = model.joint_map()[_joint_of(model, kind, side)]
+            name = CENTRE_LABELS[kind]
+            rows.append(row_for_centre("opensim_ik", side, name, centres[j.centre_label][jb], body[name][kb]))
+    return {c: [r[c] for r in rows] for c in COLUMNS}, curves
+
+
+def pig_comparison(model: Model, poses: Poses, time_s: NDArray, c3d: str | Path) -> tuple[dict[str, list], dict]:
+    """A bilateral reconstruction against the Plug-in Gait angles stored in the trial's C3D: the table and the curves."""
+    from .io.c3d import read_c3d_points
+
+    ang = _clinical_deg(model, poses)
+    points = read_c3d_points(c3d, ["RHipAngles", "RKneeAngles", "LHipAngles", "LKneeAngles"])
+    rows: list[dict] = []
+    curves: dict = {}
+    for side in ("right", "left"):
+        ref = pig_reference(points, side)
+        agree, curves[side] = {}, {}
+        for (j, c), r in ref.items():
+            ours = ang[_joint_of(model, j, side)][:, COMPONENTS.index(c)]
+            agree[(j, c)] = angle_agreement(ours, r)
+            curves[side][(j, c)] = (time_s, ours, time_s, r)
+        rows += rows_for_angles("plugin_gait", side, agree)
+    return {c: [r[c] for r in rows] for c in COLUMNS}, curves

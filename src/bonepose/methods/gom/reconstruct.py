@@ -1,0 +1,104 @@
+"""GOM on trials: the start, one batched solve, and the result with its flags."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ...model import Coordinates, Model
+from ..base import Reconstruction
+from .options import GomOptions
+from .problem import Problem
+from .solver import solve
+from .start import som_fits, start, starts, weights_from_residuals
+
+Array = NDArray[np.float64]
+
+__all__ = ["reconstruct", "reconstruct_many", "reconstruct_batch", "reconstruct_chunked", "result"]
+
+
+def reconstruct(model: Model, markers: Array, options: GomOptions = GomOptions()) -> Reconstruction:
+    """GOM reconstruction of (N, M, 3) markers (m, ``model.marker_labels`` order), started from the SOM/TA pose."""
+    return reconstruct_chunked(model, markers, options, chunk_frames=max(markers.shape[0], 1))
+
+
+def reconstruct_many(model: Model, trials: list[Array], options: GomOptions = GomOptions()) -> list[Reconstruction]:
+    """GOM on several trials, [(N_k, M, 3) markers, ...], solved in one batch.
+
+    Each trial gets its own SOM start and weights, exactly as
+    :func:`reconstruct` would give it; the frames are then solved together.
+    Complete trials (no gaps) also share one SOM pass, since a gap-free
+    start never looks across frames.
+    """
+    if not trials:
+        return []
+    whole, _, bounds = reconstruct_batch(model, trials, options)
+    return [whole.frames(slice(int(a), int(b))) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+
+
+def reconstruct_batch(model: Model, trials: list[Array], options: GomOptions = GomOptions()) -> tuple[Reconstruction, Array, NDArray]:
+    """:func:`reconstruct_many` before the split: one result for all frames, the markers (N, M, 3) and the trial bounds (T + 1,)."""
+    markers = np.concatenate(trials, axis=0)
+    bounds = np.cumsum([0] + [len(m) for m in trials])
+    if np.all(np.isfinite(markers)):
+        som, e = som_fits(model, markers, options)
+        q0 = model.coordinates(som)
+        if not (np.all(np.isfinite(q0.rotations)) and np.all(np.isfinite(q0.root_position))):
+            # a degenerate cluster somewhere: each trial's own start fills its gaps
+            q0, w, e = starts(model, trials, options)
+        else:
+            w = weights_from_residuals(model, e, options.weighting, bounds)
+    else:
+        q0, w, e = starts(model, trials, options)
+    q, info = solve(Problem(model), markers, q0, w, options)
+    return result(model, q, info, markers, w, e), markers, bounds
+
+
+def reconstruct_chunked(
+    model: Model,
+    markers: Array,
+    options: GomOptions = GomOptions(),
+    *,
+    chunk_frames: int = 5000,
+    progress: Callable[[int, int], None] | None = None,
+) -> Reconstruction:
+    """:func:`reconstruct` for long trials: the same result, solved ``chunk_frames`` at a time.
+
+    The weights come from the whole trial's SOM residuals, as in
+    :func:`reconstruct`, so chunking changes nothing but the memory held and
+    the progress reported (``progress(done, total)`` after each chunk).
+    """
+    if chunk_frames < 1:
+        raise ValueError(f"chunk_frames must be at least 1, got {chunk_frames}")
+    q0, w, e = start(model, markers, options)
+    problem = Problem(model)
+    n = markers.shape[0]
+    q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
+    info = {k: np.empty(n, dtype=t) for k, t in (("converged", bool), ("iterations", np.int64), ("cost", float), ("initial_cost", float))}
+    for first in range(0, n, chunk_frames):
+        sl = slice(first, min(first + chunk_frames, n))
+        qc, ic = solve(problem, markers[sl], q0.take(np.arange(sl.start, sl.stop)), w[sl], options)
+        q.root_position[sl], q.rotations[sl] = qc.root_position, qc.rotations
+        for k in info:
+            info[k][sl] = ic[k]
+        if progress is not None:
+            progress(sl.stop, n)
+    return result(model, q, info, markers, w, e)
+
+
+def result(model: Model, q: Coordinates, info: dict[str, NDArray], markers: Array, w: Array, e: Array, method: str = "gom") -> Reconstruction:
+    """The :class:`Reconstruction` of a solution ``q`` with the solver's ``info``, weights ``w`` and SOM residuals ``e``."""
+    poses = model.forward(q)
+    return Reconstruction(
+        method=method,
+        poses=poses,
+        valid=np.all(np.isfinite(poses.p), axis=(1, 2)),
+        converged=info["converged"],
+        iterations=info["iterations"],
+        cost=info["cost"],
+        initial_cost=info["initial_cost"],
+        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
+        extra={"som_residual": e, "weights": w},
+    )

@@ -1,0 +1,130 @@
+"""GOM's damped Newton iteration: the compiled kernel, or the same algorithm in numpy.
+
+:func:`solve` runs :mod:`.kernel` (Numba) where it can, or
+:func:`solve_numpy`, batched over frames (converged frames drop out of the
+active set), where Numba is missing, the model's joint axes are not
+constant, or ``backend="numpy"``. Both take the full Newton step where its
+damped Hessian is positive definite and the Gauss–Newton one elsewhere, and
+accept a step unless it raises the cost by more than the cost's own
+rounding noise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ...model import Coordinates
+from . import kernel
+from .options import NOISE_FACTOR, GomOptions
+from .problem import Problem
+
+Array = NDArray[np.float64]
+
+__all__ = ["solve", "solve_numpy", "kernel_available"]
+
+
+def kernel_available() -> bool:
+    """True where the compiled kernel runs (Numba importable, not turned off)."""
+    return kernel.compiled()
+
+
+def solve(
+    problem: Problem,
+    markers: Array,
+    q0: Coordinates,
+    w: Array,
+    options: GomOptions = GomOptions(),
+) -> tuple[Coordinates, dict[str, NDArray]]:
+    """Minimise Eq. (3) from ``q0`` for every frame at once.
+
+    Parameters
+    ----------
+    problem : Problem
+        The model's problem (:class:`~.problem.Problem`).
+    markers : (N, M, 3) array, m
+        Measured markers in ``model.marker_labels`` order; NaN = missing
+        (its residual is dropped for that frame).
+    q0 : Coordinates
+        Start (N frames).
+    w : (N, M) array
+        Marker weights.
+    options : GomOptions
+        Tolerances, and the backend (compiled kernel or numpy).
+
+    Returns
+    -------
+    q : Coordinates
+        The solution.
+    info : dict
+        ``converged`` (N,) bool, ``iterations`` (N,) int, ``cost`` and
+        ``initial_cost`` (N,) float.
+    """
+    if options.backend != "numpy":
+        enc = problem.kernel_model if kernel_available() else None
+        if enc is not None:
+            par, jc, axes, naxes, col, anc, seg_of, local = enc
+            present = np.all(np.isfinite(markers), axis=-1)
+            wm = np.ascontiguousarray(np.where(present, w, 0.0), dtype=float)
+            y = np.ascontiguousarray(np.where(present[..., None], markers, 0.0), dtype=float)
+            R, p, conv, nit, cost, c0 = kernel.solve_frames(
+                y, wm, np.ascontiguousarray(q0.rotations, dtype=float), np.ascontiguousarray(q0.root_position, dtype=float),
+                par, jc, axes, naxes, col, anc, seg_of, local, int(options.max_iter), float(options.xtol), float(options.gtol), NOISE_FACTOR * float(np.finfo(float).eps),
+            )  # fmt: skip
+            return Coordinates(root_position=p, rotations=R), {"converged": conv, "iterations": nit, "cost": cost, "initial_cost": c0}
+        if options.backend == "numba":
+            raise RuntimeError("the numba GOM backend is not available (Numba not importable, BONEPOSE_NUMBA=0, or a joint with varying axes)")
+    return solve_numpy(problem, markers, q0, w, options)
+
+
+def solve_numpy(
+    problem: Problem,
+    markers: Array,
+    q0: Coordinates,
+    w: Array,
+    options: GomOptions = GomOptions(),
+) -> tuple[Coordinates, dict[str, NDArray]]:
+    """:func:`solve` in numpy, batched over frames (the fallback, and the kernel's check); same arguments and returns."""
+    n = markers.shape[0]
+    P = problem.n_params
+    q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
+    initial_cost, noise = problem.objective_and_noise(q, markers, w)
+    cost = initial_cost.copy()
+    lam = np.full(n, 1e-3)
+    converged = np.zeros(n, dtype=bool)
+    iterations = np.zeros(n, dtype=np.int64)
+    ok = np.isfinite(initial_cost) & np.all(np.isfinite(q.rotations), axis=(1, 2, 3))
+    active = np.flatnonzero(ok)
+    eye = np.eye(P)
+    for _ in range(options.max_iter):
+        if active.size == 0:
+            break
+        qa = q.take(active)
+        H, g, c, Hs = problem.normal_equations(qa, markers[active], w[active], newton=True)
+        diag = np.einsum("npp->np", H)
+        damp = lam[active, None] * (diag + 1e-9 * diag.max(axis=1, keepdims=True) + 1e-15)
+        A = H + damp[:, :, None] * eye
+        # the Newton step where the full Hessian (damped) is positive definite,
+        # else the Gauss-Newton one, as the kernel's Cholesky test decides
+        An = A + Hs
+        pd = np.linalg.eigvalsh(An)[:, 0] > 0.0
+        A = np.where(pd[:, None, None], An, A)
+        delta = -np.linalg.solve(A, g[..., None])[..., 0]
+        q_new = problem.retract(qa, delta)
+        c_new, noise_new = problem.objective_and_noise(q_new, markers[active], w[active])
+        # a step is accepted unless it raises the cost by more than its rounding
+        # noise: the step comes from the gradient, which stays accurate where
+        # the cost's last digits are noise, so the iteration goes on converging
+        accept = c_new <= c + noise[active]
+        iterations[active] += 1
+        q.root_position[active[accept]] = q_new.root_position[accept]
+        q.rotations[active[accept]] = q_new.rotations[accept]
+        cost[active[accept]] = c_new[accept]
+        noise[active[accept]] = noise_new[accept]
+        lam[active] = np.where(accept, np.maximum(lam[active] / 100.0, 1e-12), np.minimum(lam[active] * 4.0, 1e12))
+        step = np.max(np.abs(delta), axis=1)
+        grad = np.max(np.abs(g), axis=1)
+        done = (step < options.xtol) | (grad <= options.gtol * np.maximum(c, 1e-300)) | (c == 0.0)
+        converged[active[done]] = True
+        active = active[~done]
+    return q, {"converged": converged, "iterations": iterations, "cost": cost, "initial_cost": initial_cost}

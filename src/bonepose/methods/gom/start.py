@@ -1,0 +1,102 @@
+"""GOM's start and weights: SOM's pose with TA's joint projection, and ``W_i = I / e_i``.
+
+:func:`start` fits every segment by SOM (the compiled QCP on complete
+trials, the SVD elsewhere), projects each relative rotation onto its joint
+(the paper's TA), fills what SOM cannot place from the nearest frame where
+it could, and weights each marker by its segment's SOM residual
+(:func:`weights_from_residuals`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ...model import Coordinates, Model, Poses
+from ..som import segment_fits, segment_fits_compiled
+from .options import RESIDUAL_FLOOR_M2, GomOptions
+
+Array = NDArray[np.float64]
+
+__all__ = ["weights_from_residuals", "som_fits", "start", "starts"]
+
+
+def weights_from_residuals(model: Model, e: Array, weighting: str, bounds: NDArray | None = None) -> Array:
+    """Per-marker weights (N, M) from SOM residuals ``e`` (N, S) in m².
+
+    ``bounds`` (T + 1,) splits the frames into T trials, each with its own
+    ``trial_mean``; without it the frames are one trial. A segment whose
+    residual is undefined (fewer than three markers) gets the smallest
+    weight of the other segments; residuals are floored at
+    :data:`~.options.RESIDUAL_FLOOR_M2`. Weights are scaled so the largest
+    per frame is 1, which leaves the minimiser unchanged.
+    """
+    n = e.shape[0]
+    seg = model.marker_segment
+    if weighting == "equal":
+        return np.ones((n, len(seg)))
+    finite = np.isfinite(e)
+    if weighting == "per_frame":
+        ee = np.where(finite, e, np.nan)
+    elif weighting == "trial_mean" and bounds is None:
+        counts = finite.sum(axis=0)
+        mean = np.where(counts > 0, np.where(finite, e, 0.0).sum(axis=0) / np.maximum(counts, 1), np.nan)
+        ee = np.broadcast_to(mean, e.shape).copy()
+    elif weighting == "trial_mean":
+        starts_, sizes = np.asarray(bounds[:-1]), np.diff(bounds)
+        counts = np.add.reduceat(finite.astype(np.int64), starts_, axis=0)
+        sums = np.add.reduceat(np.where(finite, e, 0.0), starts_, axis=0)
+        ee = np.repeat(np.where(counts > 0, sums / np.maximum(counts, 1), np.nan), sizes, axis=0)
+    else:
+        raise ValueError(f"unknown GOM weighting {weighting!r}; expected trial_mean, per_frame or equal")
+    any_finite = np.isfinite(ee).any(axis=1, keepdims=True)
+    worst = np.max(np.where(np.isfinite(ee), ee, -np.inf), axis=1, keepdims=True)
+    ee = np.where(np.isfinite(ee), ee, np.where(any_finite, worst, 1.0))
+    w_seg = 1.0 / np.maximum(ee, RESIDUAL_FLOOR_M2)
+    w_seg = w_seg / w_seg.max(axis=1, keepdims=True)
+    return w_seg[:, seg]
+
+
+def som_fits(model: Model, markers: Array, options: GomOptions) -> tuple[Poses, Array]:
+    """SOM poses and residuals (N, S) m²: compiled (QCP) on complete trials where it can, else numpy's SVD."""
+    fast = segment_fits_compiled(model, markers) if options.backend != "numpy" else None
+    return fast if fast is not None else segment_fits(model, markers)
+
+
+def start(model: Model, markers: Array, options: GomOptions) -> tuple[Coordinates, Array, Array]:
+    """One trial's start ``q0``, weights (N, M) and SOM residuals (N, S) m², for (N, M, 3) markers."""
+    som, e = som_fits(model, markers, options)
+    q0 = model.coordinates(som)
+    # a segment SOM cannot place in a frame (a gap, or fewer than three
+    # markers) starts from its relative rotation in the nearest frame where
+    # SOM could, or in the calibration posture (identity) if there is none;
+    # a root SOM cannot place starts from the nearest placed root likewise
+    n = markers.shape[0]
+    for i in range(model.n_segments):
+        bad = ~np.all(np.isfinite(q0.rotations[:, i]), axis=(1, 2))
+        if i == 0:
+            bad |= ~np.all(np.isfinite(q0.root_position), axis=1)
+        if not bad.any():
+            continue
+        good = np.flatnonzero(~bad)
+        if good.size:
+            k = np.clip(np.searchsorted(good, np.arange(n)), 0, good.size - 1)
+            prev = good[np.maximum(k - 1, 0)]
+            nearest = np.where(np.abs(good[k] - np.arange(n)) <= np.abs(prev - np.arange(n)), good[k], prev)
+            q0.rotations[bad, i] = q0.rotations[nearest[bad], i]
+            if i == 0:
+                q0.root_position[bad] = q0.root_position[nearest[bad]]
+        elif i > 0:
+            q0.rotations[bad, i] = model.segments[i].joint.project(np.broadcast_to(np.eye(3), (int(bad.sum()), 3, 3)))
+    w = weights_from_residuals(model, e, options.weighting)
+    return q0, w, e
+
+
+def starts(model: Model, trials: list[Array], options: GomOptions) -> tuple[Coordinates, Array, Array]:
+    """:func:`start` of each trial, concatenated over frames."""
+    each = [start(model, m, options) for m in trials]
+    q0 = Coordinates(
+        root_position=np.concatenate([s[0].root_position for s in each], axis=0),
+        rotations=np.concatenate([s[0].rotations for s in each], axis=0),
+    )
+    return q0, np.concatenate([s[1] for s in each], axis=0), np.concatenate([s[2] for s in each], axis=0)
