@@ -76,7 +76,7 @@ view-web: env
 ## Regenerate the README gallery (docs/gallery/) from real viewer captures.
 gallery: env browser-env
 	$(VENV)/bin/snakemake --cores $(CORES) --quiet all -- results/recordings/trial01.rrd results/realdata/subject01/recording.rrd
-	$(VENV)/bin/python tests/gallery.py
+	$(VENV)/bin/python docs/gallery/capture.py
 
 ## Regenerate the default workflow and write its tables, figures and recording
 ## hashes as the new regression baselines (tests/baselines/). Only for a deliberate

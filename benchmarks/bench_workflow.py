@@ -26,7 +26,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
-from workflow_helpers import scratch_copy  # noqa: E402
+from helpers import scratch_copy  # noqa: E402
 
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 

@@ -14,11 +14,6 @@ ROOT = Path(__file__).resolve().parents[1]
 RESOURCES = ROOT / "resources"
 
 
-@pytest.fixture(scope="session")
-def root() -> Path:
-    return ROOT
-
-
 def load_config(path: Path = ROOT / "config.yaml") -> dict:
     """A workflow config, validated and with the schema's defaults filled, as the workflow reads it."""
     from snakemake.utils import validate
@@ -78,9 +73,21 @@ def random_rotations(rng: np.random.Generator, n: int) -> np.ndarray:
 @pytest.fixture(scope="session")
 def run_dir(tmp_path_factory):
     """The default workflow, run once per session in a scratch copy."""
-    from workflow_helpers import scratch_copy, snakemake
+    from helpers import scratch_copy, snakemake
 
     d = scratch_copy(tmp_path_factory.mktemp("workflow"))
+    r = snakemake(d)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return d
+
+
+@pytest.fixture(scope="session")
+def small_run_dir(tmp_path_factory):
+    """The small end-to-end config (4 trials, beyond and real data off), run once per session in a scratch copy."""
+    from helpers import scratch_copy, small_config, snakemake
+
+    d = scratch_copy(tmp_path_factory.mktemp("small"))
+    small_config(d)
     r = snakemake(d)
     assert r.returncode == 0, r.stderr[-3000:]
     return d

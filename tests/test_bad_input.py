@@ -14,7 +14,7 @@ from bonepose.cli import main
 from bonepose.io import read_trc, write_trc
 from bonepose.io.trial import MarkerTrial
 from conftest import RESOURCES
-from workflow_helpers import scratch_copy, snakemake
+from helpers import run_cli, scratch_copy, snakemake, write_config
 
 S01 = RESOURCES / "opensim_subject01"
 PIG = RESOURCES / "pycgm_vicon"
@@ -24,11 +24,11 @@ WALK = S01 / "subject01_walk1.trc"
 GAIT = MAPS / "opensim_gait2354.yaml"
 
 
-def run_cli(capsys, tmp_path, *, static=STATIC, trial=WALK, markers=GAIT, extra=()) -> tuple[int, str, Path]:
+def reconstruct_cli(tmp_path, *, static=STATIC, trial=WALK, markers=GAIT, extra=()) -> tuple[int, str, Path]:
+    """``bonepose reconstruct`` on the given inputs, into ``tmp_path/out``: (exit status, stderr, the out folder)."""
     out = tmp_path / "out"
-    rc = main(["reconstruct", "--static", str(static), "--trial", str(trial), "--markers", str(markers), "--out", str(out), *extra])
-    err = capsys.readouterr().err
-    return rc, err, out
+    r = run_cli("reconstruct", "--static", str(static), "--trial", str(trial), "--markers", str(markers), "--out", str(out), *extra)
+    return r.returncode, r.stderr, out
 
 
 def assert_refused(rc: int, err: str, out: Path, *parts: str) -> None:
@@ -64,48 +64,48 @@ TRC_CASES = {
 
 
 @pytest.mark.parametrize("case", list(TRC_CASES))
-def test_bad_static_trc(case, capsys, tmp_path):
+def test_bad_static_trc(case, tmp_path):
     edit, parts = TRC_CASES[case]
     static = _edit_trc(tmp_path, STATIC, edit)
-    rc, err, out = run_cli(capsys, tmp_path, static=static)
+    rc, err, out = reconstruct_cli(tmp_path, static=static)
     assert_refused(rc, err, out, str(static), *parts)
 
 
-def test_missing_file(capsys, tmp_path):
-    rc, err, out = run_cli(capsys, tmp_path, trial=tmp_path / "gone.trc")
+def test_missing_file(tmp_path):
+    rc, err, out = reconstruct_cli(tmp_path, trial=tmp_path / "gone.trc")
     assert_refused(rc, err, out, "gone.trc: file not found")
 
 
-def test_unknown_trial_format(capsys, tmp_path):
+def test_unknown_trial_format(tmp_path):
     p = tmp_path / "walk.csv"
     p.write_text("a,b\n")
-    rc, err, out = run_cli(capsys, tmp_path, trial=p)
+    rc, err, out = reconstruct_cli(tmp_path, trial=p)
     assert_refused(rc, err, out, "walk.csv", "expected .trc or .c3d")
 
 
-def test_binary_file_as_trc(capsys, tmp_path):
+def test_binary_file_as_trc(tmp_path):
     p = tmp_path / "bin.trc"
     p.write_bytes(bytes(range(256)) * 10)
-    rc, err, out = run_cli(capsys, tmp_path, trial=p)
+    rc, err, out = reconstruct_cli(tmp_path, trial=p)
     assert_refused(rc, err, out, "bin.trc", "not a text TRC file")
 
 
 # ---- C3D -------------------------------------------------------------------
-def test_truncated_c3d(capsys, tmp_path):
+def test_truncated_c3d(tmp_path):
     p = tmp_path / "cut.c3d"
     p.write_bytes((PIG / "Movement_trial.c3d").read_bytes()[:5000])
-    rc, err, out = run_cli(capsys, tmp_path, static=PIG / "Static_trial.c3d", trial=p, markers=MAPS / "plugin_gait.yaml")
+    rc, err, out = reconstruct_cli(tmp_path, static=PIG / "Static_trial.c3d", trial=p, markers=MAPS / "plugin_gait.yaml")
     assert_refused(rc, err, out, "cut.c3d", "not a readable C3D file")
 
 
-def test_text_file_named_c3d(capsys, tmp_path):
+def test_text_file_named_c3d(tmp_path):
     p = tmp_path / "fake.c3d"
     p.write_text("not a c3d\n" * 100)
-    rc, err, out = run_cli(capsys, tmp_path, static=p, trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml")
+    rc, err, out = reconstruct_cli(tmp_path, static=p, trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml")
     assert_refused(rc, err, out, "fake.c3d", "C3D")
 
 
-def test_c3d_without_point_data(capsys, tmp_path):
+def test_c3d_without_point_data(tmp_path):
     import ezc3d
 
     p = tmp_path / "empty.c3d"
@@ -116,7 +116,7 @@ def test_c3d_without_point_data(capsys, tmp_path):
     c["data"]["analogs"] = np.zeros((1, 2, 10))
     c["data"]["points"] = np.zeros((4, 0, 1))
     c.write(str(p))
-    rc, err, out = run_cli(capsys, tmp_path, static=PIG / "Static_trial.c3d", trial=p, markers=MAPS / "plugin_gait.yaml")
+    rc, err, out = reconstruct_cli(tmp_path, static=PIG / "Static_trial.c3d", trial=p, markers=MAPS / "plugin_gait.yaml")
     assert_refused(rc, err, out, "empty.c3d", "no point data")
 
 
@@ -151,17 +151,17 @@ def _map_text(case: str) -> str:
 
 
 @pytest.mark.parametrize("case", list(MAP_CASES))
-def test_bad_marker_map(case, capsys, tmp_path):
+def test_bad_marker_map(case, tmp_path):
     p = tmp_path / "map.yaml"
     p.write_text(_map_text(case))
-    rc, err, out = run_cli(capsys, tmp_path, markers=p)
+    rc, err, out = reconstruct_cli(tmp_path, markers=p)
     assert_refused(rc, err, out, "map.yaml", *MAP_CASES[case][1])
 
 
-def test_yaml_is_never_evaluated(capsys, tmp_path):
+def test_yaml_is_never_evaluated(tmp_path):
     p = tmp_path / "map.yaml"
     p.write_text("!!python/object/apply:os.system ['touch pwned']\n")
-    rc, err, out = run_cli(capsys, tmp_path, markers=p)
+    rc, err, out = reconstruct_cli(tmp_path, markers=p)
     assert_refused(rc, err, out, "map.yaml", "not valid YAML")
     assert not Path("pwned").exists()
 
@@ -175,61 +175,61 @@ def _trial_with(tmp_path: Path, src: Path, change) -> Path:
     return p
 
 
-def test_static_missing_a_landmark(capsys, tmp_path):
+def test_static_missing_a_landmark(tmp_path):
     static = _trial_with(tmp_path, STATIC, lambda L, P: ([("X.Knee" if x == "R.Knee.Med" else x) for x in L], P))
-    rc, err, out = run_cli(capsys, tmp_path, static=static)
+    rc, err, out = reconstruct_cli(tmp_path, static=static)
     assert_refused(rc, err, out, "static-trial marker R.Knee.Med", "not in the file")
 
 
-def test_static_with_an_all_nan_marker(capsys, tmp_path):
+def test_static_with_an_all_nan_marker(tmp_path):
     def blank(L, P):
         P[:, L.index("R.ASIS")] = np.nan
         return L, P
 
-    rc, err, out = run_cli(capsys, tmp_path, static=_trial_with(tmp_path, STATIC, blank))
+    rc, err, out = reconstruct_cli(tmp_path, static=_trial_with(tmp_path, STATIC, blank))
     assert_refused(rc, err, out, "marker R.ASIS", "missing in every frame of the static trial")
 
 
-def test_coincident_cluster_markers(capsys, tmp_path):
+def test_coincident_cluster_markers(tmp_path):
     def coincide(L, P):
         P[:, L.index("R.Thigh.Front")] = P[:, L.index("R.Thigh.Upper")]
         return L, P
 
-    rc, err, out = run_cli(capsys, tmp_path, static=_trial_with(tmp_path, STATIC, coincide))
+    rc, err, out = reconstruct_cli(tmp_path, static=_trial_with(tmp_path, STATIC, coincide))
     assert_refused(rc, err, out, "markers R.Thigh.Upper and R.Thigh.Front", "coincide")
 
 
 @pytest.mark.parametrize("method", ["som", "dm"])
-def test_collinear_cluster_markers(method, capsys, tmp_path):
+def test_collinear_cluster_markers(method, tmp_path):
     def collinear(L, P):
         a, b = P[:, L.index("R.Shank.Upper")], P[:, L.index("R.Shank.Rear")]
         P[:, L.index("R.Shank.Front")] = 0.5 * (a + b)
         return L, P
 
-    rc, err, out = run_cli(capsys, tmp_path, static=_trial_with(tmp_path, STATIC, collinear), extra=("--method", method))
+    rc, err, out = reconstruct_cli(tmp_path, static=_trial_with(tmp_path, STATIC, collinear), extra=("--method", method))
     assert_refused(rc, err, out, "segment shank_r", "collinear", f"{method.upper()} cannot define a frame")
 
 
-def test_movement_trial_missing_a_cluster_marker(capsys, tmp_path):
+def test_movement_trial_missing_a_cluster_marker(tmp_path):
     trial = _trial_with(tmp_path, WALK, lambda L, P: ([("Gone" if x == "L.Shank.Rear" else x) for x in L], P))
-    rc, err, out = run_cli(capsys, tmp_path, trial=trial)
+    rc, err, out = reconstruct_cli(tmp_path, trial=trial)
     assert_refused(rc, err, out, "movement-trial marker L.Shank.Rear", "not in the file")
 
 
-def test_vsk_without_widths(capsys, tmp_path):
+def test_vsk_without_widths(tmp_path):
     p = tmp_path / "s.vsk"
     p.write_text('<?xml version="1.0"?><KinematicModel><Parameters><StaticParameter NAME="Height" VALUE="1700"/></Parameters></KinematicModel>')
-    rc, err, out = run_cli(capsys, tmp_path, static=PIG / "Static_trial.c3d", trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml", extra=("--vsk", str(p)))
+    rc, err, out = reconstruct_cli(tmp_path, static=PIG / "Static_trial.c3d", trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml", extra=("--vsk", str(p)))
     assert_refused(rc, err, out, "s.vsk: RightKneeWidth", "missing")
 
 
-def test_out_through_a_symlink_is_refused(capsys, tmp_path):
+def test_out_through_a_symlink_is_refused(tmp_path):
     target = tmp_path / "elsewhere"
     target.mkdir()
     link = tmp_path / "out"
     link.symlink_to(target)
-    rc = main(["reconstruct", "--static", str(STATIC), "--trial", str(WALK), "--markers", str(GAIT), "--out", str(link)])
-    err = capsys.readouterr().err
+    r = run_cli("reconstruct", "--static", str(STATIC), "--trial", str(WALK), "--markers", str(GAIT), "--out", str(link))
+    rc, err = r.returncode, r.stderr
     assert rc == 1 and "is a symbolic link" in err and not any(target.iterdir())
 
 
@@ -245,7 +245,9 @@ CONFIG_CASES = {
     "unknown key": (["--config", "colour=red"], "Additional properties are not allowed ('colour' was unexpected)"),
     "unknown method": (["--config", "methods=[dm,xyz]"], "instance['methods'][1]"),
     "negative seed": (["--config", "seed=-1"], "instance['seed']"),
-    "too few frames": (None, "instance['truth']['frames']"),
+    "too few frames": (lambda c: c["truth"].update(frames=2), "instance['truth']['frames']"),
+    "no realdata block": (lambda c: c.pop("realdata"), "'realdata' is a required property"),
+    "realdata without its trials": (lambda c: c["realdata"].pop("pig"), "'pig' is a required property"),
 }
 
 
@@ -254,8 +256,8 @@ CONFIG_CASES = {
 def test_bad_config(case, tmp_path):
     d = scratch_copy(tmp_path / "w")
     args, key = CONFIG_CASES[case]
-    if args is None:
-        (d / "config.yaml").write_text((d / "config.yaml").read_text().replace("frames: 47", "frames: 2"))
+    if callable(args):
+        write_config(d, args)
         args = []
     r = snakemake(d, "-n", *args)
     said = r.stdout + r.stderr  # a dry run reports on stdout
@@ -277,9 +279,7 @@ def test_marker_map_naming_labels_absent_from_the_data(tmp_path):
 @pytest.mark.slow
 def test_walk_rate_differs_from_the_config(tmp_path):
     d = scratch_copy(tmp_path / "w")
-    cfg = (d / "config.yaml").read_text()
-    assert "walk_rate_hz: 60.0" in cfg
-    (d / "config.yaml").write_text(cfg.replace("walk_rate_hz: 60.0", "walk_rate_hz: 100"))
+    write_config(d, lambda c: c["data"].update(walk_rate_hz=100))
     r = snakemake(d, "results/truth/angles.csv")
     assert r.returncode != 0
     assert "DataRate: the trial is sampled at 60 Hz; config data.walk_rate_hz expects 100 Hz" in r.stdout + r.stderr

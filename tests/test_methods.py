@@ -117,7 +117,7 @@ def test_compiled_kernel_equals_numpy_path(model, trials):
         assert np.mean(a.iterations == b.iterations) > 0.95  # the same algorithm: the same iterations, bar rounding ties
 
 
-def test_newton_hessian_equals_finite_differences(model, trials, rng):
+def test_newton_hessian_equals_finite_differences(model, trials):
     """JᵀWJ plus the second-order moment terms is the Hessian of Eq. (3) in the solver's increments."""
     for m in (model, model.with_joint("shank_r", HingeJoint(axis=(0.3, 0.2, 0.9)))):
         markers = trials[4].markers[:2]
@@ -147,8 +147,10 @@ def test_gom_with_missing_marker_uses_the_rest(model, truth):
     assert dp < 1e-6
 
 
-def test_hinge_knee_recovers_a_hinge_truth(model, truth, rng):
-    """A hinge joint plugs into GOM unchanged: a hinge-knee truth is recovered exactly."""
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_hinge_knee_recovers_a_hinge_truth_from_a_perturbed_start(model, truth, backend):
+    """A hinge joint plugs into GOM unchanged: from a start 0.3 rad off at the knee, 0.1 rad at the hip and
+    pelvis and 2 cm at the root, a hinge-knee truth is recovered exactly, knee flexion included."""
     hinge = model.with_joint("shank_r", HingeJoint(axis=(0.0, 0.0, 1.0)))
     q = truth.coordinates
     i = hinge.names.index("shank_r")
@@ -157,12 +159,20 @@ def test_hinge_knee_recovers_a_hinge_truth(model, truth, rng):
     q_h = Coordinates(q.root_position, rot)
     poses = hinge.forward(q_h)
     markers = hinge.markers(poses)
-    # start away from the truth: the SOM start is exact here, so perturb the markers' start via noise-free GOM on shifted data
-    rec = reconstruct("gom", hinge, markers)
-    dR, dp = _pose_error(rec.poses, poses)
-    assert dR < 1e-6 and dp < 1e-6
-    ang = joint_angles(hinge, rec.poses)["knee_r"]
-    np.testing.assert_allclose(ang[:, 1:], 0.0, atol=1e-6)  # no knee ab/adduction or rotation
+    problem = gom.Problem(hinge)
+    n = markers.shape[0]
+    delta = np.zeros((n, problem.n_params))
+    delta[:, 0:3] = 0.02
+    delta[:, 3:6] = 0.1  # the pelvis
+    delta[:, problem.cols[1]] = -0.1  # the hip
+    delta[:, problem.cols[i]] = 0.3  # the knee's one DOF
+    q0 = problem.retract(q_h, delta)
+    q_sol, info = gom.solve(problem, markers, q0, np.ones(markers.shape[:2]), GomOptions(backend=backend))
+    assert info["converged"].all() and np.all(info["initial_cost"] > 1e-4)
+    dR, dp = _pose_error(hinge.forward(q_sol), poses)
+    assert dR < 1e-9 and dp < 1e-9
+    got, want = joint_angles(hinge, hinge.forward(q_sol))["knee_r"], joint_angles(hinge, poses)["knee_r"]
+    np.testing.assert_allclose(got[:, 0], want[:, 0], atol=1e-9)  # knee flexion, which the start had 0.3 rad wrong
 
 
 def test_dm_refuses_a_two_marker_segment(model, truth):
@@ -181,7 +191,7 @@ def test_dm_refuses_a_two_marker_segment(model, truth):
     assert np.abs(rec.poses.p - m2.forward(truth.coordinates).p).max() < 1e-6
 
 
-def test_moment_normal_equations_equal_the_dense_jacobian(model, trials, rng):
+def test_moment_normal_equations_equal_the_dense_jacobian(model, trials):
     """The structured JᵀWJ / JᵀWr (per-segment moments) equals the explicit Jacobian's, also with a hinge and a gap."""
     from bonepose.methods import gom
 

@@ -21,10 +21,6 @@ def _angle(results, method, joint, comp):
     return ensemble(np.array([s["angle_mean_abs"][joint][k] for s in results[method]]))[0]
 
 
-def test_twenty_trials(results):
-    assert all(len(v) == 20 for v in results.values())
-
-
 @pytest.mark.parametrize("joint", ["hip_r", "knee_r"])
 @pytest.mark.parametrize("comp", ["adduction", "rotation"])
 def test_gom_smallest_dm_largest_in_frontal_and_transverse_planes(results, joint, comp):

@@ -18,9 +18,9 @@ from conftest import random_rotations
 def _random_coordinates(model, rng, n=5) -> Coordinates:
     # keep every Euler Y angle away from ±90°, where XYZ angles are singular
     rot = random_rotations(rng, n * model.n_segments).reshape(n, model.n_segments, 3, 3)
-    e = models._euler(rot)
+    e = models.euler_xyz(rot)
     e[..., 1] = np.clip(e[..., 1], -1.2, 1.2)
-    return Coordinates(root_position=rng.uniform(-1.0, 1.0, (n, 3)), rotations=models._matrix(e))
+    return Coordinates(root_position=rng.uniform(-1.0, 1.0, (n, 3)), rotations=models.matrix_xyz(e))
 
 
 def test_peer_coordinate_layouts_round_trip(model, rng):
@@ -124,17 +124,16 @@ def test_workflow_with_peers(tmp_path):
     opensim_ik_w (GOM's objective, by OpenSim) agrees with GOM to 0.05° mean and 0.5° max."""
     pytest.importorskip("opensim", reason="the peers extra is not installed")
     pytest.importorskip("biorbd", reason="the peers extra is not installed")
-    import yaml
-
     from bonepose.io.results import read_table
-    from workflow_helpers import scratch_copy, snakemake
+    from helpers import scratch_copy, snakemake, write_config
 
     d = scratch_copy(tmp_path / "w")
-    cfg = yaml.safe_load((d / "config.yaml").read_text(encoding="utf-8"))
-    cfg["peers"] = ["opensim_ik", "opensim_ik_w", "biorbd_lsq", "biorbd_ekf"]
-    cfg["realdata"]["enabled"] = False
-    cfg["speed_repeats"] = 1
-    (d / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
+
+    def edit(c):
+        c["realdata"]["enabled"] = False
+        c["beyond"]["enabled"] = False
+
+    cfg = write_config(d, edit, peers=["opensim_ik", "opensim_ik_w", "biorbd_lsq", "biorbd_ekf"], speed_repeats=1)
     r = snakemake(d, "results/tables/peer_agreement.csv", "results/tables/speed.csv", "results/figures/fig2_angle_errors.png", timeout=900)
     assert r.returncode == 0, r.stderr[-3000:]
     assert (d / "results" / "peers" / "model.osim").is_file() and (d / "results" / "peers" / "model.bioMod").is_file()
@@ -149,3 +148,22 @@ def test_workflow_with_peers(tmp_path):
     speed = read_table(d / "results" / "tables" / "speed.csv")
     assert set(speed["method"]) == set(cfg["methods"]) | set(cfg["peers"])
     assert all(float(v) > 0 for v in speed["frames_per_s"])
+
+
+def test_peer_costs_use_the_configured_gom_weights(model, trials):
+    """A peer's cost is Eq. (3) with the weights of the GOM options it is given (per_frame here), so that
+    peer_agreement.csv holds the peers to GOM's own objective, whatever the config's weighting."""
+    pytest.importorskip("biorbd", reason="the peers extra is not installed")
+    from bonepose.methods import gom
+    from bonepose.peers import reconstruct_peer
+
+    m = trials[0].markers[:10]
+    t = np.arange(len(m)) / 50.0
+    per_frame = gom.GomOptions(weighting="per_frame")
+    rec = reconstruct_peer("biorbd_lsq", model, m, t, per_frame)
+    _, w, _ = gom.start(model, m, per_frame)
+    q = model.coordinates(rec.poses, project=False)
+    np.testing.assert_allclose(rec.cost, gom.Problem(model).objective(q, m, w), rtol=1e-12)
+    np.testing.assert_allclose(rec.extra["weights"], w)
+    _, w_mean, _ = gom.start(model, m, gom.GomOptions())
+    assert not np.allclose(w, w_mean)  # the two weightings differ here, so the test can tell them apart

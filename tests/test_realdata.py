@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,11 +20,11 @@ from bonepose.model import Model
 from bonepose.recording import read_recording
 from bonepose.references import angle_agreement, match_times, opensim_joint_centres, opensim_reference, pig_reference
 from conftest import RESOURCES
+from helpers import run_cli
 
 S01 = RESOURCES / "opensim_subject01"
 PIG = RESOURCES / "pycgm_vicon"
 MAPS = RESOURCES / "markermaps"
-BONEPOSE = str(Path(sys.executable).with_name("bonepose"))
 
 
 def test_c3d_reader_units_axes_and_known_values():
@@ -64,8 +61,8 @@ def test_y_up_and_z_up_inputs_give_the_same_poses(tmp_path):
         np.testing.assert_allclose(angles[1][j], angles[0][j], atol=1e-4)  # C3D stores float32
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([BONEPOSE, "reconstruct", *args], capture_output=True, text=True, timeout=300)
+def _cli(*args: str):
+    return run_cli("reconstruct", *args)
 
 
 @pytest.fixture(scope="module")

@@ -95,8 +95,7 @@ def test_no_log_time_and_a_fixed_recording_id(recorded):
     for chunk in rr.chunk.RrdReader(str(path)).stream():
         timelines |= set(chunk.timeline_names)
     assert timelines == {"frame", "time"}
-    out = subprocess.run([RERUN, "rrd", "print", str(path)], capture_output=True, text=True)
-    assert "trial01" in out.stdout + out.stderr
+    assert [r.recording_id for r in rr.chunk.RrdReader(str(path)).recordings()] == ["trial01"]
 
 
 @pytest.mark.filterwarnings("ignore:RRD file has no footer")
@@ -119,11 +118,13 @@ def test_recording_again_compares_equal(recorded, tmp_path):
 
 
 def test_blueprint_is_saved_with_the_frame_timeline(recorded):
+    """One blueprint, whose time panel is set to the ``frame`` timeline."""
     import rerun as rr
 
     reader = rr.chunk.RrdReader(str(recorded[0]))
-    assert len(reader.blueprints()) == 1
-    assert [r.recording_id for r in reader.recordings()] == ["trial01"]
+    (bp,) = reader.blueprints()
+    panels = [ch.to_record_batch().to_pydict() for ch in reader.stream(store=bp) if str(ch.entity_path) == "/time_panel"]
+    assert panels and all(p["TimePanelBlueprint:timeline"] == [["frame"]] for p in panels), panels
 
 
 @pytest.mark.slow
@@ -153,7 +154,7 @@ def test_workflow_recordings_match_the_workflow_outputs(run_dir):
 
 @pytest.mark.slow
 def test_rerunning_the_record_rule_compares_equal(run_dir, tmp_path):
-    from workflow_helpers import snakemake
+    from helpers import snakemake
 
     rrd = run_dir / "results" / "recordings" / "trial03.rrd"
     before = tmp_path / "before.rrd"

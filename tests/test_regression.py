@@ -14,18 +14,22 @@ import pytest
 
 from bonepose.figures import fig1_typical_trial, save
 from bonepose.io.results import read_angle_table
-from bonepose.regression import check, compare_figures, compare_recordings, compare_tables
-from workflow_helpers import ROOT, scratch_copy, snakemake
+from bonepose.regression import check, compare_figures, compare_tables, recording_digest
+from helpers import ROOT, scratch_copy, small_config, snakemake, write_config
 
 pytestmark = pytest.mark.slow
 
 BASELINES = ROOT / "tests" / "baselines"
-DIFFS = ROOT / "results" / "regression"
 
 
-def test_default_run_matches_the_baselines(run_dir):
-    diffs = check(BASELINES, run_dir / "results", DIFFS)
-    assert not diffs, "\n".join(map(str, diffs)) + f"\n(diff images in {DIFFS}; refresh deliberately with `make baselines`)"
+def test_default_run_matches_the_baselines(run_dir, tmp_path_factory):
+    diffs_dir = tmp_path_factory.mktemp("regression")
+    diffs = check(BASELINES, run_dir / "results", diffs_dir)
+    assert not diffs, (
+        "\n".join(map(str, diffs))
+        + "\nThe default workflow's outputs differ from tests/baselines. Expected if the seed, the config, a method or a figure was changed on purpose:"
+        + f" then refresh them with `make baselines` and say why in the commit. Otherwise a refactor changed a result. (Diff images in {diffs_dir}.)"
+    )
 
 
 def test_figures_are_byte_identical_when_drawn_twice(run_dir, tmp_path):
@@ -77,15 +81,17 @@ def test_a_missing_figure_fails_clearly(run_dir, tmp_path):
     assert len(diffs) == 1 and str(diffs[0]).startswith("figure fig2_angle_errors.png:") and "missing from the run" in str(diffs[0])
 
 
-def test_a_changed_seed_is_caught(tmp_path):
+def test_a_changed_seed_is_caught(small_run_dir, tmp_path):
+    """The small config with another seed, checked against the small config's own run as the baseline."""
     d = scratch_copy(tmp_path / "w")
-    cfg = (d / "config.yaml").read_text()
-    assert "seed: 1999" in cfg
-    (d / "config.yaml").write_text(cfg.replace("seed: 1999", "seed: 2000"))
+    small_config(d)
+    write_config(d, seed=2000)
     r = snakemake(d)
     assert r.returncode == 0, r.stderr[-2000:]
-    diffs = check(BASELINES, d / "results", tmp_path / "diffs")
+    base = small_run_dir / "results"
+    paper = ("joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison")
+    diffs = compare_tables(base, d / "results", names=paper) + compare_figures(base, d / "results", tmp_path / "diffs", names=("fig2_angle_errors",))
     where = {x.where.split(" row")[0] for x in diffs}
     assert {"table joint_angle_errors", "table joint_dislocation", "figure fig2_angle_errors.png"} <= where
-    assert compare_recordings(BASELINES, d / "results")
+    assert recording_digest(base / "recordings" / "trial01.rrd") != recording_digest(d / "results" / "recordings" / "trial01.rrd")
     assert np.all([x.baseline != x.new for x in diffs])

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import subprocess
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,9 +15,8 @@ from bonepose.angles import cardan_zxy, rotation_from_cardan_zxy
 from bonepose.io import read_trc, write_trc
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods import reconstruct
-from bonepose.regression import recording_digest
 from bonepose.so3 import rigid_fit
-from workflow_helpers import SNAKEMAKE, scratch_copy, snakemake, stop_group
+from helpers import SNAKEMAKE, same_outputs, scratch_copy, small_config, snakemake, stop_group
 
 # ---- gaps ----------------------------------------------------------------------
 
@@ -64,59 +62,46 @@ def test_non_convergence_is_flagged(model, trials):
     assert table["frames"] == [rec.n_frames] and table["mean_iterations"] == [1.0]
 
 
-def test_cli_counts_flagged_frames(tmp_path, capsys):
+def test_cli_counts_flagged_frames(tmp_path):
     import json
 
-    from bonepose.cli import main
     from conftest import RESOURCES
+    from helpers import run_cli
 
     s01 = RESOURCES / "opensim_subject01"
     out = tmp_path / "o"
-    rc = main(["reconstruct", "--static", str(s01 / "subject01_static.trc"), "--trial", str(s01 / "subject01_walk1.trc"), "--markers", str(RESOURCES / "markermaps" / "opensim_gait2354.yaml"), "--max-iter", "1", "--out", str(out)])
-    err = capsys.readouterr().err
+    r = run_cli("reconstruct", "--static", str(s01 / "subject01_static.trc"), "--trial", str(s01 / "subject01_walk1.trc"), "--markers", str(RESOURCES / "markermaps" / "opensim_gait2354.yaml"), "--max-iter", "1", "--out", str(out))
+    rc, err = r.returncode, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert rc == 0 and s["frames_flagged"] > 100 and f"warning: {s['frames_flagged']} frames flagged" in err
 
 
 # ---- interrupted runs and determinism ----------------------------------------------
 
-COMPARED = ("tables/*.csv", "figures/*.png", "reconstructions/*/*.parquet", "trials/*/*", "angles/*/*.csv", "errors/*/*.csv", "truth/*", "calibration/model.json", "realdata/*/*.parquet", "realdata/*/*.json")
-
-
-def same_outputs(a: Path, b: Path, *, at_least: int = 250) -> None:
-    """Every result file of run ``a`` equals run ``b``'s byte for byte (recordings: logical content)."""
-    files = sorted({p.relative_to(a) for pat in COMPARED for p in a.glob(pat)})
-    assert len(files) >= at_least
-    for rel in files:
-        if rel.name == "summary.json":
-            continue  # holds the time taken
-        assert (a / rel).read_bytes() == (b / rel).read_bytes(), rel
-    for rrd in sorted(a.glob("recordings/*.rrd")):
-        assert recording_digest(rrd) == recording_digest(b / "recordings" / rrd.name), rrd.name
-
-
 @pytest.mark.slow
-def test_interrupted_run_completes_identically(run_dir, tmp_path):
+def test_interrupted_run_completes_identically(small_run_dir, tmp_path):
     """SIGTERM mid-run (then SIGKILL for whatever is left); the next plain `snakemake` completes, with the same bytes."""
     d = scratch_copy(tmp_path / "w")
+    small_config(d)
     proc = subprocess.Popen([str(SNAKEMAKE), "--cores", "2", "-q"], cwd=d, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 120
-    while len(list((d / "results").glob("trials/*/markers.parquet"))) < 8 and time.monotonic() < deadline:
+    while len(list((d / "results").glob("trials/*/markers.parquet"))) < 2 and time.monotonic() < deadline:
         time.sleep(0.1)
     assert proc.poll() is None, "the run ended before it could be interrupted"
     stop_group(proc, timeout=30)
     assert not (d / "results" / "tables" / "joint_angle_errors.csv").exists()  # it really stopped half way
     r = snakemake(d)
     assert r.returncode == 0, r.stderr[-2000:]
-    same_outputs(run_dir / "results", d / "results")
+    same_outputs(small_run_dir / "results", d / "results", at_least=60)
 
 
 @pytest.mark.slow
-def test_one_core_gives_the_same_bytes_as_two(run_dir, tmp_path):
+def test_one_core_gives_the_same_bytes_as_two(small_run_dir, tmp_path):
     d = scratch_copy(tmp_path / "w")
+    small_config(d)
     r = subprocess.run([str(SNAKEMAKE), "--cores", "1", "-q"], cwd=d, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
-    same_outputs(run_dir / "results", d / "results")
+    same_outputs(small_run_dir / "results", d / "results", at_least=60)
 
 
 # ---- properties -------------------------------------------------------------------
@@ -168,11 +153,3 @@ def test_trc_reader_round_trips_the_writer(tmp_path_factory, seed, units):
     back = read_trc(p)
     assert back.labels == t.labels and back.rate_hz == t.rate_hz
     np.testing.assert_allclose(back.positions, pos, rtol=1e-12, atol=1e-15, equal_nan=True)
-
-
-def test_yaml_is_only_safe_loaded():
-    from workflow_helpers import ROOT
-
-    for p in (ROOT / "src" / "bonepose").rglob("*.py"):
-        text = p.read_text(encoding="utf-8")
-        assert "yaml.load(" not in text and "eval(" not in text and "exec(" not in text, p

@@ -9,17 +9,14 @@ import time
 
 import pytest
 
+from helpers import SNAKEMAKE, same_outputs, scratch_copy, small_config
 from slurm_helpers import cluster, slurm_missing
-from test_reliability import same_outputs
-from workflow_helpers import SNAKEMAKE, scratch_copy
 
 pytestmark = [pytest.mark.slurm, pytest.mark.slow]
 
 
 def _reduced(d):
-    cfg = (d / "config.yaml").read_text()
-    assert "trials: 20" in cfg and "  enabled: true" in cfg
-    (d / "config.yaml").write_text(cfg.replace("trials: 20", "trials: 4").replace("  enabled: true", "  enabled: false"))
+    small_config(d)
     return d
 
 

@@ -15,12 +15,11 @@ import numpy as np
 import pytest
 
 from bonepose.recording import APP_ID
+from helpers import ROOT
 from viewer_helpers import browser_missing, ocr, screenshot, serve
-from workflow_helpers import ROOT
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
-SHOTS = ROOT / "results" / "screenshots"
 #: The 3D view's region in a 1280x800 screenshot with the default blueprint.
 VIEW_3D = (slice(70, 640), slice(210, 660))
 #: Console messages expected offline: the page's requests to outside hosts fail.
@@ -34,6 +33,12 @@ def needs_browser():
         pytest.fail(f"CI must run the browser test: {why}")
     if why:
         pytest.skip(why)
+
+
+@pytest.fixture(scope="module")
+def shots(tmp_path_factory) -> Path:
+    """Where the screenshots go (a temporary folder: the tests write nothing into the repository)."""
+    return tmp_path_factory.mktemp("screenshots")
 
 
 @pytest.fixture(scope="module")
@@ -51,8 +56,8 @@ def blank_rrd(tmp_path_factory):
     return path
 
 
-def _shoot(name: str, *files: Path) -> tuple[np.ndarray, dict, str]:
-    out = SHOTS / f"{name}.png"
+def _shoot(shots: Path, name: str, *files: Path) -> tuple[np.ndarray, dict, str]:
+    out = shots / f"{name}.png"
     with serve(*files) as url:
         info = screenshot(url, out)
     return matplotlib.image.imread(out)[..., :3], info, ocr(out)
@@ -62,9 +67,9 @@ def _real_errors(info: dict) -> list[str]:
     return info["pageErrors"] + [m for m in info["consoleErrors"] if not any(n in m for n in OFFLINE_NOISE)]
 
 
-def test_trial_recording_renders_with_its_blueprint(run_dir, blank_rrd):
-    img, info, words = _shoot("trial01", run_dir / "results" / "recordings" / "trial01.rrd")
-    blank, _, _ = _shoot("blank", blank_rrd)
+def test_trial_recording_renders_with_its_blueprint(run_dir, blank_rrd, shots):
+    img, info, words = _shoot(shots, "trial01", run_dir / "results" / "recordings" / "trial01.rrd")
+    blank, _, _ = _shoot(shots, "blank", blank_rrd)
     assert not _real_errors(info), _real_errors(info)
     assert "error" not in info["text"].lower()
     var, var_blank = img[VIEW_3D].var(), blank[VIEW_3D].var()
@@ -76,23 +81,27 @@ def test_trial_recording_renders_with_its_blueprint(run_dir, blank_rrd):
     assert words.count("angles (deg)") >= 2, words[:2000]  # hip and knee views
 
 
-def test_gallery_is_a_real_capture(run_dir, tmp_path):
+def test_gallery_is_a_real_capture(run_dir, tmp_path, shots):
     """The committed gallery image is what `make gallery` captures, up to rendering noise."""
     from matplotlib.testing.compare import compare_images
 
-    from gallery import capture
+    from viewer_helpers import capture
 
-    info = capture(run_dir / "results", tmp_path / "gallery.rbl", SHOTS / "gallery_trial01.png")
+    shot = shots / "gallery_trial01.png"
+    info = capture(run_dir / "results", tmp_path / "gallery.rbl", shot)
     assert not _real_errors(info)
-    assert "GOM" in ocr(SHOTS / "gallery_trial01.png")
+    assert "GOM" in ocr(shot)
     committed = ROOT / "docs" / "gallery" / "trial01_gom_dm.png"
-    res = compare_images(str(committed), str(SHOTS / "gallery_trial01.png"), tol=8.0, in_decorator=True)
-    assert res is None, res
+    res = compare_images(str(committed), str(shot), tol=8.0, in_decorator=True)
+    assert res is None, (
+        f"docs/gallery/trial01_gom_dm.png no longer matches a capture of results/recordings/trial01.rrd ({res}). "
+        "Expected if the seed, the config or a method changed that recording: then run `make gallery` and commit the new image."
+    )
 
 
-def test_real_data_recording_renders(run_dir, blank_rrd):
-    img, info, words = _shoot("subject01", run_dir / "results" / "realdata" / "subject01" / "recording.rrd")
-    blank, _, _ = _shoot("blank", blank_rrd)
+def test_real_data_recording_renders(run_dir, blank_rrd, shots):
+    img, info, words = _shoot(shots, "subject01", run_dir / "results" / "realdata" / "subject01" / "recording.rrd")
+    blank, _, _ = _shoot(shots, "blank", blank_rrd)
     assert not _real_errors(info), _real_errors(info)
     assert img[VIEW_3D].var() > 5 * blank[VIEW_3D].var()
     assert "frame" in words and "markers and methods" in words and words.count("angles (deg)") >= 2, words[:2000]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from bonepose.codehash import dependencies
-from workflow_helpers import ROOT, scratch_copy, snakemake
+from helpers import ROOT, scratch_copy, snakemake, write_config
 
 pytestmark = pytest.mark.slow
 
@@ -27,16 +27,17 @@ def _rows(path):
         return list(csv.DictReader(f))
 
 
-def test_tables_have_the_documented_columns_and_twenty_trials(run_dir):
+def test_tables_have_the_documented_columns_and_every_trial(run_dir, cfg):
     for name, cols in TABLE_COLUMNS.items():
         with open(run_dir / "results" / "tables" / f"{name}.csv", newline="") as f:
             header = next(csv.reader(f))
         assert header == cols, name
     for name in ("joint_angle_errors", "joint_dislocation", "joint_centre_errors", "convergence"):
         rows = _rows(run_dir / "results" / "tables" / f"{name}.csv")
-        assert rows and all(r["n_trials"] == "20" for r in rows)
+        assert rows and all(r["n_trials"] == str(cfg["trials"]) for r in rows)
     conv = {r["method"]: r for r in _rows(run_dir / "results" / "tables" / "convergence.csv")}
-    assert all(r["frames"] == "940" and r["frames_flagged"] == "0" for r in conv.values())
+    frames = cfg["trials"] * cfg["truth"]["frames"]
+    assert all(r["frames"] == str(frames) and r["frames_flagged"] == "0" for r in conv.values())
 
 
 def test_the_papers_ordering_holds_in_the_tables(run_dir):
@@ -84,25 +85,9 @@ def test_a_second_run_does_nothing(run_dir):
     assert "Nothing to be done" in r.stdout + r.stderr
 
 
-@pytest.mark.parametrize(
-    "override, key",
-    [
-        ("trials=0", "instance['trials']"),
-        ("methods=[dm,xyz]", "instance['methods'][1]"),
-    ],
-)
-def test_bad_config_is_rejected_before_any_job(tmp_path, override, key):
-    d = scratch_copy(tmp_path / "w")
-    r = snakemake(d, "--config", override)
-    assert r.returncode != 0
-    assert key in r.stderr and "Error validating config file" in r.stderr
-    assert not (d / "results").exists()
-
-
 def test_negative_amplitude_is_rejected(tmp_path):
     d = scratch_copy(tmp_path / "w")
-    cfg = (d / "config.yaml").read_text().replace("thigh: 0.03", "thigh: -0.03")
-    (d / "config.yaml").write_text(cfg)
+    write_config(d, lambda c: c["artefact"]["amplitude_max_m"].update(thigh=-0.03))
     r = snakemake(d)
     assert r.returncode != 0
     assert "instance['artefact']['amplitude_max_m']['thigh']" in r.stderr and "-0.03 is less than the minimum of 0" in r.stderr
@@ -112,16 +97,16 @@ def test_negative_amplitude_is_rejected(tmp_path):
 def test_code_hash_follows_the_imports():
     scripts = ROOT / "workflow" / "scripts"
     rec = {p.name for p in dependencies(scripts / "reconstruct.py")}
-    assert {"gom.py", "som.py", "dm.py", "model.py"} <= rec
+    assert {"solver.py", "kernel.py", "som.py", "dm.py", "model.py"} <= rec
     assert "figures.py" not in rec
     fig = {p.name for p in dependencies(scripts / "figures.py")}
-    assert "figures.py" in fig and "gom.py" not in fig
+    assert "figures.py" in fig and "solver.py" not in fig
 
 
 def test_report_holds_every_figure_and_table(run_dir):
     import subprocess
 
-    from workflow_helpers import SNAKEMAKE
+    from helpers import SNAKEMAKE
 
     r = subprocess.run([str(SNAKEMAKE), "--report", "results/report.html"], cwd=run_dir, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]

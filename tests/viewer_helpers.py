@@ -6,7 +6,6 @@ import contextlib
 import json
 import os
 import shutil
-import socket
 import subprocess
 import sys
 import time
@@ -15,9 +14,9 @@ import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 
+from helpers import free_port, stop_group
+
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-from workflow_helpers import stop_group  # noqa: E402
 
 BROWSER_DIR = HERE / "browser"
 
@@ -27,12 +26,6 @@ def rerun_binary() -> Path:
     import rerun_cli
 
     return Path(rerun_cli.__file__).with_name("rerun")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def browser_missing() -> str | None:
@@ -95,3 +88,14 @@ def ocr(png: Path) -> str:
 if __name__ == "__main__":  # manual use: python tests/viewer_helpers.py FILE.rrd OUT.png
     with serve(*map(Path, sys.argv[1:-1])) as u:
         print(screenshot(u, Path(sys.argv[-1])))
+
+
+def capture(results: Path, bp: Path, out: Path) -> dict:
+    """Screenshot trial01 of a workflow's ``results`` with the gallery blueprint."""
+    from bonepose.io.results import read_poses
+    from bonepose.recording import save_gallery_blueprint
+
+    truth, _, _ = read_poses(results / "truth" / "poses.parquet")
+    save_gallery_blueprint(bp, look_target=truth.p.reshape(-1, 3).mean(axis=0))
+    with serve(results / "recordings" / "trial01.rrd", bp) as url:
+        return screenshot(url, out, wait_ms=14000)

@@ -14,6 +14,8 @@ import sys
 from pathlib import Path
 
 from .exceptions import InputError
+from .methods.gom.options import WEIGHTINGS
+from .methods.registry import method_names
 
 __all__ = ["main"]
 
@@ -35,12 +37,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--static", required=True, type=Path, help="static (standing) trial, .trc or .c3d")
     r.add_argument("--trial", required=True, type=Path, help="movement trial, .trc or .c3d")
     r.add_argument("--markers", required=True, type=Path, help="marker map, YAML (see resources/markermaps/)")
-    r.add_argument("--method", default="gom", choices=["gom", "som", "dm", "ta", "ba"], help="reconstruction method (default gom)")
+    r.add_argument("--method", default="gom", choices=method_names(), help="reconstruction method (default gom; gom_ks, gom_irls and gom_hinge are GOM's variants beyond the paper)")
     r.add_argument("--side", default="both", choices=["right", "left", "both"], help="which legs to model (default both)")
     r.add_argument("--feet", choices=["ball", "hinge"], help="add a foot on each side (the map needs one) on a ball or hinge ankle")
     r.add_argument("--vsk", type=Path, help="Vicon .vsk: knee and ankle widths for maps without medial markers")
     r.add_argument("--vertical", choices=["Z", "Y"], help="the lab's vertical axis in C3D files (default Z; TRC is Y)")
-    r.add_argument("--weighting", default="trial_mean", choices=["trial_mean", "per_frame", "equal"], help="GOM weights W_i = I/e_i (default trial_mean)")
+    r.add_argument("--weighting", default="trial_mean", choices=WEIGHTINGS, help="GOM weights W_i = I/e_i (default trial_mean)")
     r.add_argument("--max-iter", type=int, default=50, help="GOM's iteration cap per frame; a frame that reaches it is flagged (default 50)")
     r.add_argument("--chunk-frames", type=int, default=5000, help="GOM solves this many frames at a time, with progress (default 5000)")
     r.add_argument("--out", required=True, type=Path, help="output folder (created)")

@@ -80,7 +80,7 @@ def reconstruct_files(
     from .io.markermap import load_markermap
     from .io.mot import opensim_columns, write_mot
     from .io.results import write_angles, write_poses
-    from .methods import gom
+    from .methods import gom, spec
     from .methods import reconstruct as run_method
     from .recording import MethodResult, record_trial
 
@@ -103,10 +103,11 @@ def reconstruct_files(
     check_clusters(model, method, str(markers))
     n = mk.shape[0]
     log.info("reconstructing %d frames of %s with %s", n, trial, method.upper())
+    options = gom.GomOptions(weighting=weighting, max_iter=max_iter)
     if method == "gom":
-        rec = gom.reconstruct_chunked(model, mk, gom.GomOptions(weighting=weighting, max_iter=max_iter), chunk_frames=chunk_frames, progress=lambda done, total: log.info("  %d/%d frames", done, total))
+        rec = gom.reconstruct_chunked(model, mk, options, chunk_frames=chunk_frames, progress=lambda done, total: log.info("  %d/%d frames", done, total))
     else:
-        rec = run_method(method, model, mk)
+        rec = run_method(method, model, mk, options if spec(method).options is gom.GomOptions else None)
     out.mkdir(parents=True, exist_ok=True)
     flags = {"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations, "cost": rec.cost, "markers_used": rec.markers_used}
     write_poses(out / "poses.parquet", rec.poses, tr.time_s, flags)

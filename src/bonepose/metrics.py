@@ -23,7 +23,7 @@ from .model import SIDE_SUFFIX, Model, Poses
 
 Array = NDArray[np.float64]
 
-__all__ = ["dislocation", "joint_centres", "joint_centre_error", "angle_errors", "summarise", "ensemble"]
+__all__ = ["dislocation", "joint_centres", "measure_sides", "joint_centre_error", "angle_errors", "summarise", "ensemble"]
 
 
 def dislocation(model: Model, poses: Poses) -> dict[str, Array]:

@@ -36,7 +36,7 @@ from .methods.registry import OTHER_RGB, REGISTRY
 from .metrics import dislocation, joint_centres
 from .model import Model, Poses
 
-__all__ = ["MethodResult", "record_trial", "Paths", "COLOURS", "save_gallery_blueprint", "APP_ID"]
+__all__ = ["MethodResult", "record_trial", "read_recording", "Paths", "COLOURS", "DISLOCATION_COLOUR", "save_gallery_blueprint", "APP_ID"]
 
 APP_ID = "bonepose"
 

@@ -28,7 +28,7 @@ from ..model import Coordinates, Model
 
 Array = NDArray[np.float64]
 
-__all__ = ["check_supported", "to_vector", "from_vector", "opensim_coordinate_names", "write_osim", "write_biomod"]
+__all__ = ["check_supported", "to_vector", "from_vector", "opensim_coordinate_names", "write_osim", "write_biomod", "build_osim", "euler_xyz", "matrix_xyz"]
 
 #: Mass (kg) and principal inertia (kg m²) given to every body: IK never uses them.
 _MASS_KG = 1.0
@@ -45,14 +45,14 @@ def check_supported(model: Model) -> None:
             raise InputError(model.meta.get("source", "model"), f"joint {s.joint_name}", f"is a {kind} joint; the peer models take a free root and ball joints only")
 
 
-def _euler(R: Array) -> Array:
+def euler_xyz(R: Array) -> Array:
     from scipy.spatial.transform import Rotation
 
     shape = R.shape[:-2]
     return Rotation.from_matrix(R.reshape(-1, 3, 3)).as_euler("XYZ").reshape(*shape, 3)
 
 
-def _matrix(e: Array) -> Array:
+def matrix_xyz(e: Array) -> Array:
     from scipy.spatial.transform import Rotation
 
     shape = e.shape[:-1]
@@ -62,7 +62,7 @@ def _matrix(e: Array) -> Array:
 def to_vector(model: Model, q: Coordinates, layout: str) -> Array:
     """Our coordinates as the peer's (N, 3 + 3S) generalised coordinates (rad, m)."""
     check_supported(model)
-    e = _euler(q.rotations)  # (N, S, 3)
+    e = euler_xyz(q.rotations)  # (N, S, 3)
     if layout == "opensim":
         return np.concatenate([e[:, 0], q.root_position, e[:, 1:].reshape(len(e), -1)], axis=1)
     if layout == "biorbd":
@@ -83,7 +83,7 @@ def from_vector(model: Model, v: Array, layout: str) -> Coordinates:
         root, e = v[:, 0:3], v[:, 3:]
     else:
         raise ValueError(f"unknown layout {layout!r}; expected opensim or biorbd")
-    return Coordinates(root_position=root.copy(), rotations=_matrix(e.reshape(len(v), S, 3)))
+    return Coordinates(root_position=root.copy(), rotations=matrix_xyz(e.reshape(len(v), S, 3)))
 
 
 def opensim_coordinate_names(model: Model) -> list[str]:
@@ -97,7 +97,7 @@ def opensim_coordinate_names(model: Model) -> list[str]:
 
 def build_osim(model: Model):
     """An ``opensim.Model`` with our segments, ball joints and markers (needs the peers extra)."""
-    from ._deps import require
+    from .deps import require
 
     osim = require("opensim")
 

@@ -38,7 +38,7 @@ from ..methods import gom
 from ..methods.base import Reconstruction
 from ..model import Model
 from . import models
-from ._deps import require
+from .deps import require
 
 Array = NDArray[np.float64]
 

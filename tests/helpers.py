@@ -1,0 +1,118 @@
+"""The tests' shared helpers: a scratch copy of the project with its config edited as
+data, the workflow and the CLI run, a free port, and the comparison of two runs."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = Path(sys.executable).with_name("snakemake")
+
+
+def scratch_copy(dest: Path) -> Path:
+    """Copy what the workflow needs (not results/) into ``dest``."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in ("Snakefile", "config.yaml"):
+        shutil.copy2(ROOT / name, dest / name)
+    for name in ("workflow", "resources", "profiles"):
+        shutil.copytree(ROOT / name, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
+    return dest
+
+
+def snakemake(workdir: Path, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(SNAKEMAKE), "--cores", "2", *args],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def stop_group(proc: subprocess.Popen, timeout: float = 10) -> None:
+    """SIGTERM a process started with ``start_new_session=True`` and its children; SIGKILL what is left after ``timeout``."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGTERM)
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def write_config(workdir: Path, edit: Callable[[dict], None] | None = None, **top: object) -> dict:
+    """Rewrite ``workdir/config.yaml`` through YAML: set top-level keys, and/or let ``edit`` change the dict; return it."""
+    path = workdir / "config.yaml"
+    cfg = yaml.safe_load(path.read_text(encoding="utf-8"))
+    cfg.update(top)
+    if edit is not None:
+        edit(cfg)
+    path.write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
+    return cfg
+
+
+def small_config(workdir: Path, trials: int = 4) -> dict:
+    """The end-to-end config for slow checks that need no full default run: a few trials, beyond and real data off."""
+
+    def edit(cfg: dict) -> None:
+        cfg["beyond"]["enabled"] = False
+        cfg["realdata"]["enabled"] = False
+
+    return write_config(workdir, edit, trials=trials)
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@dataclass
+class CliResult:
+    returncode: int
+    stderr: str
+    stdout: str
+
+
+def run_cli(*args: str) -> CliResult:
+    """``bonepose ARGS`` in this process (its exit status and what it printed), so the test pays no start-up."""
+    from bonepose.cli import main
+
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        try:
+            rc = main(list(args))
+        except SystemExit as e:  # argparse
+            rc = int(e.code or 0)
+    return CliResult(rc, err.getvalue(), out.getvalue())
+
+
+#: The result files two runs of the workflow are compared on.
+COMPARED = ("tables/*.csv", "figures/*.png", "reconstructions/*/*.parquet", "trials/*/*", "angles/*/*.csv", "errors/*/*.csv", "truth/*", "calibration/model.json", "realdata/*/*.parquet", "realdata/*/*.json")
+
+
+def same_outputs(a: Path, b: Path, *, at_least: int = 250) -> None:
+    """Every result file of run ``a`` equals run ``b``'s byte for byte (recordings: logical content)."""
+    from bonepose.regression import recording_digest
+
+    files = sorted({p.relative_to(a) for pat in COMPARED for p in a.glob(pat)})
+    assert len(files) >= at_least, len(files)
+    for rel in files:
+        assert (b / rel).is_file(), f"{rel} is missing from {b}"
+        assert (a / rel).read_bytes() == (b / rel).read_bytes(), rel
+    for rrd in sorted(a.glob("recordings/*.rrd")):
+        assert recording_digest(rrd) == recording_digest(b / "recordings" / rrd.name), rrd.name
