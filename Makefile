@@ -14,7 +14,7 @@ export UV_PROJECT_ENVIRONMENT := $(VENV)
 # text files and subprocess output are UTF-8 whatever the machine's locale (CI may have none)
 export PYTHONUTF8 := 1
 
-.PHONY: env browser-env slurm-env reproduce test test-fast bench view view-web gallery baselines clean lock
+.PHONY: env browser-env slurm-env reproduce lint test test-fast bench view view-web gallery baselines clean lock
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
@@ -46,8 +46,15 @@ slurm-env:
 	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null; } || \
 	  echo "slurm-wlm could not be installed: the SLURM test will be skipped"
 
-## Run the whole test suite (slow, browser and SLURM groups included).
-test: env browser-env slurm-env
+## Lint: ruff (E, F, W, I, B, UP and no eval/exec/unsafe YAML) and Snakemake's own lint, both clean.
+lint: env
+	$(VENV)/bin/ruff check .
+	@out=$$($(VENV)/bin/snakemake --lint 2>&1); status=$$?; \
+	  echo "$$out" | grep -q "Congratulations, your workflow is in a good condition" || { echo "$$out"; exit 1; }; \
+	  [ $$status -eq 0 ] || { echo "$$out"; exit $$status; }; echo "snakemake --lint: no findings"
+
+## Run the whole test suite (slow, browser and SLURM groups included), after the lint.
+test: env browser-env slurm-env lint
 	$(VENV)/bin/python -m pytest
 
 ## The fast tests only, for the edit loop.
