@@ -147,9 +147,11 @@ def test_trc_reader_round_trips_the_writer(tmp_path_factory, seed, units):
     n, m = int(rng.integers(1, 12)), int(rng.integers(1, 6))
     pos = rng.normal(size=(n, m, 3))
     pos[rng.random((n, m)) < 0.2] = np.nan
-    t = MarkerTrial(tuple(f"M{k}" for k in range(m)), pos, float(rng.integers(10, 500)), np.arange(n) / 100.0)
+    rate = float(rng.integers(10, 500))
+    t = MarkerTrial(tuple(f"M{k}" for k in range(m)), pos, rate, np.arange(n) / rate)
     p = tmp_path_factory.mktemp("trc") / "x.trc"
     write_trc(p, t, units=units)
     back = read_trc(p)
-    assert back.labels == t.labels and back.rate_hz == t.rate_hz
+    assert back.labels == t.labels and back.rate_hz == t.rate_hz and back.meta["dropped_frames"] == 0
+    np.testing.assert_allclose(back.time_s, t.time_s, atol=1e-6)
     np.testing.assert_allclose(back.positions, pos, rtol=1e-12, atol=1e-15, equal_nan=True)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import yaml
 
-from bonepose.methods.registry import REGISTRY, method_names, peer_names
+from bonepose.registry import REGISTRY, method_names, peer_names
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src" / "bonepose"

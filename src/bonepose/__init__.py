@@ -10,7 +10,7 @@ so that ``import bonepose`` stays light):
 - :func:`read_trc`, :func:`read_c3d`, :func:`load_markermap`, :func:`read_trial`: the inputs;
 - :func:`reconstruct_files` (:mod:`bonepose.labtrial`): what ``bonepose reconstruct`` runs;
 - :class:`Model`, :class:`Poses`, :class:`Coordinates` (:mod:`bonepose.model`);
-- :data:`REGISTRY` (:mod:`bonepose.methods.registry`): every method.
+- :data:`REGISTRY` (:mod:`bonepose.registry`): every method.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ _EXPORTS = {
     "calibrate": "bonepose.calibration",
     "reconstruct": "bonepose.methods",
     "reconstruct_trials": "bonepose.methods",
-    "REGISTRY": "bonepose.methods.registry",
+    "REGISTRY": "bonepose.registry",
     "GomOptions": "bonepose.methods.gom",
     "joint_angles": "bonepose.angles",
     "read_trc": "bonepose.io.trc",

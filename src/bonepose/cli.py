@@ -3,27 +3,62 @@
 ``bonepose reconstruct`` takes a researcher's own static and movement trials
 (TRC or C3D) and a marker map, and writes the poses, the joint angles, an
 OpenSim motion file, a Rerun recording and a summary. Errors in the input
-are one line on stderr and exit status 1; ``--debug`` shows the traceback.
+are one line on stderr (``bonepose: error: <file>: <where>: <what was expected>``)
+and exit status 1, with nothing written; ``--debug`` shows the traceback.
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import sys
+import threading
 from pathlib import Path
+from typing import NoReturn
 
 from .exceptions import InputError
+from .labtrial import MAX_CHUNK_FRAMES, MAX_ITER_LIMIT
 from .methods.gom.options import WEIGHTINGS
-from .methods.registry import method_names
+from .registry import method_names
 
 __all__ = ["main"]
 
 
+def _whole(lo: int, hi: int):
+    """An argparse type: a whole number in [lo, hi]."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"expected a whole number from {lo} to {hi}, got {v}")
+        return v
+
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with bonepose's one-line error."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"bonepose: error: command line: {message}\n")
+
+
+class Terminated(Exception):
+    """SIGTERM, raised where the run is so that its clean-up runs."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated()
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="bonepose", description="Bone poses from skin markers by global optimisation under joint constraints.")
+    ap = _Parser(prog="bonepose", description="Bone poses from skin markers by global optimisation under joint constraints.")
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
-    sub = ap.add_subparsers(dest="command", required=True)
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser(
         "reconstruct",
         help="reconstruct a movement trial from a static calibration trial",
@@ -43,8 +78,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--vsk", type=Path, help="Vicon .vsk: knee and ankle widths for maps without medial markers")
     r.add_argument("--vertical", choices=["Z", "Y"], help="the lab's vertical axis in C3D files (default Z; TRC is Y)")
     r.add_argument("--weighting", default="trial_mean", choices=WEIGHTINGS, help="GOM weights W_i = I/e_i (default trial_mean)")
-    r.add_argument("--max-iter", type=int, default=50, help="GOM's iteration cap per frame; a frame that reaches it is flagged (default 50)")
-    r.add_argument("--chunk-frames", type=int, default=5000, help="GOM solves this many frames at a time, with progress (default 5000)")
+    r.add_argument("--max-iter", type=_whole(1, MAX_ITER_LIMIT), default=50, help="GOM's iteration cap per frame; a frame that reaches it is flagged (default 50)")
+    r.add_argument("--chunk-frames", type=_whole(1, MAX_CHUNK_FRAMES), default=5000, help="GOM solves this many frames at a time, with progress (default 5000)")
     r.add_argument("--out", required=True, type=Path, help="output folder (created)")
     return ap
 
@@ -69,8 +104,11 @@ def reconstruct_command(a: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; return the exit status (1 bad input, 2 usage or internal error, 130 Ctrl-C, 143 SIGTERM)."""
     a = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr, force=True)
+    where = str(getattr(a, "out", "")) or "bonepose"
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if threading.current_thread() is threading.main_thread() else None
     try:
         if a.command == "reconstruct":
             reconstruct_command(a)
@@ -79,6 +117,30 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"bonepose: error: {e}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print(f"bonepose: error: {where}: run: interrupted (Ctrl-C); nothing was written", file=sys.stderr)
+        return 130
+    except Terminated:
+        print(f"bonepose: error: {where}: run: terminated (SIGTERM); nothing was written", file=sys.stderr)
+        return 143
+    except OSError as e:  # a full disk, a read-only folder, a file that vanished
+        if a.debug:
+            raise
+        print(f"bonepose: error: {e.filename or where}: writing: {e.strerror or e}; nothing was written", file=sys.stderr)
+        return 1
+    except (MemoryError, RecursionError) as e:
+        if a.debug:
+            raise
+        print(f"bonepose: error: {where}: input: too large or too deeply nested to process ({type(e).__name__})", file=sys.stderr)
+        return 1
+    except Exception as e:  # a bug: still one line, and the traceback with --debug
+        if a.debug:
+            raise
+        print(f"bonepose: error: {where}: internal error: {type(e).__name__}: {str(e)[:200]} (run with --debug for the traceback, and please report it)", file=sys.stderr)
+        return 2
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return 0
 
 

@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 from .io.atomic import atomic_path  # noqa: E402
-from .methods.registry import REGISTRY  # noqa: E402
+from .registry import REGISTRY  # noqa: E402
 
 __all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "save"]
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 import logging
-import time
+import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from .exceptions import InputError
 from .methods.base import Reconstruction
 from .model import Model
 
-__all__ = ["read_trial", "reconstruct_files", "TrialRun", "OUTPUTS"]
+__all__ = ["read_trial", "reconstruct_files", "TrialRun", "OUTPUTS", "check_input_file", "MAX_TRIAL_BYTES", "MAX_TEXT_BYTES", "MAX_ITER_LIMIT", "MAX_CHUNK_FRAMES"]
 
 log = logging.getLogger("bonepose")
 
@@ -30,6 +31,39 @@ class TrialRun:
     reconstruction: Reconstruction
     time_s: NDArray[np.float64]
     summary: dict
+
+
+#: The largest trial file read (bytes): 4 GiB, some 3 million frames of 50 markers.
+MAX_TRIAL_BYTES = 4 * 1024**3
+#: The largest marker map or .vsk read (bytes).
+MAX_TEXT_BYTES = 4 * 1024**2
+#: The range of --max-iter and of --chunk-frames.
+MAX_ITER_LIMIT = 10_000
+MAX_CHUNK_FRAMES = 10_000_000
+
+
+def check_input_file(path: str | Path, what: str, max_bytes: int) -> Path:
+    """``path`` if it is a readable regular file of at most ``max_bytes``; else an InputError naming ``what``."""
+    p = Path(path)
+    if not str(path).strip():
+        raise InputError(repr(str(path)), what, "expected a file path, got an empty one")
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise InputError(p, None, "file not found") from None
+    except OSError as e:
+        raise InputError(p, what, f"cannot be read ({e.strerror})") from None
+    import stat as stat_
+
+    if stat_.S_ISDIR(st.st_mode):
+        raise InputError(p, what, "is a folder; expected a file")
+    if not stat_.S_ISREG(st.st_mode):
+        raise InputError(p, what, "is not a regular file (a device, pipe or socket); expected a file")
+    if st.st_size > max_bytes:
+        raise InputError(p, what, f"is {st.st_size / 1e6:.0f} MB; the limit for a {what} is {max_bytes / 1e6:.0f} MB")
+    if not os.access(p, os.R_OK):
+        raise InputError(p, what, "cannot be read (permission denied)")
+    return p
 
 
 def read_trial(path: str | Path, *, vertical: str | None = None):
@@ -48,14 +82,85 @@ def read_trial(path: str | Path, *, vertical: str | None = None):
 
 
 
-def _check_out(out: Path) -> None:
-    if out.is_symlink():
-        raise InputError(out, "--out", "is a symbolic link; give a real folder")
-    if out.exists() and not out.is_dir():
-        raise InputError(out, "--out", "exists and is not a folder")
-    for name in OUTPUTS:
-        if (out / name).is_symlink():
-            raise InputError(out / name, "--out", "an output file is a symbolic link; remove it first")
+def _check_ranges(method: str, side: str, feet: str | None, vertical: str | None, weighting: str, max_iter: int, chunk_frames: int) -> None:
+    from .methods.gom.options import WEIGHTINGS
+    from .registry import method_names
+
+    for name, value, allowed in (("--method", method, method_names()), ("--side", side, ("right", "left", "both")), ("--weighting", weighting, WEIGHTINGS)):
+        if value not in allowed:
+            raise InputError(None, name, f"expected one of {', '.join(allowed)}, got {value!r}")
+    if feet not in (None, "ball", "hinge"):
+        raise InputError(None, "--feet", f"expected ball or hinge, got {feet!r}")
+    if vertical not in (None, "Z", "Y"):
+        raise InputError(None, "--vertical", f"expected Z or Y, got {vertical!r}")
+    if not isinstance(max_iter, int) or not 1 <= max_iter <= MAX_ITER_LIMIT:
+        raise InputError(None, "--max-iter", f"expected a whole number from 1 to {MAX_ITER_LIMIT}, got {max_iter!r}")
+    if not isinstance(chunk_frames, int) or not 1 <= chunk_frames <= MAX_CHUNK_FRAMES:
+        raise InputError(None, "--chunk-frames", f"expected a whole number from 1 to {MAX_CHUNK_FRAMES}, got {chunk_frames!r}")
+
+
+def _json_safe(x):
+    """``x`` with every non-finite float replaced by None (RFC 8259 has no NaN or Infinity)."""
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _quality(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> tuple[dict, NDArray[np.bool_]]:
+    """Per-marker and per-segment quality of a result: the summary's blocks, and the frames to flag (N,)."""
+    from .quality import implausible, residuals
+
+    r = residuals(model, rec.poses, mk)
+    bad_fit = implausible(r)
+    seg = model.marker_segment
+    present = np.all(np.isfinite(mk), axis=-1)
+    undetermined = ~np.all(np.isfinite(rec.poses.p), axis=-1)  # (N, S)
+    with np.errstate(all="ignore"):
+        rms = {s.name: float(1000 * np.sqrt(np.nanmean(r[:, seg == i] ** 2))) for i, s in enumerate(model.segments)}
+        per_marker = {
+            lab: {"residual_rms_mm": float(1000 * np.sqrt(np.nanmean(r[:, k] ** 2))), "residual_max_mm": float(1000 * np.nanmax(r[:, k])) if np.isfinite(r[:, k]).any() else math.nan, "frames_missing": int(np.sum(~present[:, k]))}
+            for k, lab in enumerate(model.marker_labels)
+        }
+    blocks = {
+        "residual_rms_mm": rms,
+        "frames_implausible_fit": int(bad_fit.sum()),
+        "frames_undetermined_per_segment": {s.name: int(undetermined[:, i].sum()) for i, s in enumerate(model.segments)},
+        "markers": per_marker,
+        "missing_frames_per_marker": {lab: v["frames_missing"] for lab, v in per_marker.items()},
+    }
+    return blocks, bad_fit
+
+
+def _gom_with_outlier_rule(model: Model, mk: NDArray[np.float64], options, chunk_frames: int) -> tuple[Reconstruction, NDArray[np.bool_]]:
+    """GOM, then the outlier rule (:func:`bonepose.quality.marker_outliers`): outliers dropped, the trial solved again."""
+    from .methods import gom
+    from .quality import marker_outliers, residuals
+
+    def solve(m: NDArray[np.float64]) -> Reconstruction:
+        return gom.reconstruct_chunked(model, m, options, chunk_frames=chunk_frames, progress=lambda done, total: log.info("  %d/%d frames", done, total))
+
+    rec = solve(mk)
+    out = marker_outliers(residuals(model, rec.poses, mk))
+    if out.any():
+        log.info("  %d marker samples are outliers (residual above the rule's limit): dropped, solving again", int(out.sum()))
+        rec = solve(np.where(out[..., None], np.nan, mk))
+    return rec, out
+
+
+def _determined(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Set to NaN every segment pose the present markers do not determine; return that (N, S) mask."""
+    from .quality import undetermined_segments
+
+    und = undetermined_segments(model, np.all(np.isfinite(mk), axis=-1))
+    if und.any():
+        rec.poses.R[und] = np.nan
+        rec.poses.p[und] = np.nan
+        rec.valid &= ~und.any(axis=1)
+    return und
 
 
 def reconstruct_files(
@@ -73,20 +178,33 @@ def reconstruct_files(
     max_iter: int = 50,
     chunk_frames: int = 5000,
 ) -> TrialRun:
-    """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out``; return what was written."""
+    """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out`` as one set; return what was written.
+
+    Every input is checked before any work, and ``out`` before anything is
+    written (:class:`bonepose.io.outset.OutputSet`): a bad input is an
+    :class:`~bonepose.exceptions.InputError` and leaves ``out`` as it was.
+    Frames whose segments the markers do not determine are NaN and flagged;
+    outlying marker samples (:mod:`bonepose.quality`) are dropped and their
+    frames flagged; every count is in ``summary.json`` and warned about.
+    """
     from .angles import joint_angles
     from .calibration import calibrate
     from .io.atomic import atomic_write_text
     from .io.markermap import load_markermap
     from .io.mot import opensim_columns, write_mot
+    from .io.outset import OutputSet
     from .io.results import write_angles, write_poses
-    from .methods import gom, spec
+    from .methods import check_clusters, gom, spec
     from .methods import reconstruct as run_method
     from .recording import MethodResult, record_trial
 
-    t0 = time.perf_counter()
-    static, trial, markers, out = Path(static), Path(trial), Path(markers), Path(out)
-    _check_out(out)
+    _check_ranges(method, side, feet, vertical, weighting, max_iter, chunk_frames)
+    static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
+    trial = check_input_file(trial, "movement trial", MAX_TRIAL_BYTES)
+    markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
+    vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
+    outputs = OutputSet(out, OUTPUTS)
+    outputs.check([static, trial, markers, vsk])
     sides = ("right", "left") if side == "both" else (side,)
     mmap = load_markermap(markers)
     if vsk:
@@ -98,26 +216,27 @@ def reconstruct_files(
     model = calibrate(st, mmap, sides, feet=feet)
     log.info("calibrated %s from %s (%d markers)", ", ".join(model.names), static, len(model.marker_labels))
     mk = tr.select(list(model.marker_labels), what="movement-trial marker")
-    from .methods import check_clusters
-
     check_clusters(model, method, str(markers))
     n = mk.shape[0]
-    log.info("reconstructing %d frames of %s with %s", n, trial, method.upper())
+    present = np.all(np.isfinite(mk), axis=-1)
+    if not present.any():
+        raise InputError(trial, "markers", f"none of the model's {len(model.marker_labels)} markers has a position in any frame")
+    pelvis = model.marker_segment == 0
+    if not present[:, pelvis].any():
+        raise InputError(trial, "pelvis markers", f"{', '.join(model.segments[0].markers)} have no position in any frame; the pelvis carries every other segment")
+    log.info("reconstructing %d frames of %s with %s", n, trial, spec(method).label)
     options = gom.GomOptions(weighting=weighting, max_iter=max_iter)
+    outliers = np.zeros(mk.shape[:2], dtype=bool)
     if method == "gom":
-        rec = gom.reconstruct_chunked(model, mk, options, chunk_frames=chunk_frames, progress=lambda done, total: log.info("  %d/%d frames", done, total))
+        rec, outliers = _gom_with_outlier_rule(model, mk, options, chunk_frames)
     else:
-        rec = run_method(method, model, mk, options if spec(method).options is gom.GomOptions else None)
-    out.mkdir(parents=True, exist_ok=True)
+        rec = run_method(method, model, mk, options if spec(method).options == "gom" else None)
+    und = _determined(model, rec, mk) if not spec(method).per_segment else ~np.all(np.isfinite(rec.poses.p), axis=-1)
+    quality, bad_fit = _quality(model, rec, np.where(outliers[..., None], np.nan, mk))
+    rec.converged &= ~bad_fit & np.isfinite(rec.cost)
+    flagged = ~rec.valid | ~rec.converged | outliers.any(axis=1)
     flags = {"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations, "cost": rec.cost, "markers_used": rec.markers_used}
-    write_poses(out / "poses.parquet", rec.poses, tr.time_s, flags)
     ang = joint_angles(model, rec.poses)
-    write_angles(out / "angles.csv", ang, model.joint_map(), tr.time_s)
-    write_mot(out / "angles.mot", tr.time_s, opensim_columns({k: np.degrees(v) for k, v in ang.items()}, model.joint_map()), name=f"bonepose {method} {trial.name}")
-    record_trial(out / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)})
-    model.save(out / "model.json")
-    d2 = np.sum((model.markers(rec.poses) - mk) ** 2, axis=-1)
-    seg = model.marker_segment
     summary = {
         "method": method,
         "static": str(static),
@@ -128,14 +247,43 @@ def reconstruct_files(
         "rate_hz": tr.rate_hz,
         "frames_valid": int(rec.valid.sum()),
         "frames_converged": int(rec.converged.sum()),
-        "frames_flagged": int(np.sum(~rec.valid | ~rec.converged)),
-        "mean_iterations": float(rec.iterations.mean()),
-        "residual_rms_mm": {s.name: float(1000 * np.sqrt(np.nanmean(d2[:, seg == i]))) for i, s in enumerate(model.segments)},
-        "missing_frames_per_marker": {lab: int(np.sum(~np.all(np.isfinite(mk[:, k]), axis=-1))) for k, lab in enumerate(model.marker_labels)},
-        "seconds": round(time.perf_counter() - t0, 3),
+        "frames_flagged": int(flagged.sum()),
+        "frames_undetermined": int(und.any(axis=1).sum()),
+        "frames_with_outliers": int(outliers.any(axis=1).sum()),
+        "outliers_per_marker": {lab: int(outliers[:, k].sum()) for k, lab in enumerate(model.marker_labels)},
+        "mean_iterations": float(rec.iterations.mean()) if n else 0.0,
+        **quality,
+        "static_check": model.meta.get("static_check", {}),
+        "nulls": "a null is a value that could not be computed (no frame to average over); JSON has no NaN",
     }
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
-    log.info("wrote %s in %.2f s: %d/%d frames converged", ", ".join(OUTPUTS), summary["seconds"], summary["frames_converged"], n)
-    if summary["frames_flagged"]:
-        log.warning("warning: %d frames flagged (no pose, or not converged in %d iterations); see poses.parquet's flags", summary["frames_flagged"], max_iter)
+    text = json.dumps(_json_safe(summary), indent=2, allow_nan=False) + "\n"
+    with outputs as stage:
+        write_poses(stage / "poses.parquet", rec.poses, tr.time_s, flags)
+        write_angles(stage / "angles.csv", ang, model.joint_map(), tr.time_s)
+        write_mot(stage / "angles.mot", tr.time_s, opensim_columns({k: np.degrees(v) for k, v in ang.items()}, model.joint_map()), name=f"bonepose {method} {trial.name}")
+        record_trial(stage / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)})
+        model.save(stage / "model.json")
+        atomic_write_text(stage / "summary.json", text)
+        outputs.commit()
+    log.info("wrote %s into %s: %d/%d frames converged", ", ".join(OUTPUTS), outputs.out, summary["frames_converged"], n)
+    _warn(summary, max_iter)
     return TrialRun(model=model, reconstruction=rec, time_s=tr.time_s, summary=summary)
+
+
+def _warn(summary: dict, max_iter: int) -> None:
+    if summary["frames_flagged"]:
+        log.warning(
+            "warning: %d frames flagged (no pose, not converged in %d iterations, an implausible fit, or an outlying marker); see summary.json and poses.parquet's flags",
+            summary["frames_flagged"],
+            max_iter,
+        )
+    if summary["frames_undetermined"]:
+        segs = ", ".join(f"{k} {v}" for k, v in summary["frames_undetermined_per_segment"].items() if v)
+        log.warning("warning: %d frames have segments that their markers do not determine (NaN, not filled): %s", summary["frames_undetermined"], segs)
+    if summary["frames_with_outliers"]:
+        worst = sorted(((v, k) for k, v in summary["outliers_per_marker"].items() if v), reverse=True)[:3]
+        log.warning("warning: %d frames had outlying markers, dropped and solved again: %s", summary["frames_with_outliers"], ", ".join(f"{k} ({v} frames)" for v, k in worst))
+    if summary["frames_implausible_fit"]:
+        log.warning("warning: %d frames fit implausibly (residual RMS above 5 cm): flagged as not converged", summary["frames_implausible_fit"])
+    for side, msg in summary.get("static_check", {}).get("warnings", {}).items():
+        log.warning("warning: static trial, %s: %s", side, msg)

@@ -32,9 +32,9 @@ from numpy.typing import NDArray
 
 from .angles import COMPONENTS, joint_angles
 from .io.atomic import atomic_path
-from .methods.registry import OTHER_RGB, REGISTRY
 from .metrics import dislocation, joint_centres
 from .model import Model, Poses
+from .registry import OTHER_RGB, REGISTRY
 
 __all__ = ["MethodResult", "record_trial", "read_recording", "Paths", "COLOURS", "DISLOCATION_COLOUR", "save_gallery_blueprint", "APP_ID"]
 

@@ -169,5 +169,5 @@ def score_trials(model: Model, truth: Truth, sim: SimulationSettings, method: st
     from .tables import trial_records
 
     markers = [t.markers for t in simulate_trials(model, truth, sim)]
-    opts = gom_options if spec(method).options is GomOptions else None
+    opts = gom_options if spec(method).options == "gom" else None
     return [trial_records(model, rec.poses, truth.poses) for rec in reconstruct_trials(method, model, markers, opts)]

@@ -50,7 +50,7 @@ def speed_table(
             for _ in range(repeats):
                 t0 = time.perf_counter()
                 if kind == "method":
-                    reconstruct_trials(name, model, [m for m, _ in trials], gom_options if spec(name).options is GomOptions else None)
+                    reconstruct_trials(name, model, [m for m, _ in trials], gom_options if spec(name).options == "gom" else None)
                     w = time.perf_counter() - t0
                     s = w
                 else:

@@ -24,9 +24,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .angles import COMPONENTS
-from .methods.registry import paper_methods
 from .metrics import measure_sides, summarise
 from .model import Model, Poses
+from .registry import paper_methods
 
 __all__ = [
     "trial_records",

@@ -9,7 +9,7 @@ from bonepose.scripting import log, run
 def main() -> None:
     model = Model.load(snakemake.input.model)
     method = snakemake.wildcards.method
-    options = GomOptions(**snakemake.params.gom) if spec(method).options is GomOptions else None
+    options = GomOptions(**snakemake.params.gom) if spec(method).options == "gom" else None
     check_clusters(model, method, snakemake.input.model)
     trials = [read_model_markers(src, model) for src in snakemake.input.trials]
     # every trial in one call: GOM solves all their frames in one batch

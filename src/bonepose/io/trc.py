@@ -40,37 +40,117 @@ def _float(cell: str, path: Path, where: str) -> float:
         raise InputError(path, where, f"expected a number, found {cell!r}") from None
 
 
+#: How far (in frames) a Time cell may sit off the DataRate grid: writers round times (OpenSim to 1 ms).
+TIME_TOL = 0.25
+
+
+def _whole(text: str, path: Path, field: str) -> int:
+    t = text.strip()
+    if not t.isdigit():
+        raise InputError(path, f"header field {field}", f"expected a whole number, found {text!r}")
+    return int(t)
+
+
+def _header(path: Path) -> tuple[list[str], int]:
+    """The first five lines (the header) and the byte offset of the data."""
+    lines: list[str] = []
+    offset = 0
+    with open(path, "rb") as f:
+        for _ in range(5):
+            raw = f.readline(1 << 20)
+            if not raw:
+                break
+            offset += len(raw)
+            try:
+                lines.append(raw.decode("utf-8").rstrip("\r\n"))
+            except UnicodeDecodeError as e:
+                raise InputError(path, f"line {len(lines) + 1}", f"not a text TRC file ({e.reason} at byte {offset - len(raw) + e.start})") from None
+    return lines, offset
+
+
+def _line_tabs(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For a buffer of whole lines (uint8, each ending in a newline): (tab count, line index) of its non-blank lines."""
+    nl = np.flatnonzero(buf == 10)
+    starts = np.concatenate([[0], nl[:-1] + 1])
+    cum = np.concatenate([[0], np.cumsum(buf == 9, dtype=np.int64)])
+    tabs = cum[nl] - cum[starts]
+    length = nl - starts
+    nonblank = length > 0
+    short = np.flatnonzero(nonblank & (length <= 2))
+    for k in short:  # "\r" or a lone space: blank
+        if not bytes(buf[starts[k] : nl[k]]).strip():
+            nonblank[k] = False
+    idx = np.flatnonzero(nonblank)
+    return tabs[idx], idx
+
+
+def _column_counts(f, chunk: int = 1 << 25) -> tuple[np.ndarray, np.ndarray]:
+    """(tab count, 0-based line number) of every non-blank line from ``f``'s position on, read in chunks, no loop per line."""
+    tabs, lines = [], []
+    carry = b""
+    seen = 0
+    while True:
+        block = f.read(chunk)
+        if not block:
+            break
+        block = carry + block
+        cut = block.rfind(b"\n") + 1
+        carry = block[cut:]
+        if cut:
+            buf = np.frombuffer(block, dtype=np.uint8, count=cut)
+            t, i = _line_tabs(buf)
+            tabs.append(t)
+            lines.append(i + seen)
+            seen += int(np.count_nonzero(buf == 10))
+    if carry:
+        t, i = _line_tabs(np.frombuffer(carry + b"\n", dtype=np.uint8))
+        tabs.append(t)
+        lines.append(i + seen)
+    if not tabs:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return np.concatenate(tabs), np.concatenate(lines)
+
+
 def read_trc(path: str | Path) -> MarkerTrial:
-    """Read a TRC file into a :class:`MarkerTrial` (positions in m)."""
+    """Read a TRC file into a :class:`MarkerTrial` (positions in m).
+
+    The Time column must sit on the grid of 1/DataRate (to :data:`TIME_TOL` of
+    a frame) and rise: times that fall back or repeat are refused; a step of a whole
+    number of frames is frames dropped by the writer, and comes back as that
+    many missing frames (NaN), counted in ``meta["dropped_frames"]``.
+    Infinite values are missing markers. The data are parsed by pandas'
+    C reader once the column count of every line has been checked.
+    """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8", errors="strict")
+        size = path.stat().st_size
     except FileNotFoundError:
         raise InputError(path, None, "file not found") from None
-    except UnicodeDecodeError as e:
-        raise InputError(path, None, f"not a text TRC file ({e.reason} at byte {e.start})") from None
-    lines = text.splitlines()
+    if path.is_dir():
+        raise InputError(path, None, "is a folder; expected a TRC file")
+    lines, offset = _header(path)
     if len(lines) < 5:
         raise InputError(path, "header", f"expected 5 header lines, the file has {len(lines)} lines")
     if not lines[0].startswith("PathFileType"):
         raise InputError(path, "line 1", f"expected 'PathFileType ...', found {lines[0][:40]!r}")
     keys = lines[1].split("\t")
     vals = lines[2].split("\t")
-    header = {k.strip(): v.strip() for k, v in zip(keys, vals, strict=True)}
+    header = {k.strip(): v.strip() for k, v in zip(keys, vals, strict=False)}
     for k in ("DataRate", "NumFrames", "NumMarkers", "Units"):
         if k not in header:
             raise InputError(path, f"header field {k}", f"missing from line 2; found {', '.join(h for h in header if h)}")
     rate = _float(header["DataRate"], path, "header field DataRate")
-    if not (rate > 0):
-        raise InputError(path, "header field DataRate", f"expected a positive rate in Hz, found {header['DataRate']!r}")
+    if not (math.isfinite(rate) and 0 < rate <= 1e6):
+        raise InputError(path, "header field DataRate", f"expected a positive, finite rate in Hz, found {header['DataRate']!r}")
     units = header["Units"]
     if units not in UNIT_SCALE:
         raise InputError(path, "header field Units", f"expected one of {', '.join(UNIT_SCALE)}, found {units!r}")
-    try:
-        n_markers = int(header["NumMarkers"])
-        n_frames_header = int(float(header["NumFrames"]))
-    except ValueError:
-        raise InputError(path, "header fields NumFrames/NumMarkers", "expected whole numbers") from None
+    n_markers = _whole(header["NumMarkers"], path, "NumMarkers")
+    n_frames_header = _whole(header["NumFrames"], path, "NumFrames")
+    if n_markers < 1 or n_markers > 100_000:
+        raise InputError(path, "header field NumMarkers", f"expected 1 to 100000 markers, found {n_markers}")
+    if n_frames_header * (2 + 3 * n_markers) > 4 * size + 16:
+        raise InputError(path, "header field NumFrames", f"NumFrames={n_frames_header} cannot fit in a file of {size} bytes (truncated, or a wrong header)")
 
     names = lines[3].split("\t")
     if len(names) < 2 or names[0].strip() != "Frame#" or names[1].strip() != "Time":
@@ -82,36 +162,92 @@ def read_trc(path: str | Path) -> MarkerTrial:
     if dup:
         raise InputError(path, "line 4", f"duplicated marker labels: {', '.join(dup)}")
 
-    rows = []
-    first = 5
-    for lineno, line in enumerate(lines[first:], start=first + 1):
-        if not line.strip():
-            continue
-        cells = line.split("\t")
-        # some writers leave a trailing tab; missing trailing markers are empty cells
-        if len(cells) > 2 + 3 * n_markers and all(not c.strip() for c in cells[2 + 3 * n_markers :]):
-            cells = cells[: 2 + 3 * n_markers]
-        if len(cells) != 2 + 3 * n_markers:
-            raise InputError(
-                path, f"line {lineno}", f"expected {2 + 3 * n_markers} columns (frame, time, 3 x {n_markers} markers), found {len(cells)}"
-            )
-        rows.append([_float(c, path, f"line {lineno}") for c in cells])
-    if not rows:
-        raise InputError(path, "data", "no data rows after the header")
-    data = np.asarray(rows, dtype=float)
-    if data.shape[0] != n_frames_header:
-        raise InputError(path, "data", f"header says NumFrames={n_frames_header} but the file has {data.shape[0]} rows (truncated?)")
-    pos = data[:, 2:].reshape(data.shape[0], n_markers, 3) * UNIT_SCALE[units]
-    t0 = data[0, 1] if np.isfinite(data[0, 1]) else 0.0
-    time_s = t0 + np.arange(data.shape[0]) / rate
+    ncol = 2 + 3 * n_markers
+    with open(path, "rb") as f:
+        f.seek(offset)
+        tabs, line_of = _column_counts(f)
+        if tabs.size == 0:
+            raise InputError(path, "data", "no data rows after the header")
+        # a trailing tab is allowed (some writers leave one); anything else must have ncol columns
+        ok = (tabs == ncol - 1) | (tabs == ncol)
+        if not ok.all():
+            k = int(np.flatnonzero(~ok)[0])
+            raise InputError(path, f"line {6 + int(line_of[k])}", f"expected {ncol} columns (frame, time, 3 x {n_markers} markers), found {int(tabs[k]) + 1}")
+        f.seek(offset)
+        rows = _parse_rows(f, tabs, ncol, path, line_of)
+    if rows.shape[0] != n_frames_header:
+        raise InputError(path, "data", f"header says NumFrames={n_frames_header} but the file has {rows.shape[0]} rows (truncated?)")
+    pos = rows[:, 2:].reshape(rows.shape[0], n_markers, 3)
+    pos *= UNIT_SCALE[units]
+    pos[~np.isfinite(pos)] = np.nan  # inf is no position
+    time_col = rows[:, 1]
+    del rows
+    frames, dropped = _frame_index(time_col, rate, path)
+    if dropped:
+        full = np.full((int(frames[-1]) + 1, n_markers, 3), np.nan)
+        full[frames] = pos
+        pos = full
+    t0 = time_col[0] if np.isfinite(time_col[0]) else 0.0
+    time_s = t0 + np.arange(pos.shape[0]) / rate
     return MarkerTrial(
         labels=tuple(labels),
         positions=pos,
         rate_hz=float(rate),
         time_s=time_s,
         source=str(path),
-        meta={"format": "trc", "units": units, "vertical_axis": "Y"},
+        meta={"format": "trc", "units": units, "vertical_axis": "Y", "dropped_frames": int(dropped)},
     )
+
+
+def _parse_rows(f, tabs: np.ndarray, ncol: int, path: Path, line_of: np.ndarray) -> np.ndarray:
+    """The data rows (R, ncol) as floats from ``f`` (at the data); empty cells NaN. A bad cell is reported with its line."""
+    import pandas as pd
+
+    start = f.tell()
+    try:
+        df = pd.read_csv(
+            f, sep="\t", header=None, names=range(ncol + 1 if (tabs == ncol).any() else ncol), usecols=range(ncol), dtype=np.float64, engine="c",
+            skip_blank_lines=True, na_values=[""], keep_default_na=False, skipinitialspace=True,
+        )  # fmt: skip
+        rows = df.to_numpy(dtype=np.float64)
+        del df
+    except (ValueError, pd.errors.ParserError):
+        rows = None
+    if rows is None or rows.shape[0] != tabs.size:
+        f.seek(start)
+        _locate_bad_cell(f, path)
+        raise InputError(path, "data", "the data rows could not be read as numbers")
+    return rows
+
+
+def _locate_bad_cell(f, path: Path) -> None:
+    """Raise the InputError of the first cell that is not a number (slow: only after pandas failed)."""
+    for k, raw in enumerate(f):
+        line = raw.decode("utf-8", errors="replace").rstrip("\r\n")
+        for c in line.split("\t"):
+            _float(c, path, f"line {6 + k}")
+
+
+def _frame_index(time_s: np.ndarray, rate: float, path: Path) -> tuple[np.ndarray, int]:
+    """Each row's frame number from the Time column (0-based), and how many frames the writer dropped."""
+    n = time_s.size
+    if n < 2 or not np.all(np.isfinite(time_s)):
+        if not np.all(np.isfinite(time_s)):
+            k = int(np.flatnonzero(~np.isfinite(time_s))[0])
+            raise InputError(path, f"data row {k + 1}", "the Time cell is empty or not finite")
+        return np.arange(n), 0
+    pos = (time_s - time_s[0]) * rate
+    k = np.rint(pos)
+    off = np.abs(pos - k) > TIME_TOL
+    step = np.diff(k)
+    bad = np.concatenate([[False], (step < 1)]) | off
+    if bad.any():
+        i = max(int(np.flatnonzero(bad)[0]), 1)
+        d = (time_s[i] - time_s[i - 1]) * rate
+        what = "falls back" if d < 0 else "repeats" if abs(d) < 0.5 else f"is {pos[i] - k[i]:+.2f} frames off the DataRate grid"
+        raise InputError(path, f"data row {i + 1}", f"Time {what} (row {i}: {time_s[i - 1]:.6g} s, row {i + 1}: {time_s[i]:.6g} s); expected steps of whole frames of 1/DataRate = {1 / rate:.6g} s")
+    frames = k.astype(np.int64)
+    return frames, int(frames[-1] + 1 - n)
 
 
 def write_trc(path: str | Path, trial: MarkerTrial, *, units: str = "mm") -> None:

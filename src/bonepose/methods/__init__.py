@@ -15,8 +15,8 @@ from numpy.typing import NDArray
 
 from ..exceptions import InputError
 from ..model import Model
+from ..registry import REGISTRY, MethodSpec, method_names, paper_methods, peer_names, spec
 from .base import Reconstruction
-from .registry import REGISTRY, MethodSpec, method_names, paper_methods, peer_names, spec
 
 __all__ = [
     "REGISTRY",
@@ -33,17 +33,19 @@ __all__ = [
 
 
 def _options(name: str, options: Any, kwargs: dict[str, Any]) -> Any:
+    from .gom import GomOptions
+
     s = spec(name)
     if s.run is None:
         raise ValueError(f"{name} is a peer: run it with bonepose.peers.reconstruct_peer")
     if s.options is None:
         return None
     if options is None:
-        return s.options(**kwargs)
+        return GomOptions(**kwargs)
     if kwargs:
         raise TypeError("give options as an object or as keywords, not both")
-    if not isinstance(options, s.options):
-        raise TypeError(f"{name} takes {s.options.__name__}, got {type(options).__name__}")
+    if not isinstance(options, GomOptions):
+        raise TypeError(f"{name} takes GomOptions, got {type(options).__name__}")
     return options
 
 
@@ -59,10 +61,12 @@ def reconstruct_trials(method: str, model: Model, trials: list[NDArray[np.float6
     own weights, which is the same result as one trial at a time (every
     frame is its own problem) at a fraction of the per-call overhead.
     """
+    # the modules the registry's callables live in, named here so that the
+    # workflow's code hash (bonepose.codehash) follows them
+    from . import batched, gom, irls, smoother  # noqa: F401
+
     opts = _options(method, options, kwargs)
-    run = spec(method).run
-    assert run is not None
-    return run(model, trials, opts)
+    return spec(method).runner()(model, trials, opts)
 
 
 def check_clusters(model: Model, method: str, source: str = "marker map") -> None:

@@ -5,26 +5,24 @@ CLI's choices, the workflow's config schema (a test holds its enums equal
 to this table), the figures' colours and line styles, the recordings'
 colours and dislocation lines, the paper's tables and orderings.
 
-A method is run as ``spec.run(model, trials, options)`` with ``trials`` a
-list of (N_k, M, 3) marker arrays in ``model.marker_labels`` order (m) and
-``options`` an instance of ``spec.options`` (or None for methods without
-options); it returns one :class:`~bonepose.methods.base.Reconstruction`
-per trial. The peers (OpenSim IK, biorbd) have no ``run`` here: they need
-the trial's times and optional packages, and are run by
+A method is run as ``spec.runner()(model, trials, options)`` with
+``trials`` a list of (N_k, M, 3) marker arrays in ``model.marker_labels``
+order (m) and ``options`` a :class:`~bonepose.methods.gom.GomOptions` for
+the GOM family (``spec.options == "gom"``), else None; it returns one
+:class:`~bonepose.methods.base.Reconstruction` per trial. The table names
+each batched callable by its module and function, imported on first use,
+so that reading the table (the figures, the recordings, the schema test)
+loads no solver. The peers (OpenSim IK, biorbd) have no callable here:
+they need the trial's times and optional packages, and are run by
 :func:`bonepose.peers.reconstruct_peer`.
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
-
-from numpy.typing import NDArray
-
-from ..model import Model
-from . import dm, gom, hinge, irls, smoother, som, ta
-from .base import Reconstruction
 
 __all__ = [
     "MethodSpec",
@@ -39,7 +37,6 @@ __all__ = [
 ]
 
 Family = Literal["paper", "beyond", "peer"]
-Runner = Callable[[Model, list[NDArray], Any], list[Reconstruction]]
 
 #: The recording's colour of a source without one of its own.
 OTHER_RGB = (148, 103, 189)
@@ -71,11 +68,12 @@ class MethodSpec:
     linked : bool
         Its joints hold by construction (no dislocation); the recordings draw
         dislocation lines for the others.
-    options : type, optional
-        The type of its options (:class:`~bonepose.methods.gom.GomOptions`
-        for the GOM family), or None.
-    run : callable, optional
-        The batched callable (see the module); None for the peers.
+    options : {"gom"} or None
+        ``"gom"``: it takes :class:`~bonepose.methods.gom.GomOptions` (the
+        GOM family); None: it takes no options.
+    run : str or None
+        Its batched callable as ``module:function`` (see the module); None
+        for the peers.
     """
 
     name: str
@@ -87,34 +85,30 @@ class MethodSpec:
     line_width: float
     per_segment: bool
     linked: bool
-    options: type | None
-    run: Runner | None
+    options: Literal["gom"] | None
+    run: str | None
 
-    def default_options(self) -> Any:
-        """Its options at their defaults (None for methods without options)."""
-        return None if self.options is None else self.options()
-
-
-def _each(f: Callable[[Model, NDArray], Reconstruction]) -> Runner:
-    return lambda model, trials, options: [f(model, m) for m in trials]
-
-
-def _each_with(f: Callable[[Model, NDArray, Any], Reconstruction]) -> Runner:
-    return lambda model, trials, options: [f(model, m, options) for m in trials]
+    def runner(self) -> Callable[..., Any]:
+        """The batched callable, imported now."""
+        if self.run is None:
+            raise ValueError(f"{self.name} is a peer: run it with bonepose.peers.reconstruct_peer")
+        module, _, fn = self.run.partition(":")
+        return getattr(importlib.import_module(module), fn)
 
 
-_G = gom.GomOptions
+_G = "gom"
+_M = "bonepose.methods.batched:"
 REGISTRY: dict[str, MethodSpec] = {
     s.name: s
     for s in (
-        MethodSpec("dm", "paper", "DM", "tab:red", (214, 39, 40), ":", 1.4, True, False, None, _each(dm.reconstruct)),
-        MethodSpec("som", "paper", "SOM", "tab:blue", (31, 119, 180), "--", 1.2, True, False, None, _each(som.reconstruct)),
-        MethodSpec("ta", "paper", "TA", "tab:green", (44, 160, 44), "-.", 1.0, True, True, None, _each(ta.reconstruct_ta)),
-        MethodSpec("ba", "paper", "BA", "tab:olive", (188, 189, 34), (0, (5, 1, 1, 1, 1, 1)), 1.0, True, True, None, _each(ta.reconstruct_ba)),
-        MethodSpec("gom", "paper", "GOM", "tab:orange", (255, 127, 14), "-", 1.0, False, True, _G, gom.reconstruct_many),
-        MethodSpec("gom_ks", "beyond", "GOM_KS", "gold", OTHER_RGB, None, 1.0, False, True, _G, smoother.smoothed_many),
-        MethodSpec("gom_irls", "beyond", "GOM_IRLS", "tab:gray", OTHER_RGB, None, 1.0, False, True, _G, irls.irls_many),
-        MethodSpec("gom_hinge", "beyond", "GOM_HINGE", "darkkhaki", OTHER_RGB, None, 1.0, False, True, _G, _each_with(hinge.reconstruct_hinge)),
+        MethodSpec("dm", "paper", "DM", "tab:red", (214, 39, 40), ":", 1.4, True, False, None, _M + "dm"),
+        MethodSpec("som", "paper", "SOM", "tab:blue", (31, 119, 180), "--", 1.2, True, False, None, _M + "som"),
+        MethodSpec("ta", "paper", "TA", "tab:green", (44, 160, 44), "-.", 1.0, True, True, None, _M + "ta"),
+        MethodSpec("ba", "paper", "BA", "tab:olive", (188, 189, 34), (0, (5, 1, 1, 1, 1, 1)), 1.0, True, True, None, _M + "ba"),
+        MethodSpec("gom", "paper", "GOM", "tab:orange", (255, 127, 14), "-", 1.0, False, True, _G, "bonepose.methods.gom:reconstruct_many"),
+        MethodSpec("gom_ks", "beyond", "GOM_KS", "gold", OTHER_RGB, None, 1.0, False, True, _G, "bonepose.methods.smoother:smoothed_many"),
+        MethodSpec("gom_irls", "beyond", "GOM_IRLS", "tab:gray", OTHER_RGB, None, 1.0, False, True, _G, "bonepose.methods.irls:irls_many"),
+        MethodSpec("gom_hinge", "beyond", "GOM_HINGE", "darkkhaki", OTHER_RGB, None, 1.0, False, True, _G, _M + "gom_hinge"),
         MethodSpec("opensim_ik", "peer", "OPENSIM_IK", "tab:purple", (117, 112, 179), None, 1.0, False, True, None, None),
         MethodSpec("opensim_ik_w", "peer", "OPENSIM_IK_W", "tab:pink", (227, 119, 194), None, 1.0, False, True, None, None),
         MethodSpec("biorbd_lsq", "peer", "BIORBD_LSQ", "tab:brown", (140, 86, 75), None, 1.0, False, True, None, None),
