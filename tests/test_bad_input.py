@@ -95,7 +95,7 @@ def test_truncated_c3d(tmp_path):
     p = tmp_path / "cut.c3d"
     p.write_bytes((PIG / "Movement_trial.c3d").read_bytes()[:5000])
     rc, err, out = reconstruct_cli(tmp_path, static=PIG / "Static_trial.c3d", trial=p, markers=MAPS / "plugin_gait.yaml")
-    assert_refused(rc, err, out, "cut.c3d", "not a readable C3D file")
+    assert_refused(rc, err, out, "cut.c3d", "do not fit in the file")
 
 
 def test_text_file_named_c3d(tmp_path):
@@ -122,7 +122,7 @@ def test_c3d_without_point_data(tmp_path):
 
 # ---- marker maps -------------------------------------------------------------
 MAP_CASES = {
-    "not YAML": ("pelvis: [a, b\n", ["not valid YAML"]),
+    "not YAML": ("pelvis: [a, b\n", ["not a valid marker map", "line 2", "expected"]),
     "not a mapping": ("- a\n- b\n", ["expected a mapping at the top level"]),
     "unknown key": (None, ["colour", "unknown key"]),
     "missing pelvis landmark": (None, ["pelvis.landmarks.asis_l", "required landmark is missing"]),
@@ -162,7 +162,7 @@ def test_yaml_is_never_evaluated(tmp_path):
     p = tmp_path / "map.yaml"
     p.write_text("!!python/object/apply:os.system ['touch pwned']\n")
     rc, err, out = reconstruct_cli(tmp_path, markers=p)
-    assert_refused(rc, err, out, "map.yaml", "not valid YAML")
+    assert_refused(rc, err, out, "map.yaml", "not a valid marker map", "could not determine a constructor")
     assert not Path("pwned").exists()
 
 

@@ -31,7 +31,7 @@ from .so3 import frame_from_axes
 
 Array = NDArray[np.float64]
 
-__all__ = ["calibrate", "static_positions", "BELL_HJC"]
+__all__ = ["calibrate", "static_positions", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG"]
 
 #: Bell et al. (1990) hip joint centre, as a fraction of the inter-ASIS width,
 #: in the pelvis frame (X anterior, Y superior, Z right) for the right hip.
@@ -39,8 +39,33 @@ BELL_HJC = np.array([-0.19, -0.30, 0.36])
 
 
 
-def static_positions(static: MarkerTrial, labels: list[str]) -> dict[str, Array]:
-    """Mean position (3,) in m of each label over the static trial's frames."""
+#: Static outlier rule: a frame's marker farther from the marker's median position than
+#: max(STATIC_OUTLIER_FLOOR_M, STATIC_OUTLIER_K robust scales) is left out of its mean.
+STATIC_OUTLIER_FLOOR_M = 0.01
+STATIC_OUTLIER_K = 5.0
+
+#: Plausible adult-to-child anthropometry (m), after Winter (2009), Biomechanics and Motor Control of
+#: Human Movement, Table 4.1 (segment lengths as fractions of stature 0.245 H thigh, 0.246 H shank,
+#: for H from 0.9 to 2.2 m, with margins) and the inter-ASIS widths reported for the Bell and Davis
+#: regressions (about 0.15 to 0.33 m).
+INTER_ASIS_RANGE_M = (0.12, 0.40)
+SEGMENT_LENGTH_RANGE_M = (0.18, 0.65)
+#: How far (m) a cluster marker may sit from its segment's bone line (origin to distal joint centre).
+MARKER_TO_BONE_MAX_M = 0.25
+#: The least angle (deg) between the two landmark directions that define a frame.
+MIN_FRAME_ANGLE_DEG = 10.0
+#: Standing ranges of the static pose's own angles (deg) outside which a warning is given.
+STANDING_RANGE_DEG = {"knee": (-5.0, 15.0), "hip": (-10.0, 25.0)}
+
+
+def static_positions(static: MarkerTrial, labels: list[str], rejected: dict[str, int] | None = None) -> dict[str, Array]:
+    """Mean position (3,) in m of each label over the static trial's frames, outlying frames left out.
+
+    A frame is an outlier for a marker when it is farther from the marker's
+    median position than ``max(STATIC_OUTLIER_FLOOR_M, STATIC_OUTLIER_K x
+    1.4826 x the median distance)``; ``rejected`` receives the count per
+    marker. Without outliers this is the plain mean.
+    """
     xyz = static.select(labels, what="static-trial marker")
     out = {}
     for k, lab in enumerate(labels):
@@ -48,8 +73,36 @@ def static_positions(static: MarkerTrial, labels: list[str]) -> dict[str, Array]
         ok = np.all(np.isfinite(col), axis=-1)
         if not ok.any():
             raise InputError(static.source, f"marker {lab}", "missing in every frame of the static trial")
-        out[lab] = col[ok].mean(axis=0)
+        med = np.median(col[ok], axis=0)
+        d = np.linalg.norm(col - med, axis=-1)
+        limit = max(STATIC_OUTLIER_FLOOR_M, STATIC_OUTLIER_K * 1.4826 * float(np.median(d[ok])))
+        keep = ok & (d <= limit)
+        if rejected is not None and (ok & ~keep).any():
+            rejected[lab] = int((ok & ~keep).sum())
+        out[lab] = col[keep].mean(axis=0)
     return out
+
+
+def _angle_deg(a: Array, b: Array) -> float:
+    c = abs(float(np.dot(a, b))) / max(float(np.linalg.norm(a) * np.linalg.norm(b)), 1e-300)
+    return float(np.degrees(np.arccos(min(c, 1.0))))
+
+
+def _frame(source: str, where: str, primary: Array, secondary: Array, order: str) -> Array:
+    """frame_from_axes, refusing two directions within MIN_FRAME_ANGLE_DEG of each other (near-collinear landmarks)."""
+    if np.linalg.norm(primary) < 1e-3 or np.linalg.norm(secondary) < 1e-3:
+        raise InputError(source, where, "the landmarks do not define a frame (coincident landmarks)")
+    ang = _angle_deg(primary, secondary)
+    if ang < MIN_FRAME_ANGLE_DEG:
+        raise InputError(source, where, f"the landmarks are nearly collinear ({ang:.1f} deg between the frame's two directions; at least {MIN_FRAME_ANGLE_DEG:g} needed)")
+    return frame_from_axes(primary, secondary, order)
+
+
+def _in_range(source: str, where: str, value: float, rng: tuple[float, float], what: str) -> None:
+    lo, hi = rng
+    if not lo <= value <= hi:
+        hint = " (are the file's units right?)" if value > hi * 2 or value < lo / 2 else ""
+        raise InputError(source, where, f"{what} is {value:.3f} m; a person's lies between {lo:g} and {hi:g} m{hint}")
 
 
 def _local(R: Array, o: Array, x: Array) -> Array:
@@ -91,7 +144,8 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
             if kind == "foot" and feet is None:
                 continue
             labels |= set(seg.cluster) | set(seg.landmarks.values())
-    pos = static_positions(static, sorted(labels))
+    rejected: dict[str, int] = {}
+    pos = static_positions(static, sorted(labels), rejected)
 
     def lm(seg_landmarks: dict[str, str], key: str) -> Array:
         return pos[seg_landmarks[key]]
@@ -103,9 +157,14 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
     width = float(np.linalg.norm(asis_r - asis_l))
     if width < 1e-3:
         raise InputError(static.source, "pelvis landmarks", "the two ASIS markers coincide")
-    R_pel = frame_from_axes(asis_r - asis_l, mid_asis - back, "zx")
-    if not np.all(np.isfinite(R_pel)):
-        raise InputError(static.source, "pelvis landmarks", "the ASIS and sacrum markers are collinear")
+    _in_range(static.source, "pelvis landmarks", width, INTER_ASIS_RANGE_M, "the inter-ASIS width")
+    R_pel = _frame(static.source, "pelvis landmarks", asis_r - asis_l, mid_asis - back, "zx")
+    if R_pel[1, 1] < 0.5:  # the pelvis's superior axis in the (Y-up) lab
+        raise InputError(
+            static.source, "pelvis landmarks",
+            f"the pelvis is not upright in the static trial (its superior axis is {np.degrees(np.arccos(np.clip(R_pel[1, 1], -1, 1))):.0f} deg from the lab's vertical): "
+            "are the right and left ASIS swapped, the sacrum/PSIS in front of them, or the lab's vertical not the one given (--vertical)?",
+        )  # fmt: skip
     segments = [
         Segment(
             name="pelvis",
@@ -120,6 +179,7 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
         )
     ]
     points: dict[str, tuple[str, Array]] = {}
+    standing: dict[str, tuple[Array, Array, Array]] = {}
     for side in sides:
         sfx, sign = SIDE_SUFFIX[side], SIDE_SIGN[side]
         thigh, shank = markermap.sides[side]["thigh"], markermap.sides[side]["shank"]
@@ -138,13 +198,28 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
 
         e_lat, e_med = lm(thigh.landmarks, "epicondyle_lat"), med(thigh, "epicondyle_lat", "epicondyle_med")
         m_lat, m_med = lm(shank.landmarks, "malleolus_lat"), med(shank, "malleolus_lat", "malleolus_med")
+        lateral = sign * R_pel[:, 2]  # the pelvis's axis towards this side
+        for seg_name, seg in (("thigh", thigh), ("shank", shank)):
+            centroid = np.mean([pos[m] for m in seg.cluster], axis=0)
+            if float(np.dot(centroid - mid_asis, lateral)) <= 0:
+                raise InputError(markermap.source, f"{side}.{seg_name}", f"its cluster sits on the {'left' if sign > 0 else 'right'} of the pelvis in the static trial: are the right and left segments swapped in the map?")
+        for where, a_lat, a_med, key in (("thigh", e_lat, e_med, "epicondyle_med"), ("shank", m_lat, m_med, "malleolus_med")):
+            seg = thigh if where == "thigh" else shank
+            if key in seg.landmarks and float(np.dot(a_lat - a_med, lateral)) <= 0:
+                lat_key = key.replace("_med", "_lat")
+                raise InputError(markermap.source, f"{side}.{where}.landmarks", f"{seg.landmarks[lat_key]} ({lat_key}) is medial of {seg.landmarks[key]} ({key}) in the static trial: are the lateral and medial markers swapped?")
         kjc = 0.5 * (e_lat + e_med)
         ajc = 0.5 * (m_lat + m_med)
-        R_th = frame_from_axes(hjc - kjc, sign * (e_lat - e_med), "yz")
-        R_sh = frame_from_axes(kjc - ajc, sign * (m_lat - m_med), "yz")
-        for name, R in ((f"thigh{sfx}", R_th), (f"shank{sfx}", R_sh)):
-            if not np.all(np.isfinite(R)):
-                raise InputError(static.source, f"{name} landmarks", "the landmarks do not define a frame (coincident or collinear)")
+        _in_range(static.source, f"thigh{sfx} landmarks", float(np.linalg.norm(hjc - kjc)), SEGMENT_LENGTH_RANGE_M, "the thigh's length (hip to knee centre)")
+        _in_range(static.source, f"shank{sfx} landmarks", float(np.linalg.norm(kjc - ajc)), SEGMENT_LENGTH_RANGE_M, "the shank's length (knee to ankle centre)")
+        R_th = _frame(static.source, f"thigh{sfx} landmarks", hjc - kjc, sign * (e_lat - e_med), "yz")
+        R_sh = _frame(static.source, f"shank{sfx} landmarks", kjc - ajc, sign * (m_lat - m_med), "yz")
+        for seg_name, seg, top, bottom in (("thigh", thigh, hjc, kjc), ("shank", shank, kjc, ajc)):
+            for m in seg.cluster:
+                d = _distance_to_segment(pos[m], top, bottom)
+                if d > MARKER_TO_BONE_MAX_M:
+                    raise InputError(static.source, f"marker {m}", f"sits {d:.2f} m from the {seg_name}{sfx}'s bone line in the static trial; a cluster marker lies within {MARKER_TO_BONE_MAX_M:g} m of its segment")
+        standing[side] = (R_pel, R_th, R_sh)
         def child(kind: str, parent: str, joint, centre_in_parent: Array, cluster, R: Array, origin: Array, sfx: str = sfx, side: str = side) -> Segment:
             local = np.array([_local(R, origin, pos[m]) for m in cluster])
             return Segment(f"{kind}{sfx}", parent, joint, f"{JOINT_KINDS[kind]}{sfx}", centre_in_parent, cluster, local, side, kind)
@@ -155,19 +230,20 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
         foot = markermap.sides[side].get("foot")
         if feet is not None and foot is not None:
             heel, toe = lm(foot.landmarks, "heel"), lm(foot.landmarks, "toe")
-            R_ft = frame_from_axes(toe - heel, R_sh[:, 2], "xz")
+            R_ft = _frame(static.source, f"foot{sfx} landmarks", toe - heel, R_sh[:, 2], "xz")
             if not np.all(np.isfinite(R_ft)):
                 raise InputError(static.source, f"foot{sfx} landmarks", "the heel and toe coincide")
             rel0 = R_sh.T @ R_ft
             joint = BallJoint() if feet == "ball" else HingeJoint(axis=(0.0, 0.0, 1.0), offset=tuple(tuple(float(x) for x in r) for r in rel0))
             segments.append(child("foot", f"shank{sfx}", joint, _local(R_sh, kjc, ajc), foot.cluster, R_ft, ajc))
             points[f"TOE{sfx}"] = (f"foot{sfx}", _local(R_ft, ajc, toe))
+    model_meta_check = _standing_check(standing)
     for seg in segments:
         for a in range(len(seg.markers)):
             for b in range(a + 1, len(seg.markers)):
                 if np.linalg.norm(seg.marker_local[a] - seg.marker_local[b]) < 1e-3:
                     raise InputError(static.source, f"markers {seg.markers[a]} and {seg.markers[b]}", f"coincide (< 1 mm apart) in the static trial; segment {seg.name} needs distinct markers")
-    return Model(
+    model = Model(
         segments=tuple(segments),
         points=points,
         meta={
@@ -178,3 +254,43 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
             "hip_joint_centre": "Bell et al. 1990",
         },
     )
+    _check_determined(model, static.source)
+    if rejected:
+        model.meta["static_outlier_frames"] = rejected
+    model.meta["static_check"] = model_meta_check
+    return model
+
+
+def _distance_to_segment(x: Array, a: Array, b: Array) -> float:
+    ab = b - a
+    t = float(np.clip(np.dot(x - a, ab) / max(float(np.dot(ab, ab)), 1e-300), 0.0, 1.0))
+    return float(np.linalg.norm(x - (a + t * ab)))
+
+
+def _standing_check(standing: dict[str, tuple[Array, Array, Array]]) -> dict:
+    """The static pose's own hip and knee angles per side (deg), and a warning where they leave the standing ranges."""
+    from .angles import grood_suntay
+
+    out: dict = {"angles_deg": {}, "warnings": {}}
+    for side, (R_pel, R_th, R_sh) in standing.items():
+        hip = np.degrees(grood_suntay(R_pel[None], R_th[None], joint="hip", side=side)[0])
+        knee = np.degrees(grood_suntay(R_th[None], R_sh[None], joint="knee", side=side)[0])
+        out["angles_deg"][side] = {"hip_flexion": float(hip[0]), "hip_adduction": float(hip[1]), "hip_rotation": float(hip[2]), "knee_flexion": float(knee[0]), "knee_adduction": float(knee[1]), "knee_rotation": float(knee[2])}
+        msgs = []
+        for joint, flex in (("knee", knee[0]), ("hip", hip[0])):
+            lo, hi = STANDING_RANGE_DEG[joint]
+            if not lo <= flex <= hi:
+                msgs.append(f"{joint} flexion reads {flex:.1f} deg, outside the standing range {lo:g} to {hi:g} deg (a joint centre or a landmark is likely off)")
+        if msgs:
+            out["warnings"][side] = "; ".join(msgs)
+    return out
+
+
+def _check_determined(model: Model, source: str) -> None:
+    """Refuse a model whose clusters cannot place a segment even with every marker present and the joints holding."""
+    from .quality import undetermined_segments
+
+    und = undetermined_segments(model, np.ones((1, len(model.marker_labels)), dtype=bool))[0]
+    for i in np.flatnonzero(und):
+        s = model.segments[i]
+        raise InputError(source, f"segment {s.name}", f"its {len(s.markers)} cluster marker(s) {', '.join(s.markers)} cannot place it, even through its joints: add markers to it or to its neighbours")

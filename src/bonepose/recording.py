@@ -243,7 +243,9 @@ def record_trial(
 
     with atomic_path(path) as tmp:
         # no wall-clock anywhere: no log_time timeline, no start-time property
-        rec = rr.RecordingStream(APP_ID, recording_id=recording_id, send_properties=False)
+        # no time-based flushing: the chunks then depend on the data alone, not on how
+        # busy the machine is, so two recordings of the same data compare equal chunk by chunk
+        rec = rr.RecordingStream(APP_ID, recording_id=recording_id, send_properties=False, batcher_config=rr.ChunkBatcherConfig.NEVER())
         rec.set_log_time_enabled(False)
         rec.save(tmp, default_blueprint=_blueprint(model, simulated=truth is not None))
         rec.send_recording_name(recording_id)

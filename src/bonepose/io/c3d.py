@@ -15,6 +15,8 @@ them unconverted, e.g. ``RHipAngles`` in degrees.
 
 from __future__ import annotations
 
+import math
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -24,10 +26,115 @@ from ..exceptions import InputError
 from .trc import UNIT_SCALE
 from .trial import MarkerTrial
 
-__all__ = ["read_c3d", "read_c3d_points", "write_c3d", "Z_UP_TO_Y_UP"]
+__all__ = ["read_c3d", "read_c3d_points", "write_c3d", "validate_c3d", "Z_UP_TO_Y_UP"]
 
 #: Rotation from a Z-up lab (X forward, Y left) to bonepose's Y-up lab (X forward, Z right).
 Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+
+
+#: Processor types of the parameter section: Intel, DEC (VAX), MIPS (SGI).
+_PROCESSORS = {84: "<", 85: "dec", 86: ">"}
+
+
+def _float32(b: bytes, proc: str) -> float:
+    if proc == "dec":  # DEC F-floating: the two 16-bit words swapped, and 4 times the IEEE value
+        return struct.unpack("<f", b[2:4] + b[0:2])[0] / 4.0
+    return struct.unpack(proc + "f", b)[0]
+
+
+def validate_c3d(path: str | Path) -> dict:
+    """Check a C3D file's header and parameter section against its size, before any C3D library reads it.
+
+    Refuses (InputError) a file too short for its header, a parameter
+    section that does not lie inside the file, a parameter chain whose
+    offsets, dimensions or lengths leave the section, an unknown processor
+    type, and a data section shorter than the header's frame, point and
+    analog counts need (a truncated file). A corrupt file thus fails in
+    milliseconds with one line, instead of crashing or exhausting memory in
+    the reader. Returns the header's counts.
+    """
+    path = Path(path)
+    size = path.stat().st_size
+    with open(path, "rb") as f:
+        head = f.read(512)
+        if len(head) < 512:
+            raise InputError(path, "header", f"the file has {len(head)} bytes; a C3D header alone is 512")
+        if head[1] != 0x50:
+            raise InputError(path, "header", f"byte 2 is {head[1]:#04x}, not C3D's key 0x50: not a C3D file")
+        pblock = head[0]
+        if pblock < 2 or (pblock - 1) * 512 + 4 > size:
+            raise InputError(path, "header", f"the parameter section starts at block {pblock}, outside the file ({size} bytes)")
+        f.seek((pblock - 1) * 512)
+        phead = f.read(4)
+        nblocks, ptype = phead[2], phead[3]
+        if ptype not in _PROCESSORS:
+            raise InputError(path, "parameter section", f"unknown processor type {ptype} (expected 84 Intel, 85 DEC or 86 MIPS)")
+        proc = _PROCESSORS[ptype]
+        end = (pblock - 1 + nblocks) * 512
+        if nblocks < 1 or end > size + 511:
+            raise InputError(path, "parameter section", f"{nblocks} blocks from block {pblock} do not fit in the file ({size} bytes)")
+        f.seek((pblock - 1) * 512)
+        params = f.read(nblocks * 512)
+    endian = ">" if proc == ">" else "<"
+    w = struct.unpack(endian + "10H", head[2:22])
+    points, analog, first, last, _gap = w[0], w[1], w[2], w[3], w[4]
+    scale = _float32(head[12:16], proc)
+    data_block = struct.unpack(endian + "H", head[16:18])[0]
+    rate = _float32(head[20:24], proc)
+    _walk_parameters(params, endian, path)
+    if not (math.isfinite(rate) and rate > 0):
+        raise InputError(path, "header", f"the point rate is {rate!r}; expected a positive number of Hz")
+    if points and last < first:
+        raise InputError(path, "header", f"the last frame ({last}) comes before the first ({first})")
+    if data_block < 2 or (data_block - 1) * 512 > size:
+        raise InputError(path, "header", f"the data section starts at block {data_block}, outside the file ({size} bytes)")
+    frames = last - first + 1 if (points or analog) else 0
+    word = 4 if scale < 0 else 2
+    need = (data_block - 1) * 512 + frames * (4 * points + analog) * word
+    if last < 65535 and need > size:
+        raise InputError(path, "data", f"the header's {frames} frames of {points} points and {analog} analog samples need {need} bytes; the file has {size} (truncated?)")
+    return {"points": points, "analog_per_frame": analog, "first_frame": first, "last_frame": last, "rate_hz": rate, "float": scale < 0}
+
+
+def _walk_parameters(params: bytes, endian: str, path: Path) -> None:
+    """Follow the parameter chain; refuse any entry that points or reaches outside the section."""
+    pos = 4
+    n = len(params)
+    entries = 0
+    while pos + 2 <= n:
+        name_len = abs(struct.unpack("b", params[pos : pos + 1])[0])
+        ident = struct.unpack("b", params[pos + 1 : pos + 2])[0]
+        if name_len == 0 or ident == 0:
+            return  # the end of the chain
+        off_at = pos + 2 + name_len
+        if off_at + 2 > n:
+            raise InputError(path, "parameter section", f"entry {entries + 1} runs past the section's end")
+        name = params[pos + 2 : off_at]
+        if not all(32 <= c < 127 for c in name):
+            raise InputError(path, "parameter section", f"entry {entries + 1} has a name that is not printable ASCII: the section is corrupt")
+        offset = struct.unpack(endian + "h", params[off_at : off_at + 2])[0]
+        body = off_at + 2
+        if ident > 0:  # a parameter: type, dimensions, data, description
+            if body + 2 > n:
+                raise InputError(path, "parameter section", f"parameter {name.decode()} runs past the section's end")
+            ptype = struct.unpack("b", params[body : body + 1])[0]
+            ndims = params[body + 1]
+            if ptype not in (-1, 1, 2, 4) or ndims > 7:
+                raise InputError(path, "parameter section", f"parameter {name.decode()} has type {ptype} and {ndims} dimensions; expected type -1, 1, 2 or 4 and at most 7")
+            dims = params[body + 2 : body + 2 + ndims]
+            length = abs(ptype) * math.prod(dims) if ndims else abs(ptype)
+            stop = body + 2 + ndims + length
+            if len(dims) < ndims or stop + 1 > n:
+                raise InputError(path, "parameter section", f"parameter {name.decode()}'s data ({length} bytes) run past the section's end")
+        if offset == 0:
+            return
+        nxt = off_at + offset
+        if offset < 0 or nxt <= pos or nxt > n:
+            raise InputError(path, "parameter section", f"entry {name.decode(errors='replace')} points to byte {nxt}, outside the section ({n} bytes)")
+        pos = nxt
+        entries += 1
+        if entries > 100_000:
+            raise InputError(path, "parameter section", "more than 100000 entries: the chain loops")
 
 
 def _open(path: Path):
@@ -35,6 +142,7 @@ def _open(path: Path):
 
     if not path.is_file():
         raise InputError(path, None, "file not found")
+    validate_c3d(path)
     try:
         return ezc3d.c3d(str(path), extract_forceplat_data=False)
     except Exception as e:  # noqa: BLE001 - ezc3d raises RuntimeError/IndexError on truncation
@@ -61,11 +169,17 @@ def read_c3d(path: str | Path, *, vertical: str = "Z", labels: list[str] | None 
     pts = c["data"]["points"]  # (4, n_points, n_frames)
     if pts.shape[1] == 0 or pts.shape[2] == 0:
         raise InputError(path, "POINT", "no point data in the file")
-    units = str(c["parameters"]["POINT"].get("UNITS", {}).get("value", ["mm"])[0]).strip()
+    value = c["parameters"]["POINT"].get("UNITS", {}).get("value", [])
+    if len(value) == 0:
+        raise InputError(path, "POINT:UNITS", "missing or empty; expected mm, cm or m")
+    units = str(value[0]).strip()
     if units not in UNIT_SCALE:
         raise InputError(path, "POINT:UNITS", f"expected one of {', '.join(UNIT_SCALE)}, found {units!r}")
-    rate = float(c["parameters"]["POINT"]["RATE"]["value"][0])
-    if not rate > 0:
+    rate_value = c["parameters"]["POINT"].get("RATE", {}).get("value", [])
+    if len(rate_value) == 0:
+        raise InputError(path, "POINT:RATE", "missing or empty; expected the point rate in Hz")
+    rate = float(rate_value[0])
+    if not (math.isfinite(rate) and rate > 0):
         raise InputError(path, "POINT:RATE", f"expected a positive rate, found {rate}")
     if vertical not in ("Z", "Y"):
         raise InputError(path, "vertical", f"expected 'Z' or 'Y', found {vertical!r}")

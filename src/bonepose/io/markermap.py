@@ -42,7 +42,7 @@ import yaml
 
 from ..exceptions import InputError
 
-__all__ = ["SegmentMarkers", "MarkerMap", "load_markermap", "LANDMARKS", "SIDES"]
+__all__ = ["SegmentMarkers", "MarkerMap", "load_markermap", "markermap_from_dict", "LANDMARKS", "SIDES", "MAX_MAP_BYTES"]
 
 SIDES = ("right", "left")
 LANDMARKS = {
@@ -115,16 +115,66 @@ def _segment(raw: object, source: str, key: str, kind: str) -> SegmentMarkers:
     return SegmentMarkers(cluster=tuple(cluster), landmarks=dict(lm), width_m=None if width is None else float(width))
 
 
+#: The largest marker map read (bytes), and the deepest nesting accepted.
+MAX_MAP_BYTES = 1 << 20
+MAX_DEPTH = 8
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """safe_load, refusing duplicate keys (the last copy would silently win) and aliases (a 'billion laughs' map)."""
+
+    def compose_node(self, parent, index):  # type: ignore[override]
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.constructor.ConstructorError(None, None, "an alias (*name) is not allowed in a marker map", event.start_mark)
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):  # type: ignore[override]
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(None, None, f"the key {key!r} is given twice", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _depth(x: object, d: int = 0) -> int:
+    if d > MAX_DEPTH:
+        return d
+    if isinstance(x, dict):
+        return max([_depth(v, d + 1) for v in x.values()], default=d + 1)
+    if isinstance(x, list):
+        return max([_depth(v, d + 1) for v in x], default=d + 1)
+    return d
+
+
 def load_markermap(path: str | Path) -> MarkerMap:
-    """Read and check a marker map YAML file."""
+    """Read and check a marker map YAML file (UTF-8, at most 1 MiB, no aliases, no duplicate keys)."""
     path = Path(path)
     src = str(path)
     try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+        if path.stat().st_size > MAX_MAP_BYTES:
+            raise InputError(path, None, f"is {path.stat().st_size} bytes; a marker map is at most {MAX_MAP_BYTES} bytes")
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputError(path, None, "marker map not found") from None
+    except IsADirectoryError:
+        raise InputError(path, None, "is a folder; expected a marker map (YAML)") from None
+    except UnicodeDecodeError as e:
+        raise InputError(path, None, f"not UTF-8 text ({e.reason} at byte {e.start}); save the map as UTF-8") from None
+    try:
+        raw = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        where = f"line {mark.line + 1}" if mark is not None else None
+        raise InputError(path, where, f"not a valid marker map: {e.problem or e.context}") from None
     except yaml.YAMLError as e:
         raise InputError(path, None, f"not valid YAML ({e.__class__.__name__})") from None
+    except RecursionError:
+        raise InputError(path, None, "nested too deeply to be a marker map") from None
+    if _depth(raw) > MAX_DEPTH:
+        raise InputError(path, None, f"nested more than {MAX_DEPTH} levels deep; a marker map is at most 4")
     return markermap_from_dict(raw, src)
 
 
@@ -156,4 +206,12 @@ def markermap_from_dict(raw: object, source: str = "<memory>") -> MarkerMap:
                 raise InputError(source, f"{side}.{k}", "required")
     if not sides:
         raise InputError(source, "right/left", "the map needs at least one side")
+    owner: dict[str, str] = {}
+    for key, seg in [("pelvis", pelvis), *((f"{side}.{k}", v) for side, segs in sides.items() for k, v in segs.items())]:
+        for m in seg.cluster:
+            if m in owner and owner[m] != key:
+                raise InputError(source, f"{key}.cluster", f"marker {m} is also on {owner[m]}; a marker moves with one segment only")
+            owner[m] = key
+    if not isinstance(raw.get("name", ""), str):
+        raise InputError(source, "name", "expected a text")
     return MarkerMap(name=str(raw.get("name", Path(source).stem)), pelvis=pelvis, sides=sides, source=source, marker_diameter_m=float(diameter))

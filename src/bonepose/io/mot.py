@@ -39,6 +39,7 @@ def opensim_columns(angles_deg: dict[str, NDArray], joints: Mapping[str, JointIn
 
 
 def write_mot(path: str | Path, time_s: NDArray, columns: dict[str, NDArray], *, name: str = "bonepose") -> None:
+    name = "".join(c if c.isprintable() else "?" for c in name)  # a newline in a file name must not end the header line
     names = ["time", *columns]
     data = np.column_stack([np.asarray(time_s, float), *[np.asarray(v, float) for v in columns.values()]])
     lines = [name, "version=1", f"nRows={data.shape[0]}", f"nColumns={data.shape[1]}", "inDegrees=yes", "", "Units are S.I. units (second, meters, Newtons, ...)", "Angles are in degrees.", "", "endheader", "\t".join(names)]

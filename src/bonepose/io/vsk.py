@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from ..exceptions import InputError
 
-__all__ = ["read_vsk", "joint_widths"]
+__all__ = ["read_vsk", "joint_widths", "WIDTH_RANGE_MM"]
 
 
 def read_vsk(path: str | Path) -> dict[str, float]:
@@ -19,6 +20,8 @@ def read_vsk(path: str | Path) -> dict[str, float]:
         raise InputError(path, None, "file not found") from None
     except ET.ParseError as e:
         raise InputError(path, None, f"not a VSK (XML) file: {e}") from None
+    except IsADirectoryError:
+        raise InputError(path, None, "is a folder; expected a .vsk file") from None
     out = {}
     for el in root.iter("StaticParameter"):
         try:
@@ -28,14 +31,26 @@ def read_vsk(path: str | Path) -> dict[str, float]:
     return out
 
 
+#: Plausible knee and ankle widths (mm, as Vicon writes them): from a small child's ankle to a large adult's knee.
+WIDTH_RANGE_MM = (20.0, 300.0)
+
+
 def joint_widths(path: str | Path) -> dict[tuple[str, str], float]:
-    """Knee and ankle widths in m: ``{(side, "thigh"|"shank"): width}``."""
+    """Knee and ankle widths in m: ``{(side, "thigh"|"shank"): width}``, each checked against :data:`WIDTH_RANGE_MM`."""
     p = read_vsk(path)
     out = {}
+    lo, hi = WIDTH_RANGE_MM
     for side, prefix in (("right", "Right"), ("left", "Left")):
         for seg, name in (("thigh", "KneeWidth"), ("shank", "AnkleWidth")):
             key = f"{prefix}{name}"
             if key not in p:
                 raise InputError(path, key, "missing: the knee and ankle widths are needed without medial markers")
-            out[(side, seg)] = p[key] / 1000.0
+            v = p[key]
+            if not math.isfinite(v) or v <= 0:
+                raise InputError(path, key, f"is {v:g}; expected a width in mm between {lo:g} and {hi:g}")
+            if v < 1.0:
+                raise InputError(path, key, f"is {v:g}: in metres? Vicon writes mm; expected a width in mm between {lo:g} and {hi:g}")
+            if not lo <= v <= hi:
+                raise InputError(path, key, f"is {v:g} mm; expected a width in mm between {lo:g} and {hi:g}")
+            out[(side, seg)] = v / 1000.0
     return out
