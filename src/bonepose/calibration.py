@@ -155,8 +155,6 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
     back = lm(pl, "sacrum") if "sacrum" in pl else 0.5 * (lm(pl, "psis_r") + lm(pl, "psis_l"))
     mid_asis = 0.5 * (asis_r + asis_l)
     width = float(np.linalg.norm(asis_r - asis_l))
-    if width < 1e-3:
-        raise InputError(static.source, "pelvis landmarks", "the two ASIS markers coincide")
     _in_range(static.source, "pelvis landmarks", width, INTER_ASIS_RANGE_M, "the inter-ASIS width")
     R_pel = _frame(static.source, "pelvis landmarks", asis_r - asis_l, mid_asis - back, "zx")
     if R_pel[1, 1] < 0.5:  # the pelvis's superior axis in the (Y-up) lab
@@ -198,6 +196,12 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
 
         e_lat, e_med = lm(thigh.landmarks, "epicondyle_lat"), med(thigh, "epicondyle_lat", "epicondyle_med")
         m_lat, m_med = lm(shank.landmarks, "malleolus_lat"), med(shank, "malleolus_lat", "malleolus_med")
+        kjc = 0.5 * (e_lat + e_med)
+        ajc = 0.5 * (m_lat + m_med)
+        _in_range(static.source, f"thigh{sfx} landmarks", float(np.linalg.norm(hjc - kjc)), SEGMENT_LENGTH_RANGE_M, "the thigh's length (hip to knee centre)")
+        _in_range(static.source, f"shank{sfx} landmarks", float(np.linalg.norm(kjc - ajc)), SEGMENT_LENGTH_RANGE_M, "the shank's length (knee to ankle centre)")
+        R_th = _frame(static.source, f"thigh{sfx} landmarks", hjc - kjc, sign * (e_lat - e_med), "yz")
+        R_sh = _frame(static.source, f"shank{sfx} landmarks", kjc - ajc, sign * (m_lat - m_med), "yz")
         lateral = sign * R_pel[:, 2]  # the pelvis's axis towards this side
         for seg_name, seg in (("thigh", thigh), ("shank", shank)):
             centroid = np.mean([pos[m] for m in seg.cluster], axis=0)
@@ -208,12 +212,6 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
             if key in seg.landmarks and float(np.dot(a_lat - a_med, lateral)) <= 0:
                 lat_key = key.replace("_med", "_lat")
                 raise InputError(markermap.source, f"{side}.{where}.landmarks", f"{seg.landmarks[lat_key]} ({lat_key}) is medial of {seg.landmarks[key]} ({key}) in the static trial: are the lateral and medial markers swapped?")
-        kjc = 0.5 * (e_lat + e_med)
-        ajc = 0.5 * (m_lat + m_med)
-        _in_range(static.source, f"thigh{sfx} landmarks", float(np.linalg.norm(hjc - kjc)), SEGMENT_LENGTH_RANGE_M, "the thigh's length (hip to knee centre)")
-        _in_range(static.source, f"shank{sfx} landmarks", float(np.linalg.norm(kjc - ajc)), SEGMENT_LENGTH_RANGE_M, "the shank's length (knee to ankle centre)")
-        R_th = _frame(static.source, f"thigh{sfx} landmarks", hjc - kjc, sign * (e_lat - e_med), "yz")
-        R_sh = _frame(static.source, f"shank{sfx} landmarks", kjc - ajc, sign * (m_lat - m_med), "yz")
         for seg_name, seg, top, bottom in (("thigh", thigh, hjc, kjc), ("shank", shank, kjc, ajc)):
             for m in seg.cluster:
                 d = _distance_to_segment(pos[m], top, bottom)

@@ -80,7 +80,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--weighting", default="trial_mean", choices=WEIGHTINGS, help="GOM weights W_i = I/e_i (default trial_mean)")
     r.add_argument("--max-iter", type=_whole(1, MAX_ITER_LIMIT), default=50, help="GOM's iteration cap per frame; a frame that reaches it is flagged (default 50)")
     r.add_argument("--chunk-frames", type=_whole(1, MAX_CHUNK_FRAMES), default=5000, help="GOM solves this many frames at a time, with progress (default 5000)")
-    r.add_argument("--out", required=True, type=Path, help="output folder (created)")
+    r.add_argument("--out", required=True, type=str, help="output folder (created)")
     return ap
 
 

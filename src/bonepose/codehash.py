@@ -3,7 +3,8 @@
 Snakemake reruns a job when its params change, but knows nothing of an
 installed package. The workflow passes ``code_hash(script)`` as a param: the
 hash of every bonepose module the script imports, followed through the
-package's own imports (module-level and function-level alike). A change to
+package's own imports (module-level and function-level alike; not those
+under ``if TYPE_CHECKING:``, which never run). A change to
 one method's module then reruns the jobs that use it, and no others.
 """
 
@@ -41,7 +42,7 @@ def _imports(path: Path) -> set[str]:
     here = _module_name(path) if path.is_relative_to(PACKAGE) else ""
     is_pkg = path.name == "__init__.py"
     out: set[str] = set()
-    for node in ast.walk(tree):
+    for node in _runtime_nodes(tree):
         if isinstance(node, ast.Import):
             out.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -55,6 +56,23 @@ def _imports(path: Path) -> set[str]:
             out.add(mod)
             out.update(f"{mod}.{a.name}" for a in node.names)
     return out
+
+
+def _runtime_nodes(tree: ast.AST):
+    """Every node of ``tree`` but those under ``if TYPE_CHECKING:``, whose imports never run."""
+    todo = [tree]
+    while todo:
+        node = todo.pop()
+        yield node
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.If) and _is_type_checking(child.test):
+                todo.extend(child.orelse)
+                continue
+            todo.append(child)
+
+
+def _is_type_checking(test: ast.expr) -> bool:
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
 
 
 @cache

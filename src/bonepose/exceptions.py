@@ -13,6 +13,11 @@ from pathlib import Path
 __all__ = ["InputError"]
 
 
+def _printable(text: str) -> str:
+    """``text`` with control characters escaped, so that the message stays one line."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class InputError(ValueError):
     """Bad user input: ``<source>: <field>: <problem>``."""
 
@@ -20,5 +25,5 @@ class InputError(ValueError):
         self.source = None if source is None else str(source)
         self.field = field
         self.problem = problem
-        parts = [p for p in (self.source, field, problem) if p]
+        parts = [_printable(p) for p in (self.source, field, problem) if p]
         super().__init__(": ".join(parts))

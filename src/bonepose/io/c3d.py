@@ -16,6 +16,7 @@ them unconverted, e.g. ``RHipAngles`` in degrees.
 from __future__ import annotations
 
 import math
+import os
 import struct
 from pathlib import Path
 
@@ -81,7 +82,7 @@ def validate_c3d(path: str | Path) -> dict:
     scale = _float32(head[12:16], proc)
     data_block = struct.unpack(endian + "H", head[16:18])[0]
     rate = _float32(head[20:24], proc)
-    _walk_parameters(params, endian, path)
+    values = _walk_parameters(params, endian, path)
     if not (math.isfinite(rate) and rate > 0):
         raise InputError(path, "header", f"the point rate is {rate!r}; expected a positive number of Hz")
     if points and last < first:
@@ -93,19 +94,47 @@ def validate_c3d(path: str | Path) -> dict:
     need = (data_block - 1) * 512 + frames * (4 * points + analog) * word
     if last < 65535 and need > size:
         raise InputError(path, "data", f"the header's {frames} frames of {points} points and {analog} analog samples need {need} bytes; the file has {size} (truncated?)")
+    _check_counts(values, points, analog, frames, last, path)
     return {"points": points, "analog_per_frame": analog, "first_frame": first, "last_frame": last, "rate_hz": rate, "float": scale < 0}
 
 
-def _walk_parameters(params: bytes, endian: str, path: Path) -> None:
-    """Follow the parameter chain; refuse any entry that points or reaches outside the section."""
+def _check_counts(values: dict, points: int, analog: int, frames: int, last: int, path: Path) -> None:
+    """The counts a reader allocates from must agree with the header's."""
+
+    def first_int(key):
+        v = values.get(key)
+        return None if v is None or len(v) == 0 else v[0]
+
+    used = first_int(("POINT", "USED"))
+    if used is not None and used != points:
+        raise InputError(path, "POINT:USED", f"is {used}; the header has {points} points")
+    a_used = first_int(("ANALOG", "USED"))
+    if a_used is not None and (a_used < 0 or (a_used > 0 and (analog % a_used != 0 or a_used > analog)) or (a_used == 0 and analog)):
+        raise InputError(path, "ANALOG:USED", f"is {a_used}; the header has {analog} analog samples per frame")
+    p_frames = first_int(("POINT", "FRAMES"))
+    if p_frames is not None and last < 65535 and p_frames not in (frames, frames & 0xFFFF) and int(p_frames) & 0xFFFF != frames & 0xFFFF:
+        raise InputError(path, "POINT:FRAMES", f"is {p_frames}; the header has {frames} frames")
+
+
+def _walk_parameters(params: bytes, endian: str, path: Path) -> dict[tuple[str, str], tuple]:
+    """Follow the parameter chain; refuse any entry that points or reaches outside the section.
+
+    Returns the integer and float parameters' values, ``{(GROUP, NAME): values}``.
+    """
     pos = 4
     n = len(params)
     entries = 0
+    groups: dict[int, str] = {}
+    values: dict[tuple[str, str], tuple] = {}
+    pending: list[tuple[int, str, tuple]] = []
+    seen: set[tuple[int, str]] = set()
+    clean = False
     while pos + 2 <= n:
         name_len = abs(struct.unpack("b", params[pos : pos + 1])[0])
         ident = struct.unpack("b", params[pos + 1 : pos + 2])[0]
         if name_len == 0 or ident == 0:
-            return  # the end of the chain
+            clean = False  # the chain stops on an empty entry, not on a zero offset
+            break
         off_at = pos + 2 + name_len
         if off_at + 2 > n:
             raise InputError(path, "parameter section", f"entry {entries + 1} runs past the section's end")
@@ -126,8 +155,17 @@ def _walk_parameters(params: bytes, endian: str, path: Path) -> None:
             stop = body + 2 + ndims + length
             if len(dims) < ndims or stop + 1 > n:
                 raise InputError(path, "parameter section", f"parameter {name.decode()}'s data ({length} bytes) run past the section's end")
+            raw = params[body + 2 + ndims : stop]
+            seen.add((ident, name.decode().upper()))
+            if ptype == 2 and length:
+                pending.append((ident, name.decode().upper(), struct.unpack(f"{endian}{length // 2}h", raw)))
+            elif ptype == 4 and length and endian:
+                pending.append((ident, name.decode().upper(), struct.unpack(f"{endian}{length // 4}f", raw)))
+        else:
+            groups[-ident] = name.decode().upper()
         if offset == 0:
-            return
+            clean = True
+            break
         nxt = off_at + offset
         if offset < 0 or nxt <= pos or nxt > n:
             raise InputError(path, "parameter section", f"entry {name.decode(errors='replace')} points to byte {nxt}, outside the section ({n} bytes)")
@@ -135,18 +173,111 @@ def _walk_parameters(params: bytes, endian: str, path: Path) -> None:
         entries += 1
         if entries > 100_000:
             raise InputError(path, "parameter section", "more than 100000 entries: the chain loops")
+    for gid, pname, vals in pending:
+        values[(groups.get(gid, "?"), pname)] = vals
+    found = {(groups.get(gid, "?"), pname) for gid, pname in seen}
+    for key in (("POINT", "USED"), ("POINT", "RATE")):
+        if key not in found:
+            raise InputError(path, "parameter section", f"the parameter chain ends after {entries + 1} entries without {key[0]}:{key[1]}: the section is corrupt or incomplete")
+    values[("", "CLEAN_END")] = (clean,)
+    return values
 
 
-def _open(path: Path):
+#: The memory a C3D read may take beyond the process's own (bytes), and its time (s).
+READ_MEMORY_BYTES = 2 * 1024**3
+READ_TIMEOUT_S = 60.0
+
+
+def _extract(path: Path) -> dict:
+    """What bonepose needs of a C3D, read by ezc3d: point labels, units, rate, first frame, points, residuals."""
     import ezc3d
 
+    c = ezc3d.c3d(str(path), extract_forceplat_data=False)
+    point = c["parameters"].get("POINT", {})
+    keys = ["LABELS", *[f"LABELS{k}" for k in range(2, 100) if f"LABELS{k}" in point]]
+    out = {
+        "points": np.asarray(c["data"]["points"], dtype=float),
+        "first_frame": np.array([int(c["header"]["points"]["first_frame"])]),
+        "has_labels": np.array([("LABELS" in point)]),
+    }
+    for k in keys:
+        if k in point:
+            out["label_" + k] = np.array([str(x) for x in point[k]["value"]], dtype=str)
+    for k in ("UNITS", "RATE"):
+        if k in point:
+            out["param_" + k] = np.array([str(x) for x in point[k]["value"]], dtype=str)
+    if "meta_points" in c["data"]:
+        out["residuals"] = np.asarray(c["data"]["meta_points"]["residuals"], dtype=float)
+    return out
+
+
+def _read_isolated(path: Path) -> dict:
+    """:func:`_extract` in a forked child with a memory limit and a time limit, so that a reader crash, an
+    exhausted memory or a hang on a corrupt file becomes an InputError, never a dead or stuck process."""
+    import resource
+    import signal
+    import tempfile
+    import time
+
+    with tempfile.TemporaryDirectory(prefix="bonepose-c3d-") as tmp:
+        out = Path(tmp) / "data.npz"
+        err = Path(tmp) / "error.txt"
+        pid = os.fork()
+        if pid == 0:  # the child: read, save, leave without running the parent's clean-up
+            code = 0
+            try:
+                vm = _vm_bytes()
+                resource.setrlimit(resource.RLIMIT_AS, (vm + READ_MEMORY_BYTES, vm + READ_MEMORY_BYTES))
+                np.savez(out, **_extract(path))
+            except BaseException as e:  # noqa: BLE001 - everything becomes a message for the parent
+                err.write_text(f"{type(e).__name__}: {str(e)[:160]}")
+                code = 3
+            os._exit(code)
+        deadline = time.monotonic() + READ_TIMEOUT_S
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            if time.monotonic() > deadline:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+                raise InputError(path, None, f"not a readable C3D file (the reader took more than {READ_TIMEOUT_S:g} s)")
+            time.sleep(0.002)
+        if os.WIFSIGNALED(status):
+            raise InputError(path, None, f"not a readable C3D file (the reader crashed with signal {os.WTERMSIG(status)})")
+        if os.WEXITSTATUS(status) != 0 or not out.is_file():
+            why = err.read_text() if err.is_file() else f"exit status {os.WEXITSTATUS(status)}"
+            if "MemoryError" in why or "bad_alloc" in why:
+                why = f"it asked for more than {READ_MEMORY_BYTES >> 30} GiB of memory"
+            raise InputError(path, None, f"not a readable C3D file ({why})")
+        with np.load(out, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+
+
+def _vm_bytes() -> int:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmSize:"):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
+def _open(path: Path) -> dict:
+    """The file's points and parameters as read by ezc3d, in ezc3d's layout, after :func:`validate_c3d`."""
     if not path.is_file():
         raise InputError(path, None, "file not found")
     validate_c3d(path)
-    try:
-        return ezc3d.c3d(str(path), extract_forceplat_data=False)
-    except Exception as e:  # noqa: BLE001 - ezc3d raises RuntimeError/IndexError on truncation
-        raise InputError(path, None, f"not a readable C3D file ({type(e).__name__}: {str(e)[:120]})") from None
+    raw = _read_isolated(path) if hasattr(os, "fork") and Path("/proc/self/status").exists() else _extract(path)
+    point: dict = {}
+    for k, v in raw.items():
+        if k.startswith("label_"):
+            point[k[6:]] = {"value": [str(x) for x in v]}
+        elif k.startswith("param_"):
+            point[k[6:]] = {"value": [str(x) for x in v]}
+    data = {"points": raw["points"]}
+    if "residuals" in raw:
+        data["meta_points"] = {"residuals": raw["residuals"]}
+    return {"parameters": {"POINT": point}, "data": data, "header": {"points": {"first_frame": int(raw["first_frame"][0])}}}
 
 
 def _labels(c, path: Path) -> list[str]:

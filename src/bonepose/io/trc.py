@@ -256,7 +256,7 @@ def write_trc(path: str | Path, trial: MarkerTrial, *, units: str = "mm") -> Non
     n, m, _ = trial.positions.shape
     path = Path(path)
     out = [
-        f"PathFileType\t4\t(X/Y/Z)\t{path.name}",
+        "PathFileType\t4\t(X/Y/Z)\t" + "".join(c if c.isprintable() else "?" for c in path.name),
         "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames",
         f"{trial.rate_hz:.2f}\t{trial.rate_hz:.2f}\t{n}\t{m}\t{units}\t{trial.rate_hz:.2f}\t1\t{n}",
         "Frame#\tTime\t" + "\t".join(f"{lab}\t\t" for lab in trial.labels),
