@@ -66,7 +66,7 @@ def _parser() -> argparse.ArgumentParser:
             "Calibrate a pelvis-thigh-shank model from a static trial, reconstruct a movement trial, and write to --out: "
             "poses.parquet (segment poses, per-frame flags), angles.csv (Grood & Suntay hip and knee angles, deg), "
             "angles.mot (the same in OpenSim's motion format and signs), recording.rrd (Rerun: markers, skeleton, "
-            "angles, marker residuals), summary.json (residuals, convergence, missing markers, time taken)."
+            "angles, marker residuals), summary.json (residuals, convergence, flagged, undetermined and outlying frames, missing markers, the static pose; JSON)."
         ),
     )
     r.add_argument("--static", required=True, type=Path, help="static (standing) trial, .trc or .c3d")
