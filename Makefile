@@ -65,6 +65,7 @@ test-fast: env
 bench: env
 	$(VENV)/bin/python benchmarks/bench_gom.py
 	$(VENV)/bin/python benchmarks/bench_workflow.py --cores 2
+	$(VENV)/bin/python benchmarks/bench_io.py
 
 ## Open a trial's recording in the native viewer (TRIAL=01), building it first if needed.
 TRIAL ?= 01

@@ -13,7 +13,9 @@ data:
   marker_map: resources/markermaps/paper_simulation.yaml
   # The walking trial's sampling rate, checked against the file (optional).
   walk_rate_hz: 60.0
-  # right | left | both (the paper: one leg, the right)
+  # right | left | both (the paper: one leg, the right). The tables hold every
+  # modelled side; the paper comparison, the figures and the beyond report show
+  # the modelled side, and the right (the paper's) when both are modelled.
   side: right
 
 truth:

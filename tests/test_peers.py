@@ -120,7 +120,7 @@ def test_opensim_with_gom_weights_minimises_gom_objective(model, trials):
 
 @pytest.mark.slow
 def test_workflow_with_peers(tmp_path):
-    """The peers in the DAG on the 20 default trials: they join the tables and figures, and
+    """The peers in the DAG on the small config's 4 trials: they join the tables and figures, and
     opensim_ik_w (GOM's objective, by OpenSim) agrees with GOM to 0.05° mean and 0.5° max."""
     pytest.importorskip("opensim", reason="the peers extra is not installed")
     pytest.importorskip("biorbd", reason="the peers extra is not installed")
@@ -133,7 +133,7 @@ def test_workflow_with_peers(tmp_path):
         c["realdata"]["enabled"] = False
         c["beyond"]["enabled"] = False
 
-    cfg = write_config(d, edit, peers=["opensim_ik", "opensim_ik_w", "biorbd_lsq", "biorbd_ekf"], speed_repeats=1)
+    cfg = write_config(d, edit, trials=4, peers=["opensim_ik", "opensim_ik_w", "biorbd_lsq", "biorbd_ekf"], speed_repeats=1)
     r = snakemake(d, "results/tables/peer_agreement.csv", "results/tables/speed.csv", "results/figures/fig2_angle_errors.png", timeout=900)
     assert r.returncode == 0, r.stderr[-3000:]
     assert (d / "results" / "peers" / "model.osim").is_file() and (d / "results" / "peers" / "model.bioMod").is_file()

@@ -215,7 +215,8 @@ def reconstruct_files(
     tr = read_trial(trial, vertical=vertical)
     model = calibrate(st, mmap, sides, feet=feet)
     log.info("calibrated %s from %s (%d markers)", ", ".join(model.names), static, len(model.marker_labels))
-    mk = tr.select(list(model.marker_labels), what="movement-trial marker")
+    mk = np.ascontiguousarray(tr.select(list(model.marker_labels), what="movement-trial marker"))
+    tr.positions = np.empty((0, *tr.positions.shape[1:]))  # the markers the model does not use are not needed again: free them
     check_clusters(model, method, str(markers))
     n = mk.shape[0]
     present = np.all(np.isfinite(mk), axis=-1)

@@ -66,8 +66,16 @@ def undetermined_segments(model: Model, present: NDArray[np.bool_]) -> NDArray[n
 
 def residuals(model: Model, poses, markers: NDArray[np.float64]) -> NDArray[np.float64]:
     """(N, M) distance in m of each measured marker from the model's, NaN where the marker is missing."""
-    d = np.linalg.norm(model.markers(poses) - markers, axis=-1)
-    return np.where(np.all(np.isfinite(markers), axis=-1), d, np.nan)
+    n = markers.shape[0]
+    out = np.empty(markers.shape[:2])
+    step = 20_000  # in blocks of frames, so a long trial needs no (N, M, 3) temporaries
+    for a in range(0, n, step):
+        sl = slice(a, min(a + step, n))
+        part = type(poses)(R=poses.R[sl], p=poses.p[sl], segments=poses.segments)
+        y = markers[sl]
+        d = np.linalg.norm(model.markers(part) - y, axis=-1)
+        out[sl] = np.where(np.all(np.isfinite(y), axis=-1), d, np.nan)
+    return out
 
 
 def marker_outliers(r: NDArray[np.float64]) -> NDArray[np.bool_]:

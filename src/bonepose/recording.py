@@ -34,6 +34,7 @@ from .angles import COMPONENTS, joint_angles
 from .io.atomic import atomic_path
 from .metrics import dislocation, joint_centres
 from .model import Model, Poses
+from .quality import residuals
 from .registry import OTHER_RGB, REGISTRY
 
 __all__ = ["MethodResult", "record_trial", "read_recording", "Paths", "COLOURS", "DISLOCATION_COLOUR", "save_gallery_blueprint", "APP_ID"]
@@ -100,6 +101,19 @@ class MethodResult:
 
     poses: Poses
     flags: dict[str, NDArray]
+
+
+def _mat3x3_arrow(R: NDArray):
+    """(N, 3, 3) rotations as rerun's Mat3x3 Arrow array (column-major float32), built in one numpy step.
+
+    The same array rerun builds from the matrices one by one in Python, which for
+    a long trial took most of the recording's time.
+    """
+    import pyarrow as pa
+    import rerun as rr
+
+    flat = np.ascontiguousarray(np.transpose(R, (0, 2, 1)).reshape(-1), dtype=np.float32)
+    return pa.FixedSizeListArray.from_arrays(flat, type=rr.components.TransformMat3x3Batch._ARROW_DATATYPE)
 
 
 def _colour(src: str) -> tuple[int, int, int]:
@@ -258,7 +272,8 @@ def record_trial(
         def strips(entity: str, lines: NDArray, colour, radius: float) -> None:
             rec.log(entity, rr.LineStrips3D.from_fields(colors=[colour], radii=[radius]), static=True)
             k = lines.shape[1]
-            rec.send_columns(entity, indexes=index, columns=rr.LineStrips3D.columns(strips=list(lines.reshape(n * k, *lines.shape[2:]))).partition([k] * n))
+            # one (strips, points, 3) array: rerun's numpy path, the same Arrow data as a list of strips
+            rec.send_columns(entity, indexes=index, columns=rr.LineStrips3D.columns(strips=np.ascontiguousarray(lines.reshape(n * k, *lines.shape[2:]))).partition([k] * n))
 
         def series(entity: str, values: NDArray, colour, name: str) -> None:
             rec.log(entity, rr.SeriesLines(colors=[colour], names=[name], widths=[2.0 if name == "truth" else 1.2]), static=True)
@@ -277,7 +292,7 @@ def record_trial(
             for i, seg in enumerate(model.names):
                 e = Paths.segment(src, seg)
                 rec.log(e, rr.TransformAxes3D(0.08), static=True)
-                rec.send_columns(e, indexes=index, columns=rr.Transform3D.columns(translation=poses.p[:, i], mat3x3=poses.R[:, i]))
+                rec.send_columns(e, indexes=index, columns=rr.Transform3D.columns(translation=poses.p[:, i], mat3x3=_mat3x3_arrow(poses.R[:, i])))
             strips(Paths.skeleton(src), _skeleton(model, poses), colour, 0.006 if src == "truth" else 0.004)
             centres = joint_centres(model, poses)
             points(Paths.joint_centres(src), np.stack(list(centres.values()), axis=1), colour, 0.012, list(centres))
@@ -291,7 +306,7 @@ def record_trial(
                     if src != "truth" and truth is not None:
                         series(Paths.angle_error(joint, comp, src), deg[:, k] - np.degrees(true_angles[joint][:, k]), colour, src)
             if truth is None:
-                resid = 1000.0 * np.linalg.norm(model.markers(poses) - measured_markers, axis=-1)
+                resid = 1000.0 * residuals(model, poses, measured_markers)
                 for k, lab in enumerate(labels):
                     series(Paths.residual(src, lab), resid[:, k], colour, lab)
             if src != "truth":

@@ -219,18 +219,33 @@ def read_csv(path: str | Path) -> dict[str, list[str]]:
 
 
 def write_angles(path: str | Path, angles: dict[str, NDArray], joints: Mapping[str, JointInfo], time_s: NDArray) -> None:
-    """Write joint angles ({joint name: (N, 3) rad}) in the documented CSV, in degrees; ``joints`` is the model's :meth:`~bonepose.model.Model.joint_map`."""
-    cols: dict[str, list] = {k: [] for k in ("frame", "time_s", "joint", "side", "flexion_deg", "adduction_deg", "rotation_deg")}
+    """Write joint angles ({joint name: (N, 3) rad}) in the documented CSV, in degrees; ``joints`` is the model's :meth:`~bonepose.model.Model.joint_map`.
+
+    The bytes of :func:`write_csv` (floats as their shortest round-trip repr, NaN
+    empty), built column by column, since a long trial has millions of cells.
+    """
+
+    def fmt(x: NDArray) -> list[str]:
+        return ["" if v != v else r for v, r in zip(x.tolist(), map(repr, x.tolist()), strict=True)]
+
+    names = ("frame", "time_s", "joint", "side", "flexion_deg", "adduction_deg", "rotation_deg")
+    lines = [",".join(names)]
+    t = fmt(np.asarray(time_s, dtype=float))
     for name, a in angles.items():
         deg = np.degrees(a)
         n = a.shape[0]
-        cols["frame"] += list(range(n))
-        cols["time_s"] += [float(t) for t in time_s]
-        cols["joint"] += [joints[name].kind] * n
-        cols["side"] += [joints[name].side] * n
-        for k, c in enumerate(("flexion_deg", "adduction_deg", "rotation_deg")):
-            cols[c] += [float(x) for x in deg[:, k]]
-    write_csv(path, cols)
+        kind, side = _csv_text(joints[name].kind), _csv_text(joints[name].side)
+        cols = [map(str, range(n)), t, [kind] * n, [side] * n, fmt(deg[:, 0]), fmt(deg[:, 1]), fmt(deg[:, 2])]
+        lines += [",".join(row) for row in zip(*cols, strict=True)]
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def _csv_text(s: str) -> str:
+    """A text cell as csv.writer writes it (quoted only where it must be)."""
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="").writerow([s])
+    return buf.getvalue()
 
 
 def read_table(path: str | Path) -> dict[str, list]:

@@ -72,8 +72,8 @@ def _line_tabs(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For a buffer of whole lines (uint8, each ending in a newline): (tab count, line index) of its non-blank lines."""
     nl = np.flatnonzero(buf == 10)
     starts = np.concatenate([[0], nl[:-1] + 1])
-    cum = np.concatenate([[0], np.cumsum(buf == 9, dtype=np.int64)])
-    tabs = cum[nl] - cum[starts]
+    tab_at = np.flatnonzero(buf == 9)  # far fewer than the bytes: no array of the buffer's length but masks
+    tabs = np.searchsorted(tab_at, nl) - np.searchsorted(tab_at, starts)
     length = nl - starts
     nonblank = length > 0
     short = np.flatnonzero(nonblank & (length <= 2))
@@ -84,7 +84,7 @@ def _line_tabs(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return tabs[idx], idx
 
 
-def _column_counts(f, chunk: int = 1 << 25) -> tuple[np.ndarray, np.ndarray]:
+def _column_counts(f, chunk: int = 1 << 23) -> tuple[np.ndarray, np.ndarray]:
     """(tab count, 0-based line number) of every non-blank line from ``f``'s position on, read in chunks, no loop per line."""
     tabs, lines = [], []
     carry = b""
@@ -174,14 +174,13 @@ def read_trc(path: str | Path) -> MarkerTrial:
             k = int(np.flatnonzero(~ok)[0])
             raise InputError(path, f"line {6 + int(line_of[k])}", f"expected {ncol} columns (frame, time, 3 x {n_markers} markers), found {int(tabs[k]) + 1}")
         f.seek(offset)
-        rows = _parse_rows(f, tabs, ncol, path, line_of)
-    if rows.shape[0] != n_frames_header:
-        raise InputError(path, "data", f"header says NumFrames={n_frames_header} but the file has {rows.shape[0]} rows (truncated?)")
-    pos = rows[:, 2:].reshape(rows.shape[0], n_markers, 3)
+        time_col, cells = _parse_rows(f, tabs, ncol, path, line_of)
+    if cells.shape[0] != n_frames_header:
+        raise InputError(path, "data", f"header says NumFrames={n_frames_header} but the file has {cells.shape[0]} rows (truncated?)")
+    pos = cells.reshape(cells.shape[0], n_markers, 3)
+    del cells
     pos *= UNIT_SCALE[units]
     pos[~np.isfinite(pos)] = np.nan  # inf is no position
-    time_col = rows[:, 1]
-    del rows
     frames, dropped = _frame_index(time_col, rate, path)
     if dropped:
         full = np.full((int(frames[-1]) + 1, n_markers, 3), np.nan)
@@ -199,25 +198,38 @@ def read_trc(path: str | Path) -> MarkerTrial:
     )
 
 
-def _parse_rows(f, tabs: np.ndarray, ncol: int, path: Path, line_of: np.ndarray) -> np.ndarray:
-    """The data rows (R, ncol) as floats from ``f`` (at the data); empty cells NaN. A bad cell is reported with its line."""
+def _parse_rows(f, tabs: np.ndarray, ncol: int, path: Path, line_of: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The Time column (R,) and the marker cells (R, ncol - 2) as floats, from ``f`` (at the data); empty cells NaN.
+
+    Parsed by pandas' C reader in blocks of rows straight into the result, so the
+    memory held is the result's and one block's. A bad cell is reported with its line.
+    """
     import pandas as pd
 
     start = f.tell()
+    n = tabs.size
+    time_col = np.empty(n)
+    cells = np.empty((n, ncol - 2))
+    k = 0
     try:
-        df = pd.read_csv(
+        blocks = pd.read_csv(
             f, sep="\t", header=None, names=range(ncol + 1 if (tabs == ncol).any() else ncol), usecols=range(ncol), dtype=np.float64, engine="c",
-            skip_blank_lines=True, na_values=[""], keep_default_na=False, skipinitialspace=True,
+            skip_blank_lines=True, na_values=[""], keep_default_na=False, skipinitialspace=True, chunksize=1 << 14,
         )  # fmt: skip
-        rows = df.to_numpy(dtype=np.float64)
-        del df
+        for block in blocks:
+            a = block.to_numpy(dtype=np.float64, copy=False)
+            if k + len(a) > n:
+                raise ValueError("more rows than lines")
+            time_col[k : k + len(a)] = a[:, 1]
+            cells[k : k + len(a)] = a[:, 2:]
+            k += len(a)
     except (ValueError, pd.errors.ParserError):
-        rows = None
-    if rows is None or rows.shape[0] != tabs.size:
+        k = -1
+    if k != n:
         f.seek(start)
         _locate_bad_cell(f, path)
         raise InputError(path, "data", "the data rows could not be read as numbers")
-    return rows
+    return time_col, cells
 
 
 def _locate_bad_cell(f, path: Path) -> None:
