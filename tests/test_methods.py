@@ -79,27 +79,22 @@ def _distance_to_optimum(model, poses, markers):
 @pytest.mark.parametrize("backend", ["numba", "numpy"])
 @pytest.mark.parametrize("k", [0, 7, 13])
 def test_batched_gom_matches_least_squares_reference(model, trials, k, backend):
-    """Both GOM backends sit on the optimum to 1e-12; scipy's least_squares agrees to its own floor.
-
-    The reference stops where the cost's last digits are rounding (its
-    trust region then collapses), measured 1-3e-9 rad short of the optimum
-    by its gradient; GOM's steps come from the gradient, so it goes on to
-    ~1e-15. The certificate |H⁻¹g| says which is nearer.
-    """
+    """Both GOM backends and the polished least_squares reference sit on the optimum: |H⁻¹g| < 1e-12 for all
+    three, and so they agree to 1e-10 rad. (The reference's trust region alone can stop 1e-7 rad short;
+    its Newton polish, not GOM's code, takes it the rest of the way.)"""
     markers = trials[k].markers
     fast = gom.reconstruct(model, markers, GomOptions(backend=backend))
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         ref = reconstruct_reference(model, markers)
+    assert ref.converged.all()
     a_fast = joint_angles(model, fast.poses)
     a_ref = joint_angles(model, ref.poses)
     for j in a_fast:
-        np.testing.assert_allclose(a_fast[j], a_ref[j], rtol=0, atol=1e-8)
-    np.testing.assert_allclose(fast.poses.p, ref.poses.p, rtol=0, atol=1e-8)
-    d_fast = _distance_to_optimum(model, fast.poses, markers)
-    assert d_fast < 1e-12
-    assert d_fast < _distance_to_optimum(model, ref.poses, markers)
-    # the fast solver's optimum is at least as good as the reference's, to the cost's rounding
+        np.testing.assert_allclose(a_fast[j], a_ref[j], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(fast.poses.p, ref.poses.p, rtol=0, atol=1e-10)
+    assert _distance_to_optimum(model, fast.poses, markers) < 1e-12
+    assert _distance_to_optimum(model, ref.poses, markers) < 1e-12
     assert np.all(fast.cost <= ref.cost * (1 + 1e-12))
 
 

@@ -5,8 +5,13 @@ rotation vectors in rad, applied as in :func:`~.solver.solve`), with the
 explicit Jacobian (:meth:`~.problem.Problem.jacobian`, not the moments the
 fast solver uses) and scipy's trust-region solver. It stops on the
 gradient only: a test of the cost's decrease (``ftol``) would stop where
-the cost's last digits are rounding, ~1e-8 rad short of the optimum. Slow;
-it is what the tests hold the batched solver against.
+the cost's last digits are rounding. Even so, its trust region can
+collapse up to ~1e-7 rad short of the optimum (seed 424242, trial 0,
+frame 19), so each frame is then polished by full Newton steps from its own
+solution until the Newton distance |H⁻¹g| is below :data:`POLISH_TOL`; a
+frame is ``converged`` when it gets there. The tests then compare optimum
+with optimum, and the certificate |H⁻¹g| of each says which is nearer.
+Slow; it is what the tests hold the batched solver against.
 """
 
 from __future__ import annotations
@@ -22,7 +27,32 @@ from .start import start
 
 Array = NDArray[np.float64]
 
-__all__ = ["reconstruct_reference"]
+__all__ = ["reconstruct_reference", "newton_polish", "POLISH_TOL"]
+
+#: The Newton distance (m or rad) at which a polished reference frame counts as at the optimum.
+POLISH_TOL = 1e-13
+
+
+def newton_polish(problem: Problem, q: Coordinates, markers: Array, w: Array, steps: int = 20) -> tuple[Coordinates, NDArray]:
+    """Full Newton steps (Gauss-Newton where the full Hessian is not positive definite) from ``q``, every frame at once.
+
+    Returns the polished coordinates and each frame's last Newton distance
+    max |H⁻¹g| (N,). Meant for points already near the optimum (no damping).
+    """
+    dist = np.full(q.n_frames, np.inf)
+    for _ in range(steps):
+        H, g, _, Hs = problem.normal_equations(q, markers, w, newton=True)
+        A = H + Hs
+        pd = np.linalg.eigvalsh(A)[:, 0] > 0.0
+        A = np.where(pd[:, None, None], A, H)
+        delta = -np.linalg.solve(A, g[..., None])[..., 0]
+        dist = np.max(np.abs(delta), axis=1)
+        moving = dist >= POLISH_TOL
+        if not moving.any():
+            break
+        q_new = problem.retract(q, np.where(moving[:, None], delta, 0.0))
+        q = Coordinates(root_position=q_new.root_position, rotations=q_new.rotations)
+    return q, dist
 
 
 def reconstruct_reference(model: Model, markers: Array, options: GomOptions = GomOptions()) -> Reconstruction:
@@ -61,8 +91,10 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
         q.root_position[k] = qq.root_position[0]
         q.rotations[k] = qq.rotations[0]
         cost[k] = 2.0 * sol.cost
-        conv[k] = sol.status > 0
         nit[k] = sol.nfev
+    q, dist = newton_polish(problem, q, markers, w)
+    conv = dist < POLISH_TOL * 10
+    cost = problem.objective(q, markers, w)
     poses = model.forward(q)
     return Reconstruction(
         method="gom_reference",
