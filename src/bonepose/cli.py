@@ -21,6 +21,7 @@ from .exceptions import InputError
 from .labtrial import MAX_CHUNK_FRAMES, MAX_ITER_LIMIT
 from .methods.gom.options import WEIGHTINGS
 from .registry import method_names
+from .settings import SIDES
 
 __all__ = ["main"]
 
@@ -73,7 +74,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--trial", required=True, type=Path, help="movement trial, .trc or .c3d")
     r.add_argument("--markers", required=True, type=Path, help="marker map, YAML (see resources/markermaps/)")
     r.add_argument("--method", default="gom", choices=method_names(), help="reconstruction method (default gom; gom_ks, gom_irls and gom_hinge are GOM's variants beyond the paper)")
-    r.add_argument("--side", default="both", choices=["right", "left", "both"], help="which legs to model (default both)")
+    r.add_argument("--side", default="both", choices=SIDES, help="which legs to model (default both)")
     r.add_argument("--feet", choices=["ball", "hinge"], help="add a foot on each side (the map needs one) on a ball or hinge ankle")
     r.add_argument("--vsk", type=Path, help="Vicon .vsk: knee and ankle widths for maps without medial markers")
     r.add_argument("--vertical", choices=["Z", "Y"], help="the lab's vertical axis in C3D files (default Z; TRC is Y)")

@@ -85,8 +85,9 @@ def read_trial(path: str | Path, *, vertical: str | None = None):
 def _check_ranges(method: str, side: str, feet: str | None, vertical: str | None, weighting: str, max_iter: int, chunk_frames: int) -> None:
     from .methods.gom.options import WEIGHTINGS
     from .registry import method_names
+    from .settings import SIDES
 
-    for name, value, allowed in (("--method", method, method_names()), ("--side", side, ("right", "left", "both")), ("--weighting", weighting, WEIGHTINGS)):
+    for name, value, allowed in (("--method", method, method_names()), ("--side", side, SIDES), ("--weighting", weighting, WEIGHTINGS)):
         if value not in allowed:
             raise InputError(None, name, f"expected one of {', '.join(allowed)}, got {value!r}")
     if feet not in (None, "ball", "hinge"):
@@ -197,6 +198,7 @@ def reconstruct_files(
     from .methods import check_clusters, gom, spec
     from .methods import reconstruct as run_method
     from .recording import MethodResult, record_trial
+    from .settings import sides_of
 
     _check_ranges(method, side, feet, vertical, weighting, max_iter, chunk_frames)
     static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
@@ -205,7 +207,7 @@ def reconstruct_files(
     vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
     outputs = OutputSet(out, OUTPUTS)
     outputs.check([static, trial, markers, vsk])
-    sides = ("right", "left") if side == "both" else (side,)
+    sides = sides_of(side)
     mmap = load_markermap(markers)
     if vsk:
         from .io.vsk import joint_widths
@@ -231,7 +233,7 @@ def reconstruct_files(
     if method == "gom":
         rec, outliers = _gom_with_outlier_rule(model, mk, options, chunk_frames)
     else:
-        rec = run_method(method, model, mk, options if spec(method).options == "gom" else None)
+        rec = run_method(method, model, mk, options)
     und = _determined(model, rec, mk) if not spec(method).per_segment else ~np.all(np.isfinite(rec.poses.p), axis=-1)
     quality, bad_fit = _quality(model, rec, np.where(outliers[..., None], np.nan, mk))
     rec.converged &= ~bad_fit & np.isfinite(rec.cost)

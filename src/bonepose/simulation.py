@@ -165,9 +165,8 @@ def score_trials(model: Model, truth: Truth, sim: SimulationSettings, method: st
     Each record has the columns of :func:`bonepose.tables.trial_records`.
     Methods of the GOM family run with ``gom_options``.
     """
-    from .methods import reconstruct_trials, spec
+    from .methods import reconstruct_trials
     from .tables import trial_records
 
     markers = [t.markers for t in simulate_trials(model, truth, sim)]
-    opts = gom_options if spec(method).options == "gom" else None
-    return [trial_records(model, rec.poses, truth.poses) for rec in reconstruct_trials(method, model, markers, opts)]
+    return [trial_records(model, rec.poses, truth.poses) for rec in reconstruct_trials(method, model, markers, gom_options)]

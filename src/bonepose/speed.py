@@ -39,7 +39,7 @@ def speed_table(
     ``frames_per_s_with_startup`` and ``gom_speedup`` (GOM's frames/s over
     this row's; empty without GOM).
     """
-    from .methods import reconstruct_trials, spec
+    from .methods import reconstruct_trials
     from .peers import reconstruct_peer
 
     frames = int(sum(len(m) for m, _ in trials))
@@ -50,7 +50,7 @@ def speed_table(
             for _ in range(repeats):
                 t0 = time.perf_counter()
                 if kind == "method":
-                    reconstruct_trials(name, model, [m for m, _ in trials], gom_options if spec(name).options == "gom" else None)
+                    reconstruct_trials(name, model, [m for m, _ in trials], gom_options)
                     w = time.perf_counter() - t0
                     s = w
                 else:

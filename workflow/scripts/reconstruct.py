@@ -1,6 +1,6 @@
 """Snakemake wrapper: every trial reconstructed by one method."""
 from bonepose.io.results import read_model_markers, write_reconstruction
-from bonepose.methods import check_clusters, reconstruct_trials, spec
+from bonepose.methods import check_clusters, reconstruct_trials
 from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
 from bonepose.scripting import log, run
@@ -9,7 +9,7 @@ from bonepose.scripting import log, run
 def main() -> None:
     model = Model.load(snakemake.input.model)
     method = snakemake.wildcards.method
-    options = GomOptions(**snakemake.params.gom) if spec(method).options == "gom" else None
+    options = GomOptions(**snakemake.params.gom)  # methods without options take none of it
     check_clusters(model, method, snakemake.input.model)
     trials = [read_model_markers(src, model) for src in snakemake.input.trials]
     # every trial in one call: GOM solves all their frames in one batch

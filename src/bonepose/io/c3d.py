@@ -112,7 +112,7 @@ def _check_counts(values: dict, points: int, analog: int, frames: int, last: int
     if a_used is not None and (a_used < 0 or (a_used > 0 and (analog % a_used != 0 or a_used > analog)) or (a_used == 0 and analog)):
         raise InputError(path, "ANALOG:USED", f"is {a_used}; the header has {analog} analog samples per frame")
     p_frames = first_int(("POINT", "FRAMES"))
-    if p_frames is not None and last < 65535 and p_frames not in (frames, frames & 0xFFFF) and int(p_frames) & 0xFFFF != frames & 0xFFFF:
+    if p_frames is not None and last < 65535 and int(p_frames) & 0xFFFF != frames & 0xFFFF:  # an int16: above 32767 it reads negative
         raise InputError(path, "POINT:FRAMES", f"is {p_frames}; the header has {frames} frames")
 
 
@@ -128,13 +128,11 @@ def _walk_parameters(params: bytes, endian: str, path: Path) -> dict[tuple[str, 
     values: dict[tuple[str, str], tuple] = {}
     pending: list[tuple[int, str, tuple]] = []
     seen: set[tuple[int, str]] = set()
-    clean = False
     while pos + 2 <= n:
         name_len = abs(struct.unpack("b", params[pos : pos + 1])[0])
         ident = struct.unpack("b", params[pos + 1 : pos + 2])[0]
         if name_len == 0 or ident == 0:
-            clean = False  # the chain stops on an empty entry, not on a zero offset
-            break
+            break  # the end of the chain
         off_at = pos + 2 + name_len
         if off_at + 2 > n:
             raise InputError(path, "parameter section", f"entry {entries + 1} runs past the section's end")
@@ -164,7 +162,6 @@ def _walk_parameters(params: bytes, endian: str, path: Path) -> dict[tuple[str, 
         else:
             groups[-ident] = name.decode().upper()
         if offset == 0:
-            clean = True
             break
         nxt = off_at + offset
         if offset < 0 or nxt <= pos or nxt > n:
@@ -179,7 +176,6 @@ def _walk_parameters(params: bytes, endian: str, path: Path) -> dict[tuple[str, 
     for key in (("POINT", "USED"), ("POINT", "RATE")):
         if key not in found:
             raise InputError(path, "parameter section", f"the parameter chain ends after {entries + 1} entries without {key[0]}:{key[1]}: the section is corrupt or incomplete")
-    values[("", "CLEAN_END")] = (clean,)
     return values
 
 
@@ -270,9 +266,7 @@ def _open(path: Path) -> dict:
     raw = _read_isolated(path) if hasattr(os, "fork") and Path("/proc/self/status").exists() else _extract(path)
     point: dict = {}
     for k, v in raw.items():
-        if k.startswith("label_"):
-            point[k[6:]] = {"value": [str(x) for x in v]}
-        elif k.startswith("param_"):
+        if k.startswith(("label_", "param_")):  # LABELS, LABELS2, ..., UNITS, RATE
             point[k[6:]] = {"value": [str(x) for x in v]}
     data = {"points": raw["points"]}
     if "residuals" in raw:

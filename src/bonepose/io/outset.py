@@ -85,11 +85,9 @@ class OutputSet:
     def check(self, inputs: Iterable[str | Path]) -> None:
         """Refuse (InputError) an ``--out`` that cannot take the set, or that would overwrite an input."""
         out = self.out
-        if out.name in ("", ".", ".."):
-            pass  # the current or parent folder: allowed, it is a folder
+        if out.is_symlink():
+            raise InputError(out, "--out", "is a symbolic link; give a real folder")
         for anc in [out, *out.parents]:
-            if anc.is_symlink() and anc == out:
-                raise InputError(out, "--out", "is a symbolic link; give a real folder")
             if anc.exists() and not anc.is_dir():
                 where = "--out" if anc == out else f"--out's parent {anc}"
                 raise InputError(out, where, "exists and is not a folder")

@@ -197,15 +197,22 @@ def _cell(v: object) -> str:
     return str(v)
 
 
+def _column_cells(values: list | NDArray) -> list[str]:
+    """A column's cells as :func:`_cell` writes them; a float array in one pass (a long trial has millions)."""
+    if isinstance(values, np.ndarray) and values.dtype.kind == "f":
+        xs = values.astype(float).tolist()
+        return ["" if v != v else repr(v) for v in xs]
+    return [_cell(v) for v in values]
+
+
 def write_csv(path: str | Path, columns: dict[str, list | NDArray]) -> None:
-    """Write columns as CSV (RFC 4180 quoting), floats as their shortest round-trip repr."""
+    """Write columns as CSV (RFC 4180 quoting), floats as their shortest round-trip repr, NaN empty."""
     names = list(columns)
-    cols = [list(columns[c]) for c in names]
+    cells = [_column_cells(columns[c]) for c in names]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(names)
-    for row in zip(*cols, strict=True):
-        w.writerow([_cell(v) for v in row])
+    w.writerows(zip(*cells, strict=True))
     with atomic_path(path) as tmp:
         tmp.write_text(buf.getvalue(), encoding="utf-8")
 
@@ -219,33 +226,23 @@ def read_csv(path: str | Path) -> dict[str, list[str]]:
 
 
 def write_angles(path: str | Path, angles: dict[str, NDArray], joints: Mapping[str, JointInfo], time_s: NDArray) -> None:
-    """Write joint angles ({joint name: (N, 3) rad}) in the documented CSV, in degrees; ``joints`` is the model's :meth:`~bonepose.model.Model.joint_map`.
-
-    The bytes of :func:`write_csv` (floats as their shortest round-trip repr, NaN
-    empty), built column by column, since a long trial has millions of cells.
-    """
-
-    def fmt(x: NDArray) -> list[str]:
-        return ["" if v != v else r for v, r in zip(x.tolist(), map(repr, x.tolist()), strict=True)]
-
-    names = ("frame", "time_s", "joint", "side", "flexion_deg", "adduction_deg", "rotation_deg")
-    lines = [",".join(names)]
-    t = fmt(np.asarray(time_s, dtype=float))
-    for name, a in angles.items():
-        deg = np.degrees(a)
-        n = a.shape[0]
-        kind, side = _csv_text(joints[name].kind), _csv_text(joints[name].side)
-        cols = [map(str, range(n)), t, [kind] * n, [side] * n, fmt(deg[:, 0]), fmt(deg[:, 1]), fmt(deg[:, 2])]
-        lines += [",".join(row) for row in zip(*cols, strict=True)]
-    with atomic_path(path) as tmp:
-        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-
-
-def _csv_text(s: str) -> str:
-    """A text cell as csv.writer writes it (quoted only where it must be)."""
-    buf = io.StringIO()
-    csv.writer(buf, lineterminator="").writerow([s])
-    return buf.getvalue()
+    """Write joint angles ({joint name: (N, 3) rad}) in the documented CSV, in degrees; ``joints`` is the model's :meth:`~bonepose.model.Model.joint_map`."""
+    names = list(angles)
+    n = [angles[j].shape[0] for j in names]
+    deg = np.concatenate([np.degrees(angles[j]) for j in names], axis=0) if names else np.zeros((0, 3))
+    t = np.asarray(time_s, dtype=float)
+    write_csv(
+        path,
+        {
+            "frame": np.concatenate([np.arange(k) for k in n]).tolist() if names else [],
+            "time_s": np.concatenate([t[:k] for k in n]) if names else t[:0],
+            "joint": [joints[j].kind for j, k in zip(names, n, strict=True) for _ in range(k)],
+            "side": [joints[j].side for j, k in zip(names, n, strict=True) for _ in range(k)],
+            "flexion_deg": deg[:, 0],
+            "adduction_deg": deg[:, 1],
+            "rotation_deg": deg[:, 2],
+        },
+    )
 
 
 def read_table(path: str | Path) -> dict[str, list]:

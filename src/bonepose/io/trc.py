@@ -243,10 +243,10 @@ def _locate_bad_cell(f, path: Path) -> None:
 def _frame_index(time_s: np.ndarray, rate: float, path: Path) -> tuple[np.ndarray, int]:
     """Each row's frame number from the Time column (0-based), and how many frames the writer dropped."""
     n = time_s.size
-    if n < 2 or not np.all(np.isfinite(time_s)):
-        if not np.all(np.isfinite(time_s)):
-            k = int(np.flatnonzero(~np.isfinite(time_s))[0])
-            raise InputError(path, f"data row {k + 1}", "the Time cell is empty or not finite")
+    if not np.all(np.isfinite(time_s)):
+        k = int(np.flatnonzero(~np.isfinite(time_s))[0])
+        raise InputError(path, f"data row {k + 1}", "the Time cell is empty or not finite")
+    if n < 2:
         return np.arange(n), 0
     pos = (time_s - time_s[0]) * rate
     k = np.rint(pos)

@@ -57,6 +57,10 @@ def reconstruct(method: str, model: Model, markers: NDArray[np.float64], options
 def reconstruct_trials(method: str, model: Model, trials: list[NDArray[np.float64]], options: Any = None, **kwargs: Any) -> list[Reconstruction]:
     """Run the named method on several trials, [(N_k, M, 3) markers, ...], one result each.
 
+    ``options`` (a GomOptions, or its fields as keywords) go to the GOM
+    family; a method that takes no options ignores them, so a caller can pass
+    the run's GOM options whatever the method.
+
     GOM solves the frames of all trials in one batch, each trial with its
     own weights, which is the same result as one trial at a time (every
     frame is its own problem) at a fraction of the per-call overhead.

@@ -23,6 +23,8 @@ from ...model import Coordinates, Model
 from ..base import Reconstruction
 from .options import GomOptions
 from .problem import Problem
+from .reconstruct import result
+from .solver import newton_step
 from .start import start
 
 Array = NDArray[np.float64]
@@ -42,16 +44,12 @@ def newton_polish(problem: Problem, q: Coordinates, markers: Array, w: Array, st
     dist = np.full(q.n_frames, np.inf)
     for _ in range(steps):
         H, g, _, Hs = problem.normal_equations(q, markers, w, newton=True)
-        A = H + Hs
-        pd = np.linalg.eigvalsh(A)[:, 0] > 0.0
-        A = np.where(pd[:, None, None], A, H)
-        delta = -np.linalg.solve(A, g[..., None])[..., 0]
+        delta = newton_step(H, Hs, g)
         dist = np.max(np.abs(delta), axis=1)
         moving = dist >= POLISH_TOL
         if not moving.any():
             break
-        q_new = problem.retract(q, np.where(moving[:, None], delta, 0.0))
-        q = Coordinates(root_position=q_new.root_position, rotations=q_new.rotations)
+        q = problem.retract(q, np.where(moving[:, None], delta, 0.0))
     return q, dist
 
 
@@ -64,8 +62,6 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
     P = problem.n_params
     n = markers.shape[0]
     q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
-    cost = np.empty(n)
-    conv = np.zeros(n, dtype=bool)
     nit = np.zeros(n, dtype=np.int64)
     for k in range(n):
         qk = q0.take([k])
@@ -90,20 +86,7 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
         qq = problem.retract(qk, sol.x[None, :])
         q.root_position[k] = qq.root_position[0]
         q.rotations[k] = qq.rotations[0]
-        cost[k] = 2.0 * sol.cost
         nit[k] = sol.nfev
     q, dist = newton_polish(problem, q, markers, w)
-    conv = dist < POLISH_TOL * 10
-    cost = problem.objective(q, markers, w)
-    poses = model.forward(q)
-    return Reconstruction(
-        method="gom_reference",
-        poses=poses,
-        valid=np.all(np.isfinite(poses.p), axis=(1, 2)),
-        converged=conv,
-        iterations=nit,
-        cost=cost,
-        initial_cost=problem.objective(q0, markers, w),
-        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
-        extra={"som_residual": e, "weights": w},
-    )
+    info = {"converged": dist < POLISH_TOL * 10, "iterations": nit, "cost": problem.objective(q, markers, w), "initial_cost": problem.objective(q0, markers, w)}
+    return result(model, q, info, markers, w, e, method="gom_reference")

@@ -21,7 +21,7 @@ from .problem import Problem
 
 Array = NDArray[np.float64]
 
-__all__ = ["solve", "solve_numpy", "kernel_available"]
+__all__ = ["solve", "solve_numpy", "kernel_available", "newton_step"]
 
 
 def kernel_available() -> bool:
@@ -77,6 +77,18 @@ def solve(
     return solve_numpy(problem, markers, q0, w, options)
 
 
+def newton_step(A: Array, Hs: Array, g: Array) -> Array:
+    """The step -(A + Hs)⁻¹ g (N, P) where A + Hs is positive definite, else -A⁻¹ g.
+
+    ``A`` (N, P, P) is the Gauss–Newton matrix, damped or not, ``Hs`` the
+    second-order part of the Hessian: the full Newton step where it is safe,
+    Gauss–Newton elsewhere, as the kernel's Cholesky test decides.
+    """
+    An = A + Hs
+    pd = np.linalg.eigvalsh(An)[:, 0] > 0.0
+    return -np.linalg.solve(np.where(pd[:, None, None], An, A), g[..., None])[..., 0]
+
+
 def solve_numpy(
     problem: Problem,
     markers: Array,
@@ -103,13 +115,7 @@ def solve_numpy(
         H, g, c, Hs = problem.normal_equations(qa, markers[active], w[active], newton=True)
         diag = np.einsum("npp->np", H)
         damp = lam[active, None] * (diag + 1e-9 * diag.max(axis=1, keepdims=True) + 1e-15)
-        A = H + damp[:, :, None] * eye
-        # the Newton step where the full Hessian (damped) is positive definite,
-        # else the Gauss-Newton one, as the kernel's Cholesky test decides
-        An = A + Hs
-        pd = np.linalg.eigvalsh(An)[:, 0] > 0.0
-        A = np.where(pd[:, None, None], An, A)
-        delta = -np.linalg.solve(A, g[..., None])[..., 0]
+        delta = newton_step(H + damp[:, :, None] * eye, Hs, g)
         q_new = problem.retract(qa, delta)
         c_new, noise_new = problem.objective_and_noise(q_new, markers[active], w[active])
         # a step is accepted unless it raises the cost by more than its rounding
