@@ -20,6 +20,15 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 
+#: The shipped trials and maps the tests read.
+RESOURCES = ROOT / "resources"
+S01 = RESOURCES / "opensim_subject01"
+PIG = RESOURCES / "pycgm_vicon"
+MAPS = RESOURCES / "markermaps"
+STATIC = S01 / "subject01_static.trc"
+WALK = S01 / "subject01_walk1.trc"
+GAIT = MAPS / "opensim_gait2354.yaml"
+
 
 def scratch_copy(dest: Path) -> Path:
     """Copy what the workflow needs (not results/) into ``dest``."""

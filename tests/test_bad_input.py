@@ -13,15 +13,7 @@ import yaml
 from bonepose.cli import main
 from bonepose.io import read_trc, write_trc
 from bonepose.io.trial import MarkerTrial
-from conftest import RESOURCES
-from helpers import run_cli, scratch_copy, snakemake, write_config
-
-S01 = RESOURCES / "opensim_subject01"
-PIG = RESOURCES / "pycgm_vicon"
-MAPS = RESOURCES / "markermaps"
-STATIC = S01 / "subject01_static.trc"
-WALK = S01 / "subject01_walk1.trc"
-GAIT = MAPS / "opensim_gait2354.yaml"
+from helpers import GAIT, MAPS, PIG, STATIC, WALK, run_cli, scratch_copy, snakemake, write_config
 
 
 def reconstruct_cli(tmp_path, *, static=STATIC, trial=WALK, markers=GAIT, extra=()) -> tuple[int, str, Path]:

@@ -28,15 +28,8 @@ import yaml
 from bonepose.io import read_trc, write_trc
 from bonepose.io.results import read_poses
 from bonepose.io.trial import MarkerTrial
-from conftest import RESOURCES
-from helpers import run_cli
+from helpers import GAIT, MAPS, PIG, STATIC, WALK, run_cli
 
-S01 = RESOURCES / "opensim_subject01"
-PIG = RESOURCES / "pycgm_vicon"
-MAPS = RESOURCES / "markermaps"
-STATIC = S01 / "subject01_static.trc"
-WALK = S01 / "subject01_walk1.trc"
-GAIT = MAPS / "opensim_gait2354.yaml"
 BONEPOSE = str(Path(sys.executable).with_name("bonepose"))
 
 

@@ -19,12 +19,7 @@ from bonepose.metrics import joint_centres
 from bonepose.model import Model
 from bonepose.recording import read_recording
 from bonepose.references import angle_agreement, match_times, opensim_joint_centres, opensim_reference, pig_reference
-from conftest import RESOURCES
-from helpers import run_cli
-
-S01 = RESOURCES / "opensim_subject01"
-PIG = RESOURCES / "pycgm_vicon"
-MAPS = RESOURCES / "markermaps"
+from helpers import MAPS, PIG, S01, run_cli
 
 
 def test_c3d_reader_units_axes_and_known_values():
