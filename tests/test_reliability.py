@@ -88,7 +88,7 @@ def test_interrupted_run_completes_identically(small_run_dir, tmp_path):
     while len(list((d / "results").glob("trials/*/markers.parquet"))) < 2 and time.monotonic() < deadline:
         time.sleep(0.1)
     assert proc.poll() is None, "the run ended before it could be interrupted"
-    stop_group(proc, timeout=30)
+    stop_group(proc, timeout=120)  # Snakemake's SIGTERM clean-up (its lock, its jobs) can take more than 30 s on a busy machine
     assert not (d / "results" / "tables" / "joint_angle_errors.csv").exists()  # it really stopped half way
     r = snakemake(d)
     assert r.returncode == 0, r.stderr[-2000:]
