@@ -92,6 +92,7 @@ gallery: env browser-env
 baselines: env
 	$(VENV)/bin/snakemake --cores $(CORES)
 	$(VENV)/bin/python -m bonepose.regression --update --results results --baselines tests/baselines
+	$(VENV)/bin/python docs/readme_tables.py
 
 ## Refresh uv.lock after changing pyproject.toml.
 lock: $(UV)

@@ -1,12 +1,24 @@
 """``gom_irls``: GOM with robust weights, the paper's "better weighting".
 
-:func:`reconstruct_irls` re-estimates per-marker weights re-estimated from GOM's own residuals by
-iteratively reweighted least squares: a trial-level inverse variance per
-marker (the median of its squared residual over the trial, a robust
-scale), times a per-frame Cauchy factor ``1 / (1 + (r / (c s))²)`` with
-``c = 2.385`` (95% efficiency at the normal). Each round restarts GOM
-from the previous solution; it stops when no weight (scaled to a
-largest of 1 per frame) changes by more than 1e-3, or after 10 rounds.
+:func:`reconstruct_irls` re-estimates per-marker weights from GOM's own
+residuals by iteratively reweighted least squares: a trial-level inverse
+variance per marker (the median of its squared residual over the trial, a
+robust scale, floored at 1 mm), times a per-frame Cauchy factor
+``1 / (1 + (r / (c s))²)`` with ``c = 2.385`` (95% efficiency at the
+normal). Each round restarts GOM from the previous solution; a trial stops
+when no weight (scaled to a largest of 1 per frame) changes by more than
+1e-3. A trial whose weights have not settled after ``rounds`` rounds (200
+by default; over 400 simulated trials at 20 seeds the most needed was 126,
+the median 17) has every frame flagged as not converged, and
+``extra["irls_settled"]`` says so.
+
+Why the floor is 1 mm, about an optical system's own marker noise: the
+reweighting feeds on itself. A marker with a small residual gets a large
+weight, so the next solve fits it more closely still, and its scale shrinks
+again. With a floor of 1e-6 m one marker's weight reached 1e8 times
+another's, cond(JᵀWJ) about 1e11, and over those 400 trials 2,486 frames
+stopped at GOM's iteration cap. A marker is not known better than the
+noise, so it earns no weight for it.
 
 It returns a :class:`~bonepose.methods.base.Reconstruction` of the model it
 was given, so every measure applies unchanged.
@@ -25,15 +37,17 @@ from .base import Reconstruction
 
 Array = NDArray[np.float64]
 
-__all__ = ["reconstruct_irls", "irls_many", "irls_weights", "CAUCHY_C", "SCALE_FLOOR_M"]
+__all__ = ["reconstruct_irls", "irls_many", "irls_weights", "CAUCHY_C", "SCALE_FLOOR_M", "ROUNDS"]
 
 #: The Cauchy tuning constant for 95% asymptotic efficiency at the normal.
 CAUCHY_C = 2.385
-#: Floor of a marker's robust residual scale (m), so a perfect marker gets a finite weight.
-SCALE_FLOOR_M = 1e-6
+#: Floor of a marker's robust residual scale (m): about an optical system's marker noise (see the module).
+SCALE_FLOOR_M = 1e-3
+#: Most IRLS rounds before a trial whose weights still move is flagged.
+ROUNDS = 200
 
 
-def reconstruct_irls(model: Model, markers: Array, options: gom.GomOptions = gom.GomOptions(), rounds: int = 10) -> Reconstruction:
+def reconstruct_irls(model: Model, markers: Array, options: gom.GomOptions = gom.GomOptions(), rounds: int = ROUNDS) -> Reconstruction:
     """GOM with per-marker weights re-estimated by robust IRLS from its residuals (see the module)."""
     return irls_many(model, [markers], options, rounds)[0]
 
@@ -48,11 +62,12 @@ def irls_weights(r: Array, present: NDArray) -> Array:
     return w / w.max(axis=1, keepdims=True)
 
 
-def irls_many(model: Model, trials: list[Array], options: gom.GomOptions = gom.GomOptions(), rounds: int = 10) -> list[Reconstruction]:
+def irls_many(model: Model, trials: list[Array], options: gom.GomOptions = gom.GomOptions(), rounds: int = ROUNDS) -> list[Reconstruction]:
     """:func:`reconstruct_irls` on several trials, every round one batched solve over the trials still moving.
 
     A trial stops when none of its weights changes by more than 1e-3, so
-    each trial's result is the one it would get alone.
+    each trial's result is the one it would get alone. A trial still moving
+    after ``rounds`` rounds has every frame's ``converged`` set to False.
     """
     first, markers, bounds = gom.reconstruct_batch(model, trials, options)
     present = np.all(np.isfinite(markers), axis=-1)
@@ -86,6 +101,8 @@ def irls_many(model: Model, trials: list[Array], options: gom.GomOptions = gom.G
         iters[rows] += info["iterations"]
         conv[rows] = info["converged"]
         cost[rows] = info["cost"]
+    for k in np.flatnonzero(moving):  # weights not settled: no frame of the trial is claimed converged
+        conv[bounds[k] : bounds[k + 1]] = False
     poses = model.forward(q)
     whole = replace(
         first,
@@ -101,6 +118,7 @@ def irls_many(model: Model, trials: list[Array], options: gom.GomOptions = gom.G
     for k in range(len(trials)):
         rec = whole.frames(slice(int(bounds[k]), int(bounds[k + 1])))
         rec.extra["irls_rounds"] = np.array([n_rounds[k]])
+        rec.extra["irls_settled"] = np.array([not moving[k]])
         out.append(rec)
     return out
 

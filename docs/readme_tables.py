@@ -1,0 +1,97 @@
+"""The README's tables of numbers, made from the regression baselines, so that they cannot drift from them.
+
+Each table sits in README.md between ``<!-- table:NAME -->`` and
+``<!-- /table:NAME -->``. ``python docs/readme_tables.py`` rewrites them from
+``tests/baselines/tables``; ``--check`` exits 1 when the README differs (the
+fast test ``tests/test_readme.py`` runs the check).
+
+Usage: python docs/readme_tables.py [--check] [--baselines DIR] [--readme FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: The beyond table's columns: (label, table, joint, component).
+BEYOND_COLUMNS = [
+    ("hip add. °", "joint_angle_errors", "hip", "adduction"),
+    ("hip rot. °", "joint_angle_errors", "hip", "rotation"),
+    ("knee flex. °", "joint_angle_errors", "knee", "flexion"),
+    ("knee add. °", "joint_angle_errors", "knee", "adduction"),
+    ("knee rot. °", "joint_angle_errors", "knee", "rotation"),
+    ("HJC cm", "joint_centre_errors", "HJC", ""),
+    ("KJC cm", "joint_centre_errors", "KJC", ""),
+]
+BEYOND_METHODS = ["gom", "gom_ks", "gom_irls", "gom_hinge", "som", "dm"]
+ARTEFACTS = ["sinusoid", "joint_driven", "rigid_cluster"]
+
+
+def _component(df: pd.DataFrame) -> pd.Series:
+    return df["component"].fillna("").astype(str)
+
+
+def beyond_table(tables: Path) -> str:
+    """The beyond stage's ensemble errors, GOM against its variants, marked by the Holm-adjusted tests."""
+    head = "| artefact | method | " + " | ".join(c[0] for c in BEYOND_COLUMNS) + " |"
+    lines = [head, "|" + "---|" * (len(BEYOND_COLUMNS) + 2)]
+    for artefact in ARTEFACTS:
+        err = pd.read_csv(tables / f"beyond_{artefact}.csv")
+        err["component"] = _component(err)
+        vs = pd.read_csv(tables / f"beyond_{artefact}_vs_gom.csv")
+        vs["component"] = _component(vs)
+        for k, method in enumerate(BEYOND_METHODS):
+            cells = []
+            for _, table, joint, component in BEYOND_COLUMNS:
+                row = err[(err.table == table) & (err.method == method) & (err.joint == joint) & (err.component == component) & (err.side == "right")]
+                v = f"{float(row['mean'].iloc[0]):.2f}"
+                if method != "gom":
+                    t = vs[(vs.method == method) & (vs.joint == joint) & (vs.component == component) & (vs.side == "right")]
+                    p, d = float(t["p_holm"].iloc[0]), float(t["mean_difference"].iloc[0])
+                    v = (f"**{v}**" if d < 0 else f"{v}†") if p < 0.05 else v
+                cells.append(v)
+            lines.append(f"| {artefact if k == 0 else ''} | {method} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+TABLES: dict[str, Callable[[Path], str]] = {"beyond": beyond_table}
+
+
+def render(readme: str, tables: Path) -> str:
+    """``readme`` with every marked table rewritten from ``tables``."""
+    for name, make in TABLES.items():
+        pattern = re.compile(rf"(<!-- table:{name} -->\n).*?(\n<!-- /table:{name} -->)", re.S)
+        if not pattern.search(readme):
+            raise SystemExit(f"readme_tables: README.md: no <!-- table:{name} --> block")
+        body = make(tables)
+        readme = pattern.sub(lambda m, body=body: m.group(1) + body + m.group(2), readme)
+    return readme
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="exit 1 if README.md differs from the baselines' tables")
+    ap.add_argument("--baselines", type=Path, default=ROOT / "tests" / "baselines" / "tables")
+    ap.add_argument("--readme", type=Path, default=ROOT / "README.md")
+    a = ap.parse_args(argv)
+    old = a.readme.read_text(encoding="utf-8")
+    new = render(old, a.baselines)
+    if a.check:
+        if new != old:
+            print(f"readme_tables: {a.readme}: its tables differ from {a.baselines}; run python docs/readme_tables.py", file=sys.stderr)
+            return 1
+        return 0
+    if new != old:
+        a.readme.write_text(new, encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
