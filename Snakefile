@@ -29,6 +29,7 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/record.smk"
 include: "workflow/rules/realdata.smk"
 include: "workflow/rules/beyond.smk"
+include: "workflow/rules/seeds.smk"
 
 
 rule all:
@@ -40,3 +41,4 @@ rule all:
         REALDATA,
         PEER_TABLES,
         BEYOND_OUT,
+        SEEDS_OUT,

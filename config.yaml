@@ -69,6 +69,13 @@ beyond:
   amplitude_scales: [0.25, 0.5, 1.0, 1.5, 2.0]
   sweep_trials: 20
 
+# How much the paper's numbers move with the draw: the default experiment (20 trials,
+# the paper's methods) at each of these seeds. Per-cell mean and SD across seeds, and
+# per seed whether each of the paper's orderings holds. About 10 s for 20 seeds.
+seed_study:
+  enabled: true
+  seeds: [1999, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19]
+
 # Real trials: bonepose GOM (both legs) beside OpenSim IK and Vicon Plug-in Gait.
 realdata:
   enabled: true

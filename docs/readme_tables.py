@@ -61,17 +61,56 @@ def beyond_table(tables: Path) -> str:
     return "\n".join(lines)
 
 
-TABLES: dict[str, Callable[[Path], str]] = {"beyond": beyond_table}
+def _bool(v) -> bool:
+    return str(v).strip().lower() in ("true", "1")
+
+
+def seed_orderings_table(tables: Path) -> str:
+    """How many seeds each of the paper's orderings holds for."""
+    o = pd.read_csv(tables / "seed_orderings.csv")
+    n = o["seed"].nunique()
+    lines = ["| the paper's ordering | seeds where it holds |", "|---|---|"]
+    for _, g in o.groupby("ordering", sort=False):
+        held = g["holds"].map(_bool)
+        failed = ", ".join(str(s) for s in g.loc[~held, "seed"])
+        lines.append(f"| {g['statement'].iloc[0]} | {int(held.sum())} of {n}" + (f" (not {failed})" if failed else "") + " |")
+    return "\n".join(lines)
+
+
+def seed_cells_table(tables: Path) -> str:
+    """The paper's angle-error and distance cells across seeds (right side): mean ± SD, with the paper's dislocations."""
+    c = pd.read_csv(tables / "seed_robustness.csv")
+    c = c[c.side == "right"]
+    c["component"] = _component(c)
+    n = int(c["n_seeds"].iloc[0])
+    cols = [("hip add. °", "joint_angle_errors", "hip", "adduction"), ("hip rot. °", "joint_angle_errors", "hip", "rotation"),
+            ("knee add. °", "joint_angle_errors", "knee", "adduction"), ("knee rot. °", "joint_angle_errors", "knee", "rotation"),
+            ("hip disl. cm", "joint_dislocation", "hip", ""), ("knee disl. cm", "joint_dislocation", "knee", ""),
+            ("HJC cm", "joint_centre_errors", "HJC", "")]
+    lines = [f"| method (mean ± SD over {n} seeds) | " + " | ".join(x[0] for x in cols) + " |", "|" + "---|" * (len(cols) + 1)]
+    for method in ("dm", "som", "ta", "ba", "gom"):
+        cells = []
+        for _, table, joint, comp in cols:
+            r = c[(c.table == table) & (c.method == method) & (c.joint == joint) & (c.component == comp)].iloc[0]
+            cell = "0" if table == "joint_dislocation" and r["max"] < 1e-6 else f"{r['mean']:.2f} ± {r['sd']:.2f}"
+            if table == "joint_dislocation" and pd.notna(r["paper"]) and r["paper"] > 0:
+                cell += f" (paper {r['paper']:.2f}; {r['gap_in_sd']:+.1f} SD)"
+            cells.append(cell)
+        lines.append(f"| {method.upper()} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+TABLES: dict[str, Callable[[Path], str]] = {"beyond": beyond_table, "seed_orderings": seed_orderings_table, "seed_cells": seed_cells_table}
 
 
 def render(readme: str, tables: Path) -> str:
     """``readme`` with every marked table rewritten from ``tables``."""
     for name, make in TABLES.items():
-        pattern = re.compile(rf"(<!-- table:{name} -->\n).*?(\n<!-- /table:{name} -->)", re.S)
+        pattern = re.compile(rf"(<!-- table:{name} -->)\n.*?(<!-- /table:{name} -->)", re.S)
         if not pattern.search(readme):
             raise SystemExit(f"readme_tables: README.md: no <!-- table:{name} --> block")
         body = make(tables)
-        readme = pattern.sub(lambda m, body=body: m.group(1) + body + m.group(2), readme)
+        readme = pattern.sub(lambda m, body=body: f"{m.group(1)}\n{body}\n{m.group(2)}", readme)
     return readme
 
 

@@ -74,11 +74,12 @@ def write_config(workdir: Path, edit: Callable[[dict], None] | None = None, **to
 
 
 def small_config(workdir: Path, trials: int = 4) -> dict:
-    """The end-to-end config for slow checks that need no full default run: a few trials, beyond and real data off."""
+    """The end-to-end config for slow checks that need no full default run: a few trials, beyond and real data off, three seeds in the seed study."""
 
     def edit(cfg: dict) -> None:
         cfg["beyond"]["enabled"] = False
         cfg["realdata"]["enabled"] = False
+        cfg["seed_study"]["seeds"] = [cfg["seed"], 1, 2]
 
     return write_config(workdir, edit, trials=trials)
 

@@ -41,8 +41,10 @@ __all__ = [
 ]
 
 _BEYOND = ("sinusoid", "joint_driven", "rigid_cluster")
-TABLES = ("joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison", "convergence") + tuple(
-    f"beyond_{a}{sfx}" for a in _BEYOND for sfx in ("", "_vs_gom")
+TABLES = (
+    ("joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison", "convergence")
+    + tuple(f"beyond_{a}{sfx}" for a in _BEYOND for sfx in ("", "_vs_gom"))
+    + ("seed_robustness", "seed_orderings")
 )
 FIGURES = ("fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "beyond_amplitude_sweep") + tuple(f"beyond_{a}_angle_errors" for a in _BEYOND)
 TABLE_ATOL = 1e-9

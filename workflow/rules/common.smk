@@ -44,6 +44,13 @@ BEYOND_OUT = (
     + (["results/beyond/does_anything_beat_gom.md", "results/figures/beyond_amplitude_sweep.png", "results/figures/beyond_amplitude_sweep.svg"] if BEYOND_ON else [])
 )
 
+# The seed study (seeds.smk): the default experiment at many seeds.
+SEED_STUDY = config["seed_study"]
+SEEDS_ON = bool(SEED_STUDY["enabled"])
+SEEDS_OUT = (
+    ["results/tables/seed_robustness.csv", "results/tables/seed_orderings.csv", "results/seeds/seed_robustness.md"] if SEEDS_ON else []
+)
+
 # Real trials (realdata.smk): GOM on both legs beside OpenSim IK and Plug-in Gait.
 REALDATA_ON = bool(config["realdata"]["enabled"])
 REALDATA = (

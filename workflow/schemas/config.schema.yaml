@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: bonepose workflow configuration (config.yaml)
 type: object
 additionalProperties: false
-required: [seed, trials, data, truth, artefact, methods, gom, beyond, realdata]
+required: [seed, trials, data, truth, artefact, methods, gom, beyond, seed_study, realdata]
 properties:
   seed:
     type: integer
@@ -90,6 +90,20 @@ properties:
         uniqueItems: true
         items: {type: number, exclusiveMinimum: 0, maximum: 20}
       sweep_trials: {type: integer, minimum: 2, maximum: 100000, default: 20}
+  seed_study:
+    description: the default experiment (the paper's methods) rerun at each of these seeds, for the spread of the paper's numbers
+    type: object
+    additionalProperties: false
+    required: [enabled]
+    if: {properties: {enabled: {const: true}}}
+    then: {required: [enabled, seeds]}
+    properties:
+      enabled: {type: boolean}
+      seeds:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items: {type: integer, minimum: 0}
   gom:
     description: bonepose.methods.gom.GomOptions; a key left out takes GomOptions' default
     type: object
