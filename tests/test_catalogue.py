@@ -446,7 +446,9 @@ def test_a_signal_mid_run_leaves_the_earlier_set(tmp_path, sig, status):
     long = MarkerTrial(t.labels, np.tile(t.positions, (200, 1, 1)), t.rate_hz, np.arange(200 * t.n_frames) / t.rate_hz)
     big = _write(tmp_path, long, "long.trc")
     cmd = [BONEPOSE, "reconstruct", "--static", str(STATIC), "--trial", str(big), "--markers", str(GAIT), "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # SIGINT at its default in the child: a suite run in the background (`make test &`) ignores it, and the CLI,
+    # like any program, keeps an ignored SIGINT ignored
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     staged = []
     while time.monotonic() < deadline and proc.poll() is None and not staged:

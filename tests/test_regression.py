@@ -48,36 +48,41 @@ def _copy_results(run_dir, dest):
     return dest
 
 
+# The checker's own tests take the run itself as the baseline, so they pass at any seed:
+# only test_default_run_matches_the_baselines compares with the committed baselines.
+
+
 def test_a_cell_changed_by_1e6_fails(run_dir, tmp_path):
-    res = _copy_results(run_dir, tmp_path / "r")
+    base, res = _copy_results(run_dir, tmp_path / "base"), _copy_results(run_dir, tmp_path / "r")
     p = res / "tables" / "joint_dislocation.csv"
     lines = p.read_text().splitlines()
     cells = lines[1].split(",")
     cells[3] = repr(float(cells[3]) + 1e-6)
     lines[1] = ",".join(cells)
     p.write_text("\n".join(lines) + "\n")
-    diffs = compare_tables(BASELINES, res)
+    assert not compare_tables(base, _copy_results(run_dir, tmp_path / "same"))
+    diffs = compare_tables(base, res)
     assert len(diffs) == 1
     msg = str(diffs[0])
     assert "joint_dislocation row 1 column mean_cm" in msg and "tolerance abs 1e-09" in msg
 
 
 def test_a_curve_shifted_by_a_few_pixels_fails(run_dir, tmp_path):
-    res = _copy_results(run_dir, tmp_path / "r")
+    base, res = _copy_results(run_dir, tmp_path / "base"), _copy_results(run_dir, tmp_path / "r")
     r = run_dir / "results"
     truth = read_angle_table(r / "truth" / "angles.csv", side="right")
     methods = {m: read_angle_table(r / "angles" / m / "trial01.csv", side="right") for m in ("dm", "som", "gom")}
     methods["gom"] = {j: a + 1.0 for j, a in methods["gom"].items()}  # one curve up by 1 deg: a few pixels
     save(fig1_typical_trial(truth, methods, title="A typical trial (trial01), right side"), res / "figures" / "fig1_typical_trial")
-    diffs = compare_figures(BASELINES, res, tmp_path / "diffs")
+    diffs = compare_figures(base, res, tmp_path / "diffs")
     assert [d.where for d in diffs] == ["figure fig1_typical_trial.png"]
     assert "RMS" in diffs[0].new and (tmp_path / "diffs" / "fig1_typical_trial-failed-diff.png").is_file()
 
 
 def test_a_missing_figure_fails_clearly(run_dir, tmp_path):
-    res = _copy_results(run_dir, tmp_path / "r")
+    base, res = _copy_results(run_dir, tmp_path / "base"), _copy_results(run_dir, tmp_path / "r")
     (res / "figures" / "fig2_angle_errors.png").unlink()
-    diffs = compare_figures(BASELINES, res, tmp_path / "diffs")
+    diffs = compare_figures(base, res, tmp_path / "diffs")
     assert len(diffs) == 1 and str(diffs[0]).startswith("figure fig2_angle_errors.png:") and "missing from the run" in str(diffs[0])
 
 

@@ -8,7 +8,6 @@ import pytest
 from bonepose.io.results import read_csv
 from bonepose.registry import paper_methods
 from bonepose.robustness import ORDERINGS, seed_cells, seed_orderings, seed_study, seed_summary
-from helpers import ROOT
 
 
 def _tables(angle: dict[str, float], dislocation: dict[str, float], hjc: dict[str, float], chain=(0.5, 4.0, 4.5)) -> dict:
@@ -80,12 +79,13 @@ def test_cells_give_mean_sd_range_and_the_gap_to_the_paper_in_sds():
     assert "2 seeds (1, 2)" in text and "DM hip: 5.00 ± 1.41 cm" in text
 
 
-def test_the_default_seed_of_the_study_is_the_default_run(model, truth, sim, cfg):
-    """seed_study at config's seed gives the committed tables' means, to the last digit."""
+@pytest.mark.slow
+def test_the_default_seed_of_the_study_is_the_default_run(model, truth, sim, cfg, run_dir):
+    """seed_study at config's seed gives the default run's table means (one job per trial there), to the last digit."""
     from bonepose.methods.gom import GomOptions
 
     t = seed_study(model, truth, sim, [sim.seed], paper_methods(), GomOptions(**cfg["gom"]))[sim.seed]
-    base = read_csv(ROOT / "tests" / "baselines" / "tables" / "joint_angle_errors.csv")
+    base = read_csv(run_dir / "results" / "tables" / "joint_angle_errors.csv")
     ours = {(m, j, s, c): v for m, j, s, c, v in zip(*(t["joint_angle_errors"][k] for k in ("method", "joint", "side", "component", "mean_abs_deg")), strict=True)}
     n = 0
     for m, j, s, c, v in zip(*(base[k] for k in ("method", "joint", "side", "component", "mean_abs_deg")), strict=True):
