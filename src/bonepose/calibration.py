@@ -6,11 +6,14 @@ Z to the right, on both sides.
 
 - **Pelvis:** origin at mid-ASIS; Z along LASIS→RASIS; X the component of
   (mid-PSIS or sacrum → mid-ASIS) orthogonal to Z; Y = Z × X.
-- **Hip joint centre** (Bell et al. 1990): (−0.19, −0.30, ±0.36) × the
-  inter-ASIS width from mid-ASIS in the pelvis frame (+ right, − left).
+- **Hip joint centre**: by :class:`~bonepose.joint_centres.HipCentre`, a
+  point in the pelvis frame from mid-ASIS: Bell et al. (1990) by default
+  (the reproduction's), Harrington et al. (2007), Hara et al. (2016), or
+  given (a functional centre is given by :mod:`bonepose.functional`).
 - **Thigh:** origin at the HJC; Y from the knee joint centre (mid-epicondyles)
   to the HJC; Z the component of the epicondylar axis, pointing right,
-  orthogonal to Y; X = Y × Z.
+  orthogonal to Y; X = Y × Z. A functional knee axis (SARA), when given,
+  replaces the epicondylar axis and the knee centre.
 - **Shank:** origin at the KJC; Y from the ankle joint centre (mid-malleoli)
   to the KJC; Z from the malleoli like the thigh's; X = Y × Z.
 
@@ -20,22 +23,21 @@ P*), and each joint centre in its parent's frame.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
 from .exceptions import InputError
 from .io.markermap import MarkerMap
 from .io.trial import MarkerTrial
+from .joint_centres import BELL_HJC, HipCentre, PelvisMeasures, hip_centre_local
 from .model import JOINT_KINDS, SIDE_SIGN, SIDE_SUFFIX, BallJoint, FreeJoint, HingeJoint, Model, Segment
 from .so3 import frame_from_axes
 
 Array = NDArray[np.float64]
 
-__all__ = ["calibrate", "static_positions", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG"]
-
-#: Bell et al. (1990) hip joint centre, as a fraction of the inter-ASIS width,
-#: in the pelvis frame (X anterior, Y superior, Z right) for the right hip.
-BELL_HJC = np.array([-0.19, -0.30, 0.36])
+__all__ = ["calibrate", "static_positions", "KneeAxis", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG"]
 
 
 
@@ -109,7 +111,23 @@ def _local(R: Array, o: Array, x: Array) -> Array:
     return (x - o) @ R
 
 
-def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] = ("right",), *, feet: str | None = None) -> Model:
+@dataclass(frozen=True)
+class KneeAxis:
+    """A functional knee (SARA) at the static pose: the flexion axis's direction and a point on it, both in the lab (m)."""
+
+    axis: Array
+    centre_m: Array
+
+
+def calibrate(
+    static: MarkerTrial,
+    markermap: MarkerMap,
+    sides: tuple[str, ...] = ("right",),
+    *,
+    feet: str | None = None,
+    hip: HipCentre | None = None,
+    knee_axes: dict[str, KneeAxis] | None = None,
+) -> Model:
     """Build a calibrated pelvis–thigh–shank model from a static trial.
 
     Parameters
@@ -126,6 +144,11 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
         hinge about the shank's medio-lateral axis. The foot frame has its
         origin at the ankle centre, X from heel to toe, Z the shank's Z made
         orthogonal to it, Y = Z × X.
+    hip : HipCentre, optional
+        The hip-centre rule (Bell's when None; see :mod:`bonepose.joint_centres`).
+    knee_axes : dict, optional
+        Per side, a functional knee axis and centre (:class:`KneeAxis`) that
+        replace the epicondylar axis and the epicondyle midpoint.
 
     Returns
     -------
@@ -133,6 +156,7 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
         Root ``pelvis`` (free), then per side ``thigh_x`` on a ball hip and
         ``shank_x`` on a ball knee; points ``AJC_x`` on each shank.
     """
+    hip = hip if hip is not None else HipCentre()
     for side in sides:
         if side not in markermap.sides:
             raise InputError(markermap.source, side, f"side {side!r} is not in the marker map")
@@ -157,6 +181,7 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
     width = float(np.linalg.norm(asis_r - asis_l))
     _in_range(static.source, "pelvis landmarks", width, INTER_ASIS_RANGE_M, "the inter-ASIS width")
     R_pel = _frame(static.source, "pelvis landmarks", asis_r - asis_l, mid_asis - back, "zx")
+    has_back = "sacrum" in pl or ("psis_r" in pl and "psis_l" in pl)
     if R_pel[1, 1] < 0.5:  # the pelvis's superior axis in the (Y-up) lab
         raise InputError(
             static.source, "pelvis landmarks",
@@ -177,12 +202,11 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
         )
     ]
     points: dict[str, tuple[str, Array]] = {}
+    hjcs: dict[str, Array] = {}
     standing: dict[str, tuple[Array, Array, Array]] = {}
     for side in sides:
         sfx, sign = SIDE_SUFFIX[side], SIDE_SIGN[side]
         thigh, shank = markermap.sides[side]["thigh"], markermap.sides[side]["shank"]
-        hjc_local = BELL_HJC * np.array([1.0, 1.0, sign]) * width
-        hjc = R_pel @ hjc_local + mid_asis
         # a marker set without medial landmarks gives the joint width instead:
         # the medial point is a width plus a marker diameter medial of the
         # lateral marker (so the centre is width/2 + radius in), along the
@@ -196,11 +220,22 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
 
         e_lat, e_med = lm(thigh.landmarks, "epicondyle_lat"), med(thigh, "epicondyle_lat", "epicondyle_med")
         m_lat, m_med = lm(shank.landmarks, "malleolus_lat"), med(shank, "malleolus_lat", "malleolus_med")
+        asis = asis_r if sign > 0 else asis_l
+        measures = PelvisMeasures(width, float(np.linalg.norm(mid_asis - back)) if has_back else None, {side: float(np.linalg.norm(asis - m_med))})
+        hjc_local = hip_centre_local(hip, measures, side, sign, static.source)
+        hjc = R_pel @ hjc_local + mid_asis
+        hjcs[side] = hjc_local
         kjc = 0.5 * (e_lat + e_med)
+        knee_axis = sign * (e_lat - e_med)
+        if knee_axes is not None and side in knee_axes:
+            ka = knee_axes[side]
+            a = np.asarray(ka.axis, dtype=float)
+            knee_axis = a * np.sign(float(np.dot(a, knee_axis)) or 1.0)  # the epicondyles' sense: + to the right
+            kjc = np.asarray(ka.centre_m, dtype=float)
         ajc = 0.5 * (m_lat + m_med)
         _in_range(static.source, f"thigh{sfx} landmarks", float(np.linalg.norm(hjc - kjc)), SEGMENT_LENGTH_RANGE_M, "the thigh's length (hip to knee centre)")
         _in_range(static.source, f"shank{sfx} landmarks", float(np.linalg.norm(kjc - ajc)), SEGMENT_LENGTH_RANGE_M, "the shank's length (knee to ankle centre)")
-        R_th = _frame(static.source, f"thigh{sfx} landmarks", hjc - kjc, sign * (e_lat - e_med), "yz")
+        R_th = _frame(static.source, f"thigh{sfx} landmarks", hjc - kjc, knee_axis, "yz")
         R_sh = _frame(static.source, f"shank{sfx} landmarks", kjc - ajc, sign * (m_lat - m_med), "yz")
         lateral = sign * R_pel[:, 2]  # the pelvis's axis towards this side
         for seg_name, seg in (("thigh", thigh), ("shank", shank)):
@@ -249,7 +284,9 @@ def calibrate(static: MarkerTrial, markermap: MarkerMap, sides: tuple[str, ...] 
             "marker_map": markermap.name,
             "sides": list(sides),
             "inter_asis_width_m": width,
-            "hip_joint_centre": "Bell et al. 1990",
+            "hip_joint_centre": hip.label(),
+            "hip_joint_centres_m": {side: [float(x) for x in c] for side, c in hjcs.items()},
+            "knee_axis": "functional (SARA)" if knee_axes else "epicondyles",
         },
     )
     _check_determined(model, static.source)

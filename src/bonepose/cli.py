@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import signal
 import sys
 import threading
@@ -18,6 +19,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from .exceptions import InputError
+from .joint_centres import HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS
 from .labtrial import MAX_CHUNK_FRAMES, MAX_ITER_LIMIT
 from .methods.gom.options import WEIGHTINGS
 from .registry import method_names
@@ -81,8 +83,59 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--weighting", default="trial_mean", choices=WEIGHTINGS, help="GOM weights W_i = I/e_i (default trial_mean)")
     r.add_argument("--max-iter", type=_whole(1, MAX_ITER_LIMIT), default=50, help="GOM's iteration cap per frame; a frame that reaches it is flagged (default 50)")
     r.add_argument("--chunk-frames", type=_whole(1, MAX_CHUNK_FRAMES), default=5000, help="GOM solves this many frames at a time, with progress (default 5000)")
+    r.add_argument(
+        "--hip-centre",
+        default="harrington",
+        choices=HIP_CENTRE_METHODS,
+        help="hip joint centres: harrington (Harrington et al. 2007, the default; needs PSIS or sacrum), bell (Bell et al. 1990), hara (Hara et al. 2016, from leg length), "
+        "functional (SCoRE from --functional, or from the trial itself), given (--hip-given-right/-left)",
+    )
+    r.add_argument("--hip-given-right", type=_point, metavar="X,Y,Z", help="with --hip-centre given: the right hip centre in the pelvis's anatomical frame (m; X anterior, Y superior, Z right)")
+    r.add_argument("--hip-given-left", type=_point, metavar="X,Y,Z", help="with --hip-centre given: the left hip centre, likewise (its Z is negative)")
+    r.add_argument("--knee-axis", default="epicondyles", choices=KNEE_AXES, help="the knee's flexion axis and centre: epicondyles (default) or sara (functional, from --functional or the trial)")
+    r.add_argument("--functional", type=Path, help="a functional trial (.trc or .c3d; a hip star-arc, knee flexions) for --hip-centre functional and --knee-axis sara")
+    r.add_argument(
+        "--functional-fallback", choices=REGRESSIONS, help="when the functional trial does not determine a hip centre, use this regression with a warning (default: refuse with an error)"
+    )
     r.add_argument("--out", required=True, type=str, help="output folder (created)")
     return ap
+
+
+def _point(text: str) -> tuple[float, float, float]:
+    """X,Y,Z in metres."""
+    try:
+        x = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        x = ()
+    if len(x) != 3 or not all(math.isfinite(v) for v in x):
+        raise argparse.ArgumentTypeError(f"expected three numbers X,Y,Z in metres, got {text!r}")
+    return x  # type: ignore[return-value]
+
+
+_POINT_OPTIONS = ("--hip-given-right", "--hip-given-left")
+
+
+def _join_points(argv: list[str]) -> list[str]:
+    """``--hip-given-right -0.08,-0.1,0.09`` as ``--hip-given-right=-0.08,...``: argparse takes a leading minus for an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        if argv[i] in _POINT_OPTIONS and i + 1 < len(argv) and "," in argv[i + 1]:
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
+def _hip(a: argparse.Namespace):
+    from .joint_centres import HipCentre
+
+    given = {side: p for side, p in (("right", a.hip_given_right), ("left", a.hip_given_left)) if p is not None}
+    if given and a.hip_centre != "given":
+        raise InputError(None, "--hip-given-right/--hip-given-left", "used only with --hip-centre given")
+    return HipCentre(a.hip_centre, given, source="--hip-given")
 
 
 def reconstruct_command(a: argparse.Namespace) -> None:
@@ -101,12 +154,16 @@ def reconstruct_command(a: argparse.Namespace) -> None:
         weighting=a.weighting,
         max_iter=a.max_iter,
         chunk_frames=a.chunk_frames,
+        hip=_hip(a),
+        knee=a.knee_axis,
+        functional=a.functional,
+        functional_fallback=a.functional_fallback,
     )
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status (1 bad input, 2 usage or internal error, 130 Ctrl-C, 143 SIGTERM)."""
-    a = _parser().parse_args(argv)
+    a = _parser().parse_args(_join_points(sys.argv[1:] if argv is None else argv))
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr, force=True)
     where = str(getattr(a, "out", "")) or "bonepose"
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if threading.current_thread() is threading.main_thread() else None

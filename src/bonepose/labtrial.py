@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .exceptions import InputError
+from .joint_centres import KNEE_AXES, REGRESSIONS, HipCentre
 from .methods.base import Reconstruction
 from .model import Model
 
@@ -178,6 +179,10 @@ def reconstruct_files(
     weighting: str = "trial_mean",
     max_iter: int = 50,
     chunk_frames: int = 5000,
+    hip: HipCentre | None = None,
+    knee: str = "epicondyles",
+    functional: Path | None = None,
+    functional_fallback: str | None = None,
 ) -> TrialRun:
     """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out`` as one set; return what was written.
 
@@ -187,6 +192,14 @@ def reconstruct_files(
     Frames whose segments the markers do not determine are NaN and flagged;
     outlying marker samples (:mod:`bonepose.quality`) are dropped and their
     frames flagged; every count is in ``summary.json`` and warned about.
+
+    The hip centres follow ``hip`` (Harrington's by default,
+    :mod:`bonepose.joint_centres`); ``HipCentre("functional")`` fits them by
+    SCoRE to the ``functional`` trial (the movement trial when None), and
+    refuses a trial that does not determine them unless
+    ``functional_fallback`` names a regression to use instead.
+    ``knee="sara"`` takes each knee's axis and centre from the same trial by
+    SARA (:mod:`bonepose.functional`).
     """
     from .angles import joint_angles
     from .calibration import calibrate
@@ -200,13 +213,21 @@ def reconstruct_files(
     from .recording import MethodResult, record_trial
     from .settings import sides_of
 
+    hip = hip if hip is not None else HipCentre("harrington")
     _check_ranges(method, side, feet, vertical, weighting, max_iter, chunk_frames)
+    if knee not in KNEE_AXES:
+        raise InputError(None, "--knee-axis", f"expected one of {', '.join(KNEE_AXES)}, got {knee!r}")
+    if functional_fallback is not None and functional_fallback not in REGRESSIONS:
+        raise InputError(None, "--functional-fallback", f"expected one of {', '.join(REGRESSIONS)}, got {functional_fallback!r}")
+    if functional is not None and hip.method != "functional" and knee != "sara":
+        raise InputError(None, "--functional", "a functional trial is used only with --hip-centre functional or --knee-axis sara")
     static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
     trial = check_input_file(trial, "movement trial", MAX_TRIAL_BYTES)
+    functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
     markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
     vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
     outputs = OutputSet(out, OUTPUTS)
-    outputs.check([static, trial, markers, vsk])
+    outputs.check([static, trial, markers, vsk, functional])
     sides = sides_of(side)
     mmap = load_markermap(markers)
     if vsk:
@@ -215,8 +236,17 @@ def reconstruct_files(
         mmap = mmap.with_widths(joint_widths(vsk))
     st = read_trial(static, vertical=vertical)
     tr = read_trial(trial, vertical=vertical)
-    model = calibrate(st, mmap, sides, feet=feet)
-    log.info("calibrated %s from %s (%d markers)", ", ".join(model.names), static, len(model.marker_labels))
+    centre_warnings: list[str] = []
+    if hip.method == "functional" or knee == "sara":
+        from .functional import calibrate_functional
+
+        moving = read_trial(functional, vertical=vertical) if functional else tr
+        fallback = HipCentre(functional_fallback) if functional_fallback else None
+        model, _, centre_warnings = calibrate_functional(st, mmap, sides, moving, hip=hip, knee=knee, fallback=fallback, feet=feet)
+        del moving
+    else:
+        model = calibrate(st, mmap, sides, feet=feet, hip=hip)
+    log.info("calibrated %s from %s (%d markers; hip centres: %s; knee axes: %s)", ", ".join(model.names), static, len(model.marker_labels), model.meta["hip_joint_centre"], model.meta["knee_axis"])
     mk = np.ascontiguousarray(tr.select(list(model.marker_labels), what="movement-trial marker"))
     tr.positions = np.empty((0, *tr.positions.shape[1:]))  # the markers the model does not use are not needed again: free them
     check_clusters(model, method, str(markers))
@@ -256,6 +286,13 @@ def reconstruct_files(
         "outliers_per_marker": {lab: int(outliers[:, k].sum()) for k, lab in enumerate(model.marker_labels)},
         "mean_iterations": float(rec.iterations.mean()) if n else 0.0,
         **quality,
+        "joint_centres": {
+            "hip_rule": model.meta["hip_joint_centre"],
+            "hip_centres_pelvis_m": model.meta["hip_joint_centres_m"],
+            "knee_axis": model.meta["knee_axis"],
+            **({"functional": model.meta["functional"]} if "functional" in model.meta else {}),
+            "warnings": centre_warnings,
+        },
         "static_check": model.meta.get("static_check", {}),
         "nulls": "a null is a value that could not be computed (no frame to average over); JSON has no NaN",
     }
@@ -288,5 +325,7 @@ def _warn(summary: dict, max_iter: int) -> None:
         log.warning("warning: %d frames had outlying markers, dropped and solved again: %s", summary["frames_with_outliers"], ", ".join(f"{k} ({v} frames)" for v, k in worst))
     if summary["frames_implausible_fit"]:
         log.warning("warning: %d frames fit implausibly (residual RMS above 5 cm): flagged as not converged", summary["frames_implausible_fit"])
+    for msg in summary.get("joint_centres", {}).get("warnings", []):
+        log.warning("warning: %s", msg)
     for side, msg in summary.get("static_check", {}).get("warnings", {}).items():
         log.warning("warning: static trial, %s: %s", side, msg)
