@@ -105,3 +105,21 @@ def test_bad_joint_centre_options_are_one_line(tmp_path, extra, message):
     r = _cli(tmp_path, *extra)
     assert r.returncode in (1, 2) and r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
     assert r.stderr.startswith("bonepose: error: ")
+
+
+@pytest.mark.slow
+def test_the_real_data_stage_compares_every_hip_rule(run_dir):
+    """OpenSim's own hip centres given: hip adduction follows OpenSim's; SCoRE from the walk is refused, with Harrington's in its place."""
+    import pandas as pd
+
+    t = pd.read_csv(run_dir / "results" / "tables" / "realdata_hip_centres.csv")
+    assert set(t.hip_centre[t.reference == "opensim_ik"]) == {"bell", "harrington", "hara", "functional", "given"}
+    given = t[(t.reference == "opensim_ik") & (t.hip_centre == "given")]
+    assert (given.hip_adduction_r >= 0.9).all() and (given.hjc_distance_cm < 1.5).all()
+    bell = t[(t.reference == "opensim_ik") & (t.hip_centre == "bell")]
+    assert (given.hjc_distance_cm.to_numpy() < bell.hjc_distance_cm.to_numpy() / 3).all()
+    functional = t[(t.reference == "opensim_ik") & (t.hip_centre == "functional")]
+    assert functional.note.str.contains("does not determine").all()
+    harrington = t[(t.reference == "opensim_ik") & (t.hip_centre == "harrington")]
+    assert (functional.knee_flexion_offset_deg.to_numpy() == harrington.knee_flexion_offset_deg.to_numpy()).all()
+    assert t[(t.reference == "opensim_ik") & (t.hip_centre == "harrington")].static_knee_flexion_deg.between(-5, 15).all()

@@ -34,6 +34,9 @@ __all__ = [
     "opensim_comparison",
     "pig_comparison",
     "COLUMNS",
+    "opensim_hip_centres",
+    "hip_rule_rows",
+    "HIP_RULE_COLUMNS",
 ]
 
 COLUMNS = ("reference", "side", "quantity", "unit", "n_frames", "rms", "rms_offset_removed", "mean_offset", "correlation", "mean_distance")
@@ -179,3 +182,44 @@ def pig_comparison(model: Model, poses: Poses, time_s: NDArray, c3d: str | Path)
             curves[side][(j, c)] = (time_s, ours, time_s, r)
         rows += rows_for_angles("plugin_gait", side, agree)
     return {c: [r[c] for r in rows] for c in COLUMNS}, curves
+
+
+def opensim_hip_centres(model: Model, poses: Poses, time_s: NDArray, body_poses_csv: str | Path) -> dict[str, tuple[float, float, float]]:
+    """OpenSim's hip centres (the femurs' origins) in ``model``'s pelvis frame: per side, the median over the frames both have (m)."""
+    out = {}
+    for side in ("right", "left"):
+        t_body, body = opensim_joint_centres(body_poses_csv, side)
+        a, b = match_times(time_s, t_body, tol=0.25 / 60.0)
+        R, p = poses.R[a, 0], poses.p[a, 0]
+        local = np.einsum("nji,nj->ni", R, body["HJC"][b] - p)
+        c = np.nanmedian(local, axis=0)
+        out[side] = (float(c[0]), float(c[1]), float(c[2]))
+    return out
+
+
+#: The columns of :func:`hip_rule_rows`.
+HIP_RULE_COLUMNS = ("reference", "hip_centre", "side", "knee_flexion_offset_deg", "knee_flexion_r", "hip_adduction_offset_deg", "hip_adduction_r", "hjc_distance_cm", "static_knee_flexion_deg", "note")
+
+
+def hip_rule_rows(reference: str, rule: str, model: Model, table: dict[str, list], note: str = "") -> list[dict]:
+    """One row per side: how one hip-centre rule's reconstruction agrees with ``reference`` (from its comparison table)."""
+    rows = []
+    for side in ("right", "left"):
+        get = {q: i for i, (s, q) in enumerate(zip(table["side"], table["quantity"], strict=True)) if s == side}
+        pick = lambda q, c, get=get: float(table[c][get[q]]) if q in get else float("nan")  # noqa: E731
+        static = model.meta.get("static_check", {}).get("angles_deg", {}).get(side, {})
+        rows.append(
+            {
+                "reference": reference,
+                "hip_centre": rule,
+                "side": side,
+                "knee_flexion_offset_deg": pick("knee_flexion", "mean_offset"),
+                "knee_flexion_r": pick("knee_flexion", "correlation"),
+                "hip_adduction_offset_deg": pick("hip_adduction", "mean_offset"),
+                "hip_adduction_r": pick("hip_adduction", "correlation"),
+                "hjc_distance_cm": pick("HJC_distance", "mean_distance"),
+                "static_knee_flexion_deg": float(static.get("knee_flexion", float("nan"))),
+                "note": note,
+            }
+        )
+    return rows

@@ -59,6 +59,7 @@ REALDATA = (
         "results/figures/realdata_opensim.png",
         "results/tables/realdata_pig.csv",
         "results/figures/realdata_pig.png",
+        "results/tables/realdata_hip_centres.csv",
     ]
     if REALDATA_ON
     else []

@@ -66,3 +66,32 @@ rule realdata_pig:
         code=code("realdata_pig"),
     script:
         "../scripts/realdata_pig.py"
+
+
+rule realdata_hip_centres:
+    """Both real trials by GOM with each hip-centre rule (Bell, Harrington, Hara, SCoRE, and OpenSim's own), against the references."""
+    input:
+        os_static=RD["opensim"]["static"],
+        os_trial=RD["opensim"]["trial"],
+        os_map=RD["opensim"]["marker_map"],
+        os_ik=RD["opensim"]["ik_reference"],
+        os_body=RD["opensim"]["body_poses"],
+        pig_static=RD["pig"]["static"],
+        pig_trial=RD["pig"]["trial"],
+        pig_map=RD["pig"]["marker_map"],
+        pig_vsk=RD["pig"]["vsk"],
+    output:
+        table=report("results/tables/realdata_hip_centres.csv", caption="../report/realdata_hip_centres.rst", category="Real data"),
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=20,
+        cpus_per_task=1,
+    log:
+        log_of("realdata_hip_centres"),
+    benchmark:
+        bench_of("realdata_hip_centres")
+    params:
+        code=code("realdata_hip_centres"),
+    script:
+        "../scripts/realdata_hip_centres.py"
