@@ -25,11 +25,14 @@ from helpers import SNAKEMAKE, same_outputs, scratch_copy, small_config, snakema
 def test_gom_bridges_thigh_gaps_som_flags_them(model, truth, trials, removed):
     """Remove 1, then 2, of the thigh's 4 markers over frames 10-29 of a noisy trial.
 
-    GOM solves from the rest: its thigh stays within 1 cm (origin, the hip
-    centre) and 15 deg (orientation) of the truth there. Measured on this
-    trial: 5.4 mm and 4.0 deg without the gap, 5.5 mm and 5.8 deg with one
-    marker gone, 5.5 mm and 12.6 deg with two. SOM still fits 3 markers,
-    and flags the frames where only 2 are left.
+    GOM solves from the rest, and the gap costs it little beside its error
+    without the gap: at most 2 mm more at the thigh's origin (the hip centre)
+    and 10 deg (one marker gone) or 20 deg (two) more in orientation. Over
+    19 seeds the gap added at most 0.7 mm, and 6.2 and 14.8 deg (seed
+    1999: 5.4 mm and 4.0 deg without the gap, 5.5 mm and 12.6 deg with two
+    gone). The bounds are relative because the error without the gap is the
+    draw's: 5 to 11 mm at this trial over those seeds. SOM still fits 3
+    markers, and flags the frames where only 2 are left.
     """
     thigh = model.names.index("thigh_r")
     cols = [model.marker_labels.index(m) for m in model.segment("thigh_r").markers[:removed]]
@@ -40,9 +43,14 @@ def test_gom_bridges_thigh_gaps_som_flags_them(model, truth, trials, removed):
     assert gom.valid.all() and gom.converged.all()
     assert np.all(gom.markers_used[10:30] == len(model.marker_labels) - removed)
     gap = slice(10, 30)
-    dp = np.linalg.norm(gom.poses.p[gap, thigh] - truth.poses.p[gap, thigh], axis=-1)
-    dR = Rotation.from_matrix(np.swapaxes(gom.poses.R[gap, thigh], -1, -2) @ truth.poses.R[gap, thigh]).magnitude()
-    assert dp.max() < 0.01 and np.degrees(dR.max()) < 15.0, (dp.max(), np.degrees(dR.max()))
+
+    def errors(poses):
+        dp = np.linalg.norm(poses.p[gap, thigh] - truth.poses.p[gap, thigh], axis=-1)
+        dR = Rotation.from_matrix(np.swapaxes(poses.R[gap, thigh], -1, -2) @ truth.poses.R[gap, thigh]).magnitude()
+        return dp, np.degrees(dR)
+
+    (dp, dR), (dp0, dR0) = errors(gom.poses), errors(reconstruct("gom", model, trials[4].markers).poses)
+    assert np.all(dp <= dp0 + 0.002) and np.all(dR <= dR0 + (10.0 if removed == 1 else 20.0)), (np.max(dp - dp0), np.max(dR - dR0))
     if removed == 2:
         assert not som.valid[gap].any() and som.valid[:10].all() and som.valid[30:].all()
         assert np.isnan(som.poses.R[gap, thigh]).all()
