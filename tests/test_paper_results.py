@@ -1,4 +1,11 @@
-"""On the 20 default trials, the ordering of the methods matches Lu & O'Connor (1999)."""
+"""On the 20 default trials, the ordering of the methods matches Lu & O'Connor (1999).
+
+Each claim here holds at any draw of the trials (any ``seed``), except one:
+DM's rotation error exceeds SOM's by less than either's spread across seeds
+(hip 6.59 vs 6.23 deg, SD 0.47 and 0.44 over 20 seeds), and at seed 55 SOM's
+is the larger. That ordering is tested on the mean over ten fixed seeds,
+what the paper's claim is about, and the seed study reports it per seed.
+"""
 
 import numpy as np
 import pytest
@@ -26,6 +33,17 @@ def _angle(results, method, joint, comp):
 def test_gom_smallest_dm_largest_in_frontal_and_transverse_planes(results, joint, comp):
     err = {m: _angle(results, m, joint, comp) for m in METHODS}
     assert min(err, key=err.get) == "gom", err
+    if comp == "adduction":
+        assert max(err, key=err.get) == "dm", err
+
+
+@pytest.mark.parametrize("joint", ["hip", "knee"])
+def test_dm_has_the_largest_rotation_error_on_the_mean_over_seeds(model, truth, sim, cfg, joint):
+    from bonepose.methods.gom import GomOptions
+    from bonepose.robustness import seed_cells, seed_study
+
+    c = seed_cells(seed_study(model, truth, sim, range(1, 11), METHODS, GomOptions(**cfg["gom"])))
+    err = {m: v for t, m, j, side, comp, v in zip(c["table"], c["method"], c["joint"], c["side"], c["component"], c["mean"], strict=True) if t == "joint_angle_errors" and j == joint and side == "right" and comp == "rotation"}
     assert max(err, key=err.get) == "dm", err
 
 
