@@ -93,6 +93,11 @@ def test_gallery_is_a_real_capture(run_dir, tmp_path, shots):
     assert "GOM" in ocr(shot)
     committed = ROOT / "docs" / "gallery" / "trial01_gom_dm.png"
     res = compare_images(str(committed), str(shot), tol=8.0, in_decorator=True)
+    if res is not None:  # on a loaded machine the viewer may not have drawn every entity in 14 s: look again, later
+        first = res["rms"]
+        capture(run_dir / "results", tmp_path / "gallery.rbl", shot, wait_ms=45000)
+        res = compare_images(str(committed), str(shot), tol=8.0, in_decorator=True)
+        res = None if res is None else {**res, "rms_at_14_s": first}
     assert res is None, (
         f"docs/gallery/trial01_gom_dm.png no longer matches a capture of results/recordings/trial01.rrd ({res}). "
         "Expected if the seed, the config or a method changed that recording: then run `make gallery` and commit the new image."

@@ -90,12 +90,12 @@ if __name__ == "__main__":  # manual use: python tests/viewer_helpers.py FILE.rr
         print(screenshot(u, Path(sys.argv[-1])))
 
 
-def capture(results: Path, bp: Path, out: Path) -> dict:
-    """Screenshot trial01 of a workflow's ``results`` with the gallery blueprint."""
+def capture(results: Path, bp: Path, out: Path, wait_ms: int = 14000) -> dict:
+    """Screenshot trial01 of a workflow's ``results`` with the gallery blueprint, ``wait_ms`` after the page loads."""
     from bonepose.io.results import read_poses
     from bonepose.recording import save_gallery_blueprint
 
     truth, _, _ = read_poses(results / "truth" / "poses.parquet")
     save_gallery_blueprint(bp, look_target=truth.p.reshape(-1, 3).mean(axis=0))
     with serve(results / "recordings" / "trial01.rrd", bp) as url:
-        return screenshot(url, out, wait_ms=14000)
+        return screenshot(url, out, wait_ms=wait_ms)
