@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from .exceptions import InputError
-from .joint_centres import HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS
+from .joint_centres import HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS, HipCentre
 from .labtrial import MAX_CHUNK_FRAMES, MAX_ITER_LIMIT
 from .methods.gom.options import WEIGHTINGS
 from .registry import method_names
@@ -129,9 +129,7 @@ def _join_points(argv: list[str]) -> list[str]:
     return out
 
 
-def _hip(a: argparse.Namespace):
-    from .joint_centres import HipCentre
-
+def _hip(a: argparse.Namespace) -> HipCentre:
     given = {side: p for side, p in (("right", a.hip_given_right), ("left", a.hip_given_left)) if p is not None}
     if given and a.hip_centre != "given":
         raise InputError(None, "--hip-given-right/--hip-given-left", "used only with --hip-centre given")

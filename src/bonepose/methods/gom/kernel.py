@@ -99,6 +99,20 @@ def _residuals(Rw, pw, seg_of, local, y, w, x, r, out):
     out[1] = noise
 
 
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _times_axes(B, Aw, b, nb, T):
+    """T[:, :nb] = B (3, 3) times segment b's world axes Aw[b] (3, nb)."""
+    for i in range(3):
+        for kk in range(nb):
+            T[i, kk] = B[i, 0] * Aw[b, 0, kk] + B[i, 1] * Aw[b, 1, kk] + B[i, 2] * Aw[b, 2, kk]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _axis_dot(Aw, a, ka, T, kb):
+    """Segment a's world axis ka dotted with column kb of T: one entry of Aw_aᵀ T."""
+    return Aw[a, 0, ka] * T[0, kb] + Aw[a, 1, ka] * T[1, kb] + Aw[a, 2, ka] * T[2, kb]
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _normal_equations(Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, W, m1, M2, qs, ps, Nm, Aw, H, Hs, g, B, T):
     S = parent.shape[0]
@@ -199,12 +213,10 @@ def _normal_equations(Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, W,
                     outer = M2[b, i, j] - mb[i] * ca[j] - cb[i] * mb[j] + Wb * cb[i] * ca[j]
                     B[i, j] = (dot if i == j else 0.0) - outer
             # T = B Aw_b ; H_ab = Aw_a^T T
-            for i in range(3):
-                for kk in range(naxes[b]):
-                    T[i, kk] = B[i, 0] * Aw[b, 0, kk] + B[i, 1] * Aw[b, 1, kk] + B[i, 2] * Aw[b, 2, kk]
+            _times_axes(B, Aw, b, naxes[b], T)
             for ka in range(naxes[a]):
                 for kb in range(naxes[b]):
-                    v = Aw[a, 0, ka] * T[0, kb] + Aw[a, 1, ka] * T[1, kb] + Aw[a, 2, ka] * T[2, kb]
+                    v = _axis_dot(Aw, a, ka, T, kb)
                     H[col[a] + ka, col[b] + kb] = v
                     H[col[b] + kb, col[a] + ka] = v
             # second order: G = N_b - c_b q_b^T - (tr N_b - c_b . q_b) I ; K = Aw_a^T G Aw_b
@@ -214,12 +226,10 @@ def _normal_equations(Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, W,
             for i in range(3):
                 for j in range(3):
                     B[i, j] = Nm[b, i, j] - cb[i] * qb[j] - (tr if i == j else 0.0)
-            for i in range(3):
-                for kk in range(naxes[b]):
-                    T[i, kk] = B[i, 0] * Aw[b, 0, kk] + B[i, 1] * Aw[b, 1, kk] + B[i, 2] * Aw[b, 2, kk]
+            _times_axes(B, Aw, b, naxes[b], T)
             for ka in range(naxes[a]):
                 for kb in range(naxes[b]):
-                    v = Aw[a, 0, ka] * T[0, kb] + Aw[a, 1, ka] * T[1, kb] + Aw[a, 2, ka] * T[2, kb]
+                    v = _axis_dot(Aw, a, ka, T, kb)
                     if a == b:
                         Hs[col[a] + ka, col[b] + kb] += 0.5 * v
                         Hs[col[b] + kb, col[a] + ka] += 0.5 * v
