@@ -42,7 +42,7 @@ artefact:
   # phi ~ U(0, phase_max_rad) (the paper: 2 pi).
   phase_max_rad: 6.283185307179586
 
-# Reconstruction methods, by registry name (also gom_ks, gom_irls, gom_hinge: see beyond).
+# Reconstruction methods, by registry name (also gom_ks, gom_irls, gom_hinge, gom_sc: see beyond).
 methods: [dm, som, ta, ba, gom]
 
 # The peers, run beside the methods on the same trials (needs the peers extra):

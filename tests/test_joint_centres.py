@@ -113,9 +113,12 @@ def test_the_real_data_stage_compares_every_hip_rule(run_dir):
     import pandas as pd
 
     t = pd.read_csv(run_dir / "results" / "tables" / "realdata_hip_centres.csv")
-    assert set(t.hip_centre[t.reference == "opensim_ik"]) == {"bell", "harrington", "hara", "functional", "given"}
+    assert set(t.hip_centre[t.reference == "opensim_ik"]) == {"bell", "harrington", "hara", "functional", "given", "harrington+sara", "given+sara", "harrington+gom_sc"}
     given = t[(t.reference == "opensim_ik") & (t.hip_centre == "given")]
-    assert (given.hip_adduction_r >= 0.9).all() and (given.hjc_distance_cm < 1.5).all()
+    assert (given.hip_adduction_r >= 0.9).all() and (given.hjc_distance_cm <= 1.0).all()
+    # with SARA's knee centres as well, the knee's flexion offset against OpenSim is within 2 deg on both sides
+    given_sara = t[(t.reference == "opensim_ik") & (t.hip_centre == "given+sara")]
+    assert (given_sara.knee_flexion_offset_deg.abs() <= 2.0).all() and (given_sara.hip_adduction_r >= 0.9).all() and (given_sara.hjc_distance_cm <= 1.0).all()
     bell = t[(t.reference == "opensim_ik") & (t.hip_centre == "bell")]
     assert (given.hjc_distance_cm.to_numpy() < bell.hjc_distance_cm.to_numpy() / 3).all()
     functional = t[(t.reference == "opensim_ik") & (t.hip_centre == "functional")]

@@ -42,11 +42,11 @@ def test_zero_artefact_exact_recovery(method, model, truth):
             assert v <= 1e-6
 
 
-@pytest.mark.parametrize("method", ["gom", "gom_ks", "gom_irls", "gom_hinge"])
+@pytest.mark.parametrize("method", ["gom", "gom_ks", "gom_irls", "gom_hinge", "gom_sc"])
 def test_gom_family_never_dislocates(method, model, trials):
     for t in trials[:5]:
         rec = reconstruct(method, model, t.markers)
-        for d in dislocation(model, rec.poses).values():
+        for d in dislocation(rec.model or model, rec.poses).values():
             assert d.max() <= 1e-9
 
 

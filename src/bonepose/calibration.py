@@ -37,7 +37,7 @@ from .so3 import frame_from_axes
 
 Array = NDArray[np.float64]
 
-__all__ = ["calibrate", "static_positions", "KneeAxis", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG"]
+__all__ = ["calibrate", "recalibrate", "static_positions", "KneeAxis", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG"]
 
 
 
@@ -202,6 +202,7 @@ def calibrate(
         )
     ]
     points: dict[str, tuple[str, Array]] = {}
+    frames: dict[str, dict[str, list]] = {"pelvis": _static_frame(R_pel, mid_asis)}
     hjcs: dict[str, Array] = {}
     standing: dict[str, tuple[Array, Array, Array]] = {}
     for side in sides:
@@ -253,6 +254,8 @@ def calibrate(
                 if d > MARKER_TO_BONE_MAX_M:
                     raise InputError(static.source, f"marker {m}", f"sits {d:.2f} m from the {seg_name}{sfx}'s bone line in the static trial; a cluster marker lies within {MARKER_TO_BONE_MAX_M:g} m of its segment")
         standing[side] = (R_pel, R_th, R_sh)
+        frames[f"thigh{sfx}"] = _static_frame(R_th, hjc, knee_axis)
+        frames[f"shank{sfx}"] = _static_frame(R_sh, kjc, sign * (m_lat - m_med))
         def child(kind: str, parent: str, joint, centre_in_parent: Array, cluster, R: Array, origin: Array, sfx: str = sfx, side: str = side) -> Segment:
             local = np.array([_local(R, origin, pos[m]) for m in cluster])
             return Segment(f"{kind}{sfx}", parent, joint, f"{JOINT_KINDS[kind]}{sfx}", centre_in_parent, cluster, local, side, kind)
@@ -269,6 +272,7 @@ def calibrate(
             rel0 = R_sh.T @ R_ft
             joint = BallJoint() if feet == "ball" else HingeJoint(axis=(0.0, 0.0, 1.0), offset=tuple(tuple(float(x) for x in r) for r in rel0))
             segments.append(child("foot", f"shank{sfx}", joint, _local(R_sh, kjc, ajc), foot.cluster, R_ft, ajc))
+            frames[f"foot{sfx}"] = _static_frame(R_ft, ajc, toe - heel)
             points[f"TOE{sfx}"] = (f"foot{sfx}", _local(R_ft, ajc, toe))
     model_meta_check = _standing_check(standing)
     for seg in segments:
@@ -287,6 +291,7 @@ def calibrate(
             "hip_joint_centre": hip.label(),
             "hip_joint_centres_m": {side: [float(x) for x in c] for side, c in hjcs.items()},
             "knee_axis": "functional (SARA)" if knee_axes else "epicondyles",
+            "static_frames": frames,
         },
     )
     _check_determined(model, static.source)
@@ -294,6 +299,77 @@ def calibrate(
         model.meta["static_outlier_frames"] = rejected
     model.meta["static_check"] = model_meta_check
     return model
+
+
+def _static_frame(R: Array, origin: Array, axis: Array | None = None) -> dict[str, list]:
+    """A segment's frame in the static trial as JSON lists: rotation (3, 3), origin (m) and the landmark axis that set it."""
+    out = {"R": [[float(x) for x in row] for row in R], "origin_m": [float(x) for x in origin]}
+    if axis is not None:
+        out["axis"] = [float(x) for x in axis]
+    return out
+
+
+def recalibrate(model: Model, centres_m: dict[str, Array]) -> Model:
+    """The model calibrated again from its static trial with some joint centres moved.
+
+    ``centres_m`` maps a centre label (``HJC_r``, ``KJC_l``, ``AJC_r`` ...)
+    to its new position (3,) in the lab at the static pose (m). Every
+    segment frame is rebuilt as :func:`calibrate` builds it, from the moved
+    centres and the static's own landmark axes (kept in
+    ``model.meta["static_frames"]``): the thigh's Y from the KJC to the HJC,
+    the shank's from the AJC to the KJC, the foot's Z from the shank's. The
+    cluster markers, the joint centres and the named points are then
+    expressed in the new frames, so the markers' static positions are those
+    the model was calibrated on. The hip centres in the pelvis frame
+    (``meta["hip_joint_centres_m"]``) and the static-pose check follow.
+    With no centre moved it returns the same model (to rounding).
+    """
+    frames = model.meta.get("static_frames")
+    if frames is None or set(frames) != set(model.names):
+        raise ValueError("the model has no static frames for every segment (written by an older bonepose?): calibrate again")
+    R0 = {k: np.array(v["R"], dtype=float) for k, v in frames.items()}
+    o0 = {k: np.array(v["origin_m"], dtype=float) for k, v in frames.items()}
+    axis = {k: np.array(v["axis"], dtype=float) for k, v in frames.items() if "axis" in v}
+    known = {j.centre_label for j in model.joint_list()} | {k for k in model.points if k.startswith("AJC")}
+    unknown = set(centres_m) - known
+    if unknown:
+        raise ValueError(f"unknown centres {sorted(unknown)}; the model's are {sorted(known)}")
+
+    def static_point(name: str) -> Array:
+        seg, xyz = model.points[name]
+        return R0[seg] @ np.asarray(xyz, dtype=float) + o0[seg]
+
+    def centre(label: str, default: Array) -> Array:
+        return np.asarray(centres_m[label], dtype=float) if label in centres_m else default
+
+    source = str(model.meta.get("static_trial", "model"))
+    R1, o1 = {"pelvis": R0["pelvis"]}, {"pelvis": o0["pelvis"]}
+    for side in model.meta.get("sides", []):
+        sfx = SIDE_SUFFIX[side]
+        th, sh, ft = f"thigh{sfx}", f"shank{sfx}", f"foot{sfx}"
+        hjc = centre(f"HJC{sfx}", o0[th])
+        kjc = centre(f"KJC{sfx}", o0[sh])
+        ajc = centre(f"AJC{sfx}", static_point(f"AJC{sfx}"))
+        R1[th], o1[th] = _frame(source, f"{th} landmarks", hjc - kjc, axis[th], "yz"), hjc
+        R1[sh], o1[sh] = _frame(source, f"{sh} landmarks", kjc - ajc, axis[sh], "yz"), kjc
+        if ft in R0:
+            R1[ft], o1[ft] = _frame(source, f"{ft} landmarks", axis[ft], R1[sh][:, 2], "xz"), ajc
+    segments = []
+    for s in model.segments:
+        x0 = s.marker_local @ R0[s.name].T + o0[s.name]
+        jc = np.zeros(3) if s.parent is None else _local(R1[s.parent], o1[s.parent], o1[s.name])
+        joint = s.joint
+        if isinstance(joint, HingeJoint) and s.parent is not None:
+            joint = HingeJoint(axis=joint.axis, offset=tuple(tuple(float(x) for x in r) for r in R1[s.parent].T @ R1[s.name]))
+        segments.append(Segment(s.name, s.parent, joint, s.joint_name, jc, s.markers, _local(R1[s.name], o1[s.name], x0), s.side, s.kind))
+    points = {}
+    for name, (seg, _xyz) in model.points.items():
+        points[name] = (seg, _local(R1[seg], o1[seg], centre(name, static_point(name))))
+    meta = dict(model.meta)
+    meta["static_frames"] = {k: _static_frame(R1[k], o1[k], axis.get(k)) for k in model.names}
+    meta["hip_joint_centres_m"] = {side: [float(x) for x in _local(R1["pelvis"], o1["pelvis"], o1[f"thigh{SIDE_SUFFIX[side]}"])] for side in meta.get("sides", [])}
+    meta["static_check"] = _standing_check({side: (R1["pelvis"], R1[f"thigh{SIDE_SUFFIX[side]}"], R1[f"shank{SIDE_SUFFIX[side]}"]) for side in meta.get("sides", [])})
+    return Model(segments=tuple(segments), points=points, meta=meta)
 
 
 def _distance_to_segment(x: Array, a: Array, b: Array) -> float:

@@ -75,7 +75,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--static", required=True, type=Path, help="static (standing) trial, .trc or .c3d")
     r.add_argument("--trial", required=True, type=Path, help="movement trial, .trc or .c3d")
     r.add_argument("--markers", required=True, type=Path, help="marker map, YAML (see resources/markermaps/)")
-    r.add_argument("--method", default="gom", choices=method_names(), help="reconstruction method (default gom; gom_ks, gom_irls and gom_hinge are GOM's variants beyond the paper)")
+    r.add_argument("--method", default="gom", choices=method_names(), help="reconstruction method (default gom; gom_ks, gom_irls, gom_hinge and the self-calibrated gom_sc are GOM's variants beyond the paper)")
     r.add_argument("--side", default="both", choices=SIDES, help="which legs to model (default both)")
     r.add_argument("--feet", choices=["ball", "hinge"], help="add a foot on each side (the map needs one) on a ball or hinge ankle")
     r.add_argument("--vsk", type=Path, help="Vicon .vsk: knee and ankle widths for maps without medial markers")
@@ -97,6 +97,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--functional-fallback", choices=REGRESSIONS, help="when the functional trial does not determine a hip centre, use this regression with a warning (default: refuse with an error)"
     )
+    r.add_argument(
+        "--gom-sc-centres",
+        type=_joint_kinds,
+        metavar="hip[,knee[,ankle]]",
+        help="with --method gom_sc: the centres it estimates (default hip; the knee and ankle along their axes)",
+    )
     r.add_argument("--out", required=True, type=str, help="output folder (created)")
     return ap
 
@@ -110,6 +116,14 @@ def _point(text: str) -> tuple[float, float, float]:
     if len(x) != 3 or not all(math.isfinite(v) for v in x):
         raise argparse.ArgumentTypeError(f"expected three numbers X,Y,Z in metres, got {text!r}")
     return x  # type: ignore[return-value]
+
+
+def _joint_kinds(text: str) -> tuple[str, ...]:
+    """hip[,knee[,ankle]]: the joints whose centres gom_sc estimates."""
+    kinds = tuple(k.strip() for k in text.split(",") if k.strip())
+    if not kinds or any(k not in ("hip", "knee", "ankle") for k in kinds) or len(set(kinds)) != len(kinds):
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of hip, knee and ankle, got {text!r}")
+    return kinds
 
 
 _POINT_OPTIONS = ("--hip-given-right", "--hip-given-left")
@@ -156,6 +170,7 @@ def reconstruct_command(a: argparse.Namespace) -> None:
         knee=a.knee_axis,
         functional=a.functional,
         functional_fallback=a.functional_fallback,
+        gom_sc_centres=a.gom_sc_centres,
     )
 
 

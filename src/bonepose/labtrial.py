@@ -183,6 +183,7 @@ def reconstruct_files(
     knee: str = "epicondyles",
     functional: Path | None = None,
     functional_fallback: str | None = None,
+    gom_sc_centres: tuple[str, ...] | None = None,
 ) -> TrialRun:
     """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out`` as one set; return what was written.
 
@@ -199,7 +200,9 @@ def reconstruct_files(
     refuses a trial that does not determine them unless
     ``functional_fallback`` names a regression to use instead.
     ``knee="sara"`` takes each knee's axis and centre from the same trial by
-    SARA (:mod:`bonepose.functional`).
+    SARA (:mod:`bonepose.functional`). ``method="gom_sc"`` estimates the
+    centres of ``gom_sc_centres`` (the hips when None) with the trial
+    (:mod:`bonepose.methods.selfcal`) and writes its recalibrated model.
     """
     from .angles import joint_angles
     from .calibration import calibrate
@@ -221,6 +224,8 @@ def reconstruct_files(
         raise InputError(None, "--functional-fallback", f"expected one of {', '.join(REGRESSIONS)}, got {functional_fallback!r}")
     if functional is not None and hip.method != "functional" and knee != "sara":
         raise InputError(None, "--functional", "a functional trial is used only with --hip-centre functional or --knee-axis sara")
+    if gom_sc_centres is not None and method != "gom_sc":
+        raise InputError(None, "--gom-sc-centres", "used only with --method gom_sc")
     static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
     trial = check_input_file(trial, "movement trial", MAX_TRIAL_BYTES)
     functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
@@ -262,8 +267,17 @@ def reconstruct_files(
     outliers = np.zeros(mk.shape[:2], dtype=bool)
     if method == "gom":
         rec, outliers = _gom_with_outlier_rule(model, mk, options, chunk_frames)
+    elif method == "gom_sc":
+        from .methods.selfcal import CentrePrior, self_calibrate
+
+        prior = CentrePrior(joints=gom_sc_centres or ("hip",))
+        if "ankle" in prior.joints and feet == "hinge":
+            raise InputError(None, "--gom-sc-centres", "gom_sc estimates the centres of ball joints; with --feet hinge leave out the ankle")
+        rec, _ = self_calibrate(model, mk, options, prior)
     else:
         rec = run_method(method, model, mk, options)
+    if rec.model is not None:  # gom_sc calibrated its own centres: the outputs are of its model
+        model = rec.model
     und = _determined(model, rec, mk) if not spec(method).per_segment else ~np.all(np.isfinite(rec.poses.p), axis=-1)
     quality, bad_fit = _quality(model, rec, np.where(outliers[..., None], np.nan, mk))
     rec.converged &= ~bad_fit & np.isfinite(rec.cost)
@@ -291,6 +305,7 @@ def reconstruct_files(
             "hip_centres_pelvis_m": model.meta["hip_joint_centres_m"],
             "knee_axis": model.meta["knee_axis"],
             **({"functional": model.meta["functional"]} if "functional" in model.meta else {}),
+            **({"self_calibration": model.meta["self_calibration"]} if "self_calibration" in model.meta else {}),
             "warnings": centre_warnings,
         },
         "static_check": model.meta.get("static_check", {}),

@@ -63,10 +63,10 @@ def measure_sides(model: Model) -> dict[str, tuple[str, str]]:
     return out
 
 
-def joint_centre_error(model: Model, poses: Poses, truth: Poses) -> dict[str, Array]:
-    """Per joint centre, (N,) distance in m from the true position."""
+def joint_centre_error(model: Model, poses: Poses, truth: Poses, truth_model: Model | None = None) -> dict[str, Array]:
+    """Per joint centre, (N,) distance in m from the true position (the truth's named points by ``truth_model``, ``model`` when None)."""
     est = joint_centres(model, poses)
-    ref = joint_centres(model, truth)
+    ref = joint_centres(truth_model or model, truth)
     return {k: np.linalg.norm(est[k] - ref[k], axis=-1) for k in est}
 
 
@@ -77,8 +77,12 @@ def angle_errors(model: Model, poses: Poses, truth: Poses) -> dict[str, Array]:
     return {k: est[k] - ref[k] for k in est}
 
 
-def summarise(model: Model, poses: Poses, truth: Poses) -> dict[str, dict[str, Array]]:
+def summarise(model: Model, poses: Poses, truth: Poses, truth_model: Model | None = None) -> dict[str, dict[str, Array]]:
     """One trial's time-averaged measures.
+
+    ``model`` is the one the estimated poses belong to; ``truth_model`` the
+    truth's, where a method calibrated its own (``gom_sc``; ``model`` when
+    None).
 
     Returns
     -------
@@ -92,7 +96,7 @@ def summarise(model: Model, poses: Poses, truth: Poses) -> dict[str, dict[str, A
         "angle_mean_abs": {k: np.nanmean(np.abs(v), axis=0) for k, v in ae.items()},
         "angle_rms": {k: np.sqrt(np.nanmean(v * v, axis=0)) for k, v in ae.items()},
         "dislocation_mean": {k: float(np.nanmean(v)) for k, v in dislocation(model, poses).items()},
-        "joint_centre_error_mean": {k: float(np.nanmean(v)) for k, v in joint_centre_error(model, poses, truth).items()},
+        "joint_centre_error_mean": {k: float(np.nanmean(v)) for k, v in joint_centre_error(model, poses, truth, truth_model).items()},
     }
 
 

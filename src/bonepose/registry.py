@@ -109,6 +109,7 @@ REGISTRY: dict[str, MethodSpec] = {
         MethodSpec("gom_ks", "beyond", "GOM_KS", "gold", OTHER_RGB, None, 1.0, False, True, _G, "bonepose.methods.smoother:smoothed_many"),
         MethodSpec("gom_irls", "beyond", "GOM_IRLS", "tab:gray", OTHER_RGB, None, 1.0, False, True, _G, "bonepose.methods.irls:irls_many"),
         MethodSpec("gom_hinge", "beyond", "GOM_HINGE", "darkkhaki", OTHER_RGB, None, 1.0, False, True, _G, _M + "gom_hinge"),
+        MethodSpec("gom_sc", "beyond", "GOM_SC", "teal", (0, 128, 128), None, 1.0, False, True, _G, "bonepose.methods.selfcal:gom_sc_many"),
         MethodSpec("opensim_ik", "peer", "OPENSIM_IK", "tab:purple", (117, 112, 179), None, 1.0, False, True, None, None),
         MethodSpec("opensim_ik_w", "peer", "OPENSIM_IK_W", "tab:pink", (227, 119, 194), None, 1.0, False, True, None, None),
         MethodSpec("biorbd_lsq", "peer", "BIORBD_LSQ", "tab:brown", (140, 86, 75), None, 1.0, False, True, None, None),

@@ -169,4 +169,4 @@ def score_trials(model: Model, truth: Truth, sim: SimulationSettings, method: st
     from .tables import trial_records
 
     markers = [t.markers for t in simulate_trials(model, truth, sim)]
-    return [trial_records(model, rec.poses, truth.poses) for rec in reconstruct_trials(method, model, markers, gom_options)]
+    return [trial_records(rec.model or model, rec.poses, truth.poses, model) for rec in reconstruct_trials(method, model, markers, gom_options)]

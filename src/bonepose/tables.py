@@ -59,9 +59,9 @@ PAPER = {
     ("dislocation_cm", "gom", "knee"): 0.0,
 }
 
-def trial_records(model: Model, poses: Poses, truth: Poses) -> dict[str, list]:
-    """One trial's error records, as columns (see the module docstring)."""
-    s = summarise(model, poses, truth)
+def trial_records(model: Model, poses: Poses, truth: Poses, truth_model: Model | None = None) -> dict[str, list]:
+    """One trial's error records, as columns (see the module docstring); ``truth_model`` as in :func:`~bonepose.metrics.summarise`."""
+    s = summarise(model, poses, truth, truth_model)
     cols: dict[str, list] = {c: [] for c in RECORD_COLUMNS}
     where = measure_sides(model)
 

@@ -13,6 +13,8 @@ METHODS = list(config["methods"])
 # The peers (OpenSim IK, biorbd) are reconstructions like the methods once run.
 PEERS = list(config["peers"])
 ALL_METHODS = METHODS + PEERS
+if "gom_sc" in METHODS:
+    raise ValueError("config.yaml: methods: gom_sc calibrates its own joint centres per trial, so its poses belong to a model of their own; run it in beyond.methods or the centre study, not among the paper's methods")
 if PEERS and "gom" not in METHODS:
     raise ValueError("config.yaml: peers are compared with GOM, so methods must include gom")
 # The side the paper's comparison, the figures and the beyond report show: the

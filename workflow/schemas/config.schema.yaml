@@ -54,7 +54,7 @@ properties:
     type: array
     minItems: 1
     uniqueItems: true
-    items: {enum: [dm, som, ta, ba, gom, gom_ks, gom_irls, gom_hinge]}
+    items: {enum: [dm, som, ta, ba, gom, gom_ks, gom_irls, gom_hinge, gom_sc]}
   peers:
     description: peer tools run beside the methods (needs the peers extra); [] in the default reproduction
     type: array
@@ -83,7 +83,7 @@ properties:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {enum: [dm, som, ta, ba, gom, gom_ks, gom_irls, gom_hinge]}
+        items: {enum: [dm, som, ta, ba, gom, gom_ks, gom_irls, gom_hinge, gom_sc]}
       rigid_fraction: {type: number, minimum: 0, maximum: 1, default: 0.7}
       amplitude_scales:
         type: array

@@ -67,7 +67,7 @@ def reconstruct_trials(method: str, model: Model, trials: list[NDArray[np.float6
     """
     # the modules the registry's callables live in, named here so that the
     # workflow's code hash (bonepose.codehash) follows them
-    from . import batched, gom, irls, smoother  # noqa: F401
+    from . import batched, gom, irls, selfcal, smoother  # noqa: F401
 
     opts = _options(method, options, kwargs)
     return spec(method).runner()(model, trials, opts)

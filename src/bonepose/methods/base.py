@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import Poses
+from ..model import Model, Poses
 
 __all__ = ["Reconstruction", "cluster_markers"]
 
@@ -38,6 +38,10 @@ class Reconstruction:
         Present (finite) markers that entered the fit.
     extra : dict
         Method-specific per-frame arrays, e.g. ``som_residual`` (N, S) m².
+    model : Model or None
+        The model the poses belong to, where the method calibrated its own
+        (``gom_sc`` moves the joint centres and rebuilds the frames); None:
+        the model it was given.
     """
 
     method: str
@@ -49,6 +53,7 @@ class Reconstruction:
     initial_cost: NDArray[np.float64]
     markers_used: NDArray[np.int64]
     extra: dict[str, NDArray] = field(default_factory=dict)
+    model: Model | None = None
 
     @property
     def n_frames(self) -> int:
@@ -67,6 +72,7 @@ class Reconstruction:
             initial_cost=self.initial_cost[sl],
             markers_used=self.markers_used[sl],
             extra={k: v[sl] if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n else v for k, v in self.extra.items()},
+            model=self.model,
         )
 
     @classmethod
