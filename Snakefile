@@ -30,6 +30,7 @@ include: "workflow/rules/record.smk"
 include: "workflow/rules/realdata.smk"
 include: "workflow/rules/beyond.smk"
 include: "workflow/rules/seeds.smk"
+include: "workflow/rules/centres.smk"
 
 
 rule all:
@@ -42,3 +43,4 @@ rule all:
         PEER_TABLES,
         BEYOND_OUT,
         SEEDS_OUT,
+        CENTRES_OUT,

@@ -76,6 +76,17 @@ seed_study:
   enabled: true
   seeds: [1999, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19]
 
+# How a hip-centre error spreads through each method: the reconstruction model's hip centre
+# moved from the truth's (by Harrington's errors at random, and by each offset along each
+# pelvis axis), and DM, SOM, GOM, GOM with SCoRE's centre and the self-calibrated gom_sc on
+# the same trials; with an artefact-amplitude sweep of SCoRE alone. About 30 s per artefact model.
+centre_study:
+  enabled: true
+  trials: 100
+  artefact_models: [sinusoid, joint_driven]
+  offsets_m: [0.01, 0.02, 0.03]
+  score_scales: [0.0, 0.1, 0.25, 0.5, 1.0]
+
 # Real trials: bonepose GOM (both legs) beside OpenSim IK and Vicon Plug-in Gait.
 realdata:
   enabled: true

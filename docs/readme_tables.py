@@ -100,7 +100,35 @@ def seed_cells_table(tables: Path) -> str:
     return "\n".join(lines)
 
 
-TABLES: dict[str, Callable[[Path], str]] = {"beyond": beyond_table, "seed_orderings": seed_orderings_table, "seed_cells": seed_cells_table}
+def centre_study_table(tables: Path) -> str:
+    """The centre study at 2 cm along each axis, and at the true centre: GOM, GOM_SC and SOM (right side), with gom_sc's Holm-adjusted tests."""
+    cols = [("HJC cm", "joint_centre_error_cm", "HJC", ""), ("hip flex. °", "angle_rms_deg", "hip", "flexion"), ("hip add. °", "angle_rms_deg", "hip", "adduction"),
+            ("hip rot. °", "angle_rms_deg", "hip", "rotation"), ("knee flex. °", "angle_rms_deg", "knee", "flexion")]
+    lines = ["| artefact | hip centre | method | " + " | ".join(c[0] for c in cols) + " |", "|" + "---|" * (len(cols) + 3)]
+    for artefact in ("sinusoid", "joint_driven"):
+        t = pd.read_csv(tables / f"centre_study_{artefact}.csv")
+        t = t[t.side == "right"]
+        t["component"] = _component(t)
+        vs = pd.read_csv(tables / f"centre_study_{artefact}_vs_gom.csv")
+        vs = vs[vs.side == "right"]
+        vs["component"] = _component(vs)
+        first = True
+        for cond in ("none", "harrington_sd", "x+2cm", "y+2cm", "z+2cm"):
+            for method in ("gom", "gom_sc", "som"):
+                cells = []
+                for _, measure, joint, comp in cols:
+                    r = t[(t.condition == cond) & (t.method == method) & (t.measure == measure) & (t.joint == joint) & (t.component == comp)].iloc[0]
+                    v = f"{r['mean']:.2f}"
+                    if method == "gom_sc":
+                        x = vs[(vs.condition == cond) & (vs.method == method) & (vs.measure == measure) & (vs.joint == joint) & (vs.component == comp)].iloc[0]
+                        v = (f"**{v}**" if x["mean_difference"] < 0 else f"{v}†") if x["p_holm"] < 0.05 else v
+                    cells.append(v)
+                lines.append(f"| {artefact if first else ''} | {cond if method == 'gom' else ''} | {method.upper()} | " + " | ".join(cells) + " |")
+                first = False
+    return "\n".join(lines)
+
+
+TABLES: dict[str, Callable[[Path], str]] = {"beyond": beyond_table, "seed_orderings": seed_orderings_table, "seed_cells": seed_cells_table, "centre_study": centre_study_table}
 
 
 def render(readme: str, tables: Path) -> str:

@@ -20,7 +20,7 @@ from numpy.typing import NDArray  # noqa: E402
 from .io.atomic import atomic_path  # noqa: E402
 from .registry import REGISTRY  # noqa: E402
 
-__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "save"]
+__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "save"]
 
 STYLE = {
     "font.family": "DejaVu Sans",
@@ -216,4 +216,47 @@ def fig_realdata_overlay(
                     ax.set_ylabel("angle (deg)")
         axes[0, 0].legend(fontsize=7, frameon=False)
         fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def fig_centre_study(summary: dict[str, list], *, side: str, offsets_m: list[float], labels: dict[str, str], colours: dict[str, str], title: str) -> plt.Figure:
+    """The centre study: HJC error and the hip's angle errors (rows) against the hip centre's offset along x, y, z (columns), one line per method."""
+    rows = (("joint_centre_error_cm", "HJC", "", "HJC error (cm)"), ("angle_rms_deg", "hip", "adduction", "hip adduction RMS (deg)"), ("angle_rms_deg", "hip", "rotation", "hip rotation RMS (deg)"))
+    index = {}
+    for k in range(len(summary["mean"])):
+        index[(summary["condition"][k], summary["method"][k], summary["measure"][k], summary["joint"][k], summary["side"][k], str(summary["component"][k]))] = (summary["mean"][k], summary["ci95_low"][k], summary["ci95_high"][k])
+    xs = [0.0] + [100 * float(d) for d in offsets_m]
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(len(rows), 3, figsize=(10, 7.5), sharex=True, squeeze=False)
+        for r, (measure, joint, comp, ylabel) in enumerate(rows):
+            for c, a in enumerate("xyz"):
+                ax = axes[r][c]
+                conds = ["none"] + [f"{a}+{100 * float(d):g}cm" for d in offsets_m]
+                curves = {m: np.array([index.get((cond, m, measure, joint, side, comp), (np.nan, np.nan, np.nan)) for cond in conds], dtype=float) for m in labels}
+                constant = {m for m, v in curves.items() if np.ptp(v[:, 0]) == 0}  # a method the offset does not reach (GOM+SCoRE)
+                top = 1.15 * max(float(np.nanmax(v[:, 2])) for m, v in curves.items() if m not in constant)
+                notes = []
+                for method, lab in labels.items():
+                    v = curves[method]
+                    if method in constant:
+                        if v[0, 0] > top:
+                            notes.append(f"{lab}: {v[0, 0]:.1f} (off scale)")
+                            ax.plot([], [], ls="--", color=colours[method], label=lab)
+                        else:
+                            ax.axhline(v[0, 0], ls="--", lw=1.0, color=colours[method], label=lab)
+                        continue
+                    ax.plot(xs, v[:, 0], marker="o", ms=3, color=colours[method], label=lab)
+                    ax.fill_between(xs, v[:, 1], v[:, 2], color=colours[method], alpha=0.15, lw=0)
+                ax.set_ylim(0, top)
+                if notes:
+                    ax.text(0.98, 0.97, "; ".join(notes), transform=ax.transAxes, ha="right", va="top", fontsize=7, color="0.3")
+                if r == 0:
+                    ax.set_title(f"offset along {a} ({'anterior' if a == 'x' else 'superior' if a == 'y' else 'lateral'})")
+                if c == 0:
+                    ax.set_ylabel(ylabel)
+                if r == len(rows) - 1:
+                    ax.set_xlabel("hip-centre offset (cm)")
+        axes[0][0].legend(frameon=False, fontsize=8)
+        fig.suptitle(title)
+        fig.tight_layout()
     return fig

@@ -53,6 +53,17 @@ SEEDS_OUT = (
     ["results/tables/seed_robustness.csv", "results/tables/seed_orderings.csv", "results/seeds/seed_robustness.md"] if SEEDS_ON else []
 )
 
+# The centre study (centres.smk): the hip centre displaced, every method on the same trials.
+CENTRES = config["centre_study"]
+CENTRES_ON = bool(CENTRES["enabled"])
+CENTRE_ARTEFACTS = list(CENTRES["artefact_models"]) if CENTRES_ON else []
+CENTRES_OUT = (
+    expand("results/tables/centre_study_{artefact}.csv", artefact=CENTRE_ARTEFACTS)
+    + expand("results/tables/centre_study_{artefact}_vs_gom.csv", artefact=CENTRE_ARTEFACTS)
+    + expand("results/figures/centre_study_{artefact}.{ext}", artefact=CENTRE_ARTEFACTS, ext=["png", "svg"])
+    + (["results/tables/centre_study_score_sweep.csv", "results/centre_study/joint_centre_error.md"] if CENTRES_ON else [])
+)
+
 # Real trials (realdata.smk): GOM on both legs beside OpenSim IK and Plug-in Gait.
 REALDATA_ON = bool(config["realdata"]["enabled"])
 REALDATA = (
@@ -73,7 +84,7 @@ wildcard_constraints:
     method="|".join(METHODS),
     peer="|".join(PEERS) if PEERS else "(?!)",  # matches nothing without peers
     anymethod="|".join(ALL_METHODS),
-    artefact="|".join(BEYOND_ARTEFACTS) if BEYOND_ARTEFACTS else "(?!)",
+    artefact="|".join(sorted(set(BEYOND_ARTEFACTS) | set(CENTRE_ARTEFACTS))) or "(?!)",
     scale="|".join(s.replace(".", r"\.") for s in BEYOND_SCALES) if BEYOND_SCALES else "(?!)",
 
 

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: bonepose workflow configuration (config.yaml)
 type: object
 additionalProperties: false
-required: [seed, trials, data, truth, artefact, methods, gom, beyond, seed_study, realdata]
+required: [seed, trials, data, truth, artefact, methods, gom, beyond, seed_study, centre_study, realdata]
 properties:
   seed:
     type: integer
@@ -104,6 +104,30 @@ properties:
         minItems: 2
         uniqueItems: true
         items: {type: integer, minimum: 0}
+  centre_study:
+    description: the hip centre displaced from the truth's, every method on the same trials (bonepose.centre_study)
+    type: object
+    additionalProperties: false
+    required: [enabled]
+    if: {properties: {enabled: {const: true}}}
+    then: {required: [enabled, trials, artefact_models, offsets_m, score_scales]}
+    properties:
+      enabled: {type: boolean}
+      trials: {type: integer, minimum: 2, maximum: 100000}
+      artefact_models:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [sinusoid, joint_driven, rigid_cluster]}
+      offsets_m:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, maximum: 0.1}
+      score_scales:
+        type: array
+        uniqueItems: true
+        items: {type: number, minimum: 0, maximum: 20}
   gom:
     description: bonepose.methods.gom.GomOptions; a key left out takes GomOptions' default
     type: object
