@@ -105,3 +105,61 @@ def test_a_functional_trial_with_hip_motion_in_two_planes_gives_its_centre(subje
     for side in ("right", "left"):
         np.testing.assert_allclose(fitted.meta["hip_joint_centres_m"][side], truth.given_m[side], atol=1e-6)
         assert fits.hips[side].determined
+
+
+def _ankle_trial(static, axis_lab, centre_lab, foot_labels, n=200, amplitude_deg=25.0):
+    """The static's mean pose held still, the feet turned about ``axis_lab`` through ``centre_lab`` (per side) by a sine."""
+    from bonepose.calibration import static_positions
+    from bonepose.io.trial import MarkerTrial
+
+    labels = list(static.labels)
+    pos = static_positions(static, labels)
+    theta = np.deg2rad(amplitude_deg) * np.sin(np.linspace(0, 4 * np.pi, n))
+    xyz = np.repeat(np.array([[pos[m] for m in labels]]), n, axis=0)
+    for side, names in foot_labels.items():
+        R = Rotation.from_rotvec(theta[:, None] * axis_lab[side]).as_matrix()
+        for m in names:
+            k = labels.index(m)
+            xyz[:, k] = np.einsum("nij,j->ni", R, pos[m] - centre_lab[side]) + centre_lab[side]
+    return MarkerTrial(labels=tuple(labels), positions=xyz, rate_hz=100.0, time_s=np.arange(n) / 100.0, source="ankle-flexions")
+
+
+@pytest.mark.parametrize("feet", ["ball", "hinge"])
+def test_a_sara_ankle_from_ankle_flexions_is_the_true_axis_and_subject01s_walk_does_not_determine_it(feet):
+    """Feet turned about a known axis: SARA's ankle centre is the malleoli midpoint's projection on it, and a hinge ankle turns about it."""
+    from bonepose.calibration import calibrate
+
+    static, mmap = read_trial(STATIC), load_markermap(MAPS / "opensim_gait2354.yaml")
+    plain = calibrate(static, mmap, ("right", "left"), feet=feet, hip=HipCentre("harrington"))
+    axis, centre, feet_markers = {}, {}, {}
+    for side, sfx in (("right", "_r"), ("left", "_l")):
+        f = plain.meta["static_frames"]
+        R_sh = np.array(f[f"shank{sfx}"]["R"])
+        ajc = np.array(f[f"foot{sfx}"]["origin_m"])
+        a = R_sh @ np.array([0.25, 0.1, 1.0])  # 15 deg from the malleoli's Z, as a talocrural axis is
+        axis[side] = a / np.linalg.norm(a)
+        centre[side] = ajc + np.array([0.01, 0.004, 0.0])  # the axis passes 1 cm from the malleoli midpoint
+        feet_markers[side] = list(plain.segment(f"foot{sfx}").markers)
+    moving = _ankle_trial(static, axis, centre, feet_markers)
+    model, fits, warnings = calibrate_functional(static, mmap, ("right", "left"), moving, hip=HipCentre("harrington"), feet=feet, ankle="sara")
+    assert not warnings and model.meta["ankle_axis"] == "functional (SARA)"
+    for side, sfx in (("right", "_r"), ("left", "_l")):
+        assert fits.ankles[side].determined and fits.ankles[side].residual_m < 1e-9
+        ajc_lab = np.array(model.meta["static_frames"][f"foot{sfx}"]["origin_m"])
+        mid = np.array(plain.meta["static_frames"][f"foot{sfx}"]["origin_m"])
+        expect = centre[side] + float(np.dot(mid - centre[side], axis[side])) * axis[side]
+        np.testing.assert_allclose(ajc_lab, expect, atol=1e-9)
+        if feet == "hinge":
+            R_sh = np.array(model.meta["static_frames"][f"shank{sfx}"]["R"])
+            hinge = np.array(model.segment(f"foot{sfx}").joint.axis)
+            assert abs(abs(float((R_sh @ hinge) @ axis[side])) - 1.0) < 1e-9
+            # moving a centre and rebuilding the frames keeps the hinge about the same axis in the lab
+            from bonepose.calibration import recalibrate
+
+            moved = recalibrate(model, {f"KJC{sfx}": np.array(model.meta["static_frames"][f"shank{sfx}"]["origin_m"]) + [0.01, 0.0, 0.0]})
+            R2 = np.array(moved.meta["static_frames"][f"shank{sfx}"]["R"])
+            assert abs(abs(float((R2 @ np.array(moved.segment(f"foot{sfx}").joint.axis)) @ axis[side])) - 1.0) < 1e-9
+            assert not np.allclose(R2, R_sh)
+    walk = read_trial(WALK)
+    with pytest.raises(InputError, match="does not determine the right ankle's axis"):
+        calibrate_functional(static, mmap, ("right", "left"), walk, hip=HipCentre("harrington"), feet=feet, ankle="sara")

@@ -97,8 +97,10 @@ def test_a_functional_hip_from_walking_alone_is_refused_in_one_line_or_replaced_
         (("--hip-centre", "given", "--hip-given-right", "-88,-109,83", "--hip-given-left", "-92,-103,-88"), "expected 0.02 to 0.30 m"),
         (("--hip-given-right", "-0.088,-0.109,0.083"), "used only with --hip-centre given"),
         (("--hip-centre", "given", "--hip-given-right", "-0.088,-0.109"), "expected three numbers X,Y,Z in metres"),
-        (("--functional", str(STATIC)), "used only with --hip-centre functional or --knee-axis sara"),
+        (("--functional", str(STATIC)), "used only with --hip-centre functional, --knee-axis sara or --ankle-axis sara"),
         (("--hip-centre", "davis"), "invalid choice"),
+        (("--ankle-axis", "sara"), "a functional ankle axis needs the feet"),
+        (("--feet", "ball", "--ankle-axis", "sara"), "does not determine the right ankle's axis"),
     ],
 )
 def test_bad_joint_centre_options_are_one_line(tmp_path, extra, message):

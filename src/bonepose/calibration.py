@@ -14,8 +14,10 @@ Z to the right, on both sides.
   to the HJC; Z the component of the epicondylar axis, pointing right,
   orthogonal to Y; X = Y × Z. A functional knee axis (SARA), when given,
   replaces the epicondylar axis and the knee centre.
-- **Shank:** origin at the KJC; Y from the ankle joint centre (mid-malleoli)
-  to the KJC; Z from the malleoli like the thigh's; X = Y × Z.
+- **Shank:** origin at the KJC; Y from the ankle joint centre (mid-malleoli,
+  or on a functional ankle axis) to the KJC; Z from the malleoli like the
+  thigh's; X = Y × Z. A hinge ankle turns about the shank's Z, or about the
+  functional axis when one is given.
 
 Each cluster marker is then expressed in its segment's frame (the paper's
 P*), and each joint centre in its parent's frame.
@@ -37,7 +39,7 @@ from .so3 import frame_from_axes
 
 Array = NDArray[np.float64]
 
-__all__ = ["calibrate", "recalibrate", "static_positions", "KneeAxis", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG"]
+__all__ = ["calibrate", "recalibrate", "static_positions", "JointAxis", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG"]
 
 
 
@@ -112,8 +114,8 @@ def _local(R: Array, o: Array, x: Array) -> Array:
 
 
 @dataclass(frozen=True)
-class KneeAxis:
-    """A functional knee (SARA) at the static pose: the flexion axis's direction and a point on it, both in the lab (m)."""
+class JointAxis:
+    """A functional joint axis (SARA) at the static pose: the axis's direction and the joint centre on it, both in the lab (m)."""
 
     axis: Array
     centre_m: Array
@@ -126,7 +128,8 @@ def calibrate(
     *,
     feet: str | None = None,
     hip: HipCentre | None = None,
-    knee_axes: dict[str, KneeAxis] | None = None,
+    knee_axes: dict[str, JointAxis] | None = None,
+    ankle_axes: dict[str, JointAxis] | None = None,
 ) -> Model:
     """Build a calibrated pelvis–thigh–shank model from a static trial.
 
@@ -147,8 +150,12 @@ def calibrate(
     hip : HipCentre, optional
         The hip-centre rule (Bell's when None; see :mod:`bonepose.joint_centres`).
     knee_axes : dict, optional
-        Per side, a functional knee axis and centre (:class:`KneeAxis`) that
+        Per side, a functional knee axis and centre (:class:`JointAxis`) that
         replace the epicondylar axis and the epicondyle midpoint.
+    ankle_axes : dict, optional
+        Per side, a functional ankle axis and centre (with ``feet``): the
+        centre replaces the malleoli midpoint, and a hinge ankle turns about
+        the axis (the shank frame keeps the malleoli's Z, as ISB defines it).
 
     Returns
     -------
@@ -230,10 +237,15 @@ def calibrate(
         knee_axis = sign * (e_lat - e_med)
         if knee_axes is not None and side in knee_axes:
             ka = knee_axes[side]
-            a = np.asarray(ka.axis, dtype=float)
-            knee_axis = a * np.sign(float(np.dot(a, knee_axis)) or 1.0)  # the epicondyles' sense: + to the right
+            knee_axis = _sensed(ka.axis, knee_axis)  # the epicondyles' sense: + to the right
             kjc = np.asarray(ka.centre_m, dtype=float)
         ajc = 0.5 * (m_lat + m_med)
+        ankle = None
+        if ankle_axes is not None and side in ankle_axes:
+            if feet is None:
+                raise InputError(markermap.source, f"{side} ankle", "a functional ankle axis needs the feet (--feet ball|hinge)")
+            ankle = ankle_axes[side]
+            ajc = np.asarray(ankle.centre_m, dtype=float)
         _in_range(static.source, f"thigh{sfx} landmarks", float(np.linalg.norm(hjc - kjc)), SEGMENT_LENGTH_RANGE_M, "the thigh's length (hip to knee centre)")
         _in_range(static.source, f"shank{sfx} landmarks", float(np.linalg.norm(kjc - ajc)), SEGMENT_LENGTH_RANGE_M, "the shank's length (knee to ankle centre)")
         R_th = _frame(static.source, f"thigh{sfx} landmarks", hjc - kjc, knee_axis, "yz")
@@ -270,9 +282,13 @@ def calibrate(
             if not np.all(np.isfinite(R_ft)):
                 raise InputError(static.source, f"foot{sfx} landmarks", "the heel and toe coincide")
             rel0 = R_sh.T @ R_ft
-            joint = BallJoint() if feet == "ball" else HingeJoint(axis=(0.0, 0.0, 1.0), offset=tuple(tuple(float(x) for x in r) for r in rel0))
+            hinge_lab = None if ankle is None else _sensed(ankle.axis, sign * (m_lat - m_med))
+            hinge_axis = (0.0, 0.0, 1.0) if hinge_lab is None else tuple(float(x) for x in R_sh.T @ hinge_lab)
+            joint = BallJoint() if feet == "ball" else HingeJoint(axis=hinge_axis, offset=tuple(tuple(float(x) for x in r) for r in rel0))
             segments.append(child("foot", f"shank{sfx}", joint, _local(R_sh, kjc, ajc), foot.cluster, R_ft, ajc))
             frames[f"foot{sfx}"] = _static_frame(R_ft, ajc, toe - heel)
+            if hinge_lab is not None:
+                frames[f"foot{sfx}"]["hinge_axis"] = [float(x) for x in hinge_lab]
             points[f"TOE{sfx}"] = (f"foot{sfx}", _local(R_ft, ajc, toe))
     model_meta_check = _standing_check(standing)
     for seg in segments:
@@ -291,6 +307,7 @@ def calibrate(
             "hip_joint_centre": hip.label(),
             "hip_joint_centres_m": {side: [float(x) for x in c] for side, c in hjcs.items()},
             "knee_axis": "functional (SARA)" if knee_axes else "epicondyles",
+            "ankle_axis": "functional (SARA)" if ankle_axes else "malleoli",
             "static_frames": frames,
         },
     )
@@ -299,6 +316,13 @@ def calibrate(
         model.meta["static_outlier_frames"] = rejected
     model.meta["static_check"] = model_meta_check
     return model
+
+
+def _sensed(axis: Array, like: Array) -> Array:
+    """The unit ``axis`` pointing the way ``like`` does (a functional axis has no sense of its own)."""
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    return a * (np.sign(float(np.dot(a, like))) or 1.0)
 
 
 def _static_frame(R: Array, origin: Array, axis: Array | None = None) -> dict[str, list]:
@@ -360,13 +384,16 @@ def recalibrate(model: Model, centres_m: dict[str, Array]) -> Model:
         jc = np.zeros(3) if s.parent is None else _local(R1[s.parent], o1[s.parent], o1[s.name])
         joint = s.joint
         if isinstance(joint, HingeJoint) and s.parent is not None:
-            joint = HingeJoint(axis=joint.axis, offset=tuple(tuple(float(x) for x in r) for r in R1[s.parent].T @ R1[s.name]))
+            # a functional hinge turns about its axis in the lab at the static pose; the default one about the parent's Z
+            hinge = frames[s.name].get("hinge_axis")
+            axis_local = joint.axis if hinge is None else tuple(float(x) for x in R1[s.parent].T @ np.asarray(hinge, dtype=float))
+            joint = HingeJoint(axis=axis_local, offset=tuple(tuple(float(x) for x in r) for r in R1[s.parent].T @ R1[s.name]))
         segments.append(Segment(s.name, s.parent, joint, s.joint_name, jc, s.markers, _local(R1[s.name], o1[s.name], x0), s.side, s.kind))
     points = {}
     for name, (seg, _xyz) in model.points.items():
         points[name] = (seg, _local(R1[seg], o1[seg], centre(name, static_point(name))))
     meta = dict(model.meta)
-    meta["static_frames"] = {k: _static_frame(R1[k], o1[k], axis.get(k)) for k in model.names}
+    meta["static_frames"] = {k: {**frames[k], **_static_frame(R1[k], o1[k], axis.get(k))} for k in model.names}
     meta["hip_joint_centres_m"] = {side: [float(x) for x in _local(R1["pelvis"], o1["pelvis"], o1[f"thigh{SIDE_SUFFIX[side]}"])] for side in meta.get("sides", [])}
     meta["static_check"] = _standing_check({side: (R1["pelvis"], R1[f"thigh{SIDE_SUFFIX[side]}"], R1[f"shank{SIDE_SUFFIX[side]}"]) for side in meta.get("sides", [])})
     return Model(segments=tuple(segments), points=points, meta=meta)

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from .exceptions import InputError
-from .joint_centres import HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS, HipCentre
+from .joint_centres import ANKLE_AXES, HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS, HipCentre
 from .labtrial import MAX_CHUNK_FRAMES, MAX_ITER_LIMIT
 from .methods.gom.options import WEIGHTINGS
 from .registry import method_names
@@ -93,9 +93,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--hip-given-right", type=_point, metavar="X,Y,Z", help="with --hip-centre given: the right hip centre in the pelvis's anatomical frame (m; X anterior, Y superior, Z right)")
     r.add_argument("--hip-given-left", type=_point, metavar="X,Y,Z", help="with --hip-centre given: the left hip centre, likewise (its Z is negative)")
     r.add_argument("--knee-axis", default="epicondyles", choices=KNEE_AXES, help="the knee's flexion axis and centre: epicondyles (default) or sara (functional, from --functional or the trial)")
-    r.add_argument("--functional", type=Path, help="a functional trial (.trc or .c3d; a hip star-arc, knee flexions) for --hip-centre functional and --knee-axis sara")
+    r.add_argument("--ankle-axis", default="malleoli", choices=ANKLE_AXES, help="with --feet: the ankle's axis and centre: malleoli (default) or sara (functional, from --functional or the trial)")
+    r.add_argument("--functional", type=Path, help="a functional trial (.trc or .c3d; a hip star-arc, knee or ankle flexions) for --hip-centre functional and --knee-axis/--ankle-axis sara")
     r.add_argument(
-        "--functional-fallback", choices=REGRESSIONS, help="when the functional trial does not determine a hip centre, use this regression with a warning (default: refuse with an error)"
+        "--functional-fallback",
+        choices=REGRESSIONS,
+        help="when the functional trial does not determine a hip centre, use this regression with a warning, and where it does not determine a SARA axis the anatomical one (default: refuse with an error)",
     )
     r.add_argument(
         "--gom-sc-centres",
@@ -171,6 +174,7 @@ def reconstruct_command(a: argparse.Namespace) -> None:
         functional=a.functional,
         functional_fallback=a.functional_fallback,
         gom_sc_centres=a.gom_sc_centres,
+        ankle=a.ankle_axis,
     )
 
 

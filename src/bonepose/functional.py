@@ -63,6 +63,7 @@ __all__ = [
     "MAX_BOOT_SD_M",
     "MAX_SENSITIVITY_M",
     "MIN_FRAMES",
+    "MIN_AXIS_RATIO",
 ]
 
 #: Above this condition number of SCoRE's system the centre is not determined by the motion.
@@ -73,6 +74,10 @@ MAX_BOOT_SD_M = 0.01
 MAX_SENSITIVITY_M = 0.02
 #: The fewest frames with both segments' poses that a fit is made from.
 MIN_FRAMES = 20
+#: A SARA axis is determined when the system's second-least singular value is at least this many times its least:
+#: the motion is hinge-like enough that one direction alone is undetermined. subject01's walk gives 4.6 at both
+#: knees, and 1.9 and 1.2 at the ankles, whose left axis then lies 48 deg from the malleoli's.
+MIN_AXIS_RATIO = 3.0
 
 
 @dataclass(frozen=True)
@@ -108,6 +113,10 @@ class AxisFit:
     residual_m: float
     axis_ratio: float  # second-least over least singular value: large for a hinge-like motion
     frames: int
+
+    @property
+    def determined(self) -> bool:
+        return bool(self.axis_ratio >= MIN_AXIS_RATIO)
 
 
 def _system(R_p: Array, t_p: Array, R_c: Array, t_c: Array) -> tuple[Array, Array, NDArray[np.bool_]]:
@@ -169,6 +178,7 @@ class FunctionalResult:
 
     hips: dict[str, CentreFit] = field(default_factory=dict)
     knees: dict[str, AxisFit] = field(default_factory=dict)
+    ankles: dict[str, AxisFit] = field(default_factory=dict)
 
     def summary(self) -> dict:
         """JSON-ready numbers for summary.json (m)."""
@@ -183,23 +193,26 @@ class FunctionalResult:
                 "frames": f.frames,
                 "determined": f.determined,
             }
-        for side, k in self.knees.items():
-            out.setdefault(side, {})["knee"] = {
-                "axis_thigh": [float(x) for x in k.parent_axis],
-                "centre_thigh_m": [float(x) for x in k.parent_m],
-                "residual_m": k.residual_m,
-                "axis_ratio": k.axis_ratio,
-                "frames": k.frames,
-            }
+        for joint, parent, fits in (("knee", "thigh", self.knees), ("ankle", "shank", self.ankles)):
+            for side, k in fits.items():
+                out.setdefault(side, {})[joint] = {
+                    f"axis_{parent}": [float(x) for x in k.parent_axis],
+                    f"centre_{parent}_m": [float(x) for x in k.parent_m],
+                    "residual_m": k.residual_m,
+                    "axis_ratio": k.axis_ratio,
+                    "frames": k.frames,
+                    "determined": k.determined,
+                }
         return out
 
 
-def functional_centres(model: Model, poses: Poses, *, hips: bool = True, knees: bool = False, source: str = "trial") -> FunctionalResult:
-    """With ``hips`` SCoRE for each hip (pelvis → thigh) and with ``knees`` SARA for each knee (thigh → shank), from per-segment poses.
+def functional_centres(model: Model, poses: Poses, *, hips: bool = True, knees: bool = False, ankles: bool = False, source: str = "trial") -> FunctionalResult:
+    """With ``hips`` SCoRE for each hip (pelvis → thigh), with ``knees`` SARA for each knee (thigh → shank) and with
+    ``ankles`` for each ankle (shank → foot, where the model has feet), from per-segment poses.
 
     ``poses`` are each segment's own rigid fit (SOM), in ``model``'s
-    frames; a fit's centre is then in the pelvis's (hip) or the thigh's
-    (knee) anatomical frame of ``model``.
+    frames; a fit's centre is then in the parent's anatomical frame of
+    ``model``, the point of the axis nearest the model's own centre.
     """
     out = FunctionalResult()
     for seg in model.segments:
@@ -207,12 +220,14 @@ def functional_centres(model: Model, poses: Poses, *, hips: bool = True, knees: 
             continue
         ip, ic = poses.index(seg.parent), poses.index(seg.name)
         out.hips[seg.side] = score(poses.R[:, ip], poses.p[:, ip], poses.R[:, ic], poses.p[:, ic], source=source, where=f"{seg.joint_name} (functional)")
-    if knees:
+    for wanted, kind, fits in ((knees, "shank", out.knees), (ankles, "foot", out.ankles)):
+        if not wanted:
+            continue
         for seg in model.segments:
-            if seg.kind != "shank" or seg.parent is None:
+            if seg.kind != kind or seg.parent is None:
                 continue
             ip, ic = poses.index(seg.parent), poses.index(seg.name)
-            out.knees[seg.side] = sara(poses.R[:, ip], poses.p[:, ip], poses.R[:, ic], poses.p[:, ic], near_parent_m=seg.joint_centre, source=source, where=f"{seg.joint_name} (functional)")
+            fits[seg.side] = sara(poses.R[:, ip], poses.p[:, ip], poses.R[:, ic], poses.p[:, ic], near_parent_m=seg.joint_centre, source=source, where=f"{seg.joint_name} (functional)")
     return out
 
 
@@ -226,9 +241,11 @@ def calibrate_functional(
     knee: str = "epicondyles",
     fallback: HipCentre | None = None,
     feet: str | None = None,
+    ankle: str = "malleoli",
 ) -> tuple[Model, FunctionalResult, list[str]]:
     """A model whose hip centres come from SCoRE (``hip`` functional, the default) or from ``hip``'s rule,
-    and with ``knee="sara"`` whose knee axes and centres come from SARA.
+    with ``knee="sara"`` whose knee axes and centres come from SARA, and with ``ankle="sara"`` (and ``feet``)
+    whose ankle axes and centres do.
 
     A first model (``hip``'s rule, or for a functional hip Harrington's where
     the pelvis has posterior markers, else Bell's) gives each cluster's rigid
@@ -236,11 +253,13 @@ def calibrate_functional(
     static is calibrated again with them. A hip whose centre the movement
     does not determine (:attr:`CentreFit.determined`) raises an
     :class:`InputError`, or, with ``fallback``, takes that rule's centre and
-    a warning.
+    a warning. A SARA axis the movement does not determine
+    (:attr:`AxisFit.determined`) is refused likewise, or with ``fallback``
+    the anatomical axis (epicondyles, malleoli) is kept with a warning.
 
     Returns the model, the fits and the warnings.
     """
-    from .calibration import KneeAxis, calibrate
+    from .calibration import JointAxis, calibrate
     from .methods import reconstruct
 
     hip = hip if hip is not None else HipCentre("functional")
@@ -256,7 +275,9 @@ def calibrate_functional(
         raise InputError(movement.source, "markers", f"the functional trial lacks {', '.join(missing[:5])}")
     idx = [movement.labels.index(m) for m in labels]
     poses = reconstruct("som", first, movement.positions[:, idx]).poses
-    fits = functional_centres(first, poses, hips=hip.method == "functional", knees=knee == "sara", source=movement.source)
+    if ankle == "sara" and feet is None:
+        raise InputError(None, "--ankle-axis", "a functional ankle axis needs the feet (--feet ball|hinge): the foot's own markers")
+    fits = functional_centres(first, poses, hips=hip.method == "functional", knees=knee == "sara", ankles=ankle == "sara", source=movement.source)
     warnings: list[str] = []
     given: dict[str, tuple[float, float, float]] = {side: tuple(float(x) for x in c) for side, c in first.meta["hip_joint_centres_m"].items()} if hip.method != "functional" else {}  # type: ignore[misc]
     for side, f in fits.hips.items():
@@ -265,9 +286,7 @@ def calibrate_functional(
                 f"the movement does not determine the {side} hip centre (a systematic mismatch the size of the residual, {1e3 * f.residual_m:.1f} mm, "
                 f"could move it {1e2 * f.sensitivity_m:.1f} cm; at most {1e2 * MAX_SENSITIVITY_M:g} cm is accepted: it needs hip motion in two planes)"
             )
-            if fallback is None:
-                raise InputError(movement.source, f"hip_{side} (functional)", why + ": give a hip star-arc trial with --functional, or --functional-fallback")
-            warnings.append(f"{why}: {fallback.label()}'s centre used instead")
+            _refuse_or_warn(movement.source, f"hip_{side} (functional)", why, "give a hip star-arc trial with --functional", None if fallback is None else f"{fallback.label()}'s centre", warnings)
             continue
         given[side] = (float(f.parent_m[0]), float(f.parent_m[1]), float(f.parent_m[2]))
     if len(given) < len(fits.hips):  # the fallback rule's centres, for the undetermined sides only
@@ -275,17 +294,32 @@ def calibrate_functional(
         other = calibrate(static, markermap, sides, hip=fallback, feet=feet)
         for side in fits.hips:
             given.setdefault(side, tuple(float(x) for x in other.meta["hip_joint_centres_m"][side]))  # type: ignore[arg-type]
-    knee_axes: dict[str, KneeAxis] = {}
-    if fits.knees:
+    axes: dict[str, dict[str, JointAxis]] = {"knee": {}, "ankle": {}}
+    if fits.knees or fits.ankles:
         st = reconstruct("som", first, _static_markers(static, labels)).poses
-        for side, k in fits.knees.items():
-            i = st.index(f"thigh{'_r' if side == 'right' else '_l'}")
-            R, p = st.R[0, i], st.p[0, i]
-            knee_axes[side] = KneeAxis(axis=R @ k.parent_axis, centre_m=R @ k.parent_m + p)
-    model = calibrate(static, markermap, sides, hip=HipCentre("given", given, source=movement.source), knee_axes=knee_axes or None, feet=feet)
+        for joint, parent, anatomical, joint_fits in (("knee", "thigh", "epicondylar", fits.knees), ("ankle", "shank", "malleolar", fits.ankles)):
+            for side, k in joint_fits.items():
+                if not k.determined:
+                    why = (
+                        f"the movement does not determine the {side} {joint}'s axis (its second-least singular value is {k.axis_ratio:.1f} times the least; "
+                        f"at least {MIN_AXIS_RATIO:g} is needed: a hinge-like motion of the {joint})"
+                    )
+                    _refuse_or_warn(movement.source, f"{joint}_{side} (functional)", why, "give a functional trial with --functional", None if fallback is None else f"the {anatomical} axis", warnings)
+                    continue
+                i = st.index(f"{parent}{'_r' if side == 'right' else '_l'}")
+                R, p = st.R[0, i], st.p[0, i]
+                axes[joint][side] = JointAxis(axis=R @ k.parent_axis, centre_m=R @ k.parent_m + p)
+    model = calibrate(static, markermap, sides, hip=HipCentre("given", given, source=movement.source), knee_axes=axes["knee"] or None, ankle_axes=axes["ankle"] or None, feet=feet)
     model.meta["hip_joint_centre"] = first_rule.label() if hip.method != "functional" else "SCoRE (Ehrig et al. 2006)" + (f", with {fallback.label()} where undetermined" if warnings else "")
     model.meta["functional"] = {"trial": movement.source, **fits.summary()}
     return model, fits, warnings
+
+
+def _refuse_or_warn(source: str, where: str, why: str, hint: str, instead: str | None, warnings: list[str]) -> None:
+    """An undetermined functional fit: an InputError (``hint``, or --functional-fallback), or with a fallback (``instead``) a warning."""
+    if instead is None:
+        raise InputError(source, where, f"{why}: {hint}, or --functional-fallback")
+    warnings.append(f"{why}: {instead} used instead")
 
 
 def _static_markers(static: MarkerTrial, labels: list[str]) -> Array:

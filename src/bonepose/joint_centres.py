@@ -35,6 +35,7 @@ Array = NDArray[np.float64]
 __all__ = [
     "HIP_CENTRE_METHODS",
     "KNEE_AXES",
+    "ANKLE_AXES",
     "REGRESSIONS",
     "HipCentre",
     "PelvisMeasures",
@@ -59,6 +60,8 @@ REGRESSIONS = ("bell", "harrington", "hara")
 HIP_CENTRE_METHODS = (*REGRESSIONS, "functional", "given")
 #: The knee's axis and centre: from the epicondyles (and widths), or functional (SARA, :mod:`bonepose.functional`).
 KNEE_AXES = ("epicondyles", "sara")
+#: The ankle's axis and centre: from the malleoli, or functional (SARA; it needs the feet).
+ANKLE_AXES = ("malleoli", "sara")
 
 
 @dataclass(frozen=True)

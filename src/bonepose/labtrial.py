@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .exceptions import InputError
-from .joint_centres import KNEE_AXES, REGRESSIONS, HipCentre
+from .joint_centres import ANKLE_AXES, KNEE_AXES, REGRESSIONS, HipCentre
 from .methods.base import Reconstruction
 from .model import Model
 
@@ -184,6 +184,7 @@ def reconstruct_files(
     functional: Path | None = None,
     functional_fallback: str | None = None,
     gom_sc_centres: tuple[str, ...] | None = None,
+    ankle: str = "malleoli",
 ) -> TrialRun:
     """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out`` as one set; return what was written.
 
@@ -200,7 +201,8 @@ def reconstruct_files(
     refuses a trial that does not determine them unless
     ``functional_fallback`` names a regression to use instead.
     ``knee="sara"`` takes each knee's axis and centre from the same trial by
-    SARA (:mod:`bonepose.functional`). ``method="gom_sc"`` estimates the
+    SARA (:mod:`bonepose.functional`), and ``ankle="sara"`` (with ``feet``)
+    each ankle's. ``method="gom_sc"`` estimates the
     centres of ``gom_sc_centres`` (the hips when None) with the trial
     (:mod:`bonepose.methods.selfcal`) and writes its recalibrated model.
     """
@@ -220,10 +222,15 @@ def reconstruct_files(
     _check_ranges(method, side, feet, vertical, weighting, max_iter, chunk_frames)
     if knee not in KNEE_AXES:
         raise InputError(None, "--knee-axis", f"expected one of {', '.join(KNEE_AXES)}, got {knee!r}")
+    if ankle not in ANKLE_AXES:
+        raise InputError(None, "--ankle-axis", f"expected one of {', '.join(ANKLE_AXES)}, got {ankle!r}")
+    if ankle == "sara" and feet is None:
+        raise InputError(None, "--ankle-axis", "a functional ankle axis needs the feet (--feet ball|hinge): the foot's own markers")
     if functional_fallback is not None and functional_fallback not in REGRESSIONS:
         raise InputError(None, "--functional-fallback", f"expected one of {', '.join(REGRESSIONS)}, got {functional_fallback!r}")
-    if functional is not None and hip.method != "functional" and knee != "sara":
-        raise InputError(None, "--functional", "a functional trial is used only with --hip-centre functional or --knee-axis sara")
+    functional_wanted = hip.method == "functional" or knee == "sara" or ankle == "sara"
+    if functional is not None and not functional_wanted:
+        raise InputError(None, "--functional", "a functional trial is used only with --hip-centre functional, --knee-axis sara or --ankle-axis sara")
     if gom_sc_centres is not None and method != "gom_sc":
         raise InputError(None, "--gom-sc-centres", "used only with --method gom_sc")
     static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
@@ -242,12 +249,12 @@ def reconstruct_files(
     st = read_trial(static, vertical=vertical)
     tr = read_trial(trial, vertical=vertical)
     centre_warnings: list[str] = []
-    if hip.method == "functional" or knee == "sara":
+    if functional_wanted:
         from .functional import calibrate_functional
 
         moving = read_trial(functional, vertical=vertical) if functional else tr
         fallback = HipCentre(functional_fallback) if functional_fallback else None
-        model, _, centre_warnings = calibrate_functional(st, mmap, sides, moving, hip=hip, knee=knee, fallback=fallback, feet=feet)
+        model, _, centre_warnings = calibrate_functional(st, mmap, sides, moving, hip=hip, knee=knee, fallback=fallback, feet=feet, ankle=ankle)
         del moving
     else:
         model = calibrate(st, mmap, sides, feet=feet, hip=hip)
@@ -304,6 +311,7 @@ def reconstruct_files(
             "hip_rule": model.meta["hip_joint_centre"],
             "hip_centres_pelvis_m": model.meta["hip_joint_centres_m"],
             "knee_axis": model.meta["knee_axis"],
+            "ankle_axis": model.meta["ankle_axis"],
             **({"functional": model.meta["functional"]} if "functional" in model.meta else {}),
             **({"self_calibration": model.meta["self_calibration"]} if "self_calibration" in model.meta else {}),
             "warnings": centre_warnings,
