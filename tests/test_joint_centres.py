@@ -128,3 +128,10 @@ def test_the_real_data_stage_compares_every_hip_rule(run_dir):
     harrington = t[(t.reference == "opensim_ik") & (t.hip_centre == "harrington")]
     assert (functional.knee_flexion_offset_deg.to_numpy() == harrington.knee_flexion_offset_deg.to_numpy()).all()
     assert t[(t.reference == "opensim_ik") & (t.hip_centre == "harrington")].static_knee_flexion_deg.between(-5, 15).all()
+    # the Plug-in Gait sample: its two-marker thighs cannot be fitted by SCoRE (refused, Harrington's instead), and with its
+    # own hip centres (RFEP, LFEP) given the HJC is theirs while the knee's offset, its CGM1 definitions, stays
+    pig = t[t.reference == "plugin_gait"]
+    assert set(pig.hip_centre) == {"bell", "harrington", "hara", "functional", "given", "harrington+gom_sc"}
+    assert pig[pig.hip_centre == "functional"].note.str.contains("cannot be fitted").all()
+    pig_given = pig[pig.hip_centre == "given"]
+    assert (pig_given.hjc_distance_cm < 0.5).all() and (pig_given.knee_flexion_offset_deg > 10).all()

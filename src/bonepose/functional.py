@@ -47,7 +47,7 @@ from .exceptions import InputError
 from .io.markermap import MarkerMap
 from .io.trial import MarkerTrial
 from .joint_centres import HipCentre
-from .model import Model, Poses
+from .model import SIDE_SUFFIX, Model, Poses
 
 Array = NDArray[np.float64]
 
@@ -179,6 +179,8 @@ class FunctionalResult:
     hips: dict[str, CentreFit] = field(default_factory=dict)
     knees: dict[str, AxisFit] = field(default_factory=dict)
     ankles: dict[str, AxisFit] = field(default_factory=dict)
+    #: (joint kind, side) -> why no fit was tried: a segment without a rigid fit of its own (fewer than three markers)
+    unfit: dict[tuple[str, str], str] = field(default_factory=dict)
 
     def summary(self) -> dict:
         """JSON-ready numbers for summary.json (m)."""
@@ -215,8 +217,17 @@ def functional_centres(model: Model, poses: Poses, *, hips: bool = True, knees: 
     ``model``, the point of the axis nearest the model's own centre.
     """
     out = FunctionalResult()
+
+    def fitted(seg, kind: str) -> bool:
+        """Both segments have a rigid fit of their own; else say why in ``out.unfit``."""
+        parent = model.segment(seg.parent)
+        few = [f"{x.name} has {len(x.markers)}" for x in (parent, seg) if len(x.markers) < 3]
+        if few:
+            out.unfit[(kind, seg.side)] = f"a functional fit needs each segment's own rigid fit, three cluster markers on both; {' and '.join(few)}"
+        return not few
+
     for seg in model.segments:
-        if not hips or seg.kind != "thigh" or seg.parent is None:
+        if not hips or seg.kind != "thigh" or seg.parent is None or not fitted(seg, "hip"):
             continue
         ip, ic = poses.index(seg.parent), poses.index(seg.name)
         out.hips[seg.side] = score(poses.R[:, ip], poses.p[:, ip], poses.R[:, ic], poses.p[:, ic], source=source, where=f"{seg.joint_name} (functional)")
@@ -224,7 +235,7 @@ def functional_centres(model: Model, poses: Poses, *, hips: bool = True, knees: 
         if not wanted:
             continue
         for seg in model.segments:
-            if seg.kind != kind or seg.parent is None:
+            if seg.kind != kind or seg.parent is None or not fitted(seg, "knee" if kind == "shank" else "ankle"):
                 continue
             ip, ic = poses.index(seg.parent), poses.index(seg.name)
             fits[seg.side] = sara(poses.R[:, ip], poses.p[:, ip], poses.R[:, ic], poses.p[:, ic], near_parent_m=seg.joint_centre, source=source, where=f"{seg.joint_name} (functional)")
@@ -279,6 +290,9 @@ def calibrate_functional(
         raise InputError(None, "--ankle-axis", "a functional ankle axis needs the feet (--feet ball|hinge): the foot's own markers")
     fits = functional_centres(first, poses, hips=hip.method == "functional", knees=knee == "sara", ankles=ankle == "sara", source=movement.source)
     warnings: list[str] = []
+    for (joint, side), why in fits.unfit.items():
+        instead = None if fallback is None else (f"{fallback.label()}'s centre" if joint == "hip" else f"the {'epicondylar' if joint == 'knee' else 'malleolar'} axis")
+        _refuse_or_warn(movement.source, f"{joint}{SIDE_SUFFIX[side]} (functional)", f"the {side} {joint} cannot be fitted: {why}", "use a marker set with three markers per segment", instead, warnings)
     given: dict[str, tuple[float, float, float]] = {side: tuple(float(x) for x in c) for side, c in first.meta["hip_joint_centres_m"].items()} if hip.method != "functional" else {}  # type: ignore[misc]
     for side, f in fits.hips.items():
         if not f.determined:
@@ -286,14 +300,15 @@ def calibrate_functional(
                 f"the movement does not determine the {side} hip centre (a systematic mismatch the size of the residual, {1e3 * f.residual_m:.1f} mm, "
                 f"could move it {1e2 * f.sensitivity_m:.1f} cm; at most {1e2 * MAX_SENSITIVITY_M:g} cm is accepted: it needs hip motion in two planes)"
             )
-            _refuse_or_warn(movement.source, f"hip_{side} (functional)", why, "give a hip star-arc trial with --functional", None if fallback is None else f"{fallback.label()}'s centre", warnings)
+            _refuse_or_warn(movement.source, f"hip{SIDE_SUFFIX[side]} (functional)", why, "give a hip star-arc trial with --functional", None if fallback is None else f"{fallback.label()}'s centre", warnings)
             continue
         given[side] = (float(f.parent_m[0]), float(f.parent_m[1]), float(f.parent_m[2]))
-    if len(given) < len(fits.hips):  # the fallback rule's centres, for the undetermined sides only
+    wanted = set(sides) if hip.method == "functional" else set()
+    if wanted - set(given):  # the fallback rule's centres, for the undetermined or unfitted sides only
         assert fallback is not None
         other = calibrate(static, markermap, sides, hip=fallback, feet=feet)
-        for side in fits.hips:
-            given.setdefault(side, tuple(float(x) for x in other.meta["hip_joint_centres_m"][side]))  # type: ignore[arg-type]
+        for side in sorted(wanted - set(given)):
+            given[side] = tuple(float(x) for x in other.meta["hip_joint_centres_m"][side])  # type: ignore[assignment]
     axes: dict[str, dict[str, JointAxis]] = {"knee": {}, "ankle": {}}
     if fits.knees or fits.ankles:
         st = reconstruct("som", first, _static_markers(static, labels)).poses
@@ -304,7 +319,7 @@ def calibrate_functional(
                         f"the movement does not determine the {side} {joint}'s axis (its second-least singular value is {k.axis_ratio:.1f} times the least; "
                         f"at least {MIN_AXIS_RATIO:g} is needed: a hinge-like motion of the {joint})"
                     )
-                    _refuse_or_warn(movement.source, f"{joint}_{side} (functional)", why, "give a functional trial with --functional", None if fallback is None else f"the {anatomical} axis", warnings)
+                    _refuse_or_warn(movement.source, f"{joint}{SIDE_SUFFIX[side]} (functional)", why, "give a functional trial with --functional", None if fallback is None else f"the {anatomical} axis", warnings)
                     continue
                 i = st.index(f"{parent}{'_r' if side == 'right' else '_l'}")
                 R, p = st.R[0, i], st.p[0, i]

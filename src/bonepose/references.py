@@ -6,7 +6,10 @@
   only knee flexion is compared. Joint centres: the femur's origin is the
   hip centre, the tibia's the knee's (``*_body_poses_*.csv``).
 - **Vicon Plug-in Gait**: ``RHipAngles``/``RKneeAngles`` (X flexion,
-  Y adduction/varus, Z internal rotation), stored as C3D points.
+  Y adduction/varus, Z internal rotation), stored as C3D points. Joint
+  centres: its femur's origin (``RFEO``) is the knee centre, and its
+  proximal axis point (``RFEP``, one femur length up the axis) the hip
+  centre.
 
 Each measure is computed over the frames both have: the RMS difference,
 the RMS difference after removing each curve's mean (the offset that
@@ -35,6 +38,9 @@ __all__ = [
     "pig_comparison",
     "COLUMNS",
     "opensim_hip_centres",
+    "pig_joint_centres",
+    "pig_hip_centres",
+    "pelvis_local",
     "hip_rule_rows",
     "HIP_RULE_COLUMNS",
 ]
@@ -165,11 +171,22 @@ def opensim_comparison(model: Model, poses: Poses, time_s: NDArray, ik_mot: str 
     return {c: [r[c] for r in rows] for c in COLUMNS}, curves
 
 
+def pig_joint_centres(c3d: str | Path, side: str) -> dict[str, NDArray]:
+    """Plug-in Gait's hip and knee centres (N, 3) in m, in bonepose's lab axes (Y up), from the femur's bone points."""
+    from .io.c3d import read_c3d
+
+    p = "R" if side == "right" else "L"
+    t = read_c3d(c3d, labels=[f"{p}FEP", f"{p}FEO"])
+    return {"HJC": t.positions[:, 0], "KJC": t.positions[:, 1]}
+
+
 def pig_comparison(model: Model, poses: Poses, time_s: NDArray, c3d: str | Path) -> tuple[dict[str, list], dict]:
-    """A bilateral reconstruction against the Plug-in Gait angles stored in the trial's C3D: the table and the curves."""
+    """A bilateral reconstruction against the Plug-in Gait angles and joint centres stored in the trial's C3D: the table and the curves."""
     from .io.c3d import read_c3d_points
+    from .metrics import joint_centres
 
     ang = _clinical_deg(model, poses)
+    centres = joint_centres(model, poses)
     points = read_c3d_points(c3d, ["RHipAngles", "RKneeAngles", "LHipAngles", "LKneeAngles"])
     rows: list[dict] = []
     curves: dict = {}
@@ -181,7 +198,19 @@ def pig_comparison(model: Model, poses: Poses, time_s: NDArray, c3d: str | Path)
             agree[(j, c)] = angle_agreement(ours, r)
             curves[side][(j, c)] = (time_s, ours, time_s, r)
         rows += rows_for_angles("plugin_gait", side, agree)
+        pig = pig_joint_centres(c3d, side)
+        for kind in ("hip", "knee"):
+            j = model.joint_map()[_joint_of(model, kind, side)]
+            name = CENTRE_LABELS[kind]
+            rows.append(row_for_centre("plugin_gait", side, name, centres[j.centre_label], pig[name]))
     return {c: [r[c] for r in rows] for c in COLUMNS}, curves
+
+
+def pelvis_local(poses: Poses, points: NDArray) -> tuple[float, float, float]:
+    """A lab trajectory (N, 3) m in the pelvis frame of ``poses`` (root first): the median over frames (m)."""
+    local = np.einsum("nji,nj->ni", poses.R[:, 0], points - poses.p[:, 0])
+    c = np.nanmedian(local, axis=0)
+    return (float(c[0]), float(c[1]), float(c[2]))
 
 
 def opensim_hip_centres(model: Model, poses: Poses, time_s: NDArray, body_poses_csv: str | Path) -> dict[str, tuple[float, float, float]]:
@@ -190,11 +219,14 @@ def opensim_hip_centres(model: Model, poses: Poses, time_s: NDArray, body_poses_
     for side in ("right", "left"):
         t_body, body = opensim_joint_centres(body_poses_csv, side)
         a, b = match_times(time_s, t_body, tol=0.25 / 60.0)
-        R, p = poses.R[a, 0], poses.p[a, 0]
-        local = np.einsum("nji,nj->ni", R, body["HJC"][b] - p)
-        c = np.nanmedian(local, axis=0)
-        out[side] = (float(c[0]), float(c[1]), float(c[2]))
+        sub = Poses(R=poses.R[a], p=poses.p[a], segments=poses.segments)
+        out[side] = pelvis_local(sub, body["HJC"][b])
     return out
+
+
+def pig_hip_centres(poses: Poses, c3d: str | Path) -> dict[str, tuple[float, float, float]]:
+    """Plug-in Gait's hip centres (``RFEP``, ``LFEP``) in the pelvis frame of ``poses``, the trial's own frames: per side, the median (m)."""
+    return {side: pelvis_local(poses, pig_joint_centres(c3d, side)["HJC"]) for side in ("right", "left")}
 
 
 #: The columns of :func:`hip_rule_rows`.
