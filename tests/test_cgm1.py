@@ -111,3 +111,36 @@ def test_without_travel_the_progression_is_where_the_pelvis_faces(run):
     P = progression_frame(segs)
     assert np.array_equal(progression_frame(still), P)
     assert np.allclose(P.T @ P, np.eye(3)) and np.isclose(np.linalg.det(P), 1.0) and np.allclose(P[:, 2], [0, 1, 0])
+
+
+def test_the_cli_writes_plug_in_gaits_angles_into_a_c3d_and_a_table(tmp_path):
+    import csv
+    import json
+
+    import ezc3d
+
+    from helpers import run_cli
+
+    args = ["reconstruct", "--model", "cgm1", "--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(MAPS / "plugin_gait.yaml")]
+    r = run_cli(*args, "--vsk", str(PIG / "Test.vsk"), "--out", str(tmp_path / "out"))
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["angles.c3d", "angles.csv", "summary.json"]
+    c = ezc3d.c3d(str(tmp_path / "out" / "angles.c3d"))
+    labels = c["parameters"]["POINT"]["LABELS"]["value"]
+    ref = ezc3d.c3d(str(PIG / "Movement_trial.c3d"))
+    ref_labels = ref["parameters"]["POINT"]["LABELS"]["value"]
+    for name in [p + n for p in "RL" for n in ANGLE_NAMES]:
+        ours = c["data"]["points"][:3, labels.index(name), :]
+        theirs = ref["data"]["points"][:3, ref_labels.index(name), :]
+        assert np.abs(ours - theirs).max() < 1e-3, name  # float32 in the file
+    assert "LHipAngles" in c["parameters"]["POINT"]["ANGLES"]["value"]
+    for m in ("RASI", "LTOE"):  # the trial's markers, in its own axes and mm
+        assert np.abs(c["data"]["points"][:3, labels.index(m), :] - ref["data"]["points"][:3, ref_labels.index(m), :]).max() < 1e-2
+    rows = list(csv.DictReader((tmp_path / "out" / "angles.csv").open(encoding="utf-8")))
+    assert len(rows) == 10 * 323 and rows[0]["output"] == "RPelvisAngles"
+    s = json.loads((tmp_path / "out" / "summary.json").read_text(encoding="utf-8"))
+    assert s["frames"] == 323 and not any(s["frames_missing_per_output"].values())
+    for extra, message in (([], "needs the subject's .vsk"), (["--vsk", str(PIG / "Test.vsk"), "--knee-axis", "sara"], "--knee-axis: is not used with --model cgm1")):
+        r = run_cli(*args, *extra, "--out", str(tmp_path / "bad"))
+        assert r.returncode == 1 and r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
+        assert not (tmp_path / "bad").exists()

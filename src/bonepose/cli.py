@@ -75,6 +75,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--static", required=True, type=Path, help="static (standing) trial, .trc or .c3d")
     r.add_argument("--trial", required=True, type=Path, help="movement trial, .trc or .c3d")
     r.add_argument("--markers", required=True, type=Path, help="marker map, YAML (see resources/markermaps/)")
+    r.add_argument(
+        "--model",
+        default="bonepose",
+        choices=["bonepose", "cgm1"],
+        help="bonepose (default: ISB frames, Grood & Suntay angles, the methods) or cgm1 (Plug-in Gait's own model and angles, frame by frame; needs --vsk and a Plug-in Gait map; writes angles.csv, angles.c3d, summary.json)",
+    )
     r.add_argument("--method", default="gom", choices=method_names(), help="reconstruction method (default gom; gom_ks, gom_irls, gom_hinge and the self-calibrated gom_sc are GOM's variants beyond the paper)")
     r.add_argument("--side", default="both", choices=SIDES, help="which legs to model (default both)")
     r.add_argument("--feet", choices=["ball", "hinge"], help="add a foot on each side (the map needs one) on a ball or hinge ankle")
@@ -153,8 +159,21 @@ def _hip(a: argparse.Namespace) -> HipCentre:
     return HipCentre(a.hip_centre, given, source="--hip-given")
 
 
+#: The options the CGM1 model defines for itself, with their defaults.
+_NOT_CGM1 = {"method": "gom", "side": "both", "feet": None, "hip_centre": "harrington", "hip_given_right": None, "hip_given_left": None, "knee_axis": "epicondyles", "ankle_axis": "malleoli", "functional": None, "functional_fallback": None, "gom_sc_centres": None}
+
+
 def reconstruct_command(a: argparse.Namespace) -> None:
     from .labtrial import reconstruct_files
+
+    if a.model == "cgm1":
+        from .cgm1_trial import cgm1_files
+
+        used = [k for k, default in _NOT_CGM1.items() if getattr(a, k) != default]
+        if used:
+            raise InputError(None, "--" + used[0].replace("_", "-"), "is not used with --model cgm1: CGM1 defines its own joint centres, segments and angles")
+        cgm1_files(static=a.static, trial=a.trial, markers=a.markers, vsk=a.vsk, out=a.out, vertical=a.vertical)
+        return
 
     reconstruct_files(
         static=a.static,

@@ -342,24 +342,37 @@ def read_c3d_points(path: str | Path, names: list[str]) -> dict[str, NDArray]:
     return out
 
 
-def write_c3d(path: str | Path, trial: MarkerTrial, *, vertical: str = "Z") -> None:
-    """Write a trial as C3D in mm (NaN becomes a gap: residual −1); for tests and export."""
+def write_c3d(path: str | Path, trial: MarkerTrial, *, vertical: str = "Z", angles: dict[str, NDArray] | None = None) -> None:
+    """Write a trial as C3D in mm (NaN becomes a gap: residual −1); for tests and export.
+
+    ``angles`` (name → (N, 3) deg) are written after the markers as points
+    holding degrees, the way Plug-in Gait stores its angle outputs, with no
+    unit or axis change, and are listed in ``POINT:ANGLES``.
+    """
     import ezc3d
 
     from .atomic import atomic_path
 
     c = ezc3d.c3d()
     xyz = trial.positions @ Z_UP_TO_Y_UP if vertical == "Z" else trial.positions  # inverse of the read mapping
+    xyz = np.where(np.isfinite(xyz), xyz * 1000.0, np.nan)
+    labels = list(trial.labels)
+    if angles:
+        xyz = np.concatenate([xyz, np.stack([np.asarray(a, dtype=float) for a in angles.values()], axis=1)], axis=1)
+        labels += list(angles)
     gap = ~np.all(np.isfinite(xyz), axis=-1)
-    data = np.zeros((4, len(trial.labels), trial.n_frames))
-    data[:3] = np.transpose(np.where(gap[..., None], 0.0, xyz * 1000.0), (2, 1, 0))
+    data = np.zeros((4, len(labels), trial.n_frames))
+    data[:3] = np.transpose(np.where(gap[..., None], 0.0, xyz), (2, 1, 0))
     data[3] = 1.0
     c["parameters"]["POINT"]["RATE"]["value"] = [trial.rate_hz]
-    c["parameters"]["POINT"]["LABELS"]["value"] = list(trial.labels)
+    c["parameters"]["POINT"]["LABELS"]["value"] = labels
     c["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    if angles:
+        c.add_parameter("POINT", "ANGLES", list(angles))
+        c.add_parameter("POINT", "ANGLE_UNITS", ["deg"])
     c["data"]["points"] = data
     resid = np.where(gap.T, -1.0, 0.0)[None, :, :]
-    c["data"]["meta_points"] = {"residuals": resid, "camera_masks": np.zeros((7, len(trial.labels), trial.n_frames), dtype=bool)}
+    c["data"]["meta_points"] = {"residuals": resid, "camera_masks": np.zeros((7, len(labels), trial.n_frames), dtype=bool)}
     with atomic_path(path) as tmp:
         c.write(str(tmp.with_suffix(".c3d")))
         tmp.with_suffix(".c3d").replace(tmp)
