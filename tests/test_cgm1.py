@@ -144,3 +144,14 @@ def test_the_cli_writes_plug_in_gaits_angles_into_a_c3d_and_a_table(tmp_path):
         r = run_cli(*args, *extra, "--out", str(tmp_path / "bad"))
         assert r.returncode == 1 and r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
         assert not (tmp_path / "bad").exists()
+
+
+@pytest.mark.slow
+def test_the_real_data_stage_reproduces_plug_in_gait(run_dir):
+    """The workflow's realdata_cgm1 table: every output, side and component within the issue's bounds (in fact 1e-5 deg)."""
+    import pandas as pd
+
+    t = pd.read_csv(run_dir / "results" / "tables" / "realdata_cgm1.csv")
+    assert len(t) == 5 * 2 * 3 and (t.n_frames == 323).all()
+    assert (t.mean_abs_diff_deg <= 1e-4).all() and (t.max_abs_diff_deg <= 1e-4).all()
+    assert (run_dir / "results" / "realdata" / "cgm1" / "angles.c3d").stat().st_size > 0

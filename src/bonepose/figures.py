@@ -192,8 +192,11 @@ def fig_realdata_overlay(
     *,
     reference: str,
     title: str,
+    ours: str = "bonepose GOM",
+    ours_colour: str | None = None,
+    xlabel: str = "time (s)",
 ) -> plt.Figure:
-    """bonepose GOM against another tool on a real trial.
+    """bonepose (GOM unless ``ours`` says otherwise) against another tool on a real trial.
 
     ``curves[side][(joint, component)] = (t_ours, ours_deg, t_ref, ref_deg)``;
     one row per side, one column per (joint, component).
@@ -208,10 +211,10 @@ def fig_realdata_overlay(
                 if key in curves[side]:
                     t_o, o, t_r, ref = curves[side][key]
                     ax.plot(t_r, ref, color="black", lw=2.2, label=reference)
-                    ax.plot(t_o, o, color=COLOURS["gom"], lw=1.2, label="bonepose GOM")
+                    ax.plot(t_o, o, color=ours_colour or COLOURS["gom"], lw=1.2, label=ours)
                 ax.set_title(f"{side} {key[0]} {key[1]}", fontsize=9)
                 if r == len(sides) - 1:
-                    ax.set_xlabel("time (s)")
+                    ax.set_xlabel(xlabel)
                 if c == 0:
                     ax.set_ylabel("angle (deg)")
         axes[0, 0].legend(fontsize=7, frameon=False)

@@ -41,6 +41,9 @@ __all__ = [
     "pig_joint_centres",
     "pig_hip_centres",
     "pelvis_local",
+    "cgm1_agreement",
+    "read_c3d_points_raw",
+    "CGM1_COLUMNS",
     "hip_rule_rows",
     "HIP_RULE_COLUMNS",
 ]
@@ -255,3 +258,41 @@ def hip_rule_rows(reference: str, rule: str, model: Model, table: dict[str, list
             }
         )
     return rows
+
+
+#: The columns of :func:`cgm1_agreement`.
+CGM1_COLUMNS = ("output", "side", "component", "n_frames", "mean_abs_diff_deg", "max_abs_diff_deg", "reference_range_deg")
+
+
+def cgm1_agreement(angles: dict[str, NDArray], c3d: str | Path) -> tuple[dict[str, list], dict]:
+    """bonepose's CGM1 angle outputs ({``RHipAngles``: (N, 3) deg ...}) against Plug-in Gait's own in the trial's C3D.
+
+    Per output, side and component (sagittal, frontal, transverse): the mean
+    and largest |difference| over the frames both have, and the reference's
+    range. Also the overlay curves of the sagittal components, as
+    :func:`bonepose.figures.fig_realdata_overlay` takes them.
+    """
+    points = read_c3d_points_raw(c3d, list(angles))
+    rows: dict[str, list] = {c: [] for c in CGM1_COLUMNS}
+    curves: dict = {"right": {}, "left": {}}
+    for name, ours in angles.items():
+        ref = points[name]
+        side = "right" if name.startswith("R") else "left"
+        for k, comp in enumerate(("sagittal", "frontal", "transverse")):
+            d = np.abs(ours[:, k] - ref[:, k])
+            ok = np.isfinite(d)
+            for c, v in zip(CGM1_COLUMNS, (name[1:], side, comp, int(ok.sum()), float(d[ok].mean()), float(d[ok].max()), float(np.ptp(ref[ok, k]))), strict=True):
+                rows[c].append(v)
+        t = np.arange(len(ours))
+        curves[side][(name[1:].removesuffix("Angles"), "sagittal")] = (t, ours[:, 0], t, ref[:, 0])
+    return rows, curves
+
+
+def read_c3d_points_raw(c3d: str | Path, names: list[str]) -> dict[str, NDArray]:
+    """Named C3D points as stored (Plug-in Gait's angles: degrees in the point slots); an all-zero frame is a gap."""
+    from .io.c3d import read_c3d_points
+
+    out = read_c3d_points(c3d, names)
+    for a in out.values():
+        a[np.all(a == 0.0, axis=1)] = np.nan
+    return out

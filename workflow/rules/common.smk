@@ -73,6 +73,8 @@ REALDATA = (
         "results/tables/realdata_pig.csv",
         "results/figures/realdata_pig.png",
         "results/tables/realdata_hip_centres.csv",
+        "results/tables/realdata_cgm1.csv",
+        "results/figures/realdata_cgm1.png",
     ]
     if REALDATA_ON
     else []

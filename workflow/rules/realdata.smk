@@ -95,3 +95,32 @@ rule realdata_hip_centres:
         code=code("realdata_hip_centres"),
     script:
         "../scripts/realdata_hip_centres.py"
+
+
+rule realdata_cgm1:
+    """The Vicon trial through CGM1 frame by frame (bonepose reconstruct --model cgm1), against the Plug-in Gait output stored in it."""
+    input:
+        static=RD["pig"]["static"],
+        trial=RD["pig"]["trial"],
+        marker_map=RD["pig"]["marker_map"],
+        vsk=RD["pig"]["vsk"],
+    output:
+        angles="results/realdata/cgm1/angles.csv",
+        c3d="results/realdata/cgm1/angles.c3d",
+        summary="results/realdata/cgm1/summary.json",
+        table=report("results/tables/realdata_cgm1.csv", caption="../report/realdata_cgm1.rst", category="Real data"),
+        figure=report("results/figures/realdata_cgm1.png", caption="../report/realdata_cgm1_fig.rst", category="Real data"),
+        figure_svg="results/figures/realdata_cgm1.svg",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
+    log:
+        log_of("realdata_cgm1"),
+    benchmark:
+        bench_of("realdata_cgm1")
+    params:
+        code=code("realdata_cgm1"),
+    script:
+        "../scripts/realdata_cgm1.py"
