@@ -39,7 +39,7 @@ from .so3 import frame_from_axes
 
 Array = NDArray[np.float64]
 
-__all__ = ["calibrate", "recalibrate", "static_positions", "JointAxis", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG"]
+__all__ = ["calibrate", "recalibrate", "static_frames", "StaticFrame", "static_positions", "JointAxis", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG"]
 
 
 
@@ -333,6 +333,26 @@ def _static_frame(R: Array, origin: Array, axis: Array | None = None) -> dict[st
     return out
 
 
+@dataclass(frozen=True)
+class StaticFrame:
+    """A segment's anatomical frame in the static trial: rotation (3, 3), origin (m), and the landmark axis that set it (None for the pelvis)."""
+
+    R: Array
+    origin_m: Array
+    axis: Array | None
+
+
+def static_frames(model: Model) -> dict[str, StaticFrame]:
+    """Every segment's :class:`StaticFrame`, from ``model.meta["static_frames"]`` (which :func:`calibrate` writes)."""
+    frames = model.meta.get("static_frames")
+    if frames is None or set(frames) != set(model.names):
+        raise ValueError("the model has no static frames for every segment (written by an older bonepose?): calibrate again")
+    return {
+        k: StaticFrame(np.array(v["R"], dtype=float), np.array(v["origin_m"], dtype=float), np.array(v["axis"], dtype=float) if "axis" in v else None)
+        for k, v in frames.items()
+    }
+
+
 def recalibrate(model: Model, centres_m: dict[str, Array]) -> Model:
     """The model calibrated again from its static trial with some joint centres moved.
 
@@ -348,12 +368,11 @@ def recalibrate(model: Model, centres_m: dict[str, Array]) -> Model:
     (``meta["hip_joint_centres_m"]``) and the static-pose check follow.
     With no centre moved it returns the same model (to rounding).
     """
-    frames = model.meta.get("static_frames")
-    if frames is None or set(frames) != set(model.names):
-        raise ValueError("the model has no static frames for every segment (written by an older bonepose?): calibrate again")
-    R0 = {k: np.array(v["R"], dtype=float) for k, v in frames.items()}
-    o0 = {k: np.array(v["origin_m"], dtype=float) for k, v in frames.items()}
-    axis = {k: np.array(v["axis"], dtype=float) for k, v in frames.items() if "axis" in v}
+    static = static_frames(model)
+    frames = model.meta["static_frames"]
+    R0 = {k: f.R for k, f in static.items()}
+    o0 = {k: f.origin_m for k, f in static.items()}
+    axis = {k: f.axis for k, f in static.items() if f.axis is not None}
     known = {j.centre_label for j in model.joint_list()} | {k for k in model.points if k.startswith("AJC")}
     unknown = set(centres_m) - known
     if unknown:

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .calibration import recalibrate
+from .calibration import recalibrate, static_frames
 from .joint_centres import HARRINGTON_SD_M
 from .methods import reconstruct, reconstruct_trials
 from .methods.gom import GomOptions
@@ -100,13 +100,12 @@ def conditions(offsets_m: list[float], axes: str = "xyz") -> list[Condition]:
 
 def displaced(model: Model, offset_m: Array) -> Model:
     """``model`` with every hip centre moved by ``offset_m`` (3,) in the pelvis frame (z lateral on each side), frames rebuilt."""
-    frames = model.meta["static_frames"]
-    R = np.array(frames["pelvis"]["R"])
+    frames = static_frames(model)
     centres = {}
     for side in model.meta["sides"]:
         sfx = SIDE_SUFFIX[side]
         d = np.asarray(offset_m, dtype=float) * np.array([1.0, 1.0, SIDE_SIGN[side]])
-        centres[f"HJC{sfx}"] = np.array(frames[f"thigh{sfx}"]["origin_m"]) + R @ d
+        centres[f"HJC{sfx}"] = frames[f"thigh{sfx}"].origin_m + frames["pelvis"].R @ d
     return recalibrate(model, centres)
 
 
@@ -116,9 +115,8 @@ def score_model(model: Model, markers: Array) -> Model:
 
     som = reconstruct("som", model, markers)
     fits = functional_centres(model, som.poses, hips=True)
-    frames = model.meta["static_frames"]
-    R, o = np.array(frames["pelvis"]["R"]), np.array(frames["pelvis"]["origin_m"])
-    return recalibrate(model, {f"HJC{SIDE_SUFFIX[side]}": R @ fit.parent_m + o for side, fit in fits.hips.items()})
+    pelvis = static_frames(model)["pelvis"]
+    return recalibrate(model, {f"HJC{SIDE_SUFFIX[side]}": pelvis.R @ fit.parent_m + pelvis.origin_m for side, fit in fits.hips.items()})
 
 
 def _keep(rec: dict[str, list]) -> list[tuple]:
@@ -278,19 +276,23 @@ def score_sweep(model: Model, truth: Truth, sim: SimulationSettings, scales: lis
     return cols
 
 
-def _cell(summary: dict[str, list], condition: str, method: str, measure: str, joint: str, side: str, component: str) -> tuple[float, float, float]:
-    for k in range(len(summary["mean"])):
-        if (summary["condition"][k], summary["method"][k], summary["measure"][k], summary["joint"][k], summary["side"][k], str(summary["component"][k])) == (condition, method, measure, joint, side, component):
-            return float(summary["mean"][k]), float(summary["ci95_low"][k]), float(summary["ci95_high"][k])
-    return float("nan"), float("nan"), float("nan")
+def _row(table: dict[str, list], condition: str, method: str, measure: str, joint: str, side: str, component: str) -> int | None:
+    """The index of one (condition, method, measure, joint, side, component) row of a summary or tests table, None if absent."""
+    want = (condition, method, measure, joint, side, component)
+    keys = zip(table["condition"], table["method"], table["measure"], table["joint"], table["side"], table["component"], strict=True)
+    return next((k for k, (*head, comp) in enumerate(keys) if (*head, str(comp)) == want), None)
 
 
-def _test(tests: dict[str, list], condition: str, method: str, measure: str, joint: str, side: str, component: str) -> tuple[float, float]:
-    """(mean difference method − GOM, Holm p) of one test."""
-    for k in range(len(tests["method"])):
-        if (tests["condition"][k], tests["method"][k], tests["measure"][k], tests["joint"][k], tests["side"][k], str(tests["component"][k])) == (condition, method, measure, joint, side, component):
-            return float(tests["mean_difference"][k]), float(tests["p_holm"][k])
-    return float("nan"), float("nan")
+def _cell(summary: dict[str, list], *key: str) -> tuple[float, float, float]:
+    """(mean, CI low, CI high) of one summary row (NaN if absent)."""
+    k = _row(summary, *key)
+    return (float("nan"),) * 3 if k is None else (float(summary["mean"][k]), float(summary["ci95_low"][k]), float(summary["ci95_high"][k]))
+
+
+def _test(tests: dict[str, list], *key: str) -> tuple[float, float]:
+    """(mean difference method − GOM, Holm p) of one test (NaN if absent)."""
+    k = _row(tests, *key)
+    return (float("nan"),) * 2 if k is None else (float(tests["mean_difference"][k]), float(tests["p_holm"][k]))
 
 
 #: What the report follows: (measure, joint, component, label).

@@ -72,6 +72,7 @@ from numpy.typing import NDArray
 from .exceptions import InputError
 from .io.markermap import MarkerMap
 from .io.trial import MarkerTrial
+from .so3 import exp_so3, frame_from_axes, normalize
 
 Array = NDArray[np.float64]
 
@@ -188,23 +189,6 @@ class CGM1Markers:
         return [self.rasi, self.lasi, *self.back] + [m for s in SIDES for m in self.side[s].values()]
 
 
-def _unit(v: Array) -> Array:
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
-def _frame(z_like: Array, y_like: Array, *, primary: str) -> Array:
-    """(N, 3, 3) frames, columns X, Y, Z: ``primary`` "z" keeps Z along ``z_like`` and makes Y ⟂ it; "y" keeps Y."""
-    if primary == "z":
-        z = _unit(z_like)
-        y = _unit(y_like - np.sum(y_like * z, axis=-1, keepdims=True) * z)
-        x = np.cross(y, z)
-    else:
-        y = _unit(y_like)
-        x = _unit(z_like - np.sum(z_like * y, axis=-1, keepdims=True) * y)  # here z_like is the X-like direction
-        z = np.cross(x, y)
-    return np.stack([x, y, z], axis=-1)
-
-
 def davis_hjc(subject: Subject, side: str, inter_asis_m: float) -> Array:
     """Davis et al. (1991)'s hip centre of ``side`` in the CGM1 pelvis frame (3,) m."""
     mean_ll_mm = 500.0 * (subject.leg_length_m["right"] + subject.leg_length_m["left"])
@@ -220,10 +204,10 @@ def davis_hjc(subject: Subject, side: str, inter_asis_m: float) -> Array:
 
 def chord(proximal: Array, wand: Array, lateral: Array, offset_m: float) -> Array:
     """The chord function (see the module): the joint centre (N, 3) m from the centre above, a wand and the lateral marker."""
-    u = _unit(proximal - lateral)
+    u = normalize(proximal - lateral)
     dist = np.linalg.norm(proximal - lateral, axis=-1, keepdims=True)
     w = wand - lateral
-    w = -_unit(w - np.sum(w * u, axis=-1, keepdims=True) * u)  # in the plane, away from the wand
+    w = -normalize(w - np.sum(w * u, axis=-1, keepdims=True) * u)  # in the plane, away from the wand
     c = np.clip(offset_m / dist, -1.0, 1.0)
     return lateral + offset_m * (c * u + np.sqrt(1.0 - c * c) * w)
 
@@ -254,19 +238,11 @@ class CGM1Calibration:
     static_rotation_rad: dict[str, float]
 
 
-def _rz(a: float) -> Array:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _ry(a: float) -> Array:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def _rx(a: float) -> Array:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+def _about(axis: int, angle: float) -> Array:
+    """The rotation (3, 3) by ``angle`` (rad) about the frame's axis ``axis`` (0 X, 1 Y, 2 Z)."""
+    w = np.zeros(3)
+    w[axis] = angle
+    return exp_so3(w)
 
 
 def _yxz(R: Array) -> Array:
@@ -286,7 +262,7 @@ def _segments(pos: dict[str, Array], markers: CGM1Markers, subject: Subject, hjc
     rasi, lasi = pos[markers.rasi], pos[markers.lasi]
     mid = 0.5 * (rasi + lasi)
     back = np.mean([pos[m] for m in markers.back], axis=0)
-    Rp = _frame(mid - back, lasi - rasi, primary="y")
+    Rp = frame_from_axes(lasi - rasi, mid - back, "yx")
     R: dict[str, Array] = {"pelvis": Rp}
     origin: dict[str, Array] = {"pelvis": mid}
     centres: dict[str, Array] = {}
@@ -298,15 +274,15 @@ def _segments(pos: dict[str, Array], markers: CGM1Markers, subject: Subject, hjc
         ajc = chord(kjc, pos[m["TIB"]], pos[m["ANK"]], 0.5 * subject.ankle_width_m[side] + r)
         knee_axis = kjc - pos[m["KNE"]] if right else pos[m["KNE"]] - kjc  # to the left
         ankle_axis = ajc - pos[m["ANK"]] if right else pos[m["ANK"]] - ajc
-        R[f"femur{sfx}"], origin[f"femur{sfx}"] = _frame(hjc - kjc, knee_axis, primary="z"), kjc
-        Rt = _frame(kjc - ajc, ankle_axis, primary="z")
+        R[f"femur{sfx}"], origin[f"femur{sfx}"] = frame_from_axes(hjc - kjc, knee_axis, "zy"), kjc
+        Rt = frame_from_axes(kjc - ajc, ankle_axis, "zy")
         R[f"tibia{sfx}"], origin[f"tibia{sfx}"] = Rt, ajc
         tau = subject.tibial_torsion_rad[side]
-        R[f"tibia_untorsioned{sfx}"], origin[f"tibia_untorsioned{sfx}"] = Rt @ _rz(tau if right else -tau), ajc
-        foot = _frame(ajc - pos[m["TOE"]], Rt[..., 1], primary="z")
+        R[f"tibia_untorsioned{sfx}"], origin[f"tibia_untorsioned{sfx}"] = Rt @ _about(2, tau if right else -tau), ajc
+        foot = frame_from_axes(ajc - pos[m["TOE"]], Rt[..., 1], "zy")
         if offsets is not None:
             p, q = offsets[side]
-            foot = foot @ (_ry(-p) @ _rx(q if right else -q))
+            foot = foot @ (_about(1, -p) @ _about(0, q if right else -q))
         R[f"foot{sfx}"], origin[f"foot{sfx}"] = foot, ajc
         centres[f"HJC{sfx}"], centres[f"KJC{sfx}"], centres[f"AJC{sfx}"] = hjc, kjc, ajc
     return CGM1Segments(R=R, origin=origin, centres=centres)
@@ -335,7 +311,7 @@ def calibrate_cgm1(static: MarkerTrial, markermap: MarkerMap, subject: Subject) 
     for side in SIDES:
         m, sfx = markers.side[side], "_r" if side == "right" else "_l"
         unc = segs.R[f"foot{sfx}"]
-        flat = _frame(pos[m["HEE"]] - pos[m["TOE"]], segs.R[f"tibia{sfx}"][..., 1], primary="z")
+        flat = frame_from_axes(pos[m["HEE"]] - pos[m["TOE"]], segs.R[f"tibia{sfx}"][..., 1], "zy")
         ang = _yxz(np.einsum("nji,njk->nik", unc, flat))
         ok = np.all(np.isfinite(ang), axis=1)
         if not ok.any():

@@ -31,8 +31,9 @@ log = logging.getLogger("bonepose")
 CGM1_OUTPUTS = ("angles.csv", "angles.c3d", "summary.json")
 
 
-def cgm1_files(*, static: Path, trial: Path, markers: Path, vsk: Path | None, out: Path, vertical: str | None = None) -> dict:
-    """Calibrate CGM1 on ``static`` with the subject's ``vsk``, compute ``trial``'s angles frame by frame, write :data:`CGM1_OUTPUTS`; return the summary."""
+def cgm1_files(*, static: Path, trial: Path, markers: Path, vsk: Path | None, out: Path, vertical: str | None = None) -> tuple[dict, dict[str, np.ndarray]]:
+    """Calibrate CGM1 on ``static`` with the subject's ``vsk``, compute ``trial``'s angles frame by frame, write :data:`CGM1_OUTPUTS`;
+    return the summary and the angles ({``RHipAngles``: (N, 3) deg, ...}) that were written."""
     from .exceptions import InputError
     from .io.atomic import atomic_write_text
     from .io.c3d import write_c3d
@@ -96,4 +97,4 @@ def cgm1_files(*, static: Path, trial: Path, markers: Path, vsk: Path | None, ou
         if v:
             log.warning("warning: %s: %d of %d frames lack a marker it needs (empty in angles.csv, a gap in angles.c3d)", k, v, n)
     log.info("wrote %s into %s: CGM1 angles of %d frames", ", ".join(CGM1_OUTPUTS), outputs.out, n)
-    return summary
+    return summary, {k: ang[k] for k in names}

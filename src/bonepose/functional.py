@@ -291,8 +291,7 @@ def calibrate_functional(
     fits = functional_centres(first, poses, hips=hip.method == "functional", knees=knee == "sara", ankles=ankle == "sara", source=movement.source)
     warnings: list[str] = []
     for (joint, side), why in fits.unfit.items():
-        instead = None if fallback is None else (f"{fallback.label()}'s centre" if joint == "hip" else f"the {'epicondylar' if joint == 'knee' else 'malleolar'} axis")
-        _refuse_or_warn(movement.source, f"{joint}{SIDE_SUFFIX[side]} (functional)", f"the {side} {joint} cannot be fitted: {why}", "use a marker set with three markers per segment", instead, warnings)
+        _refuse_or_warn(movement.source, joint, side, f"the {side} {joint} cannot be fitted: {why}", "use a marker set with three markers per segment", fallback, warnings)
     given: dict[str, tuple[float, float, float]] = {side: tuple(float(x) for x in c) for side, c in first.meta["hip_joint_centres_m"].items()} if hip.method != "functional" else {}  # type: ignore[misc]
     for side, f in fits.hips.items():
         if not f.determined:
@@ -300,7 +299,7 @@ def calibrate_functional(
                 f"the movement does not determine the {side} hip centre (a systematic mismatch the size of the residual, {1e3 * f.residual_m:.1f} mm, "
                 f"could move it {1e2 * f.sensitivity_m:.1f} cm; at most {1e2 * MAX_SENSITIVITY_M:g} cm is accepted: it needs hip motion in two planes)"
             )
-            _refuse_or_warn(movement.source, f"hip{SIDE_SUFFIX[side]} (functional)", why, "give a hip star-arc trial with --functional", None if fallback is None else f"{fallback.label()}'s centre", warnings)
+            _refuse_or_warn(movement.source, "hip", side, why, "give a hip star-arc trial with --functional", fallback, warnings)
             continue
         given[side] = (float(f.parent_m[0]), float(f.parent_m[1]), float(f.parent_m[2]))
     wanted = set(sides) if hip.method == "functional" else set()
@@ -312,16 +311,16 @@ def calibrate_functional(
     axes: dict[str, dict[str, JointAxis]] = {"knee": {}, "ankle": {}}
     if fits.knees or fits.ankles:
         st = reconstruct("som", first, _static_markers(static, labels)).poses
-        for joint, parent, anatomical, joint_fits in (("knee", "thigh", "epicondylar", fits.knees), ("ankle", "shank", "malleolar", fits.ankles)):
+        for joint, parent, joint_fits in (("knee", "thigh", fits.knees), ("ankle", "shank", fits.ankles)):
             for side, k in joint_fits.items():
                 if not k.determined:
                     why = (
                         f"the movement does not determine the {side} {joint}'s axis (its second-least singular value is {k.axis_ratio:.1f} times the least; "
                         f"at least {MIN_AXIS_RATIO:g} is needed: a hinge-like motion of the {joint})"
                     )
-                    _refuse_or_warn(movement.source, f"{joint}{SIDE_SUFFIX[side]} (functional)", why, "give a functional trial with --functional", None if fallback is None else f"the {anatomical} axis", warnings)
+                    _refuse_or_warn(movement.source, joint, side, why, "give a functional trial with --functional", fallback, warnings)
                     continue
-                i = st.index(f"{parent}{'_r' if side == 'right' else '_l'}")
+                i = st.index(f"{parent}{SIDE_SUFFIX[side]}")
                 R, p = st.R[0, i], st.p[0, i]
                 axes[joint][side] = JointAxis(axis=R @ k.parent_axis, centre_m=R @ k.parent_m + p)
     model = calibrate(static, markermap, sides, hip=HipCentre("given", given, source=movement.source), knee_axes=axes["knee"] or None, ankle_axes=axes["ankle"] or None, feet=feet)
@@ -330,10 +329,16 @@ def calibrate_functional(
     return model, fits, warnings
 
 
-def _refuse_or_warn(source: str, where: str, why: str, hint: str, instead: str | None, warnings: list[str]) -> None:
-    """An undetermined functional fit: an InputError (``hint``, or --functional-fallback), or with a fallback (``instead``) a warning."""
-    if instead is None:
-        raise InputError(source, where, f"{why}: {hint}, or --functional-fallback")
+#: What an undetermined functional axis falls back to, by joint.
+_ANATOMICAL_AXIS = {"knee": "the epicondylar axis", "ankle": "the malleolar axis"}
+
+
+def _refuse_or_warn(source: str, joint: str, side: str, why: str, hint: str, fallback: HipCentre | None, warnings: list[str]) -> None:
+    """An undetermined or unfitted functional fit of ``joint`` on ``side``: an InputError (``hint``, or --functional-fallback),
+    or with a fallback a warning that names what is used instead (the fallback's hip centre, the anatomical axis)."""
+    if fallback is None:
+        raise InputError(source, f"{joint}{SIDE_SUFFIX[side]} (functional)", f"{why}: {hint}, or --functional-fallback")
+    instead = f"{fallback.label()}'s centre" if joint == "hip" else _ANATOMICAL_AXIS[joint]
     warnings.append(f"{why}: {instead} used instead")
 
 

@@ -123,8 +123,7 @@ def pig_reference(points: dict[str, NDArray], side: str) -> dict[tuple[str, str]
     p = "R" if side == "right" else "L"
     out = {}
     for joint, name in (("hip", f"{p}HipAngles"), ("knee", f"{p}KneeAngles")):
-        a = np.array(points[name], dtype=float)
-        a[np.all(a == 0.0, axis=1)] = np.nan
+        a = _zero_frames_as_gaps(points[name])
         for k, comp in enumerate(("flexion", "adduction", "rotation")):
             out[(joint, comp)] = a[:, k]
     return out
@@ -292,7 +291,11 @@ def read_c3d_points_raw(c3d: str | Path, names: list[str]) -> dict[str, NDArray]
     """Named C3D points as stored (Plug-in Gait's angles: degrees in the point slots); an all-zero frame is a gap."""
     from .io.c3d import read_c3d_points
 
-    out = read_c3d_points(c3d, names)
-    for a in out.values():
-        a[np.all(a == 0.0, axis=1)] = np.nan
-    return out
+    return {k: _zero_frames_as_gaps(a) for k, a in read_c3d_points(c3d, names).items()}
+
+
+def _zero_frames_as_gaps(values: NDArray) -> NDArray:
+    """A copy of a point's (N, 3) values with its all-zero frames NaN: how a C3D writer marks a frame it could not compute."""
+    a = np.array(values, dtype=float)
+    a[np.all(a == 0.0, axis=1)] = np.nan
+    return a

@@ -67,7 +67,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ..calibration import recalibrate
+from ..calibration import recalibrate, static_frames
 from ..joint_centres import HARRINGTON_SD_M
 from ..model import BallJoint, Coordinates, Model, Poses, Segment
 from . import gom
@@ -167,10 +167,7 @@ class SelfCalibration:
 
 
 def unknowns(model: Model, prior: CentrePrior) -> list[CentreUnknown]:
-    frames = model.meta.get("static_frames")
-    if frames is None:
-        raise ValueError("gom_sc needs the model's static frames (meta['static_frames']): calibrate again with this bonepose")
-    R0 = {k: np.array(v["R"], dtype=float) for k, v in frames.items()}
+    frames = static_frames(model)
     out = []
     for j in model.joint_list():
         if j.kind not in prior.joints:
@@ -178,13 +175,14 @@ def unknowns(model: Model, prior: CentrePrior) -> list[CentreUnknown]:
         parent, child = model.segments[j.parent], model.segments[j.child]
         if not isinstance(child.joint, BallJoint):
             raise ValueError(f"gom_sc estimates centres of ball joints; {j.name} is a {child.joint.kind}")
-        Rp, Rc = R0[parent.name], R0[child.name]
+        Rp, Rc = frames[parent.name].R, frames[child.name].R
         if j.kind == "hip":
             v_lab = Rp
             sd = np.asarray(prior.hip_sd_m, dtype=float)
             names = tuple(f"{j.centre_label}.{a}" for a in "xyz")
         else:
-            axis = np.array(frames[parent.name]["axis"], dtype=float)  # the thigh's knee axis, the shank's malleolar axis
+            axis = frames[parent.name].axis  # the thigh's knee axis, the shank's malleolar axis
+            assert axis is not None
             v_lab = (axis / np.linalg.norm(axis))[:, None]
             sd = np.array([prior.knee_sd_m if j.kind == "knee" else prior.ankle_sd_m])
             names = (f"{j.centre_label}.axis",)
@@ -206,9 +204,8 @@ def shifted(model: Model, blocks: list[CentreUnknown], theta: Array) -> Model:
         delta[b.child] = delta[b.child] + b.v_child @ t
     for i in range(model.n_segments):
         local[i] = local[i] - delta[i]
-        for g in range(model.n_segments):
-            if par[g] == i:
-                jc[g] = jc[g] - delta[i]
+        if par[i] >= 0:  # its centre in the parent's frame moves with the parent's origin
+            jc[i] = jc[i] - delta[par[i]]
     segs = tuple(Segment(s.name, s.parent, s.joint, s.joint_name, jc[i], s.markers, local[i], s.side, s.kind) for i, s in enumerate(model.segments))
     names = model.names
     points = {n: (seg, np.asarray(xyz, dtype=float) - delta[names.index(seg)]) for n, (seg, xyz) in model.points.items()}
@@ -348,13 +345,12 @@ def self_calibrate(model: Model, markers: Array, options: gom.GomOptions = gom.G
             H = scale * Hd + np.diag(lam)
         else:
             g = _gradient(current, blocks, q, markers, wm, frames)
-    frames0 = model.meta["static_frames"]
+    frames0 = static_frames(model)
     centres: dict[str, Array] = {}
     k = 0
     for b in blocks:
         d = b.v_parent.shape[1]
-        child = model.segments[b.child]
-        centres[b.label] = np.array(frames0[child.name]["origin_m"], dtype=float) + b.v_lab @ theta[k : k + d]
+        centres[b.label] = frames0[model.segments[b.child].name].origin_m + b.v_lab @ theta[k : k + d]
         k += d
     final = recalibrate(model, centres)
     est = SelfCalibration(
@@ -372,10 +368,9 @@ def self_calibrate(model: Model, markers: Array, options: gom.GomOptions = gom.G
     final.meta["hip_joint_centre"] = f"self-calibrated by gom_sc from {model.meta.get('hip_joint_centre', 'the calibration')}"
     final.meta["self_calibration"] = est.summary()
     # GOM on the rebuilt model, started from the estimate's poses in the new frames (the same optimum: the frames are a gauge)
-    R0 = {k: np.array(v["R"], dtype=float) for k, v in frames0.items()}
-    R1 = {k: np.array(v["R"], dtype=float) for k, v in final.meta["static_frames"].items()}
+    frames1 = static_frames(final)
     last = current.forward(q)
-    change = np.stack([R0[n].T @ R1[n] for n in model.names])  # (S, 3, 3): old frame to new, fixed in each segment
+    change = np.stack([frames0[n].R.T @ frames1[n].R for n in model.names])  # (S, 3, 3): old frame to new, fixed in each segment
     qs, info = gom.solve(gom.Problem(final), markers, final.coordinates(Poses(R=last.R @ change, p=last.p, segments=last.segments)), w, options)
     rec = gom.result(final, qs, info, markers, w, e, method="gom_sc")
     rec.model = final
