@@ -31,6 +31,7 @@ include: "workflow/rules/realdata.smk"
 include: "workflow/rules/beyond.smk"
 include: "workflow/rules/seeds.smk"
 include: "workflow/rules/centres.smk"
+include: "workflow/rules/cgm1.smk"
 
 
 rule all:
@@ -44,3 +45,4 @@ rule all:
         BEYOND_OUT,
         SEEDS_OUT,
         CENTRES_OUT,
+        CGM1_OUT,

@@ -87,6 +87,20 @@ centre_study:
   offsets_m: [0.01, 0.02, 0.03]
   score_scales: [0.0, 0.1, 0.25, 0.5, 1.0]
 
+# Does GOM on CGM1 beat Plug-in Gait's own frame-by-frame solution? The Vicon sample's CGM1
+# model (realdata.pig's files), GOM's reconstruction of its movement trial as the truth, the
+# paper's artefact limits, both methods on the same trials. About 2 s.
+cgm1_study:
+  enabled: true
+  trials: 100
+  artefact_models: [sinusoid, joint_driven]
+  # One right gait cycle of the Vicon movement trial, heel strike to heel strike (Zeni et al. 2008's
+  # method), resampled onto this many frames at this rate (the trial's own 120 Hz); truth.cutoff_hz.
+  cycle_start_s: 0.25
+  cycle_end_s: 1.29
+  frames: 125
+  rate_hz: 120.0
+
 # Real trials: bonepose GOM (both legs) beside OpenSim IK and Vicon Plug-in Gait.
 realdata:
   enabled: true

@@ -121,7 +121,7 @@ def test_the_cli_writes_plug_in_gaits_angles_into_a_c3d_and_a_table(tmp_path):
 
     from helpers import run_cli
 
-    args = ["reconstruct", "--model", "cgm1", "--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(MAPS / "plugin_gait.yaml")]
+    args = ["reconstruct", "--model", "cgm1", "--method", "pig", "--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(MAPS / "plugin_gait.yaml")]
     r = run_cli(*args, "--vsk", str(PIG / "Test.vsk"), "--out", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["angles.c3d", "angles.csv", "summary.json"]
@@ -152,6 +152,8 @@ def test_the_real_data_stage_reproduces_plug_in_gait(run_dir):
     import pandas as pd
 
     t = pd.read_csv(run_dir / "results" / "tables" / "realdata_cgm1.csv")
-    assert len(t) == 5 * 2 * 3 and (t.n_frames == 323).all()
-    assert (t.mean_abs_diff_deg <= 1e-4).all() and (t.max_abs_diff_deg <= 1e-4).all()
-    assert (run_dir / "results" / "realdata" / "cgm1" / "angles.c3d").stat().st_size > 0
+    assert len(t) == 2 * 5 * 2 * 3 and (t.n_frames == 323).all() and sorted(set(t.method)) == ["gom", "pig"]
+    pig = t[t.method == "pig"]
+    assert (pig.mean_abs_diff_deg <= 1e-4).all() and (pig.max_abs_diff_deg <= 1e-4).all()
+    for method in ("pig", "gom"):
+        assert (run_dir / "results" / "realdata" / "cgm1" / method / "angles.c3d").stat().st_size > 0

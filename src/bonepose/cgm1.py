@@ -87,6 +87,8 @@ __all__ = [
     "cgm1_segments",
     "progression_frame",
     "cgm1_angles",
+    "foot_frames",
+    "untorsioned",
     "ANGLE_NAMES",
     "SIDES",
     "MIN_TRAVEL_M",
@@ -188,6 +190,10 @@ class CGM1Markers:
     def labels(self) -> list[str]:
         return [self.rasi, self.lasi, *self.back] + [m for s in SIDES for m in self.side[s].values()]
 
+    def foot_labels(self) -> list[str]:
+        """The heel and toe markers of both sides."""
+        return [self.side[s][k] for s in SIDES for k in ("HEE", "TOE")]
+
 
 def davis_hjc(subject: Subject, side: str, inter_asis_m: float) -> Array:
     """Davis et al. (1991)'s hip centre of ``side`` in the CGM1 pelvis frame (3,) m."""
@@ -253,9 +259,24 @@ def _yxz(R: Array) -> Array:
     return np.stack([a, b, c], axis=-1)
 
 
-def _positions(trial: MarkerTrial, markers: CGM1Markers) -> dict[str, Array]:
-    xyz = trial.select(markers.labels(), what="CGM1 marker")
-    return {lab: xyz[:, k] for k, lab in enumerate(markers.labels())}
+def _positions(trial: MarkerTrial, markers: CGM1Markers, feet: bool = True) -> dict[str, Array]:
+    labels = markers.labels() if feet else [m for m in markers.labels() if m not in markers.foot_labels()]
+    xyz = trial.select(labels, what="CGM1 marker")
+    return {lab: xyz[:, k] for k, lab in enumerate(labels)}
+
+
+def untorsioned(tibia: Array, torsion_rad: float, side: str) -> Array:
+    """The untorsioned tibia (N, 3, 3) of the torsioned one: turned about its Z by ``Rz(+τ)`` on the right, ``Rz(−τ)`` on the left."""
+    return tibia @ _about(2, torsion_rad if side == "right" else -torsion_rad)
+
+
+def foot_frames(ajc: Array, toe: Array, tibia: Array, side: str, offsets: tuple[float, float] | None) -> Array:
+    """CGM1's foot (N, 3, 3) of ``side``: Z from the toe marker to the AJC, Y the tibia's made orthogonal to it, turned by the static offsets ``(p, q)`` (rad) when given."""
+    foot = frame_from_axes(ajc - toe, tibia[..., 1], "zy")
+    if offsets is not None:
+        p, q = offsets
+        foot = foot @ (_about(1, -p) @ _about(0, q if side == "right" else -q))
+    return foot
 
 
 def _segments(pos: dict[str, Array], markers: CGM1Markers, subject: Subject, hjc_pelvis: dict[str, Array], offsets: dict[str, tuple[float, float]] | None) -> CGM1Segments:
@@ -277,13 +298,12 @@ def _segments(pos: dict[str, Array], markers: CGM1Markers, subject: Subject, hjc
         R[f"femur{sfx}"], origin[f"femur{sfx}"] = frame_from_axes(hjc - kjc, knee_axis, "zy"), kjc
         Rt = frame_from_axes(kjc - ajc, ankle_axis, "zy")
         R[f"tibia{sfx}"], origin[f"tibia{sfx}"] = Rt, ajc
-        tau = subject.tibial_torsion_rad[side]
-        R[f"tibia_untorsioned{sfx}"], origin[f"tibia_untorsioned{sfx}"] = Rt @ _about(2, tau if right else -tau), ajc
-        foot = frame_from_axes(ajc - pos[m["TOE"]], Rt[..., 1], "zy")
-        if offsets is not None:
-            p, q = offsets[side]
-            foot = foot @ (_about(1, -p) @ _about(0, q if right else -q))
-        R[f"foot{sfx}"], origin[f"foot{sfx}"] = foot, ajc
+        R[f"tibia_untorsioned{sfx}"], origin[f"tibia_untorsioned{sfx}"] = untorsioned(Rt, subject.tibial_torsion_rad[side], side), ajc
+        if m["TOE"] in pos:
+            R[f"foot{sfx}"] = foot_frames(ajc, pos[m["TOE"]], Rt, side, None if offsets is None else offsets[side])
+        else:
+            R[f"foot{sfx}"] = np.full_like(Rt, np.nan)
+        origin[f"foot{sfx}"] = ajc
         centres[f"HJC{sfx}"], centres[f"KJC{sfx}"], centres[f"AJC{sfx}"] = hjc, kjc, ajc
     return CGM1Segments(R=R, origin=origin, centres=centres)
 
@@ -321,9 +341,10 @@ def calibrate_cgm1(static: MarkerTrial, markermap: MarkerMap, subject: Subject) 
     return CGM1Calibration(subject=subject, markers=markers, inter_asis_m=iad, hjc_pelvis_m=hjc, static_plantarflexion_rad=pf, static_rotation_rad=ro)
 
 
-def cgm1_segments(trial: MarkerTrial, cal: CGM1Calibration) -> CGM1Segments:
-    """Every frame's CGM1 segments of a movement trial (NaN where a marker is missing)."""
-    pos = _positions(trial, cal.markers)
+def cgm1_segments(trial: MarkerTrial, cal: CGM1Calibration, *, feet: bool = True) -> CGM1Segments:
+    """Every frame's CGM1 segments of a movement trial (NaN where a marker is missing); without ``feet`` the heel and
+    toe markers are not read and the feet are NaN."""
+    pos = _positions(trial, cal.markers, feet)
     offsets = {s: (cal.static_plantarflexion_rad[s], cal.static_rotation_rad[s]) for s in SIDES}
     return _segments(pos, cal.markers, cal.subject, cal.hjc_pelvis_m, offsets)
 

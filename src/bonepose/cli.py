@@ -79,9 +79,15 @@ def _parser() -> argparse.ArgumentParser:
         "--model",
         default="bonepose",
         choices=["bonepose", "cgm1"],
-        help="bonepose (default: ISB frames, Grood & Suntay angles, the methods) or cgm1 (Plug-in Gait's own model and angles, frame by frame; needs --vsk and a Plug-in Gait map; writes angles.csv, angles.c3d, summary.json)",
+        help="bonepose (default: ISB frames, Grood & Suntay angles, the methods) or cgm1 (Plug-in Gait's own model and angles, by GOM or frame by frame (--method pig); needs --vsk and a Plug-in Gait map; writes angles.csv, angles.c3d, summary.json)",
     )
-    r.add_argument("--method", default="gom", choices=method_names(), help="reconstruction method (default gom; gom_ks, gom_irls, gom_hinge and the self-calibrated gom_sc are GOM's variants beyond the paper)")
+    r.add_argument(
+        "--method",
+        default="gom",
+        choices=[*method_names(), "pig"],
+        help="reconstruction method (default gom; gom_ks, gom_irls, gom_hinge and the self-calibrated gom_sc are GOM's variants beyond the paper). "
+        "With --model cgm1: gom (GOM over CGM1's segments and joints) or pig (frame by frame, as Plug-in Gait computes it)",
+    )
     r.add_argument("--side", default="both", choices=SIDES, help="which legs to model (default both)")
     r.add_argument("--feet", choices=["ball", "hinge"], help="add a foot on each side (the map needs one) on a ball or hinge ankle")
     r.add_argument("--vsk", type=Path, help="Vicon .vsk: knee and ankle widths for maps without medial markers")
@@ -160,7 +166,7 @@ def _hip(a: argparse.Namespace) -> HipCentre:
 
 
 #: The options the CGM1 model defines for itself, with their defaults.
-_NOT_CGM1 = {"method": "gom", "side": "both", "feet": None, "hip_centre": "harrington", "hip_given_right": None, "hip_given_left": None, "knee_axis": "epicondyles", "ankle_axis": "malleoli", "functional": None, "functional_fallback": None, "gom_sc_centres": None}
+_NOT_CGM1 = {"side": "both", "weighting": "trial_mean", "feet": None, "hip_centre": "harrington", "hip_given_right": None, "hip_given_left": None, "knee_axis": "epicondyles", "ankle_axis": "malleoli", "functional": None, "functional_fallback": None, "gom_sc_centres": None}
 
 
 def reconstruct_command(a: argparse.Namespace) -> None:
@@ -169,11 +175,18 @@ def reconstruct_command(a: argparse.Namespace) -> None:
     if a.model == "cgm1":
         from .cgm1_trial import cgm1_files
 
+        if a.method not in ("gom", "pig"):
+            raise InputError(None, "--method", f"is {a.method}; with --model cgm1 expected gom (GOM over CGM1's segments and joints) or pig (frame by frame, as Plug-in Gait)")
         used = [k for k, default in _NOT_CGM1.items() if getattr(a, k) != default]
         if used:
             raise InputError(None, "--" + used[0].replace("_", "-"), "is not used with --model cgm1: CGM1 defines its own joint centres, segments and angles")
-        cgm1_files(static=a.static, trial=a.trial, markers=a.markers, vsk=a.vsk, out=a.out, vertical=a.vertical)
+        from .methods.gom import GomOptions
+
+        options = GomOptions(weighting="equal", max_iter=a.max_iter)
+        cgm1_files(static=a.static, trial=a.trial, markers=a.markers, vsk=a.vsk, out=a.out, method=a.method, vertical=a.vertical, gom_options=options)
         return
+    if a.method == "pig":
+        raise InputError(None, "--method", "pig is Plug-in Gait's own frame-by-frame CGM1: use it with --model cgm1")
 
     reconstruct_files(
         static=a.static,

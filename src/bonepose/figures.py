@@ -20,7 +20,7 @@ from numpy.typing import NDArray  # noqa: E402
 from .io.atomic import atomic_path  # noqa: E402
 from .registry import REGISTRY  # noqa: E402
 
-__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "save"]
+__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "fig_cgm1_study", "save"]
 
 STYLE = {
     "font.family": "DejaVu Sans",
@@ -195,11 +195,14 @@ def fig_realdata_overlay(
     ours: str = "bonepose GOM",
     ours_colour: str | None = None,
     xlabel: str = "time (s)",
+    more: tuple[tuple[str, str, dict], ...] = (),
 ) -> plt.Figure:
     """bonepose (GOM unless ``ours`` says otherwise) against another tool on a real trial.
 
     ``curves[side][(joint, component)] = (t_ours, ours_deg, t_ref, ref_deg)``;
-    one row per side, one column per (joint, component).
+    one row per side, one column per (joint, component). ``more`` adds
+    lines: (label, colour, curves of the same form, whose reference part is
+    not drawn again).
     """
     sides = list(curves)
     keys = list(dict.fromkeys(k for side in sides for k in curves[side]))
@@ -212,6 +215,10 @@ def fig_realdata_overlay(
                     t_o, o, t_r, ref = curves[side][key]
                     ax.plot(t_r, ref, color="black", lw=2.2, label=reference)
                     ax.plot(t_o, o, color=ours_colour or COLOURS["gom"], lw=1.2, label=ours)
+                for lab, colour, extra in more:
+                    if key in extra.get(side, {}):
+                        t_x, x = extra[side][key][:2]
+                        ax.plot(t_x, x, color=colour, lw=1.2, label=lab)
                 ax.set_title(f"{side} {key[0]} {key[1]}", fontsize=9)
                 if r == len(sides) - 1:
                     ax.set_xlabel(xlabel)
@@ -219,6 +226,36 @@ def fig_realdata_overlay(
                     ax.set_ylabel("angle (deg)")
         axes[0, 0].legend(fontsize=7, frameon=False)
         fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def fig_cgm1_study(summary: dict[str, list], *, labels: dict[str, str], colours: dict[str, str], side: str = "right", title: str = "") -> plt.Figure:
+    """The CGM1 study: per artefact model (rows), the mean RMS angle errors of each Plug-in Gait output component and the joint-centre errors
+    (two panels), one bar per method with its 95% interval."""
+    index = {}
+    for k in range(len(summary["mean"])):
+        if summary["side"][k] == side:
+            index[(summary["artefact"][k], summary["method"][k], summary["output"][k], summary["component"][k])] = (summary["mean"][k], summary["ci95_low"][k], summary["ci95_high"][k])
+    arts = list(dict.fromkeys(summary["artefact"]))
+    angle_keys = list(dict.fromkeys((o, c) for a, _m, o, c in index if c != "distance"))
+    centre_keys = list(dict.fromkeys((o, c) for a, _m, o, c in index if c == "distance"))
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(len(arts), 2, figsize=(11, 3.0 * len(arts) + 0.6), squeeze=False, gridspec_kw={"width_ratios": [3, 1]})
+        for r, art in enumerate(arts):
+            for c, (keys, ylabel) in enumerate(((angle_keys, "RMS angle error (deg)"), (centre_keys, "joint-centre error (cm)"))):
+                ax = axes[r][c]
+                x = np.arange(len(keys))
+                width = 0.8 / len(labels)
+                for j, (m, lab) in enumerate(labels.items()):
+                    v = np.array([index.get((art, m, *key), (np.nan,) * 3) for key in keys], dtype=float)
+                    ax.bar(x + (j - (len(labels) - 1) / 2) * width, v[:, 0], width, color=colours[m], label=lab, yerr=np.abs(v[:, 1:].T - v[:, 0]), capsize=2, error_kw={"lw": 0.8})
+                ax.set_xticks(x, [f"{o.removesuffix('Angles').lower()}\n{comp}" if comp != "distance" else o for o, comp in keys], fontsize=7)
+                ax.set_ylabel(ylabel)
+                ax.set_title(f"{art} artefact, {side} side", fontsize=9)
+        axes[0][0].legend(frameon=False, fontsize=8)
+        if title:
+            fig.suptitle(title)
+        fig.tight_layout()
     return fig
 
 

@@ -268,8 +268,8 @@ def cgm1_agreement(angles: dict[str, NDArray], c3d: str | Path) -> tuple[dict[st
 
     Per output, side and component (sagittal, frontal, transverse): the mean
     and largest |difference| over the frames both have, and the reference's
-    range. Also the overlay curves of the sagittal components, as
-    :func:`bonepose.figures.fig_realdata_overlay` takes them.
+    range. Also the overlay curves of the sagittal components and the
+    knee's frontal one, as :func:`bonepose.figures.fig_realdata_overlay` takes them.
     """
     points = read_c3d_points_raw(c3d, list(angles))
     rows: dict[str, list] = {c: [] for c in CGM1_COLUMNS}
@@ -283,7 +283,10 @@ def cgm1_agreement(angles: dict[str, NDArray], c3d: str | Path) -> tuple[dict[st
             for c, v in zip(CGM1_COLUMNS, (name[1:], side, comp, int(ok.sum()), float(d[ok].mean()), float(d[ok].max()), float(np.ptp(ref[ok, k]))), strict=True):
                 rows[c].append(v)
         t = np.arange(len(ours))
-        curves[side][(name[1:].removesuffix("Angles"), "sagittal")] = (t, ours[:, 0], t, ref[:, 0])
+        joint = name[1:].removesuffix("Angles")
+        curves[side][(joint, "sagittal")] = (t, ours[:, 0], t, ref[:, 0])
+        if joint == "Knee":
+            curves[side][(joint, "frontal")] = (t, ours[:, 1], t, ref[:, 1])
     return rows, curves
 
 

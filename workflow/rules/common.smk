@@ -64,6 +64,15 @@ CENTRES_OUT = (
     + (["results/tables/centre_study_score_sweep.csv", "results/centre_study/joint_centre_error.md"] if CENTRES_ON else [])
 )
 
+# The CGM1 study (cgm1.smk): GOM on CGM1 against Plug-in Gait's frame-by-frame CGM1.
+CGM1_STUDY = config["cgm1_study"]
+CGM1_ON = bool(CGM1_STUDY["enabled"])
+CGM1_OUT = (
+    ["results/tables/cgm1_study.csv", "results/tables/cgm1_study_vs_pig.csv", "results/figures/cgm1_study.png", "results/figures/cgm1_study.svg"]
+    if CGM1_ON
+    else []
+)
+
 # Real trials (realdata.smk): GOM on both legs beside OpenSim IK and Plug-in Gait.
 REALDATA_ON = bool(config["realdata"]["enabled"])
 REALDATA = (

@@ -98,16 +98,16 @@ rule realdata_hip_centres:
 
 
 rule realdata_cgm1:
-    """The Vicon trial through CGM1 frame by frame (bonepose reconstruct --model cgm1), against the Plug-in Gait output stored in it."""
+    """The Vicon trial through CGM1 frame by frame and by GOM (bonepose reconstruct --model cgm1 --method pig|gom), against the Plug-in Gait output stored in it."""
     input:
         static=RD["pig"]["static"],
         trial=RD["pig"]["trial"],
         marker_map=RD["pig"]["marker_map"],
         vsk=RD["pig"]["vsk"],
     output:
-        angles="results/realdata/cgm1/angles.csv",
-        c3d="results/realdata/cgm1/angles.c3d",
-        summary="results/realdata/cgm1/summary.json",
+        angles=expand("results/realdata/cgm1/{method}/angles.csv", method=["pig", "gom"]),
+        c3d=expand("results/realdata/cgm1/{method}/angles.c3d", method=["pig", "gom"]),
+        summary=expand("results/realdata/cgm1/{method}/summary.json", method=["pig", "gom"]),
         table=report("results/tables/realdata_cgm1.csv", caption="../report/realdata_cgm1.rst", category="Real data"),
         figure=report("results/figures/realdata_cgm1.png", caption="../report/realdata_cgm1_fig.rst", category="Real data"),
         figure_svg="results/figures/realdata_cgm1.svg",

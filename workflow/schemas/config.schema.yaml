@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: bonepose workflow configuration (config.yaml)
 type: object
 additionalProperties: false
-required: [seed, trials, data, truth, artefact, methods, gom, beyond, seed_study, centre_study, realdata]
+required: [seed, trials, data, truth, artefact, methods, gom, beyond, seed_study, centre_study, cgm1_study, realdata]
 properties:
   seed:
     type: integer
@@ -128,6 +128,25 @@ properties:
         type: array
         uniqueItems: true
         items: {type: number, minimum: 0, maximum: 20}
+  cgm1_study:
+    description: GOM on CGM1 against Plug-in Gait's frame-by-frame CGM1 on simulated trials of the Vicon sample (bonepose.cgm1_study)
+    type: object
+    additionalProperties: false
+    required: [enabled]
+    if: {properties: {enabled: {const: true}}}
+    then: {required: [enabled, trials, artefact_models, cycle_start_s, cycle_end_s, frames, rate_hz]}
+    properties:
+      enabled: {type: boolean}
+      trials: {type: integer, minimum: 2, maximum: 100000}
+      artefact_models:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [sinusoid, joint_driven, rigid_cluster]}
+      cycle_start_s: {type: number, minimum: 0}
+      cycle_end_s: {type: number, exclusiveMinimum: 0}
+      frames: {type: integer, minimum: 4, maximum: 100000}
+      rate_hz: {type: number, exclusiveMinimum: 0}
   gom:
     description: bonepose.methods.gom.GomOptions; a key left out takes GomOptions' default
     type: object

@@ -1,19 +1,30 @@
-"""Snakemake wrapper: the Vicon trial through CGM1 frame by frame, against Plug-in Gait's own angles."""
+"""Snakemake wrapper: the Vicon trial through CGM1, frame by frame and by GOM, against Plug-in Gait's own angles."""
 from pathlib import Path
 
-from bonepose.cgm1_trial import cgm1_files
+from bonepose.cgm1_trial import CGM1_METHODS, cgm1_files
 from bonepose.figures import fig_realdata_overlay, save
 from bonepose.io.results import write_csv
+from bonepose.methods.gom import GomOptions
 from bonepose.references import cgm1_agreement
 from bonepose.scripting import run
 
 
 def main() -> None:
     i, o = snakemake.input, snakemake.output
-    _, angles = cgm1_files(static=Path(i.static), trial=Path(i.trial), markers=Path(i.marker_map), vsk=Path(i.vsk), out=Path(o.angles).parent)
-    table, curves = cgm1_agreement(angles, i.trial)
+    table: dict[str, list] = {}
+    curves = {}
+    for method, summary in zip(CGM1_METHODS, o.summary, strict=True):
+        _, angles = cgm1_files(static=Path(i.static), trial=Path(i.trial), markers=Path(i.marker_map), vsk=Path(i.vsk), out=Path(summary).parent, method=method, gom_options=GomOptions(weighting="equal"))
+        rows, curves[method] = cgm1_agreement(angles, i.trial)
+        table.setdefault("method", []).extend([method] * len(rows["output"]))
+        for c, v in rows.items():
+            table.setdefault(c, []).extend(v)
     write_csv(o.table, table)
-    fig = fig_realdata_overlay(curves, reference="Plug-in Gait", ours="bonepose CGM1", ours_colour="tab:orange", xlabel="frame", title="Vicon movement trial: Plug-in Gait's own output vs bonepose's CGM1 (sagittal components)")
+    fig = fig_realdata_overlay(
+        curves["pig"], reference="Plug-in Gait", ours="bonepose CGM1 frame by frame", ours_colour="tab:orange", xlabel="frame",
+        more=(("bonepose GOM on CGM1", "tab:blue", curves["gom"]),),
+        title="Vicon movement trial: Plug-in Gait's own output, bonepose's CGM1 frame by frame (on it) and GOM on CGM1",
+    )  # fmt: skip
     save(fig, Path(o.figure).with_suffix(""))
 
 

@@ -36,11 +36,12 @@ from .problem import Problem
 from .reconstruct import reconstruct, reconstruct_batch, reconstruct_chunked, reconstruct_many, result
 from .reference import reconstruct_reference
 from .solver import kernel_available, solve, solve_numpy
-from .start import som_fits, start, starts, weights_from_residuals
+from .start import fill_unplaced, som_fits, start, starts, weights_from_residuals
 
 __all__ = [
     "GomOptions",
     "Problem",
+    "fill_unplaced",
     "reconstruct",
     "reconstruct_batch",
     "reconstruct_chunked",

@@ -18,7 +18,7 @@ from .options import RESIDUAL_FLOOR_M2, GomOptions
 
 Array = NDArray[np.float64]
 
-__all__ = ["weights_from_residuals", "som_fits", "start", "starts"]
+__all__ = ["weights_from_residuals", "som_fits", "start", "starts", "fill_unplaced"]
 
 
 def weights_from_residuals(model: Model, e: Array, weighting: str, bounds: NDArray | None = None) -> Array:
@@ -66,12 +66,20 @@ def som_fits(model: Model, markers: Array, options: GomOptions) -> tuple[Poses, 
 def start(model: Model, markers: Array, options: GomOptions) -> tuple[Coordinates, Array, Array]:
     """One trial's start ``q0``, weights (N, M) and SOM residuals (N, S) m², for (N, M, 3) markers."""
     som, e = som_fits(model, markers, options)
-    q0 = model.coordinates(som)
-    # a segment SOM cannot place in a frame (a gap, or fewer than three
-    # markers) starts from its relative rotation in the nearest frame where
-    # SOM could, or in the calibration posture (identity) if there is none;
-    # a root SOM cannot place starts from the nearest placed root likewise
-    n = markers.shape[0]
+    q0 = fill_unplaced(model, model.coordinates(som))
+    w = weights_from_residuals(model, e, options.weighting)
+    return q0, w, e
+
+
+def fill_unplaced(model: Model, q0: Coordinates) -> Coordinates:
+    """Fill, in place, the frames of a start where a segment could not be placed (NaN), and return it.
+
+    A segment not placed in a frame (a gap, or fewer than three markers)
+    starts from its relative rotation in the nearest frame where it was, or
+    in the calibration posture (identity) if there is none; an unplaced root
+    starts from the nearest placed root likewise.
+    """
+    n = q0.n_frames
     for i in range(model.n_segments):
         bad = ~np.all(np.isfinite(q0.rotations[:, i]), axis=(1, 2))
         if i == 0:
@@ -88,8 +96,7 @@ def start(model: Model, markers: Array, options: GomOptions) -> tuple[Coordinate
                 q0.root_position[bad] = q0.root_position[nearest[bad]]
         elif i > 0:
             q0.rotations[bad, i] = model.segments[i].joint.project(np.broadcast_to(np.eye(3), (int(bad.sum()), 3, 3)))
-    w = weights_from_residuals(model, e, options.weighting)
-    return q0, w, e
+    return q0
 
 
 def starts(model: Model, trials: list[Array], options: GomOptions) -> tuple[Coordinates, Array, Array]:
