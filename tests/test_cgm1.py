@@ -157,3 +157,119 @@ def test_the_real_data_stage_reproduces_plug_in_gait(run_dir):
     assert (pig.mean_abs_diff_deg <= 1e-4).all() and (pig.max_abs_diff_deg <= 1e-4).all()
     for method in ("pig", "gom"):
         assert (run_dir / "results" / "realdata" / "cgm1" / method / "angles.c3d").stat().st_size > 0
+
+
+# ---- the KAD variant ---------------------------------------------------------------------------------------------
+
+
+def _kad_map(tmp_path, sides=("right",), names=("kad_axis", "kad_1", "kad_2")):
+    import yaml
+
+    d = yaml.safe_load((MAPS / "plugin_gait.yaml").read_text(encoding="utf-8"))
+    for side in sides:
+        p = side[0].upper()
+        d[side]["thigh"]["landmarks"].update({k: f"{p}{m}" for k, m in zip(names, ("KAX", "KD1", "KD2"), strict=False)})
+    path = tmp_path / "kad.yaml"
+    path.write_text(yaml.safe_dump(d), encoding="utf-8")
+    return path
+
+
+def _kad_static(theta_rad, side="right", arm_m=0.1, stretch=1.0):
+    """The Vicon static with a KAD on ``side`` and no KNE there: its vertex on the KNE marker, its axis arm along the wand-only KNE→KJC
+    line turned by ``theta_rad`` about the KNE→HJC line, the other arms perpendicular (KD1's ``stretch`` times longer)."""
+    from bonepose.io.trial import MarkerTrial
+    from bonepose.so3 import exp_so3, normalize
+
+    static = read_trial(PIG / "Static_trial.c3d")
+    cal = calibrate_cgm1(static, load_markermap(MAPS / "plugin_gait.yaml"), Subject.from_vsk(PIG / "Test.vsk"))
+    segs = cgm1_segments(static, cal)
+    p, sfx = side[0].upper(), "_r" if side == "right" else "_l"
+    kne = static.select([p + "KNE"])[:, 0]
+    u = normalize(segs.centres["HJC" + sfx] - kne)
+    axis = np.einsum("nij,nj->ni", exp_so3(u * theta_rad), normalize(kne - segs.centres["KJC" + sfx]))
+    e1 = normalize(np.cross(axis, u))
+    e2 = np.cross(axis, e1)
+    keep = [lab for lab in static.labels if lab != p + "KNE"]
+    kad = np.stack([kne + arm_m * axis, kne + stretch * arm_m * e1, kne + arm_m * e2], axis=1)
+    trial = MarkerTrial([*keep, p + "KAX", p + "KD1", p + "KD2"], np.concatenate([static.select(keep), kad], axis=1), static.rate_hz, static.time_s, "kad static", {})
+    return trial, segs, kne
+
+
+@pytest.mark.parametrize("theta_deg", [0.0, 10.0, -25.0])
+def test_the_kad_finds_its_vertex_and_turns_the_thigh_wand_onto_its_axis(tmp_path, theta_deg):
+    """The KAD's vertex is the KNE it sat on (1e-12 m); the thigh rotation offset is the KAD's turn from the wand's plane (1e-9 deg), and
+    the movement trial's KJC is the wand-only one turned by it about the KNE→HJC line."""
+    from bonepose.cgm1 import cgm1_static_segments, kad_vertex
+    from bonepose.so3 import exp_so3, normalize
+
+    static, wand_segs, kne = _kad_static(np.radians(theta_deg))
+    subject = Subject.from_vsk(PIG / "Test.vsk")
+    kax, kd1, kd2 = (static.select([m])[:, 0] for m in ("RKAX", "RKD1", "RKD2"))
+    vertex, axis = kad_vertex(kax, kd1, kd2, wand_segs.R["pelvis"][..., 1])
+    assert np.abs(vertex - kne).max() < 1e-12 and np.allclose(axis, normalize(kne - kax))
+    cal = calibrate_cgm1(static, load_markermap(_kad_map(tmp_path)), subject)
+    assert cal.thigh_rotation_rad["right"] == pytest.approx(np.radians(theta_deg), abs=1e-11)
+    assert cal.thigh_rotation_rad["left"] == 0.0 and cal.shank_rotation_rad["left"] == 0.0
+    assert np.abs(cgm1_static_segments(static, cal).centres["HJC_r"] - wand_segs.centres["HJC_r"]).max() < 1e-12
+    wand = calibrate_cgm1(read_trial(PIG / "Static_trial.c3d"), load_markermap(MAPS / "plugin_gait.yaml"), subject)
+    movement = read_trial(PIG / "Movement_trial.c3d")
+    a, b = cgm1_segments(movement, wand), cgm1_segments(movement, cal)
+    m = movement.select(["RKNE"])[:, 0]
+    u = normalize(a.centres["HJC_r"] - m)
+    turned = np.einsum("nij,nj->ni", exp_so3(u * np.radians(theta_deg)), a.centres["KJC_r"] - m) + m
+    assert np.abs(b.centres["KJC_r"] - turned).max() < 1e-9
+    for n in ("LKneeAngles", "LAnkleAngles", "LHipAngles"):  # the other side is the wand-only calibration's
+        pa, pb = cgm1_angles(a, progression_frame(a)), cgm1_angles(b, progression_frame(b))
+        assert np.array_equal(pa[n], pb[n])
+
+
+@pytest.mark.parametrize("torsion_deg", [0.0, 15.0, -10.0])
+def test_with_a_kad_the_static_knee_has_no_rotation_whatever_the_torsion(tmp_path, torsion_deg):
+    """With a KAD, the ankle's axis is the knee's turned by the tibial torsion and the untorsioned tibia turns it back, so the static
+    knee rotation is near zero (0.35 deg from the chord's axis not being the tibia's own); the wand-only calibration reads -24.7 deg here."""
+    from dataclasses import replace
+
+    from bonepose.cgm1 import cgm1_static_segments
+
+    static, wand_segs, _ = _kad_static(0.0)
+    subject = Subject.from_vsk(PIG / "Test.vsk")
+    subject = replace(subject, tibial_torsion_rad={"right": np.radians(torsion_deg), "left": 0.0})
+    cal = calibrate_cgm1(static, load_markermap(_kad_map(tmp_path)), subject)
+    knee = cgm1_angles(cgm1_static_segments(static, cal), progression_frame(wand_segs))["RKneeAngles"]
+    assert abs(knee[:, 2].mean()) < 0.5
+    wand = cgm1_angles(wand_segs, progression_frame(wand_segs))["RKneeAngles"]
+    assert wand[:, 2].mean() < -20.0
+
+
+def test_a_kad_the_static_lacks_or_one_that_is_no_cube_corner_is_one_line(tmp_path):
+    with pytest.raises(InputError, match="right KAD markers RKAX, RKD1, RKD2: not in the static trial") as e:
+        calibrate_cgm1(read_trial(PIG / "Static_trial.c3d"), load_markermap(_kad_map(tmp_path)), Subject.from_vsk(PIG / "Test.vsk"))
+    assert "\n" not in str(e.value)
+    bent, _, _ = _kad_static(0.0, stretch=1.3)
+    with pytest.raises(InputError, match="their distances differ by up to"):
+        calibrate_cgm1(bent, load_markermap(_kad_map(tmp_path)), Subject.from_vsk(PIG / "Test.vsk"))
+    with pytest.raises(InputError, match="the KAD needs all three of kad_axis, kad_1, kad_2"):
+        calibrate_cgm1(bent, load_markermap(_kad_map(tmp_path, names=("kad_axis", "kad_1"))), Subject.from_vsk(PIG / "Test.vsk"))
+
+
+def test_the_cli_refuses_a_kad_map_on_a_static_without_one(tmp_path):
+    from helpers import run_cli
+
+    args = ["reconstruct", "--model", "cgm1", "--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(_kad_map(tmp_path))]
+    r = run_cli(*args, "--vsk", str(PIG / "Test.vsk"), "--out", str(tmp_path / "out"))
+    assert r.returncode == 1 and r.stderr.count("\n") == 1 and "KAD markers RKAX, RKD1, RKD2: not in the static trial" in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_gom_on_cgm1_calibrates_from_a_kad_static(tmp_path):
+    """The CGM1 model of a KAD static: the KNE sits at the KAD's vertex, so with the KAD on the wand's plane the thigh is the wand-only one."""
+    from bonepose.cgm1_gom import cgm1_model
+
+    static, _, _ = _kad_static(0.0)
+    subject = Subject.from_vsk(PIG / "Test.vsk")
+    kad = cgm1_model(static, calibrate_cgm1(static, load_markermap(_kad_map(tmp_path)), subject))
+    wand = cgm1_model(read_trial(PIG / "Static_trial.c3d"), calibrate_cgm1(read_trial(PIG / "Static_trial.c3d"), load_markermap(MAPS / "plugin_gait.yaml"), subject))
+    assert kad.marker_labels == wand.marker_labels
+    for name in ("thigh_r", "thigh_l", "shank_l"):
+        assert np.abs(kad.segment(name).marker_local - wand.segment(name).marker_local).max() < 1e-9, name
+    assert np.abs(kad.segment("shank_r").marker_local - wand.segment("shank_r").marker_local).max() > 0.01  # the KAD's ankle axis, not the TIB wand's

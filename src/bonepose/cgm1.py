@@ -26,6 +26,20 @@ subject's measurements are read in mm from the ``.vsk`` and kept in m.
   the angle P–J–M a right angle, on the side of the line P–M away from the
   wand. It gives the knee centre (HJC, THI, KNE, knee width) and the ankle
   centre (KJC, TIB, ANK, ankle width).
+- **The KAD variant** (a thigh whose map names ``kad_axis``, ``kad_1`` and
+  ``kad_2``: the knee alignment device's KAX, KD1, KD2, in the static
+  only). The device's three equal, mutually perpendicular arms put its
+  markers on three corners of a cube; the fourth, its vertex
+  (:func:`kad_vertex`), stands in for KNE in the static, and the line from
+  KAX through it is the knee's flexion axis. The static's KJC is the chord
+  function's with KAX as the wand, and its AJC the chord's with KAX turned
+  by the tibial torsion about the ANK–KJC line (outward for an external
+  torsion), so the ankle's axis is the knee's turned by the torsion. The
+  thigh and shank **rotation offsets** are then the angles that turn the
+  THI and TIB wands onto those planes (the mean over the static's frames,
+  about the line from the lateral marker to the centre above, right-handed);
+  every movement trial's chord functions turn their wands by them.
+  Without a KAD both offsets are zero.
 - **Femur**: origin KJC; Z from KJC to HJC; Y, to the left, the component
   of the knee's axis (KNE to KJC on the right, KJC to KNE on the left)
   orthogonal to Z; X = Y × Z.
@@ -91,6 +105,11 @@ __all__ = [
     "untorsioned",
     "ANGLE_NAMES",
     "SIDES",
+    "KAD_LANDMARKS",
+    "KAD_TOLERANCE",
+    "kad_vertex",
+    "cgm1_static_segments",
+    "cgm1_static_positions",
     "MIN_TRAVEL_M",
     "LAB_UP",
 ]
@@ -99,6 +118,10 @@ SIDES = ("right", "left")
 _P = {"right": "R", "left": "L"}
 #: The angle outputs per side, as Plug-in Gait names them (``R``/``L`` + name).
 ANGLE_NAMES = ("PelvisAngles", "HipAngles", "KneeAngles", "AnkleAngles", "FootProgressAngles")
+#: The thigh landmarks that name the knee alignment device's markers (KAX, KD1, KD2), static only.
+KAD_LANDMARKS = ("kad_axis", "kad_1", "kad_2")
+#: The largest spread of the KAD's three marker distances, relative to their mean, for them to be its cube corner.
+KAD_TOLERANCE = 0.1
 #: Davis et al. (1991)'s angles (rad).
 _THETA, _BETA = 0.5, 0.314
 
@@ -169,12 +192,15 @@ class CGM1Markers:
     lasi: str
     back: tuple[str, ...]
     side: dict[str, dict[str, str]]
+    #: per side, the knee alignment device's static markers (KAX, KD1, KD2), or None
+    kad: dict[str, tuple[str, str, str] | None] = field(default_factory=lambda: {"right": None, "left": None})
 
     @classmethod
     def from_markermap(cls, mmap: MarkerMap) -> CGM1Markers:
         pl = mmap.pelvis.landmarks
         back = (pl["sacrum"],) if "sacrum" in pl else (pl["psis_r"], pl["psis_l"])
         sides = {}
+        kad: dict[str, tuple[str, str, str] | None] = {}
         for s in SIDES:
             if s not in mmap.sides or "foot" not in mmap.sides[s]:
                 raise InputError(mmap.source, s, "CGM1 needs the thigh, shank and foot of both sides (THI, KNE, TIB, ANK, HEE, TOE)")
@@ -185,10 +211,21 @@ class CGM1Markers:
             if len(thi) != 1 or len(tib) != 1:
                 raise InputError(mmap.source, f"{s}.thigh/shank", "CGM1 needs one wand marker (THI, TIB) beside the lateral knee and ankle markers in each cluster")
             sides[s] = {"THI": thi[0], "KNE": kne, "TIB": tib[0], "ANK": ank, "HEE": ft.landmarks["heel"], "TOE": ft.landmarks["toe"]}
-        return cls(rasi=pl["asis_r"], lasi=pl["asis_l"], back=back, side=sides)
+            named = [k for k in KAD_LANDMARKS if k in th.landmarks]
+            if named and len(named) < 3:
+                missing = next(k for k in KAD_LANDMARKS if k not in th.landmarks)
+                raise InputError(mmap.source, f"{s}.thigh.landmarks.{missing}", f"the KAD needs all three of {', '.join(KAD_LANDMARKS)}")
+            kad[s] = tuple(th.landmarks[k] for k in KAD_LANDMARKS) if named else None
+        return cls(rasi=pl["asis_r"], lasi=pl["asis_l"], back=back, side=sides, kad=kad)
 
     def labels(self) -> list[str]:
+        """The labels a movement trial needs."""
         return [self.rasi, self.lasi, *self.back] + [m for s in SIDES for m in self.side[s].values()]
+
+    def static_labels(self) -> list[str]:
+        """The labels a static trial needs: with a KAD, its three markers instead of that side's KNE."""
+        kne = {self.side[s]["KNE"] for s in SIDES if self.kad[s] is not None}
+        return [m for m in self.labels() if m not in kne] + [m for s in SIDES for m in (self.kad[s] or ())]
 
     def foot_labels(self) -> list[str]:
         """The heel and toe markers of both sides."""
@@ -208,11 +245,20 @@ def davis_hjc(subject: Subject, side: str, inter_asis_m: float) -> Array:
     return 1e-3 * np.array([x, y, z])
 
 
-def chord(proximal: Array, wand: Array, lateral: Array, offset_m: float) -> Array:
-    """The chord function (see the module): the joint centre (N, 3) m from the centre above, a wand and the lateral marker."""
+def chord(proximal: Array, wand: Array, lateral: Array, offset_m: float, rotation_rad: float = 0.0) -> Array:
+    """The chord function (see the module): the joint centre (N, 3) m from the centre above, a wand and the lateral marker.
+
+    ``rotation_rad`` first turns the wand about the line from the lateral
+    marker to the centre above (right-handed), which turns the result about
+    that line by the same angle: the thigh and shank rotation offsets of the
+    KAD variant.
+    """
     u = normalize(proximal - lateral)
     dist = np.linalg.norm(proximal - lateral, axis=-1, keepdims=True)
     w = wand - lateral
+    if rotation_rad:
+        c, s = math.cos(rotation_rad), math.sin(rotation_rad)
+        w = w * c + np.cross(u, w) * s + u * np.sum(u * w, axis=-1, keepdims=True) * (1.0 - c)  # Rodrigues
     w = -normalize(w - np.sum(w * u, axis=-1, keepdims=True) * u)  # in the plane, away from the wand
     c = np.clip(offset_m / dist, -1.0, 1.0)
     return lateral + offset_m * (c * u + np.sqrt(1.0 - c * c) * w)
@@ -242,6 +288,13 @@ class CGM1Calibration:
     hjc_pelvis_m: dict[str, Array]
     static_plantarflexion_rad: dict[str, float]
     static_rotation_rad: dict[str, float]
+    #: per side, the KAD variant's thigh and shank wand rotation offsets (rad; zero without a KAD)
+    thigh_rotation_rad: dict[str, float] = field(default_factory=lambda: {"right": 0.0, "left": 0.0})
+    shank_rotation_rad: dict[str, float] = field(default_factory=lambda: {"right": 0.0, "left": 0.0})
+
+    @property
+    def rotations(self) -> dict[str, tuple[float, float]]:
+        return {s: (self.thigh_rotation_rad[s], self.shank_rotation_rad[s]) for s in SIDES}
 
 
 def _about(axis: int, angle: float) -> Array:
@@ -279,20 +332,34 @@ def foot_frames(ajc: Array, toe: Array, tibia: Array, side: str, offsets: tuple[
     return foot
 
 
-def _segments(pos: dict[str, Array], markers: CGM1Markers, subject: Subject, hjc_pelvis: dict[str, Array], offsets: dict[str, tuple[float, float]] | None) -> CGM1Segments:
+def _pelvis(pos: dict[str, Array], markers: CGM1Markers) -> tuple[Array, Array]:
+    """The pelvis frames (N, 3, 3) and origins (N, 3) m."""
     rasi, lasi = pos[markers.rasi], pos[markers.lasi]
     mid = 0.5 * (rasi + lasi)
     back = np.mean([pos[m] for m in markers.back], axis=0)
-    Rp = frame_from_axes(lasi - rasi, mid - back, "yx")
+    return frame_from_axes(lasi - rasi, mid - back, "yx"), mid
+
+
+def _segments(
+    pos: dict[str, Array],
+    markers: CGM1Markers,
+    subject: Subject,
+    hjc_pelvis: dict[str, Array],
+    offsets: dict[str, tuple[float, float]] | None,
+    rotations: dict[str, tuple[float, float]] | None = None,
+) -> CGM1Segments:
+    """Every frame's segments from marker positions; ``rotations`` are each side's (thigh, shank) wand rotation offsets (rad)."""
+    Rp, mid = _pelvis(pos, markers)
     R: dict[str, Array] = {"pelvis": Rp}
     origin: dict[str, Array] = {"pelvis": mid}
     centres: dict[str, Array] = {}
     r = 0.5 * subject.marker_diameter_m
+    rot = rotations or {s: (0.0, 0.0) for s in SIDES}
     for side in SIDES:
         m, sfx, right = markers.side[side], "_r" if side == "right" else "_l", side == "right"
         hjc = np.einsum("nij,j->ni", Rp, hjc_pelvis[side]) + mid
-        kjc = chord(hjc, pos[m["THI"]], pos[m["KNE"]], 0.5 * subject.knee_width_m[side] + r)
-        ajc = chord(kjc, pos[m["TIB"]], pos[m["ANK"]], 0.5 * subject.ankle_width_m[side] + r)
+        kjc = chord(hjc, pos[m["THI"]], pos[m["KNE"]], 0.5 * subject.knee_width_m[side] + r, rot[side][0])
+        ajc = chord(kjc, pos[m["TIB"]], pos[m["ANK"]], 0.5 * subject.ankle_width_m[side] + r, rot[side][1])
         knee_axis = kjc - pos[m["KNE"]] if right else pos[m["KNE"]] - kjc  # to the left
         ankle_axis = ajc - pos[m["ANK"]] if right else pos[m["ANK"]] - ajc
         R[f"femur{sfx}"], origin[f"femur{sfx}"] = frame_from_axes(hjc - kjc, knee_axis, "zy"), kjc
@@ -308,25 +375,108 @@ def _segments(pos: dict[str, Array], markers: CGM1Markers, subject: Subject, hjc
     return CGM1Segments(R=R, origin=origin, centres=centres)
 
 
+def kad_vertex(kax: Array, kd1: Array, kd2: Array, medial: Array) -> tuple[Array, Array]:
+    """The KAD's vertex (N, 3) m and the knee's flexion axis (N, 3), unit, from the lateral marker KAX toward it.
+
+    The device's three arms are equal and mutually perpendicular, so its
+    markers are three corners of a cube whose fourth corner, the vertex, sits
+    on the knee's lateral aspect: ``L/√3`` from the markers' centroid along
+    the normal of their plane, toward ``medial`` (L, the arm, is the markers'
+    mean distance over √2). The vertex stands in for the KNE marker in the
+    static trial.
+    """
+    d = np.stack([np.linalg.norm(kax - kd1, axis=-1), np.linalg.norm(kax - kd2, axis=-1), np.linalg.norm(kd1 - kd2, axis=-1)], axis=-1)
+    arm = d.mean(axis=-1, keepdims=True) / math.sqrt(2.0)
+    n = normalize(np.cross(kd1 - kax, kd2 - kax))
+    n = n * np.sign(np.sum(n * medial, axis=-1, keepdims=True))
+    vertex = (kax + kd1 + kd2) / 3.0 + n * arm / math.sqrt(3.0)
+    return vertex, normalize(vertex - kax)
+
+
+def _angle_about(a: Array, b: Array, axis: Array) -> Array:
+    """The angle (N,) rad from ``a`` to ``b`` about ``axis`` (right-handed), each (N, 3)."""
+    a = a - np.sum(a * axis, axis=-1, keepdims=True) * axis
+    b = b - np.sum(b * axis, axis=-1, keepdims=True) * axis
+    return np.arctan2(np.sum(np.cross(a, b) * axis, axis=-1), np.sum(a * b, axis=-1))
+
+
+def _inter_asis(static: MarkerTrial, pos: dict[str, Array], markers: CGM1Markers, subject: Subject) -> float:
+    """The inter-ASIS distance (m): the subject's, or the static's mean."""
+    if subject.inter_asis_m is not None:
+        return subject.inter_asis_m
+    iad = float(np.nanmean(np.linalg.norm(pos[markers.lasi] - pos[markers.rasi], axis=-1)))
+    if not np.isfinite(iad):
+        raise InputError(static.source, "ASIS markers", "missing in every frame of the static trial")
+    return iad
+
+
+def _static_positions(static: MarkerTrial, markers: CGM1Markers, subject: Subject) -> tuple[dict[str, Array], dict[str, tuple[float, float]]]:
+    """The static's positions, each KAD side's KNE replaced by the KAD's vertex, and each side's (thigh, shank) rotation offsets (rad).
+
+    With a KAD, the KJC is the chord function's with the KAD's axis marker as
+    the wand, and the AJC the chord's with the same wand turned by the tibial
+    torsion, so the ankle's axis is the knee's turned by it. The offsets turn
+    the THI and TIB wands onto those planes: the mean over the static's
+    frames of the angle from the wand's centre to the KAD's, about the line
+    from the lateral marker to the centre above.
+    """
+    for side in SIDES:
+        kad = markers.kad[side]
+        if kad is not None and not all(m in static.labels for m in kad):
+            absent = ", ".join(m for m in kad if m not in static.labels)
+            raise InputError(static.source, f"{side} KAD markers {absent}", "not in the static trial; the marker map names a KAD (remove its kad_* landmarks for the wand-only calibration)")
+    xyz = static.select(markers.static_labels(), what="CGM1 marker")
+    pos = {lab: xyz[:, k] for k, lab in enumerate(markers.static_labels())}
+    rotations = {s: (0.0, 0.0) for s in SIDES}
+    if all(markers.kad[s] is None for s in SIDES):
+        return pos, rotations
+    Rp, mid = _pelvis(pos, markers)
+    iad = _inter_asis(static, pos, markers, subject)
+    r = 0.5 * subject.marker_diameter_m
+    for side in SIDES:
+        kad = markers.kad[side]
+        if kad is None:
+            continue
+        m = markers.side[side]
+        kax, kd1, kd2 = (pos[k] for k in kad)
+        d = np.stack([np.linalg.norm(kax - kd1, axis=-1), np.linalg.norm(kax - kd2, axis=-1), np.linalg.norm(kd1 - kd2, axis=-1)], axis=-1)
+        spread = np.nanmax(np.ptp(d, axis=-1) / d.mean(axis=-1)) if np.isfinite(d).any() else np.nan
+        if not spread <= KAD_TOLERANCE:
+            raise InputError(static.source, f"{side} KAD markers {', '.join(kad)}", f"their distances differ by up to {100 * spread:.0f}% of their mean; a KAD's three arms are equal (expected within {100 * KAD_TOLERANCE:.0f}%)")
+        medial = Rp[..., 1] * (1.0 if side == "right" else -1.0)  # Plug-in Gait's Y points left
+        vertex, _ = kad_vertex(kax, kd1, kd2, medial)
+        pos[m["KNE"]] = vertex
+        hjc = np.einsum("nij,j->ni", Rp, davis_hjc(subject, side, iad)) + mid
+        knee, ankle = 0.5 * subject.knee_width_m[side] + r, 0.5 * subject.ankle_width_m[side] + r
+        tau = subject.tibial_torsion_rad[side]
+        kjc_kad = chord(hjc, kax, vertex, knee)
+        thigh = _angle_about(chord(hjc, pos[m["THI"]], vertex, knee) - vertex, kjc_kad - vertex, normalize(hjc - vertex))
+        ank = pos[m["ANK"]]
+        ajc_kad = chord(kjc_kad, kax, ank, ankle, -tau if side == "right" else tau)  # external torsion: the ankle axis turned outward
+        shank = _angle_about(chord(kjc_kad, pos[m["TIB"]], ank, ankle) - ank, ajc_kad - ank, normalize(kjc_kad - ank))
+        ok = np.isfinite(thigh) & np.isfinite(shank)
+        if not ok.any():
+            raise InputError(static.source, f"{side} KAD", "no static frame has the KAD, thigh and shank markers")
+        rotations[side] = (float(np.mean(thigh[ok])), float(np.mean(shank[ok])))
+    return pos, rotations
+
+
 def calibrate_cgm1(static: MarkerTrial, markermap: MarkerMap, subject: Subject) -> CGM1Calibration:
-    """CGM1's static calibration: Davis's hip centres, and the static plantarflexion and rotation offsets of each foot.
+    """CGM1's static calibration: Davis's hip centres, the static plantarflexion and rotation offsets of each foot, and with a KAD the thigh
+    and shank rotation offsets.
 
     The inter-ASIS distance is the subject's, or the static's mean when the
-    subject file has none. The offsets are the means over the static's
+    subject file has none. The foot offsets are the means over the static's
     frames of the rotation from the uncorrected foot (AJC–TOE) to the static
-    foot (HEE–TOE), ``Ry(−p)·Rx(±q)``.
+    foot (HEE–TOE), ``Ry(−p)·Rx(±q)``. A side whose thigh names the KAD's
+    markers (:data:`KAD_LANDMARKS`) is calibrated from the KAD (see
+    :func:`_static_positions`); the static then needs no KNE on that side.
     """
     markers = CGM1Markers.from_markermap(markermap)
-    pos = _positions(static, markers)
-    if subject.inter_asis_m is not None:
-        iad = subject.inter_asis_m
-    else:
-        d = np.linalg.norm(pos[markers.lasi] - pos[markers.rasi], axis=-1)
-        iad = float(np.nanmean(d))
-        if not np.isfinite(iad):
-            raise InputError(static.source, "ASIS markers", "missing in every frame of the static trial")
+    pos, rotations = _static_positions(static, markers, subject)
+    iad = _inter_asis(static, pos, markers, subject)
     hjc = {s: davis_hjc(subject, s, iad) for s in SIDES}
-    segs = _segments(pos, markers, subject, hjc, None)
+    segs = _segments(pos, markers, subject, hjc, None, rotations)
     pf, ro = {}, {}
     for side in SIDES:
         m, sfx = markers.side[side], "_r" if side == "right" else "_l"
@@ -338,7 +488,30 @@ def calibrate_cgm1(static: MarkerTrial, markermap: MarkerMap, subject: Subject) 
             raise InputError(static.source, f"{side} foot", "no static frame has the heel, toe and shank markers")
         pf[side] = float(-np.mean(ang[ok, 0]))
         ro[side] = float((1.0 if side == "right" else -1.0) * np.mean(ang[ok, 1]))
-    return CGM1Calibration(subject=subject, markers=markers, inter_asis_m=iad, hjc_pelvis_m=hjc, static_plantarflexion_rad=pf, static_rotation_rad=ro)
+    return CGM1Calibration(
+        subject=subject,
+        markers=markers,
+        inter_asis_m=iad,
+        hjc_pelvis_m=hjc,
+        static_plantarflexion_rad=pf,
+        static_rotation_rad=ro,
+        thigh_rotation_rad={s: rotations[s][0] for s in SIDES},
+        shank_rotation_rad={s: rotations[s][1] for s in SIDES},
+    )
+
+
+def cgm1_static_positions(static: MarkerTrial, cal: CGM1Calibration) -> dict[str, Array]:
+    """The static trial's positions (N, 3) m by label, as calibrated: a KAD side's KNE is the KAD's vertex."""
+    return _static_positions(static, cal.markers, cal.subject)[0]
+
+
+def cgm1_static_segments(static: MarkerTrial, cal: CGM1Calibration, *, feet: bool = True) -> CGM1Segments:
+    """The static trial's CGM1 segments as calibrated (a KAD side's KNE the KAD's vertex), with the foot offsets; without ``feet`` the feet are NaN."""
+    pos = cgm1_static_positions(static, cal)
+    if not feet:
+        pos = {k: v for k, v in pos.items() if k not in cal.markers.foot_labels()}
+    offsets = {s: (cal.static_plantarflexion_rad[s], cal.static_rotation_rad[s]) for s in SIDES}
+    return _segments(pos, cal.markers, cal.subject, cal.hjc_pelvis_m, offsets, cal.rotations)
 
 
 def cgm1_segments(trial: MarkerTrial, cal: CGM1Calibration, *, feet: bool = True) -> CGM1Segments:
@@ -346,7 +519,7 @@ def cgm1_segments(trial: MarkerTrial, cal: CGM1Calibration, *, feet: bool = True
     toe markers are not read and the feet are NaN."""
     pos = _positions(trial, cal.markers, feet)
     offsets = {s: (cal.static_plantarflexion_rad[s], cal.static_rotation_rad[s]) for s in SIDES}
-    return _segments(pos, cal.markers, cal.subject, cal.hjc_pelvis_m, offsets)
+    return _segments(pos, cal.markers, cal.subject, cal.hjc_pelvis_m, offsets, cal.rotations)
 
 
 #: The least horizontal travel of the pelvis (m) from which the direction of progression is taken; below it, the pelvis's facing.

@@ -14,7 +14,7 @@ through ball joints at the hips and the knees.
   side the thigh (THI, KNE) on a ball joint at Davis's HJC and the shank
   (TIB, ANK) on a ball joint at the KJC; the AJC is a point of the shank.
   Each segment's frame is Plug-in Gait's (the torsioned tibia for the
-  shank) with its axes in ISB order (X anterior, Y the segment's long axis,
+  shank; with a KAD, the thigh and shank wands turned by their offsets) with its axes in ISB order (X anterior, Y the segment's long axis,
   Z to the right: Plug-in Gait's X, Z and −Y), and its origin at its
   proximal joint centre, as bonepose's models have. The marker positions
   and the centres are their means in those frames over the static trial.
@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .cgm1 import SIDES, CGM1Calibration, CGM1Segments, cgm1_segments, foot_frames, untorsioned
+from .cgm1 import SIDES, CGM1Calibration, CGM1Segments, cgm1_segments, cgm1_static_positions, cgm1_static_segments, foot_frames, untorsioned
 from .exceptions import InputError
 from .io.trial import MarkerTrial
 from .methods import gom
@@ -73,15 +73,15 @@ def _local_mean(R: Array, origin: Array, x: Array, ok: NDArray) -> Array:
 
 def cgm1_model(static: MarkerTrial, cal: CGM1Calibration) -> Model:
     """The CGM1 model of ``cal`` as a bonepose Model (see the module), its positions the static trial's means."""
-    segs = cgm1_segments(static, cal, feet=False)
+    segs = cgm1_static_segments(static, cal, feet=False)
     frames = _model_frames(segs)
     mk = cal.markers
     labels = {"pelvis": [mk.rasi, mk.lasi, *mk.back]}
     for side in SIDES:
         labels["thigh" + _SFX[side]] = [mk.side[side]["THI"], mk.side[side]["KNE"]]
         labels["shank" + _SFX[side]] = [mk.side[side]["TIB"], mk.side[side]["ANK"]]
-    pos = static.select([lab for v in labels.values() for lab in v], what="CGM1 marker")
-    at = {lab: pos[:, k] for k, lab in enumerate(lab for v in labels.values() for lab in v)}
+    at = cgm1_static_positions(static, cal)  # a KAD side's KNE is the KAD's vertex, where the movement trials' KNE goes
+    pos = np.stack([at[lab] for v in labels.values() for lab in v], axis=1)
     ok = np.all(np.isfinite(pos), axis=(1, 2)) & np.all([np.all(np.isfinite(segs.centres[c]), axis=1) for c in segs.centres], axis=0)
     if not ok.any():
         raise InputError(static.source, "markers", "no static frame has every marker CGM1 needs")

@@ -14,7 +14,8 @@ It writes into ``--out``, as one set (:class:`bonepose.io.outset.OutputSet`):
 - ``angles.c3d``: the movement trial's markers, with the angles as points
   under Plug-in Gait's labels, to open beside Plug-in Gait's own;
 - ``summary.json``: the subject's measurements, the hip centres in the
-  pelvis frame (m), the static foot offsets (deg), the direction of
+  pelvis frame (m), the static foot offsets (deg), the sides calibrated
+  from a KAD and their thigh and shank rotation offsets (deg), the direction of
   progression, the frames each output could not be computed for (a
   missing marker), and ``marker_rms_mm``: each marker's RMS distance (mm)
   from where the rigid CGM1 model puts it at the method's poses (Plug-in
@@ -114,6 +115,9 @@ def cgm1_files(
         "hip_centres_pelvis_m": {s: [float(x) for x in c] for s, c in cal.hjc_pelvis_m.items()},
         "static_plantarflexion_deg": {s: math.degrees(v) for s, v in cal.static_plantarflexion_rad.items()},
         "static_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.static_rotation_rad.items()},
+        "kad_sides": [s for s, k in cal.markers.kad.items() if k is not None],
+        "thigh_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.thigh_rotation_rad.items()},
+        "shank_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.shank_rotation_rad.items()},
         "progression_lab_axis": [float(x) for x in progression[:, 0]],
         "components": "sagittal, frontal, transverse: Plug-in Gait's X, Y, Z of each output",
         "marker_rms_mm": marker_rms,

@@ -20,6 +20,11 @@ the static trial. Format (see ``resources/markermaps/`` for complete ones)::
 A side may also have a ``foot`` with landmarks ``heel`` and ``toe``; the
 model then gets a foot segment when asked (``calibrate(..., feet=...)``).
 
+A Plug-in Gait thigh may name a knee alignment device's static markers,
+``kad_axis``, ``kad_1`` and ``kad_2`` (KAX, KD1, KD2): CGM1 then calibrates
+that knee from the KAD (:mod:`bonepose.cgm1`); bonepose's own model reads
+them from the static but does not use them.
+
 The pelvis needs ``asis_r``, ``asis_l`` and either ``sacrum`` or both
 ``psis_r`` and ``psis_l``. The order of a cluster matters for DM, which builds
 its frame from the first three markers. YAML is read with ``safe_load``.
@@ -47,7 +52,7 @@ __all__ = ["SegmentMarkers", "MarkerMap", "load_markermap", "markermap_from_dict
 SIDES = ("right", "left")
 LANDMARKS = {
     "pelvis": (("asis_r", "asis_l"), ("sacrum", "psis_r", "psis_l")),
-    "thigh": (("epicondyle_lat", "epicondyle_med"), ()),
+    "thigh": (("epicondyle_lat", "epicondyle_med"), ("kad_axis", "kad_1", "kad_2")),
     "shank": (("malleolus_lat", "malleolus_med"), ()),
     "foot": (("heel", "toe"), ()),
 }
