@@ -128,7 +128,34 @@ def centre_study_table(tables: Path) -> str:
     return "\n".join(lines)
 
 
-TABLES: dict[str, Callable[[Path], str]] = {"beyond": beyond_table, "seed_orderings": seed_orderings_table, "seed_cells": seed_cells_table, "centre_study": centre_study_table}
+def cgm1_study_table(tables: Path) -> str:
+    """The CGM1 study, right side: CGM1 frame by frame against GOM on CGM1, per artefact model, with GOM's trials better and Holm's p."""
+    t = pd.read_csv(tables / "cgm1_study.csv")
+    vs = pd.read_csv(tables / "cgm1_study_vs_pig.csv")
+    rows = [("PelvisAngles", "sagittal", "pelvic tilt °"), ("PelvisAngles", "frontal", "pelvic obliquity °"), ("HipAngles", "sagittal", "hip flexion °"),
+            ("HipAngles", "frontal", "hip adduction °"), ("HipAngles", "transverse", "hip rotation °"), ("KneeAngles", "sagittal", "knee flexion °"),
+            ("KneeAngles", "frontal", "knee adduction °"), ("KneeAngles", "transverse", "knee rotation °"), ("KJC", "distance", "KJC cm"), ("AJC", "distance", "AJC cm")]
+    lines = ["| artefact | measure | CGM1 frame by frame | GOM on CGM1 | GOM better (trials) | p (Holm) |", "|---|---|---|---|---|---|"]
+    for artefact in dict.fromkeys(t.artefact):
+        first = True
+        for output, comp, name in rows:
+            cell = {m: t[(t.artefact == artefact) & (t.method == m) & (t.output == output) & (t.side == "right") & (t.component == comp)].iloc[0] for m in ("pig", "gom")}
+            x = vs[(vs.artefact == artefact) & (vs.output == output) & (vs.side == "right") & (vs.component == comp)].iloc[0]
+            g = f"{cell['gom']['mean']:.2f}"
+            if x["p_holm"] < 0.05:
+                g = f"**{g}**" if x["mean_difference"] < 0 else f"{g}†"
+            lines.append(f"| {artefact if first else ''} | {name} | {cell['pig']['mean']:.2f} | {g} | {int(x['method_better_trials'])}/{int(x['n_trials'])} | {x['p_holm']:.1g} |")
+            first = False
+    return "\n".join(lines)
+
+
+TABLES: dict[str, Callable[[Path], str]] = {
+    "beyond": beyond_table,
+    "seed_orderings": seed_orderings_table,
+    "seed_cells": seed_cells_table,
+    "centre_study": centre_study_table,
+    "cgm1_study": cgm1_study_table,
+}
 
 
 def render(readme: str, tables: Path) -> str:
