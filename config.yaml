@@ -110,6 +110,8 @@ realdata:
     marker_map: resources/markermaps/opensim_gait2354.yaml
     ik_reference: resources/opensim_subject01/subject01_walk1_ik_reference.mot
     body_poses: resources/opensim_subject01/subject01_walk1_body_poses_opensim46.csv
+    # its force plates (OpenSim's GRF .mot), for the force-plate events
+    grf: resources/opensim_subject01/subject01_walk1_grf.mot
   pig:
     static: resources/pycgm_vicon/Static_trial.c3d
     trial: resources/pycgm_vicon/Movement_trial.c3d

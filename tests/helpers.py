@@ -74,14 +74,14 @@ def write_config(workdir: Path, edit: Callable[[dict], None] | None = None, **to
 
 
 def small_config(workdir: Path, trials: int = 4) -> dict:
-    """The end-to-end config for slow checks that need no full default run: a few trials, beyond and real data off, three seeds in the seed study, small centre and CGM1 studies."""
+    """The end-to-end config for slow checks that need no full default run: a few trials, beyond and real data off, three seeds in the seed study, a small centre study, no CGM1 study."""
 
     def edit(cfg: dict) -> None:
         cfg["beyond"]["enabled"] = False
         cfg["realdata"]["enabled"] = False
         cfg["seed_study"]["seeds"] = [cfg["seed"], 1, 2]
         cfg["centre_study"].update(trials=3, artefact_models=["sinusoid"], offsets_m=[0.02], score_scales=[0.0, 1.0])
-        cfg["cgm1_study"].update(trials=3, artefact_models=["sinusoid"])
+        cfg["cgm1_study"]["enabled"] = False  # the default run and tests/test_cgm1_gom.py cover it; one sbatch job less on SLURM
 
     return write_config(workdir, edit, trials=trials)
 

@@ -71,9 +71,9 @@ def subject01_out(tmp_path_factory):
 @pytest.fixture(scope="module")
 def pig_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("pig") / "out"
-    r = _cli("--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(MAPS / "plugin_gait.yaml"), "--vsk", str(PIG / "Test.vsk"), "--out", str(out))
+    r = _cli("--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(MAPS / "plugin_gait.yaml"), "--vsk", str(PIG / "Test.vsk"), "--progress", "--out", str(out))
     assert r.returncode == 0, r.stderr
-    assert "323/323 frames" in r.stderr  # progress is shown
+    assert "323/323 frames" in r.stderr and "calibrated pelvis" in r.stderr and "wrote poses.parquet" in r.stderr  # progress, asked for
     return out
 
 

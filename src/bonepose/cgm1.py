@@ -84,6 +84,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .exceptions import InputError
+from .gait.progression import LAB_UP, MIN_TRAVEL_M, progression_direction
 from .io.markermap import MarkerMap
 from .io.trial import MarkerTrial
 from .so3 import exp_so3, frame_from_axes, normalize
@@ -522,30 +523,11 @@ def cgm1_segments(trial: MarkerTrial, cal: CGM1Calibration, *, feet: bool = True
     return _segments(pos, cal.markers, cal.subject, cal.hjc_pelvis_m, offsets, cal.rotations)
 
 
-#: The least horizontal travel of the pelvis (m) from which the direction of progression is taken; below it, the pelvis's facing.
-MIN_TRAVEL_M = 0.5
-
-
-#: bonepose's lab vertical (Y up).
-LAB_UP = (0.0, 1.0, 0.0)
-
-
 def progression_frame(segs: CGM1Segments, up: tuple[float, float, float] = LAB_UP) -> Array:
-    """The progression frame (3, 3), columns forward, left, up: forward the horizontal lab axis (±) nearest the
-    pelvis's travel from its first to its last frame, or, when it travels less than :data:`MIN_TRAVEL_M`, nearest the
-    direction the pelvis faces on average."""
+    """The progression frame (3, 3), columns forward, left, up: forward as :func:`bonepose.gait.progression.progression_direction`
+    takes it from the pelvis (the lab axis nearest its travel, or its facing on a treadmill)."""
     upv = np.asarray(up, dtype=float)
-    o = segs.origin["pelvis"]
-    ok = np.flatnonzero(np.all(np.isfinite(o), axis=1))
-    if ok.size == 0:
-        raise ValueError("no frame has the pelvis")
-    travel = o[ok[-1]] - o[ok[0]]
-    travel = travel - np.dot(travel, upv) * upv
-    if np.linalg.norm(travel) < MIN_TRAVEL_M:
-        travel = np.nanmean(segs.R["pelvis"][ok, :, 0], axis=0)
-        travel = travel - np.dot(travel, upv) * upv
-    axes = [a for a in np.eye(3) if abs(float(np.dot(a, upv))) < 0.5]
-    best = max(((abs(float(np.dot(a, travel))), a * np.sign(float(np.dot(a, travel)))) for a in axes), key=lambda t: t[0])[1]
+    best = progression_direction(segs.origin["pelvis"], segs.R["pelvis"][:, :, 0], up)
     return np.stack([best, np.cross(upv, best), upv], axis=-1)
 
 

@@ -20,7 +20,7 @@ from typing import NoReturn
 
 from .exceptions import InputError
 from .joint_centres import ANKLE_AXES, HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS, HipCentre
-from .labtrial import MAX_CHUNK_FRAMES, MAX_ITER_LIMIT
+from .labtrial import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
 from .methods.gom.options import WEIGHTINGS
 from .registry import method_names
 from .settings import SIDES
@@ -66,10 +66,13 @@ def _parser() -> argparse.ArgumentParser:
         "reconstruct",
         help="reconstruct a movement trial from a static calibration trial",
         description=(
-            "Calibrate a pelvis-thigh-shank model from a static trial, reconstruct a movement trial, and write to --out: "
-            "poses.parquet (segment poses, per-frame flags), angles.csv (Grood & Suntay hip and knee angles, deg), "
-            "angles.mot (the same in OpenSim's motion format and signs), recording.rrd (Rerun: markers, skeleton, "
-            "angles, marker residuals), summary.json (residuals, convergence, flagged, undetermined and outlying frames, missing markers, the static pose; JSON)."
+            "Calibrate a pelvis-thigh-shank(-foot) model from a static trial, reconstruct a movement trial, and write to --out: "
+            "poses.parquet (segment poses, per-frame flags), angles.csv (pelvis, hip, knee, ankle and foot progression, deg), "
+            "angles.mot (the same in an OpenSim model's names and signs, Gait2354 unless --mot-map), recording.rrd (Rerun: markers, skeleton, "
+            "angles, marker residuals), summary.json (residuals, convergence, flagged, undetermined and outlying frames, missing markers, the static pose, "
+            "events, cycles, spatio-temporal; JSON), markers_quality.csv (each marker's residual, outliers, gaps, fills), events.csv (heel strikes and "
+            "toe offs by source), cycles.csv and cycles_mean.csv (the angles per gait cycle, 0-100%%, and their mean and SD), spatiotemporal.csv, and "
+            "kinematics.png/.svg (the gait lab's report figure)."
         ),
     )
     r.add_argument("--static", required=True, type=Path, help="static (standing) trial, .trc or .c3d")
@@ -112,6 +115,26 @@ def _parser() -> argparse.ArgumentParser:
         choices=REGRESSIONS,
         help="when the functional trial does not determine a hip centre, use this regression with a warning, and where it does not determine a SARA axis the anatomical one (default: refuse with an error)",
     )
+    r.add_argument(
+        "--progression",
+        default="auto",
+        metavar="auto|+x|-x|+z|-z",
+        help="the direction of progression for the pelvis angles, the foot progression and the events: auto (the lab axis nearest the pelvis's travel, or its facing on a treadmill; the default) or a lab axis (bonepose's Y-up lab)",
+    )
+    r.add_argument("--grf", type=Path, help="an OpenSim GRF .mot (forces and centres of pressure) for force-plate events; a C3D trial's own force plates are read without it")
+    r.add_argument(
+        "--events",
+        default="auto",
+        choices=["auto", "markers", "force_plate", "c3d"],
+        help="the events the gait cycles are cut from: auto (the C3D's EVENT section when it has both sides' heel strikes, else the markers'; the default), markers (Zeni et al. 2008), force_plate, c3d",
+    )
+    shown = r.add_mutually_exclusive_group()
+    shown.add_argument("--quiet", action="store_true", help="no progress lines, only warnings and errors (the default when stderr is not a terminal)")
+    shown.add_argument("--progress", action="store_true", help="progress lines even when stderr is not a terminal (a CI log)")
+    r.add_argument("--filter-hz", type=float, metavar="HZ", help="low-pass the movement trial's markers at HZ first: Butterworth, order 4, forward and backward (zero lag; -6 dB at HZ). Off by default")
+    r.add_argument("--fill-gaps", type=_whole(1, MAX_FILL_FRAMES), metavar="N", help="fill each marker's gaps of at most N frames by cubic spline first, each filled sample flagged. Off by default")
+    r.add_argument("--normative", type=Path, help="a normative band for the kinematics report, a CSV with joint, component, percent, mean_deg, sd_deg (bonepose ships none)")
+    r.add_argument("--mot-map", type=Path, help="a YAML map of angles.mot's columns for an OpenSim model other than Gait2354 (see resources/motmaps/gait2354.yaml)")
     r.add_argument(
         "--gom-sc-centres",
         type=_joint_kinds,
@@ -166,7 +189,7 @@ def _hip(a: argparse.Namespace) -> HipCentre:
 
 
 #: The options the CGM1 model defines for itself, with their defaults.
-_NOT_CGM1 = {"side": "both", "weighting": "trial_mean", "feet": None, "hip_centre": "harrington", "hip_given_right": None, "hip_given_left": None, "knee_axis": "epicondyles", "ankle_axis": "malleoli", "functional": None, "functional_fallback": None, "gom_sc_centres": None}
+_NOT_CGM1 = {"side": "both", "weighting": "trial_mean", "progression": "auto", "grf": None, "events": "auto", "mot_map": None, "normative": None, "filter_hz": None, "fill_gaps": None, "feet": None, "hip_centre": "harrington", "hip_given_right": None, "hip_given_left": None, "knee_axis": "epicondyles", "ankle_axis": "malleoli", "functional": None, "functional_fallback": None, "gom_sc_centres": None}
 
 
 def reconstruct_command(a: argparse.Namespace) -> None:
@@ -207,13 +230,21 @@ def reconstruct_command(a: argparse.Namespace) -> None:
         functional_fallback=a.functional_fallback,
         gom_sc_centres=a.gom_sc_centres,
         ankle=a.ankle_axis,
+        progression=a.progression,
+        grf=a.grf,
+        events=a.events,
+        mot_map=a.mot_map,
+        normative=a.normative,
+        filter_hz=a.filter_hz,
+        fill_gaps=a.fill_gaps,
     )
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status (1 bad input, 2 usage or internal error, 130 Ctrl-C, 143 SIGTERM)."""
     a = _parser().parse_args(_join_points(sys.argv[1:] if argv is None else argv))
-    logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr, force=True)
+    shown = getattr(a, "progress", False) or (not getattr(a, "quiet", False) and sys.stderr.isatty())
+    logging.basicConfig(level=logging.INFO if shown else logging.WARNING, format="%(message)s", stream=sys.stderr, force=True)
     where = str(getattr(a, "out", "")) or "bonepose"
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if threading.current_thread() is threading.main_thread() else None
     try:

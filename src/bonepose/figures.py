@@ -20,7 +20,7 @@ from numpy.typing import NDArray  # noqa: E402
 from .io.atomic import atomic_path  # noqa: E402
 from .registry import REGISTRY  # noqa: E402
 
-__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "fig_cgm1_study", "save"]
+__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "fig_cgm1_study", "fig_kinematics", "KINEMATICS_ROWS", "SIDE_COLOURS", "save"]
 
 STYLE = {
     "font.family": "DejaVu Sans",
@@ -227,6 +227,100 @@ def fig_realdata_overlay(
         axes[0, 0].legend(fontsize=7, frameon=False)
         fig.suptitle(title, fontsize=10)
     return fig
+
+
+#: The kinematics report's rows: (joint, its three panels' titles and their positive/negative directions; None: no panel).
+KINEMATICS_ROWS = (
+    ("pelvis", (("Pelvic tilt", "Ant", "Post"), ("Pelvic obliquity", "Up", "Down"), ("Pelvic rotation", "Int", "Ext"))),
+    ("hip", (("Hip flexion", "Flex", "Ext"), ("Hip adduction", "Add", "Abd"), ("Hip rotation", "Int", "Ext"))),
+    ("knee", (("Knee flexion", "Flex", "Ext"), ("Knee adduction", "Var", "Val"), ("Knee rotation", "Int", "Ext"))),
+    ("ankle", (("Ankle dorsiflexion", "Dors", "Plan"), ("Ankle inversion", "Inv", "Eve"), ("Ankle rotation", "Int", "Ext"))),
+    ("foot_progression", (None, None, ("Foot progression", "Int", "Ext"))),
+)
+#: Gait labs' colours: left red, right green.
+SIDE_COLOURS = {"left": "#d62728", "right": "#2ca02c"}
+
+
+def fig_kinematics(
+    mean: dict[str, list],
+    toe_off_pct: dict[str, float],
+    *,
+    title: str,
+    normative: dict[str, list] | None = None,
+    spatiotemporal: dict[str, list] | None = None,
+) -> plt.Figure:
+    """The gait lab's kinematics report: rows pelvis, hip, knee, ankle and foot progression, columns sagittal, frontal, transverse.
+
+    ``mean`` is ``cycles_mean.csv``'s columns (per side, joint and percent,
+    each component's mean and SD, deg): the mean as a line and ±1 SD as a
+    band, left red and right green; ``toe_off_pct`` draws each side's mean
+    toe off as a vertical line. ``normative`` (columns joint, component,
+    percent, mean_deg, sd_deg) draws a grey band of mean ± SD behind. Rows
+    the trial has no angle for (the ankle without feet) are left out.
+    ``spatiotemporal`` (``spatiotemporal.csv``'s columns) is printed in the
+    empty panels beside the foot progression.
+    """
+    comps = ("sagittal", "frontal", "transverse")
+    have = {(j, sd) for j, sd in zip(mean["joint"], mean["side"], strict=True)}
+    rows = [(j, panels) for j, panels in KINEMATICS_ROWS if any((j, sd) in have for sd in SIDE_COLOURS)]
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(max(len(rows), 1), 3, figsize=(10.5, 2.15 * max(len(rows), 1) + 0.8), squeeze=False, sharex=True)
+        for r, (joint, panels) in enumerate(rows):
+            for c, panel in enumerate(panels):
+                ax = axes[r][c]
+                if panel is None:
+                    ax.set_axis_off()
+                    if c == 0 and spatiotemporal is not None:
+                        ax.text(0.0, 1.0, _spatiotemporal_text(spatiotemporal), transform=ax.transAxes, va="top", ha="left", fontsize=8, family="DejaVu Sans Mono")
+                    continue
+                name, up, down = panel
+                if normative is not None:
+                    keep = [k for k in range(len(normative["joint"])) if normative["joint"][k] == joint and normative["component"][k] == comps[c]]
+                    if keep:
+                        x = np.asarray([normative["percent"][k] for k in keep], dtype=float)
+                        m = np.asarray([normative["mean_deg"][k] for k in keep], dtype=float)
+                        sd = np.asarray([normative["sd_deg"][k] for k in keep], dtype=float)
+                        ax.fill_between(x, m - sd, m + sd, color="0.85", lw=0, label="normative ±1 SD")
+                for side, colour in SIDE_COLOURS.items():
+                    keep = [k for k in range(len(mean["joint"])) if mean["joint"][k] == joint and mean["side"][k] == side]
+                    if not keep:
+                        continue
+                    x = np.asarray([mean["percent"][k] for k in keep], dtype=float)
+                    m = np.asarray([mean[f"{comps[c]}_mean_deg"][k] for k in keep], dtype=float)
+                    sd = np.asarray([mean[f"{comps[c]}_sd_deg"][k] for k in keep], dtype=float)
+                    n = int(mean["cycles"][keep[0]])
+                    ax.plot(x, m, color=colour, lw=1.5, label=f"{side} ({n} cycle{'s' if n != 1 else ''})")
+                    if np.isfinite(sd).any():
+                        ax.fill_between(x, m - sd, m + sd, color=colour, alpha=0.18, lw=0)
+                    if np.isfinite(toe_off_pct.get(side, np.nan)):
+                        ax.axvline(toe_off_pct[side], color=colour, lw=0.8, ls="--")
+                ax.axhline(0.0, color="0.6", lw=0.6)
+                ax.set_title(name, fontsize=9)
+                ax.set_xlim(0, 100)
+                ax.set_ylabel(f"{down}    deg    {up}", fontsize=7)
+                if r == len(rows) - 1 or (r == len(rows) - 2 and rows[-1][1][c] is None):
+                    ax.set_xlabel("gait cycle (%)")
+                    ax.tick_params(labelbottom=True)
+        handles, labels = axes[0][0].get_legend_handles_labels()
+        if handles:
+            fig.legend(handles, labels, loc="upper right", fontsize=8, frameon=False, ncol=3)
+        fig.suptitle(title, x=0.02, ha="left", fontsize=10)
+        fig.tight_layout(rect=(0, 0, 1, 0.96))
+    return fig
+
+
+def _spatiotemporal_text(st: dict[str, list]) -> str:
+    rows = (("cycles", "cycles", "{:.0f}"), ("cadence (steps/min)", "cadence_steps_per_min", "{:.1f}"), ("stride time (s)", "stride_time_s", "{:.2f}"),
+            ("stance (%)", "stance_pct", "{:.1f}"), ("step length (m)", "step_length_m", "{:.2f}"), ("speed (m/s)", "walking_speed_m_per_s", "{:.2f}"))
+    sides = list(st["side"])
+    lines = [f"{'':20s}" + "".join(f"{s:>8s}" for s in sides)]
+    for label, key, fmt in rows:
+        cells = []
+        for k in range(len(sides)):
+            v = st[key][k]
+            cells.append(f"{fmt.format(v):>8s}" if v is not None and np.isfinite(float(v)) else f"{'–':>8s}")
+        lines.append(f"{label:20s}" + "".join(cells))
+    return "\n".join(lines)
 
 
 def fig_cgm1_study(summary: dict[str, list], *, labels: dict[str, str], colours: dict[str, str], side: str = "right", title: str = "") -> plt.Figure:

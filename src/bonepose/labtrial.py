@@ -17,11 +17,18 @@ from .joint_centres import ANKLE_AXES, KNEE_AXES, REGRESSIONS, HipCentre
 from .methods.base import Reconstruction
 from .model import Model
 
-__all__ = ["read_trial", "reconstruct_files", "TrialRun", "OUTPUTS", "check_input_file", "MAX_TRIAL_BYTES", "MAX_TEXT_BYTES", "MAX_ITER_LIMIT", "MAX_CHUNK_FRAMES"]
+__all__ = ["read_trial", "reconstruct_files", "TrialRun", "OUTPUTS", "GAIT_OUTPUTS", "QUALITY_COLUMNS", "MARKER_WARN_RMS_MM", "MARKER_WARN_MAX_MM", "MAX_FILL_FRAMES", "check_input_file", "MAX_TRIAL_BYTES", "MAX_TEXT_BYTES", "MAX_ITER_LIMIT", "MAX_CHUNK_FRAMES"]
 
 log = logging.getLogger("bonepose")
 
-OUTPUTS = ("poses.parquet", "angles.csv", "angles.mot", "recording.rrd", "summary.json", "model.json")
+#: The gait outputs (:mod:`bonepose.gait.trial`), among :data:`OUTPUTS`.
+GAIT_OUTPUTS = ("events.csv", "cycles.csv", "cycles_mean.csv", "spatiotemporal.csv", "kinematics.png", "kinematics.svg")
+OUTPUTS = ("poses.parquet", "angles.csv", "angles.mot", "recording.rrd", "summary.json", "model.json", "markers_quality.csv", *GAIT_OUTPUTS)
+#: A marker is named in a warning when its residual's RMS or its largest value passes these (mm).
+MARKER_WARN_RMS_MM = 20.0
+MARKER_WARN_MAX_MM = 50.0
+#: ``markers_quality.csv``'s columns.
+QUALITY_COLUMNS = ("marker", "segment", "residual_rms_mm", "residual_max_mm", "frames_outlier", "frames_missing", "frames_filled")
 
 
 @dataclass
@@ -41,6 +48,8 @@ MAX_TEXT_BYTES = 4 * 1024**2
 #: The range of --max-iter and of --chunk-frames.
 MAX_ITER_LIMIT = 10_000
 MAX_CHUNK_FRAMES = 10_000_000
+#: The longest gap --fill-gaps fills (frames).
+MAX_FILL_FRAMES = 10_000
 
 
 def check_input_file(path: str | Path, what: str, max_bytes: int) -> Path:
@@ -137,6 +146,19 @@ def _quality(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> tupl
     return blocks, bad_fit
 
 
+def _quality_table(model: Model, per_marker: dict[str, dict], outliers: NDArray[np.bool_], filled: NDArray[np.bool_]) -> dict[str, list]:
+    """``markers_quality.csv``: per marker (:data:`QUALITY_COLUMNS`), its segment, its residual's RMS and largest value (mm), and its
+    frames flagged as outliers, missing and filled."""
+    seg = model.marker_segment
+    out: dict[str, list] = {c: [] for c in QUALITY_COLUMNS}
+    for k, lab in enumerate(model.marker_labels):
+        q = per_marker[lab]
+        row = (lab, model.names[seg[k]], q["residual_rms_mm"], q["residual_max_mm"], int(outliers[:, k].sum()), q["frames_missing"], int(filled[:, k].sum()))
+        for c, v in zip(QUALITY_COLUMNS, row, strict=True):
+            out[c].append(v)
+    return out
+
+
 def _gom_with_outlier_rule(model: Model, mk: NDArray[np.float64], options, chunk_frames: int) -> tuple[Reconstruction, NDArray[np.bool_]]:
     """GOM, then the outlier rule (:func:`bonepose.quality.marker_outliers`): outliers dropped, the trial solved again."""
     from .methods import gom
@@ -185,6 +207,13 @@ def reconstruct_files(
     functional_fallback: str | None = None,
     gom_sc_centres: tuple[str, ...] | None = None,
     ankle: str = "malleoli",
+    progression: str = "auto",
+    grf: Path | None = None,
+    events: str = "auto",
+    mot_map: Path | None = None,
+    normative: Path | None = None,
+    filter_hz: float | None = None,
+    fill_gaps: int | None = None,
 ) -> TrialRun:
     """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out`` as one set; return what was written.
 
@@ -205,14 +234,30 @@ def reconstruct_files(
     each ankle's. ``method="gom_sc"`` estimates the
     centres of ``gom_sc_centres`` (the hips when None) with the trial
     (:mod:`bonepose.methods.selfcal`) and writes its recalibrated model.
+
+    The gait outputs (:mod:`bonepose.gait.trial`): the clinical angles
+    relative to the direction of ``progression`` (``auto``, or ``+x`` ...),
+    the events (from the markers, the C3D's force plates or ``grf``, and its
+    EVENT section; the cycles from ``events``), the cycles and the
+    spatio-temporal parameters, and the kinematics report figure
+    (:func:`bonepose.figures.fig_kinematics`, with ``normative``'s band when
+    given). ``mot_map`` names the ``.mot``'s columns (:mod:`bonepose.io.mot`;
+    OpenSim's Gait2354 by default).
+
+    On request the movement trial's markers are first gap-filled (gaps of at
+    most ``fill_gaps`` frames) and low-passed at ``filter_hz``
+    (:mod:`bonepose.preprocess`); filled samples are counted per marker in
+    ``markers_quality.csv`` and per frame in ``poses.parquet``'s
+    ``markers_filled``.
     """
-    from .angles import joint_angles
     from .calibration import calibrate
+    from .figures import fig_kinematics, save
+    from .gait.trial import EVENT_SOURCES, gait_markers, gait_outputs, read_normative
     from .io.atomic import atomic_write_text
     from .io.markermap import load_markermap
-    from .io.mot import opensim_columns, write_mot
+    from .io.mot import GAIT2354, load_mot_map, mapped_columns, write_mot
     from .io.outset import OutputSet
-    from .io.results import write_angles, write_poses
+    from .io.results import write_clinical_angles, write_csv, write_poses
     from .methods import check_clusters, gom, spec
     from .methods import reconstruct as run_method
     from .recording import MethodResult, record_trial
@@ -233,13 +278,30 @@ def reconstruct_files(
         raise InputError(None, "--functional", "a functional trial is used only with --hip-centre functional, --knee-axis sara or --ankle-axis sara")
     if gom_sc_centres is not None and method != "gom_sc":
         raise InputError(None, "--gom-sc-centres", "used only with --method gom_sc")
+    if fill_gaps is not None and (not isinstance(fill_gaps, int) or not 1 <= fill_gaps <= MAX_FILL_FRAMES):
+        raise InputError(None, "--fill-gaps", f"expected a whole number of frames from 1 to {MAX_FILL_FRAMES}, got {fill_gaps!r}")
+    if events not in EVENT_SOURCES:
+        raise InputError(None, "--events", f"expected one of {', '.join(EVENT_SOURCES)}, got {events!r}")
+    if progression != "auto":
+        from .gait.progression import parse_direction
+
+        parse_direction(progression)
     static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
     trial = check_input_file(trial, "movement trial", MAX_TRIAL_BYTES)
+    grf = check_input_file(grf, "GRF file", MAX_TRIAL_BYTES) if grf else None
+    if events == "c3d" and trial.suffix.lower() != ".c3d":
+        raise InputError(trial, "--events", "c3d events asked for, but the trial is not a C3D")
+    if events == "force_plate" and grf is None and trial.suffix.lower() != ".c3d":
+        raise InputError(trial, "--events", "force_plate events asked for, but the trial is not a C3D (with its plates) and no --grf is given")
+    mot_map = check_input_file(mot_map, "mot map", MAX_TEXT_BYTES) if mot_map else None
+    normative = check_input_file(normative, "normative band", MAX_TEXT_BYTES) if normative else None
     functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
     markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
     vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
     outputs = OutputSet(out, OUTPUTS)
-    outputs.check([static, trial, markers, vsk, functional])
+    outputs.check([static, trial, markers, vsk, functional, grf, mot_map, normative])
+    columns_map = load_mot_map(mot_map) if mot_map else GAIT2354
+    band = read_normative(normative) if normative else None
     sides = sides_of(side)
     mmap = load_markermap(markers)
     if vsk:
@@ -248,6 +310,22 @@ def reconstruct_files(
         mmap = mmap.with_widths(joint_widths(vsk))
     st = read_trial(static, vertical=vertical)
     tr = read_trial(trial, vertical=vertical)
+    filled_all = np.zeros(tr.positions.shape[:2], dtype=bool)
+    unfiltered = 0
+    if filter_hz is not None:
+        from .preprocess import check_filter
+
+        check_filter(filter_hz, tr.rate_hz, trial)
+    if fill_gaps is not None:
+        from .preprocess import fill_gaps as fill
+
+        tr.positions, filled_all = fill(tr.positions, fill_gaps)
+        log.info("filled %d marker samples in gaps of at most %d frames", int(filled_all.sum()), fill_gaps)
+    if filter_hz is not None:
+        from .preprocess import FILTER_ORDER, lowpass_markers
+
+        tr.positions, unfiltered = lowpass_markers(tr.positions, tr.rate_hz, filter_hz)
+        log.info("low-passed the markers at %g Hz (Butterworth, order %d, forward and backward)", filter_hz, FILTER_ORDER)
     centre_warnings: list[str] = []
     if functional_wanted:
         from .functional import calibrate_functional
@@ -260,6 +338,9 @@ def reconstruct_files(
         model = calibrate(st, mmap, sides, feet=feet, hip=hip)
     log.info("calibrated %s from %s (%d markers; hip centres: %s; knee axes: %s)", ", ".join(model.names), static, len(model.marker_labels), model.meta["hip_joint_centre"], model.meta["knee_axis"])
     mk = np.ascontiguousarray(tr.select(list(model.marker_labels), what="movement-trial marker"))
+    filled = filled_all[:, [tr.labels.index(lab) for lab in model.marker_labels]]
+    del filled_all
+    gm = gait_markers(tr, mmap, sides)
     tr.positions = np.empty((0, *tr.positions.shape[1:]))  # the markers the model does not use are not needed again: free them
     check_clusters(model, method, str(markers))
     n = mk.shape[0]
@@ -289,8 +370,11 @@ def reconstruct_files(
     quality, bad_fit = _quality(model, rec, np.where(outliers[..., None], np.nan, mk))
     rec.converged &= ~bad_fit & np.isfinite(rec.cost)
     flagged = ~rec.valid | ~rec.converged | outliers.any(axis=1)
-    flags = {"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations, "cost": rec.cost, "markers_used": rec.markers_used}
-    ang = joint_angles(model, rec.poses)
+    flags = {"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations, "cost": rec.cost, "markers_used": rec.markers_used, "markers_filled": filled.sum(axis=1)}
+    posed = np.all(np.isfinite(rec.poses.p), axis=(1, 2)) & rec.converged
+    gait = gait_outputs(
+        model, rec.poses, tr.time_s, tr.rate_hz, gm, posed=posed, trial_path=trial, trial_meta=tr.meta, progression=progression, grf=grf, events=events
+    )
     summary = {
         "method": method,
         "static": str(static),
@@ -306,6 +390,12 @@ def reconstruct_files(
         "frames_with_outliers": int(outliers.any(axis=1).sum()),
         "outliers_per_marker": {lab: int(outliers[:, k].sum()) for k, lab in enumerate(model.marker_labels)},
         "mean_iterations": float(rec.iterations.mean()) if n else 0.0,
+        "preprocessing": {
+            "fill_gaps_frames": fill_gaps,
+            "samples_filled": int(filled.sum()),
+            "filter_hz": filter_hz,
+            "samples_too_short_to_filter": int(unfiltered) if filter_hz is not None else None,
+        },
         **quality,
         "joint_centres": {
             "hip_rule": model.meta["hip_joint_centre"],
@@ -317,14 +407,23 @@ def reconstruct_files(
             "warnings": centre_warnings,
         },
         "static_check": model.meta.get("static_check", {}),
+        **gait.summary,
+        "normative_band": str(normative) if normative else None,
+        "gait_warnings": gait.warnings,
         "nulls": "a null is a value that could not be computed (no frame to average over); JSON has no NaN",
     }
     text = json.dumps(_json_safe(summary), indent=2, allow_nan=False) + "\n"
     with outputs as stage:
         write_poses(stage / "poses.parquet", rec.poses, tr.time_s, flags)
-        write_angles(stage / "angles.csv", ang, model.joint_map(), tr.time_s)
-        write_mot(stage / "angles.mot", tr.time_s, opensim_columns({k: np.degrees(v) for k, v in ang.items()}, model.joint_map()), name=f"bonepose {method} {trial.name}")
-        record_trial(stage / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)})
+        write_clinical_angles(stage / "angles.csv", gait.angles, tr.time_s)
+        write_mot(stage / "angles.mot", tr.time_s, mapped_columns(gait.angles, columns_map), name=f"bonepose {method} {trial.name}")
+        for name, table in gait.tables.items():
+            write_csv(stage / name, table)
+        write_csv(stage / "markers_quality.csv", _quality_table(model, quality["markers"], outliers, filled))
+        st = gait.tables["spatiotemporal.csv"]
+        toe_off = {sd: st["stance_pct"][k] for k, sd in enumerate(st["side"])}
+        save(fig_kinematics(gait.tables["cycles_mean.csv"], toe_off, title=f"{trial.name}: {spec(method).label}, mean ± SD over each side's cycles", normative=band, spatiotemporal=st), stage / "kinematics")
+        record_trial(stage / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)}, clinical=gait.angles)
         model.save(stage / "model.json")
         atomic_write_text(stage / "summary.json", text)
         outputs.commit()
@@ -346,9 +445,20 @@ def _warn(summary: dict, max_iter: int) -> None:
     if summary["frames_with_outliers"]:
         worst = sorted(((v, k) for k, v in summary["outliers_per_marker"].items() if v), reverse=True)[:3]
         log.warning("warning: %d frames had outlying markers, dropped and solved again: %s", summary["frames_with_outliers"], ", ".join(f"{k} ({v} frames)" for v, k in worst))
+    poor = sorted(
+        ((v["residual_rms_mm"], k, v["residual_max_mm"]) for k, v in summary.get("markers", {}).items() if v["residual_rms_mm"] > MARKER_WARN_RMS_MM or v["residual_max_mm"] > MARKER_WARN_MAX_MM),
+        reverse=True,
+    )
+    if poor:
+        log.warning(
+            "warning: %d markers fit poorly (residual RMS above %g mm or max above %g mm), worst first: %s; see markers_quality.csv",
+            len(poor), MARKER_WARN_RMS_MM, MARKER_WARN_MAX_MM, ", ".join(f"{k} (RMS {r:.0f} mm, max {m:.0f} mm)" for r, k, m in poor[:3]),
+        )  # fmt: skip
     if summary["frames_implausible_fit"]:
         log.warning("warning: %d frames fit implausibly (residual RMS above 5 cm): flagged as not converged", summary["frames_implausible_fit"])
     for msg in summary.get("joint_centres", {}).get("warnings", []):
+        log.warning("warning: %s", msg)
+    for msg in summary.get("gait_warnings", []):
         log.warning("warning: %s", msg)
     for side, msg in summary.get("static_check", {}).get("warnings", {}).items():
         log.warning("warning: static trial, %s: %s", side, msg)

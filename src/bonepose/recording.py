@@ -47,6 +47,8 @@ COLOURS: dict[str, tuple[int, int, int]] = {"truth": (20, 20, 20), "measured": (
 }
 #: Dislocation lines are magenta, whatever the method, so they stand out.
 DISLOCATION_COLOUR = (230, 0, 230)
+#: The clinical angles' colours, as gait labs draw them: left red, right green.
+SIDE_RGB = {"left": (214, 39, 40), "right": (44, 160, 44)}
 
 
 class Paths:
@@ -93,6 +95,10 @@ class Paths:
     @staticmethod
     def residual(method: str, marker: str) -> str:
         return f"/residuals/{method}/{marker}"
+
+    @staticmethod
+    def clinical(joint: str, side: str, component: str) -> str:
+        return f"/clinical/{joint}_{side}/{component}"
 
 
 @dataclass
@@ -157,11 +163,13 @@ def _dislocation_lines(model: Model, poses: Poses) -> NDArray:
     return np.stack(lines, axis=1)
 
 
-def _blueprint(model: Model, simulated: bool):
+def _blueprint(model: Model, simulated: bool, clinical: bool = False):
     import rerun.blueprint as rrb
 
     joints = [name for name, _ip, _ic in model.joints()]
     angle_views = [rrb.TimeSeriesView(origin=f"/angles/{j}", name=f"{j} angles (deg)") for j in joints]
+    if clinical:  # a lab trial: the gait lab's angles, pelvis to foot, in one tabbed view
+        angle_views = [rrb.Tabs(rrb.TimeSeriesView(origin="/clinical", name="clinical angles (deg)"), *angle_views)]
     if simulated:
         error_views = [
             rrb.TimeSeriesView(origin="/errors/angle", name="angle errors (deg)"),
@@ -231,6 +239,7 @@ def record_trial(
     methods: dict[str, MethodResult],
     truth: Poses | None = None,
     true_markers: NDArray | None = None,
+    clinical: dict[tuple[str, str], NDArray] | None = None,
 ) -> None:
     """Write one trial's recording to ``path`` (atomically).
 
@@ -245,6 +254,11 @@ def record_trial(
         The true poses of a simulated trial; with it come ``true_markers``
         and the error series. Without it (real data), each marker's residual
         ``|P' − P|`` in mm is logged under ``/residuals/{method}/{marker}``.
+    clinical : dict, optional
+        A lab trial's clinical angles ({(joint, side): (N, 3) rad},
+        :mod:`bonepose.gait.kinematics`), logged in degrees under
+        ``/clinical/{joint}_{side}/{sagittal|frontal|transverse}``, with a
+        view of their own.
     """
     import rerun as rr
 
@@ -261,7 +275,7 @@ def record_trial(
         # busy the machine is, so two recordings of the same data compare equal chunk by chunk
         rec = rr.RecordingStream(APP_ID, recording_id=recording_id, send_properties=False, batcher_config=rr.ChunkBatcherConfig.NEVER())
         rec.set_log_time_enabled(False)
-        rec.save(tmp, default_blueprint=_blueprint(model, simulated=truth is not None))
+        rec.save(tmp, default_blueprint=_blueprint(model, simulated=truth is not None, clinical=clinical is not None))
         rec.send_recording_name(recording_id)
 
         def points(entity: str, xyz: NDArray, colour, radius: float, point_labels=None) -> None:
@@ -312,6 +326,11 @@ def record_trial(
             if src != "truth":
                 for joint, d in dislocation(model, poses).items():
                     series(Paths.dislocation(joint, src), 100.0 * d, colour, src)
+        for (joint, side), a in (clinical or {}).items():
+            deg = np.degrees(a)
+            for k, comp in enumerate(("sagittal", "frontal", "transverse")):
+                if np.isfinite(deg[:, k]).any():
+                    series(Paths.clinical(joint, side, comp), deg[:, k], SIDE_RGB[side], f"{side} {comp}")
         if "gom" in methods:
             f = methods["gom"].flags
             series(Paths.GOM_COST, f["cost"], _colour("gom"), "cost")

@@ -84,6 +84,9 @@ REALDATA = (
         "results/tables/realdata_hip_centres.csv",
         "results/tables/realdata_cgm1.csv",
         "results/figures/realdata_cgm1.png",
+        "results/tables/realdata_events.csv",
+        "results/figures/kinematics_subject01.png",
+        "results/figures/kinematics_pig.png",
     ]
     if REALDATA_ON
     else []

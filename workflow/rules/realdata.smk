@@ -124,3 +124,41 @@ rule realdata_cgm1:
         code=code("realdata_cgm1"),
     script:
         "../scripts/realdata_cgm1.py"
+
+
+# What a gait lab reads from a trial (bonepose.gait): subject01 with its feet and its force
+# plates (the GRF file), and the Vicon sample with its C3D's own plates.
+GAIT_TRIALS = ["subject01", "pig"]
+# bonepose.labtrial.GAIT_OUTPUTS (tests/test_gait_trial.py keeps the two equal)
+GAIT_FILES = ["events.csv", "cycles.csv", "cycles_mean.csv", "spatiotemporal.csv", "kinematics.png", "kinematics.svg"]
+
+
+rule realdata_gait:
+    """Both real trials' gait outputs (events, cycles, spatio-temporal, the kinematics report), and the markers' events against the force plates'."""
+    input:
+        os_static=RD["opensim"]["static"],
+        os_trial=RD["opensim"]["trial"],
+        os_map=RD["opensim"]["marker_map"],
+        os_grf=RD["opensim"]["grf"],
+        pig_static=RD["pig"]["static"],
+        pig_trial=RD["pig"]["trial"],
+        pig_map=RD["pig"]["marker_map"],
+        pig_vsk=RD["pig"]["vsk"],
+    output:
+        trials=expand("results/realdata/gait/{trial}/{f}", trial=GAIT_TRIALS, f=GAIT_FILES + ["angles.csv", "angles.mot", "summary.json"]),
+        table=report("results/tables/realdata_events.csv", caption="../report/realdata_events.rst", category="Real data"),
+        figures=[report(f"results/figures/kinematics_{t}.png", caption="../report/kinematics.rst", category="Real data") for t in GAIT_TRIALS],
+        figures_svg=expand("results/figures/kinematics_{trial}.svg", trial=GAIT_TRIALS),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=15,
+        cpus_per_task=1,
+    log:
+        log_of("realdata_gait"),
+    benchmark:
+        bench_of("realdata_gait")
+    params:
+        code=code("realdata_gait"),
+    script:
+        "../scripts/realdata_gait.py"

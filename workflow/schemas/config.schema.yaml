@@ -164,13 +164,14 @@ properties:
       opensim:
         type: object
         additionalProperties: false
-        required: [static, trial, marker_map, ik_reference, body_poses]
+        required: [static, trial, marker_map, ik_reference, body_poses, grf]
         properties:
           static: {type: string}
           trial: {type: string}
           marker_map: {type: string}
           ik_reference: {type: string}
           body_poses: {type: string}
+          grf: {type: string}
       pig:
         type: object
         additionalProperties: false

@@ -1,40 +1,115 @@
 """OpenSim's motion format (.mot): a tab-separated table of coordinates over time.
 
-Written with OpenSim's coordinate names and signs, so the result opens in
-OpenSim beside its own IK output: ``hip_flexion_r``, ``hip_adduction_r``,
-``hip_rotation_r`` and ``knee_angle_r`` (negative in flexion, as OpenSim's
-knee), in degrees. bonepose's knee is a ball joint, so its knee ab/adduction
-and rotation are added as ``knee_adduction_r`` and ``knee_rotation_r``.
+Written with an OpenSim model's coordinate names and signs, so the result
+opens in OpenSim beside its own IK output. A **mot map** says which column
+holds which clinical angle (:mod:`bonepose.gait.kinematics`) and with which
+sign; the default, :data:`GAIT2354`, targets OpenSim's Gait2354 and Gait2392:
+``pelvis_tilt`` (its sign flipped: OpenSim's is about the pelvis's +Z),
+``pelvis_list``, ``pelvis_rotation``, ``hip_flexion_r``, ``hip_adduction_r``,
+``hip_rotation_r``, ``knee_angle_r`` (negative in flexion, as OpenSim's
+knee), ``ankle_angle_r`` (dorsiflexion +), and the left's, in degrees.
+bonepose's knee is a ball joint, so its knee ab/adduction and rotation are
+added as ``knee_adduction_r`` and ``knee_rotation_r``. The pelvis's are
+bonepose's rotation–obliquity–tilt angles; OpenSim's pelvis coordinates are
+a tilt–list–rotation sequence, equal to them to first order.
+
+A map for another model is a YAML file (``--mot-map``; see
+``resources/motmaps/gait2354.yaml``, which is :data:`GAIT2354`)::
+
+    name: OpenSim Gait2354
+    columns:
+      hip_flexion_r: {angle: hip.right.sagittal}
+      knee_angle_r: {angle: knee.right.sagittal, sign: -1}
+
+``angle`` is ``joint.side.component`` (joints: pelvis, hip, knee, ankle,
+foot_progression; components: sagittal, frontal, transverse); ``sign`` is
++1 (the default) or −1. A column whose angle the trial has not (the ankle
+without feet) is left out.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..exceptions import InputError
-from ..model import SIDE_SUFFIX, JointInfo
 from .atomic import atomic_path
 
-__all__ = ["write_mot", "read_mot", "opensim_columns"]
+__all__ = ["write_mot", "read_mot", "MotMap", "GAIT2354", "load_mot_map", "mapped_columns"]
 
 
-def opensim_columns(angles_deg: dict[str, NDArray], joints: Mapping[str, JointInfo]) -> dict[str, NDArray]:
-    """OpenSim-named columns from ``{"hip_r": (N, 3) deg, "knee_r": ...}`` (clinical signs); ``joints`` is the model's joint map."""
-    out: dict[str, NDArray] = {}
-    for name, a in angles_deg.items():
-        joint, sfx = joints[name].kind, SIDE_SUFFIX[joints[name].side].lstrip("_")
-        if joint == "hip":
-            out[f"hip_flexion_{sfx}"] = a[:, 0]
-            out[f"hip_adduction_{sfx}"] = a[:, 1]
-            out[f"hip_rotation_{sfx}"] = a[:, 2]
-        elif joint == "knee":
-            out[f"knee_angle_{sfx}"] = -a[:, 0]
-            out[f"knee_adduction_{sfx}"] = a[:, 1]
-            out[f"knee_rotation_{sfx}"] = a[:, 2]
+@dataclass(frozen=True)
+class MotMap:
+    """Which column of a ``.mot`` holds which clinical angle: ``columns[name] = (joint, side, component, sign)``."""
+
+    name: str
+    columns: dict[str, tuple[str, str, str, float]]
+
+
+def _gait2354() -> MotMap:
+    cols: dict[str, tuple[str, str, str, float]] = {
+        "pelvis_tilt": ("pelvis", "right", "sagittal", -1.0),
+        "pelvis_list": ("pelvis", "right", "frontal", -1.0),
+        "pelvis_rotation": ("pelvis", "right", "transverse", 1.0),
+    }
+    for side, sfx in (("right", "r"), ("left", "l")):
+        cols |= {
+            f"hip_flexion_{sfx}": ("hip", side, "sagittal", 1.0),
+            f"hip_adduction_{sfx}": ("hip", side, "frontal", 1.0),
+            f"hip_rotation_{sfx}": ("hip", side, "transverse", 1.0),
+            f"knee_angle_{sfx}": ("knee", side, "sagittal", -1.0),
+            f"knee_adduction_{sfx}": ("knee", side, "frontal", 1.0),
+            f"knee_rotation_{sfx}": ("knee", side, "transverse", 1.0),
+            f"ankle_angle_{sfx}": ("ankle", side, "sagittal", 1.0),
+        }
+    return MotMap(name="OpenSim Gait2354 / Gait2392", columns=cols)
+
+
+#: The default mot map: OpenSim's Gait2354 and Gait2392 coordinates.
+GAIT2354 = _gait2354()
+_JOINTS = ("pelvis", "hip", "knee", "ankle", "foot_progression")
+_COMPONENTS = ("sagittal", "frontal", "transverse")
+
+
+def load_mot_map(path: str | Path) -> MotMap:
+    """A mot map from YAML (see the module); a bad entry is an InputError naming it."""
+    import yaml
+
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(path, None, "file not found") from None
+    except (yaml.YAMLError, UnicodeDecodeError) as e:
+        raise InputError(path, None, f"not YAML ({type(e).__name__})") from None
+    if not isinstance(raw, dict) or not isinstance(raw.get("columns"), dict) or not raw["columns"]:
+        raise InputError(path, "columns", "expected a mapping of column names to {angle: joint.side.component, sign: ±1}")
+    cols = {}
+    for name, entry in raw["columns"].items():
+        where = f"columns.{name}"
+        if not isinstance(name, str) or not name.strip() or any(c in name for c in "\t\n"):
+            raise InputError(path, where, "a column name must be a non-empty word without tabs")
+        if not isinstance(entry, dict) or set(entry) - {"angle", "sign"} or "angle" not in entry:
+            raise InputError(path, where, "expected {angle: joint.side.component} and an optional sign")
+        parts = str(entry["angle"]).split(".")
+        if len(parts) != 3 or parts[0] not in _JOINTS or parts[1] not in ("right", "left") or parts[2] not in _COMPONENTS:
+            raise InputError(path, f"{where}.angle", f"is {entry['angle']!r}; expected joint.side.component with joint one of {', '.join(_JOINTS)}, side right or left, component one of {', '.join(_COMPONENTS)}")
+        sign = entry.get("sign", 1)
+        if sign not in (1, -1):
+            raise InputError(path, f"{where}.sign", f"is {sign!r}; expected 1 or -1")
+        cols[name] = (parts[0], parts[1], parts[2], float(sign))
+    return MotMap(name=str(raw.get("name", path.stem)), columns=cols)
+
+
+def mapped_columns(angles: dict[tuple[str, str], NDArray], mot_map: MotMap = GAIT2354) -> dict[str, NDArray]:
+    """The ``.mot`` columns (deg) of clinical angles {(joint, side): (N, 3) rad}, by ``mot_map``; angles the trial has not are left out."""
+    out = {}
+    for name, (joint, side, comp, sign) in mot_map.columns.items():
+        if (joint, side) in angles:
+            out[name] = sign * np.degrees(angles[(joint, side)][:, _COMPONENTS.index(comp)])
     return out
 
 

@@ -49,16 +49,20 @@ __all__ = [
     "write_csv",
     "read_csv",
     "write_angles",
+    "write_clinical_angles",
     "read_table",
     "read_angle_table",
     "write_reconstruction",
     "read_model_markers",
     "POSE_COLUMNS",
     "FLAG_COLUMNS",
+    "EXTRA_FLAG_COLUMNS",
 ]
 
 POSE_COLUMNS = ["frame", "time_s", "segment"] + [f"R{i}{j}" for i in range(1, 4) for j in range(1, 4)] + ["px", "py", "pz"]
 FLAG_COLUMNS = ["valid", "converged", "iterations", "cost", "markers_used"]
+#: Per-frame flags only a lab trial's poses have: the marker samples gap-filled in the frame (bonepose.preprocess).
+EXTRA_FLAG_COLUMNS = ["markers_filled"]
 
 _PARQUET_OPTIONS = dict(compression="zstd", compression_level=3, use_dictionary=True, write_statistics=False, store_schema=False)
 
@@ -124,7 +128,7 @@ def write_poses(path: str | Path, poses: Poses, time_s: NDArray, flags: dict[str
     for k, name in enumerate(("px", "py", "pz")):
         cols[name] = pf[:, k]
     if flags is not None:
-        for name in FLAG_COLUMNS:
+        for name in FLAG_COLUMNS + [k for k in flags if k not in FLAG_COLUMNS]:  # a lab trial's markers_filled after the standard ones
             v = np.asarray(flags[name])
             v = v.astype(np.int64) if v.dtype.kind in "iu" else v.astype(float) if v.dtype.kind == "f" else v.astype(bool)
             cols[name] = np.repeat(v, S)
@@ -142,7 +146,7 @@ def read_poses(path: str | Path) -> tuple[Poses, NDArray, dict[str, NDArray]]:
     R = np.column_stack([_numpy(t, c) for c in POSE_COLUMNS[3:12]]).reshape(n, S, 3, 3)
     p = np.column_stack([_numpy(t, c) for c in ("px", "py", "pz")]).reshape(n, S, 3)
     time_s = _numpy(t, "time_s")[::S]
-    flags = {c: _numpy(t, c)[::S] for c in FLAG_COLUMNS if c in t.column_names}
+    flags = {c: _numpy(t, c)[::S] for c in [*FLAG_COLUMNS, *EXTRA_FLAG_COLUMNS] if c in t.column_names}
     return Poses(R=R, p=p, segments=segments), time_s, flags
 
 
@@ -241,6 +245,32 @@ def write_angles(path: str | Path, angles: dict[str, NDArray], joints: Mapping[s
             "flexion_deg": deg[:, 0],
             "adduction_deg": deg[:, 1],
             "rotation_deg": deg[:, 2],
+        },
+    )
+
+
+def write_clinical_angles(path: str | Path, angles: dict[tuple[str, str], NDArray], time_s: NDArray) -> None:
+    """Write a lab trial's clinical angles ({(joint, side): (N, 3) rad}, :mod:`bonepose.gait.kinematics`) as ``angles.csv``, in degrees.
+
+    Columns: frame, time_s, joint (pelvis, hip, knee, ankle,
+    foot_progression), side, and sagittal_deg, frontal_deg, transverse_deg
+    (what each is per joint, and its sign: the module's table; empty where
+    not defined or not computed).
+    """
+    keys = list(angles)
+    t = np.asarray(time_s, dtype=float)
+    n = t.shape[0]
+    deg = np.concatenate([np.degrees(angles[k]) for k in keys], axis=0) if keys else np.zeros((0, 3))
+    write_csv(
+        path,
+        {
+            "frame": np.tile(np.arange(n), len(keys)).tolist(),
+            "time_s": np.tile(t, len(keys)),
+            "joint": [k[0] for k in keys for _ in range(n)],
+            "side": [k[1] for k in keys for _ in range(n)],
+            "sagittal_deg": deg[:, 0],
+            "frontal_deg": deg[:, 1],
+            "transverse_deg": deg[:, 2],
         },
     )
 

@@ -21,12 +21,34 @@ from .problem import Problem
 
 Array = NDArray[np.float64]
 
-__all__ = ["solve", "solve_numpy", "kernel_available", "newton_step"]
+__all__ = ["solve", "solve_numpy", "kernel_available", "kernel_cached", "newton_step", "COMPILE_SECONDS"]
 
 
 def kernel_available() -> bool:
     """True where the compiled kernel runs (Numba importable, not turned off)."""
     return kernel.compiled()
+
+
+#: About how long the kernel's first compile takes on a laptop-class core (s), for the message that announces it.
+COMPILE_SECONDS = 25
+
+
+def kernel_cached() -> bool:
+    """True when this process has the compiled kernel, or Numba's cache on disk has it (so no compile is due)."""
+    import glob
+    import os
+
+    if getattr(kernel.solve_frames, "signatures", None):
+        return True
+    roots = [os.environ["NUMBA_CACHE_DIR"]] if os.environ.get("NUMBA_CACHE_DIR") else [os.path.join(os.path.dirname(kernel.__file__), "__pycache__")]
+    return any(glob.glob(os.path.join(r, "**", "kernel.solve_frames-*.nbi"), recursive=True) for r in roots)
+
+
+def _announce_compile() -> None:
+    import logging
+
+    if not kernel_cached():
+        logging.getLogger("bonepose").info("compiling the solver (once, about %d s; later runs use the cache)", COMPILE_SECONDS)
 
 
 def solve(
@@ -63,6 +85,7 @@ def solve(
     if options.backend != "numpy":
         enc = problem.kernel_model if kernel_available() else None
         if enc is not None:
+            _announce_compile()
             par, jc, axes, naxes, col, anc, seg_of, local = enc
             present = np.all(np.isfinite(markers), axis=-1)
             wm = np.ascontiguousarray(np.where(present, w, 0.0), dtype=float)

@@ -1,0 +1,32 @@
+"""Snakemake wrapper: both real trials' gait outputs, and the markers' events against the force plates'."""
+import shutil
+from pathlib import Path
+
+from bonepose.gait.events import GaitEvent
+from bonepose.gait.trial import event_agreement
+from bonepose.io.results import read_table, write_csv
+from bonepose.labtrial import reconstruct_files
+from bonepose.scripting import run
+
+
+def main() -> None:
+    i, o = snakemake.input, snakemake.output
+    root = Path(o.trials[0]).parent.parent
+    runs = {
+        "subject01": reconstruct_files(static=i.os_static, trial=i.os_trial, markers=i.os_map, out=root / "subject01", feet="ball", grf=Path(i.os_grf)),
+        "pig": reconstruct_files(static=i.pig_static, trial=i.pig_trial, markers=i.pig_map, vsk=Path(i.pig_vsk), out=root / "pig"),
+    }
+    table: dict[str, list] = {}
+    for name, r in runs.items():
+        ev = read_table(root / name / "events.csv")
+        events = [GaitEvent(s, e, int(f), t, src) for s, e, f, t, src in zip(ev["side"], ev["event"], ev["frame"], ev["time_s"], ev["source"], strict=True)]
+        rows = event_agreement(events, r.summary["rate_hz"])
+        table.setdefault("trial", []).extend([name] * len(rows["side"]))
+        for c, v in rows.items():
+            table.setdefault(c, []).extend(v)
+        for ext in ("png", "svg"):
+            shutil.copyfile(root / name / f"kinematics.{ext}", Path(o.figures[0]).parent / f"kinematics_{name}.{ext}")
+    write_csv(o.table, table)
+
+
+run(main, snakemake.log[0])
