@@ -136,11 +136,33 @@ def test_bad_gait_options_are_one_line(tmp_path, extra, content, message):
     assert not (tmp_path / "out").exists()
 
 
-def test_the_workflow_declares_every_gait_output():
+def test_the_workflow_declares_every_file_reconstruct_writes():
     import re
 
-    from bonepose.labtrial import GAIT_OUTPUTS
+    from bonepose.labtrial import OUTPUTS
 
     text = (ROOT / "workflow" / "rules" / "realdata.smk").read_text(encoding="utf-8")
-    listed = re.search(r"^GAIT_FILES = (\[.*\])$", text, re.M)
-    assert listed and tuple(eval(listed.group(1))) == GAIT_OUTPUTS  # noqa: S307 - a literal list of our own rules file
+    gait = re.search(r"^GAIT_FILES = (\[.*\])$", text, re.M)
+    lab = re.search(r"^LAB_FILES = (\[.*\]) \+ GAIT_FILES$", text, re.M)
+    assert gait and lab
+    assert tuple(eval(lab.group(1)) + eval(gait.group(1))) == OUTPUTS  # noqa: S307 - literal lists of our own rules file
+
+
+@pytest.mark.slow
+def test_the_default_run_writes_both_trials_gait_outputs_and_declares_every_file(run_dir):
+    """results/tables/realdata_events.csv: subject01's heel strikes within 2 frames of its plates; both reports drawn; nothing untracked."""
+    import subprocess
+
+    import pandas as pd
+
+    from helpers import SNAKEMAKE
+
+    t = pd.read_csv(run_dir / "results" / "tables" / "realdata_events.csv")
+    s01 = t[t.trial == "subject01"]
+    assert (s01.event == "heel_strike").sum() == 4 and s01.difference_frames.abs().max() <= 2
+    for trial in ("subject01", "pig"):
+        assert (run_dir / "results" / "figures" / f"kinematics_{trial}.png").stat().st_size > 10_000
+        cyc = pd.read_csv(run_dir / "results" / "realdata" / "gait" / trial / "cycles.csv")
+        assert set(cyc.side) == {"right", "left"}
+    r = subprocess.run([str(SNAKEMAKE), "--list-untracked"], cwd=run_dir, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and not [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip().startswith("results/")], r.stdout[-2000:]

@@ -1,6 +1,10 @@
 # Real trials: GOM on both legs, beside OpenSim IK (subject01) and Plug-in Gait (Vicon C3D).
 # Each writes what `bonepose reconstruct` writes, and its comparison table and figure.
 RD = config["realdata"]
+# What `bonepose reconstruct` writes (bonepose.labtrial.OUTPUTS; tests/test_gait_trial.py keeps them equal):
+# the files the rules below name one by one, then these.
+GAIT_FILES = ["markers_quality.csv", "events.csv", "cycles.csv", "cycles_mean.csv", "spatiotemporal.csv", "kinematics.png", "kinematics.svg"]
+LAB_FILES = ["poses.parquet", "angles.csv", "angles.mot", "recording.rrd", "summary.json", "model.json"] + GAIT_FILES
 
 
 rule realdata_opensim:
@@ -18,6 +22,7 @@ rule realdata_opensim:
         rrd="results/realdata/subject01/recording.rrd",
         summary="results/realdata/subject01/summary.json",
         model="results/realdata/subject01/model.json",
+        gait=expand("results/realdata/subject01/{f}", f=GAIT_FILES),
         table=report("results/tables/realdata_opensim.csv", caption="../report/realdata_opensim.rst", category="Real data"),
         figure=report("results/figures/realdata_opensim.png", caption="../report/realdata_opensim_fig.rst", category="Real data"),
         figure_svg="results/figures/realdata_opensim.svg",
@@ -50,6 +55,7 @@ rule realdata_pig:
         rrd="results/realdata/pig/recording.rrd",
         summary="results/realdata/pig/summary.json",
         model="results/realdata/pig/model.json",
+        gait=expand("results/realdata/pig/{f}", f=GAIT_FILES),
         table=report("results/tables/realdata_pig.csv", caption="../report/realdata_pig.rst", category="Real data"),
         figure=report("results/figures/realdata_pig.png", caption="../report/realdata_pig_fig.rst", category="Real data"),
         figure_svg="results/figures/realdata_pig.svg",
@@ -129,8 +135,6 @@ rule realdata_cgm1:
 # What a gait lab reads from a trial (bonepose.gait): subject01 with its feet and its force
 # plates (the GRF file), and the Vicon sample with its C3D's own plates.
 GAIT_TRIALS = ["subject01", "pig"]
-# bonepose.labtrial.GAIT_OUTPUTS (tests/test_gait_trial.py keeps the two equal)
-GAIT_FILES = ["events.csv", "cycles.csv", "cycles_mean.csv", "spatiotemporal.csv", "kinematics.png", "kinematics.svg"]
 
 
 rule realdata_gait:
@@ -145,7 +149,7 @@ rule realdata_gait:
         pig_map=RD["pig"]["marker_map"],
         pig_vsk=RD["pig"]["vsk"],
     output:
-        trials=expand("results/realdata/gait/{trial}/{f}", trial=GAIT_TRIALS, f=GAIT_FILES + ["angles.csv", "angles.mot", "summary.json"]),
+        trials=expand("results/realdata/gait/{trial}/{f}", trial=GAIT_TRIALS, f=LAB_FILES),
         table=report("results/tables/realdata_events.csv", caption="../report/realdata_events.rst", category="Real data"),
         figures=[report(f"results/figures/kinematics_{t}.png", caption="../report/kinematics.rst", category="Real data") for t in GAIT_TRIALS],
         figures_svg=expand("results/figures/kinematics_{trial}.svg", trial=GAIT_TRIALS),
