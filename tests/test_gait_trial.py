@@ -166,3 +166,20 @@ def test_the_default_run_writes_both_trials_gait_outputs_and_declares_every_file
         assert set(cyc.side) == {"right", "left"}
     r = subprocess.run([str(SNAKEMAKE), "--list-untracked"], cwd=run_dir, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0 and not [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip().startswith("results/")], r.stdout[-2000:]
+
+
+def test_a_map_without_feet_says_there_are_no_events_and_still_writes_every_file(tmp_path):
+    import yaml
+
+    d = yaml.safe_load((MAPS / "opensim_gait2354.yaml").read_text(encoding="utf-8"))
+    for side in ("right", "left"):
+        del d[side]["foot"]
+    (tmp_path / "nofoot.yaml").write_text(yaml.safe_dump(d), encoding="utf-8")
+    args = ["reconstruct", "--static", str(S01 / "subject01_static.trc"), "--trial", str(S01 / "subject01_walk1.trc"), "--markers", str(tmp_path / "nofoot.yaml")]
+    r = run_cli(*args, "--out", str(tmp_path / "out"))
+    assert r.returncode == 0, r.stderr
+    assert "no heel and toe markers for the right, left side" in r.stderr and "no complete gait cycle on the right side" in r.stderr
+    from bonepose.labtrial import OUTPUTS
+
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(OUTPUTS)
+    assert _rows(tmp_path / "out" / "cycles.csv") == [] and _rows(tmp_path / "out" / "events.csv") == []

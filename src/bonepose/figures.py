@@ -263,8 +263,15 @@ def fig_kinematics(
     comps = ("sagittal", "frontal", "transverse")
     have = {(j, sd) for j, sd in zip(mean["joint"], mean["side"], strict=True)}
     rows = [(j, panels) for j, panels in KINEMATICS_ROWS if any((j, sd) in have for sd in SIDE_COLOURS)]
+    if not rows:
+        with plt.rc_context(STYLE):
+            fig, ax = plt.subplots(figsize=(10.5, 2.0))
+            ax.set_axis_off()
+            ax.text(0.5, 0.5, "no complete gait cycle on either side: no heel and toe markers, or no two heel strikes with a pose between them", ha="center", va="center")
+            fig.suptitle(title, x=0.02, ha="left", fontsize=10)
+        return fig
     with plt.rc_context(STYLE):
-        fig, axes = plt.subplots(max(len(rows), 1), 3, figsize=(10.5, 2.15 * max(len(rows), 1) + 0.8), squeeze=False, sharex=True)
+        fig, axes = plt.subplots(len(rows), 3, figsize=(10.5, 2.15 * len(rows) + 0.8), squeeze=False, sharex=True)
         for r, (joint, panels) in enumerate(rows):
             for c, panel in enumerate(panels):
                 ax = axes[r][c]
