@@ -117,3 +117,7 @@ realdata:
     trial: resources/pycgm_vicon/Movement_trial.c3d
     marker_map: resources/markermaps/plugin_gait.yaml
     vsk: resources/pycgm_vicon/Test.vsk
+  # the gait stage's marker preprocessing (bonepose reconstruct --filter-hz, --fill-gaps): off (null)
+  # by default, as in the CLI; e.g. filter_hz: 6.0, fill_gaps: 10
+  filter_hz: null
+  fill_gaps: null

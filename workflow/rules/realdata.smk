@@ -163,6 +163,8 @@ rule realdata_gait:
     benchmark:
         bench_of("realdata_gait")
     params:
+        filter_hz=RD.get("filter_hz"),
+        fill_gaps=RD.get("fill_gaps"),
         code=code("realdata_gait"),
     script:
         "../scripts/realdata_gait.py"

@@ -161,6 +161,8 @@ properties:
     required: [enabled, opensim, pig]
     properties:
       enabled: {type: boolean}
+      filter_hz: {type: ["number", "null"], exclusiveMinimum: 0}
+      fill_gaps: {type: ["integer", "null"], minimum: 1, maximum: 10000}
       opensim:
         type: object
         additionalProperties: false

@@ -10,11 +10,12 @@ from bonepose.scripting import run
 
 
 def main() -> None:
-    i, o = snakemake.input, snakemake.output
+    i, o, p = snakemake.input, snakemake.output, snakemake.params
     root = Path(o.trials[0]).parent.parent
+    pre = {"filter_hz": p.filter_hz, "fill_gaps": p.fill_gaps}
     runs = {
-        "subject01": reconstruct_files(static=i.os_static, trial=i.os_trial, markers=i.os_map, out=root / "subject01", feet="ball", grf=Path(i.os_grf)),
-        "pig": reconstruct_files(static=i.pig_static, trial=i.pig_trial, markers=i.pig_map, vsk=Path(i.pig_vsk), out=root / "pig"),
+        "subject01": reconstruct_files(static=i.os_static, trial=i.os_trial, markers=i.os_map, out=root / "subject01", feet="ball", grf=Path(i.os_grf), **pre),
+        "pig": reconstruct_files(static=i.pig_static, trial=i.pig_trial, markers=i.pig_map, vsk=Path(i.pig_vsk), out=root / "pig", **pre),
     }
     table: dict[str, list] = {}
     for name, r in runs.items():
