@@ -102,3 +102,36 @@ def pytest_terminal_summary(terminalreporter) -> None:
         terminalreporter.section("bonepose summary")
         for line in SUMMARY:
             terminalreporter.write_line(line)
+
+
+#: The SLURM run started in the background (tests/test_slurm.py), if a slurm test was collected.
+_SLURM: dict = {}
+
+
+def pytest_collection_finish(session) -> None:
+    """Start the SLURM run as soon as collection ends when a slurm test will run, so its sbatch round trips overlap the suite."""
+    if not any(item.get_closest_marker("slurm") for item in session.items):
+        return
+    import tempfile
+
+    from test_slurm import start_background
+
+    root = Path(tempfile.mkdtemp(prefix="bonepose-slurm-"))
+    try:
+        _SLURM["run"] = start_background(root)
+    except Exception as e:  # noqa: BLE001 - reported by the test itself
+        _SLURM["error"] = e
+
+
+@pytest.fixture(scope="session")
+def slurm_background():
+    """The background SLURM run (None without SLURM); an error starting it fails the test that needs it."""
+    if "error" in _SLURM:
+        raise _SLURM["error"]
+    return _SLURM.get("run")
+
+
+def pytest_sessionfinish(session, exitstatus) -> None:
+    run = _SLURM.pop("run", None)
+    if run is not None:
+        run.close()

@@ -142,10 +142,10 @@ def test_the_workflow_declares_every_file_reconstruct_writes():
     from bonepose.labtrial import OUTPUTS
 
     text = (ROOT / "workflow" / "rules" / "realdata.smk").read_text(encoding="utf-8")
-    gait = re.search(r"^GAIT_FILES = (\[.*\])$", text, re.M)
-    lab = re.search(r"^LAB_FILES = (\[.*\]) \+ GAIT_FILES$", text, re.M)
-    assert gait and lab
-    assert tuple(eval(lab.group(1)) + eval(gait.group(1))) == OUTPUTS  # noqa: S307 - literal lists of our own rules file
+    lists = {name: re.search(rf"^{name} = (\[.*?\])", text, re.M) for name in ("GAIT_FILES", "REPORT_FILES", "LAB_FILES")}
+    assert all(lists.values())
+    gait, report, lab = (eval(m.group(1)) for m in lists.values())  # noqa: S307 - literal lists of our own rules file
+    assert tuple(lab + gait + report) == OUTPUTS
 
 
 @pytest.mark.slow
@@ -183,3 +183,14 @@ def test_a_map_without_feet_says_there_are_no_events_and_still_writes_every_file
 
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(OUTPUTS)
     assert _rows(tmp_path / "out" / "cycles.csv") == [] and _rows(tmp_path / "out" / "events.csv") == []
+
+
+def test_no_report_skips_the_figure_and_refuses_a_normative_band(tmp_path):
+    from bonepose.labtrial import OUTPUTS
+
+    r = run_cli(*S01_ARGS, "--no-report", "--out", str(tmp_path / "out"))
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(f for f in OUTPUTS if not f.startswith("kinematics."))
+    (tmp_path / "band.csv").write_text("joint,component,percent,mean_deg,sd_deg\nknee,sagittal,0,1,1\n", encoding="utf-8")
+    r = run_cli(*S01_ARGS, "--no-report", "--normative", str(tmp_path / "band.csv"), "--out", str(tmp_path / "bad"))
+    assert r.returncode == 1 and "--normative: is drawn in the kinematics report, which --no-report turns off" in r.stderr and not (tmp_path / "bad").exists()

@@ -3,7 +3,9 @@ gives the same bytes as a local run of the same config."""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shutil
 import subprocess
 import time
 
@@ -16,11 +18,52 @@ pytestmark = [pytest.mark.slurm, pytest.mark.slow]
 
 
 def _reduced(d):
+    """The small config without the seed and centre studies: fewer sbatch submissions, the same checks of the cluster path."""
+    from helpers import write_config
+
     small_config(d)
+
+    def edit(cfg):
+        cfg["seed_study"]["enabled"] = False
+        cfg["centre_study"]["enabled"] = False
+
+    write_config(d, edit)
     return d
 
 
-def test_slurm_run_equals_the_local_run(tmp_path):
+class _Background:
+    """The SLURM run, started when collection ends (``pytest_collection_finish`` in conftest) so that its sbatch round trips
+    overlap the rest of the suite; :meth:`wait` gives its output and wall time."""
+
+    def __init__(self, root):
+        self.stack = contextlib.ExitStack()
+        self.stack.callback(shutil.rmtree, root, True)
+        self.remote = _reduced(scratch_copy(root / "slurm"))
+        env = self.stack.enter_context(cluster(root / "cluster"))
+        self.t0 = time.perf_counter()
+        cmd = [str(SNAKEMAKE), "--workflow-profile", "profiles/slurm", "--slurm-no-account", "--slurm-init-seconds-before-status-checks", "4", "--resources", "cpus_per_task=2"]
+        self.proc = subprocess.Popen(cmd, cwd=self.remote, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.stack.callback(self._kill)
+
+    def _kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+    def wait(self, timeout: float = 1200) -> tuple[int, str, float]:
+        out, _ = self.proc.communicate(timeout=timeout)
+        return self.proc.returncode, out, time.perf_counter() - self.t0
+
+    def close(self):
+        self.stack.close()
+
+
+def start_background(root):
+    """Start the SLURM run in the background (conftest calls it when a slurm test is collected and SLURM is here); None without SLURM."""
+    return None if slurm_missing() else _Background(root)
+
+
+def test_slurm_run_equals_the_local_run(tmp_path, slurm_background):
     why = slurm_missing()
     if why:
         pytest.skip(why)
@@ -29,24 +72,16 @@ def test_slurm_run_equals_the_local_run(tmp_path):
     r = subprocess.run([str(SNAKEMAKE), "--workflow-profile", "profiles/local", "--cores", "2", "-q"], cwd=local, capture_output=True, text=True, timeout=600)
     t_local = time.perf_counter() - t0
     assert r.returncode == 0, r.stderr[-2000:]
-    remote = _reduced(scratch_copy(tmp_path / "slurm"))
-    with cluster(tmp_path / "cluster") as env:
-        t0 = time.perf_counter()
-        r = subprocess.run(
-            [str(SNAKEMAKE), "--workflow-profile", "profiles/slurm", "--slurm-no-account", "--slurm-init-seconds-before-status-checks", "4", "--resources", "cpus_per_task=2"],
-            cwd=remote,
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=1200,
-        )
-        t_slurm = time.perf_counter() - t0
-        out = r.stdout + r.stderr
-        assert r.returncode == 0, out[-3000:]
-        submitted = out.count("has been submitted with SLURM jobid")
-        # every job but the local target went through sbatch, the 4 simulate jobs as one group job
-        assert submitted == out.count("Finished jobid") - out.count("localrule ") - 3 and submitted >= 12, out[-2000:]
-        assert "slurm_logs/group_simulate" in out, out[-2000:]
+    bg = slurm_background
+    assert bg is not None
+    rc, out, t_slurm = bg.wait()
+    remote = bg.remote
+    assert rc == 0, out[-3000:]
+    submitted = out.count("has been submitted with SLURM jobid")
+    # every job but the local target went through sbatch: the 4 simulate jobs as one group job, and each of the 5 methods'
+    # reconstruct and errors jobs as one
+    assert submitted == out.count("Finished jobid") - out.count("localrule ") - 3 - 5 and submitted >= 12, out[-2000:]
+    assert "slurm_logs/group_simulate" in out and "slurm_logs/group_method" in out, out[-2000:]
     from conftest import SUMMARY
 
     SUMMARY.append(f"SLURM: {submitted} sbatch submissions in {t_slurm:.1f} s; local: {t_local:.1f} s; overhead {(t_slurm - t_local) / submitted:.1f} s per submission")

@@ -214,6 +214,7 @@ def reconstruct_files(
     normative: Path | None = None,
     filter_hz: float | None = None,
     fill_gaps: int | None = None,
+    report: bool = True,
 ) -> TrialRun:
     """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out`` as one set; return what was written.
 
@@ -248,10 +249,11 @@ def reconstruct_files(
     most ``fill_gaps`` frames) and low-passed at ``filter_hz``
     (:mod:`bonepose.preprocess`); filled samples are counted per marker in
     ``markers_quality.csv`` and per frame in ``poses.parquet``'s
-    ``markers_filled``.
+    ``markers_filled``. Without ``report`` the kinematics figure is not
+    drawn (``kinematics.png`` and ``.svg`` are not written): it costs more
+    than the rest of a short trial's outputs together.
     """
     from .calibration import calibrate
-    from .figures import fig_kinematics, save
     from .gait.trial import EVENT_SOURCES, gait_markers, gait_outputs, read_normative
     from .io.atomic import atomic_write_text
     from .io.markermap import load_markermap
@@ -295,10 +297,12 @@ def reconstruct_files(
         raise InputError(trial, "--events", "force_plate events asked for, but the trial is not a C3D (with its plates) and no --grf is given")
     mot_map = check_input_file(mot_map, "mot map", MAX_TEXT_BYTES) if mot_map else None
     normative = check_input_file(normative, "normative band", MAX_TEXT_BYTES) if normative else None
+    if normative is not None and not report:
+        raise InputError(None, "--normative", "is drawn in the kinematics report, which --no-report turns off")
     functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
     markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
     vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
-    outputs = OutputSet(out, OUTPUTS)
+    outputs = OutputSet(out, OUTPUTS if report else tuple(f for f in OUTPUTS if not f.startswith("kinematics.")))
     outputs.check([static, trial, markers, vsk, functional, grf, mot_map, normative])
     columns_map = load_mot_map(mot_map) if mot_map else GAIT2354
     band = read_normative(normative) if normative else None
@@ -422,12 +426,16 @@ def reconstruct_files(
         write_csv(stage / "markers_quality.csv", _quality_table(model, quality["markers"], outliers, filled))
         st = gait.tables["spatiotemporal.csv"]
         toe_off = {sd: st["stance_pct"][k] for k, sd in enumerate(st["side"])}
-        save(fig_kinematics(gait.tables["cycles_mean.csv"], toe_off, title=f"{trial.name}: {spec(method).label}, mean ± SD over each side's cycles", normative=band, spatiotemporal=st), stage / "kinematics")
+        if report:
+            from .figures import fig_kinematics, save
+
+            title = f"{trial.name}: {spec(method).label}, mean ± SD over each side's cycles"
+            save(fig_kinematics(gait.tables["cycles_mean.csv"], toe_off, title=title, normative=band, spatiotemporal=st), stage / "kinematics")
         record_trial(stage / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)}, clinical=gait.angles)
         model.save(stage / "model.json")
         atomic_write_text(stage / "summary.json", text)
         outputs.commit()
-    log.info("wrote %s into %s: %d/%d frames converged", ", ".join(OUTPUTS), outputs.out, summary["frames_converged"], n)
+    log.info("wrote %s into %s: %d/%d frames converged", ", ".join(outputs.names), outputs.out, summary["frames_converged"], n)
     _warn(summary, max_iter)
     return TrialRun(model=model, reconstruction=rec, time_s=tr.time_s, summary=summary)
 

@@ -168,8 +168,8 @@ def _blueprint(model: Model, simulated: bool, clinical: bool = False):
 
     joints = [name for name, _ip, _ic in model.joints()]
     angle_views = [rrb.TimeSeriesView(origin=f"/angles/{j}", name=f"{j} angles (deg)") for j in joints]
-    if clinical:  # a lab trial: the gait lab's angles, pelvis to foot, in one tabbed view
-        angle_views = [rrb.Tabs(rrb.TimeSeriesView(origin="/clinical", name="clinical angles (deg)"), *angle_views)]
+    if clinical:  # a lab trial: the gait lab's angles, pelvis to foot, above the joints' own
+        angle_views = [rrb.TimeSeriesView(origin="/clinical", name="clinical angles (deg)"), *angle_views]
     if simulated:
         error_views = [
             rrb.TimeSeriesView(origin="/errors/angle", name="angle errors (deg)"),

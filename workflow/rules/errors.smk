@@ -12,6 +12,9 @@ rule errors:
         mem_mb=1000,
         runtime=10,
         cpus_per_task=1,
+    # on a cluster, each method's reconstruct and errors jobs run as one job (one start-up, not two)
+    group:
+        "method"
     log:
         log_of("errors/{anymethod}"),
     benchmark:

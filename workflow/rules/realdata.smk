@@ -2,9 +2,11 @@
 # Each writes what `bonepose reconstruct` writes, and its comparison table and figure.
 RD = config["realdata"]
 # What `bonepose reconstruct` writes (bonepose.labtrial.OUTPUTS; tests/test_gait_trial.py keeps them equal):
-# the files the rules below name one by one, then these.
-GAIT_FILES = ["markers_quality.csv", "events.csv", "cycles.csv", "cycles_mean.csv", "spatiotemporal.csv", "kinematics.png", "kinematics.svg"]
-LAB_FILES = ["poses.parquet", "angles.csv", "angles.mot", "recording.rrd", "summary.json", "model.json"] + GAIT_FILES
+# the files the rules below name one by one, the gait tables, and the report figure, which only the
+# gait stage draws (report=False elsewhere: it is most of a short trial's run time).
+GAIT_FILES = ["markers_quality.csv", "events.csv", "cycles.csv", "cycles_mean.csv", "spatiotemporal.csv"]
+REPORT_FILES = ["kinematics.png", "kinematics.svg"]
+LAB_FILES = ["poses.parquet", "angles.csv", "angles.mot", "recording.rrd", "summary.json", "model.json"] + GAIT_FILES + REPORT_FILES
 
 
 rule realdata_opensim:

@@ -13,6 +13,9 @@ rule reconstruct:
         mem_mb=2000,
         runtime=15,
         cpus_per_task=1,
+    # on a cluster, each method's reconstruct and errors jobs run as one job (one start-up, not two)
+    group:
+        "method"
     log:
         log_of("reconstruct/{method}"),
     benchmark:

@@ -36,7 +36,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
 
         def gom(name: str, **kw):
-            return reconstruct_files(out=Path(tmp) / name, side="both", **kw)
+            return reconstruct_files(out=Path(tmp) / name, side="both", report=False, **kw)
 
         def functional_note(r) -> str:
             return "; ".join(r.summary["joint_centres"]["warnings"]) or "SCoRE from the movement trial"

@@ -1,0 +1,1 @@
+"""A lab's cohort: sample sheets of subjects and trials (:mod:`.sheets`), for the cohort workflow."""
