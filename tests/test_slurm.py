@@ -87,4 +87,5 @@ def test_slurm_run_equals_the_local_run(tmp_path, slurm_background):
     SUMMARY.append(f"SLURM: {submitted} sbatch submissions in {t_slurm:.1f} s; local: {t_local:.1f} s; overhead {(t_slurm - t_local) / submitted:.1f} s per submission")
     SUMMARY += [f"  {ln.strip()}" for ln in out.splitlines() if "has been submitted with SLURM jobid" in ln or ln.strip().startswith("Finished jobid")]
     same_outputs(local / "results", remote / "results", at_least=60)
+    bg.close()  # stops the cluster: it leaves no configuration behind
     assert not os.path.exists("/etc/slurm/slurm.conf") or "bonepose" not in open("/etc/slurm/slurm.conf").read()
