@@ -35,7 +35,7 @@ from .so3 import exp_so3
 
 Array = NDArray[np.float64]
 
-__all__ = ["grood_suntay", "cardan_zxy", "rotation_from_cardan_zxy", "joint_angles", "COMPONENTS"]
+__all__ = ["grood_suntay", "cardan_zxy", "cardan_yxz", "rotation_from_cardan_zxy", "joint_angles", "COMPONENTS"]
 
 COMPONENTS = ("flexion", "adduction", "rotation")
 
@@ -58,6 +58,12 @@ def cardan_zxy(R_prox: Array, R_dist: Array) -> Array:
     b = np.arcsin(np.clip(dot(e3, e1), -1.0, 1.0))
     c = np.arctan2(dot(zd, e2), dot(xd, e2))
     return np.stack([a, b, c], axis=-1)
+
+
+def cardan_yxz(R: Array) -> Array:
+    """(a, b, c) (…, 3) rad of ``R = Ry(a) Rx(b) Rz(c)``: Plug-in Gait's sequence, and Baker's for the pelvis."""
+    b = np.arcsin(np.clip(-R[..., 1, 2], -1.0, 1.0))
+    return np.stack([np.arctan2(R[..., 0, 2], R[..., 2, 2]), b, np.arctan2(R[..., 1, 0], R[..., 1, 1])], axis=-1)
 
 
 def rotation_from_cardan_zxy(abc: Array) -> Array:

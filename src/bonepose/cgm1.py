@@ -83,6 +83,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from .angles import cardan_yxz
 from .exceptions import InputError
 from .gait.progression import LAB_UP, MIN_TRAVEL_M, progression_direction
 from .io.markermap import MarkerMap
@@ -305,14 +306,6 @@ def _about(axis: int, angle: float) -> Array:
     return exp_so3(w)
 
 
-def _yxz(R: Array) -> Array:
-    """YXZ Cardan angles (N, 3) rad (a, b, c) of ``R = Ry(a) Rx(b) Rz(c)``."""
-    b = np.arcsin(np.clip(-R[..., 1, 2], -1.0, 1.0))
-    a = np.arctan2(R[..., 0, 2], R[..., 2, 2])
-    c = np.arctan2(R[..., 1, 0], R[..., 1, 1])
-    return np.stack([a, b, c], axis=-1)
-
-
 def _positions(trial: MarkerTrial, markers: CGM1Markers, feet: bool = True) -> dict[str, Array]:
     labels = markers.labels() if feet else [m for m in markers.labels() if m not in markers.foot_labels()]
     xyz = trial.select(labels, what="CGM1 marker")
@@ -483,7 +476,7 @@ def calibrate_cgm1(static: MarkerTrial, markermap: MarkerMap, subject: Subject) 
         m, sfx = markers.side[side], "_r" if side == "right" else "_l"
         unc = segs.R[f"foot{sfx}"]
         flat = frame_from_axes(pos[m["HEE"]] - pos[m["TOE"]], segs.R[f"tibia{sfx}"][..., 1], "zy")
-        ang = _yxz(np.einsum("nji,njk->nik", unc, flat))
+        ang = cardan_yxz(np.einsum("nji,njk->nik", unc, flat))
         ok = np.all(np.isfinite(ang), axis=1)
         if not ok.any():
             raise InputError(static.source, f"{side} foot", "no static frame has the heel, toe and shank markers")
@@ -535,7 +528,7 @@ def cgm1_angles(segs: CGM1Segments, progression: Array) -> dict[str, Array]:
     """Plug-in Gait's angle outputs (N, 3) deg by their names (``RHipAngles`` ...); see the module for the signs."""
 
     def rel(a: Array, b: Array) -> Array:
-        return _yxz(np.einsum("...ji,...jk->...ik", a, b))
+        return cardan_yxz(np.einsum("...ji,...jk->...ik", a, b))
 
     out = {}
     P = np.broadcast_to(progression, segs.R["pelvis"].shape)

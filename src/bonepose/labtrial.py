@@ -6,7 +6,7 @@ import json
 import logging
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +39,8 @@ class TrialRun:
     reconstruction: Reconstruction
     time_s: NDArray[np.float64]
     summary: dict
+    #: the gait events of every source (:class:`bonepose.gait.events.GaitEvent`), as written to events.csv
+    events: list = field(default_factory=list)
 
 
 #: The largest trial file read (bytes): 4 GiB, some 3 million frames of 50 markers.
@@ -437,7 +439,7 @@ def reconstruct_files(
         outputs.commit()
     log.info("wrote %s into %s: %d/%d frames converged", ", ".join(outputs.names), outputs.out, summary["frames_converged"], n)
     _warn(summary, max_iter)
-    return TrialRun(model=model, reconstruction=rec, time_s=tr.time_s, summary=summary)
+    return TrialRun(model=model, reconstruction=rec, time_s=tr.time_s, summary=summary, events=gait.events)
 
 
 def _warn(summary: dict, max_iter: int) -> None:

@@ -26,7 +26,7 @@ from .exceptions import InputError
 
 Array = NDArray[np.float64]
 
-__all__ = ["FILTER_ORDER", "SPLINE_SUPPORT", "fill_gaps", "lowpass_markers", "min_run_frames", "check_filter"]
+__all__ = ["FILTER_ORDER", "SPLINE_SUPPORT", "true_runs", "fill_gaps", "lowpass_markers", "min_run_frames", "check_filter"]
 
 #: The Butterworth filter's order (each pass; forward and backward make it zero-lag).
 FILTER_ORDER = 4
@@ -34,8 +34,8 @@ FILTER_ORDER = 4
 SPLINE_SUPPORT = 10
 
 
-def _runs(ok: NDArray[np.bool_]) -> list[tuple[int, int]]:
-    """[first, last] of each run of True."""
+def true_runs(ok: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """(first, last) index of each run of True in ``ok`` (N,)."""
     edges = np.diff(np.concatenate([[0], ok.astype(np.int8), [0]]))
     return list(zip(np.flatnonzero(edges == 1).tolist(), (np.flatnonzero(edges == -1) - 1).tolist(), strict=True))
 
@@ -49,7 +49,7 @@ def fill_gaps(positions: Array, max_frames: int) -> tuple[Array, NDArray[np.bool
     n = out.shape[0]
     for m in range(out.shape[1]):
         ok = np.all(np.isfinite(out[:, m]), axis=-1)
-        for a, b in _runs(~ok):
+        for a, b in true_runs(~ok):
             if a == 0 or b == n - 1 or b - a + 1 > max_frames:
                 continue
             support = np.concatenate([np.flatnonzero(ok[:a])[-SPLINE_SUPPORT:], np.flatnonzero(ok[b + 1 :])[:SPLINE_SUPPORT] + b + 1])
@@ -83,7 +83,7 @@ def lowpass_markers(positions: Array, rate_hz: float, cutoff_hz: float, order: i
     unfiltered = 0
     for m in range(out.shape[1]):
         ok = np.all(np.isfinite(out[:, m]), axis=-1)
-        for a, b in _runs(ok):
+        for a, b in true_runs(ok):
             if b - a + 1 < shortest:
                 unfiltered += b - a + 1
                 continue

@@ -2,9 +2,8 @@
 import shutil
 from pathlib import Path
 
-from bonepose.gait.events import GaitEvent
 from bonepose.gait.trial import event_agreement
-from bonepose.io.results import read_table, write_csv
+from bonepose.io.results import write_csv
 from bonepose.labtrial import reconstruct_files
 from bonepose.scripting import run
 
@@ -19,9 +18,7 @@ def main() -> None:
     }
     table: dict[str, list] = {}
     for name, r in runs.items():
-        ev = read_table(root / name / "events.csv")
-        events = [GaitEvent(s, e, int(f), t, src) for s, e, f, t, src in zip(ev["side"], ev["event"], ev["frame"], ev["time_s"], ev["source"], strict=True)]
-        rows = event_agreement(events, r.summary["rate_hz"])
+        rows = event_agreement(r.events, r.summary["rate_hz"])
         table.setdefault("trial", []).extend([name] * len(rows["side"]))
         for c, v in rows.items():
             table.setdefault(c, []).extend(v)

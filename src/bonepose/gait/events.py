@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..exceptions import InputError
+from ..preprocess import true_runs
 
 Array = NDArray[np.float64]
 
@@ -176,12 +177,6 @@ def zeni_events(
     return sorted(out, key=lambda e: (e.frame, e.side, e.event))
 
 
-def _runs(on: NDArray[np.bool_]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """First and last indices of each run of True."""
-    edges = np.diff(np.concatenate([[0], on.astype(np.int8), [0]]))
-    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-
-
 def _contacts(plate: Plate) -> list[tuple[int, int]]:
     """The plate's contacts as (first, last) sample indices (see the module)."""
     f = np.nan_to_num(plate.vertical_n, nan=0.0)
@@ -191,14 +186,12 @@ def _contacts(plate: Plate) -> list[tuple[int, int]]:
     low = f[f < 0.1 * float(f.max())]
     floor = float(np.median(low) + NOISE_SIGMAS * 1.4826 * np.median(np.abs(low - np.median(low)))) if low.size else 0.0
     on = f > max(CONTACT_THRESHOLD_N, floor)
-    starts, ends = _runs(~on)
-    for a, b in zip(starts, ends, strict=True):  # close short gaps inside a contact
+    for a, b in true_runs(~on):  # close short gaps inside a contact
         if a > 0 and b < f.size - 1 and (b - a + 1) < MIN_GAP_S * rate:
             on[a : b + 1] = True
-    starts, ends = _runs(on)
     gap = int(np.ceil(MIN_GAP_S * rate))
     out = []
-    for a, b in zip(starts, ends, strict=True):
+    for a, b in true_runs(on):
         if (b - a + 1) < MIN_CONTACT_S * rate and a > 0 and b < f.size - 1:  # a blip; a contact the recording cuts may be short
             continue
         # -1 marks an end the recording cuts: no event there

@@ -41,7 +41,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..angles import cardan_zxy, grood_suntay
+from ..angles import cardan_yxz, cardan_zxy, grood_suntay
 from .progression import LAB_UP
 
 Array = NDArray[np.float64]
@@ -69,16 +69,10 @@ def progression_axes(forward: Array, up: tuple[float, float, float] = LAB_UP) ->
     return np.stack([f, u, np.cross(f, u)], axis=-1)
 
 
-def _yxz(R: Array) -> Array:
-    """(a, b, c) (…, 3) of ``R = Ry(a) Rx(b) Rz(c)``."""
-    b = np.arcsin(np.clip(-R[..., 1, 2], -1.0, 1.0))
-    return np.stack([np.arctan2(R[..., 0, 2], R[..., 2, 2]), b, np.arctan2(R[..., 1, 0], R[..., 1, 1])], axis=-1)
-
-
 def pelvis_angles(R_pelvis: Array, forward: Array, side: str) -> Array:
     """The pelvis's (tilt, obliquity, rotation) (N, 3) rad for ``side``, from its ISB frames (N, 3, 3) and the direction of progression (3,)."""
     P = progression_axes(forward)
-    rot, obl, tilt = np.moveaxis(_yxz(np.einsum("ji,njk->nik", P, R_pelvis)), -1, 0)
+    rot, obl, tilt = np.moveaxis(cardan_yxz(np.einsum("ji,njk->nik", P, R_pelvis)), -1, 0)
     s = _SIGN[side]
     # +tilt about Z lifts the front (posterior tilt); +obliquity about X lowers the right; +rotation about Y brings the right forward
     return np.stack([-tilt, -s * obl, s * rot], axis=-1)
