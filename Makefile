@@ -14,7 +14,7 @@ export UV_PROJECT_ENVIRONMENT := $(VENV)
 # text files and subprocess output are UTF-8 whatever the machine's locale (CI may have none)
 export PYTHONUTF8 := 1
 
-.PHONY: env browser-env slurm-env reproduce lint test test-fast bench view view-web gallery baselines clean lock
+.PHONY: env browser-env slurm-env reproduce cohort lint test test-fast bench view view-web gallery baselines clean lock
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
@@ -30,6 +30,13 @@ env: $(VENV)/.synced
 reproduce: env
 	$(VENV)/bin/snakemake --cores $(CORES)
 	$(VENV)/bin/snakemake --report results/report.html
+
+## The cohort workflow on the example cohort (subject01, the Vicon sample and 8 synthetic subjects of 5 trials), and its report.
+COHORT_ARGS ?=
+cohort: env
+	$(VENV)/bin/python -m bonepose.cohort.example results/cohort_example $(COHORT_ARGS)
+	$(VENV)/bin/snakemake --configfile config/cohort.yaml --cores $(CORES)
+	$(VENV)/bin/snakemake --configfile config/cohort.yaml --report results/cohort/report.html
 
 ## Debian's chromium and tesseract, and the locked playwright-core, for the browser test.
 browser-env: tests/browser/node_modules/.installed
@@ -52,6 +59,10 @@ lint: env
 	@out=$$($(VENV)/bin/snakemake --lint 2>&1); status=$$?; \
 	  echo "$$out" | grep -q "Congratulations, your workflow is in a good condition" || { echo "$$out"; exit 1; }; \
 	  [ $$status -eq 0 ] || { echo "$$out"; exit $$status; }; echo "snakemake --lint: no findings"
+	@d=$$(mktemp -d); $(VENV)/bin/python -m bonepose.cohort.example $$d --subjects 1 --trials 1 --no-real >/dev/null && \
+	  out=$$($(VENV)/bin/snakemake --lint --configfile config/cohort.yaml --config "cohort={subjects: $$d/subjects.tsv, trials: $$d/trials.tsv, results: $$d/out, method: gom}" 2>&1); status=$$?; rm -rf $$d; \
+	  echo "$$out" | grep -q "Congratulations, your workflow is in a good condition" || { echo "$$out"; exit 1; }; \
+	  [ $$status -eq 0 ] || { echo "$$out"; exit $$status; }; echo "snakemake --lint (the cohort workflow): no findings"
 
 ## Run the whole test suite (slow, browser and SLURM groups included), after the lint.
 test: env browser-env slurm-env lint

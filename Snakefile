@@ -1,6 +1,8 @@
 # bonepose: reproduce Lu & O'Connor (1999) from config.yaml.
 #   snakemake --cores all                      # the whole paper
 #   snakemake --report results/report.html     # the captioned HTML report
+# and, with a `cohort` section (config/cohort.yaml), a lab's subjects and trials from two sample sheets:
+#   snakemake --configfile config/cohort.yaml --cores all
 from snakemake.utils import min_version
 
 min_version("9.0")
@@ -14,35 +16,48 @@ configfile: "config.yaml"
 container: "docker://localhost/bonepose:latest"
 
 
-report: "workflow/report/workflow.rst"
+if "cohort" in config:
+
+    report: "workflow/report/cohort.rst"
+
+    include: "workflow/rules/cohort_common.smk"
+    include: "workflow/rules/cohort.smk"
+
+    rule all:
+        input:
+            COHORT_OUT,
+
+else:
+
+    report: "workflow/report/workflow.rst"
 
 
-include: "workflow/rules/common.smk"
-include: "workflow/rules/calibrate.smk"
-include: "workflow/rules/truth.smk"
-include: "workflow/rules/simulate.smk"
-include: "workflow/rules/reconstruct.smk"
-include: "workflow/rules/peers.smk"
-include: "workflow/rules/errors.smk"
-include: "workflow/rules/aggregate.smk"
-include: "workflow/rules/figures.smk"
-include: "workflow/rules/record.smk"
-include: "workflow/rules/realdata.smk"
-include: "workflow/rules/beyond.smk"
-include: "workflow/rules/seeds.smk"
-include: "workflow/rules/centres.smk"
-include: "workflow/rules/cgm1.smk"
+    include: "workflow/rules/common.smk"
+    include: "workflow/rules/calibrate.smk"
+    include: "workflow/rules/truth.smk"
+    include: "workflow/rules/simulate.smk"
+    include: "workflow/rules/reconstruct.smk"
+    include: "workflow/rules/peers.smk"
+    include: "workflow/rules/errors.smk"
+    include: "workflow/rules/aggregate.smk"
+    include: "workflow/rules/figures.smk"
+    include: "workflow/rules/record.smk"
+    include: "workflow/rules/realdata.smk"
+    include: "workflow/rules/beyond.smk"
+    include: "workflow/rules/seeds.smk"
+    include: "workflow/rules/centres.smk"
+    include: "workflow/rules/cgm1.smk"
 
 
-rule all:
-    input:
-        TABLES,
-        FIGURES,
-        "results/truth/angles.csv",
-        RECORDINGS,
-        REALDATA,
-        PEER_TABLES,
-        BEYOND_OUT,
-        SEEDS_OUT,
-        CENTRES_OUT,
-        CGM1_OUT,
+    rule all:
+        input:
+            TABLES,
+            FIGURES,
+            "results/truth/angles.csv",
+            RECORDINGS,
+            REALDATA,
+            PEER_TABLES,
+            BEYOND_OUT,
+            SEEDS_OUT,
+            CENTRES_OUT,
+            CGM1_OUT,

@@ -35,9 +35,31 @@ def scratch_copy(dest: Path) -> Path:
     dest.mkdir(parents=True, exist_ok=True)
     for name in ("Snakefile", "config.yaml"):
         shutil.copy2(ROOT / name, dest / name)
-    for name in ("workflow", "resources", "profiles"):
+    for name in ("workflow", "resources", "profiles", "config"):
         shutil.copytree(ROOT / name, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
     return dest
+
+
+def cohort_run(workdir: Path, *args: str, subjects: int = 2, trials: int = 2, real: bool = False, timeout: float = 600) -> subprocess.CompletedProcess:
+    """Write the example cohort (``subjects`` synthetic subjects of ``trials`` trials, the real two with ``real``) into
+    ``workdir``'s results/cohort_example and run the cohort workflow on it with ``args``."""
+    cmd = [sys.executable, "-m", "bonepose.cohort.example", "results/cohort_example", "--subjects", str(subjects), "--trials", str(trials), "--root", str(workdir)]
+    subprocess.run(cmd + ([] if real else ["--no-real"]), cwd=workdir, check=True, capture_output=True, timeout=120)
+    return subprocess.run([str(SNAKEMAKE), "--configfile", "config/cohort.yaml", *args], cwd=workdir, capture_output=True, text=True, timeout=timeout)
+
+
+def same_tree(a: Path, b: Path, *, at_least: int) -> None:
+    """Every file under ``a`` (logs and benchmarks aside) is under ``b`` with the same bytes, recordings with the same logical content."""
+    from bonepose.regression import recording_digest
+
+    files = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file() and not ({"logs", ".benchmarks"} & set(p.relative_to(a).parts)))
+    assert len(files) >= at_least, len(files)
+    for rel in files:
+        assert (b / rel).is_file(), f"{rel} is missing from {b}"
+        if rel.suffix == ".rrd":
+            assert recording_digest(a / rel) == recording_digest(b / rel), rel
+        else:
+            assert (a / rel).read_bytes() == (b / rel).read_bytes(), rel
 
 
 def snakemake(workdir: Path, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:

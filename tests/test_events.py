@@ -157,3 +157,20 @@ def test_the_vicon_samples_plates_are_read_and_each_contact_has_a_foot():
     ev, warnings = force_plate_events(plates, feet, trial.time_s, trial.rate_hz)
     assert not warnings and {e.side for e in ev} == {"right", "left"}
     assert all(0 <= e.frame < trial.n_frames for e in ev)
+
+
+@pytest.mark.parametrize("kind", ["walk", "plateaus"])
+def test_find_peaks_selects_as_scipy_does(kind):
+    """The peak selection behind Zeni's extrema picks exactly scipy.signal.find_peaks' peaks (height, prominence, distance), flat runs and ties included."""
+    from scipy.signal import find_peaks as scipy_find_peaks
+
+    from bonepose.gait.peaks import find_peaks
+
+    rng = np.random.default_rng(7)
+    for _ in range(400):
+        n = int(rng.integers(3, 400))
+        x = np.cumsum(rng.normal(size=n)) if kind == "walk" else rng.integers(0, 4, size=n).astype(float)
+        span = float(np.ptp(x)) or 1.0
+        height, prominence, distance = x.min() + rng.uniform() * span, rng.uniform(0, 0.5) * span, int(rng.integers(1, 40))
+        want, _ = scipy_find_peaks(x, height=height, prominence=prominence, distance=distance)
+        np.testing.assert_array_equal(find_peaks(x, height=height, prominence=prominence, distance=distance), want)

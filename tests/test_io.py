@@ -63,3 +63,28 @@ def test_bad_markermap_names_the_key(tmp_path):
     p.write_text("pelvis: {cluster: [A, B, C], landmarks: {asis_r: A, asis_l: B}}\nright: {thigh: {cluster: [D]}, shank: {cluster: [E]}}\n")
     with pytest.raises(InputError, match=r"m.yaml: pelvis.landmarks: expected 'sacrum' or both"):
         load_markermap(p)
+
+
+@pytest.mark.parametrize("variant", ["gaps", "trailing tab", "spaces", "blank lines"])
+def test_small_and_large_trc_readers_agree(tmp_path, rng, monkeypatch, variant):
+    """The one-go reader of small files (pyarrow) reads what the block reader of large ones (pandas) reads, gaps as NaN."""
+    import bonepose.io.trc as trc
+
+    pos = rng.normal(size=(40, 4, 3))
+    pos[3:9, 1] = np.nan
+    write_trc(tmp_path / "a.trc", MarkerTrial(("A", "B", "C", "D"), pos, 100.0, np.arange(40) / 100.0))
+    lines = (tmp_path / "a.trc").read_text().splitlines()
+    head, rows = lines[:6], lines[6:]
+    if variant == "trailing tab":
+        rows = [r + "\t" for r in rows]
+    elif variant == "spaces":
+        rows = ["\t".join(" " + c if c else c for c in r.split("\t")) for r in rows]
+    elif variant == "blank lines":
+        rows = [x for r in rows for x in (r, "")]
+    (tmp_path / "a.trc").write_text("\n".join(head + rows) + "\n")
+    fast = read_trc(tmp_path / "a.trc")
+    monkeypatch.setattr(trc, "FAST_PARSE_BYTES", -1)
+    slow = read_trc(tmp_path / "a.trc")
+    np.testing.assert_array_equal(fast.positions, slow.positions)
+    np.testing.assert_array_equal(fast.time_s, slow.time_s)
+    np.testing.assert_allclose(fast.positions, pos, atol=1e-12)

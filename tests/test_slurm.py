@@ -6,15 +6,25 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import shlex
 import subprocess
+import sys
 import time
 
 import pytest
 
-from helpers import SNAKEMAKE, same_outputs, scratch_copy, small_config
+from helpers import SNAKEMAKE, cohort_run, same_outputs, same_tree, scratch_copy, small_config
 from slurm_helpers import cluster, slurm_missing
 
 pytestmark = [pytest.mark.slurm, pytest.mark.slow]
+
+#: The cohort the SLURM run reconstructs after the paper: two synthetic subjects of two trials, and the real two.
+COHORT_EXAMPLE = ["--subjects", "2", "--trials", "2"]
+PAPER_RC, COHORT_RC = "@@paper-exit=", "@@cohort-exit="
+
+
+def _exit(out: str, marker: str) -> int:
+    return int(out.split(marker, 1)[1].split()[0]) if marker in out else -1
 
 
 def _reduced(d):
@@ -42,7 +52,10 @@ class _Background:
         env = self.stack.enter_context(cluster(root / "cluster"))
         self.t0 = time.perf_counter()
         cmd = [str(SNAKEMAKE), "--workflow-profile", "profiles/slurm", "--slurm-no-account", "--slurm-init-seconds-before-status-checks", "4", "--resources", "cpus_per_task=2"]
-        self.proc = subprocess.Popen(cmd, cwd=self.remote, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        # then the cohort workflow on a small example (COHORT_EXAMPLE), on the same cluster: a subject's jobs in one submission
+        example = [sys.executable, "-m", "bonepose.cohort.example", "results/cohort_example", *COHORT_EXAMPLE]
+        script = f"{shlex.join(cmd)}; echo {PAPER_RC}$?; {shlex.join(example)} && {shlex.join([*cmd, '--configfile', 'config/cohort.yaml'])}; echo {COHORT_RC}$?"
+        self.proc = subprocess.Popen(["bash", "-c", script], cwd=self.remote, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.stack.callback(self._kill)
 
     def _kill(self):
@@ -74,9 +87,10 @@ def test_slurm_run_equals_the_local_run(tmp_path, slurm_background):
     assert r.returncode == 0, r.stderr[-2000:]
     bg = slurm_background
     assert bg is not None
-    rc, out, t_slurm = bg.wait()
+    rc, everything, t_slurm = bg.wait()
     remote = bg.remote
-    assert rc == 0, out[-3000:]
+    out, cohort_out = everything.split(PAPER_RC, 1) if PAPER_RC in everything else (everything, "")
+    assert rc == 0 and _exit(everything, PAPER_RC) == 0, everything[-3000:]
     submitted = out.count("has been submitted with SLURM jobid")
     # every job but the local target went through sbatch: the 4 simulate jobs as one group job, and each of the 5 methods'
     # reconstruct and errors jobs as one
@@ -87,5 +101,13 @@ def test_slurm_run_equals_the_local_run(tmp_path, slurm_background):
     SUMMARY.append(f"SLURM: {submitted} sbatch submissions in {t_slurm:.1f} s; local: {t_local:.1f} s; overhead {(t_slurm - t_local) / submitted:.1f} s per submission")
     SUMMARY += [f"  {ln.strip()}" for ln in out.splitlines() if "has been submitted with SLURM jobid" in ln or ln.strip().startswith("Finished jobid")]
     same_outputs(local / "results", remote / "results", at_least=60)
+    # the cohort: each subject's calibrate, reconstruct, record and summary jobs as one submission, the tables as another
+    assert _exit(everything, COHORT_RC) == 0, cohort_out[-3000:]
+    cohort_submitted = cohort_out.count("has been submitted with SLURM jobid")
+    assert cohort_submitted == 4 + 1 and "slurm_logs/group_cohort_subject" in cohort_out, cohort_out[-3000:]
+    SUMMARY.append(f"SLURM, the cohort: {cohort_submitted} sbatch submissions")
+    r = cohort_run(local, "--cores", "2", "-q", subjects=2, trials=2, real=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    same_tree(local / "results" / "cohort", remote / "results" / "cohort", at_least=60)
     bg.close()  # stops the cluster: it leaves no configuration behind
     assert not os.path.exists("/etc/slurm/slurm.conf") or "bonepose" not in open("/etc/slurm/slurm.conf").read()

@@ -20,7 +20,7 @@ from numpy.typing import NDArray  # noqa: E402
 from .io.atomic import atomic_path  # noqa: E402
 from .registry import REGISTRY  # noqa: E402
 
-__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "fig_cgm1_study", "fig_kinematics", "KINEMATICS_ROWS", "SIDE_COLOURS", "save"]
+__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "fig_cgm1_study", "fig_kinematics", "fig_subject_kinematics", "KINEMATICS_ROWS", "SIDE_COLOURS", "save"]
 
 STYLE = {
     "font.family": "DejaVu Sans",
@@ -312,7 +312,9 @@ def fig_kinematics(
         if handles:
             fig.legend(handles, labels, loc="upper right", fontsize=8, frameon=False, ncol=3)
         fig.suptitle(title, x=0.02, ha="left", fontsize=10)
-        fig.tight_layout(rect=(0, 0, 1, 0.96))
+        # fixed margins (inches over the figure's height), not tight_layout: measuring every label cost as much as drawing
+        h = fig.get_figheight()
+        fig.subplots_adjust(left=0.075, right=0.99, bottom=0.5 / h, top=1.0 - 0.62 / h, hspace=0.42, wspace=0.3)
     return fig
 
 
@@ -401,3 +403,16 @@ def fig_centre_study(summary: dict[str, list], *, side: str, offsets_m: list[flo
         fig.suptitle(title)
         fig.tight_layout()
     return fig
+
+
+def fig_subject_kinematics(cycles: dict[str, list], spatiotemporal: dict[str, list], *, subject: str, condition: str) -> plt.Figure:
+    """A cohort subject's kinematics report for one condition: :func:`fig_kinematics` of the condition's rows of
+    ``cycles`` (:func:`bonepose.cohort.summary.subject_cycles`) and of ``spatiotemporal``
+    (:func:`bonepose.cohort.summary.subject_spatiotemporal`), the mean over every cycle of the condition's trials."""
+    rows = [k for k, c in enumerate(cycles["condition"]) if c == condition]
+    mean = {c: [v[k] for k in rows] for c, v in cycles.items() if c not in ("condition", "trials")}
+    srows = [k for k, c in enumerate(spatiotemporal["condition"]) if c == condition]
+    st = {c: [v[k] for k in srows] for c, v in spatiotemporal.items()}
+    toe_off = {sd: st["stance_pct"][k] for k, sd in enumerate(st["side"])}
+    trials = int(max((cycles["trials"][k] for k in rows), default=0))
+    return fig_kinematics(mean, toe_off, title=f"{subject}, {condition}: mean ± SD over each side's cycles ({trials} trials)", spatiotemporal=st)

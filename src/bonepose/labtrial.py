@@ -17,7 +17,7 @@ from .joint_centres import ANKLE_AXES, KNEE_AXES, REGRESSIONS, HipCentre
 from .methods.base import Reconstruction
 from .model import Model
 
-__all__ = ["read_trial", "reconstruct_files", "TrialRun", "OUTPUTS", "GAIT_OUTPUTS", "QUALITY_COLUMNS", "MARKER_WARN_RMS_MM", "MARKER_WARN_MAX_MM", "MAX_FILL_FRAMES", "check_input_file", "MAX_TRIAL_BYTES", "MAX_TEXT_BYTES", "MAX_ITER_LIMIT", "MAX_CHUNK_FRAMES"]
+__all__ = ["read_trial", "reconstruct_files", "calibrate_files", "record_files", "CALIBRATION_OUTPUTS", "TrialRun", "OUTPUTS", "GAIT_OUTPUTS", "QUALITY_COLUMNS", "MARKER_WARN_RMS_MM", "MARKER_WARN_MAX_MM", "MAX_FILL_FRAMES", "check_input_file", "MAX_TRIAL_BYTES", "MAX_TEXT_BYTES", "MAX_ITER_LIMIT", "MAX_CHUNK_FRAMES"]
 
 log = logging.getLogger("bonepose")
 
@@ -189,14 +189,144 @@ def _determined(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> N
     return und
 
 
-def reconstruct_files(
+def _check_calibration_options(hip: HipCentre, knee: str, ankle: str, feet: str | None, functional: Path | None, functional_fallback: str | None) -> bool:
+    """Refuse, by option, calibration options that do not go together; whether a functional trial is wanted."""
+    if knee not in KNEE_AXES:
+        raise InputError(None, "--knee-axis", f"expected one of {', '.join(KNEE_AXES)}, got {knee!r}")
+    if ankle not in ANKLE_AXES:
+        raise InputError(None, "--ankle-axis", f"expected one of {', '.join(ANKLE_AXES)}, got {ankle!r}")
+    if ankle == "sara" and feet is None:
+        raise InputError(None, "--ankle-axis", "a functional ankle axis needs the feet (--feet ball|hinge): the foot's own markers")
+    if functional_fallback is not None and functional_fallback not in REGRESSIONS:
+        raise InputError(None, "--functional-fallback", f"expected one of {', '.join(REGRESSIONS)}, got {functional_fallback!r}")
+    functional_wanted = hip.method == "functional" or knee == "sara" or ankle == "sara"
+    if functional is not None and not functional_wanted:
+        raise InputError(None, "--functional", "a functional trial is used only with --hip-centre functional, --knee-axis sara or --ankle-axis sara")
+    return functional_wanted
+
+
+def _calibrate(st, mmap, sides: tuple[str, ...], moving, *, feet: str | None, hip: HipCentre, knee: str, ankle: str, functional_fallback: str | None, functional_wanted: bool) -> tuple[Model, list[str]]:
+    """The model of static trial ``st``, its joint centres from ``moving`` (a MarkerTrial) where functional ones are wanted; and the centres' warnings."""
+    from .calibration import calibrate
+
+    if functional_wanted:
+        from .functional import calibrate_functional
+
+        fallback = HipCentre(functional_fallback) if functional_fallback else None
+        model, _, warnings = calibrate_functional(st, mmap, sides, moving, hip=hip, knee=knee, fallback=fallback, feet=feet, ankle=ankle)
+        return model, warnings
+    return calibrate(st, mmap, sides, feet=feet, hip=hip), []
+
+
+#: What :func:`calibrate_files` writes.
+CALIBRATION_OUTPUTS = ("model.json", "calibration.json")
+
+
+def calibrate_files(
     *,
     static: Path,
+    markers: Path,
+    out: Path,
+    side: str = "both",
+    feet: str | None = None,
+    vsk: Path | None = None,
+    vertical: str | None = None,
+    hip: HipCentre | None = None,
+    knee: str = "epicondyles",
+    functional: Path | None = None,
+    functional_fallback: str | None = None,
+    ankle: str = "malleoli",
+) -> Model:
+    """Calibrate a subject once, for :func:`reconstruct_files`'s ``calibrated``: write :data:`CALIBRATION_OUTPUTS` into ``out`` as one set.
+
+    ``model.json`` is the model (:meth:`bonepose.model.Model.save`);
+    ``calibration.json`` says what it was made from (the static, the map, the
+    functional trial) and its joint centres, static-trial check and warnings.
+    The options are :func:`reconstruct_files`'; a functional hip centre, knee
+    or ankle axis needs ``functional`` here, there being no movement trial
+    to take it from. Bad input is an InputError and leaves ``out`` as it was.
+    """
+    from .io.atomic import atomic_write_text
+    from .io.markermap import load_markermap
+    from .io.outset import OutputSet
+    from .settings import SIDES, sides_of
+
+    hip = hip if hip is not None else HipCentre("harrington")
+    if side not in SIDES:
+        raise InputError(None, "--side", f"expected one of {', '.join(SIDES)}, got {side!r}")
+    if feet not in (None, "ball", "hinge"):
+        raise InputError(None, "--feet", f"expected ball or hinge, got {feet!r}")
+    functional_wanted = _check_calibration_options(hip, knee, ankle, feet, functional, functional_fallback)
+    if functional_wanted and functional is None:
+        raise InputError(None, "--functional", "a functional hip centre, knee or ankle axis is fitted to a functional trial; give one")
+    static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
+    markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
+    vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
+    functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
+    outputs = OutputSet(out, CALIBRATION_OUTPUTS)
+    outputs.check([static, markers, vsk, functional])
+    mmap = load_markermap(markers)
+    if vsk:
+        from .io.vsk import joint_widths
+
+        mmap = mmap.with_widths(joint_widths(vsk))
+    moving = read_trial(functional, vertical=vertical) if functional else None
+    model, warnings = _calibrate(read_trial(static, vertical=vertical), mmap, sides_of(side), moving, feet=feet, hip=hip, knee=knee, ankle=ankle, functional_fallback=functional_fallback, functional_wanted=functional_wanted)
+    info = {
+        "static": str(static),
+        "marker_map": mmap.name,
+        "functional": str(functional) if functional else None,
+        "segments": list(model.names),
+        "markers": len(model.marker_labels),
+        "joint_centres": _centres(model, warnings),
+        "static_check": model.meta.get("static_check", {}),
+    }
+    with outputs as stage:
+        model.save(stage / "model.json")
+        atomic_write_text(stage / "calibration.json", json.dumps(_json_safe(info), indent=2, allow_nan=False) + "\n")
+        outputs.commit()
+    log.info("calibrated %s from %s into %s", ", ".join(model.names), static, outputs.out)
+    for msg in warnings:
+        log.warning("warning: %s", msg)
+    for sd, msg in info["static_check"].get("warnings", {}).items():
+        log.warning("warning: static trial, %s: %s", sd, msg)
+    return model
+
+
+def _centres(model: Model, warnings: list[str]) -> dict:
+    return {
+        "hip_rule": model.meta["hip_joint_centre"],
+        "hip_centres_pelvis_m": model.meta["hip_joint_centres_m"],
+        "knee_axis": model.meta["knee_axis"],
+        "ankle_axis": model.meta["ankle_axis"],
+        **({"functional": model.meta["functional"]} if "functional" in model.meta else {}),
+        **({"self_calibration": model.meta["self_calibration"]} if "self_calibration" in model.meta else {}),
+        "warnings": warnings,
+    }
+
+
+def _load_model(path: Path) -> Model:
+    """A model that :func:`calibrate_files` wrote, or an InputError saying why not."""
+    try:
+        return Model.load(path)
+    except (ValueError, KeyError, TypeError, IndexError, AttributeError) as e:
+        raise InputError(path, "model", f"not a bonepose model.json ({type(e).__name__}: {str(e)[:120]}); write one with bonepose.labtrial.calibrate_files") from None
+
+
+def _model_sides(model: Model) -> str:
+    sides = {s.side for s in model.segments if s.side in ("right", "left")}
+    return "both" if sides == {"right", "left"} else sides.pop()
+
+
+def reconstruct_files(
+    *,
     trial: Path,
     markers: Path,
     out: Path,
+    static: Path | None = None,
+    calibrated: Path | None = None,
     method: str = "gom",
-    side: str = "both",
+    side: str | None = None,
     feet: str | None = None,
     vsk: Path | None = None,
     vertical: str | None = None,
@@ -217,8 +347,15 @@ def reconstruct_files(
     filter_hz: float | None = None,
     fill_gaps: int | None = None,
     report: bool = True,
+    record: bool = True,
+    keep_markers: bool = False,
 ) -> TrialRun:
     """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out`` as one set; return what was written.
+
+    ``calibrated`` instead of ``static`` takes a subject's model as
+    :func:`calibrate_files` wrote it (then the calibration options, ``vsk``
+    and ``feet`` are the model's and may not be given, and ``side``, None
+    by default, the model's sides: both without a model).
 
     Every input is checked before any work, and ``out`` before anything is
     written (:class:`bonepose.io.outset.OutputSet`): a bad input is an
@@ -253,33 +390,39 @@ def reconstruct_files(
     ``markers_quality.csv`` and per frame in ``poses.parquet``'s
     ``markers_filled``. Without ``report`` the kinematics figure is not
     drawn (``kinematics.png`` and ``.svg`` are not written): it costs more
-    than the rest of a short trial's outputs together.
+    than the rest of a short trial's outputs together. Without ``record``
+    ``recording.rrd`` is not written (:func:`bonepose.recording.record_trial`
+    can write it later from the outputs: the cohort workflow records a
+    subject's trials in one job, rerun's import costing more than a trial);
+    ``keep_markers`` writes the markers it reconstructed from as
+    ``markers.parquet`` (:func:`bonepose.io.results.write_markers`, the
+    model's markers after any gap-filling and low-pass), from which
+    :func:`record_files` records the trial.
     """
-    from .calibration import calibrate
     from .gait.trial import EVENT_SOURCES, gait_markers, gait_outputs, read_normative
     from .io.atomic import atomic_write_text
     from .io.markermap import load_markermap
     from .io.mot import GAIT2354, load_mot_map, mapped_columns, write_mot
     from .io.outset import OutputSet
-    from .io.results import write_clinical_angles, write_csv, write_poses
+    from .io.results import write_clinical_angles, write_csv, write_markers, write_poses
     from .methods import check_clusters, gom, spec
     from .methods import reconstruct as run_method
-    from .recording import MethodResult, record_trial
     from .settings import sides_of
 
+    if record:
+        from .recording import MethodResult, record_trial
+
+    if (static is None) == (calibrated is None):
+        raise InputError(None, "--static", "give a static trial to calibrate on, or a calibrated model, not both" if static is not None else "a static trial (or a calibrated model) is required")
+    if calibrated is not None:
+        given = [name for name, v in (("--hip-centre", hip), ("--knee-axis", knee != "epicondyles"), ("--ankle-axis", ankle != "malleoli"), ("--functional", functional), ("--functional-fallback", functional_fallback), ("--vsk", vsk), ("--feet", feet)) if v]
+        if given:
+            raise InputError(calibrated, given[0], "is a calibration option; the calibrated model already holds its calibration")
+        if method == "gom_sc":
+            raise InputError(calibrated, "--method", "gom_sc calibrates its own joint centres from the static trial's model; give the static trial")
     hip = hip if hip is not None else HipCentre("harrington")
-    _check_ranges(method, side, feet, vertical, weighting, max_iter, chunk_frames)
-    if knee not in KNEE_AXES:
-        raise InputError(None, "--knee-axis", f"expected one of {', '.join(KNEE_AXES)}, got {knee!r}")
-    if ankle not in ANKLE_AXES:
-        raise InputError(None, "--ankle-axis", f"expected one of {', '.join(ANKLE_AXES)}, got {ankle!r}")
-    if ankle == "sara" and feet is None:
-        raise InputError(None, "--ankle-axis", "a functional ankle axis needs the feet (--feet ball|hinge): the foot's own markers")
-    if functional_fallback is not None and functional_fallback not in REGRESSIONS:
-        raise InputError(None, "--functional-fallback", f"expected one of {', '.join(REGRESSIONS)}, got {functional_fallback!r}")
-    functional_wanted = hip.method == "functional" or knee == "sara" or ankle == "sara"
-    if functional is not None and not functional_wanted:
-        raise InputError(None, "--functional", "a functional trial is used only with --hip-centre functional, --knee-axis sara or --ankle-axis sara")
+    _check_ranges(method, side or "both", feet, vertical, weighting, max_iter, chunk_frames)
+    functional_wanted = _check_calibration_options(hip, knee, ankle, feet, functional, functional_fallback)
     if gom_sc_centres is not None and method != "gom_sc":
         raise InputError(None, "--gom-sc-centres", "used only with --method gom_sc")
     if fill_gaps is not None and (not isinstance(fill_gaps, int) or not 1 <= fill_gaps <= MAX_FILL_FRAMES):
@@ -290,7 +433,8 @@ def reconstruct_files(
         from .gait.progression import parse_direction
 
         parse_direction(progression)
-    static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
+    static = check_input_file(static, "static trial", MAX_TRIAL_BYTES) if static is not None else None
+    calibrated = check_input_file(calibrated, "calibrated model", MAX_TEXT_BYTES) if calibrated is not None else None
     trial = check_input_file(trial, "movement trial", MAX_TRIAL_BYTES)
     grf = check_input_file(grf, "GRF file", MAX_TRIAL_BYTES) if grf else None
     if events == "c3d" and trial.suffix.lower() != ".c3d":
@@ -304,17 +448,21 @@ def reconstruct_files(
     functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
     markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
     vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
-    outputs = OutputSet(out, OUTPUTS if report else tuple(f for f in OUTPUTS if not f.startswith("kinematics.")))
-    outputs.check([static, trial, markers, vsk, functional, grf, mot_map, normative])
+    names = tuple(f for f in OUTPUTS if (report or not f.startswith("kinematics.")) and (record or f != "recording.rrd"))
+    outputs = OutputSet(out, names + (("markers.parquet",) if keep_markers else ()))
+    outputs.check([static, calibrated, trial, markers, vsk, functional, grf, mot_map, normative])
     columns_map = load_mot_map(mot_map) if mot_map else GAIT2354
     band = read_normative(normative) if normative else None
-    sides = sides_of(side)
     mmap = load_markermap(markers)
     if vsk:
         from .io.vsk import joint_widths
 
         mmap = mmap.with_widths(joint_widths(vsk))
-    st = read_trial(static, vertical=vertical)
+    subject = _load_model(calibrated) if calibrated is not None else None
+    if subject is not None and side is not None and side != _model_sides(subject):
+        raise InputError(calibrated, "--side", f"the model is of {_model_sides(subject)} legs, not {side}")
+    side = side or (_model_sides(subject) if subject is not None else "both")
+    sides = sides_of(side)
     tr = read_trial(trial, vertical=vertical)
     filled_all = np.zeros(tr.positions.shape[:2], dtype=bool)
     unfiltered = 0
@@ -333,16 +481,15 @@ def reconstruct_files(
         tr.positions, unfiltered = lowpass_markers(tr.positions, tr.rate_hz, filter_hz)
         log.info("low-passed the markers at %g Hz (Butterworth, order %d, forward and backward)", filter_hz, FILTER_ORDER)
     centre_warnings: list[str] = []
-    if functional_wanted:
-        from .functional import calibrate_functional
-
-        moving = read_trial(functional, vertical=vertical) if functional else tr
-        fallback = HipCentre(functional_fallback) if functional_fallback else None
-        model, _, centre_warnings = calibrate_functional(st, mmap, sides, moving, hip=hip, knee=knee, fallback=fallback, feet=feet, ankle=ankle)
-        del moving
+    if subject is not None:
+        model = subject
+        log.info("the model of %s (%d markers; hip centres: %s; knee axes: %s)", calibrated, len(model.marker_labels), model.meta["hip_joint_centre"], model.meta["knee_axis"])
     else:
-        model = calibrate(st, mmap, sides, feet=feet, hip=hip)
-    log.info("calibrated %s from %s (%d markers; hip centres: %s; knee axes: %s)", ", ".join(model.names), static, len(model.marker_labels), model.meta["hip_joint_centre"], model.meta["knee_axis"])
+        moving = (read_trial(functional, vertical=vertical) if functional else tr) if functional_wanted else None
+        st = read_trial(static, vertical=vertical)
+        model, centre_warnings = _calibrate(st, mmap, sides, moving, feet=feet, hip=hip, knee=knee, ankle=ankle, functional_fallback=functional_fallback, functional_wanted=functional_wanted)
+        del moving, st
+        log.info("calibrated %s from %s (%d markers; hip centres: %s; knee axes: %s)", ", ".join(model.names), static, len(model.marker_labels), model.meta["hip_joint_centre"], model.meta["knee_axis"])
     mk = np.ascontiguousarray(tr.select(list(model.marker_labels), what="movement-trial marker"))
     filled = filled_all[:, [tr.labels.index(lab) for lab in model.marker_labels]]
     del filled_all
@@ -383,7 +530,8 @@ def reconstruct_files(
     )
     summary = {
         "method": method,
-        "static": str(static),
+        "static": str(static) if static is not None else None,
+        "calibrated": str(calibrated) if calibrated is not None else None,
         "trial": str(trial),
         "marker_map": mmap.name,
         "segments": list(model.names),
@@ -403,15 +551,7 @@ def reconstruct_files(
             "samples_too_short_to_filter": int(unfiltered) if filter_hz is not None else None,
         },
         **quality,
-        "joint_centres": {
-            "hip_rule": model.meta["hip_joint_centre"],
-            "hip_centres_pelvis_m": model.meta["hip_joint_centres_m"],
-            "knee_axis": model.meta["knee_axis"],
-            "ankle_axis": model.meta["ankle_axis"],
-            **({"functional": model.meta["functional"]} if "functional" in model.meta else {}),
-            **({"self_calibration": model.meta["self_calibration"]} if "self_calibration" in model.meta else {}),
-            "warnings": centre_warnings,
-        },
+        "joint_centres": _centres(model, centre_warnings),
         "static_check": model.meta.get("static_check", {}),
         **gait.summary,
         "normative_band": str(normative) if normative else None,
@@ -433,13 +573,41 @@ def reconstruct_files(
 
             title = f"{trial.name}: {spec(method).label}, mean ± SD over each side's cycles"
             save(fig_kinematics(gait.tables["cycles_mean.csv"], toe_off, title=title, normative=band, spatiotemporal=st), stage / "kinematics")
-        record_trial(stage / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)}, clinical=gait.angles)
+        if keep_markers:
+            write_markers(stage / "markers.parquet", model.marker_labels, mk, tr.time_s)
+        if record:
+            record_trial(stage / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)}, clinical_deg={k: np.degrees(v) for k, v in gait.angles.items()})
         model.save(stage / "model.json")
         atomic_write_text(stage / "summary.json", text)
         outputs.commit()
     log.info("wrote %s into %s: %d/%d frames converged", ", ".join(outputs.names), outputs.out, summary["frames_converged"], n)
     _warn(summary, max_iter)
     return TrialRun(model=model, reconstruction=rec, time_s=tr.time_s, summary=summary, events=gait.events)
+
+
+def record_files(folder: Path, out: Path) -> None:
+    """Write ``out`` (an .rrd), the recording :func:`reconstruct_files` writes, from what it wrote into ``folder`` with ``keep_markers``.
+
+    It reads ``model.json``, ``markers.parquet``, ``poses.parquet`` (and its
+    flags), ``angles.csv`` and ``summary.json``'s method: the same recording,
+    made in a later job.
+    """
+    from .io.results import read_model_markers, read_poses, read_table
+    from .recording import MethodResult, record_trial
+
+    folder = Path(folder)
+    model = _load_model(folder / "model.json")
+    markers, time_s = read_model_markers(folder / "markers.parquet", model)
+    poses, _, flags = read_poses(folder / "poses.parquet")
+    with open(folder / "summary.json", encoding="utf-8") as f:
+        summary = json.load(f)
+    t = read_table(folder / "angles.csv")
+    n = time_s.shape[0]
+    clinical: dict[tuple[str, str], NDArray[np.float64]] = {}
+    comps = (np.column_stack([np.asarray(t[c], dtype=float) for c in ("sagittal_deg", "frontal_deg", "transverse_deg")]))
+    for k in range(0, len(t["joint"]), n):
+        clinical[(str(t["joint"][k]), str(t["side"][k]))] = comps[k : k + n]
+    record_trial(out, recording_id=Path(summary["trial"]).stem, model=model, time_s=time_s, measured_markers=markers, methods={summary["method"]: MethodResult(poses, flags)}, clinical_deg=clinical)
 
 
 def _warn(summary: dict, max_iter: int) -> None:

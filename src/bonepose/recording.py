@@ -239,7 +239,7 @@ def record_trial(
     methods: dict[str, MethodResult],
     truth: Poses | None = None,
     true_markers: NDArray | None = None,
-    clinical: dict[tuple[str, str], NDArray] | None = None,
+    clinical_deg: dict[tuple[str, str], NDArray] | None = None,
 ) -> None:
     """Write one trial's recording to ``path`` (atomically).
 
@@ -254,8 +254,8 @@ def record_trial(
         The true poses of a simulated trial; with it come ``true_markers``
         and the error series. Without it (real data), each marker's residual
         ``|P' − P|`` in mm is logged under ``/residuals/{method}/{marker}``.
-    clinical : dict, optional
-        A lab trial's clinical angles ({(joint, side): (N, 3) rad},
+    clinical_deg : dict, optional
+        A lab trial's clinical angles ({(joint, side): (N, 3) degrees},
         :mod:`bonepose.gait.kinematics`), logged in degrees under
         ``/clinical/{joint}_{side}/{sagittal|frontal|transverse}``, with a
         view of their own.
@@ -275,7 +275,7 @@ def record_trial(
         # busy the machine is, so two recordings of the same data compare equal chunk by chunk
         rec = rr.RecordingStream(APP_ID, recording_id=recording_id, send_properties=False, batcher_config=rr.ChunkBatcherConfig.NEVER())
         rec.set_log_time_enabled(False)
-        rec.save(tmp, default_blueprint=_blueprint(model, simulated=truth is not None, clinical=clinical is not None))
+        rec.save(tmp, default_blueprint=_blueprint(model, simulated=truth is not None, clinical=clinical_deg is not None))
         rec.send_recording_name(recording_id)
 
         def points(entity: str, xyz: NDArray, colour, radius: float, point_labels=None) -> None:
@@ -326,8 +326,7 @@ def record_trial(
             if src != "truth":
                 for joint, d in dislocation(model, poses).items():
                     series(Paths.dislocation(joint, src), 100.0 * d, colour, src)
-        for (joint, side), a in (clinical or {}).items():
-            deg = np.degrees(a)
+        for (joint, side), deg in (clinical_deg or {}).items():
             for k, comp in enumerate(("sagittal", "frontal", "transverse")):
                 if np.isfinite(deg[:, k]).any():
                     series(Paths.clinical(joint, side, comp), deg[:, k], SIDE_RGB[side], f"{side} {comp}")

@@ -144,6 +144,8 @@ def load_sheets(subjects_tsv: str | Path, trials_tsv: str | Path) -> tuple[list[
                 raise InputError(sp, f"row {line}, column {c}", f"{v!r}; expected one of {', '.join(choices)}")
             values[c] = v
         files = {c: _file(sp, line, c, row.get(c, ""), c in _REQUIRED["subjects"], c in ("static", "functional")) for c in _FILES["subjects"]}
+        if values["hip_centre"] == "functional" and files["functional"] is None:
+            raise InputError(sp, f"row {line}, column functional", "empty; hip_centre functional fits the hip centres to a functional trial")
         subjects[sid] = Subject(subject=sid, **files, **values)  # type: ignore[arg-type]
     trials: list[Trial] = []
     seen: set[tuple[str, str]] = set()

@@ -51,6 +51,7 @@ from numpy.typing import NDArray
 
 from ..exceptions import InputError
 from ..preprocess import true_runs
+from .peaks import find_peaks
 
 Array = NDArray[np.float64]
 
@@ -130,8 +131,6 @@ def _horizontal(v: Array) -> Array:
 
 def _extrema(x: Array, rate_hz: float) -> NDArray[np.int64]:
     """Frames of the local maxima of ``x`` (N,) that count (see the module), NaN-aware."""
-    from scipy.signal import find_peaks
-
     ok = np.isfinite(x)
     if ok.sum() < 2 * EDGE_FRAMES + 3:
         return np.zeros(0, dtype=np.int64)
@@ -141,7 +140,7 @@ def _extrema(x: Array, rate_hz: float) -> NDArray[np.int64]:
     if span <= 0:
         return np.zeros(0, dtype=np.int64)
     lo = float(filled.min())
-    peaks, _ = find_peaks(filled, height=lo + ZENI_HEIGHT * span, prominence=ZENI_PROMINENCE * span, distance=max(1, int(round(MIN_EVENT_GAP_S * rate_hz))))
+    peaks = find_peaks(filled, height=lo + ZENI_HEIGHT * span, prominence=ZENI_PROMINENCE * span, distance=max(1, int(round(MIN_EVENT_GAP_S * rate_hz))))
     keep = [p for p in peaks if EDGE_FRAMES <= p < x.size - EDGE_FRAMES and ok[p - EDGE_FRAMES : p + EDGE_FRAMES + 1].all()]
     return np.asarray(keep, dtype=np.int64)
 

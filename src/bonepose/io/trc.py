@@ -16,7 +16,9 @@ OpenSim's labs are Y-up, which is bonepose's convention, so no axes change.
 
 from __future__ import annotations
 
+import io
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +30,8 @@ from .trial import MarkerTrial
 __all__ = ["read_trc", "write_trc", "UNIT_SCALE"]
 
 UNIT_SCALE = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
+#: Data rows up to this size (bytes) are read by pyarrow in one go; larger ones by pandas, block by block.
+FAST_PARSE_BYTES = 64 * 1024**2
 
 
 def _float(cell: str, path: Path, where: str) -> float:
@@ -204,10 +208,15 @@ def _parse_rows(f, tabs: np.ndarray, ncol: int, path: Path, line_of: np.ndarray)
     Parsed by pandas' C reader in blocks of rows straight into the result, so the
     memory held is the result's and one block's. A bad cell is reported with its line.
     """
-    import pandas as pd
-
     start = f.tell()
     n = tabs.size
+    if os.fstat(f.fileno()).st_size - start <= FAST_PARSE_BYTES:
+        fast = _parse_rows_arrow(f.read(), n, ncol, bool((tabs == ncol).any()))
+        if fast is not None:
+            return fast
+        f.seek(start)
+    import pandas as pd
+
     time_col = np.empty(n)
     cells = np.empty((n, ncol - 2))
     k = 0
@@ -230,6 +239,38 @@ def _parse_rows(f, tabs: np.ndarray, ncol: int, path: Path, line_of: np.ndarray)
         _locate_bad_cell(f, path)
         raise InputError(path, "data", "the data rows could not be read as numbers")
     return time_col, cells
+
+
+def _parse_rows_arrow(data: bytes, n: int, ncol: int, trailing: bool) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`_parse_rows` of a small file's data rows by pyarrow's CSV reader (already imported for the result files, where
+    pandas' import costs more than a short trial's whole reconstruction); None where it would not read them all as
+    numbers, for pandas' reader to read them or to say where they fail."""
+    import pyarrow as pa
+    from pyarrow import csv as pacsv
+
+    names = [f"c{k}" for k in range(ncol + (1 if trailing else 0))]
+    try:
+        t = pacsv.read_csv(
+            io.BytesIO(data),
+            read_options=pacsv.ReadOptions(column_names=names, use_threads=False),
+            parse_options=pacsv.ParseOptions(delimiter="\t", ignore_empty_lines=True),
+            convert_options=pacsv.ConvertOptions(column_types={c: pa.float64() for c in names[:ncol]}, include_columns=names[:ncol], null_values=[""], strings_can_be_null=False),
+        )
+    except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError):
+        return None
+    if t.num_rows != n:
+        return None
+    cols = [_floats(t.column(k).combine_chunks()) for k in range(1, ncol)]
+    return cols[0], np.column_stack(cols[1:]) if ncol > 2 else np.empty((n, 0))
+
+
+def _floats(a) -> np.ndarray:
+    """A float64 Arrow array as numpy, nulls NaN, from its buffers (pyarrow's ``to_numpy`` imports pandas)."""
+    out = np.frombuffer(a.buffers()[1], dtype=np.float64, count=len(a), offset=a.offset * 8).copy()
+    if a.null_count:
+        valid = np.unpackbits(np.frombuffer(a.buffers()[0], dtype=np.uint8), bitorder="little")[a.offset : a.offset + len(a)].astype(bool)
+        out[~valid] = np.nan
+    return out
 
 
 def _locate_bad_cell(f, path: Path) -> None:

@@ -1,0 +1,96 @@
+"""Benchmark: the cohort workflow from clean at 10, 40 and 200 trials, and the cost of each extra trial.
+
+For each size, synthetic subjects of 5 trials each (python -m bonepose.cohort.example --no-real) are
+written into a scratch copy of the project, and `snakemake --configfile config/cohort.yaml --cores N`
+is timed from clean by farm-bench (one run each: the whole process, start-up included; the example's
+writing is timed apart). The cost of an extra trial is the slope of the wall time between the sizes.
+Each job's own wall time is read from its benchmark file, per rule.
+
+Writes results/bench/cohort.csv (one row per size, and the rows per rule) and the rows cohort_*_s
+of results/bench/summary.csv. Never part of the tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+from helpers import scratch_copy  # noqa: E402
+
+SNAKEMAKE = Path(sys.executable).with_name("snakemake")
+TRIALS_PER_SUBJECT = 5
+
+
+def farm_bench(cmd: str, workdir: Path, timeout: int) -> dict[str, float]:
+    """farm-bench's median wall (s), cpu (s) and peak memory (MB) of one run of ``cmd`` in ``workdir``."""
+    r = subprocess.run(["farm-bench", "-n", "1", "--warmup", "0", "--timeout", str(timeout), "--", "sh", "-c", f"cd {workdir} && {cmd}"], capture_output=True, text=True)
+    if r.returncode:
+        sys.exit(f"farm-bench failed:\n{r.stdout[-2000:]}{r.stderr[-2000:]}")
+    out = {}
+    for key in ("wall", "cpu", "peak"):
+        m = re.search(rf"^A {key} \S+\s+\S+\s+(\S+)", r.stdout, flags=re.M)  # min, median, max: the median
+        out[key] = float(m.group(1)) if m else float("nan")
+    return out
+
+
+def per_rule(results: Path) -> dict[str, tuple[int, float]]:
+    jobs: dict[str, list[float]] = defaultdict(list)
+    for f in (results / ".benchmarks").rglob("*.tsv"):
+        rule = f.relative_to(results / ".benchmarks").parts[0].removesuffix(".tsv")
+        jobs[rule].append(float(f.read_text().splitlines()[1].split("\t")[0]))
+    return {k: (len(v), sum(v)) for k, v in sorted(jobs.items())}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cores", type=int, default=2)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[10, 40, 200])
+    a = ap.parse_args()
+    out = ROOT / "results" / "bench"
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bonepose-cohort-bench-") as tmp:
+        for n in a.sizes:
+            work = scratch_copy(Path(tmp) / f"n{n}")
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "bonepose.cohort.example", "results/cohort_example", "--no-real", "--subjects", str(n // TRIALS_PER_SUBJECT), "--trials", str(TRIALS_PER_SUBJECT), "--root", str(work)], cwd=work, check=True, capture_output=True)
+            t_example = time.perf_counter() - t
+            m = farm_bench(f"{SNAKEMAKE} --configfile config/cohort.yaml --cores {a.cores} -q", work, timeout=3600)
+            rules = per_rule(work / "results" / "cohort")
+            rows.append({"trials": n, "subjects": n // TRIALS_PER_SUBJECT, "cores": a.cores, "example_s": round(t_example, 2), "workflow_wall_s": m["wall"], "workflow_cpu_s": m["cpu"], "peak_mib": m["peak"], **{f"{k}_jobs": v[0] for k, v in rules.items()}, **{f"{k}_job_s": round(v[1], 2) for k, v in rules.items()}})
+            print(rows[-1], flush=True)
+            shutil.rmtree(work)
+    cols = list(dict.fromkeys(c for r in rows for c in r))
+    with open(out / "cohort.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols)
+        w.writeheader()
+        w.writerows(rows)
+    by = {r["trials"]: r["workflow_wall_s"] for r in rows}
+    summary = {f"cohort_{n}_trials_s": v for n, v in by.items()}
+    if 40 in by and 200 in by:
+        summary["cohort_s_per_extra_trial"] = round((by[200] - by[40]) / 160, 3)
+    path = out / "summary.csv"
+    old = {}
+    if path.exists():
+        with open(path) as f:
+            old = {r["metric"]: r["value"] for r in csv.DictReader(f)}
+    old.update({k: str(v) for k, v in summary.items()})
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["metric", "value"])
+        w.writerows(sorted(old.items()))
+    print(summary)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,160 @@
+# The cohort workflow's rules (the sheets, lists and helpers: cohort_common.smk). Every rule of one subject is in
+# the group `cohort_subject`, so a cluster runs a subject in one job (and the cohort's tables in another).
+
+
+wildcard_constraints:
+    subject="|".join(map(re.escape, SUBJECT)),
+    trial=r"[A-Za-z0-9][A-Za-z0-9_.-]*",
+
+
+rule cohort_calibrate:
+    """A subject's model from its static trial (and its functional trial for functional centres)."""
+    input:
+        static=lambda wc: str(SUBJECT[wc.subject].static),
+        marker_map=lambda wc: str(SUBJECT[wc.subject].marker_map),
+        functional=lambda wc: optional(SUBJECT[wc.subject].functional),
+        vsk=lambda wc: optional(SUBJECT[wc.subject].vsk),
+    output:
+        expand("{cr}/{{subject}}/{f}", cr=CR, f=CALIBRATION_OUTPUTS),
+    params:
+        hip=lambda wc: SUBJECT[wc.subject].hip_centre,
+        side=lambda wc: SUBJECT[wc.subject].side,
+        feet=lambda wc: SUBJECT[wc.subject].feet,
+        code=cohort_code("cohort_calibrate"),
+    group:
+        "cohort_subject"
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=10,
+        cpus_per_task=1,
+    log:
+        f"{CR}/logs/calibrate/{{subject}}.log",
+    benchmark:
+        f"{CR}/.benchmarks/calibrate/{{subject}}.tsv"
+    script:
+        "../scripts/cohort_calibrate.py"
+
+
+rule cohort_reconstruct:
+    """One trial by the config's method with its subject's model: poses, angles, events, cycles, spatio-temporal."""
+    input:
+        model=f"{CR}/{{subject}}/model.json",
+        trial=lambda wc: str(TRIAL[(wc.subject, wc.trial)].file),
+        marker_map=lambda wc: str(SUBJECT[wc.subject].marker_map),
+        grf=lambda wc: optional(TRIAL[(wc.subject, wc.trial)].grf),
+    output:
+        expand("{cr}/{{subject}}/{{trial}}/{f}", cr=CR, f=TRIAL_FILES),
+    params:
+        method=COHORT["method"],
+        filter_hz=COHORT.get("filter_hz"),
+        fill_gaps=COHORT.get("fill_gaps"),
+        code=cohort_code("cohort_reconstruct"),
+    group:
+        "cohort_subject"
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=10,
+        cpus_per_task=1,
+    log:
+        f"{CR}/logs/reconstruct/{{subject}}/{{trial}}.log",
+    benchmark:
+        f"{CR}/.benchmarks/reconstruct/{{subject}}/{{trial}}.tsv"
+    script:
+        "../scripts/cohort_reconstruct.py"
+
+
+# A subject's record and summary jobs write one file per trial or condition of theirs, so each subject has
+# its own two rules (cohort_record_<subject>, cohort_subject_<subject>), made in a loop.
+for _s in SUBJECT:
+
+    rule:
+        """A subject's trials' Rerun recordings, one .rrd per trial, in one job."""
+        name:
+            f"cohort_record_{_s}"
+        input:
+            trial_outputs(_s),
+        output:
+            [f"{CR}/{_s}/{t.trial}/recording.rrd" for t in TRIALS_OF[_s]],
+        params:
+            folders=[f"{CR}/{_s}/{t.trial}" for t in TRIALS_OF[_s]],
+            code=cohort_code("cohort_record"),
+        group:
+            "cohort_subject"
+        threads: 1
+        resources:
+            mem_mb=1500,
+            runtime=10,
+            cpus_per_task=1,
+        log:
+            f"{CR}/logs/record/{_s}.log",
+        benchmark:
+            f"{CR}/.benchmarks/record/{_s}.tsv"
+        script:
+            "../scripts/cohort_record.py"
+
+    rule:
+        """A subject's cycles averaged per condition, its spatio-temporal and kinematic summaries, and a report figure per condition."""
+        name:
+            f"cohort_subject_{_s}"
+        input:
+            trial_outputs(_s),
+        output:
+            tables=[f"{CR}/{_s}/{f}" for f in SUBJECT_TABLES],
+            figures=[
+                report(
+                    f"{CR}/{_s}/kinematics_{c}.png",
+                    caption="../report/cohort_subject.rst",
+                    category="Subjects",
+                    subcategory=_s,
+                    labels={"subject": _s, "condition": c},
+                )
+                for c in CONDITIONS_OF[_s]
+            ],
+            svg=[f"{CR}/{_s}/kinematics_{c}.svg" for c in CONDITIONS_OF[_s]],
+        params:
+            subject=_s,
+            trials=[(t.trial, t.condition, f"{CR}/{_s}/{t.trial}") for t in TRIALS_OF[_s]],
+            conditions=CONDITIONS_OF[_s],
+            code=cohort_code("cohort_subject"),
+        group:
+            "cohort_subject"
+        threads: 1
+        resources:
+            mem_mb=1500,
+            runtime=10,
+            cpus_per_task=1,
+        log:
+            f"{CR}/logs/subject/{_s}.log",
+        benchmark:
+            f"{CR}/.benchmarks/subject/{_s}.tsv"
+        script:
+            "../scripts/cohort_subject.py"
+
+
+rule cohort_tables:
+    """The cohort's tables: spatio-temporal and kinematic summaries per subject and condition, and every trial's counts."""
+    input:
+        subjects=[f"{CR}/{s}/{f}" for s in SUBJECT for f in SUBJECT_TABLES],
+        summaries=[f"{CR}/{s}/{t.trial}/summary.json" for s in SUBJECT for t in TRIALS_OF[s]],
+    output:
+        spatiotemporal=report(f"{CR}/tables/spatiotemporal.csv", caption="../report/cohort_spatiotemporal.rst", category="Cohort"),
+        kinematics=report(f"{CR}/tables/kinematics.csv", caption="../report/cohort_kinematics.rst", category="Cohort"),
+        trials=report(f"{CR}/tables/trials.csv", caption="../report/cohort_trials.rst", category="Cohort"),
+    params:
+        subjects=list(SUBJECT),
+        trials=[(t.subject, t.trial, t.condition, str(t.file)) for t in TRIAL_ROWS],
+        results=lambda wc, input: str(Path(input.subjects[0]).parents[1]),
+        code=cohort_code("cohort_tables"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
+    log:
+        f"{CR}/logs/cohort_tables.log",
+    benchmark:
+        f"{CR}/.benchmarks/cohort_tables.tsv"
+    script:
+        "../scripts/cohort_tables.py"

@@ -1,0 +1,59 @@
+# The cohort workflow's sheets, lists and helpers (the rules: cohort.smk).
+# The cohort workflow (snakemake --configfile config/cohort.yaml): a lab's subjects and trials from two
+# sample sheets. Per subject: calibrate; per trial: reconstruct, events and cycles; per subject: the cycle
+# averages per condition, the report figures and the trials' recordings; then the cohort's tables.
+# Every rule of one subject is in the group `cohort_subject`, so a cluster runs a subject in one job.
+import re
+import sys
+from pathlib import Path
+
+import pandas as pd
+from snakemake.utils import validate
+
+from bonepose.codehash import code_hash
+from bonepose.exceptions import InputError
+from bonepose.labtrial import CALIBRATION_OUTPUTS, OUTPUTS
+from bonepose.cohort.sheets import load_sheets
+
+COHORT = config["cohort"]
+validate(COHORT, "../schemas/cohort.schema.yaml")
+try:  # every file, identifier and link checked, the row and column named, before any job
+    SUBJECTS, TRIAL_ROWS = load_sheets(COHORT["subjects"], COHORT["trials"])
+except InputError as e:
+    sys.exit(f"bonepose: error: {e}")
+# the catalog's convention: both sheets against their JSON schemas too
+for sheet, schema in ((COHORT["subjects"], "subjects"), (COHORT["trials"], "trials")):
+    validate(pd.read_csv(sheet, sep="\t", dtype=str, keep_default_na=False), f"../schemas/{schema}.schema.yaml")
+
+CR = COHORT["results"].rstrip("/")
+SUBJECT = {s.subject: s for s in SUBJECTS}
+TRIALS_OF = {s: [t for t in TRIAL_ROWS if t.subject == s] for s in SUBJECT}
+TRIAL = {(t.subject, t.trial): t for t in TRIAL_ROWS}
+CONDITIONS_OF = {s: list(dict.fromkeys(t.condition for t in ts)) for s, ts in TRIALS_OF.items()}
+# what a trial's reconstruction writes: `bonepose reconstruct`'s outputs without the recording (the subject's
+# record job writes it, rerun's import costing more than a trial) and the report figure (the subject's are
+# drawn per condition), and with the markers it reconstructed from, which the recording shows
+TRIAL_FILES = [f for f in OUTPUTS if f != "recording.rrd" and not f.startswith("kinematics.")] + ["markers.parquet"]
+SUBJECT_TABLES = ["cycles_by_condition.csv", "spatiotemporal.csv", "kinematics.csv"]
+COHORT_TABLES = ["spatiotemporal.csv", "kinematics.csv", "trials.csv"]
+
+
+def cohort_code(script: str) -> str:
+    """Hash of the bonepose sources that the script imports: a change to the library reruns its jobs."""
+    return code_hash(Path(workflow.basedir) / "workflow" / "scripts" / f"{script}.py")
+
+
+def trial_outputs(subject: str) -> list[str]:
+    return [f"{CR}/{subject}/{t.trial}/{f}" for t in TRIALS_OF[subject] for f in TRIAL_FILES]
+
+
+def optional(path) -> list[str]:
+    return [str(path)] if path is not None else []
+
+
+COHORT_OUT = (
+    [f"{CR}/{s}/{t.trial}/{f}" for s in SUBJECT for t in TRIALS_OF[s] for f in [*TRIAL_FILES, "recording.rrd"]]
+    + [f"{CR}/{s}/{f}" for s in SUBJECT for f in SUBJECT_TABLES]
+    + [f"{CR}/{s}/kinematics_{c}.{ext}" for s in SUBJECT for c in CONDITIONS_OF[s] for ext in ("png", "svg")]
+    + [f"{CR}/tables/{f}" for f in COHORT_TABLES]
+)

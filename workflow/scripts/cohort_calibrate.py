@@ -1,0 +1,23 @@
+"""Snakemake wrapper: a cohort subject's model (bonepose.labtrial.calibrate_files)."""
+from pathlib import Path
+
+from bonepose.joint_centres import HipCentre
+from bonepose.labtrial import calibrate_files
+from bonepose.scripting import run
+
+
+def main() -> None:
+    i, o, p = snakemake.input, snakemake.output, snakemake.params
+    calibrate_files(
+        static=Path(i.static),
+        markers=Path(i.marker_map),
+        out=Path(o[0]).parent,
+        side=p.side,
+        feet=None if p.feet == "none" else p.feet,
+        vsk=Path(i.vsk[0]) if i.vsk else None,
+        hip=HipCentre(p.hip),
+        functional=Path(i.functional[0]) if i.functional else None,
+    )
+
+
+run(main, snakemake.log[0])
