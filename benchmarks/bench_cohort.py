@@ -1,7 +1,10 @@
 """Benchmark: the cohort workflow from clean at 10, 40 and 200 trials, and the cost of each extra trial.
 
-For each size, synthetic subjects of 5 trials each (python -m bonepose.cohort.example --no-real) are
-written into a scratch copy of the project, and `snakemake --configfile config/cohort.yaml --cores N`
+Two layouts of each size, of synthetic subjects (python -m bonepose.cohort.example --no-real): more
+subjects of 5 trials each (2, 8 and 40 subjects: an extra trial brings a fifth of a subject's own jobs,
+its calibration, recordings job and report figures), and 2 subjects of more trials (5, 20 and 100 each:
+an extra trial is its reconstruction and its share of a recordings job). Each is written into a scratch
+copy of the project, and `snakemake --configfile config/cohort.yaml --cores N`
 is timed from clean by farm-bench (one run each: the whole process, start-up included; the example's
 writing is timed apart). The cost of an extra trial is the slope of the wall time between the sizes.
 Each job's own wall time is read from its benchmark file, per rule.
@@ -29,6 +32,7 @@ from helpers import scratch_copy  # noqa: E402
 
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 TRIALS_PER_SUBJECT = 5
+FIXED_SUBJECTS = 2
 
 
 def farm_bench(cmd: str, workdir: Path, timeout: int) -> dict[str, float]:
@@ -55,19 +59,21 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--sizes", type=int, nargs="+", default=[10, 40, 200])
+    ap.add_argument("--layouts", nargs="+", default=["subjects", "trials"], choices=["subjects", "trials"])
     a = ap.parse_args()
     out = ROOT / "results" / "bench"
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     with tempfile.TemporaryDirectory(prefix="bonepose-cohort-bench-") as tmp:
-        for n in a.sizes:
-            work = scratch_copy(Path(tmp) / f"n{n}")
+        for layout, n in [(layout, n) for layout in a.layouts for n in a.sizes]:
+            subjects, per = (n // TRIALS_PER_SUBJECT, TRIALS_PER_SUBJECT) if layout == "subjects" else (FIXED_SUBJECTS, n // FIXED_SUBJECTS)
+            work = scratch_copy(Path(tmp) / f"{layout}{n}")
             t = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "bonepose.cohort.example", "results/cohort_example", "--no-real", "--subjects", str(n // TRIALS_PER_SUBJECT), "--trials", str(TRIALS_PER_SUBJECT), "--root", str(work)], cwd=work, check=True, capture_output=True)
+            subprocess.run([sys.executable, "-m", "bonepose.cohort.example", "results/cohort_example", "--no-real", "--subjects", str(subjects), "--trials", str(per), "--root", str(work)], cwd=work, check=True, capture_output=True)
             t_example = time.perf_counter() - t
             m = farm_bench(f"{SNAKEMAKE} --configfile config/cohort.yaml --cores {a.cores} -q", work, timeout=3600)
             rules = per_rule(work / "results" / "cohort")
-            rows.append({"trials": n, "subjects": n // TRIALS_PER_SUBJECT, "cores": a.cores, "example_s": round(t_example, 2), "workflow_wall_s": m["wall"], "workflow_cpu_s": m["cpu"], "peak_mib": m["peak"], **{f"{k}_jobs": v[0] for k, v in rules.items()}, **{f"{k}_job_s": round(v[1], 2) for k, v in rules.items()}})
+            rows.append({"layout": layout, "trials": n, "subjects": subjects, "cores": a.cores, "example_s": round(t_example, 2), "workflow_wall_s": m["wall"], "workflow_cpu_s": m["cpu"], "peak_mib": m["peak"], **{f"{k}_jobs": v[0] for k, v in rules.items()}, **{f"{k}_job_s": round(v[1], 2) for k, v in rules.items()}})
             print(rows[-1], flush=True)
             shutil.rmtree(work)
     cols = list(dict.fromkeys(c for r in rows for c in r))
@@ -75,10 +81,12 @@ def main() -> None:
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         w.writerows(rows)
-    by = {r["trials"]: r["workflow_wall_s"] for r in rows}
-    summary = {f"cohort_{n}_trials_s": v for n, v in by.items()}
-    if 40 in by and 200 in by:
-        summary["cohort_s_per_extra_trial"] = round((by[200] - by[40]) / 160, 3)
+    summary = {}
+    for layout in a.layouts:
+        by = {r["trials"]: r["workflow_wall_s"] for r in rows if r["layout"] == layout}
+        summary |= {f"cohort_{layout}_{n}_trials_s": v for n, v in by.items()}
+        if 40 in by and 200 in by:
+            summary[f"cohort_{layout}_s_per_extra_trial"] = round((by[200] - by[40]) / 160, 3)
     path = out / "summary.csv"
     old = {}
     if path.exists():
