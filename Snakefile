@@ -47,6 +47,7 @@ else:
     include: "workflow/rules/seeds.smk"
     include: "workflow/rules/centres.smk"
     include: "workflow/rules/cgm1.smk"
+    include: "workflow/rules/fidelity.smk"
 
 
     rule all:
@@ -61,3 +62,4 @@ else:
             SEEDS_OUT,
             CENTRES_OUT,
             CGM1_OUT,
+            FIDELITY_OUT,

@@ -101,6 +101,17 @@ cgm1_study:
   frames: 125
   rate_hz: 120.0
 
+# Which reading of the paper's simulation reproduces its dislocations (bonepose.fidelity): every
+# combination of the artefact's draw, amplitude and frequency readings, the leg segments' marker
+# count and cluster spread, each on the same trials (the first `sample` are the paper's 20, all of
+# them the expected value), and DM's every marker triplet on the default reading. About 20 s.
+fidelity:
+  enabled: true
+  trials: 200
+  sample: 20
+  markers: [4, 8, 12]
+  spreads: [0.5, 1.0, 2.0]
+
 # Real trials: bonepose GOM (both legs) beside OpenSim IK and Vicon Plug-in Gait.
 realdata:
   enabled: true

@@ -149,12 +149,61 @@ def cgm1_study_table(tables: Path) -> str:
     return "\n".join(lines)
 
 
+FIDELITY_FACTORS = [("draw", ["coordinate", "marker", "direction"]), ("amplitude", ["peak", "peak_to_peak"]), ("omega", ["angular", "ordinary"]), ("markers", [4, 8, 12]), ("spread", [1.0, 0.5, 2.0]), ("dislocation", ["mean", "rms"])]
+FIDELITY_DEFAULT = {"draw": "coordinate", "amplitude": "peak", "omega": "angular", "markers": 4, "spread": 1.0, "dislocation": "mean"}
+FIDELITY_CELLS = [("dm", "hip"), ("dm", "knee"), ("som", "hip"), ("som", "knee")]
+
+
+def _fidelity_row(r, label: str) -> str:
+    cells = [f"{r[f'{m}_{j}_expected_cm']:.2f} ({100 * r[f'{m}_{j}_vs_paper']:+.0f}%)" for m, j in FIDELITY_CELLS]
+    return f"| {label} | " + " | ".join(cells) + f" | {100 * r['max_abs_vs_paper']:.0f}% |"
+
+
+def fidelity_table(tables: Path) -> str:
+    """The fidelity stage: each factor from the default alone, the five closest readings, DM's triplets, and the measured statement."""
+    t = pd.read_csv(tables / "fidelity.csv")
+    tr = pd.read_csv(tables / "fidelity_dm_triplets.csv")
+    n = int(t["trials"].iloc[0])
+    head = "| reading | DM hip | DM knee | SOM hip | SOM knee | worst |"
+    lines = [f"Expected dislocations (cm; mean over {n} trials, their difference from the paper's 3.88, 3.24, 1.33, 0.69 cm), each factor changed alone from the default:", "", head, "|---|---|---|---|---|---|"]
+    for factor, levels in FIDELITY_FACTORS:
+        for level in levels:
+            if level == FIDELITY_DEFAULT[factor] and factor != "draw":
+                continue
+            q = t
+            for k, v in {**FIDELITY_DEFAULT, factor: level}.items():
+                q = q[q[k] == v]
+            lines.append(_fidelity_row(q.iloc[0], "the default (per coordinate, peak, angular, 4 markers, spread 1, mean)" if level == FIDELITY_DEFAULT[factor] else f"{factor}: {level}"))
+    lines += ["", "The five closest of all the grid's readings (draw/amplitude/ω/markers/spread, dislocation):", "", head, "|---|---|---|---|---|---|"]
+    best = t.sort_values("max_abs_vs_paper", kind="stable").head(5)
+    lines += [_fidelity_row(r, f"{r['reading']}, {r['dislocation']}") for _, r in best.iterrows()]
+    lines += ["", "DM's every ordered marker triplet (origin, X marker, plane marker), the default reading, time-averaged (cm):", "", "| joint | triplet pairs | min | median | max | the default (each segment's first three) |", "|---|---|---|---|---|---|"]
+    default_dm = t[(t.reading == "coordinate/peak/angular/m4/s1") & (t.dislocation == "mean")].iloc[0]
+    for joint in ("hip", "knee"):
+        d = tr[tr.joint == joint].dislocation_cm
+        lines.append(f"| {joint} | {d.size} | {d.min():.2f} | {d.median():.2f} | {d.max():.2f} | {default_dm[f'dm_{joint}_expected_cm']:.2f} |")
+    b = best.iloc[0]
+    within = int((t.max_abs_vs_paper <= 0.2).sum())
+    low = t[t.som_knee_expected_cm <= 0.69]
+    dm_off = (low[["dm_hip_vs_paper", "dm_knee_vs_paper"]].abs().max(axis=1)).min() if len(low) else float("nan")
+    hip = tr[tr.joint == "hip"].dislocation_cm
+    lines += [
+        "",
+        f"Measured: {within} of the grid's {len(t)} readings come within 20% of all four of the paper's numbers. "
+        f"The closest is {b['reading']} with the {b['dislocation']} definition, {100 * b['max_abs_vs_paper']:.0f}% off at worst. "
+        f"The {len(low)} readings that bring SOM's knee to the paper's 0.69 cm or below put DM's hip or knee at least {100 * dm_off:.0f}% off the paper's. "
+        f"DM's choice of frame markers alone moves its hip dislocation by a factor of {hip.max() / hip.min():.1f}.",
+    ]
+    return "\n".join(lines)
+
+
 TABLES: dict[str, Callable[[Path], str]] = {
     "beyond": beyond_table,
     "seed_orderings": seed_orderings_table,
     "seed_cells": seed_cells_table,
     "centre_study": centre_study_table,
     "cgm1_study": cgm1_study_table,
+    "fidelity": fidelity_table,
 }
 
 

@@ -96,7 +96,7 @@ def write_config(workdir: Path, edit: Callable[[dict], None] | None = None, **to
 
 
 def small_config(workdir: Path, trials: int = 4) -> dict:
-    """The end-to-end config for slow checks that need no full default run: a few trials, beyond and real data off, three seeds in the seed study, a small centre study, no CGM1 study."""
+    """The end-to-end config for slow checks that need no full default run: a few trials, beyond and real data off, three seeds in the seed study, a small centre study, no CGM1 study, a small fidelity grid."""
 
     def edit(cfg: dict) -> None:
         cfg["beyond"]["enabled"] = False
@@ -104,6 +104,7 @@ def small_config(workdir: Path, trials: int = 4) -> dict:
         cfg["seed_study"]["seeds"] = [cfg["seed"], 1, 2]
         cfg["centre_study"].update(trials=3, artefact_models=["sinusoid"], offsets_m=[0.02], score_scales=[0.0, 1.0])
         cfg["cgm1_study"]["enabled"] = False  # the default run and tests/test_cgm1_gom.py cover it; one sbatch job less on SLURM
+        cfg["fidelity"].update(trials=6, sample=3, markers=[4, 8], spreads=[1.0])  # the stage's whole path, 24 readings of 6 trials
 
     return write_config(workdir, edit, trials=trials)
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import contextlib
 import os
-import shutil
 import shlex
+import shutil
 import subprocess
 import sys
 import time
@@ -28,7 +28,7 @@ def _exit(out: str, marker: str) -> int:
 
 
 def _reduced(d):
-    """The small config without the seed and centre studies: fewer sbatch submissions, the same checks of the cluster path."""
+    """The small config without the seed and centre studies and the fidelity grid: fewer sbatch submissions, the same checks of the cluster path."""
     from helpers import write_config
 
     small_config(d)
@@ -36,6 +36,7 @@ def _reduced(d):
     def edit(cfg):
         cfg["seed_study"]["enabled"] = False
         cfg["centre_study"]["enabled"] = False
+        cfg["fidelity"]["enabled"] = False
 
     write_config(d, edit)
     return d

@@ -20,7 +20,7 @@ from numpy.typing import NDArray  # noqa: E402
 from .io.atomic import atomic_path  # noqa: E402
 from .registry import REGISTRY  # noqa: E402
 
-__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "fig_cgm1_study", "fig_kinematics", "fig_subject_kinematics", "KINEMATICS_ROWS", "SIDE_COLOURS", "save"]
+__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "fig_cgm1_study", "fig_kinematics", "fig_subject_kinematics", "fig_fidelity", "KINEMATICS_ROWS", "SIDE_COLOURS", "save"]
 
 STYLE = {
     "font.family": "DejaVu Sans",
@@ -416,3 +416,33 @@ def fig_subject_kinematics(cycles: dict[str, list], spatiotemporal: dict[str, li
     toe_off = {sd: st["stance_pct"][k] for k, sd in enumerate(st["side"])}
     trials = int(max((cycles["trials"][k] for k in rows), default=0))
     return fig_kinematics(mean, toe_off, title=f"{subject}, {condition}: mean ± SD over each side's cycles ({trials} trials)", spatiotemporal=st)
+
+
+def fig_fidelity(table: dict[str, list]) -> plt.Figure:
+    """The fidelity stage's readings (:func:`bonepose.fidelity.fidelity_table`): per method and joint, each reading's expected
+    dislocation (± 1 SE) against the paper's, the readings ordered by their largest relative difference from it; the
+    reproduction's default and the closest reading marked."""
+    from .fidelity import PAPER_CM, Reading
+
+    order = np.argsort(np.asarray(table["max_abs_vs_paper"]), kind="stable")
+    default = next(k for k in range(len(table["reading"])) if table["reading"][k] == Reading().name and table["dislocation"][k] == "mean")
+    best = int(order[0])
+    x = np.arange(order.size)
+    rank = {int(k): r for r, k in enumerate(order)}
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(2, 2, figsize=(10.5, 6.4), sharex=True)
+        for ax, (m, j) in zip(axes.ravel(), PAPER_CM, strict=True):
+            y = np.asarray(table[f"{m}_{j}_expected_cm"])[order]
+            se = np.asarray(table[f"{m}_{j}_se_cm"])[order]
+            ax.errorbar(x, y, yerr=se, fmt="o", ms=2.5, lw=0.6, color=COLOURS.get(m, "tab:blue"), alpha=0.7)
+            ax.axhline(PAPER_CM[(m, j)], color="0.4", lw=1.0)
+            for k, label, c in ((default, "default", "k"), (best, "closest", "tab:red")):
+                ax.plot(rank[k], table[f"{m}_{j}_expected_cm"][k], "D", ms=6, mfc="none", color=c, label=label)
+            ax.set_title(f"{m.upper()}, {j}: the paper's {PAPER_CM[(m, j)]} cm", fontsize=9)
+            ax.set_ylabel("dislocation (cm)")
+        for ax in axes[1]:
+            ax.set_xlabel("readings, closest to the paper's first")
+        axes[0][0].legend(fontsize=8, frameon=False)
+        fig.suptitle(f"Which reading reproduces the paper's dislocations? Closest: {table['reading'][best]} ({table['dislocation'][best]}), {100 * table['max_abs_vs_paper'][best]:.0f}% off at worst", x=0.02, ha="left", fontsize=10)
+        fig.tight_layout(rect=(0, 0, 1, 0.95))
+    return fig

@@ -46,13 +46,13 @@ TABLES = (
     + tuple(f"beyond_{a}{sfx}" for a in _BEYOND for sfx in ("", "_vs_gom"))
     + ("seed_robustness", "seed_orderings")
     + tuple(f"centre_study_{a}{sfx}" for a in ("sinusoid", "joint_driven") for sfx in ("", "_vs_gom"))
-    + ("centre_study_score_sweep", "cgm1_study", "cgm1_study_vs_pig")
+    + ("centre_study_score_sweep", "cgm1_study", "cgm1_study_vs_pig", "fidelity", "fidelity_dm_triplets")
 )
 FIGURES = (
     ("fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "beyond_amplitude_sweep")
     + tuple(f"beyond_{a}_angle_errors" for a in _BEYOND)
     + tuple(f"centre_study_{a}" for a in ("sinusoid", "joint_driven"))
-    + ("cgm1_study",)
+    + ("cgm1_study", "fidelity")
 )
 TABLE_ATOL = 1e-9
 FIGURE_RMS_TOL = 0.5

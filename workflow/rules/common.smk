@@ -73,6 +73,17 @@ CGM1_OUT = (
     else []
 )
 
+# The fidelity stage (fidelity.smk): which reading of the paper's simulation gives its dislocations.
+FIDELITY = config["fidelity"]
+FIDELITY_ON = bool(FIDELITY["enabled"])
+if FIDELITY_ON and int(FIDELITY["sample"]) > int(FIDELITY["trials"]):
+    raise ValueError("config.yaml: fidelity.sample is the first trials of fidelity.trials, so it cannot be more")
+FIDELITY_OUT = (
+    ["results/tables/fidelity.csv", "results/tables/fidelity_dm_triplets.csv", "results/figures/fidelity.png", "results/figures/fidelity.svg"]
+    if FIDELITY_ON
+    else []
+)
+
 # Real trials (realdata.smk): GOM on both legs beside OpenSim IK and Plug-in Gait.
 REALDATA_ON = bool(config["realdata"]["enabled"])
 REALDATA = (

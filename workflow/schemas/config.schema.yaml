@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: bonepose workflow configuration (config.yaml)
 type: object
 additionalProperties: false
-required: [seed, trials, data, truth, artefact, methods, gom, beyond, seed_study, centre_study, cgm1_study, realdata]
+required: [seed, trials, data, truth, artefact, methods, gom, beyond, seed_study, centre_study, cgm1_study, fidelity, realdata]
 properties:
   seed:
     type: integer
@@ -147,6 +147,27 @@ properties:
       cycle_end_s: {type: number, exclusiveMinimum: 0}
       frames: {type: integer, minimum: 4, maximum: 100000}
       rate_hz: {type: number, exclusiveMinimum: 0}
+  fidelity:
+    description: the readings of the paper's simulation, measured (bonepose.fidelity)
+    type: object
+    additionalProperties: false
+    required: [enabled]
+    if: {properties: {enabled: {const: true}}}
+    then: {required: [enabled, trials, sample, markers, spreads]}
+    properties:
+      enabled: {type: boolean}
+      trials: {type: integer, minimum: 2, maximum: 100000}
+      sample: {type: integer, minimum: 1, maximum: 100000}
+      markers:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 3, maximum: 64}
+      spreads:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0}
   gom:
     description: bonepose.methods.gom.GomOptions; a key left out takes GomOptions' default
     type: object

@@ -1,0 +1,33 @@
+"""Snakemake wrapper: the readings of the paper's simulation, measured (bonepose.fidelity)."""
+import json
+from pathlib import Path
+
+from bonepose.artefacts import trial_generators
+from bonepose.fidelity import Reading, closest, dm_triplets, fidelity_table, grid, score_reading
+from bonepose.figures import fig_fidelity, save
+from bonepose.io.results import read_poses, write_csv
+from bonepose.model import Model
+from bonepose.scripting import log, run
+
+
+def main() -> None:
+    i, o, p = snakemake.input, snakemake.output, snakemake.params
+    f, a = p.fidelity, p.artefact
+    model = Model.load(i.model)
+    poses, time_s, _ = read_poses(i.poses)
+    gait_hz = float(json.loads(Path(i.meta).read_text())["gait_frequency_hz"])
+    limits = dict(a["amplitude_max_m"])
+    k = float(a["frequency_max_gait_multiple"])
+    n = int(f["trials"])
+    results = []
+    for reading in grid(tuple(int(m) for m in f["markers"]), tuple(float(s) for s in f["spreads"])):
+        results.append((reading, score_reading(model, poses, time_s, gait_hz, limits, reading, trial_generators(int(p.seed), n), k)))
+    table = fidelity_table(results, sample=int(f["sample"]))
+    write_csv(o.table, table)
+    best = closest(table)
+    log.info("%d readings x %d trials; the closest: %s (%s), %.0f%% at worst", len(results), n, table["reading"][best], table["dislocation"][best], 100 * table["max_abs_vs_paper"][best])
+    write_csv(o.triplets, dm_triplets(model, poses, time_s, gait_hz, limits, Reading(), trial_generators(int(p.seed), n), k))
+    save(fig_fidelity(table), Path(o.figure).with_suffix(""))
+
+
+run(main, snakemake.log[0])
