@@ -18,8 +18,9 @@ from slurm_helpers import cluster, slurm_missing
 
 pytestmark = [pytest.mark.slurm, pytest.mark.slow]
 
-#: The cohort the SLURM run reconstructs after the paper: two synthetic subjects of two trials, and the real two.
-COHORT_EXAMPLE = ["--subjects", "2", "--trials", "2"]
+#: The cohort the SLURM run reconstructs after the paper: one synthetic subject of two trials (its group job, then the
+#: cohort's tables: each sbatch round trip costs about a minute on the one-node test cluster).
+COHORT_EXAMPLE = ["--subjects", "1", "--trials", "2", "--no-real"]
 PAPER_RC, COHORT_RC = "@@paper-exit=", "@@cohort-exit="
 
 
@@ -105,10 +106,10 @@ def test_slurm_run_equals_the_local_run(tmp_path, slurm_background):
     # the cohort: each subject's calibrate, reconstruct, record and summary jobs as one submission, the tables as another
     assert _exit(everything, COHORT_RC) == 0, cohort_out[-3000:]
     cohort_submitted = cohort_out.count("has been submitted with SLURM jobid")
-    assert cohort_submitted == 4 + 1 and "slurm_logs/group_cohort_subject" in cohort_out, cohort_out[-3000:]
+    assert cohort_submitted == 1 + 1 and "slurm_logs/group_cohort_subject" in cohort_out, cohort_out[-3000:]
     SUMMARY.append(f"SLURM, the cohort: {cohort_submitted} sbatch submissions")
-    r = cohort_run(local, "--cores", "2", "-q", subjects=2, trials=2, real=True)
+    r = cohort_run(local, "--cores", "2", "-q", subjects=1, trials=2, real=False)
     assert r.returncode == 0, r.stderr[-2000:]
-    same_tree(local / "results" / "cohort", remote / "results" / "cohort", at_least=60)
+    same_tree(local / "results" / "cohort", remote / "results" / "cohort", at_least=25)
     bg.close()  # stops the cluster: it leaves no configuration behind
     assert not os.path.exists("/etc/slurm/slurm.conf") or "bonepose" not in open("/etc/slurm/slurm.conf").read()

@@ -418,14 +418,14 @@ def fig_subject_kinematics(cycles: dict[str, list], spatiotemporal: dict[str, li
     return fig_kinematics(mean, toe_off, title=f"{subject}, {condition}: mean ± SD over each side's cycles ({trials} trials)", spatiotemporal=st)
 
 
-def fig_fidelity(table: dict[str, list]) -> plt.Figure:
+def fig_fidelity(table: dict[str, list], paper_cm: dict[tuple[str, str], float], default_reading: str) -> plt.Figure:
     """The fidelity stage's readings (:func:`bonepose.fidelity.fidelity_table`): per method and joint, each reading's expected
-    dislocation (± 1 SE) against the paper's, the readings ordered by their largest relative difference from it; the
-    reproduction's default and the closest reading marked."""
-    from .fidelity import PAPER_CM, Reading
-
+    dislocation (± 1 SE) against the paper's (``paper_cm``, {(method, joint): cm}), the readings ordered by their largest
+    relative difference from it; the reproduction's default (``default_reading``, its time-averaged row) and the closest
+    reading marked."""
+    PAPER_CM = paper_cm
     order = np.argsort(np.asarray(table["max_abs_vs_paper"]), kind="stable")
-    default = next(k for k in range(len(table["reading"])) if table["reading"][k] == Reading().name and table["dislocation"][k] == "mean")
+    default = next(k for k in range(len(table["reading"])) if table["reading"][k] == default_reading and table["dislocation"][k] == "mean")
     best = int(order[0])
     x = np.arange(order.size)
     rank = {int(k): r for r, k in enumerate(order)}

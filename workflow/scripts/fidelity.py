@@ -3,7 +3,7 @@ import json
 from pathlib import Path
 
 from bonepose.artefacts import trial_generators
-from bonepose.fidelity import Reading, closest, dm_triplets, fidelity_table, grid, score_reading
+from bonepose.fidelity import PAPER_CM, Reading, closest, dm_triplets, fidelity_table, grid, score_reading
 from bonepose.figures import fig_fidelity, save
 from bonepose.io.results import read_poses, write_csv
 from bonepose.model import Model
@@ -27,7 +27,7 @@ def main() -> None:
     best = closest(table)
     log.info("%d readings x %d trials; the closest: %s (%s), %.0f%% at worst", len(results), n, table["reading"][best], table["dislocation"][best], 100 * table["max_abs_vs_paper"][best])
     write_csv(o.triplets, dm_triplets(model, poses, time_s, gait_hz, limits, Reading(), trial_generators(int(p.seed), n), k))
-    save(fig_fidelity(table), Path(o.figure).with_suffix(""))
+    save(fig_fidelity(table, PAPER_CM, Reading().name), Path(o.figure).with_suffix(""))
 
 
 run(main, snakemake.log[0])
