@@ -14,7 +14,7 @@ export UV_PROJECT_ENVIRONMENT := $(VENV)
 # text files and subprocess output are UTF-8 whatever the machine's locale (CI may have none)
 export PYTHONUTF8 := 1
 
-.PHONY: env browser-env slurm-env reproduce cohort lint test test-fast bench view view-web gallery baselines clean lock
+.PHONY: env browser-env slurm-env reproduce cohort lint test test-fast bench bench-cohort view view-web gallery baselines clean lock
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
@@ -24,7 +24,11 @@ $(VENV)/.synced: $(UV) uv.lock pyproject.toml
 	$(UV) sync --frozen --compile-bytecode --extra test --extra cluster --extra peers --extra bench
 	@touch $@
 
+# The project's own bytecode (the environment may turn off writing it, and every workflow job would then compile
+# bonepose's sources again) and Numba's cache of the solver (so that no first run waits for a compile).
 env: $(VENV)/.synced
+	@$(VENV)/bin/python -m compileall -q src
+	@$(VENV)/bin/python -m bonepose.warm
 
 ## Reproduce the paper with the default config.yaml.
 reproduce: env
@@ -77,6 +81,11 @@ bench: env
 	$(VENV)/bin/python benchmarks/bench_gom.py
 	$(VENV)/bin/python benchmarks/bench_workflow.py --cores 2
 	$(VENV)/bin/python benchmarks/bench_io.py
+	$(VENV)/bin/python benchmarks/bench_parallel.py
+
+## The cohort workflow at 10, 40 and 200 trials, in two layouts (about 10 minutes): results/bench/cohort.csv
+bench-cohort: env
+	$(VENV)/bin/python benchmarks/bench_cohort.py --cores 2
 
 ## Open a trial's recording in the native viewer (TRIAL=01), building it first if needed.
 TRIAL ?= 01

@@ -1,0 +1,64 @@
+"""Compile the solver ahead of the first run: ``python -m bonepose.warm`` (``make env`` runs it).
+
+GOM's kernel and SOM's start are compiled by Numba on first use and cached on
+disk (``__pycache__`` beside :mod:`bonepose.methods.gom.kernel`, or
+``NUMBA_CACHE_DIR``). A first compile takes about
+:data:`bonepose.methods.gom.solver.COMPILE_SECONDS` s; without this step the
+first ``bonepose reconstruct`` pays it (and says so). This reconstructs a few
+frames of a synthetic two-legged model, which compiles every kernel that the
+CLI and the workflow use, and prints how long it took; with a warm cache it
+takes a second.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+__all__ = ["warm", "main"]
+
+
+def warm() -> float:
+    """Compile (or load from the cache) the kernels of GOM and of its start; return the seconds it took."""
+    from .methods import gom
+    from .methods.gom.solver import kernel_available
+    from .model import BallJoint, FreeJoint, Model, Poses, Segment
+
+    t0 = time.perf_counter()
+    if not kernel_available():
+        return 0.0
+    rng = np.random.default_rng(0)
+
+    def seg(name: str, parent: str | None, centre: list[float], side: str, kind: str) -> Segment:
+        joint = FreeJoint() if parent is None else BallJoint()
+        labels = tuple(f"{name}.{k}" for k in range(4))
+        return Segment(name, parent, joint, "root" if parent is None else f"j_{name}", np.asarray(centre, dtype=float), labels, rng.normal(scale=0.05, size=(4, 3)), side, kind)
+
+    segments = [seg("pelvis", None, [0, 0, 0], "none", "pelvis")]
+    for sfx, side, z in (("_r", "right", 0.08), ("_l", "left", -0.08)):
+        segments += [seg(f"thigh{sfx}", "pelvis", [0, -0.1, z], side, "thigh"), seg(f"shank{sfx}", f"thigh{sfx}", [0, -0.4, 0], side, "shank")]
+    model = Model(segments=tuple(segments), points={}, meta={})
+    n = 8
+    R = np.broadcast_to(np.eye(3), (n, model.n_segments, 3, 3)).copy()
+    p = np.zeros((n, model.n_segments, 3))
+    truth = model.forward(model.coordinates(Poses(R=R, p=p, segments=model.names)))
+    markers = model.markers(truth) + rng.normal(scale=0.002, size=(n, len(model.marker_labels), 3))
+    gom.reconstruct(model, markers)
+    return time.perf_counter() - t0
+
+
+def main() -> int:
+    from .methods.gom.solver import kernel_available
+
+    if not kernel_available():
+        print("bonepose: Numba is not available: the solver runs in numpy, nothing to compile")
+        return 0
+    seconds = warm()
+    print(f"bonepose: the solver is compiled and in Numba's cache ({seconds:.1f} s{', most of it compiling' if seconds > 3 else ''}); runs load it from there")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
