@@ -30,6 +30,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 from helpers import scratch_copy  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from bench_workflow import update_summary  # noqa: E402
+
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 TRIALS_PER_SUBJECT = 5
 FIXED_SUBJECTS = 2
@@ -81,22 +84,13 @@ def main() -> None:
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         w.writerows(rows)
-    summary = {}
+    summary: dict[str, tuple[float, str]] = {}
     for layout in a.layouts:
         by = {r["trials"]: r["workflow_wall_s"] for r in rows if r["layout"] == layout}
-        summary |= {f"cohort_{layout}_{n}_trials_s": v for n, v in by.items()}
+        summary |= {f"cohort_{layout}_{n}_trials_s": (v, "s") for n, v in by.items()}
         if 40 in by and 200 in by:
-            summary[f"cohort_{layout}_s_per_extra_trial"] = round((by[200] - by[40]) / 160, 3)
-    path = out / "summary.csv"
-    old = {}
-    if path.exists():
-        with open(path) as f:
-            old = {r["metric"]: r["value"] for r in csv.DictReader(f)}
-    old.update({k: str(v) for k, v in summary.items()})
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["metric", "value"])
-        w.writerows(sorted(old.items()))
+            summary[f"cohort_{layout}_s_per_extra_trial"] = ((by[200] - by[40]) / 160, "s")
+    update_summary(out / "summary.csv", summary)
     print(summary)
 
 

@@ -210,3 +210,16 @@ def test_gom_on_many_trials_equals_gom_one_at_a_time(model, trials):
         assert np.max(np.abs(a.poses.R - b.poses.R)) < 1e-12
         np.testing.assert_allclose(a.extra["weights"], b.extra["weights"], rtol=1e-13)
         assert np.array_equal(a.iterations, b.iterations)
+
+
+@pytest.mark.parametrize("workers, block", [(1, 100), (2, 100), (2, 333), (3, 10_000)])
+def test_parallel_gom_is_gom_whatever_the_workers_and_blocks(model, trials, workers, block):
+    """The threaded blocks solve every frame as one batch does: the same bytes, gaps and flags included."""
+    markers = np.concatenate([t.markers for t in trials[:8]])
+    markers[50:60, 3] = np.nan
+    one = gom.reconstruct(model, markers)
+    par = gom.reconstruct_parallel(model, markers, workers=workers, block_frames=block)
+    for name in ("converged", "iterations", "cost", "initial_cost"):
+        np.testing.assert_array_equal(getattr(par, name), getattr(one, name))
+    np.testing.assert_array_equal(par.poses.R, one.poses.R)
+    np.testing.assert_array_equal(par.poses.p, one.poses.p)

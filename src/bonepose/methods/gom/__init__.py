@@ -33,7 +33,7 @@ from __future__ import annotations
 
 from .options import GomOptions
 from .problem import Problem
-from .reconstruct import reconstruct, reconstruct_batch, reconstruct_chunked, reconstruct_many, result
+from .reconstruct import BLOCK_FRAMES, reconstruct, reconstruct_batch, reconstruct_chunked, reconstruct_many, reconstruct_parallel, result
 from .reference import reconstruct_reference
 from .solver import kernel_available, solve, solve_numpy
 from .start import fill_unplaced, som_fits, start, starts, weights_from_residuals
@@ -46,6 +46,8 @@ __all__ = [
     "reconstruct_batch",
     "reconstruct_chunked",
     "reconstruct_many",
+    "reconstruct_parallel",
+    "BLOCK_FRAMES",
     "reconstruct_reference",
     "result",
     "kernel_available",

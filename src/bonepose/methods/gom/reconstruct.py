@@ -7,16 +7,16 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from ...model import Coordinates, Model
+from ...model import Coordinates, Model, Poses
 from ..base import Reconstruction
 from .options import GomOptions
 from .problem import Problem
 from .solver import solve
-from .start import som_fits, start, starts, weights_from_residuals
+from .start import fill_unplaced, som_fits, start, starts, weights_from_residuals
 
 Array = NDArray[np.float64]
 
-__all__ = ["reconstruct", "reconstruct_many", "reconstruct_batch", "reconstruct_chunked", "result"]
+__all__ = ["reconstruct", "reconstruct_many", "reconstruct_batch", "reconstruct_chunked", "reconstruct_parallel", "result", "BLOCK_FRAMES"]
 
 
 def reconstruct(model: Model, markers: Array, options: GomOptions = GomOptions()) -> Reconstruction:
@@ -102,3 +102,41 @@ def result(model: Model, q: Coordinates, info: dict[str, NDArray], markers: Arra
         markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
         extra={"som_residual": e, "weights": w},
     )
+
+
+#: The frames of a block in :func:`reconstruct_parallel`: its unit of work.
+BLOCK_FRAMES = 10_000
+
+
+def reconstruct_parallel(model: Model, markers: Array, options: GomOptions = GomOptions(), *, workers: int = 2, block_frames: int = BLOCK_FRAMES) -> Reconstruction:
+    """:func:`reconstruct` on ``workers`` threads: the trial cut into blocks of ``block_frames``, solved side by side.
+
+    The compiled kernels release the GIL, so the blocks run in parallel. The
+    weights come from the whole trial's SOM residuals, as in
+    :func:`reconstruct`, and every frame is its own problem, so the result is
+    :func:`reconstruct`'s whatever ``workers`` and ``block_frames`` are.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    if workers < 1 or block_frames < 1:
+        raise ValueError(f"workers and block_frames must be at least 1, got {workers} and {block_frames}")
+    n = markers.shape[0]
+    blocks = [slice(a, min(a + block_frames, n)) for a in range(0, n, block_frames)]
+    # SOM's compiled fit serves complete trials only, so a trial with gaps is fitted whole, as reconstruct() fits it
+    parts = blocks if np.all(np.isfinite(markers)) else [slice(0, n)]
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        fits = list(pool.map(lambda sl: som_fits(model, markers[sl], options), parts))
+    som = Poses(R=np.concatenate([f[0].R for f in fits]), p=np.concatenate([f[0].p for f in fits]), segments=model.names)
+    e = np.concatenate([f[1] for f in fits])
+    q0 = fill_unplaced(model, model.coordinates(som))
+    w = weights_from_residuals(model, e, options.weighting)
+    problem = Problem(model)
+
+    def solve_block(sl: slice) -> tuple[Coordinates, dict[str, NDArray]]:
+        return solve(problem, markers[sl], q0.take(np.arange(sl.start, sl.stop)), w[sl], options)
+
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        solved = list(pool.map(solve_block, blocks))
+    q = Coordinates(root_position=np.concatenate([s[0].root_position for s in solved]), rotations=np.concatenate([s[0].rotations for s in solved]))
+    info = {k: np.concatenate([s[1][k] for s in solved]) for k in solved[0][1]}
+    return result(model, q, info, markers, w, e)
