@@ -16,13 +16,7 @@ so that ``import bonepose`` stays light):
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any
-
-try:
-    __version__ = version("bonepose")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree without installing
-    __version__ = "0.0.0"
 
 _EXPORTS = {
     "calibrate": "bonepose.calibration",
@@ -45,7 +39,20 @@ _EXPORTS = {
 __all__ = ["__version__", *_EXPORTS]
 
 
+def _version() -> str:
+    # importlib.metadata costs about 50 ms, paid by every workflow job at ``import bonepose``: read on first use
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("bonepose")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree without installing
+        return "0.0.0"
+
+
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        globals()[name] = _version()
+        return globals()[name]
     if name in _EXPORTS:
         value = getattr(importlib.import_module(_EXPORTS[name]), name)
         globals()[name] = value

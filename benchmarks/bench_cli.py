@@ -1,0 +1,101 @@
+"""Benchmark: `bonepose reconstruct` as a user runs it, whole process against whole process, by farm-bench.
+
+1. A 500-frame trial (subject01's walk by GOM, resampled onto 500 frames at 200 Hz, 2 mm noise), warm: the
+   default outputs, and with --no-report. Median wall and peak memory of 5 runs after a warm-up.
+2. subject01's walk (151 frames) against OpenSim 4.6's InverseKinematicsTool run from subject01_Setup_IK.xml
+   (full Gait2354, model loading included) in its own process, alternated (farm-bench --vs), the ratio of the
+   pairs (OpenSim's wall over bonepose's).
+3. The first run: with an empty Numba cache (NUMBA_CACHE_DIR a new folder), once.
+
+Writes the rows cli_500_frames_warm_s, cli_500_frames_no_report_s, cli_peak_mem_mb,
+cli_vs_opensim_whole_process_ratio and first_run_s of results/bench/summary.csv. Never part of the tests.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from bench_workflow import update_summary  # noqa: E402
+
+BONEPOSE = Path(sys.executable).with_name("bonepose")
+RES = ROOT / "resources" / "opensim_subject01"
+MAP = ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml"
+
+
+def trial_500(path: Path) -> None:
+    from bonepose.calibration import calibrate
+    from bonepose.io.markermap import load_markermap
+    from bonepose.io.trc import read_trc, write_trc
+    from bonepose.io.trial import MarkerTrial
+    from bonepose.methods import gom
+    from bonepose.truth import Cycle, smoothed_cycle
+
+    st, walk = read_trc(RES / "subject01_static.trc"), read_trc(RES / "subject01_walk1.trc")
+    model = calibrate(st, load_markermap(MAP), ("right", "left"), feet="ball")
+    rec = gom.reconstruct(model, walk.select(list(model.marker_labels)))
+    t = smoothed_cycle(model, model.coordinates(rec.poses), walk, Cycle(start_s=float(walk.time_s[0]), end_s=float(walk.time_s[-1]), cutoff_hz=6.0, n_frames=500, rate_hz=200.0))
+    noise = np.random.default_rng(0).normal(scale=0.002, size=t.markers.shape)
+    write_trc(path, MarkerTrial(model.marker_labels, t.markers + noise, 200.0, t.time_s))
+
+
+def bench(cmd: list[str], vs: str | None = None, runs: int = 5, timeout: int = 600, env: dict | None = None) -> str:
+    args = ["farm-bench", "-n", str(runs), "--warmup", "1" if runs > 1 else "0", "--timeout", str(timeout)] + (["--vs", vs] if vs else []) + ["--", *cmd]
+    r = subprocess.run(args, capture_output=True, text=True, env=env)
+    if r.returncode:
+        sys.exit(f"farm-bench failed:\n{r.stdout[-2000:]}{r.stderr[-2000:]}")
+    print(r.stdout)
+    return r.stdout
+
+
+def median(out: str, row: str) -> float:
+    m = re.search(rf"^{re.escape(row)}\s+\S+\s+(\S+)", out, flags=re.M)
+    return float(m.group(1)) if m else float("nan")
+
+
+def main() -> None:
+    out: dict[str, tuple[float, str]] = {}
+    with tempfile.TemporaryDirectory(prefix="bonepose-cli-bench-") as tmp:
+        d = Path(tmp)
+        trial_500(d / "walk500.trc")
+        base = [str(BONEPOSE), "reconstruct", "--static", str(RES / "subject01_static.trc"), "--markers", str(MAP), "--feet", "ball"]
+        r = bench([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o1")])
+        out["cli_500_frames_warm_s"] = (median(r, "A wall s"), "s")
+        out["cli_peak_mem_mb"] = (median(r, "A peak MiB") * 1.048576, "MB")
+        r = bench([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o2"), "--no-report"])
+        out["cli_500_frames_no_report_s"] = (median(r, "A wall s"), "s")
+        try:
+            import opensim  # noqa: F401
+        except ImportError as e:
+            print(f"opensim not importable ({e}): the OpenSim comparison is skipped (uv sync --extra bench)")
+        else:
+            (d / "ik").mkdir()
+            for name in ("subject01_simbody.osim", "subject01_Setup_IK.xml", "subject01_walk1.trc"):
+                (d / "ik" / name).write_bytes((RES / name).read_bytes())
+            (d / "ik" / "ik.py").write_text(
+                "import opensim as o\no.Logger.setLevelString('error')\nt = o.InverseKinematicsTool('subject01_Setup_IK.xml')\n"
+                "t.setResultsDir('.')\nt.setOutputMotionFileName('ik.mot')\nt.run()\n"
+            )
+            ik = f"sh -c 'cd {d / 'ik'} && exec {sys.executable} ik.py'"
+            r = bench([*base[:-2], "--trial", str(RES / "subject01_walk1.trc"), "--out", str(d / "o3"), "--side", "both"], vs=ik, runs=5)
+            ratio = re.search(r"^A/B wall\s+\S+\s+(\S+)", r, flags=re.M)
+            if ratio:
+                out["cli_vs_opensim_whole_process_ratio"] = (1.0 / float(ratio.group(1)), "x")
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(d / "numba-cache"))
+        r = bench([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o4"), "--no-report"], runs=1, env=env)
+        out["first_run_s"] = (median(r, "A wall s"), "s")
+    update_summary(ROOT / "results" / "bench" / "summary.csv", out)
+    for k, (v, u) in out.items():
+        print(f"{k:40s} {v:10.3f} {u}")
+
+
+if __name__ == "__main__":
+    main()
