@@ -14,14 +14,14 @@ export UV_PROJECT_ENVIRONMENT := $(VENV)
 # text files and subprocess output are UTF-8 whatever the machine's locale (CI may have none)
 export PYTHONUTF8 := 1
 
-.PHONY: env browser-env slurm-env reproduce cohort lint test test-fast bench bench-cohort view view-web gallery baselines clean lock
+.PHONY: env browser-env slurm-env reproduce cohort docs lint test test-fast bench bench-cohort view view-web gallery baselines clean lock
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
 	$(TOOLS)/bin/pip install --quiet --disable-pip-version-check uv==$(UV_VERSION)
 
 $(VENV)/.synced: $(UV) uv.lock pyproject.toml
-	$(UV) sync --frozen --compile-bytecode --extra test --extra cluster --extra peers --extra bench
+	$(UV) sync --frozen --compile-bytecode --extra test --extra cluster --extra peers --extra bench --extra docs
 	@touch $@
 
 # The project's own bytecode (the environment may turn off writing it, and every workflow job would then compile
@@ -41,6 +41,10 @@ cohort: env
 	$(VENV)/bin/python -m bonepose.cohort.example results/cohort_example $(COHORT_ARGS)
 	$(VENV)/bin/snakemake --configfile config/cohort.yaml --cores $(CORES)
 	$(VENV)/bin/snakemake --configfile config/cohort.yaml --report results/cohort/report.html
+
+## The documentation site (docs/mkdocs.yml), offline and --strict: results/site/. The tests build it too (tests/test_docs.py).
+docs: env
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build -f docs/mkdocs.yml --strict
 
 ## Debian's chromium and tesseract, and the locked playwright-core, for the browser test.
 browser-env: tests/browser/node_modules/.installed
