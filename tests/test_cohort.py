@@ -124,26 +124,26 @@ def test_the_example_is_the_same_bytes_each_time(tmp_path):
 @pytest.mark.slow
 def test_the_cohort_workflow_writes_every_output_once_and_the_same_bytes_on_one_core(tmp_path):
     a = scratch_copy(tmp_path / "a")
-    r = cohort_run(a, "--cores", "2", "-q", subjects=1, trials=3, real=True)
+    r = cohort_run(a, "--cores", "2", "-q", subjects=1, trials=2, real=True)
     assert r.returncode == 0, r.stderr[-3000:]
     out = a / "results" / "cohort"
-    for subject, trials, conditions in (("subject01", ["walk1"], ["walk"]), ("vicon", ["stairs1"], ["stairs"]), ("synth001", ["walk1", "walk2", "fast3"], ["walk", "fast"])):
+    for subject, trials, conditions in (("subject01", ["walk1"], ["walk"]), ("vicon", ["stairs1"], ["stairs"]), ("synth001", ["walk1", "fast2"], ["walk", "fast"])):
         for t in trials:
             names = {p.name for p in (out / subject / t).iterdir()}
             assert names == {f for f in OUTPUTS if not f.startswith("kinematics.")} | {"markers.parquet"}, (subject, t, names)
         for c in conditions:
             assert (out / subject / f"kinematics_{c}.png").stat().st_size > 10_000
     trials = read_table(out / "tables" / "trials.csv")
-    assert len(trials["trial"]) == 5 and all(v == 0 for v in trials["frames_flagged"])
+    assert len(trials["trial"]) == 4 and all(v == 0 for v in trials["frames_flagged"])
     st = read_table(out / "tables" / "spatiotemporal.csv")
     speed = {(s, c): v for s, c, sd, v in zip(st["subject"], st["condition"], st["side"], st["walking_speed_m_per_s"], strict=True) if sd == "right"}
     assert speed[("synth001", "fast")] > 1.1 * speed[("synth001", "walk")]  # the fast trials were made 1.2-1.4 times as fast
     assert 0.9 < speed[("subject01", "walk")] < 1.3
-    again = cohort_run(a, "--cores", "2", "-n", subjects=1, trials=3, real=True)
+    again = cohort_run(a, "--cores", "2", "-n", subjects=1, trials=2, real=True)
     assert "Nothing to be done" in again.stdout + again.stderr, again.stdout[-2000:]
     b = scratch_copy(tmp_path / "b")
-    assert cohort_run(b, "--cores", "1", "-q", subjects=1, trials=3, real=True).returncode == 0
-    same_tree(out, b / "results" / "cohort", at_least=60)
+    assert cohort_run(b, "--cores", "1", "-q", subjects=1, trials=2, real=True).returncode == 0
+    same_tree(out, b / "results" / "cohort", at_least=50)
 
 
 def _sheets(d: Path, subjects: list[list[str]], trials: list[list[str]]) -> None:

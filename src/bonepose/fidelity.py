@@ -185,6 +185,7 @@ def grid(markers: tuple[int, ...] = (4, 8, 12), spreads: tuple[float, ...] = (0.
 def score_reading(model: Model, true_poses: Poses, time_s: Array, gait_frequency_hz: float, limits_m: dict[str, float], reading: Reading, rngs: list[np.random.Generator], frequency_multiple: float = 3.0) -> dict[tuple[str, str], Array]:
     """DM's and SOM's dislocations under ``reading`` on one trial per generator: {(method, joint): (trials, 2) m}, the mean and RMS over time (right leg)."""
     from .methods import reconstruct_trials
+    from .methods.gom import GomOptions, som_fits
     from .metrics import dislocation
 
     aug = augmented(model, reading.markers, reading.spread)
@@ -195,9 +196,11 @@ def score_reading(model: Model, true_poses: Poses, time_s: Array, gait_frequency
     # every trial's frames in one batch: DM and SOM pose each frame on its own, so this is the trials one by one, at once
     frames = np.concatenate([true_markers + artefact(rng, lim, omega_max, reading, time_s) for rng in rngs])
     out: dict[tuple[str, str], Array] = {}
-    for method in ("dm", "som"):
-        (rec,) = reconstruct_trials(method, aug, [frames])
-        for name, d in dislocation(aug, rec.poses).items():
+    (dm,) = reconstruct_trials("dm", aug, [frames])
+    # SOM by its compiled QCP fit, as GOM's start computes it (the SVD's poses to 1e-15 m, twenty times as fast)
+    som, _ = som_fits(aug, frames, GomOptions())
+    for method, poses in (("dm", dm.poses), ("som", som)):
+        for name, d in dislocation(aug, poses).items():
             kind = name.split("_")[0]
             if name.endswith("_r") and kind in ("hip", "knee"):
                 d = d.reshape(len(rngs), n)
