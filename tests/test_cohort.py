@@ -3,7 +3,6 @@ the one made in the run, the summaries are the means they say, the example is th
 writes every documented output, stops on a bad sheet before any job, and is deterministic."""
 
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -205,4 +204,3 @@ def test_the_sheets_json_schemas_accept_the_example_and_refuse_what_load_sheets_
     bad.loc[0, "trial"] = "walk 1"
     with pytest.raises(WorkflowError):
         validate(bad, str(schemas / "trials.schema.yaml"))
-    shutil.rmtree(tmp_path / "ex")

@@ -182,19 +182,25 @@ def grid(markers: tuple[int, ...] = (4, 8, 12), spreads: tuple[float, ...] = (0.
     return sorted(out, key=lambda r: r != Reading())
 
 
+def _measured(model: Model, true_poses: Poses, time_s: Array, gait_frequency_hz: float, limits_m: dict[str, float], reading: Reading, rngs: list[np.random.Generator], frequency_multiple: float) -> tuple[Model, Array]:
+    """``reading``'s model and its trials' measured markers (T, N, M, 3) m: the true markers plus one artefact draw per generator."""
+    aug = augmented(model, reading.markers, reading.spread)
+    true_markers = aug.markers(true_poses)
+    lim = amplitude_limits(aug, limits_m)
+    omega_max = frequency_multiple * 2.0 * np.pi * gait_frequency_hz
+    return aug, np.stack([true_markers + artefact(rng, lim, omega_max, reading, time_s) for rng in rngs])
+
+
 def score_reading(model: Model, true_poses: Poses, time_s: Array, gait_frequency_hz: float, limits_m: dict[str, float], reading: Reading, rngs: list[np.random.Generator], frequency_multiple: float = 3.0) -> dict[tuple[str, str], Array]:
     """DM's and SOM's dislocations under ``reading`` on one trial per generator: {(method, joint): (trials, 2) m}, the mean and RMS over time (right leg)."""
     from .methods import reconstruct_trials
     from .methods.gom import GomOptions, som_fits
     from .metrics import dislocation
 
-    aug = augmented(model, reading.markers, reading.spread)
-    true_markers = aug.markers(true_poses)
-    lim = amplitude_limits(aug, limits_m)
-    omega_max = frequency_multiple * 2.0 * np.pi * gait_frequency_hz
+    aug, measured = _measured(model, true_poses, time_s, gait_frequency_hz, limits_m, reading, rngs, frequency_multiple)
     n = time_s.shape[0]
     # every trial's frames in one batch: DM and SOM pose each frame on its own, so this is the trials one by one, at once
-    frames = np.concatenate([true_markers + artefact(rng, lim, omega_max, reading, time_s) for rng in rngs])
+    frames = measured.reshape(-1, *measured.shape[2:])
     out: dict[tuple[str, str], Array] = {}
     (dm,) = reconstruct_trials("dm", aug, [frames])
     # SOM by its compiled QCP fit, as GOM's start computes it (the SVD's poses to 1e-15 m, twenty times as fast)
@@ -218,11 +224,7 @@ def dm_triplets(model: Model, true_poses: Poses, time_s: Array, gait_frequency_h
     """
     from .methods.dm import technical_frame
 
-    aug = augmented(model, reading.markers, reading.spread)
-    true_markers = aug.markers(true_poses)
-    lim = amplitude_limits(aug, limits_m)
-    omega_max = frequency_multiple * 2.0 * np.pi * gait_frequency_hz
-    measured = np.stack([true_markers + artefact(rng, lim, omega_max, reading, time_s) for rng in rngs])  # (T, N, M, 3)
+    aug, measured = _measured(model, true_poses, time_s, gait_frequency_hz, limits_m, reading, rngs, frequency_multiple)
     seg_of = aug.marker_segment
     names = aug.names
     frames: dict[str, list[tuple[tuple[str, ...], Array, Array]]] = {}

@@ -423,7 +423,6 @@ def fig_fidelity(table: dict[str, list], paper_cm: dict[tuple[str, str], float],
     dislocation (± 1 SE) against the paper's (``paper_cm``, {(method, joint): cm}), the readings ordered by their largest
     relative difference from it; the reproduction's default (``default_reading``, its time-averaged row) and the closest
     reading marked."""
-    PAPER_CM = paper_cm
     order = np.argsort(np.asarray(table["max_abs_vs_paper"]), kind="stable")
     default = next(k for k in range(len(table["reading"])) if table["reading"][k] == default_reading and table["dislocation"][k] == "mean")
     best = int(order[0])
@@ -431,14 +430,14 @@ def fig_fidelity(table: dict[str, list], paper_cm: dict[tuple[str, str], float],
     rank = {int(k): r for r, k in enumerate(order)}
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(2, 2, figsize=(10.5, 6.4), sharex=True)
-        for ax, (m, j) in zip(axes.ravel(), PAPER_CM, strict=True):
+        for ax, (m, j) in zip(axes.ravel(), paper_cm, strict=True):
             y = np.asarray(table[f"{m}_{j}_expected_cm"])[order]
             se = np.asarray(table[f"{m}_{j}_se_cm"])[order]
             ax.errorbar(x, y, yerr=se, fmt="o", ms=2.5, lw=0.6, color=COLOURS.get(m, "tab:blue"), alpha=0.7)
-            ax.axhline(PAPER_CM[(m, j)], color="0.4", lw=1.0)
+            ax.axhline(paper_cm[(m, j)], color="0.4", lw=1.0)
             for k, label, c in ((default, "default", "k"), (best, "closest", "tab:red")):
                 ax.plot(rank[k], table[f"{m}_{j}_expected_cm"][k], "D", ms=6, mfc="none", color=c, label=label)
-            ax.set_title(f"{m.upper()}, {j}: the paper's {PAPER_CM[(m, j)]} cm", fontsize=9)
+            ax.set_title(f"{m.upper()}, {j}: the paper's {paper_cm[(m, j)]} cm", fontsize=9)
             ax.set_ylabel("dislocation (cm)")
         for ax in axes[1]:
             ax.set_xlabel("readings, closest to the paper's first")

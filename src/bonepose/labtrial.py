@@ -17,7 +17,7 @@ from .joint_centres import ANKLE_AXES, KNEE_AXES, REGRESSIONS, HipCentre
 from .methods.base import Reconstruction
 from .model import Model
 
-__all__ = ["read_trial", "reconstruct_files", "calibrate_files", "record_files", "CALIBRATION_OUTPUTS", "TrialRun", "OUTPUTS", "GAIT_OUTPUTS", "QUALITY_COLUMNS", "MARKER_WARN_RMS_MM", "MARKER_WARN_MAX_MM", "MAX_FILL_FRAMES", "check_input_file", "MAX_TRIAL_BYTES", "MAX_TEXT_BYTES", "MAX_ITER_LIMIT", "MAX_CHUNK_FRAMES"]
+__all__ = ["read_trial", "reconstruct_files", "calibrate_files", "record_files", "fits_poorly", "CALIBRATION_OUTPUTS", "TrialRun", "OUTPUTS", "GAIT_OUTPUTS", "QUALITY_COLUMNS", "MARKER_WARN_RMS_MM", "MARKER_WARN_MAX_MM", "MAX_FILL_FRAMES", "check_input_file", "MAX_TRIAL_BYTES", "MAX_TEXT_BYTES", "MAX_ITER_LIMIT", "MAX_CHUNK_FRAMES"]
 
 log = logging.getLogger("bonepose")
 
@@ -94,18 +94,26 @@ def read_trial(path: str | Path, *, vertical: str | None = None):
 
 
 
-def _check_ranges(method: str, side: str, feet: str | None, vertical: str | None, weighting: str, max_iter: int, chunk_frames: int) -> None:
-    from .methods.gom.options import WEIGHTINGS
-    from .registry import method_names
+def _check_model_options(side: str, feet: str | None, vertical: str | None) -> None:
+    """Refuse, by option, a side, feet or vertical axis outside their choices (calibrating and reconstructing alike)."""
     from .settings import SIDES
 
-    for name, value, allowed in (("--method", method, method_names()), ("--side", side, SIDES), ("--weighting", weighting, WEIGHTINGS)):
-        if value not in allowed:
-            raise InputError(None, name, f"expected one of {', '.join(allowed)}, got {value!r}")
+    if side not in SIDES:
+        raise InputError(None, "--side", f"expected one of {', '.join(SIDES)}, got {side!r}")
     if feet not in (None, "ball", "hinge"):
         raise InputError(None, "--feet", f"expected ball or hinge, got {feet!r}")
     if vertical not in (None, "Z", "Y"):
         raise InputError(None, "--vertical", f"expected Z or Y, got {vertical!r}")
+
+
+def _check_ranges(method: str, side: str, feet: str | None, vertical: str | None, weighting: str, max_iter: int, chunk_frames: int) -> None:
+    from .methods.gom.options import WEIGHTINGS
+    from .registry import method_names
+
+    for name, value, allowed in (("--method", method, method_names()), ("--weighting", weighting, WEIGHTINGS)):
+        if value not in allowed:
+            raise InputError(None, name, f"expected one of {', '.join(allowed)}, got {value!r}")
+    _check_model_options(side, feet, vertical)
     if not isinstance(max_iter, int) or not 1 <= max_iter <= MAX_ITER_LIMIT:
         raise InputError(None, "--max-iter", f"expected a whole number from 1 to {MAX_ITER_LIMIT}, got {max_iter!r}")
     if not isinstance(chunk_frames, int) or not 1 <= chunk_frames <= MAX_CHUNK_FRAMES:
@@ -249,13 +257,10 @@ def calibrate_files(
     from .io.atomic import atomic_write_text
     from .io.markermap import load_markermap
     from .io.outset import OutputSet
-    from .settings import SIDES, sides_of
+    from .settings import sides_of
 
     hip = hip if hip is not None else HipCentre("harrington")
-    if side not in SIDES:
-        raise InputError(None, "--side", f"expected one of {', '.join(SIDES)}, got {side!r}")
-    if feet not in (None, "ball", "hinge"):
-        raise InputError(None, "--feet", f"expected ball or hinge, got {feet!r}")
+    _check_model_options(side, feet, vertical)
     functional_wanted = _check_calibration_options(hip, knee, ankle, feet, functional, functional_fallback)
     if functional_wanted and functional is None:
         raise InputError(None, "--functional", "a functional hip centre, knee or ankle axis is fitted to a functional trial; give one")
@@ -459,10 +464,10 @@ def reconstruct_files(
 
         mmap = mmap.with_widths(joint_widths(vsk))
     subject = _load_model(calibrated) if calibrated is not None else None
-    if subject is not None and side is not None and side != _model_sides(subject):
-        raise InputError(calibrated, "--side", f"the model is of {_model_sides(subject)} legs, not {side}")
-    side = side or (_model_sides(subject) if subject is not None else "both")
-    sides = sides_of(side)
+    modelled = _model_sides(subject) if subject is not None else "both"
+    if subject is not None and side is not None and side != modelled:
+        raise InputError(calibrated, "--side", f"the model is of {modelled} legs, not {side}")
+    sides = sides_of(side or modelled)
     tr = read_trial(trial, vertical=vertical)
     filled_all = np.zeros(tr.positions.shape[:2], dtype=bool)
     unfiltered = 0
@@ -604,10 +609,15 @@ def record_files(folder: Path, out: Path) -> None:
     t = read_table(folder / "angles.csv")
     n = time_s.shape[0]
     clinical: dict[tuple[str, str], NDArray[np.float64]] = {}
-    comps = (np.column_stack([np.asarray(t[c], dtype=float) for c in ("sagittal_deg", "frontal_deg", "transverse_deg")]))
+    comps = np.column_stack([np.asarray(t[c], dtype=float) for c in ("sagittal_deg", "frontal_deg", "transverse_deg")])
     for k in range(0, len(t["joint"]), n):
         clinical[(str(t["joint"][k]), str(t["side"][k]))] = comps[k : k + n]
     record_trial(out, recording_id=Path(summary["trial"]).stem, model=model, time_s=time_s, measured_markers=markers, methods={summary["method"]: MethodResult(poses, flags)}, clinical_deg=clinical)
+
+
+def fits_poorly(marker: dict) -> bool:
+    """Whether a marker's residuals (``summary.json``'s ``markers`` entry) pass :data:`MARKER_WARN_RMS_MM` or :data:`MARKER_WARN_MAX_MM`: one to warn about."""
+    return marker["residual_rms_mm"] > MARKER_WARN_RMS_MM or marker["residual_max_mm"] > MARKER_WARN_MAX_MM
 
 
 def _warn(summary: dict, max_iter: int) -> None:
@@ -623,10 +633,7 @@ def _warn(summary: dict, max_iter: int) -> None:
     if summary["frames_with_outliers"]:
         worst = sorted(((v, k) for k, v in summary["outliers_per_marker"].items() if v), reverse=True)[:3]
         log.warning("warning: %d frames had outlying markers, dropped and solved again: %s", summary["frames_with_outliers"], ", ".join(f"{k} ({v} frames)" for v, k in worst))
-    poor = sorted(
-        ((v["residual_rms_mm"], k, v["residual_max_mm"]) for k, v in summary.get("markers", {}).items() if v["residual_rms_mm"] > MARKER_WARN_RMS_MM or v["residual_max_mm"] > MARKER_WARN_MAX_MM),
-        reverse=True,
-    )
+    poor = sorted(((v["residual_rms_mm"], k, v["residual_max_mm"]) for k, v in summary.get("markers", {}).items() if fits_poorly(v)), reverse=True)
     if poor:
         log.warning(
             "warning: %d markers fit poorly (residual RMS above %g mm or max above %g mm), worst first: %s; see markers_quality.csv",

@@ -25,7 +25,7 @@ appearance), then side (right, left) and the joints' order.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +38,17 @@ KINEMATIC_COLUMNS = ("subject", "condition", "side", "joint", "component", "cycl
 
 def _conditions(trials: Sequence[tuple[str, str, Path]]) -> list[str]:
     return list(dict.fromkeys(c for _, c, _ in trials))
+
+
+def _runs(keys: list[tuple]) -> Iterator[tuple[int, int]]:
+    """(start, end) of each run of equal consecutive ``keys``: a table's block of rows per curve."""
+    start = 0
+    while start < len(keys):
+        end = start
+        while end < len(keys) and keys[end] == keys[start]:
+            end += 1
+        yield start, end
+        start = end
 
 
 def subject_cycles(trials: Sequence[tuple[str, str, Path]]) -> dict[str, list]:
@@ -57,16 +68,11 @@ def subject_cycles(trials: Sequence[tuple[str, str, Path]]) -> dict[str, list]:
                 continue
             keys = list(zip(t["side"], t["cycle"], t["joint"], strict=True))
             values = np.column_stack([np.asarray(t[f"{c}_deg"], dtype=float) for c in COMPONENTS])
-            start = 0
-            while start < len(keys):  # one block of POINTS rows per (side, cycle, joint)
-                end = start
-                while end < len(keys) and keys[end] == keys[start]:
-                    end += 1
+            for start, end in _runs(keys):  # one block of POINTS rows per (side, cycle, joint)
                 side, _, joint = keys[start]
                 curves.setdefault((side, joint), []).append(values[start:end])
                 sources.setdefault((side, joint), set()).add(tid)
                 pct = np.asarray(t["percent"][start:end], dtype=float)
-                start = end
         for side in ("right", "left"):
             for joint in dict.fromkeys(j for s, j in curves if s == side):
                 c = np.stack(curves[(side, joint)])
@@ -115,11 +121,7 @@ def kinematic_summary(subject: str, cycles: dict[str, list]) -> dict[str, list]:
     out: dict[str, list] = {c: [] for c in KINEMATIC_COLUMNS}
     keys = list(zip(cycles["condition"], cycles["side"], cycles["joint"], strict=True))
     pct = np.asarray(cycles["percent"], dtype=float)
-    start = 0
-    while start < len(keys):
-        end = start
-        while end < len(keys) and keys[end] == keys[start]:
-            end += 1
+    for start, end in _runs(keys):
         condition, side, joint = keys[start]
         for comp in COMPONENTS:
             m = np.asarray(cycles[f"{comp}_mean_deg"][start:end], dtype=float)
@@ -129,7 +131,6 @@ def kinematic_summary(subject: str, cycles: dict[str, list]) -> dict[str, list]:
             row = (subject, condition, side, joint, comp, cycles["cycles"][start], float(m[lo]), float(pct[start + lo]), float(m[hi]), float(pct[start + hi]), float(m[hi] - m[lo]))
             for c, v in zip(KINEMATIC_COLUMNS, row, strict=True):
                 out[c].append(v)
-        start = end
     return out
 
 
@@ -153,9 +154,9 @@ TRIAL_COLUMNS = (
 
 def trial_row(subject: str, trial: str, condition: str, file: str, summary: dict) -> tuple:
     """One row of ``trials.csv`` (:data:`TRIAL_COLUMNS`) from a trial's ``summary.json``."""
-    from ..labtrial import MARKER_WARN_MAX_MM, MARKER_WARN_RMS_MM
+    from ..labtrial import fits_poorly
 
-    poor = sum(1 for v in summary.get("markers", {}).values() if v["residual_rms_mm"] > MARKER_WARN_RMS_MM or v["residual_max_mm"] > MARKER_WARN_MAX_MM)
+    poor = sum(1 for v in summary.get("markers", {}).values() if fits_poorly(v))
     warnings = len(summary.get("gait_warnings", [])) + len(summary.get("joint_centres", {}).get("warnings", []))
     cycles = summary.get("cycles", {})
     return (
