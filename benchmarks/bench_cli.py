@@ -1,21 +1,22 @@
-"""Benchmark: `bonepose reconstruct` as a user runs it, whole process against whole process, by farm-bench.
+"""Benchmark: `bonepose reconstruct` as a user runs it, whole process against whole process (benchmarks/wholeproc.py).
 
 1. A 500-frame trial (subject01's walk by GOM, resampled onto 500 frames at 200 Hz, 2 mm noise), warm: the
    default outputs, and with --no-report. Median wall and peak memory of 5 runs after a warm-up.
 2. subject01's walk (151 frames) against OpenSim 4.6's InverseKinematicsTool run from subject01_Setup_IK.xml
-   (full Gait2354, model loading included) in its own process, alternated (farm-bench --vs), the ratio of the
+   (full Gait2354, model loading included) in its own process, alternated (wholeproc.paired), the ratio of the
    pairs (OpenSim's wall over bonepose's).
 3. The first run: with an empty Numba cache (NUMBA_CACHE_DIR a new folder), once.
 
-Writes the rows cli_500_frames_warm_s, cli_500_frames_no_report_s, cli_peak_mem_mb,
+4. The side jobs (bonepose.sidejob: the figure and the recording in forked children) against one process
+   (BONEPOSE_SIDE_JOBS=0), alternated.
+
+Writes the rows cli_500_frames_warm_s, cli_500_frames_no_report_s, cli_peak_mem_mb, cli_side_jobs_wall_ratio,
 cli_vs_opensim_whole_process_ratio and first_run_s of results/bench/summary.csv. Never part of the tests.
 """
 
 from __future__ import annotations
 
 import os
-import re
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -25,6 +26,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_workflow import update_summary  # noqa: E402
+from wholeproc import paired, runs  # noqa: E402
 
 BONEPOSE = Path(sys.executable).with_name("bonepose")
 RES = ROOT / "resources" / "opensim_subject01"
@@ -47,31 +49,22 @@ def trial_500(path: Path) -> None:
     write_trc(path, MarkerTrial(model.marker_labels, t.markers + noise, 200.0, t.time_s))
 
 
-def bench(cmd: list[str], vs: str | None = None, runs: int = 5, timeout: int = 600, env: dict | None = None) -> str:
-    args = ["farm-bench", "-n", str(runs), "--warmup", "1" if runs > 1 else "0", "--timeout", str(timeout)] + (["--vs", vs] if vs else []) + ["--", *cmd]
-    r = subprocess.run(args, capture_output=True, text=True, env=env)
-    if r.returncode:
-        sys.exit(f"farm-bench failed:\n{r.stdout[-2000:]}{r.stderr[-2000:]}")
-    print(r.stdout)
-    return r.stdout
-
-
-def median(out: str, row: str) -> float:
-    m = re.search(rf"^{re.escape(row)}\s+\S+\s+(\S+)", out, flags=re.M)
-    return float(m.group(1)) if m else float("nan")
-
-
 def main() -> None:
     out: dict[str, tuple[float, str]] = {}
     with tempfile.TemporaryDirectory(prefix="bonepose-cli-bench-") as tmp:
         d = Path(tmp)
         trial_500(d / "walk500.trc")
         base = [str(BONEPOSE), "reconstruct", "--static", str(RES / "subject01_static.trc"), "--markers", str(MAP), "--feet", "ball"]
-        r = bench([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o1")])
-        out["cli_500_frames_warm_s"] = (median(r, "A wall s"), "s")
-        out["cli_peak_mem_mb"] = (median(r, "A peak MiB") * 1.048576, "MB")
-        r = bench([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o2"), "--no-report"])
-        out["cli_500_frames_no_report_s"] = (median(r, "A wall s"), "s")
+        r = runs([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o1")])
+        out["cli_500_frames_warm_s"] = (r.wall_s, "s")
+        out["cli_peak_mem_mb"] = (r.peak_mb, "MB")
+        print(f"500 frames, default outputs: {r}")
+        r = runs([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o2"), "--no-report"])
+        out["cli_500_frames_no_report_s"] = (r.wall_s, "s")
+        print(f"500 frames, --no-report: {r}")
+        a, b, ratio = paired([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o5")], ["env", "BONEPOSE_SIDE_JOBS=0", *base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o6")])
+        out["cli_side_jobs_wall_ratio"] = (ratio, "x")
+        print(f"side jobs {a} against one process {b}: wall ratio {ratio:.3f}")
         try:
             import opensim  # noqa: F401
         except ImportError as e:
@@ -84,14 +77,12 @@ def main() -> None:
                 "import opensim as o\no.Logger.setLevelString('error')\nt = o.InverseKinematicsTool('subject01_Setup_IK.xml')\n"
                 "t.setResultsDir('.')\nt.setOutputMotionFileName('ik.mot')\nt.run()\n"
             )
-            ik = f"sh -c 'cd {d / 'ik'} && exec {sys.executable} ik.py'"
-            r = bench([*base[:-2], "--trial", str(RES / "subject01_walk1.trc"), "--out", str(d / "o3"), "--side", "both"], vs=ik, runs=5)
-            ratio = re.search(r"^A/B wall\s+\S+\s+(\S+)", r, flags=re.M)
-            if ratio:
-                out["cli_vs_opensim_whole_process_ratio"] = (1.0 / float(ratio.group(1)), "x")
+            ours, ik, ratio = paired([*base[:-2], "--trial", str(RES / "subject01_walk1.trc"), "--out", str(d / "o3"), "--side", "both"], [sys.executable, "ik.py"], cwd=str(d / "ik"))
+            out["cli_vs_opensim_whole_process_ratio"] = (1.0 / ratio, "x")
+            print(f"subject01: bonepose {ours} against OpenSim {ik}: OpenSim's wall over ours {1.0 / ratio:.3f}")
         env = dict(os.environ, NUMBA_CACHE_DIR=str(d / "numba-cache"))
-        r = bench([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o4"), "--no-report"], runs=1, env=env)
-        out["first_run_s"] = (median(r, "A wall s"), "s")
+        r = runs([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o4"), "--no-report"], n=1, warmup=0, env=env)
+        out["first_run_s"] = (r.wall_s, "s")
     update_summary(ROOT / "results" / "bench" / "summary.csv", out)
     for k, (v, u) in out.items():
         print(f"{k:40s} {v:10.3f} {u}")

@@ -5,7 +5,7 @@ subjects of 5 trials each (2, 8 and 40 subjects: an extra trial brings a fifth o
 its calibration, recordings job and report figures), and 2 subjects of more trials (5, 20 and 100 each:
 an extra trial is its reconstruction and its share of a recordings job). Each is written into a scratch
 copy of the project, and `snakemake --configfile config/cohort.yaml --cores N`
-is timed from clean by farm-bench (one run each: the whole process, start-up included; the example's
+is timed from clean (benchmarks/wholeproc.py, one run each: the whole process, start-up included; the example's
 writing is timed apart). The cost of an extra trial is the slope of the wall time between the sizes.
 Each job's own wall time is read from its benchmark file, per rule.
 
@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import re
 import shutil
 import subprocess
 import sys
@@ -32,22 +31,17 @@ from helpers import scratch_copy  # noqa: E402
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_workflow import update_summary  # noqa: E402
+from wholeproc import run_once  # noqa: E402
 
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 TRIALS_PER_SUBJECT = 5
 FIXED_SUBJECTS = 2
 
 
-def farm_bench(cmd: str, workdir: Path, timeout: int) -> dict[str, float]:
-    """farm-bench's median wall (s), cpu (s) and peak memory (MB) of one run of ``cmd`` in ``workdir``."""
-    r = subprocess.run(["farm-bench", "-n", "1", "--warmup", "0", "--timeout", str(timeout), "--", "sh", "-c", f"cd {workdir} && {cmd}"], capture_output=True, text=True)
-    if r.returncode:
-        sys.exit(f"farm-bench failed:\n{r.stdout[-2000:]}{r.stderr[-2000:]}")
-    out = {}
-    for key in ("wall", "cpu", "peak"):
-        m = re.search(rf"^A {key} \S+\s+\S+\s+(\S+)", r.stdout, flags=re.M)  # min, median, max: the median
-        out[key] = float(m.group(1)) if m else float("nan")
-    return out
+def timed(cmd: list[str], workdir: Path, timeout: int) -> dict[str, float]:
+    """Wall (s), CPU (s) and peak memory (MB) of one run of ``cmd`` in ``workdir``, the whole process (wholeproc)."""
+    r = run_once(cmd, cwd=str(workdir), timeout=timeout)
+    return {"wall": r.wall_s, "cpu": r.cpu_s, "peak": r.peak_mb}
 
 
 def per_rule(results: Path) -> dict[str, tuple[int, float]]:
@@ -74,7 +68,7 @@ def main() -> None:
             t = time.perf_counter()
             subprocess.run([sys.executable, "-m", "bonepose.cohort.example", "results/cohort_example", "--no-real", "--subjects", str(subjects), "--trials", str(per), "--root", str(work)], cwd=work, check=True, capture_output=True)
             t_example = time.perf_counter() - t
-            m = farm_bench(f"{SNAKEMAKE} --configfile config/cohort.yaml --cores {a.cores} -q", work, timeout=3600)
+            m = timed([str(SNAKEMAKE), "--configfile", "config/cohort.yaml", "--cores", str(a.cores), "-q"], work, timeout=3600)
             rules = per_rule(work / "results" / "cohort")
             rows.append({"layout": layout, "trials": n, "subjects": subjects, "cores": a.cores, "example_s": round(t_example, 2), "workflow_wall_s": m["wall"], "workflow_cpu_s": m["cpu"], "peak_mib": m["peak"], **{f"{k}_jobs": v[0] for k, v in rules.items()}, **{f"{k}_job_s": round(v[1], 2) for k, v in rules.items()}})
             print(rows[-1], flush=True)

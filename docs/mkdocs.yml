@@ -22,7 +22,22 @@ markdown_extensions:
   - tables
   - toc: {permalink: true}
   - pymdownx.superfences
+hooks:
+  - hooks.py
 nav:
   - Home: index.md
+  - The reproduction: reproduction.md
+  - Beyond the paper: beyond.md
+  - The peers: peers.md
+  - Your own trials (CLI, marker maps): cli.md
+  - Real data (OpenSim, Plug-in Gait): realdata.md
+  - Outputs: outputs.md
+  - Recordings and the viewer: recordings.md
   - The cohort workflow: cohort.md
+  - On a cluster (SLURM): cluster.md
+  - Reliability: reliability.md
+  - Performance: performance.md
+  - Conventions: conventions.md
+  - Design: design.md
+  - Data and licences: data.md
   - API reference: api/index.md

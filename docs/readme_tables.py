@@ -1,9 +1,11 @@
-"""The README's tables of numbers, made from the regression baselines, so that they cannot drift from them.
+"""The tables of numbers of the README and the documentation site, made from the regression baselines, so that they cannot drift from them.
 
-Each table sits in README.md between ``<!-- table:NAME -->`` and
-``<!-- /table:NAME -->``. ``python docs/readme_tables.py`` rewrites them from
-``tests/baselines/tables``; ``--check`` exits 1 when the README differs (the
-fast test ``tests/test_readme.py`` runs the check).
+Each table sits between ``<!-- table:NAME -->`` and ``<!-- /table:NAME -->``.
+The README holds the headline tables (:data:`README_TABLES`), written into it:
+``python docs/readme_tables.py`` rewrites them from ``tests/baselines/tables``;
+``--check`` exits 1 when the README differs (the fast test
+``tests/test_readme.py`` runs the check). The site's pages (``docs/pages``)
+hold empty blocks, which ``docs/hooks.py`` fills when the site is built.
 
 Usage: python docs/readme_tables.py [--check] [--baselines DIR] [--readme FILE]
 """
@@ -197,7 +199,51 @@ def fidelity_table(tables: Path) -> str:
     return "\n".join(lines)
 
 
+PAPER_METHODS = ["dm", "som", "ta", "ba", "gom"]
+ANGLE_COLUMNS = [("hip", "flexion"), ("hip", "adduction"), ("hip", "rotation"), ("knee", "flexion"), ("knee", "adduction"), ("knee", "rotation")]
+
+
+def _pm(mean: float, sd: float, bold: bool) -> str:
+    text = f"{mean:.2f} ± {sd:.2f}"
+    return f"**{text}**" if bold else text
+
+
+def angle_errors_table(tables: Path) -> str:
+    """The headline: each paper method's mean |joint-angle error| ± SD over the 20 trials (deg, right side)."""
+    df = pd.read_csv(tables / "joint_angle_errors.csv")
+    df = df[df["side"] == "right"].set_index(["method", "joint", "component"])
+    lines = ["| method | " + " | ".join(f"{j} {c}" for j, c in ANGLE_COLUMNS) + " |", "|" + "---|" * (len(ANGLE_COLUMNS) + 1)]
+    for m in PAPER_METHODS:
+        bold = m == "gom"
+        cells = [_pm(df.loc[(m, j, c), "mean_abs_deg"], df.loc[(m, j, c), "sd_deg"], bold) for j, c in ANGLE_COLUMNS]
+        lines.append(f"| {'**GOM**' if bold else m.upper()} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def distances_table(tables: Path) -> str:
+    """The headline: dislocations (with the paper's) and joint-centre errors, mean ± SD over the 20 trials (cm, right side)."""
+    dis = pd.read_csv(tables / "joint_dislocation.csv")
+    dis = dis[dis["side"] == "right"].set_index(["method", "joint"])
+    jc = pd.read_csv(tables / "joint_centre_errors.csv")
+    jc = jc[jc["side"] == "right"].set_index(["method", "joint_centre"])
+    paper = pd.read_csv(tables / "paper_comparison.csv")
+    paper = paper[paper["quantity"] == "dislocation"].set_index(["method", "joint"])["paper"]
+    lines = ["| method | hip dislocation | knee dislocation | paper (hip, knee) | HJC error | KJC error | AJC error |", "|---|---|---|---|---|---|---|"]
+    for m in PAPER_METHODS:
+        bold = m == "gom"
+        cells = []
+        for j in ("hip", "knee"):
+            mean, sd = dis.loc[(m, j), "mean_cm"], dis.loc[(m, j), "sd_cm"]
+            cells.append("0" if mean == 0.0 and sd == 0.0 else _pm(mean, sd, False))
+        cells.append(f"{float(paper[(m, 'hip')]):g}, {float(paper[(m, 'knee')]):g}" if (m, "hip") in paper.index else "not in the paper")
+        cells += [_pm(jc.loc[(m, c), "mean_cm"], jc.loc[(m, c), "sd_cm"], bold) for c in ("HJC", "KJC", "AJC")]
+        lines.append(f"| {'**GOM**' if bold else m.upper()} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 TABLES: dict[str, Callable[[Path], str]] = {
+    "angle_errors": angle_errors_table,
+    "distances": distances_table,
     "beyond": beyond_table,
     "seed_orderings": seed_orderings_table,
     "seed_cells": seed_cells_table,
@@ -207,12 +253,18 @@ TABLES: dict[str, Callable[[Path], str]] = {
 }
 
 
-def render(readme: str, tables: Path) -> str:
-    """``readme`` with every marked table rewritten from ``tables``."""
+#: The tables the README holds.
+README_TABLES = ("angle_errors", "distances")
+
+
+def render(readme: str, tables: Path, required: tuple[str, ...] | None = None) -> str:
+    """``readme`` with every marked table rewritten from ``tables``; each of ``required`` (all when None) must be there."""
     for name, make in TABLES.items():
         pattern = re.compile(rf"(<!-- table:{name} -->)\n.*?(<!-- /table:{name} -->)", re.S)
         if not pattern.search(readme):
-            raise SystemExit(f"readme_tables: README.md: no <!-- table:{name} --> block")
+            if required is None or name in required:
+                raise SystemExit(f"readme_tables: no <!-- table:{name} --> block")
+            continue
         body = make(tables)
         readme = pattern.sub(lambda m, body=body: f"{m.group(1)}\n{body}\n{m.group(2)}", readme)
     return readme
@@ -225,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--readme", type=Path, default=ROOT / "README.md")
     a = ap.parse_args(argv)
     old = a.readme.read_text(encoding="utf-8")
-    new = render(old, a.baselines)
+    new = render(old, a.baselines, required=README_TABLES)
     if a.check:
         if new != old:
             print(f"readme_tables: {a.readme}: its tables differ from {a.baselines}; run python docs/readme_tables.py", file=sys.stderr)

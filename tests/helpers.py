@@ -124,15 +124,26 @@ class CliResult:
 
 
 def run_cli(*args: str) -> CliResult:
-    """``bonepose ARGS`` in this process (its exit status and what it printed), so the test pays no start-up."""
+    """``bonepose ARGS`` in this process (its exit status and what it printed), so the test pays no start-up.
+
+    Without side jobs (:mod:`bonepose.sidejob`): pytest's process runs threads (rerun's among them) that a fork
+    should not copy. tests/test_sidejob.py runs the command line as a process of its own, with them.
+    """
     from bonepose.cli import main
 
     err, out = io.StringIO(), io.StringIO()
+    before = os.environ.get("BONEPOSE_SIDE_JOBS")
+    os.environ["BONEPOSE_SIDE_JOBS"] = "0"
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
         try:
             rc = main(list(args))
         except SystemExit as e:  # argparse
             rc = int(e.code or 0)
+        finally:
+            if before is None:
+                del os.environ["BONEPOSE_SIDE_JOBS"]
+            else:
+                os.environ["BONEPOSE_SIDE_JOBS"] = before
     return CliResult(rc, err.getvalue(), out.getvalue())
 
 

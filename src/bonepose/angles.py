@@ -82,6 +82,17 @@ def grood_suntay(R_prox: Array, R_dist: Array, *, joint: str, side: str) -> Arra
 
     ``joint`` is ``"hip"`` or ``"knee"``; ``side`` is ``"right"`` or
     ``"left"``. See the module docstring for the signs.
+
+    Examples
+    --------
+    A shank turned 30° about the thigh's medio-lateral axis (Z, ISB) reads 30° of knee flexion, the right knee's
+    sign positive in flexion:
+
+    >>> import numpy as np
+    >>> from bonepose.so3 import exp_so3
+    >>> thigh, shank = np.eye(3)[None], exp_so3(np.array([[0.0, 0.0, -np.radians(30.0)]]))
+    >>> np.degrees(grood_suntay(thigh, shank, joint="knee", side="right")).round(6) + 0.0
+    array([[30.,  0.,  0.]])
     """
     if joint not in ("hip", "knee"):
         raise ValueError(f"joint must be 'hip' or 'knee', got {joint!r}")
@@ -97,6 +108,18 @@ def joint_angles(model, poses) -> dict[str, Array]:
     """Clinical angles (N, 3) in rad for every hip and knee of the model.
 
     Keys are joint names (``hip_r``, ``knee_r``, ...).
+
+    Examples
+    --------
+    >>> from bonepose.io import read_trc, load_markermap
+    >>> from bonepose.calibration import calibrate
+    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"))
+    >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
+    >>> markers = walk.select(list(model.marker_labels))
+    >>> from bonepose.methods import reconstruct
+    >>> angles = joint_angles(model, reconstruct("gom", model, markers).poses)
+    >>> sorted(angles), angles["knee_r"].shape
+    (['hip_r', 'knee_r'], (151, 3))
     """
     out = {}
     for j in model.joint_list():

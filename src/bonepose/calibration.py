@@ -162,6 +162,19 @@ def calibrate(
     Model
         Root ``pelvis`` (free), then per side ``thigh_x`` on a ball hip and
         ``shank_x`` on a ball knee; points ``AJC_x`` on each shank.
+
+    Examples
+    --------
+    >>> from bonepose.io import read_trc, load_markermap
+    >>> from bonepose.calibration import calibrate
+    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"))
+    >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
+    >>> markers = walk.select(list(model.marker_labels))
+    >>> model.names, len(model.marker_labels)
+    (('pelvis', 'thigh_r', 'shank_r'), 9)
+    >>> both = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"), ("right", "left"))
+    >>> both.names
+    ('pelvis', 'thigh_r', 'shank_r', 'thigh_l', 'shank_l')
     """
     hip = hip if hip is not None else HipCentre()
     for side in sides:

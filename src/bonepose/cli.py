@@ -21,9 +21,8 @@ from typing import NoReturn
 from .exceptions import InputError
 from .joint_centres import ANKLE_AXES, HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS, HipCentre
 from .labtrial import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
-from .methods.gom.options import WEIGHTINGS
 from .registry import method_names
-from .settings import SIDES
+from .settings import SIDES, WEIGHTINGS
 
 __all__ = ["main"]
 
@@ -239,6 +238,7 @@ def reconstruct_command(a: argparse.Namespace) -> None:
         filter_hz=a.filter_hz,
         fill_gaps=a.fill_gaps,
         report=not a.no_report,
+        side_jobs=True,
     )
 
 

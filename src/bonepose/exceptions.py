@@ -27,3 +27,7 @@ class InputError(ValueError):
         self.problem = problem
         parts = [_printable(p) for p in (self.source, field, problem) if p]
         super().__init__(": ".join(parts))
+
+    def __reduce__(self) -> tuple:
+        # pickled whole (a side job's child sends its errors to the parent: bonepose.sidejob)
+        return (type(self), (self.source, self.field, self.problem), self.__dict__)

@@ -15,12 +15,13 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import FixedLocator, MaxNLocator  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 from .io.atomic import atomic_path  # noqa: E402
 from .registry import REGISTRY  # noqa: E402
 
-__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "fig_cgm1_study", "fig_kinematics", "fig_subject_kinematics", "fig_fidelity", "KINEMATICS_ROWS", "SIDE_COLOURS", "save"]
+__all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "fig_cgm1_study", "fig_kinematics", "write_kinematics", "fig_subject_kinematics", "fig_fidelity", "KINEMATICS_ROWS", "SIDE_COLOURS", "save"]
 
 STYLE = {
     "font.family": "DejaVu Sans",
@@ -237,6 +238,7 @@ KINEMATICS_ROWS = (
     ("ankle", (("Ankle dorsiflexion", "Dors", "Plan"), ("Ankle inversion", "Inv", "Eve"), ("Ankle rotation", "Int", "Ext"))),
     ("foot_progression", (None, None, ("Foot progression", "Int", "Ext"))),
 )
+_PERCENT_TICKS = (0.0, 20.0, 40.0, 60.0, 80.0, 100.0)
 #: Gait labs' colours: left red, right green.
 SIDE_COLOURS = {"left": "#d62728", "right": "#2ca02c"}
 
@@ -302,8 +304,11 @@ def fig_kinematics(
                     if np.isfinite(toe_off_pct.get(side, np.nan)):
                         ax.axvline(toe_off_pct[side], color=colour, lw=0.8, ls="--")
                 ax.axhline(0.0, color="0.6", lw=0.6)
-                ax.set_title(name, fontsize=9)
+                # a fixed title position and fixed, few ticks: placing and laying out ticks was half the drawing's time
+                ax.set_title(name, fontsize=9, y=1.0, pad=6.0)
                 ax.set_xlim(0, 100)
+                ax.xaxis.set_major_locator(FixedLocator(_PERCENT_TICKS))
+                ax.yaxis.set_major_locator(MaxNLocator(4))
                 ax.set_ylabel(f"{down}    deg    {up}", fontsize=7)
                 if r == len(rows) - 1 or (r == len(rows) - 2 and rows[-1][1][c] is None):
                     ax.set_xlabel("gait cycle (%)")
@@ -316,6 +321,11 @@ def fig_kinematics(
         h = fig.get_figheight()
         fig.subplots_adjust(left=0.075, right=0.99, bottom=0.5 / h, top=1.0 - 0.62 / h, hspace=0.42, wspace=0.3)
     return fig
+
+
+def write_kinematics(stem: str | Path, mean: dict[str, list], toe_off_pct: dict[str, float], *, title: str, normative: dict[str, list] | None = None, spatiotemporal: dict[str, list] | None = None) -> list[Path]:
+    """Draw :func:`fig_kinematics` and :func:`save` it as ``stem.png`` and ``stem.svg``: the report ``bonepose reconstruct`` writes."""
+    return save(fig_kinematics(mean, toe_off_pct, title=title, normative=normative, spatiotemporal=spatiotemporal), stem)
 
 
 def _spatiotemporal_text(st: dict[str, list]) -> str:

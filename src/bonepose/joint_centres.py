@@ -84,7 +84,15 @@ def bell(width_m: float, sign: float) -> Array:
 
 
 def harrington(width_m: float, depth_m: float, sign: float) -> Array:
-    """Harrington et al. (2007), from the pelvic width and depth; (3,) m in the pelvis frame."""
+    """Harrington et al. (2007), from the pelvic width and depth; (3,) m in the pelvis frame.
+
+    Examples
+    --------
+    A pelvis 25 cm wide (between the ASISs) and 15 cm deep (ASIS to PSIS midpoints), the right hip:
+
+    >>> harrington(0.25, 0.15, 1.0).round(4) + 0.0
+    array([-0.0459, -0.0859,  0.0898])
+    """
     pw, pd = 1e3 * width_m, 1e3 * depth_m
     return 1e-3 * np.array([-0.24 * pd - 9.9, -0.30 * pw - 10.9, sign * (0.33 * pw + 7.3)])
 

@@ -79,7 +79,13 @@ def check_input_file(path: str | Path, what: str, max_bytes: int) -> Path:
 
 
 def read_trial(path: str | Path, *, vertical: str | None = None):
-    """A TRC or C3D trial by its extension (C3D is taken as Z-up unless told)."""
+    """A TRC or C3D trial by its extension (C3D is taken as Z-up unless told).
+
+    Examples
+    --------
+    >>> read_trial("resources/opensim_subject01/subject01_walk1.trc").positions.shape
+    (151, 41, 3)
+    """
     p = Path(path)
     ext = p.suffix.lower()
     if ext == ".trc":
@@ -354,6 +360,7 @@ def reconstruct_files(
     report: bool = True,
     record: bool = True,
     keep_markers: bool = False,
+    side_jobs: bool = False,
 ) -> TrialRun:
     """Calibrate on ``static``, reconstruct ``trial``, write :data:`OUTPUTS` into ``out`` as one set; return what was written.
 
@@ -402,192 +409,218 @@ def reconstruct_files(
     ``keep_markers`` writes the markers it reconstructed from as
     ``markers.parquet`` (:func:`bonepose.io.results.write_markers`, the
     model's markers after any gap-filling and low-pass), from which
-    :func:`record_files` records the trial.
+    :func:`record_files` records the trial. With ``side_jobs`` (as the
+    command line runs it) the figure and the recording are written by
+    child processes forked at the start (:mod:`bonepose.sidejob`), beside
+    the solve and the other outputs: the same bytes, in less time on more
+    than one core. Leave it off in a process that runs threads of its own.
+
+    Examples
+    --------
+    ``tmp`` below is a scratch folder:
+
+    >>> run = reconstruct_files(static="resources/opensim_subject01/subject01_static.trc", trial="resources/opensim_subject01/subject01_walk1.trc",
+    ...                         markers="resources/markermaps/opensim_gait2354.yaml", out=tmp + "out", report=False, record=False)
+    >>> run.summary["frames"], run.summary["frames_converged"]
+    (151, 151)
+    >>> sorted(p.name for p in Path(tmp, "out").iterdir())[:4]
+    ['angles.csv', 'angles.mot', 'cycles.csv', 'cycles_mean.csv']
     """
-    from .gait.trial import EVENT_SOURCES, gait_markers, gait_outputs, read_normative
-    from .io.atomic import atomic_write_text
-    from .io.markermap import load_markermap
-    from .io.mot import GAIT2354, load_mot_map, mapped_columns, write_mot
-    from .io.outset import OutputSet
-    from .io.results import write_clinical_angles, write_csv, write_markers, write_poses
-    from .methods import check_clusters, gom, spec
-    from .methods import reconstruct as run_method
-    from .settings import sides_of
+    from .sidejob import SideJob
 
-    if record:
-        from .recording import MethodResult, record_trial
+    # forked before the solver's imports: each child imports its writer's libraries while this process solves
+    figure = SideJob("kinematics figure", ("bonepose.figures",), fork=side_jobs) if report else None
+    recording = SideJob("recording", ("bonepose.recording", "rerun"), fork=side_jobs) if record else None
+    try:
+        from .gait.trial import EVENT_SOURCES, gait_markers, gait_outputs, read_normative
+        from .io.atomic import atomic_write_text
+        from .io.markermap import load_markermap
+        from .io.mot import GAIT2354, load_mot_map, mapped_columns, write_mot
+        from .io.outset import OutputSet
+        from .io.results import write_clinical_angles, write_csv, write_markers, write_poses
+        from .methods import check_clusters, gom, spec
+        from .methods import reconstruct as run_method
+        from .settings import sides_of
 
-    if (static is None) == (calibrated is None):
-        raise InputError(None, "--static", "give a static trial to calibrate on, or a calibrated model, not both" if static is not None else "a static trial (or a calibrated model) is required")
-    if calibrated is not None:
-        given = [name for name, v in (("--hip-centre", hip), ("--knee-axis", knee != "epicondyles"), ("--ankle-axis", ankle != "malleoli"), ("--functional", functional), ("--functional-fallback", functional_fallback), ("--vsk", vsk), ("--feet", feet)) if v]
-        if given:
-            raise InputError(calibrated, given[0], "is a calibration option; the calibrated model already holds its calibration")
-        if method == "gom_sc":
-            raise InputError(calibrated, "--method", "gom_sc calibrates its own joint centres from the static trial's model; give the static trial")
-    hip = hip if hip is not None else HipCentre("harrington")
-    _check_ranges(method, side or "both", feet, vertical, weighting, max_iter, chunk_frames)
-    functional_wanted = _check_calibration_options(hip, knee, ankle, feet, functional, functional_fallback)
-    if gom_sc_centres is not None and method != "gom_sc":
-        raise InputError(None, "--gom-sc-centres", "used only with --method gom_sc")
-    if fill_gaps is not None and (not isinstance(fill_gaps, int) or not 1 <= fill_gaps <= MAX_FILL_FRAMES):
-        raise InputError(None, "--fill-gaps", f"expected a whole number of frames from 1 to {MAX_FILL_FRAMES}, got {fill_gaps!r}")
-    if events not in EVENT_SOURCES:
-        raise InputError(None, "--events", f"expected one of {', '.join(EVENT_SOURCES)}, got {events!r}")
-    if progression != "auto":
-        from .gait.progression import parse_direction
-
-        parse_direction(progression)
-    static = check_input_file(static, "static trial", MAX_TRIAL_BYTES) if static is not None else None
-    calibrated = check_input_file(calibrated, "calibrated model", MAX_TEXT_BYTES) if calibrated is not None else None
-    trial = check_input_file(trial, "movement trial", MAX_TRIAL_BYTES)
-    grf = check_input_file(grf, "GRF file", MAX_TRIAL_BYTES) if grf else None
-    if events == "c3d" and trial.suffix.lower() != ".c3d":
-        raise InputError(trial, "--events", "c3d events asked for, but the trial is not a C3D")
-    if events == "force_plate" and grf is None and trial.suffix.lower() != ".c3d":
-        raise InputError(trial, "--events", "force_plate events asked for, but the trial is not a C3D (with its plates) and no --grf is given")
-    mot_map = check_input_file(mot_map, "mot map", MAX_TEXT_BYTES) if mot_map else None
-    normative = check_input_file(normative, "normative band", MAX_TEXT_BYTES) if normative else None
-    if normative is not None and not report:
-        raise InputError(None, "--normative", "is drawn in the kinematics report, which --no-report turns off")
-    functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
-    markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
-    vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
-    names = tuple(f for f in OUTPUTS if (report or not f.startswith("kinematics.")) and (record or f != "recording.rrd"))
-    outputs = OutputSet(out, names + (("markers.parquet",) if keep_markers else ()))
-    outputs.check([static, calibrated, trial, markers, vsk, functional, grf, mot_map, normative])
-    columns_map = load_mot_map(mot_map) if mot_map else GAIT2354
-    band = read_normative(normative) if normative else None
-    mmap = load_markermap(markers)
-    if vsk:
-        from .io.vsk import joint_widths
-
-        mmap = mmap.with_widths(joint_widths(vsk))
-    subject = _load_model(calibrated) if calibrated is not None else None
-    modelled = _model_sides(subject) if subject is not None else "both"
-    if subject is not None and side is not None and side != modelled:
-        raise InputError(calibrated, "--side", f"the model is of {modelled} legs, not {side}")
-    sides = sides_of(side or modelled)
-    tr = read_trial(trial, vertical=vertical)
-    filled_all = np.zeros(tr.positions.shape[:2], dtype=bool)
-    unfiltered = 0
-    if filter_hz is not None:
-        from .preprocess import check_filter
-
-        check_filter(filter_hz, tr.rate_hz, trial)
-    if fill_gaps is not None:
-        from .preprocess import fill_gaps as fill
-
-        tr.positions, filled_all = fill(tr.positions, fill_gaps)
-        log.info("filled %d marker samples in gaps of at most %d frames", int(filled_all.sum()), fill_gaps)
-    if filter_hz is not None:
-        from .preprocess import FILTER_ORDER, lowpass_markers
-
-        tr.positions, unfiltered = lowpass_markers(tr.positions, tr.rate_hz, filter_hz)
-        log.info("low-passed the markers at %g Hz (Butterworth, order %d, forward and backward)", filter_hz, FILTER_ORDER)
-    centre_warnings: list[str] = []
-    if subject is not None:
-        model = subject
-        log.info("the model of %s (%d markers; hip centres: %s; knee axes: %s)", calibrated, len(model.marker_labels), model.meta["hip_joint_centre"], model.meta["knee_axis"])
-    else:
-        moving = (read_trial(functional, vertical=vertical) if functional else tr) if functional_wanted else None
-        st = read_trial(static, vertical=vertical)
-        model, centre_warnings = _calibrate(st, mmap, sides, moving, feet=feet, hip=hip, knee=knee, ankle=ankle, functional_fallback=functional_fallback, functional_wanted=functional_wanted)
-        del moving, st
-        log.info("calibrated %s from %s (%d markers; hip centres: %s; knee axes: %s)", ", ".join(model.names), static, len(model.marker_labels), model.meta["hip_joint_centre"], model.meta["knee_axis"])
-    mk = np.ascontiguousarray(tr.select(list(model.marker_labels), what="movement-trial marker"))
-    filled = filled_all[:, [tr.labels.index(lab) for lab in model.marker_labels]]
-    del filled_all
-    gm = gait_markers(tr, mmap, sides)
-    tr.positions = np.empty((0, *tr.positions.shape[1:]))  # the markers the model does not use are not needed again: free them
-    check_clusters(model, method, str(markers))
-    n = mk.shape[0]
-    present = np.all(np.isfinite(mk), axis=-1)
-    if not present.any():
-        raise InputError(trial, "markers", f"none of the model's {len(model.marker_labels)} markers has a position in any frame")
-    pelvis = model.marker_segment == 0
-    if not present[:, pelvis].any():
-        raise InputError(trial, "pelvis markers", f"{', '.join(model.segments[0].markers)} have no position in any frame; the pelvis carries every other segment")
-    log.info("reconstructing %d frames of %s with %s", n, trial, spec(method).label)
-    options = gom.GomOptions(weighting=weighting, max_iter=max_iter)
-    outliers = np.zeros(mk.shape[:2], dtype=bool)
-    if method == "gom":
-        rec, outliers = _gom_with_outlier_rule(model, mk, options, chunk_frames)
-    elif method == "gom_sc":
-        from .methods.selfcal import CentrePrior, self_calibrate
-
-        prior = CentrePrior(joints=gom_sc_centres or ("hip",))
-        if "ankle" in prior.joints and feet == "hinge":
-            raise InputError(None, "--gom-sc-centres", "gom_sc estimates the centres of ball joints; with --feet hinge leave out the ankle")
-        rec, _ = self_calibrate(model, mk, options, prior)
-    else:
-        rec = run_method(method, model, mk, options)
-    if rec.model is not None:  # gom_sc calibrated its own centres: the outputs are of its model
-        model = rec.model
-    und = _determined(model, rec, mk) if not spec(method).per_segment else ~np.all(np.isfinite(rec.poses.p), axis=-1)
-    quality, bad_fit = _quality(model, rec, np.where(outliers[..., None], np.nan, mk))
-    rec.converged &= ~bad_fit & np.isfinite(rec.cost)
-    flagged = ~rec.valid | ~rec.converged | outliers.any(axis=1)
-    flags = {"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations, "cost": rec.cost, "markers_used": rec.markers_used, "markers_filled": filled.sum(axis=1)}
-    posed = np.all(np.isfinite(rec.poses.p), axis=(1, 2)) & rec.converged
-    gait = gait_outputs(
-        model, rec.poses, tr.time_s, tr.rate_hz, gm, posed=posed, trial_path=trial, trial_meta=tr.meta, progression=progression, grf=grf, events=events
-    )
-    summary = {
-        "method": method,
-        "static": str(static) if static is not None else None,
-        "calibrated": str(calibrated) if calibrated is not None else None,
-        "trial": str(trial),
-        "marker_map": mmap.name,
-        "segments": list(model.names),
-        "frames": int(n),
-        "rate_hz": tr.rate_hz,
-        "frames_valid": int(rec.valid.sum()),
-        "frames_converged": int(rec.converged.sum()),
-        "frames_flagged": int(flagged.sum()),
-        "frames_undetermined": int(und.any(axis=1).sum()),
-        "frames_with_outliers": int(outliers.any(axis=1).sum()),
-        "outliers_per_marker": {lab: int(outliers[:, k].sum()) for k, lab in enumerate(model.marker_labels)},
-        "mean_iterations": float(rec.iterations.mean()) if n else 0.0,
-        "preprocessing": {
-            "fill_gaps_frames": fill_gaps,
-            "samples_filled": int(filled.sum()),
-            "filter_hz": filter_hz,
-            "samples_too_short_to_filter": int(unfiltered) if filter_hz is not None else None,
-        },
-        **quality,
-        "joint_centres": _centres(model, centre_warnings),
-        "static_check": model.meta.get("static_check", {}),
-        **gait.summary,
-        "normative_band": str(normative) if normative else None,
-        "gait_warnings": gait.warnings,
-        "nulls": "a null is a value that could not be computed (no frame to average over); JSON has no NaN",
-    }
-    text = json.dumps(_json_safe(summary), indent=2, allow_nan=False) + "\n"
-    with outputs as stage:
-        write_poses(stage / "poses.parquet", rec.poses, tr.time_s, flags)
-        write_clinical_angles(stage / "angles.csv", gait.angles, tr.time_s)
-        write_mot(stage / "angles.mot", tr.time_s, mapped_columns(gait.angles, columns_map), name=f"bonepose {method} {trial.name}")
-        for name, table in gait.tables.items():
-            write_csv(stage / name, table)
-        write_csv(stage / "markers_quality.csv", _quality_table(model, quality["markers"], outliers, filled))
-        st = gait.tables["spatiotemporal.csv"]
-        toe_off = {sd: st["stance_pct"][k] for k, sd in enumerate(st["side"])}
-        if report:
-            from .figures import fig_kinematics, save
-
-            title = f"{trial.name}: {spec(method).label}, mean ± SD over each side's cycles"
-            save(fig_kinematics(gait.tables["cycles_mean.csv"], toe_off, title=title, normative=band, spatiotemporal=st), stage / "kinematics")
-        if keep_markers:
-            write_markers(stage / "markers.parquet", model.marker_labels, mk, tr.time_s)
         if record:
-            record_trial(stage / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)}, clinical_deg={k: np.degrees(v) for k, v in gait.angles.items()})
-        model.save(stage / "model.json")
-        atomic_write_text(stage / "summary.json", text)
-        outputs.commit()
-    log.info("wrote %s into %s: %d/%d frames converged", ", ".join(outputs.names), outputs.out, summary["frames_converged"], n)
-    _warn(summary, max_iter)
-    return TrialRun(model=model, reconstruction=rec, time_s=tr.time_s, summary=summary, events=gait.events)
+            from .recording import MethodResult
+
+        if (static is None) == (calibrated is None):
+            raise InputError(None, "--static", "give a static trial to calibrate on, or a calibrated model, not both" if static is not None else "a static trial (or a calibrated model) is required")
+        if calibrated is not None:
+            given = [name for name, v in (("--hip-centre", hip), ("--knee-axis", knee != "epicondyles"), ("--ankle-axis", ankle != "malleoli"), ("--functional", functional), ("--functional-fallback", functional_fallback), ("--vsk", vsk), ("--feet", feet)) if v]
+            if given:
+                raise InputError(calibrated, given[0], "is a calibration option; the calibrated model already holds its calibration")
+            if method == "gom_sc":
+                raise InputError(calibrated, "--method", "gom_sc calibrates its own joint centres from the static trial's model; give the static trial")
+        hip = hip if hip is not None else HipCentre("harrington")
+        _check_ranges(method, side or "both", feet, vertical, weighting, max_iter, chunk_frames)
+        functional_wanted = _check_calibration_options(hip, knee, ankle, feet, functional, functional_fallback)
+        if gom_sc_centres is not None and method != "gom_sc":
+            raise InputError(None, "--gom-sc-centres", "used only with --method gom_sc")
+        if fill_gaps is not None and (not isinstance(fill_gaps, int) or not 1 <= fill_gaps <= MAX_FILL_FRAMES):
+            raise InputError(None, "--fill-gaps", f"expected a whole number of frames from 1 to {MAX_FILL_FRAMES}, got {fill_gaps!r}")
+        if events not in EVENT_SOURCES:
+            raise InputError(None, "--events", f"expected one of {', '.join(EVENT_SOURCES)}, got {events!r}")
+        if progression != "auto":
+            from .gait.progression import parse_direction
+
+            parse_direction(progression)
+        static = check_input_file(static, "static trial", MAX_TRIAL_BYTES) if static is not None else None
+        calibrated = check_input_file(calibrated, "calibrated model", MAX_TEXT_BYTES) if calibrated is not None else None
+        trial = check_input_file(trial, "movement trial", MAX_TRIAL_BYTES)
+        grf = check_input_file(grf, "GRF file", MAX_TRIAL_BYTES) if grf else None
+        if events == "c3d" and trial.suffix.lower() != ".c3d":
+            raise InputError(trial, "--events", "c3d events asked for, but the trial is not a C3D")
+        if events == "force_plate" and grf is None and trial.suffix.lower() != ".c3d":
+            raise InputError(trial, "--events", "force_plate events asked for, but the trial is not a C3D (with its plates) and no --grf is given")
+        mot_map = check_input_file(mot_map, "mot map", MAX_TEXT_BYTES) if mot_map else None
+        normative = check_input_file(normative, "normative band", MAX_TEXT_BYTES) if normative else None
+        if normative is not None and not report:
+            raise InputError(None, "--normative", "is drawn in the kinematics report, which --no-report turns off")
+        functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
+        markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
+        vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
+        names = tuple(f for f in OUTPUTS if (report or not f.startswith("kinematics.")) and (record or f != "recording.rrd"))
+        outputs = OutputSet(out, names + (("markers.parquet",) if keep_markers else ()))
+        outputs.check([static, calibrated, trial, markers, vsk, functional, grf, mot_map, normative])
+        columns_map = load_mot_map(mot_map) if mot_map else GAIT2354
+        band = read_normative(normative) if normative else None
+        mmap = load_markermap(markers)
+        if vsk:
+            from .io.vsk import joint_widths
+
+            mmap = mmap.with_widths(joint_widths(vsk))
+        subject = _load_model(calibrated) if calibrated is not None else None
+        modelled = _model_sides(subject) if subject is not None else "both"
+        if subject is not None and side is not None and side != modelled:
+            raise InputError(calibrated, "--side", f"the model is of {modelled} legs, not {side}")
+        sides = sides_of(side or modelled)
+        tr = read_trial(trial, vertical=vertical)
+        filled_all = np.zeros(tr.positions.shape[:2], dtype=bool)
+        unfiltered = 0
+        if filter_hz is not None:
+            from .preprocess import check_filter
+
+            check_filter(filter_hz, tr.rate_hz, trial)
+        if fill_gaps is not None:
+            from .preprocess import fill_gaps as fill
+
+            tr.positions, filled_all = fill(tr.positions, fill_gaps)
+            log.info("filled %d marker samples in gaps of at most %d frames", int(filled_all.sum()), fill_gaps)
+        if filter_hz is not None:
+            from .preprocess import FILTER_ORDER, lowpass_markers
+
+            tr.positions, unfiltered = lowpass_markers(tr.positions, tr.rate_hz, filter_hz)
+            log.info("low-passed the markers at %g Hz (Butterworth, order %d, forward and backward)", filter_hz, FILTER_ORDER)
+        centre_warnings: list[str] = []
+        if subject is not None:
+            model = subject
+            log.info("the model of %s (%d markers; hip centres: %s; knee axes: %s)", calibrated, len(model.marker_labels), model.meta["hip_joint_centre"], model.meta["knee_axis"])
+        else:
+            moving = (read_trial(functional, vertical=vertical) if functional else tr) if functional_wanted else None
+            st = read_trial(static, vertical=vertical)
+            model, centre_warnings = _calibrate(st, mmap, sides, moving, feet=feet, hip=hip, knee=knee, ankle=ankle, functional_fallback=functional_fallback, functional_wanted=functional_wanted)
+            del moving, st
+            log.info("calibrated %s from %s (%d markers; hip centres: %s; knee axes: %s)", ", ".join(model.names), static, len(model.marker_labels), model.meta["hip_joint_centre"], model.meta["knee_axis"])
+        mk = np.ascontiguousarray(tr.select(list(model.marker_labels), what="movement-trial marker"))
+        filled = filled_all[:, [tr.labels.index(lab) for lab in model.marker_labels]]
+        del filled_all
+        gm = gait_markers(tr, mmap, sides)
+        tr.positions = np.empty((0, *tr.positions.shape[1:]))  # the markers the model does not use are not needed again: free them
+        check_clusters(model, method, str(markers))
+        n = mk.shape[0]
+        present = np.all(np.isfinite(mk), axis=-1)
+        if not present.any():
+            raise InputError(trial, "markers", f"none of the model's {len(model.marker_labels)} markers has a position in any frame")
+        pelvis = model.marker_segment == 0
+        if not present[:, pelvis].any():
+            raise InputError(trial, "pelvis markers", f"{', '.join(model.segments[0].markers)} have no position in any frame; the pelvis carries every other segment")
+        log.info("reconstructing %d frames of %s with %s", n, trial, spec(method).label)
+        options = gom.GomOptions(weighting=weighting, max_iter=max_iter)
+        outliers = np.zeros(mk.shape[:2], dtype=bool)
+        if method == "gom":
+            rec, outliers = _gom_with_outlier_rule(model, mk, options, chunk_frames)
+        elif method == "gom_sc":
+            from .methods.selfcal import CentrePrior, self_calibrate
+
+            prior = CentrePrior(joints=gom_sc_centres or ("hip",))
+            if "ankle" in prior.joints and feet == "hinge":
+                raise InputError(None, "--gom-sc-centres", "gom_sc estimates the centres of ball joints; with --feet hinge leave out the ankle")
+            rec, _ = self_calibrate(model, mk, options, prior)
+        else:
+            rec = run_method(method, model, mk, options)
+        if rec.model is not None:  # gom_sc calibrated its own centres: the outputs are of its model
+            model = rec.model
+        und = _determined(model, rec, mk) if not spec(method).per_segment else ~np.all(np.isfinite(rec.poses.p), axis=-1)
+        quality, bad_fit = _quality(model, rec, np.where(outliers[..., None], np.nan, mk))
+        rec.converged &= ~bad_fit & np.isfinite(rec.cost)
+        flagged = ~rec.valid | ~rec.converged | outliers.any(axis=1)
+        flags = {"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations, "cost": rec.cost, "markers_used": rec.markers_used, "markers_filled": filled.sum(axis=1)}
+        posed = np.all(np.isfinite(rec.poses.p), axis=(1, 2)) & rec.converged
+        gait = gait_outputs(
+            model, rec.poses, tr.time_s, tr.rate_hz, gm, posed=posed, trial_path=trial, trial_meta=tr.meta, progression=progression, grf=grf, events=events
+        )
+        summary = {
+            "method": method,
+            "static": str(static) if static is not None else None,
+            "calibrated": str(calibrated) if calibrated is not None else None,
+            "trial": str(trial),
+            "marker_map": mmap.name,
+            "segments": list(model.names),
+            "frames": int(n),
+            "rate_hz": tr.rate_hz,
+            "frames_valid": int(rec.valid.sum()),
+            "frames_converged": int(rec.converged.sum()),
+            "frames_flagged": int(flagged.sum()),
+            "frames_undetermined": int(und.any(axis=1).sum()),
+            "frames_with_outliers": int(outliers.any(axis=1).sum()),
+            "outliers_per_marker": {lab: int(outliers[:, k].sum()) for k, lab in enumerate(model.marker_labels)},
+            "mean_iterations": float(rec.iterations.mean()) if n else 0.0,
+            "preprocessing": {
+                "fill_gaps_frames": fill_gaps,
+                "samples_filled": int(filled.sum()),
+                "filter_hz": filter_hz,
+                "samples_too_short_to_filter": int(unfiltered) if filter_hz is not None else None,
+            },
+            **quality,
+            "joint_centres": _centres(model, centre_warnings),
+            "static_check": model.meta.get("static_check", {}),
+            **gait.summary,
+            "normative_band": str(normative) if normative else None,
+            "gait_warnings": gait.warnings,
+            "nulls": "a null is a value that could not be computed (no frame to average over); JSON has no NaN",
+        }
+        text = json.dumps(_json_safe(summary), indent=2, allow_nan=False) + "\n"
+        with outputs as stage:
+            st = gait.tables["spatiotemporal.csv"]
+            toe_off = {sd: st["stance_pct"][k] for k, sd in enumerate(st["side"])}
+            if figure is not None:
+                title = f"{trial.name}: {spec(method).label}, mean ± SD over each side's cycles"
+                figure.submit("bonepose.figures:write_kinematics", stage / "kinematics", gait.tables["cycles_mean.csv"], toe_off, title=title, normative=band, spatiotemporal=st)
+            if recording is not None:
+                recording.submit("bonepose.recording:record_trial", stage / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)}, clinical_deg={k: np.degrees(v) for k, v in gait.angles.items()})
+            write_poses(stage / "poses.parquet", rec.poses, tr.time_s, flags)
+            write_clinical_angles(stage / "angles.csv", gait.angles, tr.time_s)
+            write_mot(stage / "angles.mot", tr.time_s, mapped_columns(gait.angles, columns_map), name=f"bonepose {method} {trial.name}")
+            for name, table in gait.tables.items():
+                write_csv(stage / name, table)
+            write_csv(stage / "markers_quality.csv", _quality_table(model, quality["markers"], outliers, filled))
+            if keep_markers:
+                write_markers(stage / "markers.parquet", model.marker_labels, mk, tr.time_s)
+            model.save(stage / "model.json")
+            atomic_write_text(stage / "summary.json", text)
+            for job in (figure, recording):
+                if job is not None:
+                    job.wait()
+            outputs.commit()
+        log.info("wrote %s into %s: %d/%d frames converged", ", ".join(outputs.names), outputs.out, summary["frames_converged"], n)
+        _warn(summary, max_iter)
+        return TrialRun(model=model, reconstruction=rec, time_s=tr.time_s, summary=summary, events=gait.events)
+    finally:
+        for job in (figure, recording):
+            if job is not None:
+                job.cancel()
 
 
 def record_files(folder: Path, out: Path) -> None:

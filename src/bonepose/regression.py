@@ -95,7 +95,16 @@ def _pairs(out: list[Difference], baseline_dir: Path, results_dir: Path, sub: st
 
 
 def compare_tables(baseline_dir: Path, results_dir: Path, *, atol: float = TABLE_ATOL, names=TABLES) -> list[Difference]:
-    """Compare ``results_dir/tables/<name>.csv`` with ``baseline_dir/tables/<name>.csv``."""
+    """Compare ``results_dir/tables/<name>.csv`` with ``baseline_dir/tables/<name>.csv``.
+
+    Examples
+    --------
+    The baselines against themselves: no difference.
+
+    >>> from pathlib import Path
+    >>> compare_tables(Path("tests/baselines"), Path("tests/baselines"))
+    []
+    """
     out: list[Difference] = []
     for name, base_p, new_p in _pairs(out, baseline_dir, results_dir, "tables", names, "csv", "table"):
         base, new = read_csv(base_p), read_csv(new_p)

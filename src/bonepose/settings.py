@@ -15,8 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal, get_args
 
-__all__ = ["Side", "ArtefactModel", "SIDES", "ARTEFACT_MODELS", "DataSettings", "TruthSettings", "ArtefactSettings", "SimulationSettings", "sides_of"]
+__all__ = ["Weighting", "WEIGHTINGS", "Side", "ArtefactModel", "SIDES", "ARTEFACT_MODELS", "DataSettings", "TruthSettings", "ArtefactSettings", "SimulationSettings", "sides_of"]
 
+#: GOM's weightings (:class:`bonepose.methods.gom.GomOptions`), here so that the command line knows them without the solver.
+Weighting = Literal["trial_mean", "per_frame", "equal"]
+WEIGHTINGS: tuple[str, ...] = get_args(Weighting)
 Side = Literal["right", "left", "both"]
 ArtefactModel = Literal["sinusoid", "joint_driven", "rigid_cluster"]
 SIDES: tuple[str, ...] = get_args(Side)

@@ -35,6 +35,16 @@ def exp_so3(w: Array) -> Array:
 
     Rodrigues' formula, with the series expansion near zero so that the
     result is smooth (and exactly the identity) at ``w = 0``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> exp_so3(np.array([0.0, 0.0, np.pi / 2])).round(12) + 0.0
+    array([[ 0., -1.,  0.],
+           [ 1.,  0.,  0.],
+           [ 0.,  0.,  1.]])
+    >>> exp_so3(np.zeros((4, 3))).shape
+    (4, 3, 3)
     """
     w = np.asarray(w, dtype=float)
     theta2 = np.einsum("...i,...i->...", w, w)

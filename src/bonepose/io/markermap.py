@@ -155,7 +155,16 @@ def _depth(x: object, d: int = 0) -> int:
 
 
 def load_markermap(path: str | Path) -> MarkerMap:
-    """Read and check a marker map YAML file (UTF-8, at most 1 MiB, no aliases, no duplicate keys)."""
+    """Read and check a marker map YAML file (UTF-8, at most 1 MiB, no aliases, no duplicate keys).
+
+    Examples
+    --------
+    >>> m = load_markermap("resources/markermaps/opensim_gait2354.yaml")
+    >>> m.pelvis.cluster
+    ('R.ASIS', 'L.ASIS', 'V.Sacral')
+    >>> m.pelvis.landmarks["sacrum"]
+    'V.Sacral'
+    """
     path = Path(path)
     src = str(path)
     try:

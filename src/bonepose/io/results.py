@@ -114,7 +114,22 @@ def _write_table(path: str | Path, table: pa.Table) -> None:
 
 
 def write_poses(path: str | Path, poses: Poses, time_s: NDArray, flags: dict[str, NDArray] | None = None) -> None:
-    """Write (N, S) poses in the documented long form."""
+    """Write (N, S) poses in the documented long form.
+
+    Examples
+    --------
+    >>> from bonepose.io import read_trc, load_markermap
+    >>> from bonepose.calibration import calibrate
+    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"))
+    >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
+    >>> markers = walk.select(list(model.marker_labels))
+    >>> from bonepose.methods import reconstruct
+    >>> rec = reconstruct("gom", model, markers)
+    >>> write_poses(tmp + "poses.parquet", rec.poses, walk.time_s)
+    >>> poses, time_s, flags = read_poses(tmp + "poses.parquet")
+    >>> bool((poses.R == rec.poses.R).all()), time_s.shape
+    (True, (151,))
+    """
     n, S = poses.p.shape[:2]
     cols: dict[str, NDArray | list[str]] = {
         "frame": np.repeat(np.arange(n, dtype=np.int32), S),

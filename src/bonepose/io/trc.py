@@ -124,6 +124,12 @@ def read_trc(path: str | Path) -> MarkerTrial:
     many missing frames (NaN), counted in ``meta["dropped_frames"]``.
     Infinite values are missing markers. The data are parsed by pandas'
     C reader once the column count of every line has been checked.
+
+    Examples
+    --------
+    >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
+    >>> walk.positions.shape, walk.rate_hz, walk.labels[:3]
+    ((151, 41, 3), 60.0, ('R.ASIS', 'L.ASIS', 'V.Sacral'))
     """
     path = Path(path)
     try:

@@ -50,7 +50,20 @@ def _options(name: str, options: Any, kwargs: dict[str, Any]) -> Any:
 
 
 def reconstruct(method: str, model: Model, markers: NDArray[np.float64], options: Any = None, **kwargs: Any) -> Reconstruction:
-    """Run the named method on one trial; ``options`` (or their fields as keywords) go to methods that take them."""
+    """Run the named method on one trial; ``options`` (or their fields as keywords) go to methods that take them.
+
+    Examples
+    --------
+    >>> from bonepose.io import read_trc, load_markermap
+    >>> from bonepose.calibration import calibrate
+    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"))
+    >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
+    >>> markers = walk.select(list(model.marker_labels))
+    >>> rec = reconstruct("gom", model, markers)
+    >>> rec.poses.R.shape, bool(rec.converged.all())
+    ((151, 3, 3, 3), True)
+    >>> dm = reconstruct("dm", model, markers)  # any registered method by name
+    """
     return reconstruct_trials(method, model, [markers], options, **kwargs)[0]
 
 

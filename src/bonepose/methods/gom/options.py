@@ -7,9 +7,9 @@ from typing import Literal, get_args
 
 __all__ = ["GomOptions", "Weighting", "Backend", "WEIGHTINGS", "BACKENDS", "NOISE_FACTOR", "RESIDUAL_FLOOR_M2"]
 
-Weighting = Literal["trial_mean", "per_frame", "equal"]
+from ...settings import WEIGHTINGS, Weighting
+
 Backend = Literal["auto", "numba", "numpy"]
-WEIGHTINGS: tuple[str, ...] = get_args(Weighting)
 BACKENDS: tuple[str, ...] = get_args(Backend)
 
 #: Safety factor on the cost's estimated rounding error (see Problem.objective_and_noise).

@@ -20,7 +20,19 @@ __all__ = ["reconstruct", "reconstruct_many", "reconstruct_batch", "reconstruct_
 
 
 def reconstruct(model: Model, markers: Array, options: GomOptions = GomOptions()) -> Reconstruction:
-    """GOM reconstruction of (N, M, 3) markers (m, ``model.marker_labels`` order), started from the SOM/TA pose."""
+    """GOM reconstruction of (N, M, 3) markers (m, ``model.marker_labels`` order), started from the SOM/TA pose.
+
+    Examples
+    --------
+    >>> from bonepose.io import read_trc, load_markermap
+    >>> from bonepose.calibration import calibrate
+    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"))
+    >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
+    >>> markers = walk.select(list(model.marker_labels))
+    >>> rec = reconstruct(model, markers)
+    >>> rec.poses.p.shape, float(rec.iterations.mean()) < 10
+    ((151, 3, 3), True)
+    """
     return reconstruct_chunked(model, markers, options, chunk_frames=max(markers.shape[0], 1))
 
 
@@ -115,6 +127,18 @@ def reconstruct_parallel(model: Model, markers: Array, options: GomOptions = Gom
     weights come from the whole trial's SOM residuals, as in
     :func:`reconstruct`, and every frame is its own problem, so the result is
     :func:`reconstruct`'s whatever ``workers`` and ``block_frames`` are.
+
+    Examples
+    --------
+    >>> from bonepose.io import read_trc, load_markermap
+    >>> from bonepose.calibration import calibrate
+    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"))
+    >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
+    >>> markers = walk.select(list(model.marker_labels))
+    >>> import numpy as np
+    >>> a, b = reconstruct(model, markers), reconstruct_parallel(model, markers, workers=2, block_frames=40)
+    >>> np.array_equal(a.poses.R, b.poses.R) and np.array_equal(a.poses.p, b.poses.p)
+    True
     """
     from concurrent.futures import ThreadPoolExecutor
 
