@@ -1,5 +1,6 @@
 # bonepose: reproduce Lu & O'Connor (1999) from config.yaml.
-#   snakemake --cores all                      # the whole paper
+#   snakemake --cores all                      # the whole paper, and the stages beyond it
+#   snakemake paper --cores all                # the paper's reproduction alone (its tables, Figs 1-3, recordings)
 #   snakemake --report results/report.html     # the captioned HTML report
 # and, with a `cohort` section (config/cohort.yaml), a lab's subjects and trials from two sample sheets:
 #   snakemake --configfile config/cohort.yaml --cores all
@@ -63,3 +64,11 @@ else:
             CENTRES_OUT,
             CGM1_OUT,
             FIDELITY_OUT,
+
+    rule paper:
+        """The paper's reproduction alone: calibration, truth, the 20 trials by every method, the tables, Figs 1-3 and the recordings."""
+        input:
+            TABLES,
+            FIGURES,
+            "results/truth/angles.csv",
+            RECORDINGS,

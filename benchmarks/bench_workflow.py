@@ -1,13 +1,16 @@
-"""Benchmark: the whole default workflow from clean, and a no-op rerun.
+"""Benchmark: the whole default workflow from clean, and a no-op rerun; the same for the paper's reproduction alone.
 
-Runs `snakemake --cores N` in a scratch copy of the project, three times from
-clean and three times with nothing to do, and reports the medians. Each job's
+Runs `snakemake --cores N` (every stage: what `make reproduce` runs) in a scratch copy of the project, three
+times from clean and three times with nothing to do, and reports the medians; then `snakemake paper` (the
+paper's reproduction alone: calibration, truth, 20 trials by five methods, the tables, Figs 1-3 and the
+recordings) the same way. Each job's
 wall time (start-up included) and peak memory are read from the benchmark
 file its rule declares (results/.benchmarks/), so the breakdown separates the
 jobs of each stage from Snakemake's own scheduling.
 
 Writes results/bench/workflow.csv (one row per run), results/bench/workflow_stages.csv,
-and the rows workflow_clean_s and workflow_noop_s of results/bench/summary.csv.
+and the rows workflow_clean_s, workflow_noop_s, workflow_paper_clean_s and workflow_paper_noop_s of
+results/bench/summary.csv.
 Never part of the tests.
 """
 
@@ -31,9 +34,9 @@ from helpers import scratch_copy  # noqa: E402
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 
 
-def run(workdir: Path, cores: int) -> float:
+def run(workdir: Path, cores: int, *targets: str) -> float:
     t = time.perf_counter()
-    r = subprocess.run([str(SNAKEMAKE), "--cores", str(cores), "-q"], cwd=workdir, capture_output=True, text=True)
+    r = subprocess.run([str(SNAKEMAKE), *targets, "--cores", str(cores), "-q"], cwd=workdir, capture_output=True, text=True)
     dt = time.perf_counter() - t
     if r.returncode:
         sys.exit(f"snakemake failed:\n{r.stderr[-2000:]}")
@@ -74,9 +77,16 @@ def main() -> None:
             stages = stage_work(d)
         for _ in range(a.repeats):
             noop.append(run(d, a.cores))
+        paper_clean, paper_noop = [], []
+        for _ in range(a.repeats):
+            shutil.rmtree(d / "results", ignore_errors=True)
+            shutil.rmtree(d / ".snakemake", ignore_errors=True)
+            paper_clean.append(run(d, a.cores, "paper"))
+        for _ in range(a.repeats):
+            paper_noop.append(run(d, a.cores, "paper"))
     with open(out / "workflow.csv", "w") as f:
         f.write("kind,run,wall_s,cores\n")
-        for kind, vals in (("clean", clean), ("noop", noop)):
+        for kind, vals in (("clean", clean), ("noop", noop), ("paper_clean", paper_clean), ("paper_noop", paper_noop)):
             for k, v in enumerate(vals):
                 f.write(f"{kind},{k + 1},{v:.3f},{a.cores}\n")
     with open(out / "workflow_stages.csv", "w") as f:
@@ -86,8 +96,10 @@ def main() -> None:
     c, n = statistics.median(clean), statistics.median(noop)
     work = sum(w for _n, w in stages.values())
     jobs = sum(n_ for n_, _w in stages.values())
-    update_summary(out / "summary.csv", {"workflow_clean_s": (c, "s"), "workflow_noop_s": (n, "s")})
+    pc, pn = statistics.median(paper_clean), statistics.median(paper_noop)
+    update_summary(out / "summary.csv", {"workflow_clean_s": (c, "s"), "workflow_noop_s": (n, "s"), "workflow_paper_clean_s": (pc, "s"), "workflow_paper_noop_s": (pn, "s")})
     print(f"clean run, --cores {a.cores}: median {c:.1f} s of {clean}; no-op: median {n:.2f} s of {noop}")
+    print(f"the paper alone (snakemake paper): clean median {pc:.1f} s of {paper_clean}; no-op median {pn:.2f} s of {paper_noop}")
     print(f"{jobs} jobs ran {work:.1f} s in all (start-up included); the rest of {a.cores} x {c:.1f} s is Snakemake's scheduling and idle cores")
     for s, (nj, w) in stages.items():
         print(f"  {s:16s} {nj:3d} jobs  {w:6.2f} s")

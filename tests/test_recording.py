@@ -163,3 +163,37 @@ def test_rerunning_the_record_rule_compares_equal(run_dir, tmp_path):
     assert res.returncode == 0, res.stderr[-2000:]
     r = subprocess.run([RERUN, "rrd", "compare", str(before), str(rrd)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-2000:]
+
+
+def _rerecorded(recorded, tmp_path, name: str, method_poses) -> Path:
+    path, results, _, kwargs = recorded
+    out = tmp_path / f"{name}.rrd"
+    methods = dict(results)
+    methods["gom"] = MethodResult(method_poses(results["gom"].poses), results["gom"].flags)
+    record_trial(out, **(kwargs | {"methods": methods}))
+    return out
+
+
+def test_the_fingerprint_passes_a_last_digit_and_catches_a_real_change(recorded, tmp_path):
+    """The regression check's recordings: a float64's last digit (as another processor gives it) passes, 1e-6 rad does not."""
+    from bonepose.model import Poses
+    from bonepose.regression import fingerprint_differences, recording_digest, recording_fingerprint
+
+    path = recorded[0]
+    base = recording_fingerprint(path)
+
+    def nudged(scale: float):
+        def f(p: Poses) -> Poses:
+            R = p.R.copy()
+            R[:, 1, 0, 1] = np.nextafter(R[:, 1, 0, 1], np.inf) if scale == 0 else R[:, 1, 0, 1] + scale
+            return Poses(R, p.p.copy(), p.segments)
+
+        return f
+
+    ulp = _rerecorded(recorded, tmp_path, "ulp", nudged(0.0))
+    assert recording_digest(ulp) != recording_digest(path)  # the exact hash sees a last digit
+    assert fingerprint_differences("trial01", base, recording_fingerprint(ulp), 1e-9) == []
+    real = _rerecorded(recorded, tmp_path, "real", nudged(1e-6))
+    diffs = fingerprint_differences("trial01", base, recording_fingerprint(real), 1e-9)
+    assert diffs and all(d.where.startswith("recording trial01.rrd /") for d in diffs)
+    assert any("gom" in d.where and "thigh" in d.where for d in diffs), [d.where for d in diffs][:5]

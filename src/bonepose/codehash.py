@@ -20,6 +20,7 @@ __all__ = ["code_hash", "dependencies"]
 PACKAGE = Path(__file__).resolve().parent
 
 
+@cache
 def _module_file(name: str) -> Path | None:
     parts = name.split(".")
     if parts[0] != "bonepose":
@@ -37,7 +38,8 @@ def _module_name(path: Path) -> str:
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def _imports(path: Path) -> set[str]:
+@cache  # each file parsed once per process: a workflow's 28 scripts share most of their closures
+def _imports(path: Path) -> frozenset[str]:
     tree = ast.parse(path.read_text(encoding="utf-8"))
     here = _module_name(path) if path.is_relative_to(PACKAGE) else ""
     is_pkg = path.name == "__init__.py"
@@ -55,7 +57,7 @@ def _imports(path: Path) -> set[str]:
                 mod = node.module or ""
             out.add(mod)
             out.update(f"{mod}.{a.name}" for a in node.names)
-    return out
+    return frozenset(out)
 
 
 def _runtime_nodes(tree: ast.AST):

@@ -5,9 +5,15 @@
 - **Figures:** ``matplotlib.testing.compare.compare_images`` with a small
   RMS tolerance; the new image and the difference image are kept for a
   person to look at.
-- **Recordings:** a SHA-256 of each recording's logical content (entities,
-  components, frames and values, not the container's bytes, which Rerun
-  does not keep stable), against the committed hashes.
+- **Recordings:** each recording's logical content (entities, components,
+  frames and values, not the container's bytes, which Rerun does not keep
+  stable) by its fingerprint (:func:`recording_fingerprint`): per entity,
+  its components, frames and every value that is not a float exactly, and
+  its floats by their count, sum, sum of magnitudes, sum of squares, least
+  and greatest, within a relative 1e-9. Not a hash of the floats: the
+  last digit of a float64 differs between processors (numpy's SIMD paths
+  for sin, exp and the like), and one changed digit changes a hash.
+  :func:`recording_digest` is the exact hash, for two runs on one machine.
 
 Each check returns a list of :class:`Difference`; an empty list is a pass.
 ``python -m bonepose.regression`` runs them and, with ``--update``, writes
@@ -35,6 +41,8 @@ __all__ = [
     "compare_tables",
     "compare_figures",
     "recording_digest",
+    "recording_fingerprint",
+    "fingerprint_differences",
     "compare_recordings",
     "check",
     "update_baselines",
@@ -56,7 +64,10 @@ FIGURES = (
 )
 TABLE_ATOL = 1e-9
 FIGURE_RMS_TOL = 0.5
-RECORDING_HASHES = "recordings.sha256.json"
+RECORDING_FINGERPRINTS = "recordings.json"
+#: Relative tolerance on a recording's float sums (of the larger of 1 and the baseline's magnitude).
+RECORDING_RTOL = 1e-9
+_FLOAT_STATS = ("sum", "abs", "sq", "min", "max")
 
 
 @dataclass(frozen=True)
@@ -163,20 +174,74 @@ def recording_digest(path: Path) -> str:
     return h.hexdigest()
 
 
-def compare_recordings(baseline_dir: Path, results_dir: Path) -> list[Difference]:
-    base_p = baseline_dir / RECORDING_HASHES
+def _leaves(v, floats: list[float]) -> object:
+    """Split a cell into its floats (appended) and its shape with everything else (returned)."""
+    if isinstance(v, float):
+        floats.append(v)
+        return "f"
+    if isinstance(v, list | tuple):
+        return [_leaves(x, floats) for x in v]
+    if isinstance(v, dict):
+        return {k: _leaves(x, floats) for k, x in sorted(v.items())}
+    return v
+
+
+def recording_fingerprint(path: Path) -> dict[str, dict]:
+    """A recording's logical content (the blueprint excluded), by entity: ``exact`` (a SHA-256 of its
+    components' names, frames and every value that is not a float, with the cells' shapes), and its floats'
+    ``count``, ``nonfinite``, ``sum``, ``abs`` (sum of magnitudes), ``sq`` (sum of squares), ``min`` and ``max``."""
+    from .recording import read_recording
+
+    data = read_recording(path)
+    out: dict[str, dict] = {}
+    for entity in sorted(data):
+        floats: list[float] = []
+        shape = []
+        for comp in sorted(data[entity]):
+            frames, values = data[entity][comp]
+            order = sorted(range(len(values)), key=lambda k: int(frames[k]) if len(frames) else k)
+            shape.append([comp, [[int(frames[k]) if len(frames) else None, _leaves(values[k], floats)] for k in order]])
+        finite = [x for x in floats if math.isfinite(x)]
+        fp: dict = {"exact": hashlib.sha256(json.dumps(shape, separators=(",", ":")).encode()).hexdigest()[:24], "count": len(floats), "nonfinite": len(floats) - len(finite)}
+        if finite:
+            fp |= {"sum": math.fsum(finite), "abs": math.fsum(abs(x) for x in finite), "sq": math.fsum(x * x for x in finite), "min": min(finite), "max": max(finite)}
+        out[entity] = fp
+    return out
+
+
+def fingerprint_differences(name: str, base: dict[str, dict], new: dict[str, dict], rtol: float = RECORDING_RTOL) -> list[Difference]:
+    """Where recording ``name``'s fingerprint ``new`` differs from ``base`` (:func:`recording_fingerprint`): exact fields exactly, float sums within ``rtol``."""
+    out = []
+    for key in sorted(set(base) | set(new)):
+        b, n = base.get(key), new.get(key)
+        where = f"recording {name}.rrd {key}"
+        if b is None or n is None:
+            out.append(Difference(where, "absent" if b is None else "present", "absent" if n is None else "present"))
+            continue
+        for field in ("exact", "count", "nonfinite"):
+            if b.get(field) != n.get(field):
+                out.append(Difference(f"{where} {field}", str(b.get(field)), str(n.get(field)), "exact"))
+        for field in _FLOAT_STATS:
+            if field in b and field in n:
+                scale = max(1.0, abs(b[field]), b["abs"] if field in ("sum", "abs") else 0.0)
+                if not abs(n[field] - b[field]) <= rtol * scale:
+                    out.append(Difference(f"{where} {field}", repr(b[field]), repr(n[field]), f"relative {rtol:g}"))
+    return out
+
+
+def compare_recordings(baseline_dir: Path, results_dir: Path, *, rtol: float = RECORDING_RTOL) -> list[Difference]:
+    """Each committed recording's fingerprint against the run's (see the module)."""
+    base_p = baseline_dir / RECORDING_FINGERPRINTS
     if not base_p.is_file():
-        return [Difference("recordings", "no committed hashes", str(base_p))]
+        return [Difference("recordings", "no committed fingerprints", str(base_p))]
     base = json.loads(base_p.read_text(encoding="utf-8"))
     out = []
-    for name, digest in base.items():
+    for name, fp in base.items():
         p = results_dir / "recordings" / f"{name}.rrd"
         if not p.is_file():
-            out.append(Difference(f"recording {name}.rrd", digest[:16], "missing from the run"))
+            out.append(Difference(f"recording {name}.rrd", "in the baselines", "missing from the run"))
             continue
-        new = recording_digest(p)
-        if new != digest:
-            out.append(Difference(f"recording {name}.rrd logical content", digest[:16], new[:16], "exact"))
+        out += fingerprint_differences(name, fp, recording_fingerprint(p), rtol)
     return out
 
 
@@ -185,8 +250,17 @@ def check(baseline_dir: Path, results_dir: Path, diff_dir: Path) -> list[Differe
     return compare_tables(baseline_dir, results_dir) + compare_figures(baseline_dir, results_dir, diff_dir) + compare_recordings(baseline_dir, results_dir)
 
 
+def _fingerprints_json(prints: dict[str, dict[str, dict]]) -> str:
+    """JSON with one line per recording's entity, so that a baseline change reads as a diff of entities."""
+    recs = []
+    for name, fp in prints.items():
+        rows = ",\n".join(f"  {json.dumps(e)}: {json.dumps(v, sort_keys=True, separators=(',', ':'))}" for e, v in fp.items())
+        recs.append(f" {json.dumps(name)}: {{\n{rows}\n }}")
+    return "{\n" + ",\n".join(recs) + "\n}\n"
+
+
 def update_baselines(baseline_dir: Path, results_dir: Path) -> None:
-    """Copy a run's tables and figures, and hash its recordings, into ``baseline_dir``."""
+    """Copy a run's tables and figures, and fingerprint its recordings, into ``baseline_dir``."""
     for name in TABLES:
         dst = baseline_dir / "tables" / f"{name}.csv"
         dst.parent.mkdir(parents=True, exist_ok=True)
@@ -195,8 +269,9 @@ def update_baselines(baseline_dir: Path, results_dir: Path) -> None:
         dst = baseline_dir / "figures" / f"{name}.png"
         dst.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(results_dir / "figures" / f"{name}.png", dst)
-    hashes = {p.stem: recording_digest(p) for p in sorted((results_dir / "recordings").glob("*.rrd"))}
-    atomic_write_text(baseline_dir / RECORDING_HASHES, json.dumps(hashes, indent=2) + "\n")
+    prints = {p.stem: recording_fingerprint(p) for p in sorted((results_dir / "recordings").glob("*.rrd"))}
+    atomic_write_text(baseline_dir / RECORDING_FINGERPRINTS, _fingerprints_json(prints))
+    (baseline_dir / "recordings.sha256.json").unlink(missing_ok=True)  # the exact hashes these fingerprints replaced
 
 
 def main(argv: list[str] | None = None) -> int:
