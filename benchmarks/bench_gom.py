@@ -206,6 +206,22 @@ def opensim_vs_gom(repeats: int) -> dict[str, tuple[float, str]]:
     return out
 
 
+def own_peak_mb() -> float:
+    """This process's peak resident memory (MB) since its exec: Linux's VmHWM.
+
+    Not ``getrusage``'s ``ru_maxrss``: that keeps the high-water mark of the process image before the exec,
+    so a child forked from this benchmark (which holds 1,000 trials) would report the benchmark's size.
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def long_trial(n_frames: int) -> None:
     """Child process: one trial of ``n_frames`` (whole gait cycles, fresh artefact each); print time and peak RSS."""
     from bonepose.methods import gom
@@ -218,8 +234,7 @@ def long_trial(n_frames: int) -> None:
     t0 = time.perf_counter()
     rec = gom.reconstruct_chunked(model, markers, chunk_frames=5000)
     dt = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # kB -> MB on Linux
-    print(json.dumps({"frames": n_frames, "seconds": dt, "peak_mb": peak, "converged": float(rec.converged.mean())}))
+    print(json.dumps({"frames": n_frames, "seconds": dt, "peak_mb": own_peak_mb(), "converged": float(rec.converged.mean())}))
 
 
 def scaling(repeats: int) -> dict[str, tuple[float, str]]:

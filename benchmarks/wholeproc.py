@@ -1,9 +1,12 @@
 """Whole-process timing for the benchmarks: wall, CPU and peak memory of a command, start-up included.
 
-Each run is started with ``subprocess.Popen`` and reaped with ``os.wait4``, whose resource usage is the
-operating system's own accounting of the finished process and of the children it waited for: user and
-system seconds summed, peak memory (``ru_maxrss``) the largest single process among them. Wall seconds
-are ``time.monotonic`` read around the run. The same figures as ``/usr/bin/time -v`` gives.
+Each run is started through ``/usr/bin/time`` (GNU time) and its figures are that program's: the
+operating system's own accounting of the finished command and of the children it waited for, user and
+system seconds summed, and the peak memory of the largest single process among them. Wall seconds are
+``time.monotonic`` read around the run. GNU time matters for the memory: a process's peak counts the
+pages of whatever forked it, up to its exec, so a command forked straight from this (large) Python
+process would report this process's size. Without ``/usr/bin/time`` the runs are reaped with
+``os.wait4``, whose peak has that floor.
 
 :func:`runs` times one command ``n`` times after ``warmup`` uncounted runs; :func:`paired` alternates
 two (A B A B ...) and takes the ratio pair by pair, so that a drift in the machine's speed during the
@@ -19,7 +22,9 @@ import tempfile
 import time
 from dataclasses import dataclass
 
-__all__ = ["Run", "Summary", "run_once", "runs", "paired"]
+__all__ = ["Run", "Summary", "run_once", "runs", "paired", "GNU_TIME"]
+
+GNU_TIME = "/usr/bin/time"
 
 
 @dataclass(frozen=True)
@@ -44,9 +49,10 @@ class Summary:
 
 def run_once(cmd: list[str], *, env: dict | None = None, cwd: str | None = None, timeout: float = 600) -> Run:
     """One run of ``cmd``, its output thrown away; a non-zero exit is an error."""
-    with tempfile.TemporaryFile() as errf:
+    gnu = os.access(GNU_TIME, os.X_OK)
+    with tempfile.TemporaryFile() as errf, tempfile.NamedTemporaryFile("r", suffix=".time") as tf:
         t0 = time.monotonic()
-        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=errf, env=env, cwd=cwd)
+        proc = subprocess.Popen(([GNU_TIME, "-f", "%e %U %S %M", "-o", tf.name] if gnu else []) + cmd, stdout=subprocess.DEVNULL, stderr=errf, env=env, cwd=cwd)
         deadline = t0 + timeout
         while True:
             pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
@@ -60,8 +66,12 @@ def run_once(cmd: list[str], *, env: dict | None = None, cwd: str | None = None,
         proc.returncode = os.waitstatus_to_exitcode(status)
         errf.seek(0)
         err = errf.read().decode(errors="replace")
+        figures = tf.read().split() if gnu else []
     if proc.returncode:
         raise RuntimeError(f"{' '.join(cmd)[:200]} exited {proc.returncode}:\n{err[-2000:]}")
+    if gnu:
+        _, user, system, peak_kb = figures[-4:]
+        return Run(wall, float(user) + float(system), float(peak_kb) / 1024.0, proc.returncode)
     return Run(wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0, proc.returncode)
 
 

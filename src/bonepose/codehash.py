@@ -61,16 +61,25 @@ def _imports(path: Path) -> frozenset[str]:
 
 
 def _runtime_nodes(tree: ast.AST):
-    """Every node of ``tree`` but those under ``if TYPE_CHECKING:``, whose imports never run."""
+    """Every statement of ``tree`` but those under ``if TYPE_CHECKING:``, whose imports never run.
+
+    Only statements: an import is one, so expressions (most of a module's nodes) need not be visited.
+    """
     todo = [tree]
     while todo:
         node = todo.pop()
         yield node
-        for child in ast.iter_child_nodes(node):
-            if isinstance(child, ast.If) and _is_type_checking(child.test):
-                todo.extend(child.orelse)
+        for field in _BODIES:
+            children = getattr(node, field, None)
+            if not children:
                 continue
-            todo.append(child)
+            if field == "body" and isinstance(node, ast.If) and _is_type_checking(node.test):
+                continue
+            todo.extend(children)
+
+
+#: The fields that hold statements (or handlers and cases, which hold statements).
+_BODIES = ("body", "orelse", "finalbody", "handlers", "cases")
 
 
 def _is_type_checking(test: ast.expr) -> bool:
