@@ -63,13 +63,18 @@ def _shoot(shots: Path, name: str, *files: Path) -> tuple[np.ndarray, dict, str]
     return matplotlib.image.imread(out)[..., :3], info, ocr(out)
 
 
+@pytest.fixture(scope="module")
+def blank(shots, blank_rrd) -> np.ndarray:
+    """The blank-canvas screenshot, taken once for the module (each shot costs the viewer's start and a 9 s wait)."""
+    return _shoot(shots, "blank", blank_rrd)[0]
+
+
 def _real_errors(info: dict) -> list[str]:
     return info["pageErrors"] + [m for m in info["consoleErrors"] if not any(n in m for n in OFFLINE_NOISE)]
 
 
-def test_trial_recording_renders_with_its_blueprint(run_dir, blank_rrd, shots):
+def test_trial_recording_renders_with_its_blueprint(run_dir, blank, shots):
     img, info, words = _shoot(shots, "trial01", run_dir / "results" / "recordings" / "trial01.rrd")
-    blank, _, _ = _shoot(shots, "blank", blank_rrd)
     assert not _real_errors(info), _real_errors(info)
     assert "error" not in info["text"].lower()
     var, var_blank = img[VIEW_3D].var(), blank[VIEW_3D].var()
@@ -104,9 +109,8 @@ def test_gallery_is_a_real_capture(run_dir, tmp_path, shots):
     )
 
 
-def test_real_data_recording_renders(run_dir, blank_rrd, shots):
+def test_real_data_recording_renders(run_dir, blank, shots):
     img, info, words = _shoot(shots, "subject01", run_dir / "results" / "realdata" / "subject01" / "recording.rrd")
-    blank, _, _ = _shoot(shots, "blank", blank_rrd)
     assert not _real_errors(info), _real_errors(info)
     assert img[VIEW_3D].var() > 5 * blank[VIEW_3D].var()
     assert "frame" in words and "markers and methods" in words and words.count("angles (deg)") >= 2, words[:2000]
