@@ -72,16 +72,21 @@ def snakemake(workdir: Path, *args: str, timeout: float = 600) -> subprocess.Com
     )
 
 
-def stop_group(proc: subprocess.Popen, timeout: float = 10) -> None:
-    """SIGTERM a process started with ``start_new_session=True`` and its children; SIGKILL what is left after ``timeout``."""
+def stop_group(proc: subprocess.Popen, timeout: float = 10) -> bool:
+    """SIGTERM a process started with ``start_new_session=True`` and its children; SIGKILL what is left after ``timeout``.
+
+    Returns whether it had to SIGKILL.
+    """
     with contextlib.suppress(ProcessLookupError):
         os.killpg(proc.pid, signal.SIGTERM)
     try:
         proc.wait(timeout=timeout)
+        return False
     except subprocess.TimeoutExpired:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
+        return True
 
 
 def write_config(workdir: Path, edit: Callable[[dict], None] | None = None, **top: object) -> dict:

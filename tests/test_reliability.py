@@ -88,7 +88,7 @@ def test_cli_counts_flagged_frames(tmp_path):
 
 @pytest.mark.slow
 def test_interrupted_run_completes_identically(small_run_dir, tmp_path):
-    """SIGTERM mid-run (then SIGKILL for whatever is left); the next plain `snakemake` completes, with the same bytes."""
+    """SIGTERM mid-run (then SIGKILL for whatever is left, and --unlock after it); the next `snakemake` completes, with the same bytes."""
     d = scratch_copy(tmp_path / "w")
     small_config(d)
     proc = subprocess.Popen([str(SNAKEMAKE), "--cores", "2", "-q"], cwd=d, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
@@ -96,8 +96,10 @@ def test_interrupted_run_completes_identically(small_run_dir, tmp_path):
     while len(list((d / "results").glob("trials/*/markers.parquet"))) < 2 and time.monotonic() < deadline:
         time.sleep(0.1)
     assert proc.poll() is None, "the run ended before it could be interrupted"
-    stop_group(proc, timeout=120)  # Snakemake's SIGTERM clean-up (its lock, its jobs) can take more than 30 s on a busy machine
+    killed = stop_group(proc, timeout=120)  # Snakemake's SIGTERM clean-up (its lock, its jobs) can take more than 30 s on a busy machine
     assert not (d / "results" / "tables" / "joint_angle_errors.csv").exists()  # it really stopped half way
+    if killed:  # a SIGKILL cannot be caught: Snakemake's lock stays, and its documented remedy is --unlock
+        assert snakemake(d, "--unlock").returncode == 0
     r = snakemake(d)
     assert r.returncode == 0, r.stderr[-2000:]
     same_outputs(small_run_dir / "results", d / "results", at_least=60)
