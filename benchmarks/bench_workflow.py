@@ -20,10 +20,8 @@ import argparse
 import csv
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from collections import defaultdict
 from pathlib import Path
 
@@ -31,16 +29,15 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 from helpers import scratch_copy  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from wholeproc import run_once  # noqa: E402
+
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 
 
 def run(workdir: Path, cores: int, *targets: str) -> float:
-    t = time.perf_counter()
-    r = subprocess.run([str(SNAKEMAKE), *targets, "--cores", str(cores), "-q"], cwd=workdir, capture_output=True, text=True)
-    dt = time.perf_counter() - t
-    if r.returncode:
-        sys.exit(f"snakemake failed:\n{r.stderr[-2000:]}")
-    return dt
+    """The wall time (s) of ``snakemake [targets] --cores N`` in ``workdir``, the whole process (wholeproc)."""
+    return run_once([str(SNAKEMAKE), *targets, "--cores", str(cores), "-q"], cwd=str(workdir), timeout=3600).wall_s
 
 
 def stage_work(workdir: Path) -> dict[str, tuple[int, float]]:

@@ -32,7 +32,6 @@ class Run:
     wall_s: float
     cpu_s: float
     peak_mb: float
-    returncode: int
 
 
 @dataclass(frozen=True)
@@ -71,8 +70,8 @@ def run_once(cmd: list[str], *, env: dict | None = None, cwd: str | None = None,
         raise RuntimeError(f"{' '.join(cmd)[:200]} exited {proc.returncode}:\n{err[-2000:]}")
     if gnu:
         _, user, system, peak_kb = figures[-4:]
-        return Run(wall, float(user) + float(system), float(peak_kb) / 1024.0, proc.returncode)
-    return Run(wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0, proc.returncode)
+        return Run(wall, float(user) + float(system), float(peak_kb) / 1024.0)
+    return Run(wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0)
 
 
 def _summary(rs: list[Run]) -> Summary:

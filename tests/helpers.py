@@ -167,3 +167,13 @@ def same_outputs(a: Path, b: Path, *, at_least: int = 250) -> None:
         assert (a / rel).read_bytes() == (b / rel).read_bytes(), rel
     for rrd in sorted(a.glob("recordings/*.rrd")):
         assert recording_digest(rrd) == recording_digest(b / "recordings" / rrd.name), rrd.name
+
+
+def readme_tables():
+    """docs/readme_tables.py as a module: the tables of numbers of the README and the site."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("readme_tables", ROOT / "docs" / "readme_tables.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod

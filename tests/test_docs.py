@@ -4,7 +4,6 @@ every module, its tables are the regression baselines', and the docstrings' exam
 import doctest
 import html as htmllib
 import importlib
-import importlib.util
 import os
 import pkgutil
 import re
@@ -16,7 +15,7 @@ import pytest
 import yaml
 
 import bonepose
-from helpers import ROOT
+from helpers import ROOT, readme_tables
 
 PAGES = ROOT / "docs" / "pages"
 
@@ -48,9 +47,7 @@ def test_every_page_is_in_the_navigation():
 
 def test_the_sites_tables_are_the_baselines(site):
     """Every table block of every page is filled at build time, with the numbers docs/readme_tables.py makes from the baselines."""
-    spec = importlib.util.spec_from_file_location("readme_tables", ROOT / "docs" / "readme_tables.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = readme_tables()
     tables = ROOT / "tests" / "baselines" / "tables"
     seen = set()
     for page in sorted(PAGES.glob("*.md")):

@@ -1,27 +1,19 @@
 """The README: two screens, its headline numbers the regression baselines' (docs/readme_tables.py writes them), its example runs."""
 
-import importlib.util
 import re
 import subprocess
 import sys
 
 import pandas as pd
 
-from helpers import ROOT
+from helpers import ROOT, readme_tables
 
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 TABLES = ROOT / "tests" / "baselines" / "tables"
 
 
-def _tables_module():
-    spec = importlib.util.spec_from_file_location("readme_tables", ROOT / "docs" / "readme_tables.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_readme_tables_are_the_baselines():
-    mod = _tables_module()
+    mod = readme_tables()
     assert mod.render(README, TABLES, required=mod.README_TABLES) == README, "README.md's tables differ from tests/baselines: run python docs/readme_tables.py"
 
 

@@ -442,9 +442,6 @@ def reconstruct_files(
         from .methods import reconstruct as run_method
         from .settings import sides_of
 
-        if record:
-            from .recording import MethodResult
-
         if (static is None) == (calibrated is None):
             raise InputError(None, "--static", "give a static trial to calibrate on, or a calibrated model, not both" if static is not None else "a static trial (or a calibrated model) is required")
         if calibrated is not None:
@@ -599,6 +596,8 @@ def reconstruct_files(
                 title = f"{trial.name}: {spec(method).label}, mean ± SD over each side's cycles"
                 figure.submit("bonepose.figures:write_kinematics", stage / "kinematics", gait.tables["cycles_mean.csv"], toe_off, title=title, normative=band, spatiotemporal=st)
             if recording is not None:
+                from .recording import MethodResult
+
                 recording.submit("bonepose.recording:record_trial", stage / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)}, clinical_deg={k: np.degrees(v) for k, v in gait.angles.items()})
             write_poses(stage / "poses.parquet", rec.poses, tr.time_s, flags)
             write_clinical_angles(stage / "angles.csv", gait.angles, tr.time_s)

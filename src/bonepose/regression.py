@@ -159,6 +159,12 @@ def compare_figures(baseline_dir: Path, results_dir: Path, diff_dir: Path, *, to
     return out
 
 
+def _cells(frames, values: list) -> list[tuple[int | None, object]]:
+    """A component's cells as (frame, value) in frame order (static data: None, in row order)."""
+    order = sorted(range(len(values)), key=lambda k: int(frames[k]) if len(frames) else k)
+    return [(int(frames[k]) if len(frames) else None, values[k]) for k in order]
+
+
 def recording_digest(path: Path) -> str:
     """SHA-256 of a recording's logical content (the blueprint excluded)."""
     from .recording import read_recording
@@ -167,9 +173,7 @@ def recording_digest(path: Path) -> str:
     h = hashlib.sha256()
     for entity in sorted(data):
         for comp in sorted(data[entity]):
-            frames, values = data[entity][comp]
-            order = sorted(range(len(values)), key=lambda k: int(frames[k]) if len(frames) else k)
-            payload = [[int(frames[k]) if len(frames) else None, values[k]] for k in order]
+            payload = [[f, v] for f, v in _cells(*data[entity][comp])]
             h.update(json.dumps([entity, comp, payload], separators=(",", ":")).encode())
     return h.hexdigest()
 
@@ -198,9 +202,7 @@ def recording_fingerprint(path: Path) -> dict[str, dict]:
         floats: list[float] = []
         shape = []
         for comp in sorted(data[entity]):
-            frames, values = data[entity][comp]
-            order = sorted(range(len(values)), key=lambda k: int(frames[k]) if len(frames) else k)
-            shape.append([comp, [[int(frames[k]) if len(frames) else None, _leaves(values[k], floats)] for k in order]])
+            shape.append([comp, [[f, _leaves(v, floats)] for f, v in _cells(*data[entity][comp])]])
         finite = [x for x in floats if math.isfinite(x)]
         fp: dict = {"exact": hashlib.sha256(json.dumps(shape, separators=(",", ":")).encode()).hexdigest()[:24], "count": len(floats), "nonfinite": len(floats) - len(finite)}
         if finite:

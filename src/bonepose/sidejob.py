@@ -42,7 +42,7 @@ _PR_SET_PDEATHSIG = 1
 
 def side_jobs_enabled() -> bool:
     """Whether side jobs fork (``os.fork`` exists and ``BONEPOSE_SIDE_JOBS`` is not ``0``)."""
-    return hasattr(os, "fork") and os.environ.get("BONEPOSE_SIDE_JOBS", "1") != "0" and sys.platform != "win32"
+    return hasattr(os, "fork") and os.environ.get("BONEPOSE_SIDE_JOBS", "1") != "0"
 
 
 def _resolve(target: str) -> Callable[..., Any]:
@@ -114,8 +114,7 @@ class SideJob:
 
     Use: ``job = SideJob("figure", ("matplotlib.pyplot",))``; later
     ``job.submit("package.module:function", *args)``; then ``job.wait()`` before the outputs are
-    committed, or ``job.cancel()`` when the run stops. As a context manager
-    it cancels on leaving unless waited for.
+    committed, or ``job.cancel()`` when the run stops.
 
     Examples
     --------
@@ -199,9 +198,3 @@ class SideJob:
         self._work_fd = self._done_fd = None
         if self._writer is not None:
             self._writer.join()
-
-    def __enter__(self) -> SideJob:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.cancel()
