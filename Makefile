@@ -25,7 +25,7 @@ $(VENV)/.synced: $(UV) uv.lock pyproject.toml
 	@touch $@
 
 # The project's own bytecode (the environment may turn off writing it, and every workflow job would then compile
-# bonepose's sources again) and Numba's cache of the solver (so that no first run waits for a compile).
+# bonepose's sources again), the solver's C library and Numba's cache of its fallback (so that no first run waits for a compile).
 env: $(VENV)/.synced
 	@$(VENV)/bin/python -m compileall -q src
 	@$(VENV)/bin/python -m bonepose.warm

@@ -1,17 +1,21 @@
 """Benchmark: `bonepose reconstruct` as a user runs it, whole process against whole process (benchmarks/wholeproc.py).
 
 1. A 500-frame trial (subject01's walk by GOM, resampled onto 500 frames at 200 Hz, 2 mm noise), warm: the
-   default outputs, and with --no-report. Median wall and peak memory of 5 runs after a warm-up.
+   default outputs, with --no-report, and the tables alone (--no-report --no-recording: every table, the .mot
+   and the summary, no figure, no recording). Median wall and peak memory of 5 runs after a warm-up.
 2. subject01's walk (151 frames) against OpenSim 4.6's InverseKinematicsTool run from subject01_Setup_IK.xml
    (full Gait2354, model loading included) in its own process, alternated (wholeproc.paired), the ratio of the
-   pairs (OpenSim's wall over bonepose's).
-3. The first run: with an empty Numba cache (NUMBA_CACHE_DIR a new folder), once.
+   pairs (OpenSim's wall over bonepose's): with bonepose's default outputs, and with its tables alone (what
+   OpenSim's tool writes is its .mot).
+3. The first run: with empty caches (BONEPOSE_CACHE_DIR and NUMBA_CACHE_DIR new folders: the C kernels are
+   built), once.
 
 4. The side jobs (bonepose.sidejob: the figure and the recording in forked children) against one process
    (BONEPOSE_SIDE_JOBS=0), alternated.
 
-Writes the rows cli_500_frames_warm_s, cli_500_frames_no_report_s, cli_peak_mem_mb, cli_side_jobs_wall_ratio,
-cli_vs_opensim_whole_process_ratio and first_run_s of results/bench/summary.csv. Never part of the tests.
+Writes the rows cli_500_frames_warm_s, cli_500_frames_no_report_s, cli_500_frames_tables_s, cli_peak_mem_mb,
+cli_tables_peak_mem_mb, cli_side_jobs_wall_ratio, cli_vs_opensim_whole_process_ratio,
+cli_tables_vs_opensim_whole_process_ratio and first_run_s of results/bench/summary.csv. Never part of the tests.
 """
 
 from __future__ import annotations
@@ -62,6 +66,10 @@ def main() -> None:
         r = runs([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o2"), "--no-report"])
         out["cli_500_frames_no_report_s"] = (r.wall_s, "s")
         print(f"500 frames, --no-report: {r}")
+        r = runs([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o7"), "--no-report", "--no-recording"])
+        out["cli_500_frames_tables_s"] = (r.wall_s, "s")
+        out["cli_tables_peak_mem_mb"] = (r.peak_mb, "MB")
+        print(f"500 frames, the tables alone (--no-report --no-recording): {r}")
         a, b, ratio = paired([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o5")], ["env", "BONEPOSE_SIDE_JOBS=0", *base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o6")])
         out["cli_side_jobs_wall_ratio"] = (ratio, "x")
         print(f"side jobs {a} against one process {b}: wall ratio {ratio:.3f}")
@@ -80,7 +88,11 @@ def main() -> None:
             ours, ik, ratio = paired([*base[:-2], "--trial", str(RES / "subject01_walk1.trc"), "--out", str(d / "o3"), "--side", "both"], [sys.executable, "ik.py"], cwd=str(d / "ik"))
             out["cli_vs_opensim_whole_process_ratio"] = (1.0 / ratio, "x")
             print(f"subject01: bonepose {ours} against OpenSim {ik}: OpenSim's wall over ours {1.0 / ratio:.3f}")
-        env = dict(os.environ, NUMBA_CACHE_DIR=str(d / "numba-cache"))
+            tables = [*base[:-2], "--trial", str(RES / "subject01_walk1.trc"), "--out", str(d / "o8"), "--side", "both", "--no-report", "--no-recording"]
+            ours, ik, ratio = paired(tables, [sys.executable, "ik.py"], cwd=str(d / "ik"))
+            out["cli_tables_vs_opensim_whole_process_ratio"] = (1.0 / ratio, "x")
+            print(f"subject01, the tables alone: bonepose {ours} against OpenSim {ik}: OpenSim's wall over ours {1.0 / ratio:.3f}")
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(d / "numba-cache"), BONEPOSE_CACHE_DIR=str(d / "bonepose-cache"))
         r = runs([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o4"), "--no-report"], n=1, warmup=0, env=env)
         out["first_run_s"] = (r.wall_s, "s")
     update_summary(ROOT / "results" / "bench" / "summary.csv", out)

@@ -1,7 +1,8 @@
 """Benchmark: GOM's speed, single-threaded, against its competitors in the same run.
 
 1. Throughput on the paper's model (20 simulated trials, 940 frames): the
-   batched solver (compiled kernel, and the pure-numpy path), the per-frame
+   batched solver (the C kernel, the default; Numba's kernel, alternated with
+   it; the pure-numpy path), the per-frame
    ``scipy.optimize.least_squares`` reference, and a per-frame Python
    Gauss–Newton loop.
 2. Real data: bilateral GOM against OpenSim 4.6's ``InverseKinematicsTool``
@@ -59,6 +60,17 @@ def median_time(f, repeats: int) -> float:
     return statistics.median(ts)
 
 
+def median_times_alternated(fs, repeats: int) -> list[float]:
+    """The median time of each of ``fs``, run in turn ``repeats`` times (a drift of the machine's speed hits them alike)."""
+    ts: list[list[float]] = [[] for _ in fs]
+    for _ in range(repeats):
+        for f, t in zip(fs, ts, strict=True):
+            t0 = time.perf_counter()
+            f()
+            t.append(time.perf_counter() - t0)
+    return [statistics.median(t) for t in ts]
+
+
 def config() -> dict:
     """config.yaml validated against the workflow's schema, its defaults filled, as the workflow reads it."""
     from snakemake.utils import validate
@@ -112,7 +124,10 @@ def throughput(repeats: int) -> dict[str, tuple[float, str]]:
         rows.append((name, n, t, n / t))
         print(f"  {name:28s} {n:6d} frames  {t * 1e3:9.2f} ms  {n / t:10.0f} frames/s", flush=True)
 
-    add("gom_batched_numba", frames, median_time(lambda: gom.reconstruct_many(model, trials), max(repeats, 5)))
+    gom.reconstruct_many(model, trials, gom.GomOptions(backend="numba"))
+    t_c, t_numba = median_times_alternated([lambda: gom.reconstruct_many(model, trials), lambda: gom.reconstruct_many(model, trials, gom.GomOptions(backend="numba"))], max(repeats, 9))
+    add("gom_batched_c", frames, t_c)
+    add("gom_batched_numba", frames, t_numba)
     add("gom_batched_numpy", frames, median_time(lambda: gom.reconstruct_many(model, trials, gom.GomOptions(backend="numpy")), repeats))
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -124,12 +139,14 @@ def throughput(repeats: int) -> dict[str, tuple[float, str]]:
             f.write(f"{r[0]},{r[1]},{r[2]:.6f},{r[3]:.1f}\n")
     fps = {r[0]: r[3] for r in rows}
     return {
-        "gom_paper_fps": (fps["gom_batched_numba"], "frames/s"),
+        "gom_paper_fps": (fps["gom_batched_c"], "frames/s"),
+        "gom_numba_paper_fps": (fps["gom_batched_numba"], "frames/s"),
+        "gom_c_vs_numba_ratio": (fps["gom_batched_c"] / fps["gom_batched_numba"], "x"),
         "gom_numpy_paper_fps": (fps["gom_batched_numpy"], "frames/s"),
         "least_squares_fps": (fps["least_squares_per_frame"], "frames/s"),
         "python_gauss_newton_fps": (fps["python_gauss_newton_per_frame"], "frames/s"),
-        "gom_vs_least_squares_ratio": (fps["gom_batched_numba"] / fps["least_squares_per_frame"], "x"),
-        "gom_vs_python_gauss_newton_ratio": (fps["gom_batched_numba"] / fps["python_gauss_newton_per_frame"], "x"),
+        "gom_vs_least_squares_ratio": (fps["gom_batched_c"] / fps["least_squares_per_frame"], "x"),
+        "gom_vs_python_gauss_newton_ratio": (fps["gom_batched_c"] / fps["python_gauss_newton_per_frame"], "x"),
     }
 
 

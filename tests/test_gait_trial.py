@@ -185,6 +185,14 @@ def test_a_map_without_feet_says_there_are_no_events_and_still_writes_every_file
     assert _rows(tmp_path / "out" / "cycles.csv") == [] and _rows(tmp_path / "out" / "events.csv") == []
 
 
+def test_no_recording_skips_the_recording_alone(tmp_path):
+    from bonepose.labtrial import OUTPUTS
+
+    r = run_cli(*S01_ARGS, "--no-recording", "--out", str(tmp_path / "out"))
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(f for f in OUTPUTS if f != "recording.rrd")
+
+
 def test_no_report_skips_the_figure_and_refuses_a_normative_band(tmp_path):
     from bonepose.labtrial import OUTPUTS
 

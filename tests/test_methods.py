@@ -76,7 +76,7 @@ def _distance_to_optimum(model, poses, markers):
     return np.abs(np.linalg.solve(H, g[..., None])[..., 0]).max()
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
 @pytest.mark.parametrize("k", [0, 7, 13])
 def test_batched_gom_matches_least_squares_reference(model, trials, k, backend):
     """Both GOM backends and the polished least_squares reference sit on the optimum: |H⁻¹g| < 1e-12 for all
@@ -142,7 +142,7 @@ def test_gom_with_missing_marker_uses_the_rest(model, truth):
     assert dp < 1e-6
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
 def test_hinge_knee_recovers_a_hinge_truth_from_a_perturbed_start(model, truth, backend):
     """A hinge joint plugs into GOM unchanged: from a start 0.3 rad off at the knee, 0.1 rad at the hip and
     pelvis and 2 cm at the root, a hinge-knee truth is recovered exactly, knee flexion included."""

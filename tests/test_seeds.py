@@ -1,7 +1,7 @@
 """The solver's claims at 20 seeds, not at one: every draw of the artefact, not only seed 1999's (issue 25).
 
 At each seed, on two trials: GOM converges on every frame and sits on the
-optimum (Newton distance |H⁻¹g| < 1e-12) on both backends, which agree; a
+optimum (Newton distance |H⁻¹g| < 1e-12) on the C kernel and numpy, which agree (and C gives Numba's bits); a
 batch of trials equals the trials alone, for GOM and gom_irls; the polished
 least_squares reference agrees with GOM; every method converges and flags
 no frame, gom_irls's weights settle; and, without artefact, every method
@@ -38,8 +38,10 @@ def test_gom_claims_hold_at_every_seed(seed, model, truth, sim):
     trials = [simulate_trial(model, truth, s, k).markers for k in (0, s.trials - 1)]
     many = gom.reconstruct_many(model, trials)
     for m, b in zip(trials, many, strict=True):
-        a = gom.reconstruct(model, m, gom.GomOptions(backend="numba"))
+        a = gom.reconstruct(model, m, gom.GomOptions(backend="c"))
+        n = gom.reconstruct(model, m, gom.GomOptions(backend="numba"))
         c = gom.reconstruct(model, m, gom.GomOptions(backend="numpy"))
+        assert np.array_equal(a.poses.R, n.poses.R) and np.array_equal(a.iterations, n.iterations), seed  # C = Numba, bit for bit
         assert a.converged.all() and c.converged.all(), seed
         assert _certificate(model, a.poses, m) < 1e-12 and _certificate(model, c.poses, m) < 1e-12, seed
         assert np.abs(a.poses.R - c.poses.R).max() < 1e-11  # kernel = numpy

@@ -97,7 +97,7 @@ def test_negative_amplitude_is_rejected(tmp_path):
 def test_code_hash_follows_the_imports():
     scripts = ROOT / "workflow" / "scripts"
     rec = {p.name for p in dependencies(scripts / "reconstruct.py")}
-    assert {"solver.py", "kernel.py", "som.py", "dm.py", "model.py"} <= rec
+    assert {"solver.py", "kernel.py", "kernels.c", "som.py", "dm.py", "model.py"} <= rec  # the C kernels count as their package's source
     assert "figures.py" not in rec
     fig = {p.name for p in dependencies(scripts / "figures.py")}
     assert "figures.py" in fig and "solver.py" not in fig

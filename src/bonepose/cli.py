@@ -133,6 +133,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--filter-hz", type=float, metavar="HZ", help="low-pass the movement trial's markers at HZ first: Butterworth, order 4, forward and backward (zero lag; -6 dB at HZ). Off by default")
     r.add_argument("--fill-gaps", type=_whole(1, MAX_FILL_FRAMES), metavar="N", help="fill each marker's gaps of at most N frames by cubic spline first, each filled sample flagged. Off by default")
     r.add_argument("--no-report", action="store_true", help="do not draw the kinematics report figure (kinematics.png/.svg), which is most of a short trial's run time")
+    r.add_argument("--no-recording", action="store_true", help="do not write the Rerun recording (recording.rrd); with --no-report, the tables alone, without importing rerun or matplotlib")
     r.add_argument("--normative", type=Path, help="a normative band for the kinematics report, a CSV with joint, component, percent, mean_deg, sd_deg (bonepose ships none)")
     r.add_argument("--mot-map", type=Path, help="a YAML map of angles.mot's columns for an OpenSim model other than Gait2354 (see resources/motmaps/gait2354.yaml)")
     r.add_argument(
@@ -189,7 +190,7 @@ def _hip(a: argparse.Namespace) -> HipCentre:
 
 
 #: The options the CGM1 model defines for itself, with their defaults.
-_NOT_CGM1 = {"side": "both", "weighting": "trial_mean", "progression": "auto", "grf": None, "events": "auto", "mot_map": None, "normative": None, "filter_hz": None, "fill_gaps": None, "no_report": False, "feet": None, "hip_centre": "harrington", "hip_given_right": None, "hip_given_left": None, "knee_axis": "epicondyles", "ankle_axis": "malleoli", "functional": None, "functional_fallback": None, "gom_sc_centres": None}
+_NOT_CGM1 = {"side": "both", "weighting": "trial_mean", "progression": "auto", "grf": None, "events": "auto", "mot_map": None, "normative": None, "filter_hz": None, "fill_gaps": None, "no_report": False, "no_recording": False, "feet": None, "hip_centre": "harrington", "hip_given_right": None, "hip_given_left": None, "knee_axis": "epicondyles", "ankle_axis": "malleoli", "functional": None, "functional_fallback": None, "gom_sc_centres": None}
 
 
 def reconstruct_command(a: argparse.Namespace) -> None:
@@ -238,6 +239,7 @@ def reconstruct_command(a: argparse.Namespace) -> None:
         filter_hz=a.filter_hz,
         fill_gaps=a.fill_gaps,
         report=not a.no_report,
+        record=not a.no_recording,
         side_jobs=True,
     )
 

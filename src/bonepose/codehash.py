@@ -5,7 +5,9 @@ installed package. The workflow passes ``code_hash(script)`` as a param: the
 hash of every bonepose module the script imports, followed through the
 package's own imports (module-level and function-level alike; not those
 under ``if TYPE_CHECKING:``, which never run). A change to
-one method's module then reruns the jobs that use it, and no others.
+one method's module then reruns the jobs that use it, and no others. A
+package's C sources (``*.c`` beside its ``__init__.py``: the solver's
+kernels) count as part of the package.
 """
 
 from __future__ import annotations
@@ -100,6 +102,8 @@ def _closure(path: Path) -> frozenset[Path]:
                 if f is not None and f not in seen:
                     seen.add(f)
                     todo.append(f)
+                    if f.name == "__init__.py":
+                        seen.update(f.parent.glob("*.c"))  # compiled by the package, imported by nothing
     return frozenset(seen)
 
 

@@ -1,12 +1,15 @@
 """Compile the solver ahead of the first run: ``python -m bonepose.warm`` (``make env`` runs it).
 
-GOM's kernel and SOM's start are compiled by Numba on first use and cached on
-disk (``__pycache__`` beside :mod:`bonepose.methods.gom.kernel`, or
-``NUMBA_CACHE_DIR``). A first compile takes about
-:data:`bonepose.methods.gom.solver.COMPILE_SECONDS` s; without this step the
-first ``bonepose reconstruct`` pays it (and says so). This reconstructs a few
-frames of a synthetic two-legged model, which compiles every kernel that the
-CLI and the workflow use, and prints how long it took; with a warm cache it
+GOM's kernel and SOM's start run in C (:mod:`bonepose.methods.native`), built
+by the C compiler on first use into a cache (about
+:data:`bonepose.methods.native.BUILD_SECONDS` s), or in Numba, compiled on
+first use and cached on disk (``__pycache__`` beside
+:mod:`bonepose.methods.gom.kernel`, or ``NUMBA_CACHE_DIR``; about
+:data:`bonepose.methods.gom.solver.COMPILE_SECONDS` s). Without this step the
+first ``bonepose reconstruct`` pays the build (and says so). This builds the
+C library and reconstructs a few frames of a synthetic two-legged model by
+each compiled backend, which compiles every kernel that the CLI, the
+workflow and the tests use, and prints how long it took; with warm caches it
 takes a second.
 """
 
@@ -21,13 +24,14 @@ __all__ = ["warm", "main"]
 
 
 def warm() -> float:
-    """Compile (or load from the cache) the kernels of GOM and of its start; return the seconds it took."""
-    from .methods import gom
-    from .methods.gom.solver import kernel_available
+    """Build or compile (or load from the caches) the kernels of GOM and of its start, C's and Numba's; return the seconds it took."""
+    from .methods import gom, native
+    from .methods.gom import kernel
     from .model import BallJoint, FreeJoint, Model, Poses, Segment
 
     t0 = time.perf_counter()
-    if not kernel_available():
+    backends = [b for b, ok in (("c", native.available()), ("numba", kernel.compiled())) if ok]
+    if not backends:
         return 0.0
     rng = np.random.default_rng(0)
 
@@ -45,18 +49,21 @@ def warm() -> float:
     p = np.zeros((n, model.n_segments, 3))
     truth = model.forward(model.coordinates(Poses(R=R, p=p, segments=model.names)))
     markers = model.markers(truth) + rng.normal(scale=0.002, size=(n, len(model.marker_labels), 3))
-    gom.reconstruct(model, markers)
+    for backend in backends:
+        gom.reconstruct(model, markers, gom.GomOptions(backend=backend))  # type: ignore[arg-type]
     return time.perf_counter() - t0
 
 
 def main() -> int:
+    from .methods import native
     from .methods.gom.solver import kernel_available
 
     if not kernel_available():
-        print("bonepose: Numba is not available: the solver runs in numpy, nothing to compile")
+        print("bonepose: no C compiler and no Numba: the solver runs in numpy, nothing to compile")
         return 0
     seconds = warm()
-    print(f"bonepose: the solver is compiled and in Numba's cache ({seconds:.1f} s{', most of it compiling' if seconds > 3 else ''}); runs load it from there")
+    where = f"the C library {native.library_path()}" if native.available() else "Numba's cache (no C compiler: the C kernels are not built)"
+    print(f"bonepose: the solver is compiled, in {where} ({seconds:.1f} s{', most of it compiling' if seconds > 3 else ''}); runs load it from there")
     return 0
 
 

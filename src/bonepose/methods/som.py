@@ -38,20 +38,39 @@ def reconstruct(model: Model, markers: NDArray[np.float64]) -> Reconstruction:
     return Reconstruction.closed_form("som", poses, markers, valid, e.sum(axis=1), {"som_residual": e})
 
 
-def segment_fits_compiled(model: Model, markers: NDArray[np.float64]) -> tuple[Poses, NDArray[np.float64]] | None:
-    """:func:`segment_fits` by the compiled QCP (:mod:`.som_kernel`), or None where it cannot serve.
+def _compiled_fits(backend: str):
+    """The compiled QCP that ``backend`` asks for ("auto": C, else Numba), or None."""
+    if backend in ("auto", "c"):
+        from . import native
 
-    It serves complete trials (no missing marker) of models whose every
-    cluster has three markers, with Numba importable; elsewhere, and where a
-    fit is undefined (a degenerate cluster), the caller takes the SVD.
+        if native.available():
+            return native.segment_fits
+    if backend in ("auto", "numba"):
+        from . import som_kernel
+
+        if som_kernel.compiled():
+            return som_kernel.segment_fits
+    return None
+
+
+def segment_fits_compiled(model: Model, markers: NDArray[np.float64], backend: str = "auto") -> tuple[Poses, NDArray[np.float64]] | None:
+    """:func:`segment_fits` by the compiled QCP, or None where it cannot serve.
+
+    The QCP is C's (:mod:`.native`) or Numba's (:mod:`.som_kernel`), as
+    ``backend`` says (GOM's backends; "auto" takes C, else Numba; the two
+    give the same bits). It serves complete trials (no missing marker) of
+    models whose every cluster has three markers, with a kernel available;
+    elsewhere, and where a fit is undefined (a degenerate cluster), the
+    caller takes the SVD.
     """
-    from . import som_kernel
-
     counts = np.array([len(s.markers) for s in model.segments], dtype=np.int64)
-    if not som_kernel.compiled() or counts.min() < 3 or not np.all(np.isfinite(markers)):
+    if counts.min() < 3 or not np.all(np.isfinite(markers)):
+        return None
+    fits = _compiled_fits(backend)
+    if fits is None:
         return None
     first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
-    R, p, e = som_kernel.segment_fits(np.ascontiguousarray(markers, dtype=float), np.ascontiguousarray(model.marker_local), first, counts)
+    R, p, e = fits(np.ascontiguousarray(markers, dtype=float), np.ascontiguousarray(model.marker_local), first, counts)
     if not np.all(np.isfinite(e)):
         return None
     return Poses(R=R, p=p, segments=model.names), e

@@ -9,7 +9,7 @@ __all__ = ["GomOptions", "Weighting", "Backend", "WEIGHTINGS", "BACKENDS", "NOIS
 
 from ...settings import WEIGHTINGS, Weighting
 
-Backend = Literal["auto", "numba", "numpy"]
+Backend = Literal["auto", "c", "numba", "numpy"]
 BACKENDS: tuple[str, ...] = get_args(Backend)
 
 #: Safety factor on the cost's estimated rounding error (see Problem.objective_and_noise).
@@ -41,10 +41,12 @@ class GomOptions:
     gtol : float
         Converged when the largest gradient component, relative to the cost,
         is below this.
-    backend : {"auto", "numba", "numpy"}
-        The compiled kernel (:mod:`.kernel`) or the pure-numpy iteration;
-        ``auto`` takes the kernel where Numba is importable. They run the
-        same algorithm and agree to rounding.
+    backend : {"auto", "c", "numba", "numpy"}
+        A compiled kernel (C, :mod:`bonepose.methods.native`; Numba,
+        :mod:`.kernel`) or the pure-numpy iteration; ``auto`` takes C where
+        it is built or buildable, else Numba where it is importable, else
+        numpy. They run the same algorithm: C and Numba give the same bits,
+        numpy agrees to rounding.
     """
 
     weighting: Weighting = "trial_mean"

@@ -1,8 +1,9 @@
-"""GOM's damped Newton iteration: the compiled kernel, or the same algorithm in numpy.
+"""GOM's damped Newton iteration: a compiled kernel, or the same algorithm in numpy.
 
-:func:`solve` runs :mod:`.kernel` (Numba) where it can, or
+:func:`solve` runs the C kernel (:mod:`bonepose.methods.native`) where it
+can, else Numba's (:mod:`.kernel`), which gives the same bits; or
 :func:`solve_numpy`, batched over frames (converged frames drop out of the
-active set), where Numba is missing, the model's joint axes are not
+active set), where neither is available, the model's joint axes are not
 constant, or ``backend="numpy"``. Both take the full Newton step where its
 damped Hessian is positive definite and the Gauss–Newton one elsewhere, and
 accept a step unless it raises the cost by more than the cost's own
@@ -15,18 +16,46 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...model import Coordinates
-from . import kernel
 from .options import NOISE_FACTOR, GomOptions
 from .problem import Problem
 
 Array = NDArray[np.float64]
 
-__all__ = ["solve", "solve_numpy", "kernel_available", "kernel_cached", "newton_step", "COMPILE_SECONDS"]
+__all__ = ["solve", "solve_numpy", "kernel_available", "kernel_cached", "compiled_kernel", "newton_step", "COMPILE_SECONDS"]
 
 
 def kernel_available() -> bool:
-    """True where the compiled kernel runs (Numba importable, not turned off)."""
+    """True where a compiled kernel runs (the C library, or Numba importable; not turned off)."""
+    from .. import native
+
+    if native.available():
+        return True
+    from . import kernel
+
     return kernel.compiled()
+
+
+def compiled_kernel(backend: str):
+    """The compiled ``solve_frames`` that ``backend`` asks for ("auto": C, else Numba), or None for numpy.
+
+    Raises RuntimeError where ``backend`` names a kernel that is not available here.
+    """
+    if backend in ("auto", "c"):
+        from .. import native
+
+        if native.available():
+            return native.solve_frames
+        if backend == "c":
+            raise RuntimeError("the C GOM backend is not available (no C compiler, the build failed, or BONEPOSE_NATIVE=0)")
+    if backend in ("auto", "numba"):
+        from . import kernel
+
+        if kernel.compiled():
+            _announce_compile()
+            return kernel.solve_frames
+        if backend == "numba":
+            raise RuntimeError("the numba GOM backend is not available (Numba not importable, or BONEPOSE_NUMBA=0)")
+    return None
 
 
 #: About how long the kernel's first compile takes on a laptop-class core (s), for the message that announces it.
@@ -34,9 +63,11 @@ COMPILE_SECONDS = 25
 
 
 def kernel_cached() -> bool:
-    """True when this process has the compiled kernel, or Numba's cache on disk has it (so no compile is due)."""
+    """True when this process has Numba's kernel, or Numba's cache on disk has it (so no compile is due)."""
     import glob
     import os
+
+    from . import kernel
 
     if getattr(kernel.solve_frames, "signatures", None):
         return True
@@ -82,21 +113,20 @@ def solve(
         ``converged`` (N,) bool, ``iterations`` (N,) int, ``cost`` and
         ``initial_cost`` (N,) float.
     """
-    if options.backend != "numpy":
-        enc = problem.kernel_model if kernel_available() else None
-        if enc is not None:
-            _announce_compile()
-            par, jc, axes, naxes, col, anc, seg_of, local = enc
-            present = np.all(np.isfinite(markers), axis=-1)
-            wm = np.ascontiguousarray(np.where(present, w, 0.0), dtype=float)
-            y = np.ascontiguousarray(np.where(present[..., None], markers, 0.0), dtype=float)
-            R, p, conv, nit, cost, c0 = kernel.solve_frames(
-                y, wm, np.ascontiguousarray(q0.rotations, dtype=float), np.ascontiguousarray(q0.root_position, dtype=float),
-                par, jc, axes, naxes, col, anc, seg_of, local, int(options.max_iter), float(options.xtol), float(options.gtol), NOISE_FACTOR * float(np.finfo(float).eps),
-            )  # fmt: skip
-            return Coordinates(root_position=p, rotations=R), {"converged": conv, "iterations": nit, "cost": cost, "initial_cost": c0}
-        if options.backend == "numba":
-            raise RuntimeError("the numba GOM backend is not available (Numba not importable, BONEPOSE_NUMBA=0, or a joint with varying axes)")
+    enc = problem.kernel_model if options.backend != "numpy" else None
+    if enc is None and options.backend in ("c", "numba"):
+        raise RuntimeError(f"the {options.backend} GOM backend does not serve this model: a joint's axes are not constant")
+    solve_frames = compiled_kernel(options.backend) if enc is not None else None
+    if solve_frames is not None:
+        par, jc, axes, naxes, col, anc, seg_of, local = enc
+        present = np.all(np.isfinite(markers), axis=-1)
+        wm = np.ascontiguousarray(np.where(present, w, 0.0), dtype=float)
+        y = np.ascontiguousarray(np.where(present[..., None], markers, 0.0), dtype=float)
+        R, p, conv, nit, cost, c0 = solve_frames(
+            y, wm, np.ascontiguousarray(q0.rotations, dtype=float), np.ascontiguousarray(q0.root_position, dtype=float),
+            par, jc, axes, naxes, col, anc, seg_of, local, int(options.max_iter), float(options.xtol), float(options.gtol), NOISE_FACTOR * float(np.finfo(float).eps),
+        )  # fmt: skip
+        return Coordinates(root_position=p, rotations=R), {"converged": conv, "iterations": nit, "cost": cost, "initial_cost": c0}
     return solve_numpy(problem, markers, q0, w, options)
 
 

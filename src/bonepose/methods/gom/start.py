@@ -59,7 +59,7 @@ def weights_from_residuals(model: Model, e: Array, weighting: str, bounds: NDArr
 
 def som_fits(model: Model, markers: Array, options: GomOptions) -> tuple[Poses, Array]:
     """SOM poses and residuals (N, S) m²: compiled (QCP) on complete trials where it can, else numpy's SVD."""
-    fast = segment_fits_compiled(model, markers) if options.backend != "numpy" else None
+    fast = segment_fits_compiled(model, markers, options.backend) if options.backend != "numpy" else None
     return fast if fast is not None else segment_fits(model, markers)
 
 

@@ -1,0 +1,190 @@
+"""The compiled kernels in C (``kernels.c``): GOM's iteration and SOM's fit, loaded through ctypes.
+
+The same algorithms, step for step, as the Numba kernels
+(:mod:`bonepose.methods.gom.kernel`, :mod:`bonepose.methods.som_kernel`),
+which stay as the fallback. What the C library changes is the start-up: it
+loads in milliseconds, where Numba's import and first use of its cache cost
+about a second in every process (every ``bonepose reconstruct``, every
+workflow job). ctypes releases the GIL during a call, so threads solve chunks
+side by side (:func:`bonepose.methods.gom.reconstruct_parallel`).
+
+The library is built by the C compiler (``$CC``, else ``cc``) once per
+source, compiler and architecture, into ``__pycache__`` beside this module (or
+``$BONEPOSE_CACHE_DIR``, or ``~/.cache/bonepose`` where the package is
+read-only); ``make env`` builds it (``python -m bonepose.warm``). A process
+that finds no library builds it, saying so (about a second). Where no
+compiler is found or the build fails, :func:`library` is None and the
+solver takes Numba's kernel, else numpy's. ``BONEPOSE_NATIVE=0`` turns the
+C kernels off.
+
+Compiled with ``-O3 -ffp-contract=off`` for the architecture's baseline: no
+fused multiply-adds, so every operation rounds as in the Numba kernel, and
+the two give the same bits (a test pins it). Measured alternately in one
+process on the paper's 940 frames: 1.42x Numba's kernel; ``-O3`` 8% faster
+than ``-O2``. ``-march=native`` gave 5% more, not worth a library per
+processor (a cluster's machines share one cache).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import logging
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["library", "available", "library_path", "build", "solve_frames", "segment_fits", "BUILD_SECONDS"]
+
+SOURCE = Path(__file__).with_name("kernels.c")
+FLAGS = ("-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared", "-std=c99")
+ABI_VERSION = 1
+#: About how long the build takes (s), for the message that announces it.
+BUILD_SECONDS = 2
+
+_log = logging.getLogger("bonepose")
+_lib: ctypes.CDLL | None = None
+_tried = False
+
+_i64 = ctypes.c_int64
+_ptr = ctypes.c_void_p
+_dbl = ctypes.c_double
+
+
+def _compiler() -> str | None:
+    cc = os.environ.get("CC") or "cc"
+    return shutil.which(cc.split()[0]) and cc
+
+
+def _cache_dir() -> Path:
+    if os.environ.get("BONEPOSE_CACHE_DIR"):
+        return Path(os.environ["BONEPOSE_CACHE_DIR"])
+    here = Path(__file__).parent / "__pycache__"
+    try:
+        here.mkdir(exist_ok=True)
+        if os.access(here, os.W_OK):
+            return here
+    except OSError:
+        pass
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "bonepose"
+
+
+def library_path(cc: str | None = None) -> Path:
+    """Where the library for this source, compiler and architecture is (or would be) kept."""
+    key = hashlib.sha256()
+    for part in (SOURCE.read_bytes(), (cc or _compiler() or "").encode(), " ".join(FLAGS).encode(), platform.machine().encode(), sys.platform.encode()):
+        key.update(part)
+        key.update(b"\0")
+    suffix = ".dll" if sys.platform == "win32" else ".dylib" if sys.platform == "darwin" else ".so"
+    return _cache_dir() / f"bonepose_kernels-{key.hexdigest()[:16]}{suffix}"
+
+
+def build(announce: bool = True) -> Path | None:
+    """Build the library if it is not there (atomically: concurrent builds are safe); its path, or None without a compiler."""
+    cc = _compiler()
+    if cc is None:
+        _log.debug("no C compiler (%s): the C kernels are not built", os.environ.get("CC") or "cc")
+        return None
+    out = library_path(cc)
+    if out.exists():
+        return out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if announce:
+        _log.info("compiling the solver's C kernels (once, about %d s; later runs load them)", BUILD_SECONDS)
+    fd, tmp = tempfile.mkstemp(prefix=out.stem + ".", suffix=out.suffix + ".tmp", dir=out.parent)
+    os.close(fd)
+    try:
+        r = subprocess.run([*cc.split(), *FLAGS, "-o", tmp, str(SOURCE), "-lm"], capture_output=True, text=True, check=False)
+        if r.returncode != 0:
+            _log.debug("building the C kernels failed: %s", r.stderr.strip()[:500])
+            return None
+        os.replace(tmp, out)
+        return out
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def library() -> ctypes.CDLL | None:
+    """The loaded library, built first if needed; None where it cannot be had or ``BONEPOSE_NATIVE=0``."""
+    global _lib, _tried
+    if _tried:
+        return _lib
+    _tried = True
+    if os.environ.get("BONEPOSE_NATIVE", "1") == "0":
+        return None
+    try:
+        path = build()
+        if path is None:
+            return None
+        lib = ctypes.CDLL(str(path))
+    except OSError as e:
+        _log.debug("loading the C kernels failed: %s", e)
+        return None
+    if lib.bp_abi_version() != ABI_VERSION:
+        return None
+    lib.bp_gom_solve_frames.restype = ctypes.c_int
+    lib.bp_gom_solve_frames.argtypes = [_i64, _i64, _i64] + [_ptr] * 4 + [_ptr] * 5 + [_ptr] * 3 + [_i64, _dbl, _dbl, _dbl] + [_ptr] * 4
+    lib.bp_som_segment_fits.restype = ctypes.c_int
+    lib.bp_som_segment_fits.argtypes = [_i64, _i64, _i64] + [_ptr] * 7
+    _lib = lib
+    return lib
+
+
+def available() -> bool:
+    """True where the C kernels run (built or buildable here, not turned off)."""
+    return library() is not None
+
+
+def _c(a: NDArray, dtype) -> NDArray:
+    return np.ascontiguousarray(a, dtype=dtype)
+
+
+def _call(status: int) -> None:
+    if status != 0:
+        raise MemoryError("the C kernel could not allocate its scratch memory")
+
+
+def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps):
+    """:func:`bonepose.methods.gom.kernel.solve_frames` in C: the same arguments and returns."""
+    lib = library()
+    assert lib is not None, "the C kernels are not available"
+    y, w = _c(markers, np.float64), _c(weights, np.float64)
+    N, M = y.shape[0], y.shape[1]
+    parent = _c(parent, np.int64)
+    S = parent.shape[0]
+    R = np.array(R0, dtype=np.float64, order="C", copy=True)
+    p = np.array(p0, dtype=np.float64, order="C", copy=True)
+    conv = np.zeros(N, dtype=np.bool_)
+    nit = np.zeros(N, dtype=np.int64)
+    cost = np.empty(N)
+    init = np.empty(N)
+    args = [_c(jc, np.float64), _c(axes, np.float64), _c(naxes, np.int64), _c(col, np.int64), _c(anc, np.bool_), _c(seg_of, np.int64), _c(local, np.float64)]
+    _call(
+        lib.bp_gom_solve_frames(
+            N, S, M, y.ctypes.data, w.ctypes.data, R.ctypes.data, p.ctypes.data, parent.ctypes.data, *(a.ctypes.data for a in args),
+            int(max_iter), float(xtol), float(gtol), float(noise_eps), conv.ctypes.data, nit.ctypes.data, cost.ctypes.data, init.ctypes.data,
+        )  # fmt: skip
+    )
+    return R, p, conv, nit, cost, init
+
+
+def segment_fits(markers, local, first, count):
+    """:func:`bonepose.methods.som_kernel.segment_fits` in C: R (N, S, 3, 3), p (N, S, 3), e (N, S) in m²."""
+    lib = library()
+    assert lib is not None, "the C kernels are not available"
+    y, loc = _c(markers, np.float64), _c(local, np.float64)
+    first, count = _c(first, np.int64), _c(count, np.int64)
+    N, M, S = y.shape[0], y.shape[1], first.shape[0]
+    R = np.empty((N, S, 3, 3))
+    p = np.empty((N, S, 3))
+    e = np.empty((N, S))
+    _call(lib.bp_som_segment_fits(N, S, M, y.ctypes.data, loc.ctypes.data, first.ctypes.data, count.ctypes.data, R.ctypes.data, p.ctypes.data, e.ctypes.data))
+    return R, p, e

@@ -1,0 +1,520 @@
+/*
+ * bonepose's compiled kernels in C: GOM's damped Newton iteration and SOM's QCP
+ * rigid fit, one frame at a time.
+ *
+ * The same algorithms, step for step and in the same order of operations, as
+ * bonepose/methods/gom/kernel.py and bonepose/methods/som_kernel.py (Numba),
+ * which document them. bonepose/methods/native/__init__.py builds this file
+ * into a shared library (the C compiler, once per source and machine) and
+ * calls it through ctypes, which releases the GIL for the call: threads solve
+ * chunks side by side. No Python API is used, so the library loads in
+ * milliseconds where Numba's first use costs a second.
+ *
+ * Arrays are C-contiguous float64 (int64 for indices, one byte for booleans);
+ * the shapes are those of the Numba kernels' arguments. Returns 0, or -1 when
+ * scratch memory could not be had.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef int64_t i64;
+
+/* Rodrigues' formula into out (3, 3), with the series near zero as in so3.exp_so3. */
+static void exp3(double w0, double w1, double w2, double *out) {
+    double t2 = w0 * w0 + w1 * w1 + w2 * w2;
+    double a, b;
+    if (t2 < 1e-12) {
+        a = 1.0 - t2 / 6.0;
+        b = 0.5 - t2 / 24.0;
+    } else {
+        double t = sqrt(t2);
+        a = sin(t) / t;
+        b = (1.0 - cos(t)) / t2;
+    }
+    out[0] = 1.0 + b * (-w2 * w2 - w1 * w1);
+    out[1] = -a * w2 + b * (w0 * w1);
+    out[2] = a * w1 + b * (w0 * w2);
+    out[3] = a * w2 + b * (w0 * w1);
+    out[4] = 1.0 + b * (-w2 * w2 - w0 * w0);
+    out[5] = -a * w0 + b * (w1 * w2);
+    out[6] = -a * w1 + b * (w0 * w2);
+    out[7] = a * w0 + b * (w1 * w2);
+    out[8] = 1.0 + b * (-w1 * w1 - w0 * w0);
+}
+
+/* out = R v + p for one point. */
+static inline void transform(const double *R, const double *p, const double *v, double *out) {
+    for (int i = 0; i < 3; i++) out[i] = p[i] + R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2];
+}
+
+static void forward(i64 S, const double *Rrel, const double *proot, const i64 *parent, const double *jc, double *Rw, double *pw) {
+    for (int i = 0; i < 3; i++) {
+        pw[i] = proot[i];
+        for (int j = 0; j < 3; j++) Rw[3 * i + j] = Rrel[3 * i + j];
+    }
+    for (i64 s = 1; s < S; s++) {
+        i64 a = parent[s];
+        transform(Rw + 9 * a, pw + 3 * a, jc + 3 * s, pw + 3 * s);
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) {
+                double v = 0.0;
+                for (int k = 0; k < 3; k++) v += Rw[9 * a + 3 * i + k] * Rrel[9 * s + 3 * k + j];
+                Rw[9 * s + 3 * i + j] = v;
+            }
+    }
+}
+
+/* Model markers x, residuals r = x - y (0 where w = 0); out = (cost, its rounding size / eps). */
+static void residuals(i64 M, const double *Rw, const double *pw, const i64 *seg_of, const double *local, const double *y, const double *w, double *x, double *r, double *out) {
+    double cost = 0.0, noise = 0.0;
+    for (i64 k = 0; k < M; k++) {
+        i64 s = seg_of[k];
+        transform(Rw + 9 * s, pw + 3 * s, local + 3 * k, x + 3 * k);
+        if (w[k] > 0.0) {
+            double c = 0.0, z = 0.0;
+            for (int i = 0; i < 3; i++) {
+                double d = x[3 * k + i] - y[3 * k + i];
+                r[3 * k + i] = d;
+                c += d * d;
+                z += fabs(d) * (fabs(x[3 * k + i]) + fabs(y[3 * k + i]));
+            }
+            cost += w[k] * c;
+            noise += w[k] * z;
+        } else {
+            r[3 * k] = r[3 * k + 1] = r[3 * k + 2] = 0.0;
+        }
+    }
+    out[0] = cost;
+    out[1] = noise;
+}
+
+/* T[:, :nb] = B (3, 3) times segment b's world axes Aw[b] (3, nb); T is (3, 3). */
+static inline void times_axes(const double *B, const double *Aw, i64 b, i64 nb, double *T) {
+    const double *A = Aw + 9 * b;
+    for (int i = 0; i < 3; i++)
+        for (i64 kk = 0; kk < nb; kk++) T[3 * i + kk] = B[3 * i] * A[kk] + B[3 * i + 1] * A[3 + kk] + B[3 * i + 2] * A[6 + kk];
+}
+
+/* Segment a's world axis ka dotted with column kb of T. */
+static inline double axis_dot(const double *Aw, i64 a, i64 ka, const double *T, i64 kb) {
+    const double *A = Aw + 9 * a;
+    return A[ka] * T[kb] + A[3 + ka] * T[3 + kb] + A[6 + ka] * T[6 + kb];
+}
+
+typedef struct {
+    double *W, *m1, *M2, *qs, *ps, *Nm, *Aw;
+} Moments;
+
+static void normal_equations(i64 S, i64 M, i64 P, const double *Rw, const double *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc, const i64 *seg_of,
+                             const double *x, const double *r, const double *w, Moments *mo, double *H, double *Hs, double *g) {
+    double *W = mo->W, *m1 = mo->m1, *M2 = mo->M2, *qs = mo->qs, *ps = mo->ps, *Nm = mo->Nm, *Aw = mo->Aw;
+    double B[9], T[9];
+    for (i64 s = 0; s < S; s++) {
+        W[s] = 0.0;
+        for (int i = 0; i < 3; i++) {
+            m1[3 * s + i] = qs[3 * s + i] = ps[3 * s + i] = 0.0;
+            for (int j = 0; j < 3; j++) M2[9 * s + 3 * i + j] = Nm[9 * s + 3 * i + j] = 0.0;
+        }
+    }
+    for (i64 k = 0; k < M; k++) {
+        double wk = w[k];
+        if (wk == 0.0) continue;
+        i64 s = seg_of[k];
+        const double *xk = x + 3 * k, *rk = r + 3 * k;
+        W[s] += wk;
+        double x0 = wk * xk[0], x1 = wk * xk[1], x2 = wk * xk[2];
+        m1[3 * s] += x0;
+        m1[3 * s + 1] += x1;
+        m1[3 * s + 2] += x2;
+        for (int i = 0; i < 3; i++) {
+            double wxi = wk * xk[i];
+            for (int j = 0; j < 3; j++) {
+                M2[9 * s + 3 * i + j] += wxi * xk[j];
+                Nm[9 * s + 3 * i + j] += wxi * rk[j];
+            }
+            qs[3 * s + i] += wk * rk[i];
+        }
+        ps[3 * s] += x1 * rk[2] - x2 * rk[1];
+        ps[3 * s + 1] += x2 * rk[0] - x0 * rk[2];
+        ps[3 * s + 2] += x0 * rk[1] - x1 * rk[0];
+    }
+    for (i64 s = S - 1; s > 0; s--) {
+        i64 a = parent[s];
+        W[a] += W[s];
+        for (int i = 0; i < 3; i++) {
+            m1[3 * a + i] += m1[3 * s + i];
+            qs[3 * a + i] += qs[3 * s + i];
+            ps[3 * a + i] += ps[3 * s + i];
+            for (int j = 0; j < 3; j++) {
+                M2[9 * a + 3 * i + j] += M2[9 * s + 3 * i + j];
+                Nm[9 * a + 3 * i + j] += Nm[9 * s + 3 * i + j];
+            }
+        }
+    }
+    /* world axes of every joint: the parent's rotation times the joint's axes */
+    for (i64 s = 0; s < S; s++) {
+        i64 a = parent[s];
+        for (i64 kk = 0; kk < naxes[s]; kk++)
+            for (int i = 0; i < 3; i++) {
+                if (a < 0) {
+                    Aw[9 * s + 3 * i + kk] = axes[9 * s + 3 * i + kk];
+                } else {
+                    double v = 0.0;
+                    for (int j = 0; j < 3; j++) v += Rw[9 * a + 3 * i + j] * axes[9 * s + 3 * j + kk];
+                    Aw[9 * s + 3 * i + kk] = v;
+                }
+            }
+    }
+    memset(H, 0, sizeof(double) * P * P);
+    memset(Hs, 0, sizeof(double) * P * P);
+    memset(g, 0, sizeof(double) * P);
+    for (int i = 0; i < 3; i++) {
+        H[P * i + i] = W[0];
+        g[i] = qs[i];
+    }
+    for (i64 a = 0; a < S; a++) {
+        double ca[3] = {pw[3 * a], pw[3 * a + 1], pw[3 * a + 2]};
+        double l0 = m1[3 * a] - W[a] * ca[0], l1 = m1[3 * a + 1] - W[a] * ca[1], l2 = m1[3 * a + 2] - W[a] * ca[2];
+        /* p - c x q, for the gradient */
+        const double *qa = qs + 3 * a;
+        double v0 = ps[3 * a] - (ca[1] * qa[2] - ca[2] * qa[1]);
+        double v1 = ps[3 * a + 1] - (ca[2] * qa[0] - ca[0] * qa[2]);
+        double v2 = ps[3 * a + 2] - (ca[0] * qa[1] - ca[1] * qa[0]);
+        for (i64 kk = 0; kk < naxes[a]; kk++) {
+            double e0 = Aw[9 * a + kk], e1 = Aw[9 * a + 3 + kk], e2 = Aw[9 * a + 6 + kk];
+            i64 c = col[a] + kk;
+            /* translation-rotation block: -(lever x axis) */
+            double t0 = -(l1 * e2 - l2 * e1), t1 = -(l2 * e0 - l0 * e2), t2 = -(l0 * e1 - l1 * e0);
+            H[c] = t0;
+            H[P + c] = t1;
+            H[2 * P + c] = t2;
+            H[P * c] = t0;
+            H[P * c + 1] = t1;
+            H[P * c + 2] = t2;
+            g[c] = e0 * v0 + e1 * v1 + e2 * v2;
+        }
+        for (i64 b = a; b < S; b++) {
+            if (!anc[S * a + b]) continue;
+            double cb[3] = {pw[3 * b], pw[3 * b + 1], pw[3 * b + 2]};
+            double Wb = W[b];
+            const double *mb = m1 + 3 * b, *M2b = M2 + 9 * b, *Nb = Nm + 9 * b, *qb = qs + 3 * b;
+            double dot = (M2b[0] + M2b[4] + M2b[8]) - (mb[0] * cb[0] + mb[1] * cb[1] + mb[2] * cb[2]) - (ca[0] * mb[0] + ca[1] * mb[1] + ca[2] * mb[2]) + Wb * (ca[0] * cb[0] + ca[1] * cb[1] + ca[2] * cb[2]);
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) {
+                    double outer = M2b[3 * i + j] - mb[i] * ca[j] - cb[i] * mb[j] + Wb * cb[i] * ca[j];
+                    B[3 * i + j] = (i == j ? dot : 0.0) - outer;
+                }
+            /* T = B Aw_b ; H_ab = Aw_a^T T */
+            times_axes(B, Aw, b, naxes[b], T);
+            for (i64 ka = 0; ka < naxes[a]; ka++)
+                for (i64 kb = 0; kb < naxes[b]; kb++) {
+                    double v = axis_dot(Aw, a, ka, T, kb);
+                    H[P * (col[a] + ka) + col[b] + kb] = v;
+                    H[P * (col[b] + kb) + col[a] + ka] = v;
+                }
+            /* second order: G = N_b - c_b q_b^T - (tr N_b - c_b . q_b) I ; K = Aw_a^T G Aw_b */
+            double tr = Nb[0] + Nb[4] + Nb[8] - (cb[0] * qb[0] + cb[1] * qb[1] + cb[2] * qb[2]);
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) B[3 * i + j] = Nb[3 * i + j] - cb[i] * qb[j] - (i == j ? tr : 0.0);
+            times_axes(B, Aw, b, naxes[b], T);
+            for (i64 ka = 0; ka < naxes[a]; ka++)
+                for (i64 kb = 0; kb < naxes[b]; kb++) {
+                    double v = axis_dot(Aw, a, ka, T, kb);
+                    if (a == b) {
+                        Hs[P * (col[a] + ka) + col[b] + kb] += 0.5 * v;
+                        Hs[P * (col[b] + kb) + col[a] + ka] += 0.5 * v;
+                    } else {
+                        Hs[P * (col[a] + ka) + col[b] + kb] = v;
+                        Hs[P * (col[b] + kb) + col[a] + ka] = v;
+                    }
+                }
+        }
+    }
+}
+
+/* Solve A out = b for symmetric positive definite A (n, n); 0 if A is not. */
+static int cholesky_solve(i64 n, const double *A, const double *b, double *L, double *out, double *inv) {
+    for (i64 j = 0; j < n; j++) {
+        double s = A[n * j + j];
+        for (i64 k = 0; k < j; k++) s -= L[n * j + k] * L[n * j + k];
+        if (!(s > 0.0)) return 0;
+        double d = 1.0 / sqrt(s);
+        inv[j] = d;
+        for (i64 i = j + 1; i < n; i++) {
+            s = A[n * i + j];
+            for (i64 k = 0; k < j; k++) s -= L[n * i + k] * L[n * j + k];
+            L[n * i + j] = s * d;
+        }
+    }
+    for (i64 i = 0; i < n; i++) {
+        double s = b[i];
+        for (i64 k = 0; k < i; k++) s -= L[n * i + k] * out[k];
+        out[i] = s * inv[i];
+    }
+    for (i64 i = n - 1; i >= 0; i--) {
+        double s = out[i];
+        for (i64 k = i + 1; k < n; k++) s -= L[n * k + i] * out[k];
+        out[i] = s * inv[i];
+    }
+    return 1;
+}
+
+static void retract(i64 S, const double *Rrel, const double *proot, const double *delta, const double *axes, const i64 *naxes, const i64 *col, double *Rout, double *pout) {
+    double E[9];
+    for (int i = 0; i < 3; i++) pout[i] = proot[i] + delta[i];
+    for (i64 s = 0; s < S; s++) {
+        double w0 = 0.0, w1 = 0.0, w2 = 0.0;
+        for (i64 kk = 0; kk < naxes[s]; kk++) {
+            double d = delta[col[s] + kk];
+            w0 += axes[9 * s + kk] * d;
+            w1 += axes[9 * s + 3 + kk] * d;
+            w2 += axes[9 * s + 6 + kk] * d;
+        }
+        exp3(w0, w1, w2, E);
+        const double *Rs = Rrel + 9 * s;
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) Rout[9 * s + 3 * i + j] = E[3 * i] * Rs[j] + E[3 * i + 1] * Rs[3 + j] + E[3 * i + 2] * Rs[6 + j];
+    }
+}
+
+static double dmax2(double a, double b) { return b > a ? b : a; } /* Python's max(a, b) */
+static double dmin2(double a, double b) { return b < a ? b : a; } /* Python's min(a, b) */
+
+/*
+ * LM for frames [0, N): R (N, S, 3, 3) and p (N, 3) hold the start and receive the solution;
+ * converged (N,) bytes, iterations (N,), cost (N,) and initial_cost (N,) are written.
+ * weights (N, M) must already be 0 where a marker is missing.
+ */
+int bp_gom_solve_frames(i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
+                        const uint8_t *anc, const i64 *seg_of, const double *local, i64 max_iter, double xtol, double gtol, double noise_eps, uint8_t *converged, i64 *iterations, double *cost_out,
+                        double *init_out) {
+    i64 P = col[S - 1] + naxes[S - 1];
+    size_t nd = (size_t)(9 * S + 3 * S + 3 * M + 3 * M + 9 * S + S + 3 * S + 9 * S + 3 * S + 3 * S + 9 * S + 9 * S + 4 * P * P + 2 * P);
+    double *buf = calloc(nd, sizeof(double));
+    if (!buf) return -1;
+    double *q = buf;
+    double *Rw = q; q += 9 * S;
+    double *pw = q; q += 3 * S;
+    double *x = q; q += 3 * M;
+    double *r = q; q += 3 * M;
+    double *Rn = q; q += 9 * S;
+    Moments mo;
+    mo.W = q; q += S;
+    mo.m1 = q; q += 3 * S;
+    mo.M2 = q; q += 9 * S;
+    mo.qs = q; q += 3 * S;
+    mo.ps = q; q += 3 * S;
+    mo.Nm = q; q += 9 * S;
+    mo.Aw = q; q += 9 * S;
+    double *H = q; q += P * P;
+    double *Hs = q; q += P * P;
+    double *A = q; q += P * P;
+    double *L = q; q += P * P;
+    double *g = q; q += P;
+    double *delta = q; q += P;
+    double dinv[64], pn[3], cz[2];
+    double *dinvp = P <= 64 ? dinv : malloc(sizeof(double) * P);
+    if (!dinvp) {
+        free(buf);
+        return -1;
+    }
+    for (i64 n = 0; n < N; n++) {
+        const double *y = markers + 3 * M * n;
+        const double *w = weights + M * n;
+        double *Rf = R + 9 * S * n, *pf = p + 3 * n;
+        int finite = 1;
+        for (i64 k = 0; k < 9 * S; k++)
+            if (!isfinite(Rf[k])) finite = 0;
+        converged[n] = 0;
+        iterations[n] = 0;
+        forward(S, Rf, pf, parent, jc, Rw, pw);
+        residuals(M, Rw, pw, seg_of, local, y, w, x, r, cz);
+        double c = cz[0];
+        double z = cz[1] * noise_eps;
+        init_out[n] = c;
+        cost_out[n] = c;
+        if (!(finite && isfinite(c))) continue;
+        double lam = 1e-3;
+        for (i64 it = 0; it < max_iter; it++) {
+            normal_equations(S, M, P, Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, &mo, H, Hs, g);
+            double dmax = 0.0;
+            for (i64 i = 0; i < P; i++)
+                if (H[P * i + i] > dmax) dmax = H[P * i + i];
+            for (i64 i = 0; i < P; i++) g[i] = -g[i];
+            /* the Newton step where the damped full Hessian is positive definite, else Gauss-Newton */
+            for (i64 i = 0; i < P; i++) {
+                for (i64 j = 0; j < P; j++) A[P * i + j] = H[P * i + j] + Hs[P * i + j];
+                A[P * i + i] += lam * (H[P * i + i] + 1e-9 * dmax + 1e-15);
+            }
+            if (!cholesky_solve(P, A, g, L, delta, dinvp)) {
+                for (i64 i = 0; i < P; i++) {
+                    for (i64 j = 0; j < P; j++) A[P * i + j] = H[P * i + j];
+                    A[P * i + i] += lam * (H[P * i + i] + 1e-9 * dmax + 1e-15);
+                }
+                if (!cholesky_solve(P, A, g, L, delta, dinvp)) break;
+            }
+            retract(S, Rf, pf, delta, axes, naxes, col, Rn, pn);
+            forward(S, Rn, pn, parent, jc, Rw, pw);
+            residuals(M, Rw, pw, seg_of, local, y, w, x, r, cz);
+            double c_new = cz[0];
+            iterations[n] += 1;
+            int accept = c_new <= c + z;
+            double step = 0.0, grad = 0.0;
+            for (i64 i = 0; i < P; i++) {
+                step = dmax2(step, fabs(delta[i]));
+                grad = dmax2(grad, fabs(g[i]));
+            }
+            int done = step < xtol || grad <= gtol * dmax2(c, 1e-300) || c == 0.0;
+            if (accept) {
+                memcpy(Rf, Rn, sizeof(double) * 9 * S);
+                pf[0] = pn[0];
+                pf[1] = pn[1];
+                pf[2] = pn[2];
+                c = c_new;
+                z = cz[1] * noise_eps;
+                lam = dmax2(lam / 100.0, 1e-12);
+            } else {
+                lam = dmin2(lam * 4.0, 1e12);
+            }
+            if (done) {
+                converged[n] = 1;
+                break;
+            }
+            if (!accept) { /* back to the kept point: its model markers and residuals */
+                forward(S, Rf, pf, parent, jc, Rw, pw);
+                residuals(M, Rw, pw, seg_of, local, y, w, x, r, cz);
+            }
+        }
+        cost_out[n] = c;
+    }
+    if (dinvp != dinv) free(dinvp);
+    free(buf);
+    return 0;
+}
+
+/* ---- SOM: QCP ---------------------------------------------------------------- */
+
+static double det3(double a00, double a01, double a02, double a10, double a11, double a12, double a20, double a21, double a22) {
+    return a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20);
+}
+
+/* Determinant of the 3x3 minor of the 4x4 A without row i and column j. */
+static double minor4(const double *A, int i, int j) {
+    int r0 = i == 0 ? 1 : 0, r1 = i <= 1 ? 2 : 1, r2 = i <= 2 ? 3 : 2;
+    int k0 = j == 0 ? 1 : 0, k1 = j <= 1 ? 2 : 1, k2 = j <= 2 ? 3 : 2;
+    return det3(A[4 * r0 + k0], A[4 * r0 + k1], A[4 * r0 + k2], A[4 * r1 + k0], A[4 * r1 + k1], A[4 * r1 + k2], A[4 * r2 + k0], A[4 * r2 + k1], A[4 * r2 + k2]);
+}
+
+/* Least-squares rigid fit y ≈ R x + v of one cluster of m markers; returns the residual, or NaN (degenerate). */
+static double qcp(i64 m, const double *local, const double *y, double *R, double *v) {
+    double S[9], K[16], A[16];
+    double xb0 = 0.0, xb1 = 0.0, xb2 = 0.0, yb0 = 0.0, yb1 = 0.0, yb2 = 0.0;
+    for (i64 k = 0; k < m; k++) {
+        xb0 += local[3 * k];
+        xb1 += local[3 * k + 1];
+        xb2 += local[3 * k + 2];
+        yb0 += y[3 * k];
+        yb1 += y[3 * k + 1];
+        yb2 += y[3 * k + 2];
+    }
+    double xb[3] = {xb0 / m, xb1 / m, xb2 / m}, yb[3] = {yb0 / m, yb1 / m, yb2 / m};
+    for (int i = 0; i < 9; i++) S[i] = 0.0;
+    double G = 0.0;
+    for (i64 k = 0; k < m; k++)
+        for (int i = 0; i < 3; i++) {
+            double xi = local[3 * k + i] - xb[i];
+            G += xi * xi;
+            double yi = y[3 * k + i] - yb[i];
+            G += yi * yi;
+            for (int j = 0; j < 3; j++) S[3 * i + j] += xi * (y[3 * k + j] - yb[j]);
+        }
+    double Sxx = S[0], Sxy = S[1], Sxz = S[2], Syx = S[3], Syy = S[4], Syz = S[5], Szx = S[6], Szy = S[7], Szz = S[8];
+    K[0] = Sxx + Syy + Szz;
+    K[1] = Syz - Szy;
+    K[2] = Szx - Sxz;
+    K[3] = Sxy - Syx;
+    K[5] = Sxx - Syy - Szz;
+    K[6] = Sxy + Syx;
+    K[7] = Szx + Sxz;
+    K[10] = -Sxx + Syy - Szz;
+    K[11] = Syz + Szy;
+    K[15] = -Sxx - Syy + Szz;
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < i; j++) K[4 * i + j] = K[4 * j + i];
+    /* characteristic polynomial λ^4 + c2 λ^2 + c1 λ + c0 (K is traceless) */
+    double c2 = 0.0;
+    for (int i = 0; i < 9; i++) c2 += S[i] * S[i];
+    c2 *= -2.0;
+    double c1 = -8.0 * det3(Sxx, Sxy, Sxz, Syx, Syy, Syz, Szx, Szy, Szz);
+    double c0 = 0.0;
+    for (int j = 0; j < 4; j++) c0 += (j % 2 == 0 ? 1.0 : -1.0) * K[j] * minor4(K, 0, j);
+    double lam = 0.5 * G;
+    for (int it = 0; it < 50; it++) {
+        double l2 = lam * lam;
+        double f = (l2 + c2) * l2 + c1 * lam + c0;
+        double df = 4.0 * l2 * lam + 2.0 * c2 * lam + c1;
+        if (df == 0.0) break;
+        double nw = lam - f / df;
+        if (fabs(nw - lam) <= 1e-15 * fabs(nw)) {
+            lam = nw;
+            break;
+        }
+        lam = nw;
+    }
+    double e = G - 2.0 * lam;
+    if (e < 0.0) e = 0.0;
+    /* eigenvector: the largest column of adj(K − λI) */
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) A[4 * i + j] = K[4 * i + j] - (i == j ? lam : 0.0);
+    double best = -1.0, q0 = 0.0, q1 = 0.0, q2 = 0.0, q3 = 0.0;
+    for (int j = 0; j < 4; j++) { /* adj(A) is symmetric: its column j is the cofactors of row j */
+        double sg = j % 2 == 0 ? 1.0 : -1.0;
+        double a0 = minor4(A, j, 0) * sg, a1 = -minor4(A, j, 1) * sg, a2 = minor4(A, j, 2) * sg, a3 = -minor4(A, j, 3) * sg;
+        double nrm = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3;
+        if (nrm > best) {
+            best = nrm;
+            q0 = a0;
+            q1 = a1;
+            q2 = a2;
+            q3 = a3;
+        }
+    }
+    double scale = 0.5 * G;
+    double floor_ = 1e-9 * scale * scale * scale;
+    if (!(best > floor_ * floor_)) {
+        for (int i = 0; i < 3; i++) v[i] = NAN;
+        for (int i = 0; i < 9; i++) R[i] = NAN;
+        return NAN;
+    }
+    double n = sqrt(best);
+    q0 /= n;
+    q1 /= n;
+    q2 /= n;
+    q3 /= n;
+    R[0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3;
+    R[1] = 2.0 * (q1 * q2 - q0 * q3);
+    R[2] = 2.0 * (q1 * q3 + q0 * q2);
+    R[3] = 2.0 * (q1 * q2 + q0 * q3);
+    R[4] = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3;
+    R[5] = 2.0 * (q2 * q3 - q0 * q1);
+    R[6] = 2.0 * (q1 * q3 - q0 * q2);
+    R[7] = 2.0 * (q2 * q3 + q0 * q1);
+    R[8] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3;
+    for (int i = 0; i < 3; i++) v[i] = yb[i] - (R[3 * i] * xb[0] + R[3 * i + 1] * xb[1] + R[3 * i + 2] * xb[2]);
+    return e;
+}
+
+/* SOM of every segment in every frame: markers (N, M, 3), local (M, 3); R (N, S, 3, 3), p (N, S, 3), e (N, S) written. */
+int bp_som_segment_fits(i64 N, i64 S, i64 M, const double *markers, const double *local, const i64 *first, const i64 *count, double *R, double *p, double *e) {
+    for (i64 n = 0; n < N; n++)
+        for (i64 s = 0; s < S; s++) {
+            i64 a = first[s];
+            e[S * n + s] = qcp(count[s], local + 3 * a, markers + 3 * (M * n + a), R + 9 * (S * n + s), p + 3 * (S * n + s));
+        }
+    return 0;
+}
+
+/* The source's version, so that a stale library is never loaded for a newer source. */
+int bp_abi_version(void) { return 1; }
