@@ -58,6 +58,23 @@ def test_markermaps_shipped_are_valid():
         assert "right" in mm.sides
 
 
+def test_markermap_fast_yaml_reads_what_the_strict_reader_reads():
+    """libyaml's loader, where it is installed, gives every shipped map as the strict Python loader gives it, and hands
+    what it would refuse (a duplicate key, an alias, a syntax error, a Python tag) to the strict loader, whose error is reported."""
+    import yaml
+
+    from bonepose.io.markermap import load_yaml
+
+    for p in (RESOURCES / "markermaps").glob("*.yaml"):
+        text = p.read_text(encoding="utf-8")
+        assert load_yaml(text) == load_yaml(text, fast=False)
+    for bad, message in (("a: 1\nb: 2\na: 3\n", "the key 'a' is given twice"), ("a: &x [1]\nb: *x\n", "an alias (*name) is not allowed"),
+                         ("a: [1\n", "while parsing a flow sequence"), ("a: !!python/name:os.system\n", "could not determine a constructor")):
+        with pytest.raises(yaml.YAMLError) as e:
+            load_yaml(bad)
+        assert message in str(e.value), bad
+
+
 def test_bad_markermap_names_the_key(tmp_path):
     p = tmp_path / "m.yaml"
     p.write_text("pelvis: {cluster: [A, B, C], landmarks: {asis_r: A, asis_l: B}}\nright: {thigh: {cluster: [D]}, shank: {cluster: [E]}}\n")

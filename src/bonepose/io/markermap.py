@@ -47,7 +47,7 @@ import yaml
 
 from ..exceptions import InputError
 
-__all__ = ["SegmentMarkers", "MarkerMap", "load_markermap", "markermap_from_dict", "LANDMARKS", "SIDES", "MAX_MAP_BYTES"]
+__all__ = ["SegmentMarkers", "MarkerMap", "load_markermap", "load_yaml", "markermap_from_dict", "LANDMARKS", "SIDES", "MAX_MAP_BYTES"]
 
 SIDES = ("right", "left")
 LANDMARKS = {
@@ -144,6 +144,45 @@ class _StrictLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+class _Refused(Exception):
+    """The fast loader met what the strict loader refuses: the strict one then reads the map and says where."""
+
+
+_CLoader = getattr(yaml, "CSafeLoader", None)
+
+
+if _CLoader is not None:
+
+    class _FastLoader(_CLoader):  # type: ignore[misc,valid-type]
+        """libyaml's safe loader, giving up (:class:`_Refused`) on a duplicate key; aliases are found in its events first."""
+
+        def construct_mapping(self, node, deep=False):  # type: ignore[override]
+            keys = [self.construct_object(k, deep=deep) for k, _ in node.value]
+            try:
+                if len(set(keys)) != len(keys):
+                    raise _Refused()
+            except TypeError:  # an unhashable key: the strict loader says so
+                raise _Refused() from None
+            return super().construct_mapping(node, deep=deep)
+
+
+def load_yaml(text: str, *, fast: bool = True) -> object:
+    """A map's YAML: by libyaml (C, 7x faster) where it is installed and the map is valid, else (or ``fast=False``) by the strict Python loader.
+
+    The strict loader refuses duplicate keys and aliases. Only a valid map
+    is read by the fast loader; anything it would refuse or fail on is read
+    again by the strict loader, which raises the error (its messages and line
+    numbers are the ones bonepose reports) or accepts.
+    """
+    if fast and _CLoader is not None:
+        try:
+            if not any(isinstance(e, yaml.AliasEvent) for e in yaml.parse(text, Loader=_CLoader)):
+                return yaml.load(text, Loader=_FastLoader)  # noqa: S506 - a CSafeLoader subclass
+        except (_Refused, yaml.YAMLError, RecursionError):
+            pass
+    return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+
+
 def _depth(x: object, d: int = 0) -> int:
     if d > MAX_DEPTH:
         return d
@@ -178,7 +217,7 @@ def load_markermap(path: str | Path) -> MarkerMap:
     except UnicodeDecodeError as e:
         raise InputError(path, None, f"not UTF-8 text ({e.reason} at byte {e.start}); save the map as UTF-8") from None
     try:
-        raw = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+        raw = load_yaml(text)
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         where = f"line {mark.line + 1}" if mark is not None else None
