@@ -73,7 +73,12 @@ class Problem:
         self.n_params: int = start
         self.parent: list[int] = model.parent_index()
         self.subtree_segments: list[list[int]] = [model.subtree(i) for i in range(model.n_segments)]
-        self.subtrees: list[NDArray] = [np.flatnonzero(np.isin(model.marker_segment, sub)) for sub in self.subtree_segments]
+
+    @cached_property
+    def subtrees(self) -> list[NDArray]:
+        """Per segment, the indices of the markers on it and below it (the numpy path's; the kernels take moments)."""
+        seg = self.model.marker_segment
+        return [np.flatnonzero(np.isin(seg, sub)) for sub in self.subtree_segments]
 
     # ---- the objective ---------------------------------------------------
     def objective(self, q: Coordinates, markers: Array, w: Array) -> Array:

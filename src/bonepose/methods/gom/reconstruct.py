@@ -100,9 +100,10 @@ def reconstruct_chunked(
     return result(model, q, info, markers, w, e)
 
 
-def result(model: Model, q: Coordinates, info: dict[str, NDArray], markers: Array, w: Array, e: Array, method: str = "gom") -> Reconstruction:
-    """The :class:`Reconstruction` of a solution ``q`` with the solver's ``info``, weights ``w`` and SOM residuals ``e``."""
-    poses = model.forward(q)
+def result(model: Model, q: Coordinates, info: dict[str, NDArray], markers: Array, w: Array, e: Array, method: str = "gom", poses: Poses | None = None) -> Reconstruction:
+    """The :class:`Reconstruction` of a solution ``q`` with the solver's ``info``, weights ``w`` and SOM residuals ``e``
+    (``poses``: ``model.forward(q)``, where the caller has it already)."""
+    poses = model.forward(q) if poses is None else poses
     return Reconstruction(
         method=method,
         poses=poses,
@@ -148,19 +149,26 @@ def reconstruct_parallel(model: Model, markers: Array, options: GomOptions = Gom
     blocks = [slice(a, min(a + block_frames, n)) for a in range(0, n, block_frames)]
     # SOM's compiled fit serves complete trials only, so a trial with gaps is fitted whole, as reconstruct() fits it
     parts = blocks if np.all(np.isfinite(markers)) else [slice(0, n)]
+    # every step that is frame by frame runs in the blocks (numpy releases the GIL too): the start's coordinates,
+    # the solve and the poses; the gap filling and the weights look across frames and run once, on the whole
+    def fit_block(sl: slice) -> tuple[Coordinates, Array]:
+        som, e = som_fits(model, markers[sl], options)
+        return model.coordinates(som), e
+
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        fits = list(pool.map(lambda sl: som_fits(model, markers[sl], options), parts))
-    som = Poses(R=np.concatenate([f[0].R for f in fits]), p=np.concatenate([f[0].p for f in fits]), segments=model.names)
+        fits = list(pool.map(fit_block, parts))
     e = np.concatenate([f[1] for f in fits])
-    q0 = fill_unplaced(model, model.coordinates(som))
+    q0 = fill_unplaced(model, Coordinates(root_position=np.concatenate([f[0].root_position for f in fits]), rotations=np.concatenate([f[0].rotations for f in fits])))
     w = weights_from_residuals(model, e, options.weighting)
     problem = Problem(model)
 
-    def solve_block(sl: slice) -> tuple[Coordinates, dict[str, NDArray]]:
-        return solve(problem, markers[sl], q0.take(np.arange(sl.start, sl.stop)), w[sl], options)
+    def solve_block(sl: slice) -> tuple[Coordinates, dict[str, NDArray], Poses]:
+        q, info = solve(problem, markers[sl], q0.take(np.arange(sl.start, sl.stop)), w[sl], options)
+        return q, info, model.forward(q)
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
         solved = list(pool.map(solve_block, blocks))
     q = Coordinates(root_position=np.concatenate([s[0].root_position for s in solved]), rotations=np.concatenate([s[0].rotations for s in solved]))
     info = {k: np.concatenate([s[1][k] for s in solved]) for k in solved[0][1]}
-    return result(model, q, info, markers, w, e)
+    poses = Poses(R=np.concatenate([s[2].R for s in solved]), p=np.concatenate([s[2].p for s in solved]), segments=model.names)
+    return result(model, q, info, markers, w, e, poses=poses)
