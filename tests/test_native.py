@@ -29,6 +29,24 @@ def _kernel_args(model, markers):
     return (y, wm, q0.rotations, q0.root_position, par, jc, axes, naxes, col, anc, seg_of, local, 50, 1e-12, 1e-14, 8 * np.finfo(float).eps)
 
 
+def _subject01(feet: str | None):
+    from bonepose.calibration import calibrate
+    from bonepose.io.markermap import load_markermap
+    from bonepose.io.trc import read_trc
+
+    m = calibrate(read_trc(RES / "subject01_static.trc"), load_markermap(ROOT / "resources/markermaps/opensim_gait2354.yaml"), ("right", "left"), feet=feet)
+    return m, read_trc(RES / "subject01_walk1.trc").select(list(m.marker_labels))
+
+
+@pytest.mark.parametrize("feet", [None, "ball", "hinge"])
+def test_gom_kernel_gives_numbas_bits_on_both_legs(feet):
+    """subject01's walk on both legs (5 segments), with ball feet (7) and with hinge ankles (the generic path): C's bits are Numba's."""
+    model, markers = _subject01(feet)
+    args = _kernel_args(model, markers)
+    for u, v in zip(kernel.solve_frames(*args), native.solve_frames(*args), strict=True):
+        np.testing.assert_array_equal(u, v)
+
+
 def test_gom_kernel_gives_numbas_bits(model, trials):
     """Every output of GOM's C kernel equals Numba's exactly: a ball-joint chain, a hinge knee (one axis), missing markers,
     a start that is not finite (left as it is, 0 iterations)."""

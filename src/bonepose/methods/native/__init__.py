@@ -106,6 +106,10 @@ def build(announce: bool = True) -> Path | None:
             _log.debug("building the C kernels failed: %s", r.stderr.strip()[:500])
             return None
         os.replace(tmp, out)
+        if out.parent == Path(__file__).parent / "__pycache__":  # this package's own cache: older builds are of older sources
+            for stale in out.parent.glob("bonepose_kernels-*"):
+                if stale != out and not stale.name.endswith(".tmp"):
+                    stale.unlink(missing_ok=True)
         return out
     finally:
         if os.path.exists(tmp):

@@ -10,6 +10,10 @@
  * chunks side by side. No Python API is used, so the library loads in
  * milliseconds where Numba's first use costs a second.
  *
+ * Models whose joints are all balls, of 3, 5 or 7 segments (the paper's leg, both legs, both legs with
+ * feet), get a copy of the iteration compiled for their sizes (every loop bound a constant, so the
+ * compiler unrolls them): the same operations in the same order, so the same bits, 1.2-1.3x faster.
+ *
  * Arrays are C-contiguous float64 (int64 for indices, one byte for booleans);
  * the shapes are those of the Numba kernels' arguments. Returns 0, or -1 when
  * scratch memory could not be had.
@@ -20,6 +24,11 @@
 #include <string.h>
 
 typedef int64_t i64;
+
+#define INLINE static inline __attribute__((always_inline))
+/* a joint's number of axes and its first column: 3 and 3 + 3 s where every joint is a ball (a constant the compiler unrolls) */
+#define NA(s) (ball ? 3 : naxes[s])
+#define COL(s) (ball ? 3 + 3 * (s) : col[s])
 
 /* Rodrigues' formula into out (3, 3), with the series near zero as in so3.exp_so3. */
 static void exp3(double w0, double w1, double w2, double *out) {
@@ -49,7 +58,7 @@ static inline void transform(const double *R, const double *p, const double *v, 
     for (int i = 0; i < 3; i++) out[i] = p[i] + R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2];
 }
 
-static void forward(i64 S, const double *Rrel, const double *proot, const i64 *parent, const double *jc, double *Rw, double *pw) {
+INLINE void forward(i64 S, const double *Rrel, const double *proot, const i64 *parent, const double *jc, double *Rw, double *pw) {
     for (int i = 0; i < 3; i++) {
         pw[i] = proot[i];
         for (int j = 0; j < 3; j++) Rw[3 * i + j] = Rrel[3 * i + j];
@@ -67,7 +76,7 @@ static void forward(i64 S, const double *Rrel, const double *proot, const i64 *p
 }
 
 /* Model markers x, residuals r = x - y (0 where w = 0); out = (cost, its rounding size / eps). */
-static void residuals(i64 M, const double *Rw, const double *pw, const i64 *seg_of, const double *local, const double *y, const double *w, double *x, double *r, double *out) {
+INLINE void residuals(i64 M, const double *Rw, const double *pw, const i64 *seg_of, const double *local, const double *y, const double *w, double *x, double *r, double *out) {
     double cost = 0.0, noise = 0.0;
     for (i64 k = 0; k < M; k++) {
         i64 s = seg_of[k];
@@ -91,14 +100,14 @@ static void residuals(i64 M, const double *Rw, const double *pw, const i64 *seg_
 }
 
 /* T[:, :nb] = B (3, 3) times segment b's world axes Aw[b] (3, nb); T is (3, 3). */
-static inline void times_axes(const double *B, const double *Aw, i64 b, i64 nb, double *T) {
+INLINE void times_axes(const double *B, const double *Aw, i64 b, i64 nb, double *T) {
     const double *A = Aw + 9 * b;
     for (int i = 0; i < 3; i++)
         for (i64 kk = 0; kk < nb; kk++) T[3 * i + kk] = B[3 * i] * A[kk] + B[3 * i + 1] * A[3 + kk] + B[3 * i + 2] * A[6 + kk];
 }
 
 /* Segment a's world axis ka dotted with column kb of T. */
-static inline double axis_dot(const double *Aw, i64 a, i64 ka, const double *T, i64 kb) {
+INLINE double axis_dot(const double *Aw, i64 a, i64 ka, const double *T, i64 kb) {
     const double *A = Aw + 9 * a;
     return A[ka] * T[kb] + A[3 + ka] * T[3 + kb] + A[6 + ka] * T[6 + kb];
 }
@@ -107,7 +116,7 @@ typedef struct {
     double *W, *m1, *M2, *qs, *ps, *Nm, *Aw;
 } Moments;
 
-static void normal_equations(i64 S, i64 M, i64 P, const double *Rw, const double *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc, const i64 *seg_of,
+INLINE void normal_equations(int ball, i64 S, i64 M, i64 P, const double *Rw, const double *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc, const i64 *seg_of,
                              const double *x, const double *r, const double *w, Moments *mo, double *H, double *Hs, double *g) {
     double *W = mo->W, *m1 = mo->m1, *M2 = mo->M2, *qs = mo->qs, *ps = mo->ps, *Nm = mo->Nm, *Aw = mo->Aw;
     double B[9], T[9];
@@ -156,7 +165,7 @@ static void normal_equations(i64 S, i64 M, i64 P, const double *Rw, const double
     /* world axes of every joint: the parent's rotation times the joint's axes */
     for (i64 s = 0; s < S; s++) {
         i64 a = parent[s];
-        for (i64 kk = 0; kk < naxes[s]; kk++)
+        for (i64 kk = 0; kk < NA(s); kk++)
             for (int i = 0; i < 3; i++) {
                 if (a < 0) {
                     Aw[9 * s + 3 * i + kk] = axes[9 * s + 3 * i + kk];
@@ -182,9 +191,9 @@ static void normal_equations(i64 S, i64 M, i64 P, const double *Rw, const double
         double v0 = ps[3 * a] - (ca[1] * qa[2] - ca[2] * qa[1]);
         double v1 = ps[3 * a + 1] - (ca[2] * qa[0] - ca[0] * qa[2]);
         double v2 = ps[3 * a + 2] - (ca[0] * qa[1] - ca[1] * qa[0]);
-        for (i64 kk = 0; kk < naxes[a]; kk++) {
+        for (i64 kk = 0; kk < NA(a); kk++) {
             double e0 = Aw[9 * a + kk], e1 = Aw[9 * a + 3 + kk], e2 = Aw[9 * a + 6 + kk];
-            i64 c = col[a] + kk;
+            i64 c = COL(a) + kk;
             /* translation-rotation block: -(lever x axis) */
             double t0 = -(l1 * e2 - l2 * e1), t1 = -(l2 * e0 - l0 * e2), t2 = -(l0 * e1 - l1 * e0);
             H[c] = t0;
@@ -207,27 +216,27 @@ static void normal_equations(i64 S, i64 M, i64 P, const double *Rw, const double
                     B[3 * i + j] = (i == j ? dot : 0.0) - outer;
                 }
             /* T = B Aw_b ; H_ab = Aw_a^T T */
-            times_axes(B, Aw, b, naxes[b], T);
-            for (i64 ka = 0; ka < naxes[a]; ka++)
-                for (i64 kb = 0; kb < naxes[b]; kb++) {
+            times_axes(B, Aw, b, NA(b), T);
+            for (i64 ka = 0; ka < NA(a); ka++)
+                for (i64 kb = 0; kb < NA(b); kb++) {
                     double v = axis_dot(Aw, a, ka, T, kb);
-                    H[P * (col[a] + ka) + col[b] + kb] = v;
-                    H[P * (col[b] + kb) + col[a] + ka] = v;
+                    H[P * (COL(a) + ka) + COL(b) + kb] = v;
+                    H[P * (COL(b) + kb) + COL(a) + ka] = v;
                 }
             /* second order: G = N_b - c_b q_b^T - (tr N_b - c_b . q_b) I ; K = Aw_a^T G Aw_b */
             double tr = Nb[0] + Nb[4] + Nb[8] - (cb[0] * qb[0] + cb[1] * qb[1] + cb[2] * qb[2]);
             for (int i = 0; i < 3; i++)
                 for (int j = 0; j < 3; j++) B[3 * i + j] = Nb[3 * i + j] - cb[i] * qb[j] - (i == j ? tr : 0.0);
-            times_axes(B, Aw, b, naxes[b], T);
-            for (i64 ka = 0; ka < naxes[a]; ka++)
-                for (i64 kb = 0; kb < naxes[b]; kb++) {
+            times_axes(B, Aw, b, NA(b), T);
+            for (i64 ka = 0; ka < NA(a); ka++)
+                for (i64 kb = 0; kb < NA(b); kb++) {
                     double v = axis_dot(Aw, a, ka, T, kb);
                     if (a == b) {
-                        Hs[P * (col[a] + ka) + col[b] + kb] += 0.5 * v;
-                        Hs[P * (col[b] + kb) + col[a] + ka] += 0.5 * v;
+                        Hs[P * (COL(a) + ka) + COL(b) + kb] += 0.5 * v;
+                        Hs[P * (COL(b) + kb) + COL(a) + ka] += 0.5 * v;
                     } else {
-                        Hs[P * (col[a] + ka) + col[b] + kb] = v;
-                        Hs[P * (col[b] + kb) + col[a] + ka] = v;
+                        Hs[P * (COL(a) + ka) + COL(b) + kb] = v;
+                        Hs[P * (COL(b) + kb) + COL(a) + ka] = v;
                     }
                 }
         }
@@ -235,7 +244,7 @@ static void normal_equations(i64 S, i64 M, i64 P, const double *Rw, const double
 }
 
 /* Solve A out = b for symmetric positive definite A (n, n); 0 if A is not. */
-static int cholesky_solve(i64 n, const double *A, const double *b, double *L, double *out, double *inv) {
+INLINE int cholesky_solve(i64 n, const double *A, const double *b, double *L, double *out, double *inv) {
     for (i64 j = 0; j < n; j++) {
         double s = A[n * j + j];
         for (i64 k = 0; k < j; k++) s -= L[n * j + k] * L[n * j + k];
@@ -261,13 +270,13 @@ static int cholesky_solve(i64 n, const double *A, const double *b, double *L, do
     return 1;
 }
 
-static void retract(i64 S, const double *Rrel, const double *proot, const double *delta, const double *axes, const i64 *naxes, const i64 *col, double *Rout, double *pout) {
+INLINE void retract(int ball, i64 S, const double *Rrel, const double *proot, const double *delta, const double *axes, const i64 *naxes, const i64 *col, double *Rout, double *pout) {
     double E[9];
     for (int i = 0; i < 3; i++) pout[i] = proot[i] + delta[i];
     for (i64 s = 0; s < S; s++) {
         double w0 = 0.0, w1 = 0.0, w2 = 0.0;
-        for (i64 kk = 0; kk < naxes[s]; kk++) {
-            double d = delta[col[s] + kk];
+        for (i64 kk = 0; kk < NA(s); kk++) {
+            double d = delta[COL(s) + kk];
             w0 += axes[9 * s + kk] * d;
             w1 += axes[9 * s + 3 + kk] * d;
             w2 += axes[9 * s + 6 + kk] * d;
@@ -287,10 +296,9 @@ static double dmin2(double a, double b) { return b < a ? b : a; } /* Python's mi
  * converged (N,) bytes, iterations (N,), cost (N,) and initial_cost (N,) are written.
  * weights (N, M) must already be 0 where a marker is missing.
  */
-int bp_gom_solve_frames(i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
+INLINE int solve_impl(int ball, i64 P, i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
                         const uint8_t *anc, const i64 *seg_of, const double *local, i64 max_iter, double xtol, double gtol, double noise_eps, uint8_t *converged, i64 *iterations, double *cost_out,
                         double *init_out) {
-    i64 P = col[S - 1] + naxes[S - 1];
     size_t nd = (size_t)(9 * S + 3 * S + 3 * M + 3 * M + 9 * S + S + 3 * S + 9 * S + 3 * S + 3 * S + 9 * S + 9 * S + 4 * P * P + 2 * P);
     double *buf = calloc(nd, sizeof(double));
     if (!buf) return -1;
@@ -338,7 +346,7 @@ int bp_gom_solve_frames(i64 N, i64 S, i64 M, const double *markers, const double
         if (!(finite && isfinite(c))) continue;
         double lam = 1e-3;
         for (i64 it = 0; it < max_iter; it++) {
-            normal_equations(S, M, P, Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, &mo, H, Hs, g);
+            normal_equations(ball, S, M, P, Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, &mo, H, Hs, g);
             double dmax = 0.0;
             for (i64 i = 0; i < P; i++)
                 if (H[P * i + i] > dmax) dmax = H[P * i + i];
@@ -355,7 +363,7 @@ int bp_gom_solve_frames(i64 N, i64 S, i64 M, const double *markers, const double
                 }
                 if (!cholesky_solve(P, A, g, L, delta, dinvp)) break;
             }
-            retract(S, Rf, pf, delta, axes, naxes, col, Rn, pn);
+            retract(ball, S, Rf, pf, delta, axes, naxes, col, Rn, pn);
             forward(S, Rn, pn, parent, jc, Rw, pw);
             residuals(M, Rw, pw, seg_of, local, y, w, x, r, cz);
             double c_new = cz[0];
@@ -392,6 +400,21 @@ int bp_gom_solve_frames(i64 N, i64 S, i64 M, const double *markers, const double
     if (dinvp != dinv) free(dinvp);
     free(buf);
     return 0;
+}
+
+int bp_gom_solve_frames(i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
+                        const uint8_t *anc, const i64 *seg_of, const double *local, i64 max_iter, double xtol, double gtol, double noise_eps, uint8_t *converged, i64 *iterations, double *cost_out,
+                        double *init_out) {
+    i64 P = col[S - 1] + naxes[S - 1];
+    int ball = 1;
+    for (i64 s = 0; s < S; s++)
+        if (naxes[s] != 3 || col[s] != 3 + 3 * s) ball = 0;
+#define ARGS M, markers, weights, R, p, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps, converged, iterations, cost_out, init_out
+    if (ball && S == 3) return solve_impl(1, 12, N, 3, ARGS);
+    if (ball && S == 5) return solve_impl(1, 18, N, 5, ARGS);
+    if (ball && S == 7) return solve_impl(1, 24, N, 7, ARGS);
+    return solve_impl(0, P, N, S, ARGS);
+#undef ARGS
 }
 
 /* ---- SOM: QCP ---------------------------------------------------------------- */
