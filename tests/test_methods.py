@@ -7,10 +7,12 @@ import numpy as np
 import pytest
 
 from bonepose.angles import joint_angles
-from bonepose.methods import gom, method_names, reconstruct
+from bonepose.methods import gom, method_names, native, reconstruct
 from bonepose.methods.gom import GomOptions, reconstruct_reference
 from bonepose.metrics import dislocation, summarise
 from bonepose.model import Coordinates, HingeJoint
+
+NEEDS_C = pytest.mark.skipif(not native.available(), reason="no C compiler: the C kernels are not built")
 
 
 def _pose_error(poses, truth_poses):
@@ -76,7 +78,7 @@ def _distance_to_optimum(model, poses, markers):
     return np.abs(np.linalg.solve(H, g[..., None])[..., 0]).max()
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", [pytest.param("c", marks=NEEDS_C), "numba", "numpy"])
 @pytest.mark.parametrize("k", [0, 7, 13])
 def test_batched_gom_matches_least_squares_reference(model, trials, k, backend):
     """Both GOM backends and the polished least_squares reference sit on the optimum: |H⁻¹g| < 1e-12 for all
@@ -142,7 +144,7 @@ def test_gom_with_missing_marker_uses_the_rest(model, truth):
     assert dp < 1e-6
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", [pytest.param("c", marks=NEEDS_C), "numba", "numpy"])
 def test_hinge_knee_recovers_a_hinge_truth_from_a_perturbed_start(model, truth, backend):
     """A hinge joint plugs into GOM unchanged: from a start 0.3 rad off at the knee, 0.1 rad at the hip and
     pelvis and 2 cm at the root, a hinge-knee truth is recovered exactly, knee flexion included."""
