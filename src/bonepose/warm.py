@@ -58,10 +58,12 @@ def main() -> int:
     from .methods import native
     from .methods.gom.solver import kernel_available
 
+    t0 = time.perf_counter()  # the C library is built by the first question about it, below
     if not kernel_available():
         print("bonepose: no C compiler and no Numba: the solver runs in numpy, nothing to compile")
         return 0
-    seconds = warm()
+    warm()
+    seconds = time.perf_counter() - t0
     where = f"the C library {native.library_path()}" if native.available() else "Numba's cache (no C compiler: the C kernels are not built)"
     print(f"bonepose: the solver is compiled, in {where} ({seconds:.1f} s{', most of it compiling' if seconds > 3 else ''}); runs load it from there")
     return 0

@@ -47,7 +47,7 @@ SOURCE = Path(__file__).with_name("kernels.c")
 FLAGS = ("-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared", "-std=c99")
 ABI_VERSION = 1
 #: About how long the build takes (s), for the message that announces it.
-BUILD_SECONDS = 2
+BUILD_SECONDS = 3
 
 _log = logging.getLogger("bonepose")
 _lib: ctypes.CDLL | None = None

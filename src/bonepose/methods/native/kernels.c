@@ -11,8 +11,10 @@
  * milliseconds where Numba's first use costs a second.
  *
  * Models whose joints are all balls, of 3, 5 or 7 segments (the paper's leg, both legs, both legs with
- * feet), get a copy of the iteration compiled for their sizes (every loop bound a constant, so the
- * compiler unrolls them): the same operations in the same order, so the same bits, 1.2-1.3x faster.
+ * feet), get copies of the normal equations and of the Cholesky solve compiled for their sizes (every
+ * loop bound a constant, so the compiler unrolls them): the same operations in the same order, so the
+ * same bits, 1.1-1.2x faster. (Copying the whole iteration per size gained 5% more and tripled the
+ * build, to 9 s.)
  *
  * Arrays are C-contiguous float64 (int64 for indices, one byte for booleans);
  * the shapes are those of the Numba kernels' arguments. Returns 0, or -1 when
@@ -58,7 +60,7 @@ static inline void transform(const double *R, const double *p, const double *v, 
     for (int i = 0; i < 3; i++) out[i] = p[i] + R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2];
 }
 
-INLINE void forward(i64 S, const double *Rrel, const double *proot, const i64 *parent, const double *jc, double *Rw, double *pw) {
+static void forward(i64 S, const double *Rrel, const double *proot, const i64 *parent, const double *jc, double *Rw, double *pw) {
     for (int i = 0; i < 3; i++) {
         pw[i] = proot[i];
         for (int j = 0; j < 3; j++) Rw[3 * i + j] = Rrel[3 * i + j];
@@ -76,7 +78,7 @@ INLINE void forward(i64 S, const double *Rrel, const double *proot, const i64 *p
 }
 
 /* Model markers x, residuals r = x - y (0 where w = 0); out = (cost, its rounding size / eps). */
-INLINE void residuals(i64 M, const double *Rw, const double *pw, const i64 *seg_of, const double *local, const double *y, const double *w, double *x, double *r, double *out) {
+static void residuals(i64 M, const double *Rw, const double *pw, const i64 *seg_of, const double *local, const double *y, const double *w, double *x, double *r, double *out) {
     double cost = 0.0, noise = 0.0;
     for (i64 k = 0; k < M; k++) {
         i64 s = seg_of[k];
@@ -270,7 +272,7 @@ INLINE int cholesky_solve(i64 n, const double *A, const double *b, double *L, do
     return 1;
 }
 
-INLINE void retract(int ball, i64 S, const double *Rrel, const double *proot, const double *delta, const double *axes, const i64 *naxes, const i64 *col, double *Rout, double *pout) {
+static void retract(int ball, i64 S, const double *Rrel, const double *proot, const double *delta, const double *axes, const i64 *naxes, const i64 *col, double *Rout, double *pout) {
     double E[9];
     for (int i = 0; i < 3; i++) pout[i] = proot[i] + delta[i];
     for (i64 s = 0; s < S; s++) {
@@ -288,6 +290,32 @@ INLINE void retract(int ball, i64 S, const double *Rrel, const double *proot, co
     }
 }
 
+typedef void (*NormalEquations)(i64 S, i64 M, i64 P, const double *Rw, const double *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc,
+                                const i64 *seg_of, const double *x, const double *r, const double *w, Moments *mo, double *H, double *Hs, double *g);
+typedef int (*CholeskySolve)(i64 n, const double *A, const double *b, double *L, double *out, double *inv);
+
+/* one copy of the normal equations and of the Cholesky solve per size: every loop bound a constant */
+#define NE_COPY(name, BALL, SS, PP)                                                                                                                                                     \
+    static void name(i64 S, i64 M, i64 P, const double *Rw, const double *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc, const i64 *seg_of, \
+                     const double *x, const double *r, const double *w, Moments *mo, double *H, double *Hs, double *g) {                                                                    \
+        (void)S;                                                                                                                                                                         \
+        (void)P;                                                                                                                                                                         \
+        normal_equations(BALL, SS, M, PP, Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, mo, H, Hs, g);                                                                          \
+    }
+NE_COPY(ne_ball3, 1, 3, 12)
+NE_COPY(ne_ball5, 1, 5, 18)
+NE_COPY(ne_ball7, 1, 7, 24)
+NE_COPY(ne_any, 0, S, P)
+#define CHOL_COPY(name, NN) \
+    static int name(i64 n, const double *A, const double *b, double *L, double *out, double *inv) { \
+        (void)n;                                                                                   \
+        return cholesky_solve(NN, A, b, L, out, inv);                                              \
+    }
+CHOL_COPY(chol12, 12)
+CHOL_COPY(chol18, 18)
+CHOL_COPY(chol24, 24)
+CHOL_COPY(chol_any, n)
+
 static double dmax2(double a, double b) { return b > a ? b : a; } /* Python's max(a, b) */
 static double dmin2(double a, double b) { return b < a ? b : a; } /* Python's min(a, b) */
 
@@ -296,7 +324,7 @@ static double dmin2(double a, double b) { return b < a ? b : a; } /* Python's mi
  * converged (N,) bytes, iterations (N,), cost (N,) and initial_cost (N,) are written.
  * weights (N, M) must already be 0 where a marker is missing.
  */
-INLINE int solve_impl(int ball, i64 P, i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
+static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, int ball, i64 P, i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
                         const uint8_t *anc, const i64 *seg_of, const double *local, i64 max_iter, double xtol, double gtol, double noise_eps, uint8_t *converged, i64 *iterations, double *cost_out,
                         double *init_out) {
     size_t nd = (size_t)(9 * S + 3 * S + 3 * M + 3 * M + 9 * S + S + 3 * S + 9 * S + 3 * S + 3 * S + 9 * S + 9 * S + 4 * P * P + 2 * P);
@@ -346,7 +374,7 @@ INLINE int solve_impl(int ball, i64 P, i64 N, i64 S, i64 M, const double *marker
         if (!(finite && isfinite(c))) continue;
         double lam = 1e-3;
         for (i64 it = 0; it < max_iter; it++) {
-            normal_equations(ball, S, M, P, Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, &mo, H, Hs, g);
+            normal_eq(S, M, P, Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, &mo, H, Hs, g);
             double dmax = 0.0;
             for (i64 i = 0; i < P; i++)
                 if (H[P * i + i] > dmax) dmax = H[P * i + i];
@@ -356,12 +384,12 @@ INLINE int solve_impl(int ball, i64 P, i64 N, i64 S, i64 M, const double *marker
                 for (i64 j = 0; j < P; j++) A[P * i + j] = H[P * i + j] + Hs[P * i + j];
                 A[P * i + i] += lam * (H[P * i + i] + 1e-9 * dmax + 1e-15);
             }
-            if (!cholesky_solve(P, A, g, L, delta, dinvp)) {
+            if (!chol(P, A, g, L, delta, dinvp)) {
                 for (i64 i = 0; i < P; i++) {
                     for (i64 j = 0; j < P; j++) A[P * i + j] = H[P * i + j];
                     A[P * i + i] += lam * (H[P * i + i] + 1e-9 * dmax + 1e-15);
                 }
-                if (!cholesky_solve(P, A, g, L, delta, dinvp)) break;
+                if (!chol(P, A, g, L, delta, dinvp)) break;
             }
             retract(ball, S, Rf, pf, delta, axes, naxes, col, Rn, pn);
             forward(S, Rn, pn, parent, jc, Rw, pw);
@@ -410,10 +438,10 @@ int bp_gom_solve_frames(i64 N, i64 S, i64 M, const double *markers, const double
     for (i64 s = 0; s < S; s++)
         if (naxes[s] != 3 || col[s] != 3 + 3 * s) ball = 0;
 #define ARGS M, markers, weights, R, p, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps, converged, iterations, cost_out, init_out
-    if (ball && S == 3) return solve_impl(1, 12, N, 3, ARGS);
-    if (ball && S == 5) return solve_impl(1, 18, N, 5, ARGS);
-    if (ball && S == 7) return solve_impl(1, 24, N, 7, ARGS);
-    return solve_impl(0, P, N, S, ARGS);
+    if (ball && S == 3) return solve_impl(ne_ball3, chol12, 1, 12, N, 3, ARGS);
+    if (ball && S == 5) return solve_impl(ne_ball5, chol18, 1, 18, N, 5, ARGS);
+    if (ball && S == 7) return solve_impl(ne_ball7, chol24, 1, 24, N, 7, ARGS);
+    return solve_impl(ne_any, chol_any, 0, P, N, S, ARGS);
 #undef ARGS
 }
 
