@@ -6,6 +6,8 @@ and say so.
 
 from __future__ import annotations
 
+import locale
+
 import numpy as np
 import pytest
 
@@ -62,7 +64,11 @@ def test_biorbd_model_has_our_forward_kinematics(model, rng, tmp_path):
     biorbd = pytest.importorskip("biorbd", reason="the peers extra is not installed")
     path = tmp_path / "model.bioMod"
     models.write_biomod(model, path)
-    bm = biorbd.Model(str(path))
+    saved = locale.setlocale(locale.LC_ALL)
+    try:
+        bm = biorbd.Model(str(path))
+    finally:  # biorbd's reader sets the process's locale to "C": the later tests' text would decode as ASCII
+        locale.setlocale(locale.LC_ALL, saved)
     assert [bm.markerNames()[i].to_string() for i in range(bm.nbMarkers())] == list(model.marker_labels)
     q = _random_coordinates(model, rng)
     v = models.to_vector(model, q, "biorbd")
@@ -93,7 +99,9 @@ def test_peers_recover_a_noise_free_trial(peer, model, truth):
     from bonepose.peers import reconstruct_peer
 
     x = model.markers(truth.poses)
+    before = locale.setlocale(locale.LC_ALL)
     rec = reconstruct_peer(peer, model, x, truth.time_s)
+    assert locale.setlocale(locale.LC_ALL) == before  # biorbd's reader sets the "C" locale; the peer restores it
     # a filter lags; OpenSim stops at its default accuracy 1e-5, biorbd at xtol 1e-6
     tol = {"biorbd_ekf": 5e-3, "opensim_ik": 2e-4, "biorbd_lsq": 1e-4}.get(peer, 1e-6)
     assert np.nanmax(np.abs(rec.poses.p - truth.poses.p)) < tol

@@ -1,5 +1,6 @@
 """The README: two screens, its headline numbers the regression baselines' (docs/readme_tables.py writes them), its example runs."""
 
+import os
 import re
 import subprocess
 import sys
@@ -38,6 +39,6 @@ def test_the_readme_is_two_screens_and_links_only_what_exists():
 
 def test_the_readme_library_example_runs():
     code = re.search(r"## The library\n\n```python\n(.*?)```", README, re.S).group(1)
-    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, encoding="utf-8", env={**os.environ, "PYTHONIOENCODING": "utf-8"}, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     assert re.fullmatch(r"100% of frames converged; knee flexion \d+\.\d° at most\n", r.stdout), r.stdout

@@ -6,6 +6,7 @@ import json
 import logging
 import math
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -146,7 +147,8 @@ def _quality(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> tupl
     seg = model.marker_segment
     present = np.all(np.isfinite(mk), axis=-1)
     undetermined = ~np.all(np.isfinite(rec.poses.p), axis=-1)  # (N, S)
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"), warnings.catch_warnings():  # a marker never seen: its NaN is reported, numpy's warning is noise
+        warnings.simplefilter("ignore", RuntimeWarning)
         rms = {s.name: float(1000 * np.sqrt(np.nanmean(r[:, seg == i] ** 2))) for i, s in enumerate(model.segments)}
         per_marker = {
             lab: {"residual_rms_mm": float(1000 * np.sqrt(np.nanmean(r[:, k] ** 2))), "residual_max_mm": float(1000 * np.nanmax(r[:, k])) if np.isfinite(r[:, k]).any() else math.nan, "frames_missing": int(np.sum(~present[:, k]))}

@@ -22,6 +22,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -80,7 +82,8 @@ def residuals(model: Model, poses, markers: NDArray[np.float64]) -> NDArray[np.f
 
 def marker_outliers(r: NDArray[np.float64]) -> NDArray[np.bool_]:
     """(N, M) True where a residual (N, M) m is an outlier by the rule of the module."""
-    with np.errstate(all="ignore"):
+    with warnings.catch_warnings():  # a marker never seen has no median: numpy's warning is noise, its count is reported
+        warnings.simplefilter("ignore", RuntimeWarning)
         mad = np.nanmedian(np.abs(r), axis=0)
     scale = np.where(np.isfinite(mad), 1.4826 * mad, 0.0)
     limit = np.maximum(OUTLIER_K * scale, OUTLIER_FLOOR_M)

@@ -121,7 +121,13 @@ def _biorbd_model(model: Model, tmp: str):
     biorbd = require("biorbd")
     path = Path(tmp) / "model.bioMod"
     models.write_biomod(model, path)
-    bm = biorbd.Model(str(path))
+    import locale
+
+    saved = locale.setlocale(locale.LC_ALL)
+    try:
+        bm = biorbd.Model(str(path))
+    finally:  # biorbd's reader sets the process's locale to "C" (and with it Python's default text encoding to ASCII)
+        locale.setlocale(locale.LC_ALL, saved)
     names = [bm.markerNames()[i].to_string() for i in range(bm.nbMarkers())]
     if tuple(names) != model.marker_labels:
         raise RuntimeError(f"biorbd marker order {names} is not the model's")
