@@ -39,17 +39,16 @@ def reconstruct(model: Model, markers: NDArray[np.float64]) -> Reconstruction:
 
 
 def _compiled_fits(backend: str):
-    """The compiled QCP that ``backend`` asks for ("auto": C, else Numba), or None."""
-    if backend in ("auto", "c"):
-        from . import native
+    """The compiled QCP that ``backend`` asks for ("auto": C, else Numba), or None (the SVD serves)."""
+    from . import native
 
-        if native.available():
-            return native.segment_fits
-    if backend in ("auto", "numba"):
+    which = native.compiled_backend(backend, strict=False)
+    if which == "c":
+        return native.segment_fits
+    if which == "numba":
         from . import som_kernel
 
-        if som_kernel.compiled():
-            return som_kernel.segment_fits
+        return som_kernel.segment_fits
     return None
 
 

@@ -28,11 +28,7 @@ def kernel_available() -> bool:
     """True where a compiled kernel runs (the C library, or Numba importable; not turned off)."""
     from .. import native
 
-    if native.available():
-        return True
-    from . import kernel
-
-    return kernel.compiled()
+    return native.compiled_backend("auto") is not None
 
 
 def compiled_kernel(backend: str):
@@ -40,21 +36,16 @@ def compiled_kernel(backend: str):
 
     Raises RuntimeError where ``backend`` names a kernel that is not available here.
     """
-    if backend in ("auto", "c"):
-        from .. import native
+    from .. import native
 
-        if native.available():
-            return native.solve_frames
-        if backend == "c":
-            raise RuntimeError("the C GOM backend is not available (no C compiler, the build failed, or BONEPOSE_NATIVE=0)")
-    if backend in ("auto", "numba"):
+    which = native.compiled_backend(backend)
+    if which == "c":
+        return native.solve_frames
+    if which == "numba":
         from . import kernel
 
-        if kernel.compiled():
-            _announce_compile()
-            return kernel.solve_frames
-        if backend == "numba":
-            raise RuntimeError("the numba GOM backend is not available (Numba not importable, or BONEPOSE_NUMBA=0)")
+        _announce_compile()
+        return kernel.solve_frames
     return None
 
 

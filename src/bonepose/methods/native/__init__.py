@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["library", "available", "library_path", "build", "solve_frames", "segment_fits", "BUILD_SECONDS"]
+__all__ = ["library", "available", "compiled_backend", "library_path", "build", "solve_frames", "segment_fits", "BUILD_SECONDS"]
 
 SOURCE = Path(__file__).with_name("kernels.c")
 FLAGS = ("-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared", "-std=c99")
@@ -145,6 +145,29 @@ def library() -> ctypes.CDLL | None:
 def available() -> bool:
     """True where the C kernels run (built or buildable here, not turned off)."""
     return library() is not None
+
+
+def compiled_backend(backend: str, *, strict: bool = True) -> str | None:
+    """Which compiled kernels serve GOM's ``backend``: ``"c"``, ``"numba"``, or None (numpy).
+
+    ``"auto"`` takes C where it is available, else Numba where it is
+    importable (Numba is not imported where C serves). Where ``backend``
+    names a kernel that is not available here, ``strict`` raises
+    RuntimeError, else it is None.
+    """
+    if backend in ("auto", "c"):
+        if available():
+            return "c"
+        if backend == "c" and strict:
+            raise RuntimeError("the C GOM backend is not available (no C compiler, the build failed, or BONEPOSE_NATIVE=0)")
+    if backend in ("auto", "numba"):
+        from ..jit import compiled
+
+        if compiled():
+            return "numba"
+        if backend == "numba" and strict:
+            raise RuntimeError("the numba GOM backend is not available (Numba not importable, or BONEPOSE_NUMBA=0)")
+    return None
 
 
 def _c(a: NDArray, dtype) -> NDArray:
