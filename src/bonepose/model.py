@@ -271,6 +271,11 @@ class Coordinates:
         """The coordinates of the frames ``idx`` only (copies)."""
         return Coordinates(root_position=self.root_position[idx], rotations=self.rotations[idx])
 
+    @staticmethod
+    def concatenate(parts: list[Coordinates]) -> Coordinates:
+        """The frames of ``parts`` one after another."""
+        return Coordinates(root_position=np.concatenate([c.root_position for c in parts], axis=0), rotations=np.concatenate([c.rotations for c in parts], axis=0))
+
 
 @dataclass
 class Poses:

@@ -158,7 +158,7 @@ def reconstruct_parallel(model: Model, markers: Array, options: GomOptions = Gom
     with ThreadPoolExecutor(max_workers=workers) as pool:
         fits = list(pool.map(fit_block, parts))
     e = np.concatenate([f[1] for f in fits])
-    q0 = fill_unplaced(model, Coordinates(root_position=np.concatenate([f[0].root_position for f in fits]), rotations=np.concatenate([f[0].rotations for f in fits])))
+    q0 = fill_unplaced(model, Coordinates.concatenate([f[0] for f in fits]))
     w = weights_from_residuals(model, e, options.weighting)
     problem = Problem(model)
 
@@ -168,7 +168,7 @@ def reconstruct_parallel(model: Model, markers: Array, options: GomOptions = Gom
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
         solved = list(pool.map(solve_block, blocks))
-    q = Coordinates(root_position=np.concatenate([s[0].root_position for s in solved]), rotations=np.concatenate([s[0].rotations for s in solved]))
+    q = Coordinates.concatenate([s[0] for s in solved])
     info = {k: np.concatenate([s[1][k] for s in solved]) for k in solved[0][1]}
     poses = Poses(R=np.concatenate([s[2].R for s in solved]), p=np.concatenate([s[2].p for s in solved]), segments=model.names)
     return result(model, q, info, markers, w, e, poses=poses)

@@ -102,8 +102,5 @@ def fill_unplaced(model: Model, q0: Coordinates) -> Coordinates:
 def starts(model: Model, trials: list[Array], options: GomOptions) -> tuple[Coordinates, Array, Array]:
     """:func:`start` of each trial, concatenated over frames."""
     each = [start(model, m, options) for m in trials]
-    q0 = Coordinates(
-        root_position=np.concatenate([s[0].root_position for s in each], axis=0),
-        rotations=np.concatenate([s[0].rotations for s in each], axis=0),
-    )
+    q0 = Coordinates.concatenate([s[0] for s in each])
     return q0, np.concatenate([s[1] for s in each], axis=0), np.concatenate([s[2] for s in each], axis=0)
