@@ -52,12 +52,7 @@ from bench_workflow import update_summary  # noqa: E402
 
 
 def median_time(f, repeats: int) -> float:
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
+    return median_times_alternated([f], repeats)[0]
 
 
 def median_times_alternated(fs, repeats: int) -> list[float]:

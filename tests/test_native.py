@@ -12,6 +12,7 @@ import pytest
 
 from bonepose.methods import gom, native, som_kernel
 from bonepose.methods.gom import GomOptions, kernel
+from bonepose.methods.gom.solver import kernel_arguments
 from bonepose.model import HingeJoint
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -22,11 +23,7 @@ pytestmark = pytest.mark.skipif(not (native.available() and kernel.compiled()), 
 
 def _kernel_args(model, markers):
     q0, w, _ = gom.start(model, markers, GomOptions(backend="numpy"))
-    par, jc, axes, naxes, col, anc, seg_of, local = gom.Problem(model).kernel_model
-    present = np.all(np.isfinite(markers), axis=-1)
-    y = np.where(present[..., None], markers, 0.0)
-    wm = np.where(present, w, 0.0)
-    return (y, wm, q0.rotations, q0.root_position, par, jc, axes, naxes, col, anc, seg_of, local, 50, 1e-12, 1e-14, 8 * np.finfo(float).eps)
+    return kernel_arguments(gom.Problem(model), markers, q0, w)
 
 
 def _subject01(feet: str | None):

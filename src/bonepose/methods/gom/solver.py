@@ -21,7 +21,7 @@ from .problem import Problem
 
 Array = NDArray[np.float64]
 
-__all__ = ["solve", "solve_numpy", "kernel_available", "kernel_cached", "compiled_kernel", "newton_step", "COMPILE_SECONDS"]
+__all__ = ["solve", "solve_numpy", "kernel_available", "kernel_cached", "compiled_kernel", "kernel_arguments", "newton_step", "COMPILE_SECONDS"]
 
 
 def kernel_available() -> bool:
@@ -109,16 +109,25 @@ def solve(
         raise RuntimeError(f"the {options.backend} GOM backend does not serve this model: a joint's axes are not constant")
     solve_frames = compiled_kernel(options.backend) if enc is not None else None
     if solve_frames is not None:
-        par, jc, axes, naxes, col, anc, seg_of, local = enc
-        present = np.all(np.isfinite(markers), axis=-1)
-        wm = np.ascontiguousarray(np.where(present, w, 0.0), dtype=float)
-        y = np.ascontiguousarray(np.where(present[..., None], markers, 0.0), dtype=float)
-        R, p, conv, nit, cost, c0 = solve_frames(
-            y, wm, np.ascontiguousarray(q0.rotations, dtype=float), np.ascontiguousarray(q0.root_position, dtype=float),
-            par, jc, axes, naxes, col, anc, seg_of, local, int(options.max_iter), float(options.xtol), float(options.gtol), NOISE_FACTOR * float(np.finfo(float).eps),
-        )  # fmt: skip
+        R, p, conv, nit, cost, c0 = solve_frames(*kernel_arguments(problem, markers, q0, w, options))
         return Coordinates(root_position=p, rotations=R), {"converged": conv, "iterations": nit, "cost": cost, "initial_cost": c0}
     return solve_numpy(problem, markers, q0, w, options)
+
+
+def kernel_arguments(problem: Problem, markers: Array, q0: Coordinates, w: Array, options: GomOptions = GomOptions()) -> tuple:
+    """The arguments of a compiled ``solve_frames`` (C's or Numba's) for :func:`solve`'s: missing markers as weight 0.
+
+    ``problem.kernel_model`` must not be None (every joint's axes constant).
+    """
+    assert problem.kernel_model is not None, "the compiled kernels need constant joint axes"
+    par, jc, axes, naxes, col, anc, seg_of, local = problem.kernel_model
+    present = np.all(np.isfinite(markers), axis=-1)
+    wm = np.ascontiguousarray(np.where(present, w, 0.0), dtype=float)
+    y = np.ascontiguousarray(np.where(present[..., None], markers, 0.0), dtype=float)
+    return (
+        y, wm, np.ascontiguousarray(q0.rotations, dtype=float), np.ascontiguousarray(q0.root_position, dtype=float),
+        par, jc, axes, naxes, col, anc, seg_of, local, int(options.max_iter), float(options.xtol), float(options.gtol), NOISE_FACTOR * float(np.finfo(float).eps),
+    )  # fmt: skip
 
 
 def newton_step(A: Array, Hs: Array, g: Array) -> Array:
