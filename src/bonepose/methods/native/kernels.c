@@ -272,13 +272,13 @@ INLINE int cholesky_solve(i64 n, const double *A, const double *b, double *L, do
     return 1;
 }
 
-static void retract(int ball, i64 S, const double *Rrel, const double *proot, const double *delta, const double *axes, const i64 *naxes, const i64 *col, double *Rout, double *pout) {
+static void retract(i64 S, const double *Rrel, const double *proot, const double *delta, const double *axes, const i64 *naxes, const i64 *col, double *Rout, double *pout) {
     double E[9];
     for (int i = 0; i < 3; i++) pout[i] = proot[i] + delta[i];
     for (i64 s = 0; s < S; s++) {
         double w0 = 0.0, w1 = 0.0, w2 = 0.0;
-        for (i64 kk = 0; kk < NA(s); kk++) {
-            double d = delta[COL(s) + kk];
+        for (i64 kk = 0; kk < naxes[s]; kk++) {
+            double d = delta[col[s] + kk];
             w0 += axes[9 * s + kk] * d;
             w1 += axes[9 * s + 3 + kk] * d;
             w2 += axes[9 * s + 6 + kk] * d;
@@ -324,7 +324,7 @@ static double dmin2(double a, double b) { return b < a ? b : a; } /* Python's mi
  * converged (N,) bytes, iterations (N,), cost (N,) and initial_cost (N,) are written.
  * weights (N, M) must already be 0 where a marker is missing.
  */
-static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, int ball, i64 P, i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
+static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, i64 P, i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
                         const uint8_t *anc, const i64 *seg_of, const double *local, i64 max_iter, double xtol, double gtol, double noise_eps, uint8_t *converged, i64 *iterations, double *cost_out,
                         double *init_out) {
     size_t nd = (size_t)(9 * S + 3 * S + 3 * M + 3 * M + 9 * S + S + 3 * S + 9 * S + 3 * S + 3 * S + 9 * S + 9 * S + 4 * P * P + 2 * P);
@@ -391,7 +391,7 @@ static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, int ball, i
                 }
                 if (!chol(P, A, g, L, delta, dinvp)) break;
             }
-            retract(ball, S, Rf, pf, delta, axes, naxes, col, Rn, pn);
+            retract(S, Rf, pf, delta, axes, naxes, col, Rn, pn);
             forward(S, Rn, pn, parent, jc, Rw, pw);
             residuals(M, Rw, pw, seg_of, local, y, w, x, r, cz);
             double c_new = cz[0];
@@ -437,12 +437,12 @@ int bp_gom_solve_frames(i64 N, i64 S, i64 M, const double *markers, const double
     int ball = 1;
     for (i64 s = 0; s < S; s++)
         if (naxes[s] != 3 || col[s] != 3 + 3 * s) ball = 0;
-#define ARGS M, markers, weights, R, p, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps, converged, iterations, cost_out, init_out
-    if (ball && S == 3) return solve_impl(ne_ball3, chol12, 1, 12, N, 3, ARGS);
-    if (ball && S == 5) return solve_impl(ne_ball5, chol18, 1, 18, N, 5, ARGS);
-    if (ball && S == 7) return solve_impl(ne_ball7, chol24, 1, 24, N, 7, ARGS);
-    return solve_impl(ne_any, chol_any, 0, P, N, S, ARGS);
-#undef ARGS
+    NormalEquations ne = ne_any;
+    CholeskySolve chol = chol_any;
+    if (ball && S == 3) ne = ne_ball3, chol = chol12;
+    if (ball && S == 5) ne = ne_ball5, chol = chol18;
+    if (ball && S == 7) ne = ne_ball7, chol = chol24;
+    return solve_impl(ne, chol, P, N, S, M, markers, weights, R, p, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps, converged, iterations, cost_out, init_out);
 }
 
 /* ---- SOM: QCP ---------------------------------------------------------------- */
