@@ -20,6 +20,9 @@ RES = ROOT / "resources" / "opensim_subject01"
 
 pytestmark = pytest.mark.skipif(not (native.available() and kernel.compiled()), reason="needs both the C kernels (a C compiler) and Numba")
 
+#: The copies of GOM's C iteration this CPU runs: two frames at a time, and four with AVX2.
+LANES = native.lane_counts() if native.available() else (2,)
+
 
 def _kernel_args(model, markers):
     q0, w, _ = gom.start(model, markers, GomOptions(backend="numpy"))
@@ -35,16 +38,44 @@ def _subject01(feet: str | None):
     return m, read_trc(RES / "subject01_walk1.trc").select(list(m.marker_labels))
 
 
+@pytest.mark.parametrize("lanes", LANES)
 @pytest.mark.parametrize("feet", [None, "ball", "hinge"])
-def test_gom_kernel_gives_numbas_bits_on_both_legs(feet):
+def test_gom_kernel_gives_numbas_bits_on_both_legs(feet, lanes):
     """subject01's walk on both legs (5 segments), with ball feet (7) and with hinge ankles (the generic path): C's bits are Numba's."""
     model, markers = _subject01(feet)
     args = _kernel_args(model, markers)
-    for u, v in zip(kernel.solve_frames(*args), native.solve_frames(*args), strict=True):
+    for u, v in zip(kernel.solve_frames(*args), native.solve_frames(*args, lanes=lanes), strict=True):
         np.testing.assert_array_equal(u, v)
 
 
-def test_gom_kernel_gives_numbas_bits(model, trials):
+@pytest.mark.parametrize("lanes", LANES)
+@pytest.mark.parametrize("max_iter", [50, 3, 1, 0])
+def test_frames_solved_side_by_side_keep_their_own_bits(model, trials, lanes, max_iter):
+    """Frames share the vector lanes but not their results: any number of frames (fewer than the lanes, not a multiple of them),
+    frames that stop early (a start that is not finite, the iteration cap) beside frames that go on, markers missing in one
+    lane and seen in the next, a frame whose markers are all missing. Each frame gets Numba's one-frame bits, and the same bits
+    alone as among the others."""
+    markers = np.concatenate([t.markers for t in trials[:2]])[:23].copy()
+    markers[3:9, 1] = np.nan  # in some lanes and not in others
+    markers[11] = np.nan  # nothing seen
+    markers[4:6, 5:9] = np.nan
+    args = list(_kernel_args(model, markers))
+    args[2] = args[2].copy()
+    args[2][[2, 7, 8, 15]] = np.nan  # starts that are not finite
+    args[12] = max_iter
+    whole = native.solve_frames(*args, lanes=lanes)
+    for u, v in zip(kernel.solve_frames(*args), whole, strict=True):
+        np.testing.assert_array_equal(u, v)
+    for n in (1, 2, 3, 5):
+        part = [a[:n] if i < 4 else a for i, a in enumerate(args)]
+        for u, v in zip(native.solve_frames(*part, lanes=lanes), whole, strict=True):
+            np.testing.assert_array_equal(u, v[:n])
+    assert whole[3].max() <= max_iter and not whole[2][[2, 7, 8, 15]].any() and not whole[3][[2, 7, 8, 15]].any()
+    assert whole[2][[0, 1, 3, 4, 11]].all() == (max_iter == 50)  # frame 11 sees nothing: its cost is 0 at once
+
+
+@pytest.mark.parametrize("lanes", LANES)
+def test_gom_kernel_gives_numbas_bits(model, trials, lanes):
     """Every output of GOM's C kernel equals Numba's exactly: a ball-joint chain, a hinge knee (one axis), missing markers,
     a start that is not finite (left as it is, 0 iterations)."""
     hinge = model.with_joint("shank_r", HingeJoint(axis=(0.3, 0.2, 0.9)))
@@ -54,7 +85,7 @@ def test_gom_kernel_gives_numbas_bits(model, trials):
         args = _kernel_args(m, markers)
         if m is model and markers is gappy:
             args[2][5] = np.nan
-        a, b = kernel.solve_frames(*args), native.solve_frames(*args)
+        a, b = kernel.solve_frames(*args), native.solve_frames(*args, lanes=lanes)
         for name, u, v in zip(("R", "p", "converged", "iterations", "cost", "initial_cost"), a, b, strict=True):
             assert u.dtype == v.dtype and u.shape == v.shape, name
             np.testing.assert_array_equal(u, v, err_msg=name)

@@ -17,12 +17,17 @@ compiler is found or the build fails, :func:`library` is None and the
 solver takes Numba's kernel, else numpy's. ``BONEPOSE_NATIVE=0`` turns the
 C kernels off.
 
-Compiled with ``-O3 -ffp-contract=off`` for the architecture's baseline: no
-fused multiply-adds, so every operation rounds as in the Numba kernel, and
-the two give the same bits (a test pins it). Measured alternately in one
-process on the paper's 940 frames: 1.42x Numba's kernel; ``-O3`` 8% faster
-than ``-O2``. ``-march=native`` gave 5% more, not worth a library per
-processor (a cluster's machines share one cache).
+Compiled with ``-O3 -ffp-contract=off``: no fused multiply-adds, so every
+operation rounds as in the Numba kernel, and the two give the same bits (a
+test pins it). GOM's iteration solves several frames at once, one per lane
+of a vector (each lane doing the one-frame kernel's operations in its
+order): two at a time for the architecture's baseline, and, on x86-64, four
+at a time in a second copy compiled for AVX2, which the library takes where
+the CPU has AVX2 (:func:`lanes`). The two copies are compiled side by side
+and linked into one library, so one build serves a cluster whose machines
+differ. Measured alternately in one process on the paper's 940 frames,
+against the one-frame C kernel of before: 1.5x two at a time, 2.4x four at
+a time with AVX2 (eight at a time was slower: 0.6x).
 """
 
 from __future__ import annotations
@@ -41,13 +46,15 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["library", "available", "compiled_backend", "library_path", "build", "solve_frames", "segment_fits", "BUILD_SECONDS"]
+__all__ = ["library", "available", "compiled_backend", "library_path", "build", "lanes", "lane_counts", "solve_frames", "segment_fits", "BUILD_SECONDS"]
 
 SOURCE = Path(__file__).with_name("kernels.c")
-FLAGS = ("-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared", "-std=c99")
-ABI_VERSION = 1
+FLAGS = ("-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-std=c99")
+#: The second copy of GOM's iteration on x86-64: four frames at a time, for CPUs with AVX2.
+AVX2_FLAGS = ("-mavx2", "-DBP_LANES=4", "-DBP_VARIANT_ONLY")
+ABI_VERSION = 2
 #: About how long the build takes (s), for the message that announces it.
-BUILD_SECONDS = 3
+BUILD_SECONDS = 4
 
 _log = logging.getLogger("bonepose")
 _lib: ctypes.CDLL | None = None
@@ -79,7 +86,7 @@ def _cache_dir() -> Path:
 def library_path(cc: str | None = None) -> Path:
     """Where the library for this source, compiler and architecture is (or would be) kept."""
     key = hashlib.sha256()
-    for part in (SOURCE.read_bytes(), (cc or _compiler() or "").encode(), " ".join(FLAGS).encode(), platform.machine().encode(), sys.platform.encode()):
+    for part in (SOURCE.read_bytes(), (cc or _compiler() or "").encode(), " ".join(FLAGS + AVX2_FLAGS).encode(), platform.machine().encode(), sys.platform.encode()):
         key.update(part)
         key.update(b"\0")
     suffix = ".dll" if sys.platform == "win32" else ".dylib" if sys.platform == "darwin" else ".so"
@@ -101,9 +108,7 @@ def build(announce: bool = True) -> Path | None:
     fd, tmp = tempfile.mkstemp(prefix=out.stem + ".", suffix=out.suffix + ".tmp", dir=out.parent)
     os.close(fd)
     try:
-        r = subprocess.run([*cc.split(), *FLAGS, "-o", tmp, str(SOURCE), "-lm"], capture_output=True, text=True, check=False)
-        if r.returncode != 0:
-            _log.debug("building the C kernels failed: %s", r.stderr.strip()[:500])
+        if not _compile(cc.split(), Path(tmp)):
             return None
         os.replace(tmp, out)
         if out.parent == Path(__file__).parent / "__pycache__":  # this package's own cache: older builds are of older sources
@@ -114,6 +119,32 @@ def build(announce: bool = True) -> Path | None:
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def _x86_64() -> bool:
+    return platform.machine().lower() in ("x86_64", "amd64")
+
+
+def _compile(cc: list[str], out: Path) -> bool:
+    """Compile and link the library into ``out``: on x86-64 the baseline object and the AVX2 copy side by side."""
+
+    def failed(r: subprocess.CompletedProcess | subprocess.Popen, err: str) -> bool:
+        if r.returncode != 0:
+            _log.debug("building the C kernels failed: %s", err.strip()[:500])
+        return r.returncode != 0
+
+    if _x86_64():
+        with tempfile.TemporaryDirectory(prefix=out.stem + ".", dir=out.parent) as d:
+            base, wide = Path(d) / "base.o", Path(d) / "avx2.o"
+            jobs = [[*cc, *FLAGS, "-DBP_WITH_AVX2", "-c", str(SOURCE), "-o", str(base)], [*cc, *FLAGS, *AVX2_FLAGS, "-c", str(SOURCE), "-o", str(wide)]]
+            procs = [subprocess.Popen(j, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) for j in jobs]
+            errs = [pr.communicate()[1] for pr in procs]
+            if not any(failed(pr, e) for pr, e in zip(procs, errs, strict=True)):
+                r = subprocess.run([*cc, "-shared", "-o", str(out), str(base), str(wide), "-lm"], capture_output=True, text=True, check=False)
+                return not failed(r, r.stderr)
+            _log.debug("the AVX2 copy of the C kernels could not be built: building the baseline alone")
+    r = subprocess.run([*cc, *FLAGS, "-shared", "-o", str(out), str(SOURCE), "-lm"], capture_output=True, text=True, check=False)
+    return not failed(r, r.stderr)
 
 
 def library() -> ctypes.CDLL | None:
@@ -134,8 +165,10 @@ def library() -> ctypes.CDLL | None:
         return None
     if lib.bp_abi_version() != ABI_VERSION:
         return None
-    lib.bp_gom_solve_frames.restype = ctypes.c_int
-    lib.bp_gom_solve_frames.argtypes = [_i64, _i64, _i64] + [_ptr] * 4 + [_ptr] * 5 + [_ptr] * 3 + [_i64, _dbl, _dbl, _dbl] + [_ptr] * 4
+    for name in ("bp_gom_solve_frames", "bp_gom_solve_lanes2", "bp_gom_solve_lanes4"):
+        if hasattr(lib, name):
+            getattr(lib, name).restype = ctypes.c_int
+            getattr(lib, name).argtypes = [_i64, _i64, _i64] + [_ptr] * 4 + [_ptr] * 5 + [_ptr] * 3 + [_i64, _dbl, _dbl, _dbl] + [_ptr] * 4
     lib.bp_som_segment_fits.restype = ctypes.c_int
     lib.bp_som_segment_fits.argtypes = [_i64, _i64, _i64] + [_ptr] * 7
     _lib = lib
@@ -179,10 +212,27 @@ def _call(status: int) -> None:
         raise MemoryError("the C kernel could not allocate its scratch memory")
 
 
-def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps):
-    """:func:`bonepose.methods.gom.kernel.solve_frames` in C: the same arguments and returns."""
+def lanes() -> int:
+    """How many frames GOM's C iteration solves at a time on this CPU (4 with AVX2 on x86-64, else 2)."""
     lib = library()
     assert lib is not None, "the C kernels are not available"
+    return int(lib.bp_gom_lanes())
+
+
+def lane_counts() -> tuple[int, ...]:
+    """The frames-at-a-time copies of GOM's C iteration that run on this CPU: (2,), or (2, 4)."""
+    return (2, 4) if lanes() == 4 else (2,)
+
+
+def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps, lanes: int | None = None):
+    """:func:`bonepose.methods.gom.kernel.solve_frames` in C: the same arguments and returns.
+
+    ``lanes`` picks the copy (one of :func:`lane_counts`); None takes the widest this CPU runs.
+    """
+    lib = library()
+    assert lib is not None, "the C kernels are not available"
+    assert lanes is None or lanes in lane_counts(), f"no copy of the C kernel solves {lanes} frames at a time on this CPU"
+    entry = lib.bp_gom_solve_frames if lanes is None else getattr(lib, f"bp_gom_solve_lanes{lanes}")
     y, w = _c(markers, np.float64), _c(weights, np.float64)
     N, M = y.shape[0], y.shape[1]
     parent = _c(parent, np.int64)
@@ -195,7 +245,7 @@ def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, se
     init = np.empty(N)
     args = [_c(jc, np.float64), _c(axes, np.float64), _c(naxes, np.int64), _c(col, np.int64), _c(anc, np.bool_), _c(seg_of, np.int64), _c(local, np.float64)]
     _call(
-        lib.bp_gom_solve_frames(
+        entry(
             N, S, M, y.ctypes.data, w.ctypes.data, R.ctypes.data, p.ctypes.data, parent.ctypes.data, *(a.ctypes.data for a in args),
             int(max_iter), float(xtol), float(gtol), float(noise_eps), conv.ctypes.data, nit.ctypes.data, cost.ctypes.data, init.ctypes.data,
         )  # fmt: skip

@@ -1,6 +1,6 @@
 /*
- * bonepose's compiled kernels in C: GOM's damped Newton iteration and SOM's QCP
- * rigid fit, one frame at a time.
+ * bonepose's compiled kernels in C: GOM's damped Newton iteration (several frames
+ * at a time, one per vector lane) and SOM's QCP rigid fit (one frame at a time).
  *
  * The same algorithms, step for step and in the same order of operations, as
  * bonepose/methods/gom/kernel.py and bonepose/methods/som_kernel.py (Numba),
@@ -13,13 +13,18 @@
  * Models whose joints are all balls, of 3, 5 or 7 segments (the paper's leg, both legs, both legs with
  * feet), get copies of the normal equations and of the Cholesky solve compiled for their sizes (every
  * loop bound a constant, so the compiler unrolls them): the same operations in the same order, so the
- * same bits, 1.1-1.2x faster. (Copying the whole iteration per size gained 5% more and tripled the
- * build, to 9 s.)
+ * same bits, 1.1-1.2x faster.
+ *
+ * The GOM part is compiled twice where the CPU is x86-64: for the baseline instruction set with frames
+ * two at a time (BP_LANES 2, SSE2), and with AVX2 four at a time (BP_LANES 4, BP_VARIANT_ONLY: that
+ * object holds bp_gom_solve_lanes4 only). bp_gom_solve_frames takes the second where the CPU has AVX2
+ * (BP_WITH_AVX2 says it was built). Elsewhere it is compiled once, two at a time.
  *
  * Arrays are C-contiguous float64 (int64 for indices, one byte for booleans);
  * the shapes are those of the Numba kernels' arguments. Returns 0, or -1 when
  * scratch memory could not be had.
  */
+#define _POSIX_C_SOURCE 200112L /* posix_memalign */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -55,92 +60,130 @@ static void exp3(double w0, double w1, double w2, double *out) {
     out[8] = 1.0 + b * (-w1 * w1 - w0 * w0);
 }
 
-/* out = R v + p for one point. */
-static inline void transform(const double *R, const double *p, const double *v, double *out) {
-    for (int i = 0; i < 3; i++) out[i] = p[i] + R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2];
+/*
+ * ---- GOM: four frames at a time ------------------------------------------------
+ *
+ * The iteration runs on LN frames at once (2, or 4 with AVX2), one per lane of a vector of doubles
+ * (GCC's vector extension). Each lane does exactly the scalar
+ * kernel's operations in the same order, so each frame gets the same bits as Numba's one-frame kernel
+ * (a test pins it); the lanes only give the CPU four independent chains of work where one frame's
+ * sums and its Cholesky factor are a chain of dependent additions. Where the frames' paths differ, both
+ * ways are computed and each lane keeps its own (vsel): a marker missing in some lanes adds exact
+ * zeros there, which leaves every sum's bits as skipping it would; a Cholesky that fails in a lane is
+ * redone for the lanes that need it. A lane whose frame is done takes the next frame, so a slow frame
+ * holds up no other. Arrays of lanes are [..][LN], frame-major inside a vector.
+ */
+#ifndef BP_LANES
+#define BP_LANES 2
+#endif
+#define LN BP_LANES
+typedef double vd __attribute__((vector_size(8 * LN)));
+typedef int64_t vl __attribute__((vector_size(8 * LN)));
+#if LN == 4
+#define VB(a) ((vd){(a), (a), (a), (a)})
+#define LB(a) ((vl){(a), (a), (a), (a)})
+#elif LN == 2
+#define VB(a) ((vd){(a), (a)})
+#define LB(a) ((vl){(a), (a)})
+#else
+#error "BP_LANES is 2 or 4"
+#endif
+#define FL for (int l = 0; l < LN; l++)
+
+INLINE vd vsel(vl m, vd a, vd b) { return (vd)(((vl)a & m) | ((vl)b & ~m)); } /* m ? a : b, lane by lane */
+INLINE vd vabs(vd a) { return (vd)((vl)a & LB(INT64_MAX)); }
+INLINE vd vsqrt(vd a) {
+    vd o;
+    FL o[l] = sqrt(a[l]);
+    return o;
+}
+INLINE int vany(vl m) {
+    int a = 0;
+    FL a |= m[l] != 0;
+    return a;
 }
 
-static void forward(i64 S, const double *Rrel, const double *proot, const i64 *parent, const double *jc, double *Rw, double *pw) {
+/* The world pose of every segment from the relative rotations Rrel (S, 3, 3) and the root's position proot (3,). */
+static void forward(i64 S, const vd *Rrel, const vd *proot, const i64 *parent, const double *jc, vd *Rw, vd *pw) {
     for (int i = 0; i < 3; i++) {
         pw[i] = proot[i];
         for (int j = 0; j < 3; j++) Rw[3 * i + j] = Rrel[3 * i + j];
     }
     for (i64 s = 1; s < S; s++) {
         i64 a = parent[s];
-        transform(Rw + 9 * a, pw + 3 * a, jc + 3 * s, pw + 3 * s);
+        const vd *Ra = Rw + 9 * a;
+        for (int i = 0; i < 3; i++) pw[3 * s + i] = pw[3 * a + i] + Ra[3 * i] * jc[3 * s] + Ra[3 * i + 1] * jc[3 * s + 1] + Ra[3 * i + 2] * jc[3 * s + 2];
         for (int i = 0; i < 3; i++)
             for (int j = 0; j < 3; j++) {
-                double v = 0.0;
-                for (int k = 0; k < 3; k++) v += Rw[9 * a + 3 * i + k] * Rrel[9 * s + 3 * k + j];
+                vd v = VB(0.0);
+                for (int k = 0; k < 3; k++) v += Ra[3 * i + k] * Rrel[9 * s + 3 * k + j];
                 Rw[9 * s + 3 * i + j] = v;
             }
     }
 }
 
-/* Model markers x, residuals r = x - y (0 where w = 0); out = (cost, its rounding size / eps). */
-static void residuals(i64 M, const double *Rw, const double *pw, const i64 *seg_of, const double *local, const double *y, const double *w, double *x, double *r, double *out) {
-    double cost = 0.0, noise = 0.0;
+/* Model markers x, residuals r = x - y (0 where w = 0); the cost and its rounding size / eps. */
+static void residuals(i64 M, const vd *Rw, const vd *pw, const i64 *seg_of, const double *local, const vd *y, const vd *w, vd *x, vd *r, vd *cost_out, vd *noise_out) {
+    vd cost = VB(0.0), noise = VB(0.0);
     for (i64 k = 0; k < M; k++) {
         i64 s = seg_of[k];
-        transform(Rw + 9 * s, pw + 3 * s, local + 3 * k, x + 3 * k);
-        if (w[k] > 0.0) {
-            double c = 0.0, z = 0.0;
-            for (int i = 0; i < 3; i++) {
-                double d = x[3 * k + i] - y[3 * k + i];
-                r[3 * k + i] = d;
-                c += d * d;
-                z += fabs(d) * (fabs(x[3 * k + i]) + fabs(y[3 * k + i]));
-            }
-            cost += w[k] * c;
-            noise += w[k] * z;
-        } else {
-            r[3 * k] = r[3 * k + 1] = r[3 * k + 2] = 0.0;
+        const vd *R = Rw + 9 * s;
+        for (int i = 0; i < 3; i++) x[3 * k + i] = pw[3 * s + i] + R[3 * i] * local[3 * k] + R[3 * i + 1] * local[3 * k + 1] + R[3 * i + 2] * local[3 * k + 2];
+        vl seen = w[k] > VB(0.0);
+        vd c = VB(0.0), z = VB(0.0);
+        for (int i = 0; i < 3; i++) {
+            vd d = x[3 * k + i] - y[3 * k + i];
+            r[3 * k + i] = vsel(seen, d, VB(0.0));
+            c += d * d;
+            z += vabs(d) * (vabs(x[3 * k + i]) + vabs(y[3 * k + i]));
         }
+        cost += vsel(seen, w[k] * c, VB(0.0));
+        noise += vsel(seen, w[k] * z, VB(0.0));
     }
-    out[0] = cost;
-    out[1] = noise;
+    *cost_out = cost;
+    *noise_out = noise;
 }
 
 /* T[:, :nb] = B (3, 3) times segment b's world axes Aw[b] (3, nb); T is (3, 3). */
-INLINE void times_axes(const double *B, const double *Aw, i64 b, i64 nb, double *T) {
-    const double *A = Aw + 9 * b;
+INLINE void times_axes(const vd *B, const vd *Aw, i64 b, i64 nb, vd *T) {
+    const vd *A = Aw + 9 * b;
     for (int i = 0; i < 3; i++)
         for (i64 kk = 0; kk < nb; kk++) T[3 * i + kk] = B[3 * i] * A[kk] + B[3 * i + 1] * A[3 + kk] + B[3 * i + 2] * A[6 + kk];
 }
 
 /* Segment a's world axis ka dotted with column kb of T. */
-INLINE double axis_dot(const double *Aw, i64 a, i64 ka, const double *T, i64 kb) {
-    const double *A = Aw + 9 * a;
+INLINE vd axis_dot(const vd *Aw, i64 a, i64 ka, const vd *T, i64 kb) {
+    const vd *A = Aw + 9 * a;
     return A[ka] * T[kb] + A[3 + ka] * T[3 + kb] + A[6 + ka] * T[6 + kb];
 }
 
 typedef struct {
-    double *W, *m1, *M2, *qs, *ps, *Nm, *Aw;
+    vd *W, *m1, *M2, *qs, *ps, *Nm, *Aw;
 } Moments;
 
-INLINE void normal_equations(int ball, i64 S, i64 M, i64 P, const double *Rw, const double *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc, const i64 *seg_of,
-                             const double *x, const double *r, const double *w, Moments *mo, double *H, double *Hs, double *g) {
-    double *W = mo->W, *m1 = mo->m1, *M2 = mo->M2, *qs = mo->qs, *ps = mo->ps, *Nm = mo->Nm, *Aw = mo->Aw;
-    double B[9], T[9];
-    for (i64 s = 0; s < S; s++) {
-        W[s] = 0.0;
-        for (int i = 0; i < 3; i++) {
-            m1[3 * s + i] = qs[3 * s + i] = ps[3 * s + i] = 0.0;
-            for (int j = 0; j < 3; j++) M2[9 * s + 3 * i + j] = Nm[9 * s + 3 * i + j] = 0.0;
-        }
-    }
+/* The Gauss-Newton matrix H (P, P), the second-order part Hs of the Hessian and the gradient g (P,), from the moments of each subtree's markers. */
+INLINE void normal_equations(int ball, i64 S, i64 M, i64 P, const vd *Rw, const vd *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc, const i64 *seg_of,
+                             const vd *x, const vd *r, const vd *w, Moments *mo, vd *H, vd *Hs, vd *g) {
+    vd *W = mo->W, *m1 = mo->m1, *M2 = mo->M2, *qs = mo->qs, *ps = mo->ps, *Nm = mo->Nm, *Aw = mo->Aw;
+    vd B[9], T[9];
+    memset(W, 0, sizeof(vd) * S);
+    memset(m1, 0, sizeof(vd) * 3 * S);
+    memset(qs, 0, sizeof(vd) * 3 * S);
+    memset(ps, 0, sizeof(vd) * 3 * S);
+    memset(M2, 0, sizeof(vd) * 9 * S);
+    memset(Nm, 0, sizeof(vd) * 9 * S);
     for (i64 k = 0; k < M; k++) {
-        double wk = w[k];
-        if (wk == 0.0) continue;
+        vd wk = w[k];
+        if (!vany(wk != VB(0.0))) continue; /* a lane where w = 0 adds exact zeros: the scalar kernel's skip */
         i64 s = seg_of[k];
-        const double *xk = x + 3 * k, *rk = r + 3 * k;
+        const vd *xk = x + 3 * k, *rk = r + 3 * k;
         W[s] += wk;
-        double x0 = wk * xk[0], x1 = wk * xk[1], x2 = wk * xk[2];
+        vd x0 = wk * xk[0], x1 = wk * xk[1], x2 = wk * xk[2];
         m1[3 * s] += x0;
         m1[3 * s + 1] += x1;
         m1[3 * s + 2] += x2;
         for (int i = 0; i < 3; i++) {
-            double wxi = wk * xk[i];
+            vd wxi = wk * xk[i];
             for (int j = 0; j < 3; j++) {
                 M2[9 * s + 3 * i + j] += wxi * xk[j];
                 Nm[9 * s + 3 * i + j] += wxi * rk[j];
@@ -170,34 +213,34 @@ INLINE void normal_equations(int ball, i64 S, i64 M, i64 P, const double *Rw, co
         for (i64 kk = 0; kk < NA(s); kk++)
             for (int i = 0; i < 3; i++) {
                 if (a < 0) {
-                    Aw[9 * s + 3 * i + kk] = axes[9 * s + 3 * i + kk];
+                    Aw[9 * s + 3 * i + kk] = VB(axes[9 * s + 3 * i + kk]);
                 } else {
-                    double v = 0.0;
+                    vd v = VB(0.0);
                     for (int j = 0; j < 3; j++) v += Rw[9 * a + 3 * i + j] * axes[9 * s + 3 * j + kk];
                     Aw[9 * s + 3 * i + kk] = v;
                 }
             }
     }
-    memset(H, 0, sizeof(double) * P * P);
-    memset(Hs, 0, sizeof(double) * P * P);
-    memset(g, 0, sizeof(double) * P);
+    memset(H, 0, sizeof(vd) * P * P);
+    memset(Hs, 0, sizeof(vd) * P * P);
+    memset(g, 0, sizeof(vd) * P);
     for (int i = 0; i < 3; i++) {
         H[P * i + i] = W[0];
         g[i] = qs[i];
     }
     for (i64 a = 0; a < S; a++) {
-        double ca[3] = {pw[3 * a], pw[3 * a + 1], pw[3 * a + 2]};
-        double l0 = m1[3 * a] - W[a] * ca[0], l1 = m1[3 * a + 1] - W[a] * ca[1], l2 = m1[3 * a + 2] - W[a] * ca[2];
+        vd ca[3] = {pw[3 * a], pw[3 * a + 1], pw[3 * a + 2]};
+        vd l0 = m1[3 * a] - W[a] * ca[0], l1 = m1[3 * a + 1] - W[a] * ca[1], l2 = m1[3 * a + 2] - W[a] * ca[2];
         /* p - c x q, for the gradient */
-        const double *qa = qs + 3 * a;
-        double v0 = ps[3 * a] - (ca[1] * qa[2] - ca[2] * qa[1]);
-        double v1 = ps[3 * a + 1] - (ca[2] * qa[0] - ca[0] * qa[2]);
-        double v2 = ps[3 * a + 2] - (ca[0] * qa[1] - ca[1] * qa[0]);
+        const vd *qa = qs + 3 * a;
+        vd v0 = ps[3 * a] - (ca[1] * qa[2] - ca[2] * qa[1]);
+        vd v1 = ps[3 * a + 1] - (ca[2] * qa[0] - ca[0] * qa[2]);
+        vd v2 = ps[3 * a + 2] - (ca[0] * qa[1] - ca[1] * qa[0]);
         for (i64 kk = 0; kk < NA(a); kk++) {
-            double e0 = Aw[9 * a + kk], e1 = Aw[9 * a + 3 + kk], e2 = Aw[9 * a + 6 + kk];
+            vd e0 = Aw[9 * a + kk], e1 = Aw[9 * a + 3 + kk], e2 = Aw[9 * a + 6 + kk];
             i64 c = COL(a) + kk;
             /* translation-rotation block: -(lever x axis) */
-            double t0 = -(l1 * e2 - l2 * e1), t1 = -(l2 * e0 - l0 * e2), t2 = -(l0 * e1 - l1 * e0);
+            vd t0 = -(l1 * e2 - l2 * e1), t1 = -(l2 * e0 - l0 * e2), t2 = -(l0 * e1 - l1 * e0);
             H[c] = t0;
             H[P + c] = t1;
             H[2 * P + c] = t2;
@@ -208,31 +251,31 @@ INLINE void normal_equations(int ball, i64 S, i64 M, i64 P, const double *Rw, co
         }
         for (i64 b = a; b < S; b++) {
             if (!anc[S * a + b]) continue;
-            double cb[3] = {pw[3 * b], pw[3 * b + 1], pw[3 * b + 2]};
-            double Wb = W[b];
-            const double *mb = m1 + 3 * b, *M2b = M2 + 9 * b, *Nb = Nm + 9 * b, *qb = qs + 3 * b;
-            double dot = (M2b[0] + M2b[4] + M2b[8]) - (mb[0] * cb[0] + mb[1] * cb[1] + mb[2] * cb[2]) - (ca[0] * mb[0] + ca[1] * mb[1] + ca[2] * mb[2]) + Wb * (ca[0] * cb[0] + ca[1] * cb[1] + ca[2] * cb[2]);
+            vd cb[3] = {pw[3 * b], pw[3 * b + 1], pw[3 * b + 2]};
+            vd Wb = W[b];
+            const vd *mb = m1 + 3 * b, *M2b = M2 + 9 * b, *Nb = Nm + 9 * b, *qb = qs + 3 * b;
+            vd dot = (M2b[0] + M2b[4] + M2b[8]) - (mb[0] * cb[0] + mb[1] * cb[1] + mb[2] * cb[2]) - (ca[0] * mb[0] + ca[1] * mb[1] + ca[2] * mb[2]) + Wb * (ca[0] * cb[0] + ca[1] * cb[1] + ca[2] * cb[2]);
             for (int i = 0; i < 3; i++)
                 for (int j = 0; j < 3; j++) {
-                    double outer = M2b[3 * i + j] - mb[i] * ca[j] - cb[i] * mb[j] + Wb * cb[i] * ca[j];
-                    B[3 * i + j] = (i == j ? dot : 0.0) - outer;
+                    vd outer = M2b[3 * i + j] - mb[i] * ca[j] - cb[i] * mb[j] + Wb * cb[i] * ca[j];
+                    B[3 * i + j] = (i == j ? dot : VB(0.0)) - outer;
                 }
             /* T = B Aw_b ; H_ab = Aw_a^T T */
             times_axes(B, Aw, b, NA(b), T);
             for (i64 ka = 0; ka < NA(a); ka++)
                 for (i64 kb = 0; kb < NA(b); kb++) {
-                    double v = axis_dot(Aw, a, ka, T, kb);
+                    vd v = axis_dot(Aw, a, ka, T, kb);
                     H[P * (COL(a) + ka) + COL(b) + kb] = v;
                     H[P * (COL(b) + kb) + COL(a) + ka] = v;
                 }
             /* second order: G = N_b - c_b q_b^T - (tr N_b - c_b . q_b) I ; K = Aw_a^T G Aw_b */
-            double tr = Nb[0] + Nb[4] + Nb[8] - (cb[0] * qb[0] + cb[1] * qb[1] + cb[2] * qb[2]);
+            vd tr = Nb[0] + Nb[4] + Nb[8] - (cb[0] * qb[0] + cb[1] * qb[1] + cb[2] * qb[2]);
             for (int i = 0; i < 3; i++)
-                for (int j = 0; j < 3; j++) B[3 * i + j] = Nb[3 * i + j] - cb[i] * qb[j] - (i == j ? tr : 0.0);
+                for (int j = 0; j < 3; j++) B[3 * i + j] = Nb[3 * i + j] - cb[i] * qb[j] - (i == j ? tr : VB(0.0));
             times_axes(B, Aw, b, NA(b), T);
             for (i64 ka = 0; ka < NA(a); ka++)
                 for (i64 kb = 0; kb < NA(b); kb++) {
-                    double v = axis_dot(Aw, a, ka, T, kb);
+                    vd v = axis_dot(Aw, a, ka, T, kb);
                     if (a == b) {
                         Hs[P * (COL(a) + ka) + COL(b) + kb] += 0.5 * v;
                         Hs[P * (COL(b) + kb) + COL(a) + ka] += 0.5 * v;
@@ -245,13 +288,14 @@ INLINE void normal_equations(int ball, i64 S, i64 M, i64 P, const double *Rw, co
     }
 }
 
-/* Solve A out = b for symmetric positive definite A (n, n); 0 if A is not. */
-INLINE int cholesky_solve(i64 n, const double *A, const double *b, double *L, double *out, double *inv) {
+/* Solve A out = b for symmetric A (n, n) in each lane; the lanes where A is positive definite (elsewhere out is not a solution). */
+INLINE vl cholesky_solve(i64 n, const vd *A, const vd *b, vd *L, vd *out, vd *inv) {
+    vl ok = LB(-1);
     for (i64 j = 0; j < n; j++) {
-        double s = A[n * j + j];
+        vd s = A[n * j + j];
         for (i64 k = 0; k < j; k++) s -= L[n * j + k] * L[n * j + k];
-        if (!(s > 0.0)) return 0;
-        double d = 1.0 / sqrt(s);
+        ok &= s > VB(0.0);
+        vd d = VB(1.0) / vsqrt(s);
         inv[j] = d;
         for (i64 i = j + 1; i < n; i++) {
             s = A[n * i + j];
@@ -260,44 +304,49 @@ INLINE int cholesky_solve(i64 n, const double *A, const double *b, double *L, do
         }
     }
     for (i64 i = 0; i < n; i++) {
-        double s = b[i];
+        vd s = b[i];
         for (i64 k = 0; k < i; k++) s -= L[n * i + k] * out[k];
         out[i] = s * inv[i];
     }
     for (i64 i = n - 1; i >= 0; i--) {
-        double s = out[i];
+        vd s = out[i];
         for (i64 k = i + 1; k < n; k++) s -= L[n * k + i] * out[k];
         out[i] = s * inv[i];
     }
-    return 1;
+    return ok;
 }
 
-static void retract(i64 S, const double *Rrel, const double *proot, const double *delta, const double *axes, const i64 *naxes, const i64 *col, double *Rout, double *pout) {
-    double E[9];
+/* The pose moved by the step delta (P,): the root by delta[:3], each joint by exp of its axes times its angles, on the left. */
+static void retract(i64 S, const vd *Rrel, const vd *proot, const vd *delta, const double *axes, const i64 *naxes, const i64 *col, vd *Rout, vd *pout) {
+    double e[9];
+    vd E[9];
     for (int i = 0; i < 3; i++) pout[i] = proot[i] + delta[i];
     for (i64 s = 0; s < S; s++) {
-        double w0 = 0.0, w1 = 0.0, w2 = 0.0;
+        vd w0 = VB(0.0), w1 = VB(0.0), w2 = VB(0.0);
         for (i64 kk = 0; kk < naxes[s]; kk++) {
-            double d = delta[col[s] + kk];
+            vd d = delta[col[s] + kk];
             w0 += axes[9 * s + kk] * d;
             w1 += axes[9 * s + 3 + kk] * d;
             w2 += axes[9 * s + 6 + kk] * d;
         }
-        exp3(w0, w1, w2, E);
-        const double *Rs = Rrel + 9 * s;
+        FL {
+            exp3(w0[l], w1[l], w2[l], e);
+            for (int i = 0; i < 9; i++) E[i][l] = e[i];
+        }
+        const vd *Rs = Rrel + 9 * s;
         for (int i = 0; i < 3; i++)
             for (int j = 0; j < 3; j++) Rout[9 * s + 3 * i + j] = E[3 * i] * Rs[j] + E[3 * i + 1] * Rs[3 + j] + E[3 * i + 2] * Rs[6 + j];
     }
 }
 
-typedef void (*NormalEquations)(i64 S, i64 M, i64 P, const double *Rw, const double *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc,
-                                const i64 *seg_of, const double *x, const double *r, const double *w, Moments *mo, double *H, double *Hs, double *g);
-typedef int (*CholeskySolve)(i64 n, const double *A, const double *b, double *L, double *out, double *inv);
+typedef void (*NormalEquations)(i64 S, i64 M, i64 P, const vd *Rw, const vd *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc, const i64 *seg_of,
+                                const vd *x, const vd *r, const vd *w, Moments *mo, vd *H, vd *Hs, vd *g);
+typedef vl (*CholeskySolve)(i64 n, const vd *A, const vd *b, vd *L, vd *out, vd *inv);
 
 /* one copy of the normal equations and of the Cholesky solve per size: every loop bound a constant */
 #define NE_COPY(name, BALL, SS, PP)                                                                                                                                                     \
-    static void name(i64 S, i64 M, i64 P, const double *Rw, const double *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc, const i64 *seg_of, \
-                     const double *x, const double *r, const double *w, Moments *mo, double *H, double *Hs, double *g) {                                                                    \
+    static void name(i64 S, i64 M, i64 P, const vd *Rw, const vd *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc, const i64 *seg_of,         \
+                     const vd *x, const vd *r, const vd *w, Moments *mo, vd *H, vd *Hs, vd *g) {                                                                                            \
         (void)S;                                                                                                                                                                         \
         (void)P;                                                                                                                                                                         \
         normal_equations(BALL, SS, M, PP, Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, mo, H, Hs, g);                                                                          \
@@ -306,10 +355,10 @@ NE_COPY(ne_ball3, 1, 3, 12)
 NE_COPY(ne_ball5, 1, 5, 18)
 NE_COPY(ne_ball7, 1, 7, 24)
 NE_COPY(ne_any, 0, S, P)
-#define CHOL_COPY(name, NN) \
-    static int name(i64 n, const double *A, const double *b, double *L, double *out, double *inv) { \
-        (void)n;                                                                                   \
-        return cholesky_solve(NN, A, b, L, out, inv);                                              \
+#define CHOL_COPY(name, NN)                                                                 \
+    static vl name(i64 n, const vd *A, const vd *b, vd *L, vd *out, vd *inv) {              \
+        (void)n;                                                                            \
+        return cholesky_solve(NN, A, b, L, out, inv);                                       \
     }
 CHOL_COPY(chol12, 12)
 CHOL_COPY(chol18, 18)
@@ -319,6 +368,11 @@ CHOL_COPY(chol_any, n)
 static double dmax2(double a, double b) { return b > a ? b : a; } /* Python's max(a, b) */
 static double dmin2(double a, double b) { return b < a ? b : a; } /* Python's min(a, b) */
 
+/* every lane's m ? a : b over n vectors, into a */
+static void select_into(i64 n, vl m, vd *a, const vd *b) {
+    for (i64 i = 0; i < n; i++) a[i] = vsel(m, b[i], a[i]);
+}
+
 /*
  * LM for frames [0, N): R (N, S, 3, 3) and p (N, 3) hold the start and receive the solution;
  * converged (N,) bytes, iterations (N,), cost (N,) and initial_cost (N,) are written.
@@ -327,15 +381,28 @@ static double dmin2(double a, double b) { return b < a ? b : a; } /* Python's mi
 static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, i64 P, i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
                         const uint8_t *anc, const i64 *seg_of, const double *local, i64 max_iter, double xtol, double gtol, double noise_eps, uint8_t *converged, i64 *iterations, double *cost_out,
                         double *init_out) {
-    size_t nd = (size_t)(9 * S + 3 * S + 3 * M + 3 * M + 9 * S + S + 3 * S + 9 * S + 3 * S + 3 * S + 9 * S + 9 * S + 4 * P * P + 2 * P);
-    double *buf = calloc(nd, sizeof(double));
-    if (!buf) return -1;
-    double *q = buf;
-    double *Rw = q; q += 9 * S;
-    double *pw = q; q += 3 * S;
-    double *x = q; q += 3 * M;
-    double *r = q; q += 3 * M;
-    double *Rn = q; q += 9 * S;
+    /* per lane: the frame's markers and weights; the kept point (Rf, pf), its world poses, model markers and residuals;
+       the same of the candidate (n suffix); the moments, the normal equations and the step */
+    i64 nv = 3 * M + M + 9 * S + 3 + 2 * (9 * S + 3 * S + 6 * M) + 9 * S + 3 + 37 * S + 4 * P * P + 4 * P;
+    vd *buf = NULL;
+    if (posix_memalign((void **)&buf, 64, sizeof(vd) * (size_t)nv) != 0) return -1;
+    memset(buf, 0, sizeof(vd) * (size_t)nv);
+    vd *q = buf;
+#define TAKE(name, n) vd *name = q; q += (n)
+    TAKE(y, 3 * M);
+    TAKE(w, M);
+    TAKE(Rf, 9 * S);
+    TAKE(pf, 3);
+    TAKE(Rw, 9 * S);
+    TAKE(pw, 3 * S);
+    TAKE(x, 3 * M);
+    TAKE(r, 3 * M);
+    TAKE(Rwn, 9 * S);
+    TAKE(pwn, 3 * S);
+    TAKE(xn, 3 * M);
+    TAKE(rn, 3 * M);
+    TAKE(Rn, 9 * S);
+    TAKE(pn, 3);
     Moments mo;
     mo.W = q; q += S;
     mo.m1 = q; q += 3 * S;
@@ -344,93 +411,134 @@ static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, i64 P, i64 
     mo.ps = q; q += 3 * S;
     mo.Nm = q; q += 9 * S;
     mo.Aw = q; q += 9 * S;
-    double *H = q; q += P * P;
-    double *Hs = q; q += P * P;
-    double *A = q; q += P * P;
-    double *L = q; q += P * P;
-    double *g = q; q += P;
-    double *delta = q; q += P;
-    double dinv[64], pn[3], cz[2];
-    double *dinvp = P <= 64 ? dinv : malloc(sizeof(double) * P);
-    if (!dinvp) {
-        free(buf);
-        return -1;
-    }
-    for (i64 n = 0; n < N; n++) {
-        const double *y = markers + 3 * M * n;
-        const double *w = weights + M * n;
-        double *Rf = R + 9 * S * n, *pf = p + 3 * n;
-        int finite = 1;
-        for (i64 k = 0; k < 9 * S; k++)
-            if (!isfinite(Rf[k])) finite = 0;
-        converged[n] = 0;
-        iterations[n] = 0;
-        forward(S, Rf, pf, parent, jc, Rw, pw);
-        residuals(M, Rw, pw, seg_of, local, y, w, x, r, cz);
-        double c = cz[0];
-        double z = cz[1] * noise_eps;
-        init_out[n] = c;
-        cost_out[n] = c;
-        if (!(finite && isfinite(c))) continue;
-        double lam = 1e-3;
-        for (i64 it = 0; it < max_iter; it++) {
-            normal_eq(S, M, P, Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, &mo, H, Hs, g);
-            double dmax = 0.0;
-            for (i64 i = 0; i < P; i++)
-                if (H[P * i + i] > dmax) dmax = H[P * i + i];
-            for (i64 i = 0; i < P; i++) g[i] = -g[i];
-            /* the Newton step where the damped full Hessian is positive definite, else Gauss-Newton */
+    TAKE(H, P * P);
+    TAKE(Hs, P * P);
+    TAKE(A, P * P);
+    TAKE(Lc, P * P);
+    TAKE(g, P);
+    TAKE(delta, P);
+    TAKE(delta2, P);
+    TAKE(dinv, P);
+#undef TAKE
+    i64 frame[LN] = {0}, next = 0;
+    double c[LN] = {0}, z[LN] = {0}, lam[LN];
+    FL lam[l] = 1e-3;
+    vl active = LB(0);
+    vd cn, zn;
+    /* a lane takes frames until it has one worth iterating, or none are left */
+    vl load = {-1, -1, -1, -1};
+    for (;;) {
+        if (vany(load)) {
+            FL if (load[l]) {
+                active[l] = 0;
+                if (next >= N) continue;
+                i64 n = frame[l] = next++;
+                for (i64 i = 0; i < 3 * M; i++) y[i][l] = markers[3 * M * n + i];
+                for (i64 i = 0; i < M; i++) w[i][l] = weights[M * n + i];
+                for (i64 i = 0; i < 9 * S; i++) Rf[i][l] = R[9 * S * n + i];
+                for (int i = 0; i < 3; i++) pf[i][l] = p[3 * n + i];
+                active[l] = -1;
+            }
+            forward(S, Rf, pf, parent, jc, Rwn, pwn);
+            residuals(M, Rwn, pwn, seg_of, local, y, w, xn, rn, &cn, &zn);
+            select_into(9 * S, load, Rw, Rwn);
+            select_into(3 * S, load, pw, pwn);
+            select_into(3 * M, load, x, xn);
+            select_into(3 * M, load, r, rn);
+            vl again = LB(0);
+            FL if (load[l] && active[l]) {
+                i64 n = frame[l];
+                int finite = 1;
+                for (i64 i = 0; i < 9 * S; i++)
+                    if (!isfinite(R[9 * S * n + i])) finite = 0;
+                converged[n] = 0;
+                iterations[n] = 0;
+                c[l] = cn[l];
+                z[l] = zn[l] * noise_eps;
+                lam[l] = 1e-3;
+                init_out[n] = cost_out[n] = c[l];
+                if (!(finite && isfinite(c[l])) || max_iter <= 0) again[l] = -1; /* nothing to iterate: the start is the answer */
+            }
+            load = again;
+            if (vany(load)) continue;
+        }
+        if (!vany(active)) break;
+        normal_eq(S, M, P, Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, &mo, H, Hs, g);
+        vd dmax = VB(0.0), lamv;
+        FL lamv[l] = lam[l];
+        for (i64 i = 0; i < P; i++) dmax = vsel(H[P * i + i] > dmax, H[P * i + i], dmax);
+        for (i64 i = 0; i < P; i++) g[i] = -g[i];
+        /* the Newton step where the damped full Hessian is positive definite, else Gauss-Newton */
+        for (i64 i = 0; i < P; i++) {
+            for (i64 j = 0; j < P; j++) A[P * i + j] = H[P * i + j] + Hs[P * i + j];
+            A[P * i + i] += lamv * (H[P * i + i] + 1e-9 * dmax + 1e-15);
+        }
+        vl ok = chol(P, A, g, Lc, delta, dinv);
+        vl failed = active & ~ok, lost = LB(0);
+        if (vany(failed)) {
             for (i64 i = 0; i < P; i++) {
-                for (i64 j = 0; j < P; j++) A[P * i + j] = H[P * i + j] + Hs[P * i + j];
-                A[P * i + i] += lam * (H[P * i + i] + 1e-9 * dmax + 1e-15);
+                for (i64 j = 0; j < P; j++) A[P * i + j] = H[P * i + j];
+                A[P * i + i] += lamv * (H[P * i + i] + 1e-9 * dmax + 1e-15);
             }
-            if (!chol(P, A, g, L, delta, dinvp)) {
-                for (i64 i = 0; i < P; i++) {
-                    for (i64 j = 0; j < P; j++) A[P * i + j] = H[P * i + j];
-                    A[P * i + i] += lam * (H[P * i + i] + 1e-9 * dmax + 1e-15);
-                }
-                if (!chol(P, A, g, L, delta, dinvp)) break;
+            vl ok2 = chol(P, A, g, Lc, delta2, dinv);
+            select_into(P, failed, delta, delta2);
+            lost = failed & ~ok2; /* neither is positive definite: the frame stops where it is */
+        }
+        retract(S, Rf, pf, delta, axes, naxes, col, Rn, pn);
+        forward(S, Rn, pn, parent, jc, Rwn, pwn);
+        residuals(M, Rwn, pwn, seg_of, local, y, w, xn, rn, &cn, &zn);
+        vl accept = LB(0);
+        FL if (active[l]) {
+            i64 n = frame[l];
+            if (lost[l]) {
+                cost_out[n] = c[l];
+                load[l] = -1;
+                continue;
             }
-            retract(S, Rf, pf, delta, axes, naxes, col, Rn, pn);
-            forward(S, Rn, pn, parent, jc, Rw, pw);
-            residuals(M, Rw, pw, seg_of, local, y, w, x, r, cz);
-            double c_new = cz[0];
             iterations[n] += 1;
-            int accept = c_new <= c + z;
+            int acc = cn[l] <= c[l] + z[l];
             double step = 0.0, grad = 0.0;
             for (i64 i = 0; i < P; i++) {
-                step = dmax2(step, fabs(delta[i]));
-                grad = dmax2(grad, fabs(g[i]));
+                step = dmax2(step, fabs(delta[i][l]));
+                grad = dmax2(grad, fabs(g[i][l]));
             }
-            int done = step < xtol || grad <= gtol * dmax2(c, 1e-300) || c == 0.0;
-            if (accept) {
-                memcpy(Rf, Rn, sizeof(double) * 9 * S);
-                pf[0] = pn[0];
-                pf[1] = pn[1];
-                pf[2] = pn[2];
-                c = c_new;
-                z = cz[1] * noise_eps;
-                lam = dmax2(lam / 100.0, 1e-12);
+            int done = step < xtol || grad <= gtol * dmax2(c[l], 1e-300) || c[l] == 0.0;
+            if (acc) {
+                accept[l] = -1;
+                c[l] = cn[l];
+                z[l] = zn[l] * noise_eps;
+                lam[l] = dmax2(lam[l] / 100.0, 1e-12);
             } else {
-                lam = dmin2(lam * 4.0, 1e12);
+                lam[l] = dmin2(lam[l] * 4.0, 1e12);
             }
-            if (done) {
-                converged[n] = 1;
-                break;
-            }
-            if (!accept) { /* back to the kept point: its model markers and residuals */
-                forward(S, Rf, pf, parent, jc, Rw, pw);
-                residuals(M, Rw, pw, seg_of, local, y, w, x, r, cz);
+            if (done) converged[n] = 1;
+            if (done || iterations[n] >= max_iter) {
+                cost_out[n] = c[l];
+                load[l] = -1;
             }
         }
-        cost_out[n] = c;
+        select_into(9 * S, accept, Rf, Rn);
+        select_into(3, accept, pf, pn);
+        select_into(9 * S, accept, Rw, Rwn);
+        select_into(3 * S, accept, pw, pwn);
+        select_into(3 * M, accept, x, xn);
+        select_into(3 * M, accept, r, rn);
+        FL if (load[l]) { /* the lane's frame is done: its pose out */
+            i64 n = frame[l];
+            for (i64 i = 0; i < 9 * S; i++) R[9 * S * n + i] = Rf[i][l];
+            for (int i = 0; i < 3; i++) p[3 * n + i] = pf[i][l];
+        }
     }
-    if (dinvp != dinv) free(dinvp);
     free(buf);
     return 0;
 }
 
-int bp_gom_solve_frames(i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#define SOLVE_LANES CAT(bp_gom_solve_lanes, LN)
+
+/* GOM on frames [0, N), LN at a time (the arguments are bp_gom_solve_frames'). */
+int SOLVE_LANES(i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
                         const uint8_t *anc, const i64 *seg_of, const double *local, i64 max_iter, double xtol, double gtol, double noise_eps, uint8_t *converged, i64 *iterations, double *cost_out,
                         double *init_out) {
     i64 P = col[S - 1] + naxes[S - 1];
@@ -443,6 +551,36 @@ int bp_gom_solve_frames(i64 N, i64 S, i64 M, const double *markers, const double
     if (ball && S == 5) ne = ne_ball5, chol = chol18;
     if (ball && S == 7) ne = ne_ball7, chol = chol24;
     return solve_impl(ne, chol, P, N, S, M, markers, weights, R, p, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps, converged, iterations, cost_out, init_out);
+}
+
+#ifndef BP_VARIANT_ONLY
+
+#ifdef BP_WITH_AVX2
+int bp_gom_solve_lanes4(i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
+                        const uint8_t *anc, const i64 *seg_of, const double *local, i64 max_iter, double xtol, double gtol, double noise_eps, uint8_t *converged, i64 *iterations, double *cost_out,
+                        double *init_out);
+#endif
+
+/* The frames solved at a time here: 4 where the AVX2 copy is built and the CPU has AVX2, else LN. */
+int bp_gom_lanes(void) {
+#ifdef BP_WITH_AVX2
+    if (__builtin_cpu_supports("avx2")) return 4;
+#endif
+    return LN;
+}
+
+/*
+ * GOM's damped Newton iteration on frames [0, N): see solve_impl. markers (N, M, 3), weights (N, M), R (N, S, 3, 3) and p (N, 3)
+ * in and out; the model as the Numba kernel takes it; converged, iterations, cost_out and init_out (N,) out.
+ */
+int bp_gom_solve_frames(i64 N, i64 S, i64 M, const double *markers, const double *weights, double *R, double *p, const i64 *parent, const double *jc, const double *axes, const i64 *naxes, const i64 *col,
+                        const uint8_t *anc, const i64 *seg_of, const double *local, i64 max_iter, double xtol, double gtol, double noise_eps, uint8_t *converged, i64 *iterations, double *cost_out,
+                        double *init_out) {
+#ifdef BP_WITH_AVX2
+    if (bp_gom_lanes() == 4)
+        return bp_gom_solve_lanes4(N, S, M, markers, weights, R, p, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps, converged, iterations, cost_out, init_out);
+#endif
+    return SOLVE_LANES(N, S, M, markers, weights, R, p, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps, converged, iterations, cost_out, init_out);
 }
 
 /* ---- SOM: QCP ---------------------------------------------------------------- */
@@ -568,4 +706,6 @@ int bp_som_segment_fits(i64 N, i64 S, i64 M, const double *markers, const double
 }
 
 /* The source's version, so that a stale library is never loaded for a newer source. */
-int bp_abi_version(void) { return 1; }
+int bp_abi_version(void) { return 2; }
+
+#endif /* BP_VARIANT_ONLY */
