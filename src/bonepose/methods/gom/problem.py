@@ -273,7 +273,7 @@ class Problem:
         axes = np.zeros((S, 3, 3))
         naxes = np.zeros(S, dtype=np.int64)
         col = np.zeros(S, dtype=np.int64)
-        probe = np.stack([np.eye(3), exp_so3(np.array([0.3, -0.5, 0.7]))])
+        probe = _AXES_PROBE
         for i, seg in enumerate(model.segments):
             a = np.asarray(seg.joint.axes(probe), dtype=float)
             if not np.array_equal(a[0], a[1]):
@@ -287,6 +287,10 @@ class Problem:
             anc[i, self.subtree_segments[i]] = True
         local = np.ascontiguousarray(model.marker_local, dtype=float)
         return par, jc, axes, naxes, col, anc, np.ascontiguousarray(model.marker_segment), local
+
+
+#: Two relative rotations at which a joint's axes are compared: the same at both, they are constant.
+_AXES_PROBE = np.stack([np.eye(3), exp_so3(np.array([0.3, -0.5, 0.7]))])
 
 
 def _cross_matrix_sum(W: Array, m: Array, M: Array, ca: Array, cb: Array) -> Array:

@@ -79,6 +79,8 @@ def fill_unplaced(model: Model, q0: Coordinates) -> Coordinates:
     in the calibration posture (identity) if there is none; an unplaced root
     starts from the nearest placed root likewise.
     """
+    if np.isfinite(q0.rotations).all() and np.isfinite(q0.root_position).all():
+        return q0  # every segment placed in every frame
     n = q0.n_frames
     for i in range(model.n_segments):
         bad = ~np.all(np.isfinite(q0.rotations[:, i]), axis=(1, 2))

@@ -161,7 +161,8 @@ typedef struct {
     vd *W, *m1, *M2, *qs, *ps, *Nm, *Aw;
 } Moments;
 
-/* The Gauss-Newton matrix H (P, P), the second-order part Hs of the Hessian and the gradient g (P,), from the moments of each subtree's markers. */
+/* The Gauss-Newton matrix H (P, P), the second-order part Hs of the Hessian and the gradient g (P,), from the moments of each subtree's markers.
+   H and Hs must be zero where this leaves them (as solve_impl's scratch is). */
 INLINE void normal_equations(int ball, i64 S, i64 M, i64 P, const vd *Rw, const vd *pw, const i64 *parent, const double *axes, const i64 *naxes, const i64 *col, const uint8_t *anc, const i64 *seg_of,
                              const vd *x, const vd *r, const vd *w, Moments *mo, vd *H, vd *Hs, vd *g) {
     vd *W = mo->W, *m1 = mo->m1, *M2 = mo->M2, *qs = mo->qs, *ps = mo->ps, *Nm = mo->Nm, *Aw = mo->Aw;
@@ -221,9 +222,11 @@ INLINE void normal_equations(int ball, i64 S, i64 M, i64 P, const vd *Rw, const 
                 }
             }
     }
-    memset(H, 0, sizeof(vd) * P * P);
-    memset(Hs, 0, sizeof(vd) * P * P);
-    memset(g, 0, sizeof(vd) * P);
+    /* H's and Hs's blocks between segments that are not in one line are never written: zero from the start (solve_impl);
+       every other entry of H and g is set below, and Hs's diagonal blocks are sums, so they start again from 0 */
+    for (i64 a = 0; a < S; a++)
+        for (i64 ka = 0; ka < NA(a); ka++)
+            for (i64 kb = 0; kb < NA(a); kb++) Hs[P * (COL(a) + ka) + COL(a) + kb] = VB(0.0);
     for (int i = 0; i < 3; i++) {
         H[P * i + i] = W[0];
         g[i] = qs[i];
@@ -487,6 +490,12 @@ static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, i64 P, i64 
         retract(S, Rf, pf, delta, axes, naxes, col, Rn, pn);
         forward(S, Rn, pn, parent, jc, Rwn, pwn);
         residuals(M, Rwn, pwn, seg_of, local, y, w, xn, rn, &cn, &zn);
+        vd stepv = VB(0.0), gradv = VB(0.0);
+        for (i64 i = 0; i < P; i++) { /* dmax2 lane by lane */
+            vd d = vabs(delta[i]), e = vabs(g[i]);
+            stepv = vsel(d > stepv, d, stepv);
+            gradv = vsel(e > gradv, e, gradv);
+        }
         vl accept = LB(0);
         FL if (active[l]) {
             i64 n = frame[l];
@@ -497,11 +506,7 @@ static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, i64 P, i64 
             }
             iterations[n] += 1;
             int acc = cn[l] <= c[l] + z[l];
-            double step = 0.0, grad = 0.0;
-            for (i64 i = 0; i < P; i++) {
-                step = dmax2(step, fabs(delta[i][l]));
-                grad = dmax2(grad, fabs(g[i][l]));
-            }
+            double step = stepv[l], grad = gradv[l];
             int done = step < xtol || grad <= gtol * dmax2(c[l], 1e-300) || c[l] == 0.0;
             if (acc) {
                 accept[l] = -1;
