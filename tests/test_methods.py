@@ -114,6 +114,45 @@ def test_compiled_kernel_equals_numpy_path(model, trials):
         assert np.mean(a.iterations == b.iterations) > 0.95  # the same algorithm: the same iterations, bar rounding ties
 
 
+class _VaryingAxesBall:
+    """A ball joint that does not give its axes as constant (as a joint whose axes move with it would not)."""
+
+    kind = "ball"
+    n_dof = 3
+
+    def __init__(self) -> None:
+        from bonepose.model import BallJoint
+
+        self._ball = BallJoint()
+
+    def axes(self, R_rel):
+        return self._ball.axes(R_rel)
+
+    def constant_axes(self):
+        return None
+
+    def retract(self, R_rel, delta):
+        return self._ball.retract(R_rel, delta)
+
+    def project(self, R_rel):
+        return self._ball.project(R_rel)
+
+    def to_dict(self):
+        return {"kind": "ball"}
+
+
+def test_a_joint_without_constant_axes_is_solved_by_numpy(model, trials):
+    """A joint that cannot give its axes as constant keeps the compiled kernels out: "auto" solves it in numpy, to the
+    compiled solution's rounding; naming a compiled backend is an error that says why."""
+    varying = model.with_joint("shank_r", _VaryingAxesBall())
+    assert gom.Problem(varying).kernel_model is None and gom.Problem(model).kernel_model is not None
+    a = gom.reconstruct(varying, trials[0].markers)
+    b = gom.reconstruct(model, trials[0].markers)
+    assert np.max(np.abs(a.poses.R - b.poses.R)) < 1e-11 and a.converged.all()
+    with pytest.raises(RuntimeError, match="axes are not constant"):
+        gom.reconstruct(varying, trials[0].markers, GomOptions(backend="numba"))
+
+
 def test_newton_hessian_equals_finite_differences(model, trials):
     """JᵀWJ plus the second-order moment terms is the Hessian of Eq. (3) in the solver's increments."""
     for m in (model, model.with_joint("shank_r", HingeJoint(axis=(0.3, 0.2, 0.9)))):

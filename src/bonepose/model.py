@@ -108,6 +108,10 @@ class Joint(Protocol):
         """(N, 3, n_dof) rotation axes in the parent frame."""
         ...
 
+    def constant_axes(self) -> Array | None:
+        """The (3, n_dof) axes where they do not depend on ``R_rel`` (the compiled GOM kernels need it), else None."""
+        ...
+
     def retract(self, R_rel: Array, delta: Array) -> Array:
         """Move (N, 3, 3) along the joint by ``delta`` (N, n_dof), rad."""
         ...
@@ -131,6 +135,9 @@ class BallJoint:
 
     def axes(self, R_rel: Array) -> Array:
         return np.broadcast_to(np.eye(3), R_rel.shape[:-2] + (3, 3))
+
+    def constant_axes(self) -> Array:
+        return np.eye(3)
 
     def retract(self, R_rel: Array, delta: Array) -> Array:
         return exp_so3(delta) @ R_rel
@@ -171,6 +178,9 @@ class HingeJoint:
 
     def axes(self, R_rel: Array) -> Array:
         return np.broadcast_to(self._a()[:, None], R_rel.shape[:-2] + (3, 1))
+
+    def constant_axes(self) -> Array:
+        return self._a()[:, None]
 
     def retract(self, R_rel: Array, delta: Array) -> Array:
         return exp_so3(delta[..., :1] * self._a()) @ R_rel

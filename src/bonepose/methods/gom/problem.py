@@ -28,7 +28,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...model import Coordinates, Model
-from ...so3 import exp_so3
 from .options import NOISE_FACTOR
 
 Array = NDArray[np.float64]
@@ -273,13 +272,12 @@ class Problem:
         axes = np.zeros((S, 3, 3))
         naxes = np.zeros(S, dtype=np.int64)
         col = np.zeros(S, dtype=np.int64)
-        probe = _AXES_PROBE
         for i, seg in enumerate(model.segments):
-            a = np.asarray(seg.joint.axes(probe), dtype=float)
-            if not np.array_equal(a[0], a[1]):
+            a = seg.joint.constant_axes()
+            if a is None:
                 return None
             d = a.shape[-1]
-            axes[i, :, :d] = a[0]
+            axes[i, :, :d] = a
             naxes[i] = d
             col[i] = self.cols[i].start + (3 if i == 0 else 0)
         anc = np.zeros((S, S), dtype=np.bool_)
@@ -288,9 +286,6 @@ class Problem:
         local = np.ascontiguousarray(model.marker_local, dtype=float)
         return par, jc, axes, naxes, col, anc, np.ascontiguousarray(model.marker_segment), local
 
-
-#: Two relative rotations at which a joint's axes are compared: the same at both, they are constant.
-_AXES_PROBE = np.stack([np.eye(3), exp_so3(np.array([0.3, -0.5, 0.7]))])
 
 
 def _cross_matrix_sum(W: Array, m: Array, M: Array, ca: Array, cb: Array) -> Array:
