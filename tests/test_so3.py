@@ -1,7 +1,8 @@
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation
 
-from bonepose.so3 import exp_so3, frame_from_axes, rigid_fit, skew
+from bonepose.so3 import exp_so3, finite_points, frame_from_axes, rigid_fit, skew
 from conftest import random_rotations
 
 
@@ -59,3 +60,16 @@ def test_rigid_fit_flags_too_few_or_collinear_markers(rng):
     assert np.isnan(R[0]).all() and np.isnan(e[0])
     assert np.isnan(R[1]).all()
     assert np.isfinite(R[2]).all() and e[2] < 1e-20
+
+
+@pytest.mark.parametrize("shape", [(7, 5, 3), (4, 3), (3,), (0, 2, 3), (6, 2)])
+def test_finite_points_is_all_finite_over_the_last_axis(shape):
+    """finite_points is np.all(np.isfinite(v), axis=-1) exactly, NaN and infinities in any coordinate, any leading axes."""
+    rng = np.random.default_rng(3)
+    v = rng.standard_normal(shape)
+    flat = v.reshape(-1)
+    flat[rng.random(flat.size) < 0.2] = np.nan
+    flat[rng.random(flat.size) < 0.1] = -np.inf
+    got = finite_points(v)
+    assert got.dtype == np.bool_ and got.shape == shape[:-1]
+    np.testing.assert_array_equal(got, np.all(np.isfinite(v), axis=-1))

@@ -35,7 +35,7 @@ from .io.markermap import MarkerMap
 from .io.trial import MarkerTrial
 from .joint_centres import BELL_HJC, HipCentre, PelvisMeasures, hip_centre_local
 from .model import JOINT_KINDS, SIDE_SIGN, SIDE_SUFFIX, BallJoint, FreeJoint, HingeJoint, Model, Segment
-from .so3 import frame_from_axes
+from .so3 import finite_points, frame_from_axes
 
 Array = NDArray[np.float64]
 
@@ -74,7 +74,7 @@ def static_positions(static: MarkerTrial, labels: list[str], rejected: dict[str,
     out = {}
     for k, lab in enumerate(labels):
         col = xyz[:, k]
-        ok = np.all(np.isfinite(col), axis=-1)
+        ok = finite_points(col)
         if not ok.any():
             raise InputError(static.source, f"marker {lab}", "missing in every frame of the static trial")
         med = np.median(col[ok], axis=0)

@@ -17,6 +17,7 @@ from .exceptions import InputError
 from .joint_centres import ANKLE_AXES, KNEE_AXES, REGRESSIONS, HipCentre
 from .methods.base import Reconstruction
 from .model import Model
+from .so3 import finite_points
 
 __all__ = ["read_trial", "reconstruct_files", "calibrate_files", "record_files", "fits_poorly", "CALIBRATION_OUTPUTS", "TrialRun", "OUTPUTS", "GAIT_OUTPUTS", "QUALITY_COLUMNS", "MARKER_WARN_RMS_MM", "MARKER_WARN_MAX_MM", "MAX_FILL_FRAMES", "check_input_file", "MAX_TRIAL_BYTES", "MAX_TEXT_BYTES", "MAX_ITER_LIMIT", "MAX_CHUNK_FRAMES"]
 
@@ -145,8 +146,8 @@ def _quality(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> tupl
     r = residuals(model, rec.poses, mk)
     bad_fit = implausible(r)
     seg = model.marker_segment
-    present = np.all(np.isfinite(mk), axis=-1)
-    undetermined = ~np.all(np.isfinite(rec.poses.p), axis=-1)  # (N, S)
+    present = finite_points(mk)
+    undetermined = ~finite_points(rec.poses.p)  # (N, S)
     with np.errstate(all="ignore"), warnings.catch_warnings():  # a marker never seen: its NaN is reported, numpy's warning is noise
         warnings.simplefilter("ignore", RuntimeWarning)
         rms = {s.name: float(1000 * np.sqrt(np.nanmean(r[:, seg == i] ** 2))) for i, s in enumerate(model.segments)}
@@ -197,7 +198,7 @@ def _determined(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> N
     """Set to NaN every segment pose the present markers do not determine; return that (N, S) mask."""
     from .quality import undetermined_segments
 
-    und = undetermined_segments(model, np.all(np.isfinite(mk), axis=-1))
+    und = undetermined_segments(model, finite_points(mk))
     if und.any():
         rec.poses.R[und] = np.nan
         rec.poses.p[und] = np.nan
@@ -529,7 +530,7 @@ def reconstruct_files(
         tr.positions = np.empty((0, *tr.positions.shape[1:]))  # the markers the model does not use are not needed again: free them
         check_clusters(model, method, str(markers))
         n = mk.shape[0]
-        present = np.all(np.isfinite(mk), axis=-1)
+        present = finite_points(mk)
         if not present.any():
             raise InputError(trial, "markers", f"none of the model's {len(model.marker_labels)} markers has a position in any frame")
         pelvis = model.marker_segment == 0
@@ -551,7 +552,7 @@ def reconstruct_files(
             rec = run_method(method, model, mk, options)
         if rec.model is not None:  # gom_sc calibrated its own centres: the outputs are of its model
             model = rec.model
-        und = _determined(model, rec, mk) if not spec(method).per_segment else ~np.all(np.isfinite(rec.poses.p), axis=-1)
+        und = _determined(model, rec, mk) if not spec(method).per_segment else ~finite_points(rec.poses.p)
         quality, bad_fit = _quality(model, rec, np.where(outliers[..., None], np.nan, mk))
         rec.converged &= ~bad_fit & np.isfinite(rec.cost)
         flagged = ~rec.valid | ~rec.converged | outliers.any(axis=1)

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .exceptions import InputError
+from .so3 import finite_points
 
 Array = NDArray[np.float64]
 
@@ -48,7 +49,7 @@ def fill_gaps(positions: Array, max_frames: int) -> tuple[Array, NDArray[np.bool
     filled = np.zeros(out.shape[:2], dtype=bool)
     n = out.shape[0]
     for m in range(out.shape[1]):
-        ok = np.all(np.isfinite(out[:, m]), axis=-1)
+        ok = finite_points(out[:, m])
         for a, b in true_runs(~ok):
             if a == 0 or b == n - 1 or b - a + 1 > max_frames:
                 continue
@@ -82,7 +83,7 @@ def lowpass_markers(positions: Array, rate_hz: float, cutoff_hz: float, order: i
     shortest = min_run_frames(order)
     unfiltered = 0
     for m in range(out.shape[1]):
-        ok = np.all(np.isfinite(out[:, m]), axis=-1)
+        ok = finite_points(out[:, m])
         for a, b in true_runs(ok):
             if b - a + 1 < shortest:
                 unfiltered += b - a + 1

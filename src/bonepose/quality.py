@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .model import Coordinates, Model
+from .so3 import finite_points
 
 __all__ = ["undetermined_segments", "marker_outliers", "residuals", "RANK_TOL", "OUTLIER_K", "OUTLIER_FLOOR_M", "PLAUSIBLE_RMS_M", "implausible"]
 
@@ -76,7 +77,7 @@ def residuals(model: Model, poses, markers: NDArray[np.float64]) -> NDArray[np.f
         part = type(poses)(R=poses.R[sl], p=poses.p[sl], segments=poses.segments)
         y = markers[sl]
         d = np.linalg.norm(model.markers(part) - y, axis=-1)
-        out[sl] = np.where(np.all(np.isfinite(y), axis=-1), d, np.nan)
+        out[sl] = np.where(finite_points(y), d, np.nan)
     return out
 
 

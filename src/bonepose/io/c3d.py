@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..exceptions import InputError
+from ..so3 import finite_points
 from .trc import UNIT_SCALE
 from .trial import MarkerTrial
 
@@ -313,7 +314,7 @@ def read_c3d(path: str | Path, *, vertical: str = "Z", labels: list[str] | None 
     keep = [k for k in keep if all_labels[k] not in dup] if labels is None else keep
     xyz = np.transpose(pts[:3, keep, :], (2, 1, 0)).astype(float) * UNIT_SCALE[units]
     resid = np.transpose(c["data"]["meta_points"]["residuals"][0, keep, :], (1, 0)) if "meta_points" in c["data"] else np.zeros(xyz.shape[:2])
-    gap = (resid < 0) | np.all(xyz == 0.0, axis=-1) | ~np.all(np.isfinite(xyz), axis=-1)
+    gap = (resid < 0) | np.all(xyz == 0.0, axis=-1) | ~finite_points(xyz)
     xyz[gap] = np.nan
     if vertical == "Z":
         xyz = xyz @ Z_UP_TO_Y_UP.T
@@ -360,7 +361,7 @@ def write_c3d(path: str | Path, trial: MarkerTrial, *, vertical: str = "Z", angl
     if angles:
         xyz = np.concatenate([xyz, np.stack([np.asarray(a, dtype=float) for a in angles.values()], axis=1)], axis=1)
         labels += list(angles)
-    gap = ~np.all(np.isfinite(xyz), axis=-1)
+    gap = ~finite_points(xyz)
     data = np.zeros((4, len(labels), trial.n_frames))
     data[:3] = np.transpose(np.where(gap[..., None], 0.0, xyz), (2, 1, 0))
     data[3] = 1.0

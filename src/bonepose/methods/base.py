@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..model import Model, Poses
+from ..so3 import finite_points
 
 __all__ = ["Reconstruction", "cluster_markers"]
 
@@ -95,7 +96,7 @@ class Reconstruction:
             iterations=np.zeros(n, dtype=np.int64),
             cost=cost,
             initial_cost=cost.copy(),
-            markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
+            markers_used=finite_points(markers).sum(axis=1),
             extra=extra or {},
         )
 

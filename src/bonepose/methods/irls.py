@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..model import Model
+from ..so3 import finite_points
 from . import gom
 from .base import Reconstruction
 
@@ -70,7 +71,7 @@ def irls_many(model: Model, trials: list[Array], options: gom.GomOptions = gom.G
     after ``rounds`` rounds has every frame's ``converged`` set to False.
     """
     first, markers, bounds = gom.reconstruct_batch(model, trials, options)
-    present = np.all(np.isfinite(markers), axis=-1)
+    present = finite_points(markers)
     y = np.where(present[..., None], markers, 0.0)
     q = model.coordinates(first.poses, project=False)
     w = first.extra["weights"].copy()

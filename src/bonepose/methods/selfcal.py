@@ -70,6 +70,7 @@ from numpy.typing import NDArray
 from ..calibration import recalibrate, static_frames
 from ..joint_centres import HARRINGTON_SD_M
 from ..model import BallJoint, Coordinates, Model, Poses, Segment
+from ..so3 import finite_points
 from . import gom
 from .base import Reconstruction
 from .irls import SCALE_FLOOR_M
@@ -219,7 +220,7 @@ def _residuals(model: Model, blocks: list[CentreUnknown], q: Coordinates, marker
     poses = model.forward(qf)
     x = model.markers(poses)
     y = markers[frames]
-    present = np.all(np.isfinite(y), axis=-1)
+    present = finite_points(y)
     r = np.where(present[..., None], x - np.where(present[..., None], y, 0.0), 0.0)
     n, m, _ = x.shape
     K = sum(b.v_parent.shape[1] for b in blocks)
@@ -284,7 +285,7 @@ def _data_scale(model: Model, markers: Array, wm: Array, frames: NDArray, option
     x = model.markers(som)
     y = markers[frames]
     fitted = np.array([len(model.segments[i].markers) >= 3 for i in model.marker_segment])  # a rigid fit needs three markers
-    present = np.all(np.isfinite(y), axis=-1) & np.all(np.isfinite(x), axis=-1) & fitted
+    present = finite_points(y) & finite_points(x) & fitted
     r = np.where(present[..., None], (x - np.where(present[..., None], y, 0.0)) * np.sqrt(wm[frames])[..., None], 0.0)
     n_obs = 3 * int(present.sum())
     dof = 6 * sum(len(s.markers) >= 3 for s in model.segments) * len(frames)
@@ -303,7 +304,7 @@ def self_calibrate(model: Model, markers: Array, options: gom.GomOptions = gom.G
     sd = np.concatenate([b.sd_m for b in blocks])
     lam = 1.0 / sd**2
     q0, w, e = gom.start(model, markers, options)
-    wm = np.where(np.all(np.isfinite(markers), axis=-1), w, 0.0)
+    wm = np.where(finite_points(markers), w, 0.0)
     q, info = gom.solve(gom.Problem(model), markers, q0, w, options)
     frames = np.flatnonzero(np.isfinite(info["cost"]))
     theta = np.zeros(sd.size)

@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..model import Coordinates, HingeJoint, Model
+from ..so3 import finite_points
 from . import gom
 from .base import Reconstruction
 
@@ -164,7 +165,7 @@ def smoothed_many(model: Model, trials: list[Array], options: gom.GomOptions = g
         sl = slice(start, start + len(m))
         start = sl.stop
         n = len(m)
-        present = np.all(np.isfinite(m), axis=-1)
+        present = finite_points(m)
         dof = max(int(present.sum(axis=1).min()) * 3 - P, 1)
         s2 = max(float(np.mean(cost[sl])) / dof, 1e-300)  # residual variance, weighted m²
         Hs = H_all[sl] / s2  # inverse covariance of GOM's estimate, per frame

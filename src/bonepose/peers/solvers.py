@@ -37,6 +37,7 @@ from ..exceptions import InputError
 from ..methods import gom
 from ..methods.base import Reconstruction
 from ..model import Model
+from ..so3 import finite_points
 from . import models
 from .deps import require
 
@@ -64,7 +65,7 @@ def _result(name: str, model: Model, v: Array, layout: str, markers: Array, solv
         iterations=np.zeros(len(v), dtype=np.int64),
         cost=cost,
         initial_cost=cost.copy(),
-        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
+        markers_used=finite_points(markers).sum(axis=1),
         extra={"som_residual": e, "weights": w, "solve_s": np.array([solve_s])},
     )
 

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...model import Coordinates, Model
+from ...so3 import finite_points
 from .options import NOISE_FACTOR
 
 Array = NDArray[np.float64]
@@ -94,7 +95,7 @@ class Problem:
         """
         model = self.model
         x = model.markers(model.forward(q))
-        present = np.all(np.isfinite(markers), axis=-1)
+        present = finite_points(markers)
         y = np.where(present[..., None], markers, 0.0)
         r = np.where(present[..., None], x - y, 0.0)
         wm = np.where(present, w, 0.0)
@@ -140,7 +141,7 @@ class Problem:
         x = model.markers(poses)
         n = x.shape[0]
         P = self.n_params
-        present = np.all(np.isfinite(markers), axis=-1)
+        present = finite_points(markers)
         wm = np.where(present, w, 0.0)
         r = np.where(present[..., None], x - np.where(present[..., None], markers, 0.0), 0.0)
         S = model.n_segments
@@ -249,7 +250,7 @@ class Problem:
         model = self.model
         x = model.markers(model.forward(q))
         n, m, _ = x.shape
-        present = np.all(np.isfinite(markers), axis=-1)
+        present = finite_points(markers)
         wm = np.where(present, w, 0.0)
         r = np.where(present[..., None], x - np.where(present[..., None], markers, 0.0), 0.0)
         Jf = self.jacobian(q).reshape(n, 3 * m, self.n_params)

@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...model import Coordinates, Model, Poses
+from ...so3 import finite_points
 from ..base import Reconstruction
 from .options import GomOptions
 from .problem import Problem
@@ -112,7 +113,7 @@ def result(model: Model, q: Coordinates, info: dict[str, NDArray], markers: Arra
         iterations=info["iterations"],
         cost=info["cost"],
         initial_cost=info["initial_cost"],
-        markers_used=np.all(np.isfinite(markers), axis=-1).sum(axis=1),
+        markers_used=finite_points(markers).sum(axis=1),
         extra={"som_residual": e, "weights": w},
     )
 

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...model import Coordinates, Model
+from ...so3 import finite_points
 from ..base import Reconstruction
 from .options import GomOptions
 from .problem import Problem
@@ -66,7 +67,7 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
     for k in range(n):
         qk = q0.take([k])
         mk = markers[k : k + 1]
-        present = np.all(np.isfinite(mk[0]), axis=-1)
+        present = finite_points(mk[0])
         sw = np.sqrt(w[k, present])
 
         def resid(d: Array, qk=qk, mk=mk, present=present, sw=sw) -> Array:

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...model import Coordinates
+from ...so3 import finite_points
 from .options import NOISE_FACTOR, GomOptions
 from .problem import Problem
 
@@ -121,7 +122,7 @@ def kernel_arguments(problem: Problem, markers: Array, q0: Coordinates, w: Array
     """
     assert problem.kernel_model is not None, "the compiled kernels need constant joint axes"
     par, jc, axes, naxes, col, anc, seg_of, local = problem.kernel_model
-    present = np.all(np.isfinite(markers), axis=-1)
+    present = finite_points(markers)
     wm = np.ascontiguousarray(np.where(present, w, 0.0), dtype=float)
     y = np.ascontiguousarray(np.where(present[..., None], markers, 0.0), dtype=float)
     return (

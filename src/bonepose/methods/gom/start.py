@@ -36,17 +36,18 @@ def weights_from_residuals(model: Model, e: Array, weighting: str, bounds: NDArr
     if weighting == "equal":
         return np.ones((n, len(seg)))
     finite = np.isfinite(e)
+    sizes = None  # the frames each row of ee stands for: one row per trial with trial_mean, else one per frame
     if weighting == "per_frame":
         ee = np.where(finite, e, np.nan)
     elif weighting == "trial_mean" and bounds is None:
         counts = finite.sum(axis=0)
-        mean = np.where(counts > 0, np.where(finite, e, 0.0).sum(axis=0) / np.maximum(counts, 1), np.nan)
-        ee = np.broadcast_to(mean, e.shape).copy()
+        ee = np.where(counts > 0, np.where(finite, e, 0.0).sum(axis=0) / np.maximum(counts, 1), np.nan)[None]
+        sizes = np.array([n])
     elif weighting == "trial_mean":
         starts_, sizes = np.asarray(bounds[:-1]), np.diff(bounds)
         counts = np.add.reduceat(finite.astype(np.int64), starts_, axis=0)
         sums = np.add.reduceat(np.where(finite, e, 0.0), starts_, axis=0)
-        ee = np.repeat(np.where(counts > 0, sums / np.maximum(counts, 1), np.nan), sizes, axis=0)
+        ee = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
     else:
         raise ValueError(f"unknown GOM weighting {weighting!r}; expected trial_mean, per_frame or equal")
     any_finite = np.isfinite(ee).any(axis=1, keepdims=True)
@@ -54,7 +55,7 @@ def weights_from_residuals(model: Model, e: Array, weighting: str, bounds: NDArr
     ee = np.where(np.isfinite(ee), ee, np.where(any_finite, worst, 1.0))
     w_seg = 1.0 / np.maximum(ee, RESIDUAL_FLOOR_M2)
     w_seg = w_seg / w_seg.max(axis=1, keepdims=True)
-    return w_seg[:, seg]
+    return w_seg[:, seg] if sizes is None else np.repeat(w_seg[:, seg], sizes, axis=0)
 
 
 def som_fits(model: Model, markers: Array, options: GomOptions) -> tuple[Poses, Array]:
