@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from bonepose.calibration import BELL_HJC, calibrate
+from bonepose.calibration import BELL_HJC, calibrate, static_positions
 from bonepose.exceptions import InputError
 from bonepose.io import load_markermap, read_trc
 from bonepose.io.trial import MarkerTrial
@@ -67,3 +67,16 @@ def test_all_nan_landmark_is_named(static):
     broken = MarkerTrial(static.labels, pos, static.rate_hz, static.time_s, source="static.trc")
     with pytest.raises(InputError, match=r"marker R.ASIS: missing in every frame"):
         calibrate(broken, load_markermap(GAIT2354))
+
+
+def test_static_positions_are_the_same_whether_or_not_a_frame_has_a_gap():
+    """A static trial where every marker is seen in every frame takes the per-marker rule for all markers at once:
+    the same means and the same rejected counts, bit for bit, as the per-marker path, which a gap forces (subject01's
+    static, whose head markers have outlying frames)."""
+    st = read_trc(RESOURCES / "opensim_subject01" / "subject01_static.trc")
+    gap = MarkerTrial(labels=st.labels, positions=np.concatenate([st.positions, np.full((1, *st.positions.shape[1:]), np.nan)]), rate_hz=st.rate_hz, time_s=np.append(st.time_s, st.time_s[-1] + 1.0 / st.rate_hz))
+    labels = list(st.labels)
+    a, b = static_positions(st, labels, ra := {}), static_positions(gap, labels, rb := {})
+    for lab in labels:
+        np.testing.assert_array_equal(a[lab], b[lab])
+    assert ra == rb and sum(ra.values()) > 0

@@ -71,6 +71,15 @@ def static_positions(static: MarkerTrial, labels: list[str], rejected: dict[str,
     marker. Without outliers this is the plain mean.
     """
     xyz = static.select(labels, what="static-trial marker")
+    if xyz.shape[0] and finite_points(xyz).all():  # every marker in every frame: the loop below, for all markers at once
+        med = np.median(xyz, axis=0)  # (M, 3)
+        d = np.linalg.norm(xyz - med, axis=-1)  # (N, M)
+        limit = np.maximum(STATIC_OUTLIER_FLOOR_M, STATIC_OUTLIER_K * 1.4826 * np.median(d, axis=0))
+        keep = d <= limit
+        mean = np.where(keep[..., None], xyz, 0.0).sum(axis=0) / keep.sum(axis=0)[:, None]
+        if rejected is not None:
+            rejected.update({lab: int(n) for lab, n in zip(labels, (~keep).sum(axis=0), strict=True) if n})
+        return {lab: mean[k] for k, lab in enumerate(labels)}
     out = {}
     for k, lab in enumerate(labels):
         col = xyz[:, k]
