@@ -279,7 +279,8 @@ def _data_scale(model: Model, markers: Array, wm: Array, frames: NDArray, option
 
     s² is the weighted residual variance per coordinate (at least the 1 mm
     noise floor of :mod:`.irls`, squared); τ the frames per independent one
-    (:func:`_correlation_time`; 1 without ``correlated``).
+    (:func:`_correlation_time`; 1 without ``correlated``, and where the
+    residuals are below the floor, since they are then rounding errors).
     """
     som, _ = gom.som_fits(model, markers[frames], options)
     x = model.markers(som)
@@ -289,8 +290,11 @@ def _data_scale(model: Model, markers: Array, wm: Array, frames: NDArray, option
     r = np.where(present[..., None], (x - np.where(present[..., None], y, 0.0)) * np.sqrt(wm[frames])[..., None], 0.0)
     n_obs = 3 * int(present.sum())
     dof = 6 * sum(len(s.markers) >= 3 for s in model.segments) * len(frames)
-    s2 = max(float(np.sum(r * r)) / max(n_obs - dof, 1), SCALE_FLOOR_M**2)
-    tau = _correlation_time(r, present) if correlated else 1.0
+    s2_fit = float(np.sum(r * r)) / max(n_obs - dof, 1)
+    s2 = max(s2_fit, SCALE_FLOOR_M**2)
+    # below the floor the residuals are not the clusters' deformation but rounding (noise-free markers), and their
+    # correlation is that of rounding errors: it says nothing, and moved with every change of summation order
+    tau = _correlation_time(r, present) if correlated and s2_fit > SCALE_FLOOR_M**2 else 1.0
     return 1.0 / (s2 * tau)
 
 
