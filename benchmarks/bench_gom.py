@@ -6,8 +6,9 @@
    ``scipy.optimize.least_squares`` reference, and a per-frame Python
    Gauss–Newton loop.
 2. Real data: bilateral GOM against OpenSim 4.6's ``InverseKinematicsTool``
-   on subject01's walk (151 frames), with and without start-up. Skipped, and
-   said so, where ``opensim`` cannot be imported (``uv sync --extra bench``).
+   on subject01's walk (151 frames), with and without start-up, the two alternated
+   run by run. Skipped, and said so, where ``opensim`` cannot be imported
+   (``uv sync --extra bench``).
 3. Scaling: time against trials (20, 100, 1,000), frames per trial (47,
    1,000, 10,000, 100,000; long trials repeat the gait cycle with a fresh
    artefact draw per cycle and are solved in chunks), and segments (3, 5,
@@ -165,30 +166,28 @@ def opensim_vs_gom(repeats: int) -> dict[str, tuple[float, str]]:
         return t2 - t0, t2 - t1, len(mk)
 
     ours()  # warm
-    runs = [ours() for _ in range(max(repeats, 5))]
-    g_all, g_solve, n = statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs), runs[0][2]
-    out: dict[str, tuple[float, str]] = {
-        "gom_bilateral_fps": (n / g_solve, "frames/s"),
-        "gom_bilateral_fps_with_startup": (n / g_all, "frames/s"),
-    }
-    rows = [("bonepose_gom_bilateral", n, g_solve, g_all)]
+    n = ours()[2]
+    out: dict[str, tuple[float, str]] = {}
     try:
         import opensim as osim
     except ImportError as e:
         print(f"  opensim not importable ({e}): the OpenSim rows are skipped (uv sync --extra bench)")
         osim = None
-    if osim is not None:
-        with tempfile.TemporaryDirectory() as tmp:
+    runs: list[tuple[float, float, int]] = []
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        tool = None
+        if osim is not None:
             for name in ("subject01_simbody.osim", "subject01_Setup_IK.xml", "subject01_walk1.trc"):
                 shutil.copy(res / name, Path(tmp) / name)
             (Path(tmp) / "out").mkdir()
-            cwd = os.getcwd()
-            os.chdir(tmp)
-            try:
-                osim.Logger.removeFileSink()
-                osim.Logger.setLevelString("error")
+            osim.Logger.removeFileSink()
+            osim.Logger.setLevelString("error")
 
-                def tool(t_end: float) -> float:
+            def tool(t_end: float) -> float:
+                cwd = os.getcwd()
+                os.chdir(tmp)
+                try:
                     t0 = time.perf_counter()
                     ik = osim.InverseKinematicsTool("subject01_Setup_IK.xml")
                     ik.setStartTime(0.0)
@@ -197,12 +196,23 @@ def opensim_vs_gom(repeats: int) -> dict[str, tuple[float, str]]:
                     ik.setOutputMotionFileName("out/ik.mot")
                     ik.run()
                     return time.perf_counter() - t0
+                finally:
+                    os.chdir(cwd)
 
-                tool(2.5)  # warm
-                t_all = statistics.median(tool(2.5) for _ in range(repeats))
-                t_one = statistics.median(tool(0.0) for _ in range(repeats))
-            finally:
-                os.chdir(cwd)
+            tool(2.5)  # warm
+        # alternated, one repeat of each in turn, so that a drift of the machine's speed hits both alike
+        t_alls, t_ones = [], []
+        for _ in range(max(repeats, 5)):
+            runs.append(ours())
+            if tool is not None:
+                t_alls.append(tool(2.5))
+                t_ones.append(tool(0.0))
+    g_all, g_solve = statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
+    out["gom_bilateral_fps"] = (n / g_solve, "frames/s")
+    out["gom_bilateral_fps_with_startup"] = (n / g_all, "frames/s")
+    rows.append(("bonepose_gom_bilateral", n, g_solve, g_all))
+    if tool is not None:
+        t_all, t_one = statistics.median(t_alls), statistics.median(t_ones)
         per_frame = (t_all - t_one) / (n - 1)
         out["opensim_fps"] = (1.0 / per_frame, "frames/s")
         out["opensim_fps_with_startup"] = (n / t_all, "frames/s")

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from bonepose.so3 import exp_so3, finite_points, frame_from_axes, rigid_fit, skew
+from bonepose.so3 import compose, exp_so3, finite_points, frame_from_axes, rigid_fit, rotate, skew
 from conftest import random_rotations
 
 
@@ -73,3 +73,18 @@ def test_finite_points_is_all_finite_over_the_last_axis(shape):
     got = finite_points(v)
     assert got.dtype == np.bool_ and got.shape == shape[:-1]
     np.testing.assert_array_equal(got, np.all(np.isfinite(v), axis=-1))
+
+
+def test_compose_and_rotate_are_matrix_products(rng):
+    """compose is A @ B and rotate R @ v to rounding, over any leading axes with broadcasting; compose of rotations is
+    a rotation; both are the same whatever the number of frames (each frame's entries alone)."""
+    A, B = random_rotations(rng, 50), random_rotations(rng, 50)
+    np.testing.assert_allclose(compose(A, B), A @ B, atol=1e-15)
+    np.testing.assert_allclose(compose(A[:, None], B[None, :5]), A[:, None] @ B[None, :5], atol=1e-15)
+    C = compose(A, B)
+    np.testing.assert_allclose(compose(np.swapaxes(C, -1, -2), C), np.broadcast_to(np.eye(3), C.shape), atol=1e-14)
+    v = rng.normal(size=(50, 3))
+    np.testing.assert_allclose(rotate(A, v), (A @ v[..., None])[..., 0], atol=1e-15)
+    np.testing.assert_allclose(rotate(A, v[0]), A @ v[0], atol=1e-15)
+    np.testing.assert_array_equal(compose(A[7:9], B[7:9]), compose(A, B)[7:9])
+    np.testing.assert_array_equal(rotate(A[7:9], v[7:9]), rotate(A, v)[7:9])

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from .angles import joint_angles
 from .model import SIDE_SUFFIX, Model, Poses
+from .so3 import rotate
 
 Array = NDArray[np.float64]
 
@@ -30,7 +31,7 @@ def dislocation(model: Model, poses: Poses) -> dict[str, Array]:
     """Per joint, (N,) distance in m between its proximal and distal estimates."""
     out = {}
     for name, ip, ic in model.joints():
-        from_parent = poses.R[:, ip] @ model.segments[ic].joint_centre + poses.p[:, ip]
+        from_parent = rotate(poses.R[:, ip], model.segments[ic].joint_centre) + poses.p[:, ip]  # as Model.forward places the child: exactly 0 on a joint
         out[name] = np.linalg.norm(from_parent - poses.p[:, ic], axis=-1)
     return out
 

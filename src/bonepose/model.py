@@ -27,7 +27,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from .so3 import exp_so3
+from .so3 import compose, exp_so3, rotate
 
 Array = NDArray[np.float64]
 
@@ -418,8 +418,8 @@ class Model:
         p[:, 0] = q.root_position
         for i in range(1, S):
             j = par[i]
-            R[:, i] = R[:, j] @ q.rotations[:, i]
-            p[:, i] = p[:, j] + R[:, j] @ self.segments[i].joint_centre
+            R[:, i] = compose(R[:, j], q.rotations[:, i])
+            p[:, i] = p[:, j] + rotate(R[:, j], self.segments[i].joint_centre)
         return Poses(R=R, p=p, segments=self.names)
 
     def coordinates(self, poses: Poses, project: bool = True) -> Coordinates:
@@ -434,7 +434,7 @@ class Model:
         rot = np.empty_like(poses.R)
         rot[:, 0] = poses.R[:, 0]
         for i in range(1, self.n_segments):
-            rel = np.swapaxes(poses.R[:, par[i]], -1, -2) @ poses.R[:, i]
+            rel = compose(np.swapaxes(poses.R[:, par[i]], -1, -2), poses.R[:, i])
             rot[:, i] = self.segments[i].joint.project(rel) if project else rel
         return Coordinates(root_position=poses.p[:, 0].copy(), rotations=rot)
 

@@ -36,6 +36,7 @@ from .metrics import dislocation, joint_centres
 from .model import Model, Poses
 from .quality import residuals
 from .registry import OTHER_RGB, REGISTRY
+from .so3 import rotate
 
 __all__ = ["MethodResult", "record_trial", "read_recording", "Paths", "COLOURS", "DISLOCATION_COLOUR", "save_gallery_blueprint", "APP_ID"]
 
@@ -158,7 +159,7 @@ def _dislocation_lines(model: Model, poses: Poses) -> NDArray:
     """(N, joints, 2, 3): each joint centre as carried by the proximal segment, then the distal."""
     lines = []
     for _name, ip, ic in model.joints():
-        prox = np.einsum("nij,j->ni", poses.R[:, ip], model.segments[ic].joint_centre) + poses.p[:, ip]
+        prox = rotate(poses.R[:, ip], model.segments[ic].joint_centre) + poses.p[:, ip]  # as Model.forward places the child
         lines.append(np.stack([prox, poses.p[:, ic]], axis=1))
     return np.stack(lines, axis=1)
 

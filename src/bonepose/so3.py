@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
-__all__ = ["skew", "exp_so3", "rigid_fit", "normalize", "frame_from_axes", "finite_points"]
+__all__ = ["skew", "exp_so3", "rigid_fit", "normalize", "frame_from_axes", "finite_points", "compose", "rotate"]
 
 
 def finite_points(v: Array) -> NDArray[np.bool_]:
@@ -26,6 +26,23 @@ def finite_points(v: Array) -> NDArray[np.bool_]:
     if f.shape[-1] != 3:
         return f.all(axis=-1)
     return f[..., 0] & f[..., 1] & f[..., 2]
+
+
+def compose(A: Array, B: Array) -> Array:
+    """The products ``A @ B`` of (..., 3, 3) matrices (leading axes broadcast), written out: each entry (a0 b0 + a1 b1) + a2 b2.
+
+    Not numpy's matmul, which hands every 3x3 product to BLAS: OpenBLAS serialises such small calls across
+    threads (two threads composing 10,000 frames each took longer than one thread doing both), and rounds
+    with fused multiply-adds where the CPU has them, so its bits depend on the machine. These are plain
+    IEEE products and sums, the same on every machine.
+    """
+    return A[..., :, 0:1] * B[..., 0:1, :] + A[..., :, 1:2] * B[..., 1:2, :] + A[..., :, 2:3] * B[..., 2:3, :]
+
+
+def rotate(R: Array, v: Array) -> Array:
+    """``R @ v`` for (..., 3, 3) matrices and (..., 3) vectors (leading axes broadcast), written out as :func:`compose`."""
+    v = np.asarray(v, dtype=float)
+    return R[..., :, 0] * v[..., None, 0] + R[..., :, 1] * v[..., None, 1] + R[..., :, 2] * v[..., None, 2]
 
 
 def skew(v: Array) -> Array:
