@@ -288,7 +288,6 @@ class Problem:
         return par, jc, axes, naxes, col, anc, np.ascontiguousarray(model.marker_segment), local
 
 
-
 def _cross_matrix_sum(W: Array, m: Array, M: Array, ca: Array, cb: Array) -> Array:
     """sum_k w_k [x_k - ca]_x^T [x_k - cb]_x (N, 3, 3) from the moments W (N,), m (N, 3), M (N, 3, 3)."""
     dot = np.trace(M, axis1=1, axis2=2) - np.einsum("ni,ni->n", m, cb) - np.einsum("ni,ni->n", ca, m) + W * np.einsum("ni,ni->n", ca, cb)

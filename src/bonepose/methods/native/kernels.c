@@ -376,6 +376,19 @@ static void select_into(i64 n, vl m, vd *a, const vd *b) {
     for (i64 i = 0; i < n; i++) a[i] = vsel(m, b[i], a[i]);
 }
 
+/* A point's world poses (Rw (S, 3, 3), pw (S, 3)), model markers x and residuals r (M, 3): what the normal equations read. */
+typedef struct {
+    vd *Rw, *pw, *x, *r;
+} World;
+
+/* dst's lanes m take src's */
+static void take_world(i64 S, i64 M, vl m, World *dst, const World *src) {
+    select_into(9 * S, m, dst->Rw, src->Rw);
+    select_into(3 * S, m, dst->pw, src->pw);
+    select_into(3 * M, m, dst->x, src->x);
+    select_into(3 * M, m, dst->r, src->r);
+}
+
 /*
  * LM for frames [0, N): R (N, S, 3, 3) and p (N, 3) hold the start and receive the solution;
  * converged (N,) bytes, iterations (N,), cost (N,) and initial_cost (N,) are written.
@@ -386,7 +399,7 @@ static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, i64 P, i64 
                         double *init_out) {
     /* per lane: the frame's markers and weights; the kept point (Rf, pf), its world poses, model markers and residuals;
        the same of the candidate (n suffix); the moments, the normal equations and the step */
-    i64 nv = 3 * M + M + 9 * S + 3 + 2 * (9 * S + 3 * S + 6 * M) + 9 * S + 3 + 37 * S + 4 * P * P + 4 * P;
+    i64 nv = 3 * M + M + 9 * S + 3 + 2 * (9 * S + 3 * S + 6 * M) + 9 * S + 3 + 37 * S + 4 * P * P + 5 * P;
     vd *buf = NULL;
     if (posix_memalign((void **)&buf, 64, sizeof(vd) * (size_t)nv) != 0) return -1;
     memset(buf, 0, sizeof(vd) * (size_t)nv);
@@ -422,14 +435,16 @@ static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, i64 P, i64 
     TAKE(delta, P);
     TAKE(delta2, P);
     TAKE(dinv, P);
+    TAKE(damp, P);
 #undef TAKE
+    World kept = {Rw, pw, x, r}, cand = {Rwn, pwn, xn, rn};
     i64 frame[LN] = {0}, next = 0;
     double c[LN] = {0}, z[LN] = {0}, lam[LN];
     FL lam[l] = 1e-3;
     vl active = LB(0);
     vd cn, zn;
     /* a lane takes frames until it has one worth iterating, or none are left */
-    vl load = {-1, -1, -1, -1};
+    vl load = LB(-1);
     for (;;) {
         if (vany(load)) {
             FL if (load[l]) {
@@ -444,10 +459,7 @@ static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, i64 P, i64 
             }
             forward(S, Rf, pf, parent, jc, Rwn, pwn);
             residuals(M, Rwn, pwn, seg_of, local, y, w, xn, rn, &cn, &zn);
-            select_into(9 * S, load, Rw, Rwn);
-            select_into(3 * S, load, pw, pwn);
-            select_into(3 * M, load, x, xn);
-            select_into(3 * M, load, r, rn);
+            take_world(S, M, load, &kept, &cand);
             vl again = LB(0);
             FL if (load[l] && active[l]) {
                 i64 n = frame[l];
@@ -472,16 +484,17 @@ static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, i64 P, i64 
         for (i64 i = 0; i < P; i++) dmax = vsel(H[P * i + i] > dmax, H[P * i + i], dmax);
         for (i64 i = 0; i < P; i++) g[i] = -g[i];
         /* the Newton step where the damped full Hessian is positive definite, else Gauss-Newton */
+        for (i64 i = 0; i < P; i++) damp[i] = lamv * (H[P * i + i] + 1e-9 * dmax + 1e-15);
         for (i64 i = 0; i < P; i++) {
             for (i64 j = 0; j < P; j++) A[P * i + j] = H[P * i + j] + Hs[P * i + j];
-            A[P * i + i] += lamv * (H[P * i + i] + 1e-9 * dmax + 1e-15);
+            A[P * i + i] += damp[i];
         }
         vl ok = chol(P, A, g, Lc, delta, dinv);
         vl failed = active & ~ok, lost = LB(0);
         if (vany(failed)) {
             for (i64 i = 0; i < P; i++) {
                 for (i64 j = 0; j < P; j++) A[P * i + j] = H[P * i + j];
-                A[P * i + i] += lamv * (H[P * i + i] + 1e-9 * dmax + 1e-15);
+                A[P * i + i] += damp[i];
             }
             vl ok2 = chol(P, A, g, Lc, delta2, dinv);
             select_into(P, failed, delta, delta2);
@@ -524,10 +537,7 @@ static int solve_impl(NormalEquations normal_eq, CholeskySolve chol, i64 P, i64 
         }
         select_into(9 * S, accept, Rf, Rn);
         select_into(3, accept, pf, pn);
-        select_into(9 * S, accept, Rw, Rwn);
-        select_into(3 * S, accept, pw, pwn);
-        select_into(3 * M, accept, x, xn);
-        select_into(3 * M, accept, r, rn);
+        take_world(S, M, accept, &kept, &cand);
         FL if (load[l]) { /* the lane's frame is done: its pose out */
             i64 n = frame[l];
             for (i64 i = 0; i < 9 * S; i++) R[9 * S * n + i] = Rf[i][l];
