@@ -266,17 +266,9 @@ def _parse_rows_arrow(data: bytes, n: int, ncol: int, trailing: bool) -> tuple[n
         return None
     if t.num_rows != n:
         return None
-    cols = [_floats(t.column(k).combine_chunks()) for k in range(1, ncol)]
-    return cols[0], np.column_stack(cols[1:]) if ncol > 2 else np.empty((n, 0))
-
-
-def _floats(a) -> np.ndarray:
-    """A float64 Arrow array as numpy, nulls NaN, from its buffers (pyarrow's ``to_numpy`` imports pandas)."""
-    out = np.frombuffer(a.buffers()[1], dtype=np.float64, count=len(a), offset=a.offset * 8).copy()
-    if a.null_count:
-        valid = np.unpackbits(np.frombuffer(a.buffers()[0], dtype=np.uint8), bitorder="little")[a.offset : a.offset + len(a)].astype(bool)
-        out[~valid] = np.nan
-    return out
+    # one row-major (R, ncol - 1) copy, nulls NaN, in one call (a column at a time took six times as long)
+    m = np.asarray(t.select(names[1:ncol]).to_tensor(null_to_nan=True, row_major=True))
+    return m[:, 0].copy(), np.ascontiguousarray(m[:, 1:])
 
 
 def _locate_bad_cell(f, path: Path) -> None:
