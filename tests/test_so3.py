@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from bonepose.so3 import compose, exp_so3, finite_points, frame_from_axes, rigid_fit, rotate, skew
+from bonepose.so3 import compose, cross, exp_so3, finite_points, frame_from_axes, rigid_fit, rotate, skew
 from conftest import random_rotations
 
 
@@ -88,3 +88,16 @@ def test_compose_and_rotate_are_matrix_products(rng):
     np.testing.assert_allclose(rotate(A, v[0]), A @ v[0], atol=1e-15)
     np.testing.assert_array_equal(compose(A[7:9], B[7:9]), compose(A, B)[7:9])
     np.testing.assert_array_equal(rotate(A[7:9], v[7:9]), rotate(A, v)[7:9])
+
+
+def test_cross_is_numpys_bit_for_bit(rng):
+    """cross gives np.cross's bits (the same products and differences), broadcast, along another axis, and on a
+    single vector; extreme magnitudes included, where a reordered sum would round differently."""
+    a = rng.normal(size=(40, 7, 3)) * np.exp(rng.normal(size=(40, 7, 1)) * 20)
+    b = rng.normal(size=(40, 7, 3)) * np.exp(rng.normal(size=(40, 7, 1)) * 20)
+    np.testing.assert_array_equal(cross(a, b), np.cross(a, b))
+    np.testing.assert_array_equal(cross(a[:, :1], b), np.cross(a[:, :1], b))
+    np.testing.assert_array_equal(cross(a[0, 0], b), np.cross(a[0, 0], b))
+    m, A = rng.normal(size=(40, 3, 1)), rng.normal(size=(40, 3, 2))
+    np.testing.assert_array_equal(cross(m, A, axis=1), np.cross(m, A, axis=1))
+    assert cross(m, A, axis=1).shape == (40, 3, 2)

@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .so3 import exp_so3
+from .so3 import cross, exp_so3
 
 Array = NDArray[np.float64]
 
@@ -49,7 +49,7 @@ def cardan_zxy(R_prox: Array, R_dist: Array) -> Array:
     Rd = np.asarray(R_dist, dtype=float)
     e1 = Rp[..., :, 2]
     e3 = Rd[..., :, 1]
-    e2 = np.cross(e3, e1)
+    e2 = cross(e3, e1)
     e2 = e2 / np.linalg.norm(e2, axis=-1, keepdims=True)
     xp, yp = Rp[..., :, 0], Rp[..., :, 1]
     xd, zd = Rd[..., :, 0], Rd[..., :, 2]

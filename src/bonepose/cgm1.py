@@ -88,7 +88,7 @@ from .exceptions import InputError
 from .gait.progression import LAB_UP, MIN_TRAVEL_M, progression_direction
 from .io.markermap import MarkerMap
 from .io.trial import MarkerTrial
-from .so3 import exp_so3, frame_from_axes, normalize
+from .so3 import cross, exp_so3, frame_from_axes, normalize
 
 Array = NDArray[np.float64]
 
@@ -260,7 +260,7 @@ def chord(proximal: Array, wand: Array, lateral: Array, offset_m: float, rotatio
     w = wand - lateral
     if rotation_rad:
         c, s = math.cos(rotation_rad), math.sin(rotation_rad)
-        w = w * c + np.cross(u, w) * s + u * np.sum(u * w, axis=-1, keepdims=True) * (1.0 - c)  # Rodrigues
+        w = w * c + cross(u, w) * s + u * np.sum(u * w, axis=-1, keepdims=True) * (1.0 - c)  # Rodrigues
     w = -normalize(w - np.sum(w * u, axis=-1, keepdims=True) * u)  # in the plane, away from the wand
     c = np.clip(offset_m / dist, -1.0, 1.0)
     return lateral + offset_m * (c * u + np.sqrt(1.0 - c * c) * w)
@@ -381,7 +381,7 @@ def kad_vertex(kax: Array, kd1: Array, kd2: Array, medial: Array) -> tuple[Array
     """
     d = np.stack([np.linalg.norm(kax - kd1, axis=-1), np.linalg.norm(kax - kd2, axis=-1), np.linalg.norm(kd1 - kd2, axis=-1)], axis=-1)
     arm = d.mean(axis=-1, keepdims=True) / math.sqrt(2.0)
-    n = normalize(np.cross(kd1 - kax, kd2 - kax))
+    n = normalize(cross(kd1 - kax, kd2 - kax))
     n = n * np.sign(np.sum(n * medial, axis=-1, keepdims=True))
     vertex = (kax + kd1 + kd2) / 3.0 + n * arm / math.sqrt(3.0)
     return vertex, normalize(vertex - kax)
@@ -391,7 +391,7 @@ def _angle_about(a: Array, b: Array, axis: Array) -> Array:
     """The angle (N,) rad from ``a`` to ``b`` about ``axis`` (right-handed), each (N, 3)."""
     a = a - np.sum(a * axis, axis=-1, keepdims=True) * axis
     b = b - np.sum(b * axis, axis=-1, keepdims=True) * axis
-    return np.arctan2(np.sum(np.cross(a, b) * axis, axis=-1), np.sum(a * b, axis=-1))
+    return np.arctan2(np.sum(cross(a, b) * axis, axis=-1), np.sum(a * b, axis=-1))
 
 
 def _inter_asis(static: MarkerTrial, pos: dict[str, Array], markers: CGM1Markers, subject: Subject) -> float:
@@ -521,7 +521,7 @@ def progression_frame(segs: CGM1Segments, up: tuple[float, float, float] = LAB_U
     takes it from the pelvis (the lab axis nearest its travel, or its facing on a treadmill)."""
     upv = np.asarray(up, dtype=float)
     best = progression_direction(segs.origin["pelvis"], segs.R["pelvis"][:, :, 0], up)
-    return np.stack([best, np.cross(upv, best), upv], axis=-1)
+    return np.stack([best, cross(upv, best), upv], axis=-1)
 
 
 def cgm1_angles(segs: CGM1Segments, progression: Array) -> dict[str, Array]:

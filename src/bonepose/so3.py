@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
-__all__ = ["skew", "exp_so3", "rigid_fit", "normalize", "frame_from_axes", "finite_points", "compose", "rotate"]
+__all__ = ["skew", "exp_so3", "rigid_fit", "normalize", "frame_from_axes", "finite_points", "compose", "rotate", "cross"]
 
 
 def finite_points(v: Array) -> NDArray[np.bool_]:
@@ -43,6 +43,20 @@ def rotate(R: Array, v: Array) -> Array:
     """``R @ v`` for (..., 3, 3) matrices and (..., 3) vectors (leading axes broadcast), written out as :func:`compose`."""
     v = np.asarray(v, dtype=float)
     return R[..., :, 0] * v[..., None, 0] + R[..., :, 1] * v[..., None, 1] + R[..., :, 2] * v[..., None, 2]
+
+
+def cross(a: Array, b: Array, axis: int = -1) -> Array:
+    """The cross products ``a x b`` of 3-vectors along ``axis`` (other axes broadcast): numpy's ``np.cross``,
+    the same products and differences in the same order (so the same bits), without its argument handling,
+    which costs more than the products themselves on the few-frame arrays of a model's checks."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    if axis != -1:
+        a, b = np.moveaxis(a, axis, -1), np.moveaxis(b, axis, -1)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    c = np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    return c if axis == -1 else np.moveaxis(c, -1, axis)
 
 
 def skew(v: Array) -> Array:
@@ -110,7 +124,7 @@ def frame_from_axes(primary: Array, secondary: Array, order: str) -> Array:
     s = np.asarray(secondary, dtype=float)
     b = normalize(s - np.einsum("...i,...i->...", s, a)[..., None] * a)
     # right-handed: e_k = e_i x e_j when (i, j, k) is cyclic, else e_j x e_i
-    c = np.cross(a, b) if (j - i) % 3 == 1 else np.cross(b, a)
+    c = cross(a, b) if (j - i) % 3 == 1 else cross(b, a)
     out = np.empty(a.shape[:-1] + (3, 3))
     out[..., :, i] = a
     out[..., :, j] = b

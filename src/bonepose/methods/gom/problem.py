@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...model import Coordinates, Model
-from ...so3 import finite_points
+from ...so3 import cross, finite_points
 from .options import NOISE_FACTOR
 
 Array = NDArray[np.float64]
@@ -162,7 +162,7 @@ class Problem:
             m1[i] = wx.sum(axis=1)
             M2[i] = wx.transpose(0, 2, 1) @ xk
             qs[i] = np.einsum("nk,nki->ni", wk, rk)
-            ps[i] = np.cross(wx, rk).sum(axis=1)
+            ps[i] = cross(wx, rk).sum(axis=1)
             if Nm is not None:
                 Nm[i] = wx.transpose(0, 2, 1) @ rk
         for i in range(S - 1, 0, -1):
@@ -194,10 +194,10 @@ class Problem:
             Aa, ca, sa = axes[a], pivots[a], rcols[a]
             lever = m1[a] - W[a][:, None] * ca
             # translation-rotation block: sum w (a x (x - c)) = -[m - W c]_x A
-            Hta = -np.cross(lever[:, :, None], Aa, axis=1)
+            Hta = -cross(lever[:, :, None], Aa, axis=1)
             H[:, 0:3, sa] = Hta
             H[:, sa, 0:3] = Hta.transpose(0, 2, 1)
-            g[:, sa] = np.einsum("nij,ni->nj", Aa, ps[a] - np.cross(ca, qs[a]))
+            g[:, sa] = np.einsum("nij,ni->nj", Aa, ps[a] - cross(ca, qs[a]))
             for b in range(a, S):
                 if b not in inside[a]:
                     continue
@@ -242,7 +242,7 @@ class Problem:
                 first = cols[i].start
             lever = x[:, sub] - poses.p[:, i][:, None, :]
             d = A.shape[-1]
-            J[:, sub, :, first : first + d] = np.stack([np.cross(A[:, None, :, k], lever) for k in range(d)], axis=-1)
+            J[:, sub, :, first : first + d] = np.stack([cross(A[:, None, :, k], lever) for k in range(d)], axis=-1)
         return J
 
     def normal_equations_dense(self, q: Coordinates, markers: Array, w: Array) -> tuple[Array, Array, Array]:
