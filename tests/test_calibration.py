@@ -1,10 +1,11 @@
 import numpy as np
 import pytest
 
-from bonepose.calibration import BELL_HJC, calibrate, static_positions
+from bonepose.calibration import BELL_HJC, PLANE_SPREAD_M, calibrate, static_positions
 from bonepose.exceptions import InputError
 from bonepose.io import load_markermap, read_trc
 from bonepose.io.trial import MarkerTrial
+from bonepose.quality import undetermined_segments
 from conftest import RESOURCES
 
 STATIC = RESOURCES / "opensim_subject01" / "subject01_static.trc"
@@ -80,3 +81,25 @@ def test_static_positions_are_the_same_whether_or_not_a_frame_has_a_gap():
     for lab in labels:
         np.testing.assert_array_equal(a[lab], b[lab])
     assert ra == rb and sum(ra.values()) > 0
+
+
+@pytest.mark.parametrize("markermap, sides", [("paper_simulation.yaml", ("right",)), ("opensim_gait2354.yaml", ("right", "left"))])
+def test_clusters_that_span_a_plane_are_ones_the_rank_test_finds_determined(static, markermap, sides):
+    """The calibration's shortcut (every cluster spans a plane: nothing to examine) agrees with the rank of the normal
+    equations, on the real clusters and on clusters squashed flat to just over the spread it asks for."""
+    import dataclasses
+
+    from bonepose.model import Model
+
+    model = calibrate(static, load_markermap(RESOURCES / "markermaps" / markermap), sides)
+    every = np.ones((1, len(model.marker_labels)), dtype=bool)
+    assert not undetermined_segments(model, every).any()
+    squashed = []
+    for seg in model.segments:
+        c = seg.marker_local.mean(axis=0)
+        u, sv, vt = np.linalg.svd(seg.marker_local - c, full_matrices=False)
+        sv = np.array([max(sv[0], 2 * PLANE_SPREAD_M), 1.01 * PLANE_SPREAD_M, 0.0])
+        squashed.append(dataclasses.replace(seg, marker_local=c + (u * sv) @ vt))
+        assert np.linalg.svd(squashed[-1].marker_local - c, compute_uv=False)[1] > PLANE_SPREAD_M
+    flat = Model(segments=tuple(squashed), points=model.points, meta=model.meta)
+    assert not undetermined_segments(flat, every).any()

@@ -39,7 +39,7 @@ from .so3 import finite_points, frame_from_axes
 
 Array = NDArray[np.float64]
 
-__all__ = ["calibrate", "recalibrate", "static_frames", "StaticFrame", "static_positions", "JointAxis", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG"]
+__all__ = ["calibrate", "recalibrate", "static_frames", "StaticFrame", "static_positions", "JointAxis", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG", "PLANE_SPREAD_M"]
 
 
 
@@ -465,10 +465,30 @@ def _standing_check(standing: dict[str, tuple[Array, Array, Array]]) -> dict:
     return out
 
 
+#: A cluster spans a plane when its markers' second singular value about their centroid is above this (m). Such a
+#: cluster places its segment alone, so the rank test (:data:`bonepose.quality.RANK_TOL`) has nothing to refuse; real
+#: clusters spread 3 cm or more. A test checks the two agree on clusters squashed flat to just over this spread.
+PLANE_SPREAD_M = 0.01
+
+
+def _spans_a_plane(local: Array) -> bool:
+    """True where the points (K, 3) m are three or more, not all near a line."""
+    if len(local) < 3:
+        return False
+    return bool(np.linalg.svd(local - local.mean(axis=0), compute_uv=False)[1] > PLANE_SPREAD_M)
+
+
 def _check_determined(model: Model, source: str) -> None:
-    """Refuse a model whose clusters cannot place a segment even with every marker present and the joints holding."""
+    """Refuse a model whose clusters cannot place a segment even with every marker present and the joints holding.
+
+    A segment whose own markers span a plane (:data:`PLANE_SPREAD_M`) is placed by them alone, whatever its joint;
+    where every segment's do, nothing is left to examine. Otherwise the rank of the normal equations decides
+    (:func:`bonepose.quality.undetermined_segments`), joints included.
+    """
     from .quality import undetermined_segments
 
+    if all(_spans_a_plane(s.marker_local) for s in model.segments):
+        return
     und = undetermined_segments(model, np.ones((1, len(model.marker_labels)), dtype=bool))[0]
     for i in np.flatnonzero(und):
         s = model.segments[i]

@@ -176,7 +176,8 @@ def load_yaml(text: str, *, fast: bool = True) -> object:
     """
     if fast and _CLoader is not None:
         try:
-            if not any(isinstance(e, yaml.AliasEvent) for e in yaml.parse(text, Loader=_CLoader)):
+            # an alias is written *name: a text without '*' has none, and needs no pass over its events
+            if "*" not in text or not any(isinstance(e, yaml.AliasEvent) for e in yaml.parse(text, Loader=_CLoader)):
                 return yaml.load(text, Loader=_FastLoader)  # noqa: S506 - a CSafeLoader subclass
         except (_Refused, yaml.YAMLError, RecursionError):
             pass
