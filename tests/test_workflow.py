@@ -103,6 +103,39 @@ def test_code_hash_follows_the_imports():
     assert "figures.py" in fig and "solver.py" not in fig
 
 
+def test_code_hash_keeps_each_files_imports_by_its_contents(tmp_path):
+    """The imports kept between processes (cachedir) give the hashes a cold parse gives; a script that changes is read
+    again; a corrupt cache file is ignored, and rewritten."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from bonepose.codehash import CACHE_NAME, code_hash
+
+    script = tmp_path / "script.py"
+    cache = tmp_path / "cache"
+    probe = "import sys; from bonepose.codehash import code_hash, dependencies; print(code_hash(sys.argv[1]), *sorted(p.name for p in dependencies(sys.argv[1])))"
+
+    def run(path) -> list[str]:
+        r = subprocess.run([sys.executable, "-c", probe, str(path)], env={**os.environ, "BONEPOSE_CACHE_DIR": str(cache)}, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        return r.stdout.split()
+
+    reconstruct = ROOT / "workflow" / "scripts" / "reconstruct.py"
+    cold = run(reconstruct)
+    assert (cache / CACHE_NAME).is_file()
+    assert cold == run(reconstruct) and cold[0] == code_hash(reconstruct)
+    script.write_text("from bonepose import so3\n", encoding="utf-8")
+    first = run(script)
+    assert "so3.py" in first and "angles.py" not in first
+    script.write_text("from bonepose import angles\n", encoding="utf-8")
+    assert "angles.py" in run(script)
+    (cache / CACHE_NAME).write_text("{not json", encoding="utf-8")
+    assert run(reconstruct) == cold
+    assert isinstance(json.loads((cache / CACHE_NAME).read_text(encoding="utf-8")), dict)
+
+
 def test_report_holds_every_figure_and_table(run_dir):
     import subprocess
 

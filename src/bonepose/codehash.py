@@ -8,16 +8,24 @@ under ``if TYPE_CHECKING:``, which never run). A change to
 one method's module then reruns the jobs that use it, and no others. A
 package's C sources (``*.c`` beside its ``__init__.py``: the solver's
 kernels) count as part of the package.
+
+Finding a file's imports means parsing it (about 4 ms a file, 0.3 s for the
+package, in every Snakemake start, a no-op included). What each file imports
+is therefore kept in the cache (:mod:`bonepose.cachedir`), keyed by the file's
+module name and contents: a file that changes is parsed again, once.
 """
 
 from __future__ import annotations
 
 import ast
 import hashlib
+import json
 from functools import cache
 from pathlib import Path
 
-__all__ = ["code_hash", "dependencies"]
+from .cachedir import cache_dir
+
+__all__ = ["code_hash", "dependencies", "CACHE_NAME", "CACHE_ENTRIES"]
 
 PACKAGE = Path(__file__).resolve().parent
 
@@ -40,11 +48,56 @@ def _module_name(path: Path) -> str:
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-@cache  # each file parsed once per process: a workflow's 28 scripts share most of their closures
+#: The file of the kept imports, {sha256 of module name and contents: [imported names]}; the suffix is its format's version.
+CACHE_NAME = "codehash-imports-1.json"
+#: The most entries the file keeps (the newest): old versions of files are dropped past it.
+CACHE_ENTRIES = 4000
+_fresh: dict[str, list[str]] = {}
+
+
+@cache
+def _kept() -> dict[str, list[str]]:
+    """The kept imports, or none where the file is missing or unreadable (it is only a cache)."""
+    try:
+        data = json.loads((cache_dir(PACKAGE) / CACHE_NAME).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    ok = isinstance(data, dict) and all(isinstance(v, list) and all(isinstance(x, str) for x in v) for v in data.values())
+    return data if ok else {}
+
+
+def _keep() -> None:
+    """Add the imports found in this process to the file, atomically; a cache that cannot be written is skipped."""
+    if not _fresh:
+        return
+    from .io.atomic import atomic_write_text
+
+    merged = {**{k: v for k, v in _kept().items() if k not in _fresh}, **_fresh}
+    merged = dict(list(merged.items())[-CACHE_ENTRIES:])
+    try:
+        atomic_write_text(cache_dir(PACKAGE) / CACHE_NAME, json.dumps(merged, separators=(",", ":")))
+    except OSError:
+        return
+    _kept().update(_fresh)
+    _fresh.clear()
+
+
+@cache  # each file read once per process: a workflow's 28 scripts share most of their closures
 def _imports(path: Path) -> frozenset[str]:
-    tree = ast.parse(path.read_text(encoding="utf-8"))
+    text = _source(path)
     here = _module_name(path) if path.is_relative_to(PACKAGE) else ""
-    is_pkg = path.name == "__init__.py"
+    key = hashlib.sha256(here.encode() + b"\0" + path.name.encode() + b"\0" + text).hexdigest()
+    kept = _kept().get(key)
+    if kept is not None:
+        return frozenset(kept)
+    found = _parse_imports(text.decode("utf-8"), here, path.name == "__init__.py")
+    _fresh[key] = sorted(found)
+    return found
+
+
+def _parse_imports(text: str, here: str, is_pkg: bool) -> frozenset[str]:
+    """The modules (and module.name) a source imports, ``here`` its module name, relative imports resolved."""
+    tree = ast.parse(text)
     out: set[str] = set()
     for node in _runtime_nodes(tree):
         if isinstance(node, ast.Import):
@@ -89,22 +142,35 @@ def _is_type_checking(test: ast.expr) -> bool:
 
 
 @cache
+def _direct(path: Path) -> frozenset[Path]:
+    """The package's files that ``path``'s imports run: each module and its parent packages (which run too)."""
+    out: set[Path] = set()
+    for name in _imports(path):
+        parts = name.split(".")
+        for k in range(1, len(parts) + 1):
+            f = _module_file(".".join(parts[:k]))
+            if f is not None:
+                out.add(f)
+    return frozenset(out)
+
+
+@cache
 def _closure(path: Path) -> frozenset[Path]:
     seen: set[Path] = set()
     todo = [path]
     while todo:
-        p = todo.pop()
-        for name in _imports(p):
-            parts = name.split(".")
-            # a module's parent packages run too
-            for k in range(1, len(parts) + 1):
-                f = _module_file(".".join(parts[:k]))
-                if f is not None and f not in seen:
-                    seen.add(f)
-                    todo.append(f)
-                    if f.name == "__init__.py":
-                        seen.update(f.parent.glob("*.c"))  # compiled by the package, imported by nothing
+        for f in _direct(todo.pop()) - seen:
+            seen.add(f)
+            todo.append(f)
+            if f.name == "__init__.py":
+                seen.update(f.parent.glob("*.c"))  # compiled by the package, imported by nothing
     return frozenset(seen)
+
+
+@cache
+def _source(path: Path) -> bytes:
+    """A file's bytes, read once per process."""
+    return path.read_bytes()
 
 
 def dependencies(script: str | Path) -> list[Path]:
@@ -115,8 +181,14 @@ def dependencies(script: str | Path) -> list[Path]:
 def code_hash(script: str | Path) -> str:
     """A short SHA-256 of those files' paths and contents."""
     h = hashlib.sha256()
-    for p in dependencies(script):
-        h.update(p.relative_to(PACKAGE).as_posix().encode())
-        h.update(b"\0")
-        h.update(p.read_bytes())
+    deps = dependencies(script)
+    _keep()
+    for p in deps:
+        h.update(_entry(p))
     return h.hexdigest()[:16]
+
+
+@cache
+def _entry(path: Path) -> bytes:
+    """A file's part of :func:`code_hash`: its path in the package, a NUL, its bytes."""
+    return path.relative_to(PACKAGE).as_posix().encode() + b"\0" + _source(path)

@@ -46,6 +46,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from ...cachedir import cache_dir
+
 __all__ = ["library", "available", "compiled_backend", "library_path", "build", "lanes", "lane_counts", "solve_frames", "segment_fits", "BUILD_SECONDS"]
 
 SOURCE = Path(__file__).with_name("kernels.c")
@@ -70,19 +72,6 @@ def _compiler() -> str | None:
     return shutil.which(cc.split()[0]) and cc
 
 
-def _cache_dir() -> Path:
-    if os.environ.get("BONEPOSE_CACHE_DIR"):
-        return Path(os.environ["BONEPOSE_CACHE_DIR"])
-    here = Path(__file__).parent / "__pycache__"
-    try:
-        here.mkdir(exist_ok=True)
-        if os.access(here, os.W_OK):
-            return here
-    except OSError:
-        pass
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "bonepose"
-
-
 def library_path(cc: str | None = None) -> Path:
     """Where the library for this source, compiler and architecture is (or would be) kept."""
     key = hashlib.sha256()
@@ -90,7 +79,7 @@ def library_path(cc: str | None = None) -> Path:
         key.update(part)
         key.update(b"\0")
     suffix = ".dll" if sys.platform == "win32" else ".dylib" if sys.platform == "darwin" else ".so"
-    return _cache_dir() / f"bonepose_kernels-{key.hexdigest()[:16]}{suffix}"
+    return cache_dir(Path(__file__).parent) / f"bonepose_kernels-{key.hexdigest()[:16]}{suffix}"
 
 
 def build(announce: bool = True) -> Path | None:
