@@ -105,3 +105,50 @@ def test_small_and_large_trc_readers_agree(tmp_path, rng, monkeypatch, variant):
     np.testing.assert_array_equal(fast.positions, slow.positions)
     np.testing.assert_array_equal(fast.time_s, slow.time_s)
     np.testing.assert_allclose(fast.positions, pos, atol=1e-12)
+
+
+def _csv_reference(columns: dict) -> str:
+    """The documented CSV of write_csv, by the csv module: floats as their shortest repr, NaN empty, booleans true/false."""
+    import csv
+    import io
+
+    def cell(v):
+        if isinstance(v, (float, np.floating)):
+            return "" if np.isnan(v) else repr(float(v))
+        if isinstance(v, (bool, np.bool_)):
+            return "true" if v else "false"
+        return str(v)
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(list(columns))
+    w.writerows(zip(*([cell(v) for v in col] for col in columns.values()), strict=True))
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize(
+    "columns",
+    [
+        {"x": np.array([0.1, np.nan, -0.0, 1e-5, 1e16, np.inf, -np.inf, 5e-324]), "i": np.arange(8), "s": ["hip"] * 4 + ["knee"] * 4},
+        {"frame": list(range(5)), "v": [1.5, float("nan"), 2.0, -3.25, 1e300], "flag": [True, False, True, np.True_, False]},
+        {"mixed": [np.float64(0.5), 1, "a", None, np.int64(3)], "u": np.array([1, 2, 3, 4, 5], dtype=np.uint8)},
+        {"empty": ["", "", ""], "also": ["", "x", ""]},
+        {"quoted": ['a,b', 'say "hi"', "two\nlines"], "n": [1, 2, 3]},
+        {"only": ["", "a", ""]},
+        {"a": [], "b": np.zeros(0)},
+        {'head,er': [1, 2], "b": [3, 4]},
+        {},
+        {"t": np.linspace(0.0, 1.0, 70_001), "label": ["a"] * 70_000 + ["b,c"], "k": np.arange(70_001)},
+    ],
+    ids=["floats-ints-strings", "lists", "mixed-types", "empty-cells", "quoting", "one-column", "no-rows", "quoted-header", "no-columns", "blocks"],
+)
+def test_write_csv_is_the_csv_modules_bytes(tmp_path, columns):
+    """write_csv's direct join writes the bytes the csv module writes (and falls back to it where a cell needs quoting),
+    block by block (the last case: a block joined directly, then one that needs quoting)."""
+    from bonepose.io.results import CSV_BLOCK_ROWS, read_csv, write_csv
+
+    assert CSV_BLOCK_ROWS < 70_000
+    write_csv(tmp_path / "t.csv", columns)
+    assert (tmp_path / "t.csv").read_bytes().decode("utf-8") == _csv_reference(columns)
+    back = read_csv(tmp_path / "t.csv")
+    assert list(back) == list(columns) and all(len(v) == len(columns[k]) for k, v in back.items())

@@ -118,7 +118,8 @@ def write_mot(path: str | Path, time_s: NDArray, columns: dict[str, NDArray], *,
     names = ["time", *columns]
     data = np.column_stack([np.asarray(time_s, float), *[np.asarray(v, float) for v in columns.values()]])
     lines = [name, "version=1", f"nRows={data.shape[0]}", f"nColumns={data.shape[1]}", "inDegrees=yes", "", "Units are S.I. units (second, meters, Newtons, ...)", "Angles are in degrees.", "", "endheader", "\t".join(names)]
-    lines += ["\t".join(f"{v:.8f}" for v in row) for row in data]
+    fmt = "\t".join(["%.8f"] * data.shape[1])  # one format per row, on Python floats: a tenth of formatting numpy's one by one
+    lines += [fmt % tuple(row) for row in data.tolist()]
     with atomic_path(path) as tmp:
         tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -47,6 +48,7 @@ __all__ = [
     "write_markers",
     "read_markers",
     "write_csv",
+    "CSV_BLOCK_ROWS",
     "read_csv",
     "write_angles",
     "write_clinical_angles",
@@ -216,24 +218,62 @@ def _cell(v: object) -> str:
     return str(v)
 
 
-def _column_cells(values: list | NDArray) -> list[str]:
-    """A column's cells as :func:`_cell` writes them; a float array in one pass (a long trial has millions)."""
+def _column_cells(values: list | NDArray) -> tuple[list[str], bool]:
+    """A column's cells as :func:`_cell` writes them, and whether they are plain (no character CSV would quote).
+
+    Numbers, and columns of one built-in type, in one pass each: a long trial's tables have millions of cells.
+    """
     if isinstance(values, np.ndarray) and values.dtype.kind == "f":
-        xs = values.astype(float).tolist()
-        return ["" if v != v else repr(v) for v in xs]
-    return [_cell(v) for v in values]
+        return _float_cells(values.astype(float).tolist()), True
+    if isinstance(values, np.ndarray) and values.dtype.kind in "iu":
+        return list(map(str, values.tolist())), True
+    kinds = set(map(type, values))
+    if kinds == {float}:
+        return _float_cells(values), True
+    if kinds == {int}:
+        return list(map(str, values)), True
+    cells = list(values) if kinds == {str} else [_cell(v) for v in values]
+    return cells, not any(_QUOTED.search(c) for c in set(cells))
+
+
+def _float_cells(xs: list[float]) -> list[str]:
+    return ["" if v != v else repr(v) for v in xs]
+
+
+#: A cell CSV quotes (RFC 4180): one holding the delimiter, a quote or a line break.
+_QUOTED = re.compile(r'[,"\r\n]')
+
+
+#: write_csv formats and writes this many rows at a time, so a long trial's tables never hold all their cells as text.
+CSV_BLOCK_ROWS = 1 << 16
 
 
 def write_csv(path: str | Path, columns: dict[str, list | NDArray]) -> None:
-    """Write columns as CSV (RFC 4180 quoting), floats as their shortest round-trip repr, NaN empty."""
+    """Write columns as CSV (RFC 4180 quoting), floats as their shortest round-trip repr, NaN empty.
+
+    Written a block of :data:`CSV_BLOCK_ROWS` rows at a time. Where no cell of a block needs quoting (and there
+    are two columns or more: a lone empty cell is written ``""``), its lines are joined directly: the csv
+    module's bytes (a test holds it) in a third of its time.
+    """
     names = list(columns)
-    cells = [_column_cells(columns[c]) for c in names]
+    lengths = {len(v) for v in columns.values()}
+    if len(lengths) > 1:
+        raise ValueError(f"columns of different lengths: {sorted(lengths)}")
+    n = lengths.pop() if lengths else 0
+    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        f.write(_csv_lines([[c] for c in names], plain=not any(_QUOTED.search(c) for c in names)) if names else "\n")
+        for a in range(0, n, CSV_BLOCK_ROWS):
+            block = [_column_cells(columns[c][a : a + CSV_BLOCK_ROWS]) for c in names]
+            f.write(_csv_lines([cells for cells, _ in block], plain=all(p for _, p in block)))
+
+
+def _csv_lines(cells: list[list[str]], *, plain: bool) -> str:
+    """The CSV lines of columns of cells: joined directly where ``plain`` and two columns or more, else by the csv module."""
+    if plain and len(cells) > 1:
+        return "".join([",".join(row) + "\n" for row in zip(*cells, strict=True)])
     buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(names)
-    w.writerows(zip(*cells, strict=True))
-    with atomic_path(path) as tmp:
-        tmp.write_text(buf.getvalue(), encoding="utf-8")
+    csv.writer(buf, lineterminator="\n").writerows(zip(*cells, strict=True))
+    return buf.getvalue()
 
 
 def read_csv(path: str | Path) -> dict[str, list[str]]:
