@@ -319,8 +319,9 @@ def write_clinical_angles(path: str | Path, angles: dict[tuple[str, str], NDArra
     write_csv(
         path,
         {
-            "frame": np.tile(np.arange(n), len(keys)).tolist(),
-            "time_s": np.tile(t, len(keys)),
+            # each frame's number and time formatted once, not once per angle (a long trial's time cells were a quarter of its reprs)
+            "frame": list(map(str, range(n))) * len(keys),
+            "time_s": _float_cells(t.tolist()) * len(keys),
             "joint": [k[0] for k in keys for _ in range(n)],
             "side": [k[1] for k in keys for _ in range(n)],
             "sagittal_deg": deg[:, 0],
