@@ -103,3 +103,14 @@ def test_clusters_that_span_a_plane_are_ones_the_rank_test_finds_determined(stat
         assert np.linalg.svd(squashed[-1].marker_local - c, compute_uv=False)[1] > PLANE_SPREAD_M
     flat = Model(segments=tuple(squashed), points=model.points, meta=model.meta)
     assert not undetermined_segments(flat, every).any()
+
+
+def test_undetermined_segments_of_many_frames_are_each_frames_own(static, rng):
+    """Frames that share a pattern of present markers are examined once: each frame still gets its own pattern's answer."""
+    model = calibrate(static, load_markermap(GAIT2354), ("right", "left"))
+    present = rng.random((400, len(model.marker_labels))) < 0.7
+    present[::3] = True
+    together = undetermined_segments(model, present)
+    assert together.shape == (400, model.n_segments) and together.any() and not together.all()
+    alone = np.concatenate([undetermined_segments(model, present[k : k + 1]) for k in range(0, 400, 7)])
+    np.testing.assert_array_equal(together[::7], alone)

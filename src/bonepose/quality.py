@@ -50,7 +50,7 @@ def undetermined_segments(model: Model, present: NDArray[np.bool_]) -> NDArray[n
 
     problem = Problem(model)
     S = model.n_segments
-    patterns, inverse = np.unique(np.asarray(present, dtype=bool), axis=0, return_inverse=True)
+    patterns, inverse = _unique_rows(np.asarray(present, dtype=bool))
     q = Coordinates(root_position=np.zeros((1, 3)), rotations=np.broadcast_to(np.eye(3), (1, S, 3, 3)).copy())
     x = model.markers(model.forward(q))[0]
     full = np.ones(len(model.marker_labels), dtype=bool)
@@ -64,7 +64,21 @@ def undetermined_segments(model: Model, present: NDArray[np.bool_]) -> NDArray[n
     share = np.stack([np.sum(vec[:, problem.cols[i], :] ** 2, axis=1) for i in range(S)], axis=1)  # (K+1, S, P)
     und = np.any(free[:, None, :] & (share > SHARE_TOL), axis=2)[:-1]  # (K, S)
     und |= und[:, :1]  # an undetermined root: nothing is placed in the lab
-    return und[inverse.reshape(-1)]
+    return und[inverse]
+
+
+def _unique_rows(present: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.intp]]:
+    """``np.unique(present, axis=0, return_inverse=True)`` for (N, M) booleans: up to 64 markers, each row packed into
+    one integer first (the same rows, in the same order: a packed row compares as its booleans do), where numpy's
+    row sort took 2 s for 200,000 frames."""
+    n, m = present.shape
+    if m > 64 or n == 0:
+        patterns, inverse = np.unique(present, axis=0, return_inverse=True)
+        return patterns, inverse.reshape(-1)
+    packed = np.zeros((n, 8), dtype=np.uint8)
+    packed[:, : (m + 7) // 8] = np.packbits(present, axis=1)
+    _, first, inverse = np.unique(packed.view(">u8").reshape(-1), return_index=True, return_inverse=True)
+    return present[first], inverse.reshape(-1)
 
 
 def residuals(model: Model, poses, markers: NDArray[np.float64]) -> NDArray[np.float64]:

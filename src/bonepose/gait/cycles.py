@@ -17,6 +17,7 @@
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,9 +60,9 @@ def gait_cycles(events: list[GaitEvent], time_s: Array, posed: NDArray[np.bool_]
         for a, b in zip(hs[:-1], hs[1:], strict=True):
             if time_s[b] - time_s[a] > MAX_STRIDE_S or (posed is not None and not posed[a : b + 1].all()):
                 continue
-            inside = [t for t in to if a < t < b]
+            first = bisect.bisect_right(to, a)  # the first toe off after the heel strike (a long trial has thousands)
             k += 1
-            out.append(Cycle(side, k, a, b, inside[0] if inside else -1))
+            out.append(Cycle(side, k, a, b, to[first] if first < len(to) and to[first] < b else -1))
     return out
 
 
@@ -141,7 +142,7 @@ def spatiotemporal(cycles: list[Cycle], events: list[GaitEvent], heel: dict[str,
         stance = [100.0 * (time_s[c.toe_off] - time_s[c.start]) / (time_s[c.end] - time_s[c.start]) if c.toe_off >= 0 else float("nan") for c in mine]
         steps = [step(side, c.start) for c in mine]
         # the other side's heel strikes inside this side's cycles: its steps in them
-        other_steps = [step(other[side], o) for c in mine for o in theirs if c.start < o < c.end]
+        other_steps = [step(other[side], o) for c in mine for o in theirs[bisect.bisect_right(theirs, c.start) : bisect.bisect_left(theirs, c.end)]]
         stride_t, stride_sd = _mean_sd(strides)
         st, st_sd = _mean_sd(stance)
         sl, sl_sd = _mean_sd(steps)

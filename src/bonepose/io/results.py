@@ -233,7 +233,7 @@ def _column_cells(values: list | NDArray) -> tuple[list[str], bool]:
     if kinds == {int}:
         return list(map(str, values)), True
     cells = list(values) if kinds == {str} else [_cell(v) for v in values]
-    return cells, not any(_QUOTED.search(c) for c in set(cells))
+    return cells, _QUOTED.search("".join(set(cells))) is None  # one scan of the distinct cells, not one per cell
 
 
 def _float_cells(xs: list[float]) -> list[str]:
