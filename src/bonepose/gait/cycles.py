@@ -76,18 +76,19 @@ def normalise(values: Array, cycle: Cycle, time_s: Array, points: int = POINTS) 
     return out.reshape((points,) + v.shape[1:])
 
 
-def cycle_tables(angles: dict[tuple[str, str], Array], cycles: list[Cycle], time_s: Array) -> tuple[dict[str, list], dict[str, list]]:
+def cycle_tables(angles: dict[tuple[str, str], Array], cycles: list[Cycle], time_s: Array) -> tuple[dict[str, list | Array], dict[str, list]]:
     """``cycles.csv`` (each cycle's normalised angles) and ``cycles_mean.csv`` (their mean and SD per side), in degrees.
 
     ``angles`` maps (joint, side) to (N, 3) rad (:func:`bonepose.gait.kinematics.clinical_angles`).
     Columns: side, cycle (``cycles.csv`` only), percent, joint, then
     sagittal/frontal/transverse in degrees (``_mean_deg`` and ``_sd_deg``
     in ``cycles_mean.csv``, the SD over the side's cycles, NaN with one).
+    ``cycles.csv``'s numeric columns are arrays (a long trial has thousands of cycles), its text columns lists.
     """
     from .kinematics import COMPONENTS, JOINTS
 
     pct = np.linspace(0.0, 100.0, POINTS)
-    per: dict[str, list] = {c: [] for c in ("side", "cycle", "percent", "joint", *(f"{c}_deg" for c in COMPONENTS))}
+    parts: list[tuple[str, str, Array, Array]] = []  # (side, joint, each row's cycle, the curves (cycles x POINTS, 3))
     mean: dict[str, list] = {c: [] for c in ("side", "percent", "joint", "cycles", *(f"{c}_{m}_deg" for c in COMPONENTS for m in ("mean", "sd")))}
     for side in ("right", "left"):
         mine = [c for c in cycles if c.side == side]
@@ -95,13 +96,7 @@ def cycle_tables(angles: dict[tuple[str, str], Array], cycles: list[Cycle], time
             if (joint, side) not in angles:
                 continue
             curves = np.stack([np.degrees(normalise(angles[(joint, side)], c, time_s)) for c in mine]) if mine else np.zeros((0, POINTS, 3))
-            for c, curve in zip(mine, curves, strict=True):
-                per["side"] += [side] * POINTS
-                per["cycle"] += [c.index] * POINTS
-                per["percent"] += pct.tolist()
-                per["joint"] += [joint] * POINTS
-                for j, comp in enumerate(COMPONENTS):
-                    per[f"{comp}_deg"] += curve[:, j].tolist()
+            parts.append((side, joint, np.repeat(np.array([c.index for c in mine], dtype=np.int64), POINTS), curves.reshape(-1, 3)))
             if not mine:
                 continue
             m = curves.mean(axis=0)
@@ -113,6 +108,14 @@ def cycle_tables(angles: dict[tuple[str, str], Array], cycles: list[Cycle], time
             for j, comp in enumerate(COMPONENTS):
                 mean[f"{comp}_mean_deg"] += m[:, j].tolist()
                 mean[f"{comp}_sd_deg"] += sd[:, j].tolist()
+    rows = np.concatenate([p[3] for p in parts]) if parts else np.zeros((0, 3))
+    per: dict[str, list | Array] = {
+        "side": [side for side, _, idx, _ in parts for _ in range(idx.size)],
+        "cycle": np.concatenate([p[2] for p in parts]) if parts else np.zeros(0, dtype=np.int64),
+        "percent": np.tile(pct, rows.shape[0] // POINTS),
+        "joint": [joint for _, joint, idx, _ in parts for _ in range(idx.size)],
+        **{f"{comp}_deg": rows[:, j] for j, comp in enumerate(COMPONENTS)},
+    }
     return per, mean
 
 
