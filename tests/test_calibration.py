@@ -100,7 +100,7 @@ def test_clusters_that_span_a_plane_are_ones_the_rank_test_finds_determined(stat
         u, sv, vt = np.linalg.svd(seg.marker_local - c, full_matrices=False)
         sv = np.array([max(sv[0], 2 * PLANE_SPREAD_M), 1.01 * PLANE_SPREAD_M, 0.0])
         squashed.append(dataclasses.replace(seg, marker_local=c + (u * sv) @ vt))
-        assert np.linalg.svd(squashed[-1].marker_local - c, compute_uv=False)[1] > PLANE_SPREAD_M
+        assert squashed[-1].cluster_spread()[1] > PLANE_SPREAD_M
     flat = Model(segments=tuple(squashed), points=model.points, meta=model.meta)
     assert not undetermined_segments(flat, every).any()
 

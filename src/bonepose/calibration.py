@@ -471,11 +471,9 @@ def _standing_check(standing: dict[str, tuple[Array, Array, Array]]) -> dict:
 PLANE_SPREAD_M = 0.01
 
 
-def _spans_a_plane(local: Array) -> bool:
-    """True where the points (K, 3) m are three or more, not all near a line."""
-    if len(local) < 3:
-        return False
-    return bool(np.linalg.svd(local - local.mean(axis=0), compute_uv=False)[1] > PLANE_SPREAD_M)
+def _spans_a_plane(seg: Segment) -> bool:
+    """True where the segment has three cluster markers or more, not all near a line."""
+    return len(seg.markers) >= 3 and bool(seg.cluster_spread()[1] > PLANE_SPREAD_M)
 
 
 def _check_determined(model: Model, source: str) -> None:
@@ -487,7 +485,7 @@ def _check_determined(model: Model, source: str) -> None:
     """
     from .quality import undetermined_segments
 
-    if all(_spans_a_plane(s.marker_local) for s in model.segments):
+    if all(_spans_a_plane(s) for s in model.segments):
         return
     und = undetermined_segments(model, np.ones((1, len(model.marker_labels)), dtype=bool))[0]
     for i in np.flatnonzero(und):

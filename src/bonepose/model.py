@@ -256,6 +256,11 @@ class Segment:
         """The kind of its joint to the parent: ``hip``, ``knee``, ``ankle``, or ``root``."""
         return JOINT_KINDS.get(self.kind, "root")
 
+    def cluster_spread(self) -> Array:
+        """The singular values (m) of the cluster's positions about their centroid, largest first: one per marker
+        up to three. The second is the cluster's width across its longest line (near 0: the markers are collinear)."""
+        return np.linalg.svd(self.marker_local - self.marker_local.mean(axis=0), compute_uv=False)
+
 
 @dataclass
 class Coordinates:

@@ -98,6 +98,6 @@ def check_clusters(model: Model, method: str, source: str = "marker map") -> Non
     for s in model.segments:
         if len(s.markers) < 3:
             raise InputError(source, f"segment {s.name}", f"has {len(s.markers)} cluster markers; {label} needs 3 per segment (GOM does not: use --method gom)")
-        sv = np.linalg.svd(s.marker_local - s.marker_local.mean(axis=0), compute_uv=False)
+        sv = s.cluster_spread()
         if sv[1] < 1e-3 * sv[0]:
             raise InputError(source, f"segment {s.name}", f"its cluster markers {', '.join(s.markers)} are collinear; {label} cannot define a frame from them (GOM can)")
