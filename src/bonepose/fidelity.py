@@ -57,6 +57,7 @@ from numpy.typing import NDArray
 
 from .artefacts import amplitude_limits
 from .model import Model, Poses
+from .so3 import cross
 
 Array = NDArray[np.float64]
 
@@ -140,7 +141,7 @@ def augmented(model: Model, markers: int, spread: float = 1.0) -> Model:
             radius = float(np.mean(np.linalg.norm(radial, axis=1)))
             ant = np.array([1.0, 0.0, 0.0]) - u[0] * u
             ant /= np.linalg.norm(ant)
-            lat = np.cross(u, ant) if seg.side == "left" else np.cross(ant, u)
+            lat = cross(u, ant) if seg.side == "left" else cross(ant, u)
             if lat[2] * (1.0 if seg.side != "left" else -1.0) < 0:
                 lat = -lat
             k = np.arange(extra)

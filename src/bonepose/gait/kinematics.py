@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..angles import cardan_yxz, cardan_zxy, grood_suntay
+from ..so3 import cross
 from .progression import LAB_UP
 
 Array = NDArray[np.float64]
@@ -66,7 +67,7 @@ def progression_axes(forward: Array, up: tuple[float, float, float] = LAB_UP) ->
     """The progression frame (3, 3) in ISB order: columns forward, up, and right (forward × up)."""
     f = np.asarray(forward, dtype=float)
     u = np.asarray(up, dtype=float)
-    return np.stack([f, u, np.cross(f, u)], axis=-1)
+    return np.stack([f, u, cross(f, u)], axis=-1)
 
 
 def pelvis_angles(R_pelvis: Array, forward: Array, side: str) -> Array:
@@ -87,7 +88,7 @@ def ankle_angles(R_shank: Array, R_foot: Array, side: str) -> Array:
 def foot_progression(foot_axis: Array, forward: Array, side: str, up: tuple[float, float, float] = LAB_UP) -> Array:
     """The foot progression angle (N,) rad, internal (toes in) positive, from the foot's long axis (N, 3) in the lab."""
     f = np.asarray(forward, dtype=float)
-    right = np.cross(f, np.asarray(up, dtype=float))
+    right = cross(f, np.asarray(up, dtype=float))
     a = np.arctan2(foot_axis @ right, foot_axis @ f)  # toes to the walk's right: + ; internal is toward the midline
     return -_SIGN[side] * a
 
