@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .so3 import cross, exp_so3
+from bonepose.so3 import cross, exp_so3
 
 Array = NDArray[np.float64]
 

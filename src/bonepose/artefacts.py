@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import Model
+from bonepose.model import Model
 
 Array = NDArray[np.float64]
 
@@ -134,7 +134,7 @@ class RigidClusterArtefact:
     deform: SinusoidArtefact  # (M, 3) m
 
     def displacement(self, time_s: Array) -> Array:
-        from .so3 import exp_so3
+        from bonepose.so3 import exp_so3
 
         rho = self.rot.displacement(time_s)  # (N, S, 3)
         tau = self.trans.displacement(time_s)

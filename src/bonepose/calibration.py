@@ -30,12 +30,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import InputError
-from .io.markermap import MarkerMap
-from .io.trial import MarkerTrial
-from .joint_centres import BELL_HJC, HipCentre, PelvisMeasures, hip_centre_local
-from .model import JOINT_KINDS, SIDE_SIGN, SIDE_SUFFIX, BallJoint, FreeJoint, HingeJoint, Model, Segment
-from .so3 import finite_points, frame_from_axes
+from bonepose.exceptions import InputError
+from bonepose.io.markermap import MarkerMap
+from bonepose.io.trial import MarkerTrial
+from bonepose.joint_centres import BELL_HJC, HipCentre, PelvisMeasures, hip_centre_local
+from bonepose.model import JOINT_KINDS, SIDE_SIGN, SIDE_SUFFIX, BallJoint, FreeJoint, HingeJoint, Model, Segment
+from bonepose.so3 import finite_points, frame_from_axes
 
 Array = NDArray[np.float64]
 
@@ -448,7 +448,7 @@ def _distance_to_segment(x: Array, a: Array, b: Array) -> float:
 
 def _standing_check(standing: dict[str, tuple[Array, Array, Array]]) -> dict:
     """The static pose's own hip and knee angles per side (deg), and a warning where they leave the standing ranges."""
-    from .angles import grood_suntay
+    from bonepose.angles import grood_suntay
 
     out: dict = {"angles_deg": {}, "warnings": {}}
     for side, (R_pel, R_th, R_sh) in standing.items():
@@ -483,7 +483,7 @@ def _check_determined(model: Model, source: str) -> None:
     where every segment's do, nothing is left to examine. Otherwise the rank of the normal equations decides
     (:func:`bonepose.quality.undetermined_segments`), joints included.
     """
-    from .quality import undetermined_segments
+    from bonepose.quality import undetermined_segments
 
     if all(_spans_a_plane(s) for s in model.segments):
         return

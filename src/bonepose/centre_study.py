@@ -35,15 +35,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .calibration import recalibrate, static_frames
-from .joint_centres import HARRINGTON_SD_M
-from .methods import reconstruct, reconstruct_trials
-from .methods.gom import GomOptions
-from .model import SIDE_SIGN, SIDE_SUFFIX, Model
-from .settings import SimulationSettings
-from .simulation import simulate_trials
-from .tables import trial_records
-from .truth import Truth
+from bonepose.calibration import recalibrate, static_frames
+from bonepose.joint_centres import HARRINGTON_SD_M
+from bonepose.methods import reconstruct, reconstruct_trials
+from bonepose.methods.gom import GomOptions
+from bonepose.model import SIDE_SIGN, SIDE_SUFFIX, Model
+from bonepose.settings import SimulationSettings
+from bonepose.simulation import simulate_trials
+from bonepose.tables import trial_records
+from bonepose.truth import Truth
 
 Array = NDArray[np.float64]
 
@@ -111,7 +111,7 @@ def displaced(model: Model, offset_m: Array) -> Model:
 
 def score_model(model: Model, markers: Array) -> Model:
     """``model`` with the hip centres SCoRE finds in this trial's SOM poses (whether or not they are determined)."""
-    from .functional import functional_centres
+    from bonepose.functional import functional_centres
 
     som = reconstruct("som", model, markers)
     fits = functional_centres(model, som.poses, hips=True)
@@ -197,7 +197,7 @@ def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
 
     One set of resamples of the trials, from ``default_rng(ci_seed)``, serves every row.
     """
-    from .stats import bootstrap_ci, bootstrap_indices
+    from bonepose.stats import bootstrap_ci, bootstrap_indices
 
     rng = np.random.default_rng(ci_seed)
     by, order = _groups(records)
@@ -218,7 +218,7 @@ def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
 
 def tests_table(records: dict[str, list]) -> dict[str, list]:
     """Per condition, the Wilcoxon signed-rank test of every method against GOM, trial by trial, Holm-corrected over the condition's tests."""
-    from .stats import paired_tests
+    from bonepose.stats import paired_tests
 
     by, order = _groups(records)
     cols: dict[str, list] = defaultdict(list)
@@ -245,8 +245,8 @@ def score_sweep(model: Model, truth: Truth, sim: SimulationSettings, scales: lis
     """
     from dataclasses import replace
 
-    from .functional import functional_centres
-    from .stats import bootstrap_ci, bootstrap_indices
+    from bonepose.functional import functional_centres
+    from bonepose.stats import bootstrap_ci, bootstrap_indices
 
     rng = np.random.default_rng(ci_seed)
     cols: dict[str, list] = {c: [] for c in ("scale", "side", "n_trials", "mean_error_cm", "ci95_low", "ci95_high", "median_error_cm", "median_sensitivity_cm", "determined_trials")}

@@ -83,12 +83,12 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .angles import cardan_yxz
-from .exceptions import InputError
-from .gait.progression import LAB_UP, MIN_TRAVEL_M, progression_direction
-from .io.markermap import MarkerMap
-from .io.trial import MarkerTrial
-from .so3 import cross, exp_so3, frame_from_axes, normalize
+from bonepose.angles import cardan_yxz
+from bonepose.exceptions import InputError
+from bonepose.gait.progression import LAB_UP, MIN_TRAVEL_M, progression_direction
+from bonepose.io.markermap import MarkerMap
+from bonepose.io.trial import MarkerTrial
+from bonepose.so3 import cross, exp_so3, frame_from_axes, normalize
 
 Array = NDArray[np.float64]
 
@@ -152,7 +152,7 @@ class Subject:
     @classmethod
     def from_vsk(cls, path: str | Path, marker_diameter_m: float = 0.014) -> Subject:
         """The measurements of a Plug-in Gait ``.vsk``; a missing or implausible required one is an InputError naming it."""
-        from .io.vsk import read_vsk
+        from bonepose.io.vsk import read_vsk
 
         p = read_vsk(path)
 

@@ -39,12 +39,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .cgm1 import SIDES, CGM1Calibration, CGM1Segments, cgm1_segments, cgm1_static_positions, cgm1_static_segments, foot_frames, untorsioned
-from .exceptions import InputError
-from .io.trial import MarkerTrial
-from .methods import gom
-from .methods.base import Reconstruction
-from .model import BallJoint, Coordinates, FreeJoint, Model, Poses, Segment
+from bonepose.cgm1 import SIDES, CGM1Calibration, CGM1Segments, cgm1_segments, cgm1_static_positions, cgm1_static_segments, foot_frames, untorsioned
+from bonepose.exceptions import InputError
+from bonepose.io.trial import MarkerTrial
+from bonepose.methods import gom
+from bonepose.methods.base import Reconstruction
+from bonepose.model import BallJoint, Coordinates, FreeJoint, Model, Poses, Segment
 
 Array = NDArray[np.float64]
 

@@ -33,15 +33,15 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .cgm1 import SIDES, CGM1Calibration, CGM1Segments, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, progression_frame
-from .cgm1_gom import cgm1_model, reconstruct_cgm1_gom, segments_from_poses
-from .exceptions import InputError
-from .io.trial import MarkerTrial
-from .methods.gom import GomOptions
-from .model import Model
-from .settings import SimulationSettings
-from .simulation import simulate_trials
-from .truth import Cycle, Truth
+from bonepose.cgm1 import SIDES, CGM1Calibration, CGM1Segments, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, progression_frame
+from bonepose.cgm1_gom import cgm1_model, reconstruct_cgm1_gom, segments_from_poses
+from bonepose.exceptions import InputError
+from bonepose.io.trial import MarkerTrial
+from bonepose.methods.gom import GomOptions
+from bonepose.model import Model
+from bonepose.settings import SimulationSettings
+from bonepose.simulation import simulate_trials
+from bonepose.truth import Cycle, Truth
 
 Array = NDArray[np.float64]
 
@@ -67,9 +67,9 @@ class StudySubject:
 
 def study_subject(*, static: Path, trial: Path, markers: Path, vsk: Path, cycle: Cycle, gom_options: GomOptions = GomOptions()) -> StudySubject:
     """Calibrate CGM1 on ``static`` with ``vsk``, and take the truth from GOM on ``trial`` over ``cycle`` (low-passed and resampled)."""
-    from .io.markermap import load_markermap
-    from .labtrial import read_trial
-    from .truth import smoothed_cycle
+    from bonepose.io.markermap import load_markermap
+    from bonepose.labtrial import read_trial
+    from bonepose.truth import smoothed_cycle
 
     st = read_trial(static)
     cal = calibrate_cgm1(st, load_markermap(markers), Subject.from_vsk(vsk))
@@ -128,7 +128,7 @@ def _groups(records: dict[str, list]) -> dict[str, dict[str, dict[tuple, list[fl
 
 def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
     """Per artefact model, method and measure: the mean over trials, its 95% percentile-bootstrap interval and the SD."""
-    from .stats import bootstrap_ci, bootstrap_indices
+    from bonepose.stats import bootstrap_ci, bootstrap_indices
 
     rng = np.random.default_rng(ci_seed)
     cols: dict[str, list] = {c: [] for c in ("artefact", "method", "measure", "output", "side", "component", "mean", "ci95_low", "ci95_high", "sd", "n_trials")}
@@ -151,7 +151,7 @@ def tests_table(records: dict[str, list]) -> dict[str, list]:
 
     ``method_better_trials`` counts the trials where GOM's error is the smaller.
     """
-    from .stats import paired_tests
+    from bonepose.stats import paired_tests
 
     cols: dict[str, list] = defaultdict(list)
     for art, methods in _groups(records).items():

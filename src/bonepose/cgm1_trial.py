@@ -34,9 +34,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .cgm1 import ANGLE_NAMES, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, progression_frame
-from .cgm1_gom import cgm1_model, cgm1_start, reconstruct_cgm1_gom
-from .methods.gom import GomOptions
+from bonepose.cgm1 import ANGLE_NAMES, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, progression_frame
+from bonepose.cgm1_gom import cgm1_model, cgm1_start, reconstruct_cgm1_gom
+from bonepose.methods.gom import GomOptions
 
 __all__ = ["CGM1_OUTPUTS", "CGM1_METHODS", "cgm1_files"]
 
@@ -52,13 +52,13 @@ def cgm1_files(
 ) -> tuple[dict, dict[str, np.ndarray]]:
     """Calibrate CGM1 on ``static`` with the subject's ``vsk``, compute ``trial``'s angles by ``method`` (:data:`CGM1_METHODS`),
     write :data:`CGM1_OUTPUTS`; return the summary and the angles ({``RHipAngles``: (N, 3) deg, ...}) that were written."""
-    from .exceptions import InputError
-    from .io.atomic import atomic_write_text
-    from .io.c3d import write_c3d
-    from .io.markermap import load_markermap
-    from .io.outset import OutputSet
-    from .io.results import write_csv
-    from .labtrial import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file, read_trial
+    from bonepose.exceptions import InputError
+    from bonepose.io.atomic import atomic_write_text
+    from bonepose.io.c3d import write_c3d
+    from bonepose.io.markermap import load_markermap
+    from bonepose.io.outset import OutputSet
+    from bonepose.io.results import write_csv
+    from bonepose.labtrial import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file, read_trial
 
     if method not in CGM1_METHODS:
         raise InputError(None, "--method", f"is {method}; with --model cgm1 expected one of {', '.join(CGM1_METHODS)}")

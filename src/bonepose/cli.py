@@ -18,11 +18,12 @@ import threading
 from pathlib import Path
 from typing import NoReturn
 
-from .exceptions import InputError
-from .joint_centres import ANKLE_AXES, HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS, HipCentre
-from .labtrial import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
-from .registry import method_names
-from .settings import SIDES, WEIGHTINGS
+from bonepose.exceptions import InputError
+from bonepose.joint_centres import ANKLE_AXES, HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS, HipCentre
+from bonepose.labtrial import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
+from bonepose.methods.gom.options import WEIGHTINGS
+from bonepose.model import SIDES
+from bonepose.registry import method_names
 
 __all__ = ["main"]
 
@@ -194,17 +195,17 @@ _NOT_CGM1 = {"side": "both", "weighting": "trial_mean", "progression": "auto", "
 
 
 def reconstruct_command(a: argparse.Namespace) -> None:
-    from .labtrial import reconstruct_files
+    from bonepose.labtrial import reconstruct_files
 
     if a.model == "cgm1":
-        from .cgm1_trial import cgm1_files
+        from bonepose.cgm1_trial import cgm1_files
 
         if a.method not in ("gom", "pig"):
             raise InputError(None, "--method", f"is {a.method}; with --model cgm1 expected gom (GOM over CGM1's segments and joints) or pig (frame by frame, as Plug-in Gait)")
         used = [k for k, default in _NOT_CGM1.items() if getattr(a, k) != default]
         if used:
             raise InputError(None, "--" + used[0].replace("_", "-"), "is not used with --model cgm1: CGM1 defines its own joint centres, segments and angles")
-        from .methods.gom import GomOptions
+        from bonepose.methods.gom import GomOptions
 
         options = GomOptions(weighting="equal", max_iter=a.max_iter)
         cgm1_files(static=a.static, trial=a.trial, markers=a.markers, vsk=a.vsk, out=a.out, method=a.method, vertical=a.vertical, gom_options=options)

@@ -23,7 +23,7 @@ import json
 from functools import cache
 from pathlib import Path
 
-from .cachedir import cache_dir
+from bonepose.cachedir import cache_dir
 
 __all__ = ["code_hash", "dependencies", "CACHE_NAME", "CACHE_ENTRIES"]
 
@@ -70,7 +70,7 @@ def _keep() -> None:
     """Add the imports found in this process to the file, atomically; a cache that cannot be written is skipped."""
     if not _fresh:
         return
-    from .io.atomic import atomic_write_text
+    from bonepose.io.atomic import atomic_write_text
 
     merged = {**{k: v for k, v in _kept().items() if k not in _fresh}, **_fresh}
     merged = dict(list(merged.items())[-CACHE_ENTRIES:])

@@ -55,9 +55,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from .artefacts import amplitude_limits
-from .model import Model, Poses
-from .so3 import cross
+from bonepose.artefacts import amplitude_limits
+from bonepose.model import Model, Poses
+from bonepose.so3 import cross
 
 Array = NDArray[np.float64]
 
@@ -194,9 +194,9 @@ def _measured(model: Model, true_poses: Poses, time_s: Array, gait_frequency_hz:
 
 def score_reading(model: Model, true_poses: Poses, time_s: Array, gait_frequency_hz: float, limits_m: dict[str, float], reading: Reading, rngs: list[np.random.Generator], frequency_multiple: float = 3.0) -> dict[tuple[str, str], Array]:
     """DM's and SOM's dislocations under ``reading`` on one trial per generator: {(method, joint): (trials, 2) m}, the mean and RMS over time (right leg)."""
-    from .methods import reconstruct_trials
-    from .methods.gom import GomOptions, som_fits
-    from .metrics import dislocation
+    from bonepose.methods import reconstruct_trials
+    from bonepose.methods.gom import GomOptions, som_fits
+    from bonepose.metrics import dislocation
 
     aug, measured = _measured(model, true_poses, time_s, gait_frequency_hz, limits_m, reading, rngs, frequency_multiple)
     n = time_s.shape[0]
@@ -223,7 +223,7 @@ def dm_triplets(model: Model, true_poses: Poses, time_s: Array, gait_frequency_h
     dislocation_cm. The hip pairs each pelvis triplet with each thigh triplet,
     the knee each thigh triplet with each shank triplet (right leg).
     """
-    from .methods.dm import technical_frame
+    from bonepose.methods.dm import technical_frame
 
     aug, measured = _measured(model, true_poses, time_s, gait_frequency_hz, limits_m, reading, rngs, frequency_multiple)
     seg_of = aug.marker_segment

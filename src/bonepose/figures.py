@@ -18,8 +18,8 @@ import numpy as np  # noqa: E402
 from matplotlib.ticker import FixedLocator, MaxNLocator  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from .io.atomic import atomic_path  # noqa: E402
-from .registry import REGISTRY  # noqa: E402
+from bonepose.io.atomic import atomic_path  # noqa: E402
+from bonepose.registry import REGISTRY  # noqa: E402
 
 __all__ = ["STYLE", "LINES", "COLOURS", "COMPONENT_TITLES", "label", "fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres", "fig_amplitude_sweep", "fig_realdata_overlay", "fig_centre_study", "fig_cgm1_study", "fig_kinematics", "write_kinematics", "fig_subject_kinematics", "fig_fidelity", "KINEMATICS_ROWS", "SIDE_COLOURS", "save"]
 

@@ -43,11 +43,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import InputError
-from .io.markermap import MarkerMap
-from .io.trial import MarkerTrial
-from .joint_centres import HipCentre
-from .model import SIDE_SUFFIX, Model, Poses
+from bonepose.exceptions import InputError
+from bonepose.io.markermap import MarkerMap
+from bonepose.io.trial import MarkerTrial
+from bonepose.joint_centres import HipCentre
+from bonepose.model import SIDE_SUFFIX, Model, Poses
 
 Array = NDArray[np.float64]
 
@@ -270,8 +270,8 @@ def calibrate_functional(
 
     Returns the model, the fits and the warnings.
     """
-    from .calibration import JointAxis, calibrate
-    from .methods import reconstruct
+    from bonepose.calibration import JointAxis, calibrate
+    from bonepose.methods import reconstruct
 
     hip = hip if hip is not None else HipCentre("functional")
     pl = markermap.pelvis.landmarks
@@ -344,7 +344,7 @@ def _refuse_or_warn(source: str, joint: str, side: str, why: str, hint: str, fal
 
 def _static_markers(static: MarkerTrial, labels: list[str]) -> Array:
     """The static's robust mean positions of ``labels``, as one frame (1, M, 3)."""
-    from .calibration import static_positions
+    from bonepose.calibration import static_positions
 
     pos = static_positions(static, labels)
     return np.array([[pos[m] for m in labels]])

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import InputError
+from bonepose.exceptions import InputError
 
 Array = NDArray[np.float64]
 

@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import InputError
-from .joint_centres import ANKLE_AXES, KNEE_AXES, REGRESSIONS, HipCentre
-from .methods.base import Reconstruction
-from .model import Model
-from .so3 import finite_points
+from bonepose.exceptions import InputError
+from bonepose.joint_centres import ANKLE_AXES, KNEE_AXES, REGRESSIONS, HipCentre
+from bonepose.methods.base import Reconstruction
+from bonepose.model import Model
+from bonepose.so3 import finite_points
 
 __all__ = ["read_trial", "reconstruct_files", "calibrate_files", "record_files", "fits_poorly", "CALIBRATION_OUTPUTS", "TrialRun", "OUTPUTS", "GAIT_OUTPUTS", "QUALITY_COLUMNS", "MARKER_WARN_RMS_MM", "MARKER_WARN_MAX_MM", "MAX_FILL_FRAMES", "check_input_file", "MAX_TRIAL_BYTES", "MAX_TEXT_BYTES", "MAX_ITER_LIMIT", "MAX_CHUNK_FRAMES"]
 
@@ -91,11 +91,11 @@ def read_trial(path: str | Path, *, vertical: str | None = None):
     p = Path(path)
     ext = p.suffix.lower()
     if ext == ".trc":
-        from .io.trc import read_trc
+        from bonepose.io.trc import read_trc
 
         return read_trc(p)
     if ext == ".c3d":
-        from .io.c3d import read_c3d
+        from bonepose.io.c3d import read_c3d
 
         return read_c3d(p, vertical=vertical or "Z")
     raise InputError(p, None, f"unknown trial format {ext!r}; expected .trc or .c3d")
@@ -104,7 +104,7 @@ def read_trial(path: str | Path, *, vertical: str | None = None):
 
 def _check_model_options(side: str, feet: str | None, vertical: str | None) -> None:
     """Refuse, by option, a side, feet or vertical axis outside their choices (calibrating and reconstructing alike)."""
-    from .settings import SIDES
+    from bonepose.model import SIDES
 
     if side not in SIDES:
         raise InputError(None, "--side", f"expected one of {', '.join(SIDES)}, got {side!r}")
@@ -115,8 +115,8 @@ def _check_model_options(side: str, feet: str | None, vertical: str | None) -> N
 
 
 def _check_ranges(method: str, side: str, feet: str | None, vertical: str | None, weighting: str, max_iter: int, chunk_frames: int) -> None:
-    from .methods.gom.options import WEIGHTINGS
-    from .registry import method_names
+    from bonepose.methods.gom.options import WEIGHTINGS
+    from bonepose.registry import method_names
 
     for name, value, allowed in (("--method", method, method_names()), ("--weighting", weighting, WEIGHTINGS)):
         if value not in allowed:
@@ -141,7 +141,7 @@ def _json_safe(x):
 
 def _quality(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> tuple[dict, NDArray[np.bool_]]:
     """Per-marker and per-segment quality of a result: the summary's blocks, and the frames to flag (N,)."""
-    from .quality import implausible, residuals
+    from bonepose.quality import implausible, residuals
 
     r = residuals(model, rec.poses, mk)
     bad_fit = implausible(r)
@@ -180,8 +180,8 @@ def _quality_table(model: Model, per_marker: dict[str, dict], outliers: NDArray[
 
 def _gom_with_outlier_rule(model: Model, mk: NDArray[np.float64], options, chunk_frames: int) -> tuple[Reconstruction, NDArray[np.bool_]]:
     """GOM, then the outlier rule (:func:`bonepose.quality.marker_outliers`): outliers dropped, the trial solved again."""
-    from .methods import gom
-    from .quality import marker_outliers, residuals
+    from bonepose.methods import gom
+    from bonepose.quality import marker_outliers, residuals
 
     def solve(m: NDArray[np.float64]) -> Reconstruction:
         return gom.reconstruct_chunked(model, m, options, chunk_frames=chunk_frames, progress=lambda done, total: log.info("  %d/%d frames", done, total))
@@ -196,7 +196,7 @@ def _gom_with_outlier_rule(model: Model, mk: NDArray[np.float64], options, chunk
 
 def _determined(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> NDArray[np.bool_]:
     """Set to NaN every segment pose the present markers do not determine; return that (N, S) mask."""
-    from .quality import undetermined_segments
+    from bonepose.quality import undetermined_segments
 
     und = undetermined_segments(model, finite_points(mk))
     if und.any():
@@ -224,10 +224,10 @@ def _check_calibration_options(hip: HipCentre, knee: str, ankle: str, feet: str 
 
 def _calibrate(st, mmap, sides: tuple[str, ...], moving, *, feet: str | None, hip: HipCentre, knee: str, ankle: str, functional_fallback: str | None, functional_wanted: bool) -> tuple[Model, list[str]]:
     """The model of static trial ``st``, its joint centres from ``moving`` (a MarkerTrial) where functional ones are wanted; and the centres' warnings."""
-    from .calibration import calibrate
+    from bonepose.calibration import calibrate
 
     if functional_wanted:
-        from .functional import calibrate_functional
+        from bonepose.functional import calibrate_functional
 
         fallback = HipCentre(functional_fallback) if functional_fallback else None
         model, _, warnings = calibrate_functional(st, mmap, sides, moving, hip=hip, knee=knee, fallback=fallback, feet=feet, ankle=ankle)
@@ -263,10 +263,10 @@ def calibrate_files(
     or ankle axis needs ``functional`` here, there being no movement trial
     to take it from. Bad input is an InputError and leaves ``out`` as it was.
     """
-    from .io.atomic import atomic_write_text
-    from .io.markermap import load_markermap
-    from .io.outset import OutputSet
-    from .settings import sides_of
+    from bonepose.io.atomic import atomic_write_text
+    from bonepose.io.markermap import load_markermap
+    from bonepose.io.outset import OutputSet
+    from bonepose.model import sides_of
 
     hip = hip if hip is not None else HipCentre("harrington")
     _check_model_options(side, feet, vertical)
@@ -281,7 +281,7 @@ def calibrate_files(
     outputs.check([static, markers, vsk, functional])
     mmap = load_markermap(markers)
     if vsk:
-        from .io.vsk import joint_widths
+        from bonepose.io.vsk import joint_widths
 
         mmap = mmap.with_widths(joint_widths(vsk))
     moving = read_trial(functional, vertical=vertical) if functional else None
@@ -429,21 +429,21 @@ def reconstruct_files(
     >>> sorted(p.name for p in Path(tmp, "out").iterdir())[:4]
     ['angles.csv', 'angles.mot', 'cycles.csv', 'cycles_mean.csv']
     """
-    from .sidejob import SideJob
+    from bonepose.sidejob import SideJob
 
     # forked before the solver's imports: each child imports its writer's libraries while this process solves
     figure = SideJob("kinematics figure", ("bonepose.figures",), fork=side_jobs) if report else None
     recording = SideJob("recording", ("bonepose.recording", "rerun"), fork=side_jobs) if record else None
     try:
-        from .gait.trial import EVENT_SOURCES, gait_markers, gait_outputs, read_normative
-        from .io.atomic import atomic_write_text
-        from .io.markermap import load_markermap
-        from .io.mot import GAIT2354, load_mot_map, mapped_columns, write_mot
-        from .io.outset import OutputSet
-        from .io.results import write_clinical_angles, write_csv, write_markers, write_poses
-        from .methods import check_clusters, gom, spec
-        from .methods import reconstruct as run_method
-        from .settings import sides_of
+        from bonepose.gait.trial import EVENT_SOURCES, gait_markers, gait_outputs, read_normative
+        from bonepose.io.atomic import atomic_write_text
+        from bonepose.io.markermap import load_markermap
+        from bonepose.io.mot import GAIT2354, load_mot_map, mapped_columns, write_mot
+        from bonepose.io.outset import OutputSet
+        from bonepose.io.results import write_clinical_angles, write_csv, write_markers, write_poses
+        from bonepose.methods import check_clusters, gom, spec
+        from bonepose.methods import reconstruct as run_method
+        from bonepose.model import sides_of
 
         if (static is None) == (calibrated is None):
             raise InputError(None, "--static", "give a static trial to calibrate on, or a calibrated model, not both" if static is not None else "a static trial (or a calibrated model) is required")
@@ -463,7 +463,7 @@ def reconstruct_files(
         if events not in EVENT_SOURCES:
             raise InputError(None, "--events", f"expected one of {', '.join(EVENT_SOURCES)}, got {events!r}")
         if progression != "auto":
-            from .gait.progression import parse_direction
+            from bonepose.gait.progression import parse_direction
 
             parse_direction(progression)
         static = check_input_file(static, "static trial", MAX_TRIAL_BYTES) if static is not None else None
@@ -488,7 +488,7 @@ def reconstruct_files(
         band = read_normative(normative) if normative else None
         mmap = load_markermap(markers)
         if vsk:
-            from .io.vsk import joint_widths
+            from bonepose.io.vsk import joint_widths
 
             mmap = mmap.with_widths(joint_widths(vsk))
         subject = _load_model(calibrated) if calibrated is not None else None
@@ -500,16 +500,16 @@ def reconstruct_files(
         filled_all = np.zeros(tr.positions.shape[:2], dtype=bool)
         unfiltered = 0
         if filter_hz is not None:
-            from .preprocess import check_filter
+            from bonepose.preprocess import check_filter
 
             check_filter(filter_hz, tr.rate_hz, trial)
         if fill_gaps is not None:
-            from .preprocess import fill_gaps as fill
+            from bonepose.preprocess import fill_gaps as fill
 
             tr.positions, filled_all = fill(tr.positions, fill_gaps)
             log.info("filled %d marker samples in gaps of at most %d frames", int(filled_all.sum()), fill_gaps)
         if filter_hz is not None:
-            from .preprocess import FILTER_ORDER, lowpass_markers
+            from bonepose.preprocess import FILTER_ORDER, lowpass_markers
 
             tr.positions, unfiltered = lowpass_markers(tr.positions, tr.rate_hz, filter_hz)
             log.info("low-passed the markers at %g Hz (Butterworth, order %d, forward and backward)", filter_hz, FILTER_ORDER)
@@ -542,7 +542,7 @@ def reconstruct_files(
         if method == "gom":
             rec, outliers = _gom_with_outlier_rule(model, mk, options, chunk_frames)
         elif method == "gom_sc":
-            from .methods.selfcal import CentrePrior, self_calibrate
+            from bonepose.methods.selfcal import CentrePrior, self_calibrate
 
             prior = CentrePrior(joints=gom_sc_centres or ("hip",))
             if "ankle" in prior.joints and feet == "hinge":
@@ -599,7 +599,7 @@ def reconstruct_files(
                 title = f"{trial.name}: {spec(method).label}, mean ± SD over each side's cycles"
                 figure.submit("bonepose.figures:write_kinematics", stage / "kinematics", gait.tables["cycles_mean.csv"], toe_off, title=title, normative=band, spatiotemporal=st)
             if recording is not None:
-                from .recording import MethodResult
+                from bonepose.recording import MethodResult
 
                 recording.submit("bonepose.recording:record_trial", stage / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)}, clinical_deg={k: np.degrees(v) for k, v in gait.angles.items()})
             write_poses(stage / "poses.parquet", rec.poses, tr.time_s, flags)
@@ -632,8 +632,8 @@ def record_files(folder: Path, out: Path) -> None:
     flags), ``angles.csv`` and ``summary.json``'s method: the same recording,
     made in a later job.
     """
-    from .io.results import read_model_markers, read_poses, read_table
-    from .recording import MethodResult, record_trial
+    from bonepose.io.results import read_model_markers, read_poses, read_table
+    from bonepose.recording import MethodResult, record_trial
 
     folder = Path(folder)
     model = _load_model(folder / "model.json")

@@ -18,9 +18,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .angles import joint_angles
-from .model import SIDE_SUFFIX, Model, Poses
-from .so3 import rotate
+from bonepose.angles import joint_angles
+from bonepose.model import SIDE_SUFFIX, Model, Poses
+from bonepose.so3 import rotate
 
 Array = NDArray[np.float64]
 

@@ -22,16 +22,19 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Protocol
+from typing import Literal, Protocol, get_args
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .so3 import compose, exp_so3, rotate
+from bonepose.so3 import compose, exp_so3, rotate
 
 Array = NDArray[np.float64]
 
 __all__ = [
+    "Side",
+    "SIDES",
+    "sides_of",
     "SIDE_SUFFIX",
     "SIDE_SIGN",
     "SEGMENT_KINDS",
@@ -48,6 +51,18 @@ __all__ = [
     "Poses",
     "joint_from_dict",
 ]
+
+
+#: A ``side`` setting: one leg, or both (:func:`sides_of` gives the legs it models).
+Side = Literal["right", "left", "both"]
+SIDES: tuple[str, ...] = get_args(Side)
+
+
+def sides_of(side: str) -> tuple[str, ...]:
+    """The modelled sides of a ``side`` setting: ``both`` is right and left."""
+    if side not in SIDES:
+        raise ValueError(f"unknown side {side!r}; expected one of {', '.join(SIDES)}")
+    return ("right", "left") if side == "both" else (side,)
 
 
 #: The one side map: each side and the suffix of its segment, joint and point names.
@@ -505,7 +520,7 @@ class Model:
         return cls(segments=tuple(segs), points=pts, meta=d.get("meta", {}))
 
     def save(self, path: str | Path) -> None:
-        from .io.atomic import atomic_write_text
+        from bonepose.io.atomic import atomic_write_text
 
         atomic_write_text(path, json.dumps(self.to_dict(), indent=2, sort_keys=False) + "\n")
 

@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import InputError
-from .so3 import finite_points
+from bonepose.exceptions import InputError
+from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 

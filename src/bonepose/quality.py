@@ -27,8 +27,8 @@ import warnings
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import Coordinates, Model
-from .so3 import finite_points
+from bonepose.model import Coordinates, Model
+from bonepose.so3 import finite_points
 
 __all__ = ["undetermined_segments", "marker_outliers", "residuals", "RANK_TOL", "OUTLIER_K", "OUTLIER_FLOOR_M", "PLAUSIBLE_RMS_M", "implausible"]
 
@@ -46,7 +46,7 @@ PLAUSIBLE_RMS_M = 0.05
 
 def undetermined_segments(model: Model, present: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """(N, S) True where segment s's pose in frame n is not determined by the markers ``present`` (N, M) there."""
-    from .methods.gom import Problem
+    from bonepose.methods.gom import Problem
 
     problem = Problem(model)
     S = model.n_segments

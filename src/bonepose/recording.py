@@ -30,13 +30,13 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .angles import COMPONENTS, joint_angles
-from .io.atomic import atomic_path
-from .metrics import dislocation, joint_centres
-from .model import Model, Poses
-from .quality import residuals
-from .registry import OTHER_RGB, REGISTRY
-from .so3 import rotate
+from bonepose.angles import COMPONENTS, joint_angles
+from bonepose.io.atomic import atomic_path
+from bonepose.metrics import dislocation, joint_centres
+from bonepose.model import Model, Poses
+from bonepose.quality import residuals
+from bonepose.registry import OTHER_RGB, REGISTRY
+from bonepose.so3 import rotate
 
 __all__ = ["MethodResult", "record_trial", "read_recording", "Paths", "COLOURS", "DISLOCATION_COLOUR", "save_gallery_blueprint", "APP_ID"]
 
@@ -350,7 +350,7 @@ def read_recording(path: str | Path) -> dict[str, dict[str, tuple[NDArray, list]
     """
     import rerun as rr
 
-    from .exceptions import InputError
+    from bonepose.exceptions import InputError
 
     out: dict[str, dict[str, tuple[NDArray, list]]] = {}
     try:

@@ -31,8 +31,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from .io.atomic import atomic_write_text
-from .io.results import read_csv
+from bonepose.io.atomic import atomic_write_text
+from bonepose.io.results import read_csv
 
 __all__ = [
     "Difference",
@@ -167,7 +167,7 @@ def _cells(frames, values: list) -> list[tuple[int | None, object]]:
 
 def recording_digest(path: Path) -> str:
     """SHA-256 of a recording's logical content (the blueprint excluded)."""
-    from .recording import read_recording
+    from bonepose.recording import read_recording
 
     data = read_recording(path)
     h = hashlib.sha256()
@@ -194,7 +194,7 @@ def recording_fingerprint(path: Path) -> dict[str, dict]:
     """A recording's logical content (the blueprint excluded), by entity: ``exact`` (a SHA-256 of its
     components' names, frames and every value that is not a float, with the cells' shapes), and its floats'
     ``count``, ``nonfinite``, ``sum``, ``abs`` (sum of magnitudes), ``sq`` (sum of squares), ``min`` and ``max``."""
-    from .recording import read_recording
+    from bonepose.recording import read_recording
 
     data = read_recording(path)
     out: dict[str, dict] = {}

@@ -20,12 +20,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .methods.gom import GomOptions
-from .model import Model
-from .settings import SimulationSettings
-from .simulation import score_trials
-from .tables import PAPER, ensemble_tables
-from .truth import Truth
+from bonepose.methods.gom import GomOptions
+from bonepose.model import Model
+from bonepose.settings import SimulationSettings
+from bonepose.simulation import score_trials
+from bonepose.tables import PAPER, ensemble_tables
+from bonepose.truth import Truth
 
 __all__ = ["Ordering", "ORDERINGS", "DISLOCATION_ZERO_CM", "seed_study", "seed_cells", "seed_orderings", "seed_summary"]
 

@@ -15,7 +15,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from .exceptions import InputError
+from bonepose.exceptions import InputError
 
 __all__ = ["run", "log"]
 

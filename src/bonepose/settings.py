@@ -15,22 +15,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal, get_args
 
-__all__ = ["Weighting", "WEIGHTINGS", "Side", "ArtefactModel", "SIDES", "ARTEFACT_MODELS", "DataSettings", "TruthSettings", "ArtefactSettings", "SimulationSettings", "sides_of"]
+from bonepose.model import Side, sides_of
 
-#: GOM's weightings (:class:`bonepose.methods.gom.GomOptions`), here so that the command line knows them without the solver.
-Weighting = Literal["trial_mean", "per_frame", "equal"]
-WEIGHTINGS: tuple[str, ...] = get_args(Weighting)
-Side = Literal["right", "left", "both"]
+__all__ = ["ArtefactModel", "ARTEFACT_MODELS", "DataSettings", "TruthSettings", "ArtefactSettings", "SimulationSettings"]
+
 ArtefactModel = Literal["sinusoid", "joint_driven", "rigid_cluster"]
-SIDES: tuple[str, ...] = get_args(Side)
 ARTEFACT_MODELS: tuple[str, ...] = get_args(ArtefactModel)
-
-
-def sides_of(side: str) -> tuple[str, ...]:
-    """The modelled sides of a ``side`` setting: ``both`` is right and left."""
-    if side not in SIDES:
-        raise ValueError(f"unknown side {side!r}; expected one of {', '.join(SIDES)}")
-    return ("right", "left") if side == "both" else (side,)
 
 
 @dataclass(frozen=True)

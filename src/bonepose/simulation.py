@@ -16,18 +16,18 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from .artefacts import JointDrivenArtefact, RigidClusterArtefact, SinusoidArtefact, amplitude_limits, sinusoid, trial_generators
-from .calibration import calibrate
-from .exceptions import InputError
-from .io.atomic import atomic_write_text
-from .io.markermap import load_markermap
-from .io.trc import read_trc
-from .methods.gom import GomOptions
-from .model import Model
-from .settings import DataSettings, SimulationSettings, TruthSettings
+from bonepose.artefacts import JointDrivenArtefact, RigidClusterArtefact, SinusoidArtefact, amplitude_limits, sinusoid, trial_generators
+from bonepose.calibration import calibrate
+from bonepose.exceptions import InputError
+from bonepose.io.atomic import atomic_write_text
+from bonepose.io.markermap import load_markermap
+from bonepose.io.trc import read_trc
+from bonepose.methods.gom import GomOptions
+from bonepose.model import Model
+from bonepose.settings import DataSettings, SimulationSettings, TruthSettings
 
 if TYPE_CHECKING:
-    from .truth import Truth
+    from bonepose.truth import Truth
 
 # scipy (for the truth) and pyarrow (for the result files) are imported where
 # they are used: every workflow job imports this module, and those imports
@@ -66,7 +66,7 @@ def calibrate_experiment(data: DataSettings) -> Model:
 
 def true_motion(model: Model, data: DataSettings, truth: TruthSettings, gom_options: GomOptions = GomOptions()) -> Truth:
     """The true motion from ``data.walk``, reconstructed by GOM with ``gom_options`` (see :mod:`bonepose.truth`)."""
-    from .truth import experimental_motion
+    from bonepose.truth import experimental_motion
 
     walk = read_trc(data.walk)
     expected = data.walk_rate_hz
@@ -101,7 +101,7 @@ def simulate_trial(model: Model, truth: Truth, sim: SimulationSettings, index: i
     spawned ``sim.trials`` times, so each trial is rebuilt alone, byte for
     byte, whatever else runs.
     """
-    from .artefacts import joint_driven, rigid_cluster
+    from bonepose.artefacts import joint_driven, rigid_cluster
 
     a = sim.artefact
     n_trials = int(sim.trials)
@@ -114,7 +114,7 @@ def simulate_trial(model: Model, truth: Truth, sim: SimulationSettings, index: i
     if a.model == "sinusoid":
         art = sinusoid(rng, limits, omega_max, phase_max)
     elif a.model == "joint_driven":
-        from .angles import joint_angles
+        from bonepose.angles import joint_angles
 
         art = joint_driven(rng, model, limits, joint_angles(model, truth.poses))
     else:
@@ -135,8 +135,8 @@ def save_artefact(path: str | Path, trial: SimulatedTrial, sim: SimulationSettin
 
 def save_truth(truth: Truth, model: Model, folder: str | Path) -> None:
     """Write ``poses.parquet``, ``markers.parquet``, ``angles.csv`` and ``truth.json``."""
-    from .angles import joint_angles
-    from .io.results import write_angles, write_markers, write_poses
+    from bonepose.angles import joint_angles
+    from bonepose.io.results import write_angles, write_markers, write_poses
 
     folder = Path(folder)
     write_poses(folder / "poses.parquet", truth.poses, truth.time_s)
@@ -148,8 +148,8 @@ def save_truth(truth: Truth, model: Model, folder: str | Path) -> None:
 
 def load_truth(model: Model, poses: str | Path, markers: str | Path, meta: str | Path) -> Truth:
     """Read what :func:`save_truth` wrote: its ``poses.parquet``, ``markers.parquet`` and ``truth.json``."""
-    from .io.results import read_markers, read_poses
-    from .truth import Truth
+    from bonepose.io.results import read_markers, read_poses
+    from bonepose.truth import Truth
 
     p, time_s, _ = read_poses(poses)
     labels, m, _ = read_markers(markers)
@@ -165,8 +165,8 @@ def score_trials(model: Model, truth: Truth, sim: SimulationSettings, method: st
     Each record has the columns of :func:`bonepose.tables.trial_records`.
     Methods of the GOM family run with ``gom_options``.
     """
-    from .methods import reconstruct_trials
-    from .tables import trial_records
+    from bonepose.methods import reconstruct_trials
+    from bonepose.tables import trial_records
 
     markers = [t.markers for t in simulate_trials(model, truth, sim)]
     return [trial_records(rec.model or model, rec.poses, truth.poses, model) for rec in reconstruct_trials(method, model, markers, gom_options)]

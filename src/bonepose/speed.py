@@ -14,8 +14,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from .methods.gom import GomOptions
-from .model import Model
+from bonepose.methods.gom import GomOptions
+from bonepose.model import Model
 
 __all__ = ["speed_table"]
 
@@ -39,8 +39,8 @@ def speed_table(
     ``frames_per_s_with_startup`` and ``gom_speedup`` (GOM's frames/s over
     this row's; empty without GOM).
     """
-    from .methods import reconstruct_trials
-    from .peers import reconstruct_peer
+    from bonepose.methods import reconstruct_trials
+    from bonepose.peers import reconstruct_peer
 
     frames = int(sum(len(m) for m, _ in trials))
     rows: dict[str, list] = {k: [] for k in ("method", "kind", "frames", "solve_s", "wall_s", "frames_per_s", "frames_per_s_with_startup", "gom_speedup")}

@@ -23,10 +23,10 @@ from collections import defaultdict
 import numpy as np
 from numpy.typing import NDArray
 
-from .angles import COMPONENTS
-from .metrics import measure_sides, summarise
-from .model import Model, Poses
-from .registry import paper_methods
+from bonepose.angles import COMPONENTS
+from bonepose.metrics import measure_sides, summarise
+from bonepose.model import Model, Poses
+from bonepose.registry import paper_methods
 
 __all__ = [
     "trial_records",
@@ -100,7 +100,7 @@ def ensemble_tables(records: dict[str, list[dict[str, list]]], ci_seed: int | No
     (``ci95_low``, ``ci95_high``); one set of 2,000 resamples of the
     trials, drawn from ``default_rng(ci_seed)``, serves every row.
     """
-    from .stats import bootstrap_ci, bootstrap_indices
+    from bonepose.stats import bootstrap_ci, bootstrap_indices
 
     rng = np.random.default_rng(ci_seed) if ci_seed is not None else None
     groups: dict[tuple, list[float]] = defaultdict(list)

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import InputError
-from .io.trial import MarkerTrial
-from .methods import gom
-from .model import Coordinates, Model, Poses
+from bonepose.exceptions import InputError
+from bonepose.io.trial import MarkerTrial
+from bonepose.methods import gom
+from bonepose.model import Coordinates, Model, Poses
 
 Array = NDArray[np.float64]
 

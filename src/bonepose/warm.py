@@ -25,9 +25,9 @@ __all__ = ["warm", "main"]
 
 def warm() -> float:
     """Build or compile (or load from the caches) the kernels of GOM and of its start, C's and Numba's; return the seconds it took."""
-    from .methods import gom, native
-    from .methods.gom import kernel
-    from .model import BallJoint, FreeJoint, Model, Poses, Segment
+    from bonepose.methods import gom, native
+    from bonepose.methods.gom import kernel
+    from bonepose.model import BallJoint, FreeJoint, Model, Poses, Segment
 
     t0 = time.perf_counter()
     backends = [b for b, ok in (("c", native.available()), ("numba", kernel.compiled())) if ok]
@@ -55,8 +55,8 @@ def warm() -> float:
 
 
 def main() -> int:
-    from .methods import native
-    from .methods.gom.solver import kernel_available
+    from bonepose.methods import native
+    from bonepose.methods.gom.solver import kernel_available
 
     t0 = time.perf_counter()  # the C library is built by the first question about it, below
     if not kernel_available():

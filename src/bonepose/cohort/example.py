@@ -99,15 +99,15 @@ def write_example(out: str | Path, *, subjects: int = 8, trials: int = 5, seed: 
     ``root``'s resources. Every path in the sheets is relative to ``out``,
     so that the outputs name the same paths wherever the repository is.
     """
-    from ..artefacts import amplitude_limits, sinusoid
-    from ..calibration import calibrate
-    from ..exceptions import InputError
-    from ..io.markermap import load_markermap
-    from ..io.trc import read_trc, write_trc
-    from ..io.trial import MarkerTrial
-    from ..methods import gom
-    from ..model import Coordinates
-    from ..truth import Cycle, smoothed_cycle
+    from bonepose.artefacts import amplitude_limits, sinusoid
+    from bonepose.calibration import calibrate
+    from bonepose.exceptions import InputError
+    from bonepose.io.markermap import load_markermap
+    from bonepose.io.trc import read_trc, write_trc
+    from bonepose.io.trial import MarkerTrial
+    from bonepose.methods import gom
+    from bonepose.model import Coordinates
+    from bonepose.truth import Cycle, smoothed_cycle
 
     if not 0 <= subjects <= 1000 or not 1 <= trials <= 100:
         raise InputError(None, "--subjects/--trials", f"expected 0 to 1000 subjects of 1 to 100 trials, got {subjects} and {trials}")
@@ -172,7 +172,7 @@ def write_example(out: str | Path, *, subjects: int = 8, trials: int = 5, seed: 
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m bonepose.cohort.example OUT [--subjects N] [--trials M] [--no-real]``: write the example cohort."""
-    from ..exceptions import InputError
+    from bonepose.exceptions import InputError
 
     ap = argparse.ArgumentParser(prog="python -m bonepose.cohort.example", description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path, help="the folder to write the trials and the sheets into")

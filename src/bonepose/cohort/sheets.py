@@ -40,7 +40,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..exceptions import InputError
+from bonepose.exceptions import InputError
 
 __all__ = ["Subject", "Trial", "SUBJECT_COLUMNS", "TRIAL_COLUMNS", "load_sheets"]
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .events import GaitEvent
+from bonepose.gait.events import GaitEvent
 
 Array = NDArray[np.float64]
 
@@ -85,7 +85,7 @@ def cycle_tables(angles: dict[tuple[str, str], Array], cycles: list[Cycle], time
     in ``cycles_mean.csv``, the SD over the side's cycles, NaN with one).
     ``cycles.csv``'s numeric columns are arrays (a long trial has thousands of cycles), its text columns lists.
     """
-    from .kinematics import COMPONENTS, JOINTS
+    from bonepose.gait.kinematics import COMPONENTS, JOINTS
 
     pct = np.linspace(0.0, 100.0, POINTS)
     parts: list[tuple[str, str, Array, Array]] = []  # (side, joint, each row's cycle, the curves (cycles x POINTS, 3))

@@ -49,9 +49,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..exceptions import InputError
-from ..preprocess import true_runs
-from .peaks import find_peaks
+from bonepose.exceptions import InputError
+from bonepose.gait.peaks import find_peaks
+from bonepose.preprocess import true_runs
 
 Array = NDArray[np.float64]
 
@@ -228,7 +228,7 @@ def force_plate_events(plates: list[Plate], feet: dict[str, Array], time_s: Arra
 
 def read_grf_mot(path: str | Path) -> list[Plate]:
     """The plates of an OpenSim GRF ``.mot`` (Y up, N and m): one per ``<prefix>vy`` column with its ``<prefix>px``/``py``/``pz``."""
-    from ..io.mot import read_mot
+    from bonepose.io.mot import read_mot
 
     t, cols = read_mot(path)
     plates = []

@@ -41,9 +41,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..angles import cardan_yxz, cardan_zxy, grood_suntay
-from ..so3 import cross
-from .progression import LAB_UP
+from bonepose.angles import cardan_yxz, cardan_zxy, grood_suntay
+from bonepose.gait.progression import LAB_UP
+from bonepose.so3 import cross
 
 Array = NDArray[np.float64]
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..exceptions import InputError
+from bonepose.exceptions import InputError
 
 Array = NDArray[np.float64]
 

@@ -16,11 +16,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..exceptions import InputError
-from .cycles import Cycle, cycle_tables, gait_cycles, spatiotemporal
-from .events import GaitEvent, events_table, force_plate_events, read_c3d_events, read_c3d_plates, read_grf_mot, zeni_events
-from .kinematics import clinical_angles
-from .progression import parse_direction, progression_direction
+from bonepose.exceptions import InputError
+from bonepose.gait.cycles import Cycle, cycle_tables, gait_cycles, spatiotemporal
+from bonepose.gait.events import GaitEvent, events_table, force_plate_events, read_c3d_events, read_c3d_plates, read_grf_mot, zeni_events
+from bonepose.gait.kinematics import clinical_angles
+from bonepose.gait.progression import parse_direction, progression_direction
 
 Array = NDArray[np.float64]
 
@@ -177,7 +177,7 @@ def read_normative(path: Path) -> dict[str, list]:
     """A normative band (:data:`NORMATIVE_COLUMNS`, CSV); a missing column or a bad cell is an InputError naming it."""
     import csv
 
-    from .kinematics import COMPONENTS, JOINTS
+    from bonepose.gait.kinematics import COMPONENTS, JOINTS
 
     try:
         with open(path, encoding="utf-8", newline="") as f:

@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..exceptions import InputError
-from ..so3 import finite_points
-from .trc import UNIT_SCALE
-from .trial import MarkerTrial
+from bonepose.exceptions import InputError
+from bonepose.io.trc import UNIT_SCALE
+from bonepose.io.trial import MarkerTrial
+from bonepose.so3 import finite_points
 
 __all__ = ["read_c3d", "read_c3d_points", "write_c3d", "validate_c3d", "Z_UP_TO_Y_UP"]
 
@@ -352,7 +352,7 @@ def write_c3d(path: str | Path, trial: MarkerTrial, *, vertical: str = "Z", angl
     """
     import ezc3d
 
-    from .atomic import atomic_path
+    from bonepose.io.atomic import atomic_path
 
     c = ezc3d.c3d()
     xyz = trial.positions @ Z_UP_TO_Y_UP if vertical == "Z" else trial.positions  # inverse of the read mapping

@@ -45,7 +45,7 @@ from pathlib import Path
 
 import yaml
 
-from ..exceptions import InputError
+from bonepose.exceptions import InputError
 
 __all__ = ["SegmentMarkers", "MarkerMap", "load_markermap", "load_yaml", "markermap_from_dict", "LANDMARKS", "SIDES", "MAX_MAP_BYTES"]
 

@@ -32,7 +32,7 @@ import shutil
 from collections.abc import Iterable
 from pathlib import Path
 
-from ..exceptions import InputError
+from bonepose.exceptions import InputError
 
 __all__ = ["OutputSet", "normalise_out"]
 

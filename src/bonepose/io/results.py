@@ -35,12 +35,12 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
-from ..exceptions import InputError
-from ..model import JointInfo, Model, Poses
-from .atomic import atomic_path
+from bonepose.exceptions import InputError
+from bonepose.io.atomic import atomic_path
+from bonepose.model import JointInfo, Model, Poses
 
 if TYPE_CHECKING:
-    from ..methods.base import Reconstruction
+    from bonepose.methods.base import Reconstruction
 
 __all__ = [
     "write_poses",

@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import InputError
-from .atomic import atomic_path
-from .trial import MarkerTrial
+from bonepose.exceptions import InputError
+from bonepose.io.atomic import atomic_path
+from bonepose.io.trial import MarkerTrial
 
 __all__ = ["read_trc", "write_trc", "UNIT_SCALE"]
 

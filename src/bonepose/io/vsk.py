@@ -6,7 +6,7 @@ import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from ..exceptions import InputError
+from bonepose.exceptions import InputError
 
 __all__ = ["read_vsk", "joint_widths", "WIDTH_RANGE_MM"]
 

@@ -13,10 +13,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..exceptions import InputError
-from ..model import Model
-from ..registry import REGISTRY, MethodSpec, method_names, paper_methods, peer_names, spec
-from .base import Reconstruction
+from bonepose.exceptions import InputError
+from bonepose.methods.base import Reconstruction
+from bonepose.model import Model
+from bonepose.registry import REGISTRY, MethodSpec, method_names, paper_methods, peer_names, spec
 
 __all__ = [
     "REGISTRY",
@@ -33,7 +33,7 @@ __all__ = [
 
 
 def _options(name: str, options: Any, kwargs: dict[str, Any]) -> Any:
-    from .gom import GomOptions
+    from bonepose.methods.gom import GomOptions
 
     s = spec(name)
     if s.run is None:
@@ -80,7 +80,7 @@ def reconstruct_trials(method: str, model: Model, trials: list[NDArray[np.float6
     """
     # the modules the registry's callables live in, named here so that the
     # workflow's code hash (bonepose.codehash) follows them
-    from . import batched, gom, irls, selfcal, smoother  # noqa: F401
+    from bonepose.methods import batched, gom, irls, selfcal, smoother  # noqa: F401
 
     opts = _options(method, options, kwargs)
     return spec(method).runner()(model, trials, opts)

@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import Model, Poses
-from ..so3 import finite_points
+from bonepose.model import Model, Poses
+from bonepose.so3 import finite_points
 
 __all__ = ["Reconstruction", "cluster_markers"]
 

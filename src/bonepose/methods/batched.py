@@ -9,13 +9,13 @@ from __future__ import annotations
 
 from numpy.typing import NDArray
 
-from ..model import Model
-from . import dm as dm_method
-from . import hinge as hinge_method
-from . import som as som_method
-from . import ta as ta_method
-from .base import Reconstruction
-from .gom import GomOptions
+from bonepose.methods import dm as dm_method
+from bonepose.methods import hinge as hinge_method
+from bonepose.methods import som as som_method
+from bonepose.methods import ta as ta_method
+from bonepose.methods.base import Reconstruction
+from bonepose.methods.gom import GomOptions
+from bonepose.model import Model
 
 __all__ = ["dm", "som", "ta", "ba", "gom_hinge"]
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import Model, Poses
-from ..so3 import frame_from_axes
-from .base import Reconstruction, cluster_markers
+from bonepose.methods.base import Reconstruction, cluster_markers
+from bonepose.model import Model, Poses
+from bonepose.so3 import frame_from_axes
 
 __all__ = ["reconstruct", "technical_frame"]
 

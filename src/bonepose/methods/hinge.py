@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import HingeJoint, Model
-from . import gom
-from .base import Reconstruction
+from bonepose.methods import gom
+from bonepose.methods.base import Reconstruction
+from bonepose.model import HingeJoint, Model
 
 Array = NDArray[np.float64]
 

@@ -31,10 +31,10 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import Model
-from ..so3 import finite_points
-from . import gom
-from .base import Reconstruction
+from bonepose.methods import gom
+from bonepose.methods.base import Reconstruction
+from bonepose.model import Model
+from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 

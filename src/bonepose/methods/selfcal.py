@@ -67,13 +67,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ..calibration import recalibrate, static_frames
-from ..joint_centres import HARRINGTON_SD_M
-from ..model import BallJoint, Coordinates, Model, Poses, Segment
-from ..so3 import finite_points
-from . import gom
-from .base import Reconstruction
-from .irls import SCALE_FLOOR_M
+from bonepose.calibration import recalibrate, static_frames
+from bonepose.joint_centres import HARRINGTON_SD_M
+from bonepose.methods import gom
+from bonepose.methods.base import Reconstruction
+from bonepose.methods.irls import SCALE_FLOOR_M
+from bonepose.model import BallJoint, Coordinates, Model, Poses, Segment
+from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 

@@ -28,10 +28,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import Coordinates, HingeJoint, Model
-from ..so3 import finite_points
-from . import gom
-from .base import Reconstruction
+from bonepose.methods import gom
+from bonepose.methods.base import Reconstruction
+from bonepose.model import Coordinates, HingeJoint, Model
+from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 
@@ -60,7 +60,7 @@ def _second_difference_band(n: int) -> Array:
 
 def _inv_left_jacobian(phi: Array) -> Array:
     """(N, 3, 3) inverse left Jacobian of SO(3) at rotation vectors ``phi`` (N, 3)."""
-    from ..so3 import skew
+    from bonepose.so3 import skew
 
     th = np.linalg.norm(phi, axis=-1)
     K = skew(phi)

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import Model, Poses
-from ..so3 import rigid_fit
-from .base import Reconstruction, cluster_markers
+from bonepose.methods.base import Reconstruction, cluster_markers
+from bonepose.model import Model, Poses
+from bonepose.so3 import rigid_fit
 
 __all__ = ["reconstruct", "segment_fits", "segment_fits_compiled"]
 
@@ -40,13 +40,13 @@ def reconstruct(model: Model, markers: NDArray[np.float64]) -> Reconstruction:
 
 def _compiled_fits(backend: str):
     """The compiled QCP that ``backend`` asks for ("auto": C, else Numba), or None (the SVD serves)."""
-    from . import native
+    from bonepose.methods import native
 
     which = native.compiled_backend(backend, strict=False)
     if which == "c":
         return native.segment_fits
     if which == "numba":
-        from . import som_kernel
+        from bonepose.methods import som_kernel
 
         return som_kernel.segment_fits
     return None

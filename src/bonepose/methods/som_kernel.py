@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .jit import compiled, njit
+from bonepose.methods.jit import compiled, njit
 
 __all__ = ["compiled", "segment_fits"]
 

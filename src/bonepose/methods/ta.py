@@ -16,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import Model, Poses
-from .base import Reconstruction
-from .som import segment_fits
+from bonepose.methods.base import Reconstruction
+from bonepose.methods.som import segment_fits
+from bonepose.model import Model, Poses
 
 __all__ = ["reconstruct_ta", "reconstruct_ba", "first_leaf"]
 

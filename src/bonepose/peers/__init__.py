@@ -5,6 +5,6 @@
 package is imported until a peer is run.
 """
 
-from .solvers import PEERS, reconstruct_peer
+from bonepose.peers.solvers import PEERS, reconstruct_peer
 
 __all__ = ["PEERS", "reconstruct_peer"]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..exceptions import InputError
+from bonepose.exceptions import InputError
 
 __all__ = ["require"]
 

@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..io.atomic import atomic_path, atomic_write_text
-from ..model import Coordinates, Model
+from bonepose.io.atomic import atomic_path, atomic_write_text
+from bonepose.model import Coordinates, Model
 
 Array = NDArray[np.float64]
 
@@ -37,7 +37,7 @@ _INERTIA_KG_M2 = 0.01
 
 def check_supported(model: Model) -> None:
     """The peers take a free root and ball joints; a hinge has no one-to-one map here."""
-    from ..exceptions import InputError
+    from bonepose.exceptions import InputError
 
     for i, s in enumerate(model.segments):
         kind = s.joint.kind
@@ -97,7 +97,7 @@ def opensim_coordinate_names(model: Model) -> list[str]:
 
 def build_osim(model: Model):
     """An ``opensim.Model`` with our segments, ball joints and markers (needs the peers extra)."""
-    from .deps import require
+    from bonepose.peers.deps import require
 
     osim = require("opensim")
 

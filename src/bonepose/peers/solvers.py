@@ -33,13 +33,13 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..exceptions import InputError
-from ..methods import gom
-from ..methods.base import Reconstruction
-from ..model import Model
-from ..so3 import finite_points
-from . import models
-from .deps import require
+from bonepose.exceptions import InputError
+from bonepose.methods import gom
+from bonepose.methods.base import Reconstruction
+from bonepose.model import Model
+from bonepose.peers import models
+from bonepose.peers.deps import require
+from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 
@@ -72,8 +72,8 @@ def _result(name: str, model: Model, v: Array, layout: str, markers: Array, solv
 
 def _opensim(model: Model, markers: Array, time_s: Array, weights: Array | None, accuracy: float, name: str, options: gom.GomOptions) -> Reconstruction:
     osim = require("opensim")
-    from ..io.trc import write_trc
-    from ..io.trial import MarkerTrial
+    from bonepose.io.trc import write_trc
+    from bonepose.io.trial import MarkerTrial
 
     om = models.build_osim(model)
     labels = model.marker_labels

@@ -31,12 +31,12 @@ The package, by job:
 
 from __future__ import annotations
 
-from .options import GomOptions
-from .problem import Problem
-from .reconstruct import BLOCK_FRAMES, reconstruct, reconstruct_batch, reconstruct_chunked, reconstruct_many, reconstruct_parallel, result
-from .reference import reconstruct_reference
-from .solver import kernel_available, solve, solve_numpy
-from .start import fill_unplaced, som_fits, start, starts, weights_from_residuals
+from bonepose.methods.gom.options import GomOptions
+from bonepose.methods.gom.problem import Problem
+from bonepose.methods.gom.reconstruct import BLOCK_FRAMES, reconstruct, reconstruct_batch, reconstruct_chunked, reconstruct_many, reconstruct_parallel, result
+from bonepose.methods.gom.reference import reconstruct_reference
+from bonepose.methods.gom.solver import kernel_available, solve, solve_numpy
+from bonepose.methods.gom.start import fill_unplaced, som_fits, start, starts, weights_from_residuals
 
 __all__ = [
     "GomOptions",

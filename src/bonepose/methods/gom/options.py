@@ -7,7 +7,9 @@ from typing import Literal, get_args
 
 __all__ = ["GomOptions", "Weighting", "Backend", "WEIGHTINGS", "BACKENDS", "NOISE_FACTOR", "RESIDUAL_FLOOR_M2"]
 
-from ...settings import WEIGHTINGS, Weighting
+#: GOM's weightings of the segments' data (``W_i = I / e_i``, :class:`GomOptions`).
+Weighting = Literal["trial_mean", "per_frame", "equal"]
+WEIGHTINGS: tuple[str, ...] = get_args(Weighting)
 
 Backend = Literal["auto", "c", "numba", "numpy"]
 BACKENDS: tuple[str, ...] = get_args(Backend)

@@ -27,9 +27,9 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from ...model import Coordinates, Model
-from ...so3 import cross, finite_points
-from .options import NOISE_FACTOR
+from bonepose.methods.gom.options import NOISE_FACTOR
+from bonepose.model import Coordinates, Model
+from bonepose.so3 import cross, finite_points
 
 Array = NDArray[np.float64]
 

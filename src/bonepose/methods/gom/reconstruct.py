@@ -7,13 +7,13 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from ...model import Coordinates, Model, Poses
-from ...so3 import finite_points
-from ..base import Reconstruction
-from .options import GomOptions
-from .problem import Problem
-from .solver import solve
-from .start import fill_unplaced, som_fits, start, starts, weights_from_residuals
+from bonepose.methods.base import Reconstruction
+from bonepose.methods.gom.options import GomOptions
+from bonepose.methods.gom.problem import Problem
+from bonepose.methods.gom.solver import solve
+from bonepose.methods.gom.start import fill_unplaced, som_fits, start, starts, weights_from_residuals
+from bonepose.model import Coordinates, Model, Poses
+from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 

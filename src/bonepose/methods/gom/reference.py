@@ -19,14 +19,14 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ...model import Coordinates, Model
-from ...so3 import finite_points
-from ..base import Reconstruction
-from .options import GomOptions
-from .problem import Problem
-from .reconstruct import result
-from .solver import newton_step
-from .start import start
+from bonepose.methods.base import Reconstruction
+from bonepose.methods.gom.options import GomOptions
+from bonepose.methods.gom.problem import Problem
+from bonepose.methods.gom.reconstruct import result
+from bonepose.methods.gom.solver import newton_step
+from bonepose.methods.gom.start import start
+from bonepose.model import Coordinates, Model
+from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 

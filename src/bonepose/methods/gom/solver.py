@@ -15,10 +15,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ...model import Coordinates
-from ...so3 import finite_points
-from .options import NOISE_FACTOR, GomOptions
-from .problem import Problem
+from bonepose.methods.gom.options import NOISE_FACTOR, GomOptions
+from bonepose.methods.gom.problem import Problem
+from bonepose.model import Coordinates
+from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 
@@ -27,7 +27,7 @@ __all__ = ["solve", "solve_numpy", "kernel_available", "kernel_cached", "compile
 
 def kernel_available() -> bool:
     """True where a compiled kernel runs (the C library, or Numba importable; not turned off)."""
-    from .. import native
+    from bonepose.methods import native
 
     return native.compiled_backend("auto") is not None
 
@@ -37,13 +37,13 @@ def compiled_kernel(backend: str):
 
     Raises RuntimeError where ``backend`` names a kernel that is not available here.
     """
-    from .. import native
+    from bonepose.methods import native
 
     which = native.compiled_backend(backend)
     if which == "c":
         return native.solve_frames
     if which == "numba":
-        from . import kernel
+        from bonepose.methods.gom import kernel
 
         _announce_compile()
         return kernel.solve_frames
@@ -59,7 +59,7 @@ def kernel_cached() -> bool:
     import glob
     import os
 
-    from . import kernel
+    from bonepose.methods.gom import kernel
 
     if getattr(kernel.solve_frames, "signatures", None):
         return True

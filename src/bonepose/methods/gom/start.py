@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ...model import Coordinates, Model, Poses
-from ..som import segment_fits, segment_fits_compiled
-from .options import RESIDUAL_FLOOR_M2, GomOptions
+from bonepose.methods.gom.options import RESIDUAL_FLOOR_M2, GomOptions
+from bonepose.methods.som import segment_fits, segment_fits_compiled
+from bonepose.model import Coordinates, Model, Poses
 
 Array = NDArray[np.float64]
 

@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ...cachedir import cache_dir
+from bonepose.cachedir import cache_dir
 
 __all__ = ["library", "available", "compiled_backend", "library_path", "build", "lanes", "lane_counts", "solve_frames", "segment_fits", "BUILD_SECONDS"]
 
@@ -183,7 +183,7 @@ def compiled_backend(backend: str, *, strict: bool = True) -> str | None:
         if backend == "c" and strict:
             raise RuntimeError("the C GOM backend is not available (no C compiler, the build failed, or BONEPOSE_NATIVE=0)")
     if backend in ("auto", "numba"):
-        from ..jit import compiled
+        from bonepose.methods.jit import compiled
 
         if compiled():
             return "numba"
