@@ -28,7 +28,7 @@ $(VENV)/.synced: $(UV) uv.lock pyproject.toml
 # bonepose's sources again), the solver's C library and Numba's cache of its fallback (so that no first run waits for a compile).
 env: $(VENV)/.synced
 	@$(VENV)/bin/python -m compileall -q src
-	@$(VENV)/bin/python -m bonepose.warm
+	@$(VENV)/bin/python -m bonepose.methods.warm
 
 ## Reproduce the paper with the default config.yaml.
 reproduce: env
@@ -61,9 +61,11 @@ slurm-env:
 	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null; } || \
 	  echo "slurm-wlm could not be installed: the SLURM test will be skipped"
 
-## Lint: ruff (E, F, W, I, B, UP and no eval/exec/unsafe YAML) and Snakemake's own lint, both clean.
+## Lint: ruff (E, F, W, I, B, UP and no eval/exec/unsafe YAML), the layers of src/bonepose (import-linter's contract
+## in pyproject.toml) and Snakemake's own lint, all clean.
 lint: env
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/lint-imports --no-cache
 	@out=$$($(VENV)/bin/snakemake --lint 2>&1); status=$$?; \
 	  echo "$$out" | grep -q "Congratulations, your workflow is in a good condition" || { echo "$$out"; exit 1; }; \
 	  [ $$status -eq 0 ] || { echo "$$out"; exit $$status; }; echo "snakemake --lint: no findings"
@@ -116,7 +118,7 @@ gallery: env browser-env
 ## change of method or figure; review the diff before committing.
 baselines: env
 	$(VENV)/bin/snakemake --cores $(CORES)
-	$(VENV)/bin/python -m bonepose.regression --update --results results --baselines tests/baselines
+	$(VENV)/bin/python -m bonepose._workflow.regression --update --results results --baselines tests/baselines
 	$(VENV)/bin/python docs/readme_tables.py
 
 ## Refresh uv.lock after changing pyproject.toml.

@@ -101,7 +101,7 @@ cgm1_study:
   frames: 125
   rate_hz: 120.0
 
-# Which reading of the paper's simulation reproduces its dislocations (bonepose.fidelity): every
+# Which reading of the paper's simulation reproduces its dislocations (bonepose.studies.fidelity): every
 # combination of the artefact's draw, amplitude and frequency readings, the leg segments' marker
 # count and cluster spread, each on the same trials (the first `sample` are the paper's 20, all of
 # them the expected value), and DM's every marker triplet on the default reading. About 10 s.

@@ -10,7 +10,7 @@
 3. The first run: with empty caches (BONEPOSE_CACHE_DIR and NUMBA_CACHE_DIR new folders: the C kernels are
    built), once.
 
-4. The side jobs (bonepose.sidejob: the figure and the recording in forked children) against one process
+4. The side jobs (bonepose.lab.sidejob: the figure and the recording in forked children) against one process
    (BONEPOSE_SIDE_JOBS=0), alternated.
 
 Writes the rows cli_500_frames_warm_s, cli_500_frames_no_report_s, cli_500_frames_tables_s, cli_peak_mem_mb,
@@ -38,12 +38,12 @@ MAP = ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml"
 
 
 def trial_500(path: Path) -> None:
-    from bonepose.calibration import calibrate
+    from bonepose.calibration.static import calibrate
+    from bonepose.experiment.truth import Cycle, smoothed_cycle
     from bonepose.io.markermap import load_markermap
     from bonepose.io.trc import read_trc, write_trc
     from bonepose.io.trial import MarkerTrial
     from bonepose.methods import gom
-    from bonepose.truth import Cycle, smoothed_cycle
 
     st, walk = read_trc(RES / "subject01_static.trc"), read_trc(RES / "subject01_walk1.trc")
     model = calibrate(st, load_markermap(MAP), ("right", "left"), feet="ball")

@@ -78,9 +78,9 @@ def config() -> dict:
 
 
 def paper_setup(n_trials: int):
+    from bonepose.experiment.settings import ArtefactSettings, DataSettings, SimulationSettings, TruthSettings
+    from bonepose.experiment.simulation import calibrate_experiment, simulate_trial, true_motion
     from bonepose.methods.gom import GomOptions
-    from bonepose.settings import ArtefactSettings, DataSettings, SimulationSettings, TruthSettings
-    from bonepose.simulation import calibrate_experiment, simulate_trial, true_motion
 
     cfg = config()
     sim = SimulationSettings(seed=int(cfg["seed"]), trials=max(n_trials, int(cfg["trials"])), artefact=ArtefactSettings(**cfg["artefact"]))
@@ -147,7 +147,7 @@ def throughput(repeats: int) -> dict[str, tuple[float, str]]:
 
 
 def opensim_vs_gom(repeats: int) -> dict[str, tuple[float, str]]:
-    from bonepose.calibration import calibrate
+    from bonepose.calibration.static import calibrate
     from bonepose.io.markermap import load_markermap
     from bonepose.io.trc import read_trc
     from bonepose.methods import gom
@@ -260,7 +260,7 @@ def long_trial(n_frames: int) -> None:
 
 
 def scaling(repeats: int) -> dict[str, tuple[float, str]]:
-    from bonepose.calibration import calibrate
+    from bonepose.calibration.static import calibrate
     from bonepose.io.markermap import load_markermap
     from bonepose.io.trc import read_trc
     from bonepose.methods import gom

@@ -20,9 +20,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_workflow import update_summary  # noqa: E402
+from bonepose.experiment.settings import DataSettings, TruthSettings  # noqa: E402
+from bonepose.experiment.simulation import calibrate_experiment, simulate_trials, true_motion  # noqa: E402
 from bonepose.methods import gom  # noqa: E402
-from bonepose.settings import DataSettings, TruthSettings  # noqa: E402
-from bonepose.simulation import calibrate_experiment, simulate_trials, true_motion  # noqa: E402
 from conftest import load_config, simulation_settings  # noqa: E402
 
 

@@ -40,4 +40,16 @@ nav:
   - Conventions: conventions.md
   - Design: design.md
   - Data and licences: data.md
-  - API reference: api/index.md
+  - API reference:
+      - Overview and the core: api/index.md
+      - Readers and writers: api/io.md
+      - Calibration: api/calibration.md
+      - Methods: api/methods.md
+      - Gait: api/gait.md
+      - A lab's trial: api/lab.md
+      - CGM1 (Plug-in Gait): api/cgm1.md
+      - The paper's experiment: api/experiment.md
+      - Studies: api/studies.md
+      - Figures and recordings: api/viz.md
+      - The cohort: api/cohort.md
+      - The peers: api/peers.md

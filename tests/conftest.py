@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import yaml
 
+from bonepose.experiment.settings import ArtefactSettings, DataSettings, SimulationSettings, TruthSettings
+from bonepose.experiment.simulation import calibrate_experiment, simulate_trials, true_motion
 from bonepose.methods.gom import GomOptions
-from bonepose.settings import ArtefactSettings, DataSettings, SimulationSettings, TruthSettings
-from bonepose.simulation import calibrate_experiment, simulate_trials, true_motion
 
 ROOT = Path(__file__).resolve().parents[1]
 RESOURCES = ROOT / "resources"

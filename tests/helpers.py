@@ -50,7 +50,7 @@ def cohort_run(workdir: Path, *args: str, subjects: int = 2, trials: int = 2, re
 
 def same_tree(a: Path, b: Path, *, at_least: int) -> None:
     """Every file under ``a`` (logs and benchmarks aside) is under ``b`` with the same bytes, recordings with the same logical content."""
-    from bonepose.regression import recording_digest
+    from bonepose._workflow.regression import recording_digest
 
     files = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file() and not ({"logs", ".benchmarks"} & set(p.relative_to(a).parts)))
     assert len(files) >= at_least, len(files)
@@ -131,7 +131,7 @@ class CliResult:
 def run_cli(*args: str) -> CliResult:
     """``bonepose ARGS`` in this process (its exit status and what it printed), so the test pays no start-up.
 
-    Without side jobs (:mod:`bonepose.sidejob`): pytest's process runs threads (rerun's among them) that a fork
+    Without side jobs (:mod:`bonepose.lab.sidejob`): pytest's process runs threads (rerun's among them) that a fork
     should not copy. tests/test_sidejob.py runs the command line as a process of its own, with them.
     """
     from bonepose.cli import main
@@ -158,7 +158,7 @@ COMPARED = ("tables/*.csv", "figures/*.png", "reconstructions/*/*.parquet", "tri
 
 def same_outputs(a: Path, b: Path, *, at_least: int = 250) -> None:
     """Every result file of run ``a`` equals run ``b``'s byte for byte (recordings: logical content)."""
-    from bonepose.regression import recording_digest
+    from bonepose._workflow.regression import recording_digest
 
     files = sorted({p.relative_to(a) for pat in COMPARED for p in a.glob(pat)})
     assert len(files) >= at_least, len(files)

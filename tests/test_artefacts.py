@@ -2,8 +2,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from bonepose.artefacts import amplitude_limits, sinusoid, trial_generators
-from bonepose.simulation import simulate_trial, simulate_trials
+from bonepose.experiment.artefacts import amplitude_limits, sinusoid, trial_generators
+from bonepose.experiment.simulation import simulate_trial, simulate_trials
 
 
 def test_bounds_are_respected(model, truth, cfg):

@@ -7,8 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from bonepose.simulation import simulate_trial
-from bonepose.stats import bootstrap_ci, holm, paired_tests
+from bonepose.experiment.simulation import simulate_trial
+from bonepose.experiment.stats import bootstrap_ci, holm, paired_tests
 
 
 @pytest.mark.parametrize("kind", ["sinusoid", "joint_driven", "rigid_cluster"])

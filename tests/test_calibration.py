@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
 
-from bonepose.calibration import BELL_HJC, PLANE_SPREAD_M, calibrate, static_positions
+from bonepose.calibration.static import BELL_HJC, calibrate, static_positions
 from bonepose.exceptions import InputError
 from bonepose.io import load_markermap, read_trc
 from bonepose.io.trial import MarkerTrial
-from bonepose.quality import undetermined_segments
+from bonepose.methods.checks import PLANE_SPREAD_M, undetermined_segments
 from conftest import RESOURCES
 
 STATIC = RESOURCES / "opensim_subject01" / "subject01_static.trc"

@@ -26,7 +26,7 @@ import pytest
 import yaml
 
 from bonepose.io import read_trc, write_trc
-from bonepose.io.results import read_poses
+from bonepose.io.poses import read_poses
 from bonepose.io.trial import MarkerTrial
 from helpers import GAIT, MAPS, PIG, STATIC, WALK, run_cli
 

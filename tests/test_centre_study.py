@@ -5,8 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from bonepose import centre_study as cs
-from bonepose.simulation import score_trials
+import bonepose.studies.centres as cs
+from bonepose.experiment.simulation import score_trials
 
 
 def test_the_conditions_and_the_displaced_models(model):

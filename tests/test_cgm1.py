@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from bonepose.cgm1 import ANGLE_NAMES, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, chord, progression_frame
+from bonepose.cgm1.model import ANGLE_NAMES, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, chord, progression_frame
 from bonepose.exceptions import InputError
 from bonepose.io.c3d import read_c3d
+from bonepose.io.inputs import read_trial
 from bonepose.io.markermap import load_markermap
-from bonepose.labtrial import read_trial
 from helpers import MAPS, ROOT
 
 PIG = ROOT / "resources" / "pycgm_vicon"
@@ -104,7 +104,7 @@ def test_a_map_without_feet_or_wands_is_refused(tmp_path):
 
 def test_without_travel_the_progression_is_where_the_pelvis_faces(run):
     """A treadmill trial: the pelvis does not travel, and the progression frame is the lab axis it faces (the walk's own here)."""
-    from bonepose.cgm1 import CGM1Segments
+    from bonepose.cgm1.model import CGM1Segments
 
     _, segs, _ = run
     still = CGM1Segments(R=segs.R, origin={**segs.origin, "pelvis": np.repeat(segs.origin["pelvis"][:1], len(segs.origin["pelvis"]), axis=0)}, centres=segs.centres)
@@ -199,7 +199,7 @@ def _kad_static(theta_rad, side="right", arm_m=0.1, stretch=1.0):
 def test_the_kad_finds_its_vertex_and_turns_the_thigh_wand_onto_its_axis(tmp_path, theta_deg):
     """The KAD's vertex is the KNE it sat on (1e-12 m); the thigh rotation offset is the KAD's turn from the wand's plane (1e-9 deg), and
     the movement trial's KJC is the wand-only one turned by it about the KNE→HJC line."""
-    from bonepose.cgm1 import cgm1_static_segments, kad_vertex
+    from bonepose.cgm1.model import cgm1_static_segments, kad_vertex
     from bonepose.so3 import exp_so3, normalize
 
     static, wand_segs, kne = _kad_static(np.radians(theta_deg))
@@ -229,7 +229,7 @@ def test_with_a_kad_the_static_knee_has_no_rotation_whatever_the_torsion(tmp_pat
     knee rotation is near zero (0.35 deg from the chord's axis not being the tibia's own); the wand-only calibration reads -24.7 deg here."""
     from dataclasses import replace
 
-    from bonepose.cgm1 import cgm1_static_segments
+    from bonepose.cgm1.model import cgm1_static_segments
 
     static, wand_segs, _ = _kad_static(0.0)
     subject = Subject.from_vsk(PIG / "Test.vsk")
@@ -263,7 +263,7 @@ def test_the_cli_refuses_a_kad_map_on_a_static_without_one(tmp_path):
 
 def test_gom_on_cgm1_calibrates_from_a_kad_static(tmp_path):
     """The CGM1 model of a KAD static: the KNE sits at the KAD's vertex, so with the KAD on the wand's plane the thigh is the wand-only one."""
-    from bonepose.cgm1_gom import cgm1_model
+    from bonepose.cgm1.gom import cgm1_model
 
     static, _, _ = _kad_static(0.0)
     subject = Subject.from_vsk(PIG / "Test.vsk")

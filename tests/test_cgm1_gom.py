@@ -4,11 +4,11 @@ frame-by-frame CGM1 under artefact for every seed tried, and the CLI's missing-m
 import numpy as np
 import pytest
 
-from bonepose.cgm1 import ANGLE_NAMES, SIDES, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, progression_frame
-from bonepose.cgm1_gom import cgm1_model, cgm1_start, reconstruct_cgm1_gom, segments_from_poses
+from bonepose.cgm1.gom import cgm1_model, cgm1_start, reconstruct_cgm1_gom, segments_from_poses
+from bonepose.cgm1.model import ANGLE_NAMES, SIDES, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, progression_frame
+from bonepose.io.inputs import read_trial
 from bonepose.io.markermap import load_markermap
 from bonepose.io.trial import MarkerTrial
-from bonepose.labtrial import read_trial
 from helpers import MAPS, ROOT
 
 PIG = ROOT / "resources" / "pycgm_vicon"
@@ -88,9 +88,9 @@ def test_gom_beats_the_frame_by_frame_chain_for_every_seed(artefact):
     """Knee flexion, knee adduction and the KJC: GOM's mean error over 20 trials is below Plug-in Gait's at each of 5 seeds, both sides."""
     import yaml
 
-    from bonepose.cgm1_study import study_records, study_subject, summary_table
-    from bonepose.settings import ArtefactSettings, SimulationSettings
-    from bonepose.truth import Cycle
+    from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
+    from bonepose.experiment.truth import Cycle
+    from bonepose.studies.cgm1 import study_records, study_subject, summary_table
 
     cfg = yaml.safe_load((ROOT / "config.yaml").read_text(encoding="utf-8"))
     s = cfg["cgm1_study"]

@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from bonepose._workflow.regression import recording_digest
 from bonepose.cohort.example import write_example
 from bonepose.cohort.summary import kinematic_summary, subject_cycles, subject_spatiotemporal
 from bonepose.exceptions import InputError
-from bonepose.io.results import read_table, write_csv
-from bonepose.labtrial import CALIBRATION_OUTPUTS, OUTPUTS, calibrate_files, reconstruct_files, record_files
-from bonepose.regression import recording_digest
+from bonepose.io.tables import read_table, write_csv
+from bonepose.lab.pipeline import CALIBRATION_OUTPUTS, OUTPUTS, calibrate_files, reconstruct_files, record_files
 from helpers import ROOT, cohort_run, same_tree, scratch_copy
 
 S01 = ROOT / "resources" / "opensim_subject01"
@@ -59,7 +59,7 @@ def test_a_model_file_that_is_not_one_is_named(tmp_path):
 
 
 def test_a_functional_calibration_needs_its_trial(tmp_path):
-    from bonepose.joint_centres import HipCentre
+    from bonepose.calibration.hip_centre import HipCentre
 
     with pytest.raises(InputError, match="--functional"):
         calibrate_files(static=S01 / "subject01_static.trc", markers=MAP, out=tmp_path / "o", hip=HipCentre("functional"))

@@ -29,11 +29,14 @@ def site(tmp_path_factory) -> Path:
     return out
 
 
-def test_the_site_builds_strict_with_every_module(site):
-    api = (PAGES / "api" / "index.md").read_text()
+def test_the_site_builds_strict_with_every_public_module(site):
+    """One API page per layer; every public module is on one of them, the private packages on none."""
+    api = "".join(p.read_text() for p in sorted((PAGES / "api").glob("*.md")))
     modules = sorted(m.name for m in pkgutil.walk_packages(bonepose.__path__, "bonepose."))
-    assert [m for m in modules if f"::: {m}\n" not in api] == []
-    html = (site / "api" / "index.html").read_text()
+    public = [m for m in modules if not any(part.startswith("_") for part in m.split("."))]
+    assert [m for m in public if f"::: {m}\n" not in api] == []
+    assert [m for m in modules if m not in public and f"::: {m}\n" in api] == []
+    html = "".join(p.read_text() for p in sorted((site / "api").rglob("index.html")))
     for name in ("reconstruct_files", "calibrate_files", "load_sheets", "fidelity_table", "reconstruct_parallel", "SideJob"):
         assert name in html, name
 
@@ -41,7 +44,12 @@ def test_the_site_builds_strict_with_every_module(site):
 def test_every_page_is_in_the_navigation():
     with open(ROOT / "docs" / "mkdocs.yml", encoding="utf-8") as f:
         cfg = yaml.load(f, Loader=yaml.SafeLoader)  # noqa: S506 - a plain mapping
-    listed = {next(iter(item.values())) for item in cfg["nav"]}
+    def pages(items):
+        for item in items:
+            value = next(iter(item.values()))
+            yield from pages(value) if isinstance(value, list) else (value,)
+
+    listed = set(pages(cfg["nav"]))
     assert {str(p.relative_to(PAGES)) for p in PAGES.rglob("*.md")} == listed
 
 
@@ -71,14 +79,14 @@ EXAMPLES = (
     "bonepose.angles",
     "bonepose.io.trc",
     "bonepose.io.markermap",
-    "bonepose.calibration",
-    "bonepose.methods",
-    "bonepose.methods.gom.reconstruct",
-    "bonepose.labtrial",
-    "bonepose.joint_centres",
-    "bonepose.io.results",
-    "bonepose.regression",
-    "bonepose.sidejob",
+    "bonepose.calibration.static",
+    "bonepose.methods.run",
+    "bonepose.methods.gom.trials",
+    "bonepose.lab.pipeline",
+    "bonepose.calibration.hip_centre",
+    "bonepose.io.poses",
+    "bonepose._workflow.regression",
+    "bonepose.lab.sidejob",
 )
 
 

@@ -13,8 +13,8 @@ from bonepose.gait.events import (
     zeni_events,
 )
 from bonepose.gait.progression import progression_direction
+from bonepose.io.inputs import read_trial
 from bonepose.io.trc import read_trc
-from bonepose.labtrial import read_trial
 from helpers import ROOT
 
 S01 = ROOT / "resources" / "opensim_subject01"

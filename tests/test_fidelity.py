@@ -4,9 +4,9 @@ dislocations), each factor does what the module says, and DM's triplet enumerati
 import numpy as np
 import pytest
 
-from bonepose.artefacts import amplitude_limits, trial_generators
-from bonepose.fidelity import Reading, artefact, augmented, closest, dm_triplets, fidelity_table, grid, score_reading
-from bonepose.io.results import read_table
+from bonepose.experiment.artefacts import amplitude_limits, trial_generators
+from bonepose.io.tables import read_table
+from bonepose.studies.fidelity import Reading, artefact, augmented, closest, dm_triplets, fidelity_table, grid, score_reading
 from helpers import ROOT
 
 

@@ -4,11 +4,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from bonepose.calibration.functional import sara, score
+from bonepose.calibration.hip_centre import HipCentre
 from bonepose.exceptions import InputError
-from bonepose.functional import calibrate_functional, sara, score
+from bonepose.io.inputs import read_trial
 from bonepose.io.markermap import load_markermap
-from bonepose.joint_centres import HipCentre
-from bonepose.labtrial import read_trial
+from bonepose.lab.calibrate import calibrate_functional
 from helpers import MAPS, STATIC, WALK
 
 C_PARENT = np.array([-0.07, -0.09, 0.08])  # the joint in the parent's frame (m)
@@ -84,7 +85,7 @@ def test_walking_alone_does_not_determine_subject01s_hips(subject01):
 
 def test_a_functional_trial_with_hip_motion_in_two_planes_gives_its_centre(subject01):
     """subject01's own clusters moved through a star-arc about a known centre: SCoRE finds it, and calibration uses it."""
-    from bonepose.calibration import calibrate
+    from bonepose.calibration.static import calibrate
     from bonepose.io.trial import MarkerTrial
 
     st, _, mm = subject01
@@ -109,7 +110,7 @@ def test_a_functional_trial_with_hip_motion_in_two_planes_gives_its_centre(subje
 
 def _ankle_trial(static, axis_lab, centre_lab, foot_labels, n=200, amplitude_deg=25.0):
     """The static's mean pose held still, the feet turned about ``axis_lab`` through ``centre_lab`` (per side) by a sine."""
-    from bonepose.calibration import static_positions
+    from bonepose.calibration.static import static_positions
     from bonepose.io.trial import MarkerTrial
 
     labels = list(static.labels)
@@ -127,7 +128,7 @@ def _ankle_trial(static, axis_lab, centre_lab, foot_labels, n=200, amplitude_deg
 @pytest.mark.parametrize("feet", ["ball", "hinge"])
 def test_a_sara_ankle_from_ankle_flexions_is_the_true_axis_and_subject01s_walk_does_not_determine_it(feet):
     """Feet turned about a known axis: SARA's ankle centre is the malleoli midpoint's projection on it, and a hinge ankle turns about it."""
-    from bonepose.calibration import calibrate
+    from bonepose.calibration.static import calibrate
 
     static, mmap = read_trial(STATIC), load_markermap(MAPS / "opensim_gait2354.yaml")
     plain = calibrate(static, mmap, ("right", "left"), feet=feet, hip=HipCentre("harrington"))
@@ -154,7 +155,7 @@ def test_a_sara_ankle_from_ankle_flexions_is_the_true_axis_and_subject01s_walk_d
             hinge = np.array(model.segment(f"foot{sfx}").joint.axis)
             assert abs(abs(float((R_sh @ hinge) @ axis[side])) - 1.0) < 1e-9
             # moving a centre and rebuilding the frames keeps the hinge about the same axis in the lab
-            from bonepose.calibration import recalibrate
+            from bonepose.calibration.static import recalibrate
 
             moved = recalibrate(model, {f"KJC{sfx}": np.array(model.meta["static_frames"][f"shank{sfx}"]["origin_m"]) + [0.01, 0.0, 0.0]})
             R2 = np.array(moved.meta["static_frames"][f"shank{sfx}"]["R"])

@@ -58,7 +58,7 @@ def test_subject01s_marker_events_hold_against_its_plates_and_give_a_cycle_per_s
 
 
 def test_the_recording_holds_the_clinical_angles(s01):
-    from bonepose.recording import read_recording
+    from bonepose.viz.recording import read_recording
 
     out, _ = s01
     rec = read_recording(out / "recording.rrd")
@@ -104,9 +104,9 @@ def test_a_normative_band_goes_behind_the_report(tmp_path):
     assert json.loads((tmp_path / "out" / "summary.json").read_text(encoding="utf-8"))["normative_band"] == str(tmp_path / "band.csv")
     from matplotlib.colors import to_rgba
 
-    from bonepose.figures import fig_kinematics
     from bonepose.gait.trial import read_normative
-    from bonepose.io.results import read_table
+    from bonepose.io.tables import read_table
+    from bonepose.viz.kinematics import fig_kinematics
 
     mean = read_table(tmp_path / "out" / "cycles_mean.csv")
     fig = fig_kinematics(mean, {"right": 60.0, "left": 61.0}, title="t", normative=read_normative(tmp_path / "band.csv"))
@@ -139,7 +139,7 @@ def test_bad_gait_options_are_one_line(tmp_path, extra, content, message):
 def test_the_workflow_declares_every_file_reconstruct_writes():
     import re
 
-    from bonepose.labtrial import OUTPUTS
+    from bonepose.lab.pipeline import OUTPUTS
 
     text = (ROOT / "workflow" / "rules" / "realdata.smk").read_text(encoding="utf-8")
     lists = {name: re.search(rf"^{name} = (\[.*?\])", text, re.M) for name in ("GAIT_FILES", "REPORT_FILES", "LAB_FILES")}
@@ -179,14 +179,14 @@ def test_a_map_without_feet_says_there_are_no_events_and_still_writes_every_file
     r = run_cli(*args, "--out", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr
     assert "no heel and toe markers for the right, left side" in r.stderr and "no complete gait cycle on the right side" in r.stderr
-    from bonepose.labtrial import OUTPUTS
+    from bonepose.lab.pipeline import OUTPUTS
 
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(OUTPUTS)
     assert _rows(tmp_path / "out" / "cycles.csv") == [] and _rows(tmp_path / "out" / "events.csv") == []
 
 
 def test_no_recording_skips_the_recording_alone(tmp_path):
-    from bonepose.labtrial import OUTPUTS
+    from bonepose.lab.pipeline import OUTPUTS
 
     r = run_cli(*S01_ARGS, "--no-recording", "--out", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr
@@ -194,7 +194,7 @@ def test_no_recording_skips_the_recording_alone(tmp_path):
 
 
 def test_no_report_skips_the_figure_and_refuses_a_normative_band(tmp_path):
-    from bonepose.labtrial import OUTPUTS
+    from bonepose.lab.pipeline import OUTPUTS
 
     r = run_cli(*S01_ARGS, "--no-report", "--out", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr

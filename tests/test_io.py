@@ -145,7 +145,7 @@ def _csv_reference(columns: dict) -> str:
 def test_write_csv_is_the_csv_modules_bytes(tmp_path, columns):
     """write_csv's direct join writes the bytes the csv module writes (and falls back to it where a cell needs quoting),
     block by block (the last case: a block joined directly, then one that needs quoting)."""
-    from bonepose.io.results import CSV_BLOCK_ROWS, read_csv, write_csv
+    from bonepose.io.tables import CSV_BLOCK_ROWS, read_csv, write_csv
 
     assert CSV_BLOCK_ROWS < 70_000
     write_csv(tmp_path / "t.csv", columns)

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from bonepose.calibration import calibrate
+from bonepose.calibration.hip_centre import HipCentre, bell, hara, harrington
+from bonepose.calibration.static import calibrate
 from bonepose.exceptions import InputError
+from bonepose.io.inputs import read_trial
 from bonepose.io.markermap import load_markermap
-from bonepose.joint_centres import HipCentre, bell, hara, harrington
-from bonepose.labtrial import read_trial
 from helpers import MAPS, STATIC
 
 

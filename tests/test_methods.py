@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from bonepose.angles import joint_angles
+from bonepose.experiment.metrics import dislocation, summarise
 from bonepose.methods import gom, method_names, native, reconstruct
 from bonepose.methods.gom import GomOptions, reconstruct_reference
-from bonepose.metrics import dislocation, summarise
 from bonepose.model import Coordinates, HingeJoint
 
 NEEDS_C = pytest.mark.skipif(not native.available(), reason="no C compiler: the C kernels are not built")

@@ -30,7 +30,7 @@ def _kernel_args(model, markers):
 
 
 def _subject01(feet: str | None):
-    from bonepose.calibration import calibrate
+    from bonepose.calibration.static import calibrate
     from bonepose.io.markermap import load_markermap
     from bonepose.io.trc import read_trc
 
@@ -141,7 +141,7 @@ def test_a_first_use_builds_the_library_once_and_says_so(tmp_path):
 def test_without_the_library_gom_runs_on_numba(tmp_path, env):
     """No compiler, a compiler that fails, or BONEPOSE_NATIVE=0: no library, no error, and GOM's answer is Numba's."""
     code = (
-        "import numpy as np, bonepose.warm as w\nfrom bonepose.methods import native\nassert not native.available()\n"
+        "import numpy as np, bonepose.methods.warm as w\nfrom bonepose.methods import native\nassert not native.available()\n"
         "from bonepose.methods.gom import solver\nassert solver.compiled_kernel('auto').__module__ == 'bonepose.methods.gom.kernel'\n"
         "try:\n    solver.compiled_kernel('c')\nexcept RuntimeError as e:\n    print(e)\n"
     )

@@ -10,9 +10,9 @@ what the paper's claim is about, and the seed study reports it per seed.
 import numpy as np
 import pytest
 
+from bonepose.experiment.metrics import ensemble, summarise
+from bonepose.experiment.tables import PAPER_METHODS as METHODS  # the paper's orderings are among its own methods
 from bonepose.methods import reconstruct
-from bonepose.metrics import ensemble, summarise
-from bonepose.tables import PAPER_METHODS as METHODS  # the paper's orderings are among its own methods
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +40,7 @@ def test_gom_smallest_dm_largest_in_frontal_and_transverse_planes(results, joint
 @pytest.mark.parametrize("joint", ["hip", "knee"])
 def test_dm_has_the_largest_rotation_error_on_the_mean_over_seeds(model, truth, sim, cfg, joint):
     from bonepose.methods.gom import GomOptions
-    from bonepose.robustness import seed_cells, seed_study
+    from bonepose.studies.seeds import seed_cells, seed_study
 
     c = seed_cells(seed_study(model, truth, sim, range(1, 11), METHODS, GomOptions(**cfg["gom"])))
     err = {m: v for t, m, j, side, comp, v in zip(c["table"], c["method"], c["joint"], c["side"], c["component"], c["mean"], strict=True) if t == "joint_angle_errors" and j == joint and side == "right" and comp == "rotation"}

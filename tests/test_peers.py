@@ -132,7 +132,7 @@ def test_workflow_with_peers(tmp_path):
     opensim_ik_w (GOM's objective, by OpenSim) agrees with GOM to 0.05° mean and 0.5° max."""
     pytest.importorskip("opensim", reason="the peers extra is not installed")
     pytest.importorskip("biorbd", reason="the peers extra is not installed")
-    from bonepose.io.results import read_table
+    from bonepose.io.tables import read_table
     from helpers import scratch_copy, snakemake, write_config
 
     d = scratch_copy(tmp_path / "w")

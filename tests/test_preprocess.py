@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from bonepose.exceptions import InputError
-from bonepose.preprocess import fill_gaps, lowpass_markers, min_run_frames
+from bonepose.signal import fill_gaps, lowpass_markers, min_run_frames
 from helpers import MAPS, ROOT, run_cli
 
 S01 = ROOT / "resources" / "opensim_subject01"

@@ -8,17 +8,17 @@ import numpy as np
 import pytest
 
 from bonepose.angles import joint_angles
-from bonepose.calibration import calibrate
+from bonepose.calibration.static import calibrate
+from bonepose.experiment.metrics import joint_centres
 from bonepose.io import load_markermap, read_trc
 from bonepose.io.c3d import read_c3d, read_c3d_points, write_c3d
 from bonepose.io.mot import read_mot
-from bonepose.io.results import read_poses
+from bonepose.io.poses import read_poses
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods import reconstruct
-from bonepose.metrics import joint_centres
 from bonepose.model import Model
-from bonepose.recording import read_recording
-from bonepose.references import angle_agreement, match_times, opensim_joint_centres, opensim_reference, pig_reference
+from bonepose.studies.realdata import angle_agreement, match_times, opensim_joint_centres, opensim_reference, pig_reference
+from bonepose.viz.recording import read_recording
 from helpers import MAPS, PIG, S01, run_cli
 
 

@@ -11,11 +11,12 @@ import pytest
 
 from bonepose.angles import COMPONENTS, joint_angles
 from bonepose.exceptions import InputError
-from bonepose.io.results import read_angle_table, read_markers, read_poses
+from bonepose.experiment.metrics import dislocation
+from bonepose.io.poses import read_markers, read_poses
+from bonepose.io.tables import read_angle_table
 from bonepose.methods import method_names, reconstruct
-from bonepose.metrics import dislocation
 from bonepose.model import Model
-from bonepose.recording import MethodResult, Paths, read_recording, record_trial
+from bonepose.viz.recording import MethodResult, Paths, read_recording, record_trial
 
 RERUN = str(Path(sys.executable).with_name("rerun"))
 
@@ -176,8 +177,8 @@ def _rerecorded(recorded, tmp_path, name: str, method_poses) -> Path:
 
 def test_the_fingerprint_passes_a_last_digit_and_catches_a_real_change(recorded, tmp_path):
     """The regression check's recordings: a float64's last digit (as another processor gives it) passes, 1e-6 rad does not."""
+    from bonepose._workflow.regression import fingerprint_differences, recording_digest, recording_fingerprint
     from bonepose.model import Poses
-    from bonepose.regression import fingerprint_differences, recording_digest, recording_fingerprint
 
     path = recorded[0]
     base = recording_fingerprint(path)

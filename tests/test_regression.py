@@ -12,9 +12,10 @@ import shutil
 import numpy as np
 import pytest
 
-from bonepose.figures import fig1_typical_trial, save
-from bonepose.io.results import read_angle_table
-from bonepose.regression import check, compare_figures, compare_tables, recording_digest
+from bonepose._workflow.regression import check, compare_figures, compare_tables, recording_digest
+from bonepose.io.tables import read_angle_table
+from bonepose.viz.paper import fig1_typical_trial
+from bonepose.viz.style import save
 from helpers import ROOT, scratch_copy, small_config, snakemake, write_config
 
 pytestmark = pytest.mark.slow

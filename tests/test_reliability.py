@@ -63,7 +63,7 @@ def test_non_convergence_is_flagged(model, trials):
     assert (~rec.converged).sum() >= 40  # a single LM step does not reach 1e-12
     assert np.all(rec.iterations == 1)
     assert np.all(rec.cost <= rec.initial_cost)
-    from bonepose.tables import convergence_table
+    from bonepose.experiment.tables import convergence_table
 
     table = convergence_table({"gom": [{"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations}]})
     assert table["frames_flagged"] == [int((~rec.converged).sum())]

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bonepose.io.results import read_csv
-from bonepose.registry import paper_methods
-from bonepose.robustness import ORDERINGS, seed_cells, seed_orderings, seed_study, seed_summary
+from bonepose.io.tables import read_csv
+from bonepose.methods.registry import paper_methods
+from bonepose.studies.seeds import ORDERINGS, seed_cells, seed_orderings, seed_study, seed_summary
 
 
 def _tables(angle: dict[str, float], dislocation: dict[str, float], hjc: dict[str, float], chain=(0.5, 4.0, 4.5)) -> dict:

@@ -16,9 +16,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from bonepose.experiment.simulation import simulate_trial
 from bonepose.methods import gom, method_names, native, reconstruct
 from bonepose.methods.irls import irls_many, reconstruct_irls
-from bonepose.simulation import simulate_trial
 
 pytestmark = pytest.mark.slow
 

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from bonepose.calibration import calibrate, recalibrate
+from bonepose.calibration.hip_centre import HipCentre
+from bonepose.calibration.static import calibrate, recalibrate
+from bonepose.experiment.metrics import dislocation
 from bonepose.io.markermap import load_markermap
 from bonepose.io.trc import read_trc
-from bonepose.joint_centres import HipCentre
 from bonepose.methods import gom, reconstruct, selfcal
-from bonepose.metrics import dislocation
 from helpers import ROOT
 
 STATIC = ROOT / "resources/opensim_subject01/subject01_static.trc"

@@ -1,4 +1,4 @@
-"""Side jobs (bonepose.sidejob): the command line's figure and recording written by forked children, beside the solve."""
+"""Side jobs (bonepose.lab.sidejob): the command line's figure and recording written by forked children, beside the solve."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from bonepose.exceptions import InputError
-from bonepose.sidejob import SideJob, side_jobs_enabled
+from bonepose.lab.sidejob import SideJob, side_jobs_enabled
 
 ROOT = Path(__file__).resolve().parents[1]
 RES = ROOT / "resources" / "opensim_subject01"
@@ -32,7 +32,7 @@ def _gone(pid: int) -> bool:
 def test_the_work_runs_in_the_child_and_its_output_is_there(tmp_path):
     job = SideJob("a note", ("json",))
     assert job.pid is not None and job.pid != os.getpid()
-    job.submit("bonepose.io.atomic:atomic_write_text", tmp_path / "note.txt", "written by the child\n")
+    job.submit("bonepose._shared.atomic:atomic_write_text", tmp_path / "note.txt", "written by the child\n")
     job.wait()
     assert (tmp_path / "note.txt").read_text() == "written by the child\n"
     assert _gone(job.pid)
@@ -49,14 +49,14 @@ def test_the_childs_input_error_is_raised_here_whole_with_its_traceback():
 
 def test_an_error_that_cannot_be_pickled_comes_back_as_its_text():
     job = SideJob("bad")
-    job.submit("bonepose.sidejob:no_such_function")
+    job.submit("bonepose.lab.sidejob:no_such_function")
     with pytest.raises(AttributeError, match="no_such_function"):
         job.wait()
 
 
 def test_an_import_that_fails_in_the_child_is_reported_at_wait():
     job = SideJob("missing", ("bonepose_no_such_module",))
-    job.submit("bonepose.io.atomic:atomic_write_text", "/nonexistent/x", "")
+    job.submit("bonepose._shared.atomic:atomic_write_text", "/nonexistent/x", "")
     with pytest.raises(ModuleNotFoundError, match="bonepose_no_such_module"):
         job.wait()
 
@@ -73,14 +73,14 @@ def test_cancel_stops_a_child_that_waits_for_work_and_one_never_given_work_ends_
 def test_without_fork_the_work_runs_here_at_submit(tmp_path):
     job = SideJob("in process", fork=False)
     assert job.pid is None
-    job.submit("bonepose.io.atomic:atomic_write_text", tmp_path / "n.txt", "here\n")
+    job.submit("bonepose._shared.atomic:atomic_write_text", tmp_path / "n.txt", "here\n")
     assert (tmp_path / "n.txt").read_text() == "here\n"
     job.wait()
     job.cancel()
 
 
 def test_a_killed_parent_leaves_no_child_behind():
-    code = "import os, sys, time\nfrom bonepose.sidejob import SideJob\nj = SideJob('orphan', ('time',))\nprint(j.pid, flush=True)\ntime.sleep(60)\n"
+    code = "import os, sys, time\nfrom bonepose.lab.sidejob import SideJob\nj = SideJob('orphan', ('time',))\nprint(j.pid, flush=True)\ntime.sleep(60)\n"
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     child = int(proc.stdout.readline())
     assert not _gone(child)
@@ -95,8 +95,8 @@ def test_a_killed_parent_leaves_no_child_behind():
 @pytest.mark.slow
 def test_the_command_line_with_side_jobs_writes_the_same_bytes_as_one_process(tmp_path):
     """subject01's walk by the command line (a process of its own: figure and recording forked) against the library in one process."""
-    from bonepose.labtrial import reconstruct_files
-    from bonepose.regression import recording_digest
+    from bonepose._workflow.regression import recording_digest
+    from bonepose.lab.pipeline import reconstruct_files
 
     inputs = dict(static=RES / "subject01_static.trc", trial=RES / "subject01_walk1.trc", markers=ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml")
     reconstruct_files(**inputs, out=tmp_path / "one", side_jobs=False)
@@ -114,8 +114,8 @@ def test_the_command_line_with_side_jobs_writes_the_same_bytes_as_one_process(tm
 
 def test_a_failing_figure_leaves_nothing_written(tmp_path, monkeypatch):
     """The figure's child fails (a normative band the figure cannot draw is not the point: any failure there): no --out, no staging."""
-    import bonepose.figures as figures
-    from bonepose.labtrial import reconstruct_files
+    import bonepose.viz.kinematics as figures
+    from bonepose.lab.pipeline import reconstruct_files
 
     def broken(*a, **k):
         raise OSError(28, "No space left on device", str(tmp_path / "out" / "kinematics.png"))

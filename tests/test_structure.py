@@ -10,7 +10,7 @@ from pathlib import Path
 
 import yaml
 
-from bonepose.registry import REGISTRY, method_names, peer_names
+from bonepose.methods.registry import REGISTRY, method_names, peer_names
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src" / "bonepose"
@@ -56,11 +56,20 @@ def _private(name: str) -> bool:
     return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
 
 
+#: The package's private subpackages: utilities of every layer and the workflow's support, not library API, but
+#: shared inside the project by design (a private *name* of one of their modules still may not cross a module).
+PRIVATE_PACKAGES = ("_shared", "_workflow")
+
+
+def _private_module(mod: str) -> bool:
+    return any(_private(p) and p not in PRIVATE_PACKAGES for p in mod.split("."))
+
+
 def test_no_module_imports_another_modules_private_name():
     found = []
     for path in CODE:
         for mod, name, line in _imports(path):
-            if any(_private(p) for p in mod.split(".")) or (name is not None and _private(name)):
+            if _private_module(mod) or (name is not None and _private(name)):
                 found.append(f"{path.relative_to(ROOT)}:{line}: {mod} {name or ''}")
         # attribute access to a private name of an imported bonepose module (gom._start)
         tree = ast.parse(path.read_text(encoding="utf-8"))

@@ -14,7 +14,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from bonepose.recording import APP_ID
+from bonepose.viz.recording import APP_ID
 from helpers import ROOT
 from viewer_helpers import browser_missing, ocr, screenshot, serve
 

@@ -8,7 +8,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from bonepose.codehash import dependencies
+from bonepose._workflow.codehash import dependencies
 from helpers import ROOT, scratch_copy, snakemake, write_config
 
 pytestmark = pytest.mark.slow
@@ -111,11 +111,11 @@ def test_code_hash_keeps_each_files_imports_by_its_contents(tmp_path):
     import subprocess
     import sys
 
-    from bonepose.codehash import CACHE_NAME, code_hash
+    from bonepose._workflow.codehash import CACHE_NAME, code_hash
 
     script = tmp_path / "script.py"
     cache = tmp_path / "cache"
-    probe = "import sys; from bonepose.codehash import code_hash, dependencies; print(code_hash(sys.argv[1]), *sorted(p.name for p in dependencies(sys.argv[1])))"
+    probe = "import sys; from bonepose._workflow.codehash import code_hash, dependencies; print(code_hash(sys.argv[1]), *sorted(p.name for p in dependencies(sys.argv[1])))"
 
     def run(path) -> list[str]:
         r = subprocess.run([sys.executable, "-c", probe, str(path)], env={**os.environ, "BONEPOSE_CACHE_DIR": str(cache)}, capture_output=True, text=True, timeout=120)

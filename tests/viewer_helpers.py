@@ -92,8 +92,8 @@ if __name__ == "__main__":  # manual use: python tests/viewer_helpers.py FILE.rr
 
 def capture(results: Path, bp: Path, out: Path, wait_ms: int = 14000) -> dict:
     """Screenshot trial01 of a workflow's ``results`` with the gallery blueprint, ``wait_ms`` after the page loads."""
-    from bonepose.io.results import read_poses
-    from bonepose.recording import save_gallery_blueprint
+    from bonepose.io.poses import read_poses
+    from bonepose.viz.recording import save_gallery_blueprint
 
     truth, _, _ = read_poses(results / "truth" / "poses.parquet")
     save_gallery_blueprint(bp, look_target=truth.p.reshape(-1, 3).mean(axis=0))

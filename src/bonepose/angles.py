@@ -112,7 +112,7 @@ def joint_angles(model, poses) -> dict[str, Array]:
     Examples
     --------
     >>> from bonepose.io import read_trc, load_markermap
-    >>> from bonepose.calibration import calibrate
+    >>> from bonepose.calibration.static import calibrate
     >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"))
     >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
     >>> markers = walk.select(list(model.marker_labels))

@@ -18,12 +18,12 @@ import threading
 from pathlib import Path
 from typing import NoReturn
 
+from bonepose.calibration.hip_centre import ANKLE_AXES, HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS, HipCentre
 from bonepose.exceptions import InputError
-from bonepose.joint_centres import ANKLE_AXES, HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS, HipCentre
-from bonepose.labtrial import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
+from bonepose.lab.pipeline import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
 from bonepose.methods.gom.options import WEIGHTINGS
+from bonepose.methods.registry import method_names
 from bonepose.model import SIDES
-from bonepose.registry import method_names
 
 __all__ = ["main"]
 
@@ -195,10 +195,10 @@ _NOT_CGM1 = {"side": "both", "weighting": "trial_mean", "progression": "auto", "
 
 
 def reconstruct_command(a: argparse.Namespace) -> None:
-    from bonepose.labtrial import reconstruct_files
+    from bonepose.lab.pipeline import reconstruct_files
 
     if a.model == "cgm1":
-        from bonepose.cgm1_trial import cgm1_files
+        from bonepose.cgm1.pipeline import cgm1_files
 
         if a.method not in ("gom", "pig"):
             raise InputError(None, "--method", f"is {a.method}; with --model cgm1 expected gom (GOM over CGM1's segments and joints) or pig (frame by frame, as Plug-in Gait)")

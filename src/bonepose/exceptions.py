@@ -29,5 +29,5 @@ class InputError(ValueError):
         super().__init__(": ".join(parts))
 
     def __reduce__(self) -> tuple:
-        # pickled whole (a side job's child sends its errors to the parent: bonepose.sidejob)
+        # pickled whole (a side job's child sends its errors to the parent: bonepose.lab.sidejob)
         return (type(self), (self.source, self.field, self.problem), self.__dict__)

@@ -520,7 +520,7 @@ class Model:
         return cls(segments=tuple(segs), points=pts, meta=d.get("meta", {}))
 
     def save(self, path: str | Path) -> None:
-        from bonepose.io.atomic import atomic_write_text
+        from bonepose._shared.atomic import atomic_write_text
 
         atomic_write_text(path, json.dumps(self.to_dict(), indent=2, sort_keys=False) + "\n")
 

@@ -1,4 +1,4 @@
-# How a hip-centre error spreads through each method (bonepose.centre_study): the
+# How a hip-centre error spreads through each method (bonepose.studies.centres): the
 # reconstruction model's hip centre moved from the truth's, DM, SOM, GOM, GOM with
 # SCoRE's centre and gom_sc on the same trials, per artefact model (a wildcard).
 # The paper's own outputs do not depend on it. The lists are in common.smk.

@@ -1,4 +1,4 @@
-# Does GOM on CGM1 beat Plug-in Gait's own frame-by-frame CGM1? (bonepose.cgm1_study): the
+# Does GOM on CGM1 beat Plug-in Gait's own frame-by-frame CGM1? (bonepose.studies.cgm1): the
 # Vicon sample's CGM1 model, GOM's reconstruction of its movement trial as the truth, both
 # methods on the same simulated trials of each artefact model. The list is in common.smk.
 rule cgm1_study:

@@ -10,9 +10,9 @@ from pathlib import Path
 import pandas as pd
 from snakemake.utils import validate
 
-from bonepose.codehash import code_hash
+from bonepose._workflow.codehash import code_hash
 from bonepose.exceptions import InputError
-from bonepose.labtrial import CALIBRATION_OUTPUTS, OUTPUTS
+from bonepose.lab.pipeline import CALIBRATION_OUTPUTS, OUTPUTS
 from bonepose.cohort.sheets import load_sheets
 
 COHORT = config["cohort"]

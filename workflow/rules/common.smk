@@ -5,8 +5,8 @@ from snakemake.utils import validate
 
 validate(config, "../schemas/config.schema.yaml")
 
-from bonepose.codehash import code_hash
-from bonepose.simulation import trial_names  # a light import
+from bonepose._workflow.codehash import code_hash
+from bonepose.experiment.simulation import trial_names  # a light import
 
 TRIALS = trial_names(int(config["trials"]))
 METHODS = list(config["methods"])

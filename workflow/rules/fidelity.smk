@@ -1,4 +1,4 @@
-# Which reading of the paper's simulation reproduces its dislocations (bonepose.fidelity): a grid of
+# Which reading of the paper's simulation reproduces its dislocations (bonepose.studies.fidelity): a grid of
 # readings on the reproduction's model and true motion. The list is in common.smk.
 rule fidelity:
     """DM's and SOM's dislocations under every reading of the grid, DM's under every marker triplet, and the figure."""

@@ -105,7 +105,7 @@ properties:
         uniqueItems: true
         items: {type: integer, minimum: 0}
   centre_study:
-    description: the hip centre displaced from the truth's, every method on the same trials (bonepose.centre_study)
+    description: the hip centre displaced from the truth's, every method on the same trials (bonepose.studies.centres)
     type: object
     additionalProperties: false
     required: [enabled]
@@ -129,7 +129,7 @@ properties:
         uniqueItems: true
         items: {type: number, minimum: 0, maximum: 20}
   cgm1_study:
-    description: GOM on CGM1 against Plug-in Gait's frame-by-frame CGM1 on simulated trials of the Vicon sample (bonepose.cgm1_study)
+    description: GOM on CGM1 against Plug-in Gait's frame-by-frame CGM1 on simulated trials of the Vicon sample (bonepose.studies.cgm1)
     type: object
     additionalProperties: false
     required: [enabled]
@@ -148,7 +148,7 @@ properties:
       frames: {type: integer, minimum: 4, maximum: 100000}
       rate_hz: {type: number, exclusiveMinimum: 0}
   fidelity:
-    description: the readings of the paper's simulation, measured (bonepose.fidelity)
+    description: the readings of the paper's simulation, measured (bonepose.studies.fidelity)
     type: object
     additionalProperties: false
     required: [enabled]

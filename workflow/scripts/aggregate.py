@@ -1,7 +1,7 @@
 """Snakemake wrapper: per-trial error records -> the result tables."""
-from bonepose.io.results import read_csv, write_csv
-from bonepose.scripting import run
-from bonepose.tables import ensemble_tables, paper_comparison
+from bonepose._workflow.scripting import run
+from bonepose.experiment.tables import ensemble_tables, paper_comparison
+from bonepose.io.tables import read_csv, write_csv
 
 
 def main() -> None:

@@ -1,11 +1,11 @@
 """Snakemake wrapper: several methods on one artefact model's simulated trials, per-trial error records."""
-from bonepose.io.results import write_csv
+from bonepose._workflow.scripting import log, run
+from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
+from bonepose.experiment.simulation import load_truth, score_trials
+from bonepose.io.tables import write_csv
 from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
-from bonepose.scripting import log, run
-from bonepose.settings import ArtefactSettings, SimulationSettings
-from bonepose.simulation import load_truth, score_trials
-from bonepose.tables import long_records
+from bonepose.studies.beyond import long_records
 
 
 def main() -> None:

@@ -1,11 +1,12 @@
 """Snakemake wrapper: "Does anything beat GOM?" from the paired tests, and the amplitude-sweep figure."""
 from pathlib import Path
 
-from bonepose.figures import fig_amplitude_sweep, save
-from bonepose.io.atomic import atomic_write_text
-from bonepose.io.results import read_csv, read_table
-from bonepose.scripting import run
-from bonepose.tables import beat_gom_report, split_records, sweep_points
+from bonepose._shared.atomic import atomic_write_text
+from bonepose._workflow.scripting import run
+from bonepose.io.tables import read_csv, read_table
+from bonepose.studies.beyond import beat_gom_report, split_records, sweep_points
+from bonepose.viz.studies import fig_amplitude_sweep
+from bonepose.viz.style import save
 
 
 def main() -> None:

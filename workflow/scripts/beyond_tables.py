@@ -1,11 +1,13 @@
 """Snakemake wrapper: one artefact model's table with bootstrap CIs, the paired tests, and its bar figure."""
 from pathlib import Path
 
-from bonepose.figures import fig2_angle_errors, save
-from bonepose.io.results import read_csv, write_csv
-from bonepose.scripting import run
-from bonepose.stats import paired_tests
-from bonepose.tables import beyond_table, ensemble_tables, per_trial_values, split_records
+from bonepose._workflow.scripting import run
+from bonepose.experiment.stats import paired_tests
+from bonepose.experiment.tables import ensemble_tables, per_trial_values
+from bonepose.io.tables import read_csv, write_csv
+from bonepose.studies.beyond import beyond_table, split_records
+from bonepose.viz.paper import fig2_angle_errors
+from bonepose.viz.style import save
 
 
 def main() -> None:

@@ -1,7 +1,7 @@
 """Snakemake wrapper: static trial -> results/calibration/model.json."""
-from bonepose.scripting import log, run
-from bonepose.settings import DataSettings
-from bonepose.simulation import calibrate_experiment
+from bonepose._workflow.scripting import log, run
+from bonepose.experiment.settings import DataSettings
+from bonepose.experiment.simulation import calibrate_experiment
 
 
 def main() -> None:

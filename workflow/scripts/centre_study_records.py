@@ -1,11 +1,11 @@
 """Snakemake wrapper: the centre study's methods on one artefact model's trials under every displacement."""
-from bonepose.centre_study import conditions, study_records
-from bonepose.io.results import write_csv
+from bonepose._workflow.scripting import log, run
+from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
+from bonepose.experiment.simulation import load_truth
+from bonepose.io.tables import write_csv
 from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
-from bonepose.scripting import log, run
-from bonepose.settings import ArtefactSettings, SimulationSettings
-from bonepose.simulation import load_truth
+from bonepose.studies.centres import conditions, study_records
 
 
 def main() -> None:

@@ -1,14 +1,14 @@
 """Snakemake wrapper: SCoRE's error against the artefact's amplitude, and the centre study's answers in words."""
 import numpy as np
 
+from bonepose._shared.atomic import atomic_write_text
+from bonepose._workflow.scripting import run
 from bonepose.angles import joint_angles
-from bonepose.centre_study import score_sweep, study_report
-from bonepose.io.atomic import atomic_write_text
-from bonepose.io.results import read_csv, write_csv
+from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
+from bonepose.experiment.simulation import load_truth
+from bonepose.io.tables import read_csv, write_csv
 from bonepose.model import Model
-from bonepose.scripting import run
-from bonepose.settings import ArtefactSettings, SimulationSettings
-from bonepose.simulation import load_truth
+from bonepose.studies.centres import score_sweep, study_report
 
 
 def main() -> None:

@@ -1,10 +1,11 @@
 """Snakemake wrapper: one artefact model's centre-study table with bootstrap CIs, the paired tests against GOM, and its figure."""
 from pathlib import Path
 
-from bonepose.centre_study import STUDY_LABELS, STUDY_METHODS, summary_table, tests_table
-from bonepose.figures import COLOURS, fig_centre_study, save
-from bonepose.io.results import read_csv, write_csv
-from bonepose.scripting import run
+from bonepose._workflow.scripting import run
+from bonepose.io.tables import read_csv, write_csv
+from bonepose.studies.centres import STUDY_LABELS, STUDY_METHODS, summary_table, tests_table
+from bonepose.viz.studies import fig_centre_study
+from bonepose.viz.style import COLOURS, save
 
 
 def main() -> None:

@@ -1,13 +1,14 @@
 """Snakemake wrapper: GOM on CGM1 against Plug-in Gait's frame-by-frame CGM1 on simulated trials of the Vicon sample."""
 from pathlib import Path
 
-from bonepose.cgm1_study import STUDY_LABELS, study_records, study_subject, summary_table, tests_table
-from bonepose.figures import fig_cgm1_study, save
-from bonepose.io.results import write_csv
+from bonepose._workflow.scripting import log, run
+from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
+from bonepose.experiment.truth import Cycle
+from bonepose.io.tables import write_csv
 from bonepose.methods.gom import GomOptions
-from bonepose.scripting import log, run
-from bonepose.settings import ArtefactSettings, SimulationSettings
-from bonepose.truth import Cycle
+from bonepose.studies.cgm1 import STUDY_LABELS, study_records, study_subject, summary_table, tests_table
+from bonepose.viz.studies import fig_cgm1_study
+from bonepose.viz.style import save
 
 
 def main() -> None:

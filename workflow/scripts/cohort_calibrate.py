@@ -1,9 +1,9 @@
-"""Snakemake wrapper: a cohort subject's model (bonepose.labtrial.calibrate_files)."""
+"""Snakemake wrapper: a cohort subject's model (bonepose.lab.pipeline.calibrate_files)."""
 from pathlib import Path
 
-from bonepose.joint_centres import HipCentre
-from bonepose.labtrial import calibrate_files
-from bonepose.scripting import run
+from bonepose._workflow.scripting import run
+from bonepose.calibration.hip_centre import HipCentre
+from bonepose.lab.pipeline import calibrate_files
 
 
 def main() -> None:

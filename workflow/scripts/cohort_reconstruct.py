@@ -1,8 +1,8 @@
-"""Snakemake wrapper: one cohort trial with its subject's model (bonepose.labtrial.reconstruct_files)."""
+"""Snakemake wrapper: one cohort trial with its subject's model (bonepose.lab.pipeline.reconstruct_files)."""
 from pathlib import Path
 
-from bonepose.labtrial import reconstruct_files
-from bonepose.scripting import run
+from bonepose._workflow.scripting import run
+from bonepose.lab.pipeline import reconstruct_files
 
 
 def main() -> None:

@@ -1,8 +1,8 @@
-"""Snakemake wrapper: a cohort subject's recordings, one per trial (bonepose.labtrial.record_files)."""
+"""Snakemake wrapper: a cohort subject's recordings, one per trial (bonepose.lab.pipeline.record_files)."""
 from pathlib import Path
 
-from bonepose.labtrial import record_files
-from bonepose.scripting import log, run
+from bonepose._workflow.scripting import log, run
+from bonepose.lab.pipeline import record_files
 
 
 def main() -> None:

@@ -1,8 +1,9 @@
 """Snakemake wrapper: a cohort subject's cycle averages, summaries and report figures (bonepose.cohort.summary)."""
+from bonepose._workflow.scripting import run
 from bonepose.cohort.summary import kinematic_summary, subject_cycles, subject_spatiotemporal
-from bonepose.figures import fig_subject_kinematics, save
-from bonepose.io.results import write_csv
-from bonepose.scripting import run
+from bonepose.io.tables import write_csv
+from bonepose.viz.kinematics import fig_subject_kinematics
+from bonepose.viz.style import save
 
 
 def main() -> None:

@@ -1,7 +1,7 @@
 """Snakemake wrapper: the cohort's tables (bonepose.cohort.summary)."""
+from bonepose._workflow.scripting import run
 from bonepose.cohort.summary import cohort_tables
-from bonepose.io.results import write_csv
-from bonepose.scripting import run
+from bonepose.io.tables import write_csv
 
 
 def main() -> None:

@@ -1,7 +1,8 @@
 """Snakemake wrapper: every method's per-frame flags -> results/tables/convergence.csv."""
-from bonepose.io.results import read_poses, write_csv
-from bonepose.scripting import run
-from bonepose.tables import convergence_table
+from bonepose._workflow.scripting import run
+from bonepose.experiment.tables import convergence_table
+from bonepose.io.poses import read_poses
+from bonepose.io.tables import write_csv
 
 
 def main() -> None:

@@ -1,9 +1,10 @@
 """Snakemake wrapper: one method's angles and per-trial error records."""
+from bonepose._workflow.scripting import run
 from bonepose.angles import joint_angles
-from bonepose.io.results import read_poses, write_angles, write_csv
+from bonepose.experiment.tables import trial_records
+from bonepose.io.poses import read_poses
+from bonepose.io.tables import write_angles, write_csv
 from bonepose.model import Model
-from bonepose.scripting import run
-from bonepose.tables import trial_records
 
 
 def main() -> None:

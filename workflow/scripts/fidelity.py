@@ -1,13 +1,15 @@
-"""Snakemake wrapper: the readings of the paper's simulation, measured (bonepose.fidelity)."""
+"""Snakemake wrapper: the readings of the paper's simulation, measured (bonepose.studies.fidelity)."""
 import json
 from pathlib import Path
 
-from bonepose.artefacts import trial_generators
-from bonepose.fidelity import PAPER_CM, Reading, closest, dm_triplets, fidelity_table, grid, score_reading
-from bonepose.figures import fig_fidelity, save
-from bonepose.io.results import read_poses, write_csv
+from bonepose._workflow.scripting import log, run
+from bonepose.experiment.artefacts import trial_generators
+from bonepose.io.poses import read_poses
+from bonepose.io.tables import write_csv
 from bonepose.model import Model
-from bonepose.scripting import log, run
+from bonepose.studies.fidelity import PAPER_CM, Reading, closest, dm_triplets, fidelity_table, grid, score_reading
+from bonepose.viz.studies import fig_fidelity
+from bonepose.viz.style import save
 
 
 def main() -> None:

@@ -1,9 +1,10 @@
 """Snakemake wrapper: result tables and one trial's angles -> Figs 1-3."""
 from pathlib import Path
 
-from bonepose.figures import fig1_typical_trial, fig2_angle_errors, fig3_joint_centres, save
-from bonepose.io.results import read_angle_table, read_table
-from bonepose.scripting import run
+from bonepose._workflow.scripting import run
+from bonepose.io.tables import read_angle_table, read_table
+from bonepose.viz.paper import fig1_typical_trial, fig2_angle_errors, fig3_joint_centres
+from bonepose.viz.style import save
 
 
 def main() -> None:

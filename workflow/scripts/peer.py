@@ -1,9 +1,9 @@
 """Snakemake wrapper: one trial reconstructed by one peer, in our pose schema."""
-from bonepose.io.results import read_model_markers, write_reconstruction
+from bonepose._workflow.scripting import log, run
+from bonepose.io.poses import read_model_markers, write_poses
 from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
 from bonepose.peers import reconstruct_peer
-from bonepose.scripting import log, run
 
 
 def main() -> None:
@@ -11,7 +11,7 @@ def main() -> None:
     peer = snakemake.wildcards.peer
     markers, time_s = read_model_markers(snakemake.input.markers, model)
     rec = reconstruct_peer(peer, model, markers, time_s, GomOptions(**snakemake.params.gom))
-    write_reconstruction(snakemake.output.poses, rec, time_s)
+    write_poses(snakemake.output.poses, rec.poses, time_s, rec.flags())
     log.info("%s %s: %d frames, solver %.3f s", peer, snakemake.input.markers, rec.n_frames, float(rec.extra["solve_s"][0]))
 
 

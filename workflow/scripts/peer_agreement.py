@@ -1,7 +1,8 @@
 """Snakemake wrapper: every peer's angles and objective beside GOM's, over all frames."""
-from bonepose.io.results import read_angle_table, read_poses, write_csv
-from bonepose.scripting import run
-from bonepose.tables import agreement_table
+from bonepose._workflow.scripting import run
+from bonepose.io.poses import read_poses
+from bonepose.io.tables import read_angle_table, write_csv
+from bonepose.studies.peers import agreement_table
 
 
 def main() -> None:

@@ -1,12 +1,13 @@
 """Snakemake wrapper: the Vicon trial through CGM1, frame by frame and by GOM, against Plug-in Gait's own angles."""
 from pathlib import Path
 
-from bonepose.cgm1_trial import CGM1_METHODS, cgm1_files
-from bonepose.figures import fig_realdata_overlay, save
-from bonepose.io.results import write_csv
+from bonepose._workflow.scripting import run
+from bonepose.cgm1.pipeline import CGM1_METHODS, cgm1_files
+from bonepose.io.tables import write_csv
 from bonepose.methods.gom import GomOptions
-from bonepose.references import cgm1_agreement
-from bonepose.scripting import run
+from bonepose.studies.realdata import cgm1_agreement
+from bonepose.viz.studies import fig_realdata_overlay
+from bonepose.viz.style import save
 
 
 def main() -> None:

@@ -2,10 +2,10 @@
 import shutil
 from pathlib import Path
 
+from bonepose._workflow.scripting import run
 from bonepose.gait.trial import event_agreement
-from bonepose.io.results import write_csv
-from bonepose.labtrial import reconstruct_files
-from bonepose.scripting import run
+from bonepose.io.tables import write_csv
+from bonepose.lab.pipeline import reconstruct_files
 
 
 def main() -> None:

@@ -4,11 +4,11 @@ from pathlib import Path
 
 import numpy as np
 
-from bonepose.io.results import write_csv
-from bonepose.joint_centres import HipCentre
-from bonepose.labtrial import reconstruct_files
-from bonepose.references import HIP_RULE_COLUMNS, hip_rule_rows, opensim_comparison, opensim_hip_centres, pig_comparison, pig_hip_centres
-from bonepose.scripting import log, run
+from bonepose._workflow.scripting import log, run
+from bonepose.calibration.hip_centre import HipCentre
+from bonepose.io.tables import write_csv
+from bonepose.lab.pipeline import reconstruct_files
+from bonepose.studies.realdata import HIP_RULE_COLUMNS, hip_rule_rows, opensim_comparison, opensim_hip_centres, pig_comparison, pig_hip_centres
 
 
 def _shifts(summary: dict) -> str:

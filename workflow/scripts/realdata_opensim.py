@@ -1,11 +1,12 @@
 """Snakemake wrapper: subject01 by GOM against OpenSim IK."""
 from pathlib import Path
 
-from bonepose.figures import fig_realdata_overlay, save
-from bonepose.io.results import write_csv
-from bonepose.labtrial import reconstruct_files
-from bonepose.references import opensim_comparison
-from bonepose.scripting import run
+from bonepose._workflow.scripting import run
+from bonepose.io.tables import write_csv
+from bonepose.lab.pipeline import reconstruct_files
+from bonepose.studies.realdata import opensim_comparison
+from bonepose.viz.studies import fig_realdata_overlay
+from bonepose.viz.style import save
 
 
 def main() -> None:

@@ -1,9 +1,9 @@
 """Snakemake wrapper: every trial reconstructed by one method."""
-from bonepose.io.results import read_model_markers, write_reconstruction
+from bonepose._workflow.scripting import log, run
+from bonepose.io.poses import read_model_markers, write_poses
 from bonepose.methods import check_clusters, reconstruct_trials
 from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
-from bonepose.scripting import log, run
 
 
 def main() -> None:
@@ -15,7 +15,7 @@ def main() -> None:
     # every trial in one call: GOM solves all their frames in one batch
     recs = reconstruct_trials(method, model, [m for m, _ in trials], options)
     for src, dst, (_, time_s), rec in zip(snakemake.input.trials, snakemake.output.poses, trials, recs, strict=True):
-        write_reconstruction(dst, rec, time_s)
+        write_poses(dst, rec.poses, time_s, rec.flags())
         log.info("%s %s: %d/%d frames converged", method, src, int(rec.converged.sum()), rec.n_frames)
 
 

@@ -1,8 +1,8 @@
 """Snakemake wrapper: every trial's Rerun recording."""
-from bonepose.io.results import read_markers, read_poses
+from bonepose._workflow.scripting import log, run
+from bonepose.io.poses import read_markers, read_poses
 from bonepose.model import Model
-from bonepose.recording import MethodResult, record_trial
-from bonepose.scripting import log, run
+from bonepose.viz.recording import MethodResult, record_trial
 
 
 def main() -> None:

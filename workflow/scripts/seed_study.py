@@ -1,13 +1,13 @@
 """Snakemake wrapper: the default experiment at every seed of seed_study -> the spread table, the orderings, the summary."""
-from bonepose.io.atomic import atomic_write_text
-from bonepose.io.results import write_csv
+from bonepose._shared.atomic import atomic_write_text
+from bonepose._workflow.scripting import log, run
+from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
+from bonepose.experiment.simulation import load_truth
+from bonepose.io.tables import write_csv
 from bonepose.methods.gom import GomOptions
+from bonepose.methods.registry import paper_methods
 from bonepose.model import Model
-from bonepose.registry import paper_methods
-from bonepose.robustness import seed_cells, seed_orderings, seed_study, seed_summary
-from bonepose.scripting import log, run
-from bonepose.settings import ArtefactSettings, SimulationSettings
-from bonepose.simulation import load_truth
+from bonepose.studies.seeds import seed_cells, seed_orderings, seed_study, seed_summary
 
 
 def main() -> None:

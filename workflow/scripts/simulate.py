@@ -1,9 +1,9 @@
 """Snakemake wrapper: one simulated trial's measured markers and its artefact draw."""
-from bonepose.io.results import write_markers
+from bonepose._workflow.scripting import log, run
+from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
+from bonepose.experiment.simulation import load_truth, save_artefact, simulate_trial
+from bonepose.io.poses import write_markers
 from bonepose.model import Model
-from bonepose.scripting import log, run
-from bonepose.settings import ArtefactSettings, SimulationSettings
-from bonepose.simulation import load_truth, save_artefact, simulate_trial
 
 
 def main() -> None:

@@ -1,9 +1,10 @@
 """Snakemake wrapper: frames/s of every method and peer, in one process, on the same frames."""
-from bonepose.io.results import read_model_markers, write_csv
+from bonepose._workflow.scripting import run
+from bonepose.io.poses import read_model_markers
+from bonepose.io.tables import write_csv
 from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
-from bonepose.scripting import run
-from bonepose.speed import speed_table
+from bonepose.studies.speed import speed_table
 
 
 def main() -> None:

@@ -1,11 +1,11 @@
 """Snakemake wrapper: walking trial -> results/truth/ (poses, markers, angles, truth.json)."""
 from pathlib import Path
 
+from bonepose._workflow.scripting import log, run
+from bonepose.experiment.settings import DataSettings, TruthSettings
+from bonepose.experiment.simulation import save_truth, true_motion
 from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
-from bonepose.scripting import log, run
-from bonepose.settings import DataSettings, TruthSettings
-from bonepose.simulation import save_truth, true_motion
 
 
 def main() -> None:

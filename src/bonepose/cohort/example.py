@@ -10,12 +10,12 @@ another speed, with the paper's skin artefact on every marker:
    subject's model (both legs, ball-jointed feet).
 2. **Motion.** GOM reconstructs subject01's walk on subject01's own
    model; its coordinates, the pelvis's path scaled as the static, drive
-   the subject's model (:func:`bonepose.truth.smoothed_cycle`: low-passed at
+   the subject's model (:func:`bonepose.experiment.truth.smoothed_cycle`: low-passed at
    :data:`CUTOFF_HZ`, resampled over the whole walk onto ``N / v`` frames
    at the walk's rate, so that the subject walks ``v`` times as fast).
    ``v ~ U(`` :data:`SPEEDS` ``[condition])``: ``walk`` and ``fast``.
 3. **Artefact.** The paper's ``A sin(ωt + φ)`` on every coordinate of every
-   marker (:func:`bonepose.artefacts.sinusoid`), with its limits
+   marker (:func:`bonepose.experiment.artefacts.sinusoid`), with its limits
    (:data:`AMPLITUDE_MAX_M`; the feet, which the paper has not, 5 mm) and ω up to
    3 × 2π × the walk's stride frequency.
 
@@ -99,15 +99,15 @@ def write_example(out: str | Path, *, subjects: int = 8, trials: int = 5, seed: 
     ``root``'s resources. Every path in the sheets is relative to ``out``,
     so that the outputs name the same paths wherever the repository is.
     """
-    from bonepose.artefacts import amplitude_limits, sinusoid
-    from bonepose.calibration import calibrate
+    from bonepose.calibration.static import calibrate
     from bonepose.exceptions import InputError
+    from bonepose.experiment.artefacts import amplitude_limits, sinusoid
+    from bonepose.experiment.truth import Cycle, smoothed_cycle
     from bonepose.io.markermap import load_markermap
     from bonepose.io.trc import read_trc, write_trc
     from bonepose.io.trial import MarkerTrial
     from bonepose.methods import gom
     from bonepose.model import Coordinates
-    from bonepose.truth import Cycle, smoothed_cycle
 
     if not 0 <= subjects <= 1000 or not 1 <= trials <= 100:
         raise InputError(None, "--subjects/--trials", f"expected 0 to 1000 subjects of 1 to 100 trials, got {subjects} and {trials}")

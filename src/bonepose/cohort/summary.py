@@ -1,6 +1,6 @@
 """A cohort's summaries: each subject's cycles averaged per condition, and the cohort's tables.
 
-From each trial's outputs (:func:`bonepose.labtrial.reconstruct_files`):
+From each trial's outputs (:func:`bonepose.lab.pipeline.reconstruct_files`):
 
 - :func:`subject_cycles` pools a subject's ``cycles.csv`` by condition:
   per condition, side, joint and percent of the cycle, the mean and SD
@@ -53,7 +53,7 @@ def _runs(keys: list[tuple]) -> Iterator[tuple[int, int]]:
 
 def subject_cycles(trials: Sequence[tuple[str, str, Path]]) -> dict[str, list]:
     """The per-condition cycle averages (see the module) of ``trials``: (trial id, condition, its output folder) each."""
-    from bonepose.io.results import read_table
+    from bonepose.io.tables import read_table
 
     out: dict[str, list] = {c: [] for c in ("condition", "side", "percent", "joint", "cycles", "trials", *(f"{c}_{m}_deg" for c in COMPONENTS for m in ("mean", "sd")))}
     for condition in _conditions(trials):
@@ -94,7 +94,7 @@ def subject_cycles(trials: Sequence[tuple[str, str, Path]]) -> dict[str, list]:
 def subject_spatiotemporal(subject: str, trials: Sequence[tuple[str, str, Path]]) -> dict[str, list]:
     """A subject's spatio-temporal parameters per condition and side (see the module)."""
     from bonepose.gait.cycles import SPATIOTEMPORAL_COLUMNS
-    from bonepose.io.results import read_table
+    from bonepose.io.tables import read_table
 
     params = [c for c in SPATIOTEMPORAL_COLUMNS[2:] if "_sd_" not in c]
     out: dict[str, list] = {c: [] for c in ("subject", "condition", "side", "trials", "cycles", *params)}
@@ -154,7 +154,7 @@ TRIAL_COLUMNS = (
 
 def trial_row(subject: str, trial: str, condition: str, file: str, summary: dict) -> tuple:
     """One row of ``trials.csv`` (:data:`TRIAL_COLUMNS`) from a trial's ``summary.json``."""
-    from bonepose.labtrial import fits_poorly
+    from bonepose.lab.pipeline import fits_poorly
 
     poor = sum(1 for v in summary.get("markers", {}).values() if fits_poorly(v))
     warnings = len(summary.get("gait_warnings", [])) + len(summary.get("joint_centres", {}).get("warnings", []))
@@ -170,7 +170,7 @@ def cohort_tables(results: str | Path, subjects: Sequence[str], trials: Sequence
     another) and ``trials`` (a row per trial of ``trials``: subject, trial id, condition, file; :data:`TRIAL_COLUMNS`)."""
     import json
 
-    from bonepose.io.results import read_table
+    from bonepose.io.tables import read_table
 
     root = Path(results)
     out = {name: concat([read_table(root / s / f"{name}.csv") for s in subjects]) for name in ("spatiotemporal", "kinematics")}

@@ -51,7 +51,7 @@ from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
 from bonepose.gait.peaks import find_peaks
-from bonepose.preprocess import true_runs
+from bonepose.signal import true_runs
 
 Array = NDArray[np.float64]
 

@@ -1,5 +1,5 @@
 """One trial's gait outputs from its poses and markers: the direction of progression, the clinical angles, the events, the cycles and
-the spatio-temporal parameters, as :func:`bonepose.labtrial.reconstruct_files` writes them.
+the spatio-temporal parameters, as :func:`bonepose.lab.pipeline.reconstruct_files` writes them.
 
 The events the cycles are cut from (``events="auto"``): the C3D's own EVENT
 section when it has heel strikes on both sides, else the markers'

@@ -1,7 +1,12 @@
-"""Readers and writers: marker trials (TRC), marker maps (YAML)."""
+"""Readers and writers of the field's files.
 
-from bonepose.io.markermap import MarkerMap, load_markermap
-from bonepose.io.trc import read_trc, write_trc
-from bonepose.io.trial import MarkerTrial
+- :mod:`.trial`: the in-memory :class:`MarkerTrial` every reader returns; :mod:`.inputs`: the checks on a user's files, and a trial read by its format;
+- marker trials: :mod:`.trc` (OpenSim's TRC), :mod:`.c3d` (C3D, with ezc3d);
+- a lab's descriptions: :mod:`.markermap` (marker maps, YAML), :mod:`.vsk` (Vicon subject files);
+- results: :mod:`.poses` (poses and markers, Parquet), :mod:`.tables` (the CSV tables), :mod:`.mot` (OpenSim's motion files),
+  :mod:`.outset` (a set of outputs that appears whole or not at all).
+"""
 
-__all__ = ["MarkerTrial", "read_trc", "write_trc", "MarkerMap", "load_markermap"]
+from bonepose._shared.lazy import attach_stub
+
+__getattr__, __dir__, __all__ = attach_stub(__name__, __file__)

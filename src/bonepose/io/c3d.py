@@ -352,7 +352,7 @@ def write_c3d(path: str | Path, trial: MarkerTrial, *, vertical: str = "Z", angl
     """
     import ezc3d
 
-    from bonepose.io.atomic import atomic_path
+    from bonepose._shared.atomic import atomic_path
 
     c = ezc3d.c3d()
     xyz = trial.positions @ Z_UP_TO_Y_UP if vertical == "Z" else trial.positions  # inverse of the read mapping

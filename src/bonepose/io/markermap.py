@@ -22,7 +22,7 @@ model then gets a foot segment when asked (``calibrate(..., feet=...)``).
 
 A Plug-in Gait thigh may name a knee alignment device's static markers,
 ``kad_axis``, ``kad_1`` and ``kad_2`` (KAX, KD1, KD2): CGM1 then calibrates
-that knee from the KAD (:mod:`bonepose.cgm1`); bonepose's own model reads
+that knee from the KAD (:mod:`bonepose.cgm1.model`); bonepose's own model reads
 them from the static but does not use them.
 
 The pelvis needs ``asis_r``, ``asis_l`` and either ``sacrum`` or both

@@ -35,8 +35,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from bonepose._shared.atomic import atomic_path
 from bonepose.exceptions import InputError
-from bonepose.io.atomic import atomic_path
 
 __all__ = ["write_mot", "read_mot", "MotMap", "GAIT2354", "load_mot_map", "mapped_columns"]
 

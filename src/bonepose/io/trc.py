@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bonepose._shared.atomic import atomic_path
 from bonepose.exceptions import InputError
-from bonepose.io.atomic import atomic_path
 from bonepose.io.trial import MarkerTrial
 
 __all__ = ["read_trc", "write_trc", "UNIT_SCALE"]

@@ -1,103 +1,14 @@
-"""Reconstruction methods, one per module, behind one registry (:mod:`.registry`).
+"""Reconstruction methods, one per module, behind one registry (:mod:`bonepose.methods.registry`).
 
-Every method is run on (N, M, 3) markers in ``model.marker_labels`` order
-(m) and returns a :class:`Reconstruction`: :func:`reconstruct` for one
-trial, :func:`reconstruct_trials` for several (GOM solves their frames in
-one batch).
+- :mod:`.registry`: the one table of methods and peers (names, labels, colours, policy);
+- :mod:`.run`: :func:`reconstruct` and :func:`reconstruct_trials`, any method by name;
+- :mod:`.base`: the :class:`Reconstruction` every method returns;
+- :mod:`.checks`: whether the markers can place the segments; :mod:`.quality`: residuals, outliers, implausible fits;
+- the methods: :mod:`.dm`, :mod:`.som`, :mod:`.ta` (TA and BA), :mod:`.gom` (a package), and GOM's variants
+  :mod:`.smoother`, :mod:`.irls`, :mod:`.hinge`, :mod:`.selfcal`; :mod:`.batched` their batched callables;
+- the kernels: :mod:`.native` (C), :mod:`.som_kernel` and :mod:`.gom.kernel` (Numba), :mod:`.jit`, :mod:`.warm`.
 """
 
-from __future__ import annotations
+from bonepose._shared.lazy import attach_stub
 
-from typing import Any
-
-import numpy as np
-from numpy.typing import NDArray
-
-from bonepose.exceptions import InputError
-from bonepose.methods.base import Reconstruction
-from bonepose.model import Model
-from bonepose.registry import REGISTRY, MethodSpec, method_names, paper_methods, peer_names, spec
-
-__all__ = [
-    "REGISTRY",
-    "MethodSpec",
-    "Reconstruction",
-    "reconstruct",
-    "reconstruct_trials",
-    "method_names",
-    "paper_methods",
-    "peer_names",
-    "spec",
-    "check_clusters",
-]
-
-
-def _options(name: str, options: Any, kwargs: dict[str, Any]) -> Any:
-    from bonepose.methods.gom import GomOptions
-
-    s = spec(name)
-    if s.run is None:
-        raise ValueError(f"{name} is a peer: run it with bonepose.peers.reconstruct_peer")
-    if s.options is None:
-        return None
-    if options is None:
-        return GomOptions(**kwargs)
-    if kwargs:
-        raise TypeError("give options as an object or as keywords, not both")
-    if not isinstance(options, GomOptions):
-        raise TypeError(f"{name} takes GomOptions, got {type(options).__name__}")
-    return options
-
-
-def reconstruct(method: str, model: Model, markers: NDArray[np.float64], options: Any = None, **kwargs: Any) -> Reconstruction:
-    """Run the named method on one trial; ``options`` (or their fields as keywords) go to methods that take them.
-
-    Examples
-    --------
-    >>> from bonepose.io import read_trc, load_markermap
-    >>> from bonepose.calibration import calibrate
-    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"))
-    >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
-    >>> markers = walk.select(list(model.marker_labels))
-    >>> rec = reconstruct("gom", model, markers)
-    >>> rec.poses.R.shape, bool(rec.converged.all())
-    ((151, 3, 3, 3), True)
-    >>> dm = reconstruct("dm", model, markers)  # any registered method by name
-    """
-    return reconstruct_trials(method, model, [markers], options, **kwargs)[0]
-
-
-def reconstruct_trials(method: str, model: Model, trials: list[NDArray[np.float64]], options: Any = None, **kwargs: Any) -> list[Reconstruction]:
-    """Run the named method on several trials, [(N_k, M, 3) markers, ...], one result each.
-
-    ``options`` (a GomOptions, or its fields as keywords) go to the GOM
-    family; a method that takes no options ignores them, so a caller can pass
-    the run's GOM options whatever the method.
-
-    GOM solves the frames of all trials in one batch, each trial with its
-    own weights, which is the same result as one trial at a time (every
-    frame is its own problem) at a fraction of the per-call overhead.
-    """
-    # the modules the registry's callables live in, named here so that the
-    # workflow's code hash (bonepose.codehash) follows them
-    from bonepose.methods import batched, gom, irls, selfcal, smoother  # noqa: F401
-
-    opts = _options(method, options, kwargs)
-    return spec(method).runner()(model, trials, opts)
-
-
-def check_clusters(model: Model, method: str, source: str = "marker map") -> None:
-    """Refuse, by name, a segment whose cluster cannot define a frame for a per-segment method.
-
-    DM, SOM, TA and BA need three non-collinear markers on every segment;
-    GOM needs none of that, because the joints carry a poorly marked segment.
-    """
-    if not spec(method).per_segment:
-        return
-    label = spec(method).label
-    for s in model.segments:
-        if len(s.markers) < 3:
-            raise InputError(source, f"segment {s.name}", f"has {len(s.markers)} cluster markers; {label} needs 3 per segment (GOM does not: use --method gom)")
-        sv = s.cluster_spread()
-        if sv[1] < 1e-3 * sv[0]:
-            raise InputError(source, f"segment {s.name}", f"its cluster markers {', '.join(s.markers)} are collinear; {label} cannot define a frame from them (GOM can)")
+__getattr__, __dir__, __all__ = attach_stub(__name__, __file__)

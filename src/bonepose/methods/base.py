@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from bonepose.io.poses import FLAG_COLUMNS
 from bonepose.model import Model, Poses
 from bonepose.so3 import finite_points
 
@@ -55,6 +56,10 @@ class Reconstruction:
     markers_used: NDArray[np.int64]
     extra: dict[str, NDArray] = field(default_factory=dict)
     model: Model | None = None
+
+    def flags(self) -> dict[str, NDArray]:
+        """The per-frame flags that :func:`bonepose.io.poses.write_poses` writes beside the poses (:data:`~bonepose.io.poses.FLAG_COLUMNS`)."""
+        return {k: getattr(self, k) for k in FLAG_COLUMNS}
 
     @property
     def n_frames(self) -> int:

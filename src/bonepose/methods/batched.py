@@ -1,6 +1,6 @@
 """The batched callables of the methods that solve one trial at a time: ``f(model, trials, options) -> [Reconstruction]``.
 
-The registry (:mod:`bonepose.registry`) names these for DM, SOM, TA, BA
+The registry (:mod:`bonepose.methods.registry`) names these for DM, SOM, TA, BA
 and ``gom_hinge``; GOM, ``gom_ks`` and ``gom_irls`` batch their trials
 themselves.
 """

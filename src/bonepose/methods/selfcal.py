@@ -21,7 +21,7 @@ The objective is the sum over the trial's frames of GOM's objective, Eq. (3)
 with GOM's weights, in units of its noise, plus a Gaussian prior on each
 centre centred on the calibration's own (the regression's) with the
 regression's published SD: Harrington et al. (2007)'s leave-one-out errors
-for the hips (:data:`~bonepose.joint_centres.HARRINGTON_SD_M`, whatever
+for the hips (:data:`~bonepose.calibration.hip_centre.HARRINGTON_SD_M`, whatever
 rule placed them), and :data:`KNEE_SD_M` and :data:`ANKLE_SD_M` along the
 knee and ankle axes, about the spread of palpating an epicondyle or a
 malleolus (Della Croce et al. 1999, J Biomech 32:1365–1375)::
@@ -54,7 +54,7 @@ centre step is below :data:`STEP_TOL_M`; a trial still moving after
 (``extra["centres_settled"]``).
 
 The anatomical frames are then rebuilt from the static trial with the
-estimated centres (:func:`bonepose.calibration.recalibrate`) and the trial
+estimated centres (:func:`bonepose.calibration.static.recalibrate`) and the trial
 is solved again by GOM on that model, which the result carries
 (``Reconstruction.model``). Its joints are ball joints (a hinge's own axis
 would have to move with its centre).
@@ -67,8 +67,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from bonepose.calibration import recalibrate, static_frames
-from bonepose.joint_centres import HARRINGTON_SD_M
+from bonepose.calibration.hip_centre import HARRINGTON_SD_M
+from bonepose.calibration.static import recalibrate, static_frames
 from bonepose.methods import gom
 from bonepose.methods.base import Reconstruction
 from bonepose.methods.irls import SCALE_FLOOR_M

@@ -4,7 +4,7 @@ Horn's quaternion formulation of the least-squares rigid fit of a cluster,
 with the largest eigenvalue found by Newton's method on the characteristic
 polynomial, one frame and segment at a time. It gives the same fit as the
 SVD of :func:`bonepose.so3.rigid_fit` to rounding, at a fraction of its
-per-call cost; GOM uses it for its start (:mod:`bonepose.methods.gom.start`).
+per-call cost; GOM uses it for its start (:mod:`bonepose.methods.gom.initial`).
 """
 
 from __future__ import annotations

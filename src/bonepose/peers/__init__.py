@@ -5,6 +5,6 @@
 package is imported until a peer is run.
 """
 
-from bonepose.peers.solvers import PEERS, reconstruct_peer
+from bonepose._shared.lazy import attach_stub
 
-__all__ = ["PEERS", "reconstruct_peer"]
+__getattr__, __dir__, __all__ = attach_stub(__name__, __file__)

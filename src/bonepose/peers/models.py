@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from bonepose.io.atomic import atomic_path, atomic_write_text
+from bonepose._shared.atomic import atomic_path, atomic_write_text
 from bonepose.model import Coordinates, Model
 
 Array = NDArray[np.float64]

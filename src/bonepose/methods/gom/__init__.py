@@ -24,37 +24,11 @@ The package, by job:
   retraction, the normal equations (moments, and the dense check);
 - :mod:`.solver`: :func:`solve`, the compiled kernel (:mod:`.kernel`,
   Numba) or the same algorithm in numpy;
-- :mod:`.start`: the SOM/TA start and the weights;
-- :mod:`.reconstruct`: trials in, :class:`~bonepose.methods.base.Reconstruction` out;
+- :mod:`.initial`: the SOM/TA start and the weights;
+- :mod:`.trials`: trials in, :class:`~bonepose.methods.base.Reconstruction` out;
 - :mod:`.reference`: the ``least_squares`` solve the tests hold it against.
 """
 
-from __future__ import annotations
+from bonepose._shared.lazy import attach_stub
 
-from bonepose.methods.gom.options import GomOptions
-from bonepose.methods.gom.problem import Problem
-from bonepose.methods.gom.reconstruct import BLOCK_FRAMES, reconstruct, reconstruct_batch, reconstruct_chunked, reconstruct_many, reconstruct_parallel, result
-from bonepose.methods.gom.reference import reconstruct_reference
-from bonepose.methods.gom.solver import kernel_available, solve, solve_numpy
-from bonepose.methods.gom.start import fill_unplaced, som_fits, start, starts, weights_from_residuals
-
-__all__ = [
-    "GomOptions",
-    "Problem",
-    "fill_unplaced",
-    "reconstruct",
-    "reconstruct_batch",
-    "reconstruct_chunked",
-    "reconstruct_many",
-    "reconstruct_parallel",
-    "BLOCK_FRAMES",
-    "reconstruct_reference",
-    "result",
-    "kernel_available",
-    "solve",
-    "solve_numpy",
-    "som_fits",
-    "start",
-    "starts",
-    "weights_from_residuals",
-]
+__getattr__, __dir__, __all__ = attach_stub(__name__, __file__)

@@ -20,11 +20,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.methods.base import Reconstruction
+from bonepose.methods.gom.initial import start
 from bonepose.methods.gom.options import GomOptions
 from bonepose.methods.gom.problem import Problem
-from bonepose.methods.gom.reconstruct import result
 from bonepose.methods.gom.solver import newton_step
-from bonepose.methods.gom.start import start
+from bonepose.methods.gom.trials import result
 from bonepose.model import Coordinates, Model
 from bonepose.so3 import finite_points
 

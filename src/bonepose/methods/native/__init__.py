@@ -11,7 +11,7 @@ side by side (:func:`bonepose.methods.gom.reconstruct_parallel`).
 The library is built by the C compiler (``$CC``, else ``cc``) once per
 source, compiler and architecture, into ``__pycache__`` beside this module (or
 ``$BONEPOSE_CACHE_DIR``, or ``~/.cache/bonepose`` where the package is
-read-only); ``make env`` builds it (``python -m bonepose.warm``). A process
+read-only); ``make env`` builds it (``python -m bonepose.methods.warm``). A process
 that finds no library builds it, saying so (about a second). Where no
 compiler is found or the build fails, :func:`library` is None and the
 solver takes Numba's kernel, else numpy's. ``BONEPOSE_NATIVE=0`` turns the
@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from bonepose.cachedir import cache_dir
+from bonepose._shared.cachedir import cache_dir
 
 __all__ = ["library", "available", "compiled_backend", "library_path", "build", "lanes", "lane_counts", "solve_frames", "segment_fits", "BUILD_SECONDS"]
 

@@ -1,0 +1,67 @@
+"""How well a reconstruction fits its markers: residuals, marker outliers, plausible fits.
+
+- :func:`residuals`: each marker's distance (m) from where the model puts it at the poses.
+- :func:`marker_outliers`: a marker whose residual in a frame exceeds
+  ``max(OUTLIER_K × its robust scale, OUTLIER_FLOOR_M)`` is an outlier
+  there (the robust scale: 1.4826 × the median absolute residual of that
+  marker over the trial). ``bonepose reconstruct`` drops it for that frame,
+  solves again and flags the frame.
+- :data:`PLAUSIBLE_RMS_M`: a frame whose residual RMS over its present
+  markers is above this is not "converged", whatever the solver said: no
+  skin artefact moves markers by that much on average.
+
+Whether the markers present determine a segment's pose at all is
+:mod:`bonepose.methods.checks`.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bonepose.model import Model
+from bonepose.so3 import finite_points
+
+__all__ = ["marker_outliers", "residuals", "OUTLIER_K", "OUTLIER_FLOOR_M", "PLAUSIBLE_RMS_M", "implausible"]
+
+#: Outlier rule: residual above OUTLIER_K robust scales ...
+OUTLIER_K = 6.0
+#: ... and above this floor (m), so that a marker that fits to a tenth of a millimetre is not an outlier at 1 mm.
+OUTLIER_FLOOR_M = 0.03
+#: A frame's residual RMS (m) above which its fit is implausible.
+PLAUSIBLE_RMS_M = 0.05
+
+
+def residuals(model: Model, poses, markers: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(N, M) distance in m of each measured marker from the model's, NaN where the marker is missing."""
+    n = markers.shape[0]
+    out = np.empty(markers.shape[:2])
+    step = 20_000  # in blocks of frames, so a long trial needs no (N, M, 3) temporaries
+    for a in range(0, n, step):
+        sl = slice(a, min(a + step, n))
+        part = type(poses)(R=poses.R[sl], p=poses.p[sl], segments=poses.segments)
+        y = markers[sl]
+        d = np.linalg.norm(model.markers(part) - y, axis=-1)
+        out[sl] = np.where(finite_points(y), d, np.nan)
+    return out
+
+
+def marker_outliers(r: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(N, M) True where a residual (N, M) m is an outlier by the rule of the module."""
+    with warnings.catch_warnings():  # a marker never seen has no median: numpy's warning is noise, its count is reported
+        warnings.simplefilter("ignore", RuntimeWarning)
+        mad = np.nanmedian(np.abs(r), axis=0)
+    scale = np.where(np.isfinite(mad), 1.4826 * mad, 0.0)
+    limit = np.maximum(OUTLIER_K * scale, OUTLIER_FLOOR_M)
+    return np.isfinite(r) & (r > limit[None, :])
+
+
+def implausible(r: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(N,) True where the residual RMS over present markers exceeds :data:`PLAUSIBLE_RMS_M` (or is not finite)."""
+    n = np.sum(np.isfinite(r), axis=1)
+    ss = np.nansum(np.where(np.isfinite(r), r * r, 0.0), axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms = np.sqrt(ss / np.maximum(n, 1))
+    return (n > 0) & ~(rms <= PLAUSIBLE_RMS_M)
