@@ -98,9 +98,12 @@ def test_code_hash_follows_the_imports():
     scripts = ROOT / "workflow" / "scripts"
     rec = {p.name for p in dependencies(scripts / "reconstruct.py")}
     assert {"solver.py", "kernel.py", "kernels.c", "som.py", "dm.py", "model.py"} <= rec  # the C kernels count as their package's source
-    assert "figures.py" not in rec
-    fig = {p.name for p in dependencies(scripts / "figures.py")}
-    assert "figures.py" in fig and "solver.py" not in fig
+    assert "paper.py" not in rec
+    fig = {p.relative_to(ROOT / "src" / "bonepose").as_posix() for p in dependencies(scripts / "figures.py")}
+    assert {"viz/paper.py", "viz/style.py"} <= fig and "methods/gom/solver.py" not in fig
+    # a name taken from a lazy package face: the module that defines it, and the face's stub
+    run = {p.relative_to(ROOT / "src" / "bonepose").as_posix() for p in dependencies(scripts / "reconstruct.py")}
+    assert {"methods/run.py", "methods/checks.py", "methods/__init__.pyi"} <= run
 
 
 def test_code_hash_keeps_each_files_imports_by_its_contents(tmp_path):

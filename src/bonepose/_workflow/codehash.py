@@ -24,10 +24,12 @@ from functools import cache
 from pathlib import Path
 
 from bonepose._shared.cachedir import cache_dir
+from bonepose._shared.lazy import stub_names
 
 __all__ = ["code_hash", "dependencies", "CACHE_NAME", "CACHE_ENTRIES"]
 
-PACKAGE = Path(__file__).resolve().parent
+#: The bonepose package's folder (this module sits in its private _workflow/).
+PACKAGE = Path(__file__).resolve().parents[1]
 
 
 @cache
@@ -142,8 +144,19 @@ def _is_type_checking(test: ast.expr) -> bool:
 
 
 @cache
+def _face(init: Path) -> dict[str, str]:
+    """A lazy package face's names and the modules that define them (its ``__init__.pyi``; :mod:`bonepose._shared.lazy`)."""
+    stub = init.with_suffix(".pyi")
+    return stub_names(stub) if stub.is_file() else {}
+
+
+@cache
 def _direct(path: Path) -> frozenset[Path]:
-    """The package's files that ``path``'s imports run: each module and its parent packages (which run too)."""
+    """The package's files that ``path``'s imports run: each module and its parent packages (which run too).
+
+    A name taken from a lazy package face (``from bonepose.methods import reconstruct``) runs the module that
+    defines it, which the face's stub names: that module is a dependency, and the stub too.
+    """
     out: set[Path] = set()
     for name in _imports(path):
         parts = name.split(".")
@@ -151,6 +164,10 @@ def _direct(path: Path) -> frozenset[Path]:
             f = _module_file(".".join(parts[:k]))
             if f is not None:
                 out.add(f)
+                where = _face(f).get(parts[k]) if f.name == "__init__.py" and k < len(parts) else None
+                if where is not None:
+                    target = _module_file(".".join(parts[:k]) + where if where.startswith(".") else where)
+                    out.update(x for x in (target, f.with_suffix(".pyi")) if x is not None)
     return frozenset(out)
 
 
