@@ -48,7 +48,12 @@ def trial_500(path: Path) -> None:
     st, walk = read_trc(RES / "subject01_static.trc"), read_trc(RES / "subject01_walk1.trc")
     model = calibrate(st, load_markermap(MAP), ("right", "left"), feet="ball")
     rec = gom.reconstruct(model, walk.select(list(model.marker_labels)))
-    t = smoothed_cycle(model, model.coordinates(rec.poses), walk, Cycle(start_s=float(walk.time_s[0]), end_s=float(walk.time_s[-1]), cutoff_hz=6.0, n_frames=500, rate_hz=200.0))
+    t = smoothed_cycle(
+        model,
+        model.coordinates(rec.poses),
+        walk,
+        Cycle(start_s=float(walk.time_s[0]), end_s=float(walk.time_s[-1]), cutoff_hz=6.0, n_frames=500, rate_hz=200.0),
+    )
     noise = np.random.default_rng(0).normal(scale=0.002, size=t.markers.shape)
     write_trc(path, MarkerTrial(model.marker_labels, t.markers + noise, 200.0, t.time_s))
 
@@ -58,7 +63,16 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="bonepose-cli-bench-") as tmp:
         d = Path(tmp)
         trial_500(d / "walk500.trc")
-        base = [str(BONEPOSE), "reconstruct", "--static", str(RES / "subject01_static.trc"), "--markers", str(MAP), "--feet", "ball"]
+        base = [
+            str(BONEPOSE),
+            "reconstruct",
+            "--static",
+            str(RES / "subject01_static.trc"),
+            "--markers",
+            str(MAP),
+            "--feet",
+            "ball",
+        ]
         r = runs([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o1")])
         out["cli_500_frames_warm_s"] = (r.wall_s, "s")
         out["cli_peak_mem_mb"] = (r.peak_mb, "MB")
@@ -70,7 +84,10 @@ def main() -> None:
         out["cli_500_frames_tables_s"] = (r.wall_s, "s")
         out["cli_tables_peak_mem_mb"] = (r.peak_mb, "MB")
         print(f"500 frames, the tables alone (--no-report --no-recording): {r}")
-        a, b, ratio = paired([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o5")], ["env", "BONEPOSE_SIDE_JOBS=0", *base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o6")])
+        a, b, ratio = paired(
+            [*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o5")],
+            ["env", "BONEPOSE_SIDE_JOBS=0", *base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o6")],
+        )
         out["cli_side_jobs_wall_ratio"] = (ratio, "x")
         print(f"side jobs {a} against one process {b}: wall ratio {ratio:.3f}")
         try:
@@ -85,15 +102,33 @@ def main() -> None:
                 "import opensim as o\no.Logger.setLevelString('error')\nt = o.InverseKinematicsTool('subject01_Setup_IK.xml')\n"
                 "t.setResultsDir('.')\nt.setOutputMotionFileName('ik.mot')\nt.run()\n"
             )
-            ours, ik, ratio = paired([*base[:-2], "--trial", str(RES / "subject01_walk1.trc"), "--out", str(d / "o3"), "--side", "both"], [sys.executable, "ik.py"], cwd=str(d / "ik"))
+            ours, ik, ratio = paired(
+                [*base[:-2], "--trial", str(RES / "subject01_walk1.trc"), "--out", str(d / "o3"), "--side", "both"],
+                [sys.executable, "ik.py"],
+                cwd=str(d / "ik"),
+            )
             out["cli_vs_opensim_whole_process_ratio"] = (1.0 / ratio, "x")
             print(f"subject01: bonepose {ours} against OpenSim {ik}: OpenSim's wall over ours {1.0 / ratio:.3f}")
-            tables = [*base[:-2], "--trial", str(RES / "subject01_walk1.trc"), "--out", str(d / "o8"), "--side", "both", "--no-report", "--no-recording"]
+            tables = [
+                *base[:-2],
+                "--trial",
+                str(RES / "subject01_walk1.trc"),
+                "--out",
+                str(d / "o8"),
+                "--side",
+                "both",
+                "--no-report",
+                "--no-recording",
+            ]
             ours, ik, ratio = paired(tables, [sys.executable, "ik.py"], cwd=str(d / "ik"))
             out["cli_tables_vs_opensim_whole_process_ratio"] = (1.0 / ratio, "x")
-            print(f"subject01, the tables alone: bonepose {ours} against OpenSim {ik}: OpenSim's wall over ours {1.0 / ratio:.3f}")
+            print(
+                f"subject01, the tables alone: bonepose {ours} against OpenSim {ik}: OpenSim's wall over ours {1.0 / ratio:.3f}"
+            )
         env = dict(os.environ, NUMBA_CACHE_DIR=str(d / "numba-cache"), BONEPOSE_CACHE_DIR=str(d / "bonepose-cache"))
-        r = runs([*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o4"), "--no-report"], n=1, warmup=0, env=env)
+        r = runs(
+            [*base, "--trial", str(d / "walk500.trc"), "--out", str(d / "o4"), "--no-report"], n=1, warmup=0, env=env
+        )
         out["first_run_s"] = (r.wall_s, "s")
     update_summary(ROOT / "results" / "bench" / "summary.csv", out)
     for k, (v, u) in out.items():

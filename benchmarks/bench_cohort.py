@@ -63,14 +63,52 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory(prefix="bonepose-cohort-bench-") as tmp:
         for layout, n in [(layout, n) for layout in a.layouts for n in a.sizes]:
-            subjects, per = (n // TRIALS_PER_SUBJECT, TRIALS_PER_SUBJECT) if layout == "subjects" else (FIXED_SUBJECTS, n // FIXED_SUBJECTS)
+            subjects, per = (
+                (n // TRIALS_PER_SUBJECT, TRIALS_PER_SUBJECT)
+                if layout == "subjects"
+                else (FIXED_SUBJECTS, n // FIXED_SUBJECTS)
+            )
             work = scratch_copy(Path(tmp) / f"{layout}{n}")
             t = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "bonepose.cohort.example", "results/cohort_example", "--no-real", "--subjects", str(subjects), "--trials", str(per), "--root", str(work)], cwd=work, check=True, capture_output=True)
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "bonepose.cohort.example",
+                    "results/cohort_example",
+                    "--no-real",
+                    "--subjects",
+                    str(subjects),
+                    "--trials",
+                    str(per),
+                    "--root",
+                    str(work),
+                ],
+                cwd=work,
+                check=True,
+                capture_output=True,
+            )
             t_example = time.perf_counter() - t
-            m = timed([str(SNAKEMAKE), "--configfile", "config/cohort.yaml", "--cores", str(a.cores), "-q"], work, timeout=3600)
+            m = timed(
+                [str(SNAKEMAKE), "--configfile", "config/cohort.yaml", "--cores", str(a.cores), "-q"],
+                work,
+                timeout=3600,
+            )
             rules = per_rule(work / "results" / "cohort")
-            rows.append({"layout": layout, "trials": n, "subjects": subjects, "cores": a.cores, "example_s": round(t_example, 2), "workflow_wall_s": m["wall"], "workflow_cpu_s": m["cpu"], "peak_mib": m["peak"], **{f"{k}_jobs": v[0] for k, v in rules.items()}, **{f"{k}_job_s": round(v[1], 2) for k, v in rules.items()}})
+            rows.append(
+                {
+                    "layout": layout,
+                    "trials": n,
+                    "subjects": subjects,
+                    "cores": a.cores,
+                    "example_s": round(t_example, 2),
+                    "workflow_wall_s": m["wall"],
+                    "workflow_cpu_s": m["cpu"],
+                    "peak_mib": m["peak"],
+                    **{f"{k}_jobs": v[0] for k, v in rules.items()},
+                    **{f"{k}_job_s": round(v[1], 2) for k, v in rules.items()},
+                }
+            )
             print(rows[-1], flush=True)
             shutil.rmtree(work)
     cols = list(dict.fromkeys(c for r in rows for c in r))

@@ -83,7 +83,9 @@ def paper_setup(n_trials: int):
     from bonepose.methods.gom import GomOptions
 
     cfg = config()
-    sim = SimulationSettings(seed=int(cfg["seed"]), trials=max(n_trials, int(cfg["trials"])), artefact=ArtefactSettings(**cfg["artefact"]))
+    sim = SimulationSettings(
+        seed=int(cfg["seed"]), trials=max(n_trials, int(cfg["trials"])), artefact=ArtefactSettings(**cfg["artefact"])
+    )
     data = DataSettings(**cfg["data"]).under(ROOT)
     model = calibrate_experiment(data)
     truth = true_motion(model, data, TruthSettings(**cfg["truth"]), GomOptions(**cfg["gom"]))
@@ -121,14 +123,32 @@ def throughput(repeats: int) -> dict[str, tuple[float, str]]:
         print(f"  {name:28s} {n:6d} frames  {t * 1e3:9.2f} ms  {n / t:10.0f} frames/s", flush=True)
 
     gom.reconstruct_many(model, trials, gom.GomOptions(backend="numba"))
-    t_c, t_numba = median_times_alternated([lambda: gom.reconstruct_many(model, trials), lambda: gom.reconstruct_many(model, trials, gom.GomOptions(backend="numba"))], max(repeats, 9))
+    t_c, t_numba = median_times_alternated(
+        [
+            lambda: gom.reconstruct_many(model, trials),
+            lambda: gom.reconstruct_many(model, trials, gom.GomOptions(backend="numba")),
+        ],
+        max(repeats, 9),
+    )
     add("gom_batched_c", frames, t_c)
     add("gom_batched_numba", frames, t_numba)
-    add("gom_batched_numpy", frames, median_time(lambda: gom.reconstruct_many(model, trials, gom.GomOptions(backend="numpy")), repeats))
+    add(
+        "gom_batched_numpy",
+        frames,
+        median_time(lambda: gom.reconstruct_many(model, trials, gom.GomOptions(backend="numpy")), repeats),
+    )
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)
-        add("least_squares_per_frame", few_frames, median_time(lambda: [gom.reconstruct_reference(model, t) for t in few], repeats))
-    add("python_gauss_newton_per_frame", few_frames, median_time(lambda: [python_gauss_newton(model, t) for t in few], repeats))
+        add(
+            "least_squares_per_frame",
+            few_frames,
+            median_time(lambda: [gom.reconstruct_reference(model, t) for t in few], repeats),
+        )
+    add(
+        "python_gauss_newton_per_frame",
+        few_frames,
+        median_time(lambda: [python_gauss_newton(model, t) for t in few], repeats),
+    )
     with open(OUT / "gom_throughput.csv", "w") as f:
         f.write("solver,frames,seconds,frames_per_s\n")
         for r in rows:
@@ -217,7 +237,10 @@ def opensim_vs_gom(repeats: int) -> dict[str, tuple[float, str]]:
         out["opensim_fps"] = (1.0 / per_frame, "frames/s")
         out["opensim_fps_with_startup"] = (n / t_all, "frames/s")
         out["gom_vs_opensim_ratio"] = (out["gom_bilateral_fps"][0] / out["opensim_fps"][0], "x")
-        out["gom_vs_opensim_ratio_with_startup"] = (out["gom_bilateral_fps_with_startup"][0] / out["opensim_fps_with_startup"][0], "x")
+        out["gom_vs_opensim_ratio_with_startup"] = (
+            out["gom_bilateral_fps_with_startup"][0] / out["opensim_fps_with_startup"][0],
+            "x",
+        )
         rows.append(("opensim_ik_tool", n, per_frame * n, t_all))
     with open(OUT / "opensim.csv", "w") as f:
         f.write("solver,frames,solve_s,with_startup_s,frames_per_s,frames_per_s_with_startup\n")
@@ -256,7 +279,11 @@ def long_trial(n_frames: int) -> None:
     t0 = time.perf_counter()
     rec = gom.reconstruct_chunked(model, markers, chunk_frames=5000)
     dt = time.perf_counter() - t0
-    print(json.dumps({"frames": n_frames, "seconds": dt, "peak_mb": own_peak_mb(), "converged": float(rec.converged.mean())}))
+    print(
+        json.dumps(
+            {"frames": n_frames, "seconds": dt, "peak_mb": own_peak_mb(), "converged": float(rec.converged.mean())}
+        )
+    )
 
 
 def scaling(repeats: int) -> dict[str, tuple[float, str]]:
@@ -273,14 +300,23 @@ def scaling(repeats: int) -> dict[str, tuple[float, str]]:
         rows.append(("trials", n, n * 47, t, float("nan")))
         print(f"  trials {n:6d}: {n * 47:7d} frames {t:8.3f} s  {n * 47 / t:9.0f} frames/s", flush=True)
     for n in (47, 1000, 10000, 100000):
-        r = subprocess.run([sys.executable, __file__, "--long-trial", str(n)], capture_output=True, text=True, check=True)
+        r = subprocess.run(
+            [sys.executable, __file__, "--long-trial", str(n)], capture_output=True, text=True, check=True
+        )
         d = json.loads(r.stdout.strip().splitlines()[-1])
         rows.append(("frames", n, n, d["seconds"], d["peak_mb"]))
-        print(f"  frames {n:7d}: {d['seconds']:8.3f} s  {n / d['seconds']:9.0f} frames/s  peak {d['peak_mb']:.0f} MB", flush=True)
+        print(
+            f"  frames {n:7d}: {d['seconds']:8.3f} s  {n / d['seconds']:9.0f} frames/s  peak {d['peak_mb']:.0f} MB",
+            flush=True,
+        )
     cfg = config()["realdata"]["opensim"]
     st, tr = read_trc(ROOT / cfg["static"]), read_trc(ROOT / cfg["trial"])
     mmap = load_markermap(ROOT / cfg["marker_map"])
-    for S, m in ((3, model), (5, calibrate(st, mmap, ("right", "left"))), (7, calibrate(st, mmap, ("right", "left"), feet="ball"))):
+    for S, m in (
+        (3, model),
+        (5, calibrate(st, mmap, ("right", "left"))),
+        (7, calibrate(st, mmap, ("right", "left"), feet="ball")),
+    ):
         if S == 3:
             mk = np.concatenate(trials[:64])
         else:
@@ -289,7 +325,10 @@ def scaling(repeats: int) -> dict[str, tuple[float, str]]:
         gom.reconstruct(m, mk[:50])
         t = median_time(lambda m=m, mk=mk: gom.reconstruct(m, mk), repeats)
         rows.append(("segments", S, len(mk), t, float("nan")))
-        print(f"  segments {S}: {len(mk)} frames {t:8.3f} s  {len(mk) / t:9.0f} frames/s ({m.n_dof} DOF, {len(m.marker_labels)} markers)", flush=True)
+        print(
+            f"  segments {S}: {len(mk)} frames {t:8.3f} s  {len(mk) / t:9.0f} frames/s ({m.n_dof} DOF, {len(m.marker_labels)} markers)",
+            flush=True,
+        )
     with open(OUT / "scaling.csv", "w") as f:
         f.write("axis,size,frames,seconds,peak_mb\n")
         for r in rows:

@@ -69,7 +69,14 @@ def main() -> None:
         long_trc(big, a.frames)
         long_trc(small, 7000)  # just under 10 MB
         read = [py, "-c", f"from bonepose.io.trc import read_trc; read_trc({str(big)!r})"]
-        run = [cli, "reconstruct", "--static", str(S01 / "subject01_static.trc"), "--markers", str(ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml")]
+        run = [
+            cli,
+            "reconstruct",
+            "--static",
+            str(S01 / "subject01_static.trc"),
+            "--markers",
+            str(ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml"),
+        ]
         t_read, m_read = measure(read)
         t_small, m_small = measure([*run, "--trial", str(small), "--out", str(Path(tmp) / "o_small")])
         t_cli, m_cli = measure([*run, "--trial", str(big), "--out", str(Path(tmp) / "o_big")])

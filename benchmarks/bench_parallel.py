@@ -53,7 +53,14 @@ def main() -> None:
     print(f"{a.frames} frames: one batch {s:.2f} s, {a.workers} workers {p:.2f} s, speed-up {s / p:.2f}")
     out = ROOT / "results" / "bench"
     out.mkdir(parents=True, exist_ok=True)
-    update_summary(out / "summary.csv", {f"parallel_speedup_{a.workers}_cores": (s / p, "x"), "gom_100k_frames_serial_s": (s, "s"), f"gom_100k_frames_{a.workers}_workers_s": (p, "s")})
+    update_summary(
+        out / "summary.csv",
+        {
+            f"parallel_speedup_{a.workers}_cores": (s / p, "x"),
+            "gom_100k_frames_serial_s": (s, "s"),
+            f"gom_100k_frames_{a.workers}_workers_s": (p, "s"),
+        },
+    )
 
 
 if __name__ == "__main__":

@@ -94,10 +94,22 @@ def main() -> None:
     work = sum(w for _n, w in stages.values())
     jobs = sum(n_ for n_, _w in stages.values())
     pc, pn = statistics.median(paper_clean), statistics.median(paper_noop)
-    update_summary(out / "summary.csv", {"workflow_clean_s": (c, "s"), "workflow_noop_s": (n, "s"), "workflow_paper_clean_s": (pc, "s"), "workflow_paper_noop_s": (pn, "s")})
+    update_summary(
+        out / "summary.csv",
+        {
+            "workflow_clean_s": (c, "s"),
+            "workflow_noop_s": (n, "s"),
+            "workflow_paper_clean_s": (pc, "s"),
+            "workflow_paper_noop_s": (pn, "s"),
+        },
+    )
     print(f"clean run, --cores {a.cores}: median {c:.1f} s of {clean}; no-op: median {n:.2f} s of {noop}")
-    print(f"the paper alone (snakemake paper): clean median {pc:.1f} s of {paper_clean}; no-op median {pn:.2f} s of {paper_noop}")
-    print(f"{jobs} jobs ran {work:.1f} s in all (start-up included); the rest of {a.cores} x {c:.1f} s is Snakemake's scheduling and idle cores")
+    print(
+        f"the paper alone (snakemake paper): clean median {pc:.1f} s of {paper_clean}; no-op median {pn:.2f} s of {paper_noop}"
+    )
+    print(
+        f"{jobs} jobs ran {work:.1f} s in all (start-up included); the rest of {a.cores} x {c:.1f} s is Snakemake's scheduling and idle cores"
+    )
     for s, (nj, w) in stages.items():
         print(f"  {s:16s} {nj:3d} jobs  {w:6.2f} s")
 

@@ -51,7 +51,13 @@ def run_once(cmd: list[str], *, env: dict | None = None, cwd: str | None = None,
     gnu = os.access(GNU_TIME, os.X_OK)
     with tempfile.TemporaryFile() as errf, tempfile.NamedTemporaryFile("r", suffix=".time") as tf:
         t0 = time.monotonic()
-        proc = subprocess.Popen(([GNU_TIME, "-f", "%e %U %S %M", "-o", tf.name] if gnu else []) + cmd, stdout=subprocess.DEVNULL, stderr=errf, env=env, cwd=cwd)
+        proc = subprocess.Popen(
+            ([GNU_TIME, "-f", "%e %U %S %M", "-o", tf.name] if gnu else []) + cmd,
+            stdout=subprocess.DEVNULL,
+            stderr=errf,
+            env=env,
+            cwd=cwd,
+        )
         deadline = t0 + timeout
         while True:
             pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
@@ -76,7 +82,14 @@ def run_once(cmd: list[str], *, env: dict | None = None, cwd: str | None = None,
 
 def _summary(rs: list[Run]) -> Summary:
     walls = [r.wall_s for r in rs]
-    return Summary(statistics.median(walls), statistics.median(r.cpu_s for r in rs), statistics.median(r.peak_mb for r in rs), min(walls), max(walls), len(rs))
+    return Summary(
+        statistics.median(walls),
+        statistics.median(r.cpu_s for r in rs),
+        statistics.median(r.peak_mb for r in rs),
+        min(walls),
+        max(walls),
+        len(rs),
+    )
 
 
 def runs(cmd: list[str], n: int = 5, warmup: int = 1, **kw) -> Summary:

@@ -52,10 +52,18 @@ def beyond_table(tables: Path) -> str:
         for k, method in enumerate(BEYOND_METHODS):
             cells = []
             for _, table, joint, component in BEYOND_COLUMNS:
-                row = err[(err.table == table) & (err.method == method) & (err.joint == joint) & (err.component == component) & (err.side == "right")]
+                row = err[
+                    (err.table == table)
+                    & (err.method == method)
+                    & (err.joint == joint)
+                    & (err.component == component)
+                    & (err.side == "right")
+                ]
                 v = f"{float(row['mean'].iloc[0]):.2f}"
                 if method != "gom":
-                    t = vs[(vs.method == method) & (vs.joint == joint) & (vs.component == component) & (vs.side == "right")]
+                    t = vs[
+                        (vs.method == method) & (vs.joint == joint) & (vs.component == component) & (vs.side == "right")
+                    ]
                     p, d = float(t["p_holm"].iloc[0]), float(t["mean_difference"].iloc[0])
                     v = (f"**{v}**" if d < 0 else f"{v}†") if p < 0.05 else v
                 cells.append(v)
@@ -75,7 +83,9 @@ def seed_orderings_table(tables: Path) -> str:
     for _, g in o.groupby("ordering", sort=False):
         held = g["holds"].map(_bool)
         failed = ", ".join(str(s) for s in g.loc[~held, "seed"])
-        lines.append(f"| {g['statement'].iloc[0]} | {int(held.sum())} of {n}" + (f" (not {failed})" if failed else "") + " |")
+        lines.append(
+            f"| {g['statement'].iloc[0]} | {int(held.sum())} of {n}" + (f" (not {failed})" if failed else "") + " |"
+        )
     return "\n".join(lines)
 
 
@@ -85,11 +95,19 @@ def seed_cells_table(tables: Path) -> str:
     c = c[c.side == "right"]
     c["component"] = _component(c)
     n = int(c["n_seeds"].iloc[0])
-    cols = [("hip add. °", "joint_angle_errors", "hip", "adduction"), ("hip rot. °", "joint_angle_errors", "hip", "rotation"),
-            ("knee add. °", "joint_angle_errors", "knee", "adduction"), ("knee rot. °", "joint_angle_errors", "knee", "rotation"),
-            ("hip disl. cm", "joint_dislocation", "hip", ""), ("knee disl. cm", "joint_dislocation", "knee", ""),
-            ("HJC cm", "joint_centre_errors", "HJC", "")]
-    lines = [f"| method (mean ± SD over {n} seeds) | " + " | ".join(x[0] for x in cols) + " |", "|" + "---|" * (len(cols) + 1)]
+    cols = [
+        ("hip add. °", "joint_angle_errors", "hip", "adduction"),
+        ("hip rot. °", "joint_angle_errors", "hip", "rotation"),
+        ("knee add. °", "joint_angle_errors", "knee", "adduction"),
+        ("knee rot. °", "joint_angle_errors", "knee", "rotation"),
+        ("hip disl. cm", "joint_dislocation", "hip", ""),
+        ("knee disl. cm", "joint_dislocation", "knee", ""),
+        ("HJC cm", "joint_centre_errors", "HJC", ""),
+    ]
+    lines = [
+        f"| method (mean ± SD over {n} seeds) | " + " | ".join(x[0] for x in cols) + " |",
+        "|" + "---|" * (len(cols) + 1),
+    ]
     for method in ("dm", "som", "ta", "ba", "gom"):
         cells = []
         for _, table, joint, comp in cols:
@@ -104,9 +122,17 @@ def seed_cells_table(tables: Path) -> str:
 
 def centre_study_table(tables: Path) -> str:
     """The centre study at 2 cm along each axis, and at the true centre: GOM, GOM_SC and SOM (right side), with gom_sc's Holm-adjusted tests."""
-    cols = [("HJC cm", "joint_centre_error_cm", "HJC", ""), ("hip flex. °", "angle_rms_deg", "hip", "flexion"), ("hip add. °", "angle_rms_deg", "hip", "adduction"),
-            ("hip rot. °", "angle_rms_deg", "hip", "rotation"), ("knee flex. °", "angle_rms_deg", "knee", "flexion")]
-    lines = ["| artefact | hip centre | method | " + " | ".join(c[0] for c in cols) + " |", "|" + "---|" * (len(cols) + 3)]
+    cols = [
+        ("HJC cm", "joint_centre_error_cm", "HJC", ""),
+        ("hip flex. °", "angle_rms_deg", "hip", "flexion"),
+        ("hip add. °", "angle_rms_deg", "hip", "adduction"),
+        ("hip rot. °", "angle_rms_deg", "hip", "rotation"),
+        ("knee flex. °", "angle_rms_deg", "knee", "flexion"),
+    ]
+    lines = [
+        "| artefact | hip centre | method | " + " | ".join(c[0] for c in cols) + " |",
+        "|" + "---|" * (len(cols) + 3),
+    ]
     for artefact in ("sinusoid", "joint_driven"):
         t = pd.read_csv(tables / f"centre_study_{artefact}.csv")
         t = t[t.side == "right"]
@@ -119,13 +145,29 @@ def centre_study_table(tables: Path) -> str:
             for method in ("gom", "gom_sc", "som"):
                 cells = []
                 for _, measure, joint, comp in cols:
-                    r = t[(t.condition == cond) & (t.method == method) & (t.measure == measure) & (t.joint == joint) & (t.component == comp)].iloc[0]
+                    r = t[
+                        (t.condition == cond)
+                        & (t.method == method)
+                        & (t.measure == measure)
+                        & (t.joint == joint)
+                        & (t.component == comp)
+                    ].iloc[0]
                     v = f"{r['mean']:.2f}"
                     if method == "gom_sc":
-                        x = vs[(vs.condition == cond) & (vs.method == method) & (vs.measure == measure) & (vs.joint == joint) & (vs.component == comp)].iloc[0]
+                        x = vs[
+                            (vs.condition == cond)
+                            & (vs.method == method)
+                            & (vs.measure == measure)
+                            & (vs.joint == joint)
+                            & (vs.component == comp)
+                        ].iloc[0]
                         v = (f"**{v}**" if x["mean_difference"] < 0 else f"{v}†") if x["p_holm"] < 0.05 else v
                     cells.append(v)
-                lines.append(f"| {artefact if first else ''} | {cond if method == 'gom' else ''} | {method.upper()} | " + " | ".join(cells) + " |")
+                lines.append(
+                    f"| {artefact if first else ''} | {cond if method == 'gom' else ''} | {method.upper()} | "
+                    + " | ".join(cells)
+                    + " |"
+                )
                 first = False
     return "\n".join(lines)
 
@@ -134,25 +176,64 @@ def cgm1_study_table(tables: Path) -> str:
     """The CGM1 study, right side: CGM1 frame by frame against GOM on CGM1, per artefact model, with GOM's trials better and Holm's p."""
     t = pd.read_csv(tables / "cgm1_study.csv")
     vs = pd.read_csv(tables / "cgm1_study_vs_pig.csv")
-    rows = [("PelvisAngles", "sagittal", "pelvic tilt °"), ("PelvisAngles", "frontal", "pelvic obliquity °"), ("HipAngles", "sagittal", "hip flexion °"),
-            ("HipAngles", "frontal", "hip adduction °"), ("HipAngles", "transverse", "hip rotation °"), ("KneeAngles", "sagittal", "knee flexion °"),
-            ("KneeAngles", "frontal", "knee adduction °"), ("KneeAngles", "transverse", "knee rotation °"), ("KJC", "distance", "KJC cm"), ("AJC", "distance", "AJC cm")]
-    lines = ["| artefact | measure | CGM1 frame by frame | GOM on CGM1 | GOM better (trials) | p (Holm) |", "|---|---|---|---|---|---|"]
+    rows = [
+        ("PelvisAngles", "sagittal", "pelvic tilt °"),
+        ("PelvisAngles", "frontal", "pelvic obliquity °"),
+        ("HipAngles", "sagittal", "hip flexion °"),
+        ("HipAngles", "frontal", "hip adduction °"),
+        ("HipAngles", "transverse", "hip rotation °"),
+        ("KneeAngles", "sagittal", "knee flexion °"),
+        ("KneeAngles", "frontal", "knee adduction °"),
+        ("KneeAngles", "transverse", "knee rotation °"),
+        ("KJC", "distance", "KJC cm"),
+        ("AJC", "distance", "AJC cm"),
+    ]
+    lines = [
+        "| artefact | measure | CGM1 frame by frame | GOM on CGM1 | GOM better (trials) | p (Holm) |",
+        "|---|---|---|---|---|---|",
+    ]
     for artefact in dict.fromkeys(t.artefact):
         first = True
         for output, comp, name in rows:
-            cell = {m: t[(t.artefact == artefact) & (t.method == m) & (t.output == output) & (t.side == "right") & (t.component == comp)].iloc[0] for m in ("pig", "gom")}
-            x = vs[(vs.artefact == artefact) & (vs.output == output) & (vs.side == "right") & (vs.component == comp)].iloc[0]
+            cell = {
+                m: t[
+                    (t.artefact == artefact)
+                    & (t.method == m)
+                    & (t.output == output)
+                    & (t.side == "right")
+                    & (t.component == comp)
+                ].iloc[0]
+                for m in ("pig", "gom")
+            }
+            x = vs[
+                (vs.artefact == artefact) & (vs.output == output) & (vs.side == "right") & (vs.component == comp)
+            ].iloc[0]
             g = f"{cell['gom']['mean']:.2f}"
             if x["p_holm"] < 0.05:
                 g = f"**{g}**" if x["mean_difference"] < 0 else f"{g}†"
-            lines.append(f"| {artefact if first else ''} | {name} | {cell['pig']['mean']:.2f} | {g} | {int(x['method_better_trials'])}/{int(x['n_trials'])} | {x['p_holm']:.1g} |")
+            lines.append(
+                f"| {artefact if first else ''} | {name} | {cell['pig']['mean']:.2f} | {g} | {int(x['method_better_trials'])}/{int(x['n_trials'])} | {x['p_holm']:.1g} |"
+            )
             first = False
     return "\n".join(lines)
 
 
-FIDELITY_FACTORS = [("draw", ["coordinate", "marker", "direction"]), ("amplitude", ["peak", "peak_to_peak"]), ("omega", ["angular", "ordinary"]), ("markers", [4, 8, 12]), ("spread", [1.0, 0.5, 2.0]), ("dislocation", ["mean", "rms"])]
-FIDELITY_DEFAULT = {"draw": "coordinate", "amplitude": "peak", "omega": "angular", "markers": 4, "spread": 1.0, "dislocation": "mean"}
+FIDELITY_FACTORS = [
+    ("draw", ["coordinate", "marker", "direction"]),
+    ("amplitude", ["peak", "peak_to_peak"]),
+    ("omega", ["angular", "ordinary"]),
+    ("markers", [4, 8, 12]),
+    ("spread", [1.0, 0.5, 2.0]),
+    ("dislocation", ["mean", "rms"]),
+]
+FIDELITY_DEFAULT = {
+    "draw": "coordinate",
+    "amplitude": "peak",
+    "omega": "angular",
+    "markers": 4,
+    "spread": 1.0,
+    "dislocation": "mean",
+}
 FIDELITY_CELLS = [("dm", "hip"), ("dm", "knee"), ("som", "hip"), ("som", "knee")]
 
 
@@ -167,7 +248,12 @@ def fidelity_table(tables: Path) -> str:
     tr = pd.read_csv(tables / "fidelity_dm_triplets.csv")
     n = int(t["trials"].iloc[0])
     head = "| reading | DM hip | DM knee | SOM hip | SOM knee | worst |"
-    lines = [f"Expected dislocations (cm; mean over {n} trials, their difference from the paper's 3.88, 3.24, 1.33, 0.69 cm), each factor changed alone from the default:", "", head, "|---|---|---|---|---|---|"]
+    lines = [
+        f"Expected dislocations (cm; mean over {n} trials, their difference from the paper's 3.88, 3.24, 1.33, 0.69 cm), each factor changed alone from the default:",
+        "",
+        head,
+        "|---|---|---|---|---|---|",
+    ]
     for factor, levels in FIDELITY_FACTORS:
         for level in levels:
             if level == FIDELITY_DEFAULT[factor] and factor != "draw":
@@ -175,15 +261,36 @@ def fidelity_table(tables: Path) -> str:
             q = t
             for k, v in {**FIDELITY_DEFAULT, factor: level}.items():
                 q = q[q[k] == v]
-            lines.append(_fidelity_row(q.iloc[0], "the default (per coordinate, peak, angular, 4 markers, spread 1, mean)" if level == FIDELITY_DEFAULT[factor] else f"{factor}: {level}"))
-    lines += ["", "The five closest of all the grid's readings (draw/amplitude/ω/markers/spread, dislocation):", "", head, "|---|---|---|---|---|---|"]
+            lines.append(
+                _fidelity_row(
+                    q.iloc[0],
+                    "the default (per coordinate, peak, angular, 4 markers, spread 1, mean)"
+                    if level == FIDELITY_DEFAULT[factor]
+                    else f"{factor}: {level}",
+                )
+            )
+    lines += [
+        "",
+        "The five closest of all the grid's readings (draw/amplitude/ω/markers/spread, dislocation):",
+        "",
+        head,
+        "|---|---|---|---|---|---|",
+    ]
     best = t.sort_values("max_abs_vs_paper", kind="stable").head(5)
     lines += [_fidelity_row(r, f"{r['reading']}, {r['dislocation']}") for _, r in best.iterrows()]
-    lines += ["", "DM's every ordered marker triplet (origin, X marker, plane marker), the default reading, time-averaged (cm):", "", "| joint | triplet pairs | min | median | max | the default (each segment's first three) |", "|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        "DM's every ordered marker triplet (origin, X marker, plane marker), the default reading, time-averaged (cm):",
+        "",
+        "| joint | triplet pairs | min | median | max | the default (each segment's first three) |",
+        "|---|---|---|---|---|---|",
+    ]
     default_dm = t[(t.reading == "coordinate/peak/angular/m4/s1") & (t.dislocation == "mean")].iloc[0]
     for joint in ("hip", "knee"):
         d = tr[tr.joint == joint].dislocation_cm
-        lines.append(f"| {joint} | {d.size} | {d.min():.2f} | {d.median():.2f} | {d.max():.2f} | {default_dm[f'dm_{joint}_expected_cm']:.2f} |")
+        lines.append(
+            f"| {joint} | {d.size} | {d.min():.2f} | {d.median():.2f} | {d.max():.2f} | {default_dm[f'dm_{joint}_expected_cm']:.2f} |"
+        )
     b = best.iloc[0]
     within = int((t.max_abs_vs_paper <= 0.2).sum())
     low = t[t.som_knee_expected_cm <= 0.69]
@@ -200,7 +307,14 @@ def fidelity_table(tables: Path) -> str:
 
 
 PAPER_METHODS = ["dm", "som", "ta", "ba", "gom"]
-ANGLE_COLUMNS = [("hip", "flexion"), ("hip", "adduction"), ("hip", "rotation"), ("knee", "flexion"), ("knee", "adduction"), ("knee", "rotation")]
+ANGLE_COLUMNS = [
+    ("hip", "flexion"),
+    ("hip", "adduction"),
+    ("hip", "rotation"),
+    ("knee", "flexion"),
+    ("knee", "adduction"),
+    ("knee", "rotation"),
+]
 
 
 def _pm(mean: float, sd: float, bold: bool) -> str:
@@ -212,7 +326,10 @@ def angle_errors_table(tables: Path) -> str:
     """The headline: each paper method's mean |joint-angle error| ± SD over the 20 trials (deg, right side)."""
     df = pd.read_csv(tables / "joint_angle_errors.csv")
     df = df[df["side"] == "right"].set_index(["method", "joint", "component"])
-    lines = ["| method | " + " | ".join(f"{j} {c}" for j, c in ANGLE_COLUMNS) + " |", "|" + "---|" * (len(ANGLE_COLUMNS) + 1)]
+    lines = [
+        "| method | " + " | ".join(f"{j} {c}" for j, c in ANGLE_COLUMNS) + " |",
+        "|" + "---|" * (len(ANGLE_COLUMNS) + 1),
+    ]
     for m in PAPER_METHODS:
         bold = m == "gom"
         cells = [_pm(df.loc[(m, j, c), "mean_abs_deg"], df.loc[(m, j, c), "sd_deg"], bold) for j, c in ANGLE_COLUMNS]
@@ -228,14 +345,21 @@ def distances_table(tables: Path) -> str:
     jc = jc[jc["side"] == "right"].set_index(["method", "joint_centre"])
     paper = pd.read_csv(tables / "paper_comparison.csv")
     paper = paper[paper["quantity"] == "dislocation"].set_index(["method", "joint"])["paper"]
-    lines = ["| method | hip dislocation | knee dislocation | paper (hip, knee) | HJC error | KJC error | AJC error |", "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| method | hip dislocation | knee dislocation | paper (hip, knee) | HJC error | KJC error | AJC error |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for m in PAPER_METHODS:
         bold = m == "gom"
         cells = []
         for j in ("hip", "knee"):
             mean, sd = dis.loc[(m, j), "mean_cm"], dis.loc[(m, j), "sd_cm"]
             cells.append("0" if mean == 0.0 and sd == 0.0 else _pm(mean, sd, False))
-        cells.append(f"{float(paper[(m, 'hip')]):g}, {float(paper[(m, 'knee')]):g}" if (m, "hip") in paper.index else "not in the paper")
+        cells.append(
+            f"{float(paper[(m, 'hip')]):g}, {float(paper[(m, 'knee')]):g}"
+            if (m, "hip") in paper.index
+            else "not in the paper"
+        )
         cells += [_pm(jc.loc[(m, c), "mean_cm"], jc.loc[(m, c), "sd_cm"], bold) for c in ("HJC", "KJC", "AJC")]
         lines.append(f"| {'**GOM**' if bold else m.upper()} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -280,7 +404,10 @@ def main(argv: list[str] | None = None) -> int:
     new = render(old, a.baselines, required=README_TABLES)
     if a.check:
         if new != old:
-            print(f"readme_tables: {a.readme}: its tables differ from {a.baselines}; run python docs/readme_tables.py", file=sys.stderr)
+            print(
+                f"readme_tables: {a.readme}: its tables differ from {a.baselines}; run python docs/readme_tables.py",
+                file=sys.stderr,
+            )
             return 1
         return 0
     if new != old:

@@ -26,7 +26,9 @@ def load_config(path: Path = ROOT / "config.yaml") -> dict:
 
 def simulation_settings(cfg: dict) -> SimulationSettings:
     """The config's draw of trials, as the simulate rule builds it."""
-    return SimulationSettings(seed=int(cfg["seed"]), trials=int(cfg["trials"]), artefact=ArtefactSettings(**cfg["artefact"]))
+    return SimulationSettings(
+        seed=int(cfg["seed"]), trials=int(cfg["trials"]), artefact=ArtefactSettings(**cfg["artefact"])
+    )
 
 
 @pytest.fixture(scope="session")

@@ -40,19 +40,42 @@ def scratch_copy(dest: Path) -> Path:
     return dest
 
 
-def cohort_run(workdir: Path, *args: str, subjects: int = 2, trials: int = 2, real: bool = False, timeout: float = 600) -> subprocess.CompletedProcess:
+def cohort_run(
+    workdir: Path, *args: str, subjects: int = 2, trials: int = 2, real: bool = False, timeout: float = 600
+) -> subprocess.CompletedProcess:
     """Write the example cohort (``subjects`` synthetic subjects of ``trials`` trials, the real two with ``real``) into
     ``workdir``'s results/cohort_example and run the cohort workflow on it with ``args``."""
-    cmd = [sys.executable, "-m", "bonepose.cohort.example", "results/cohort_example", "--subjects", str(subjects), "--trials", str(trials), "--root", str(workdir)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "bonepose.cohort.example",
+        "results/cohort_example",
+        "--subjects",
+        str(subjects),
+        "--trials",
+        str(trials),
+        "--root",
+        str(workdir),
+    ]
     subprocess.run(cmd + ([] if real else ["--no-real"]), cwd=workdir, check=True, capture_output=True, timeout=120)
-    return subprocess.run([str(SNAKEMAKE), "--configfile", "config/cohort.yaml", *args], cwd=workdir, capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [str(SNAKEMAKE), "--configfile", "config/cohort.yaml", *args],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def same_tree(a: Path, b: Path, *, at_least: int) -> None:
     """Every file under ``a`` (logs and benchmarks aside) is under ``b`` with the same bytes, recordings with the same logical content."""
     from bonepose._workflow.regression import recording_digest
 
-    files = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file() and not ({"logs", ".benchmarks"} & set(p.relative_to(a).parts)))
+    files = sorted(
+        p.relative_to(a)
+        for p in a.rglob("*")
+        if p.is_file() and not ({"logs", ".benchmarks"} & set(p.relative_to(a).parts))
+    )
     assert len(files) >= at_least, len(files)
     for rel in files:
         assert (b / rel).is_file(), f"{rel} is missing from {b}"
@@ -108,8 +131,12 @@ def small_config(workdir: Path, trials: int = 4) -> dict:
         cfg["realdata"]["enabled"] = False
         cfg["seed_study"]["seeds"] = [cfg["seed"], 1, 2]
         cfg["centre_study"].update(trials=3, artefact_models=["sinusoid"], offsets_m=[0.02], score_scales=[0.0, 1.0])
-        cfg["cgm1_study"]["enabled"] = False  # the default run and tests/test_cgm1_gom.py cover it; one sbatch job less on SLURM
-        cfg["fidelity"].update(trials=6, sample=3, markers=[4, 8], spreads=[1.0])  # the stage's whole path, 24 readings of 6 trials
+        cfg["cgm1_study"]["enabled"] = (
+            False  # the default run and tests/test_cgm1_gom.py cover it; one sbatch job less on SLURM
+        )
+        cfg["fidelity"].update(
+            trials=6, sample=3, markers=[4, 8], spreads=[1.0]
+        )  # the stage's whole path, 24 readings of 6 trials
 
     return write_config(workdir, edit, trials=trials)
 
@@ -153,7 +180,18 @@ def run_cli(*args: str) -> CliResult:
 
 
 #: The result files two runs of the workflow are compared on.
-COMPARED = ("tables/*.csv", "figures/*.png", "reconstructions/*/*.parquet", "trials/*/*", "angles/*/*.csv", "errors/*/*.csv", "truth/*", "calibration/model.json", "realdata/*/*.parquet", "realdata/*/*.json")
+COMPARED = (
+    "tables/*.csv",
+    "figures/*.png",
+    "reconstructions/*/*.parquet",
+    "trials/*/*",
+    "angles/*/*.csv",
+    "errors/*/*.csv",
+    "truth/*",
+    "calibration/model.json",
+    "realdata/*/*.parquet",
+    "realdata/*/*.json",
+)
 
 
 def same_outputs(a: Path, b: Path, *, at_least: int = 250) -> None:

@@ -94,7 +94,9 @@ def cluster(d: Path) -> Iterator[dict[str, str]]:
     conf.write_text(_conf(d, host))
     env = dict(os.environ, SLURM_CONF=str(conf))
     munge_pid = Path("/run/munge/munged.pid")
-    subprocess.run(["install", "-d", "-o", "munge", "-g", "munge", "/run/munge", "/var/lib/munge", "/var/log/munge"], check=True)
+    subprocess.run(
+        ["install", "-d", "-o", "munge", "-g", "munge", "/run/munge", "/var/lib/munge", "/var/log/munge"], check=True
+    )
     if not Path("/etc/munge/munge.key").exists():
         subprocess.run(["mungekey", "-c"], check=True)
     started = []

@@ -19,7 +19,18 @@ from helpers import GAIT, MAPS, PIG, STATIC, WALK, run_cli, scratch_copy, snakem
 def reconstruct_cli(tmp_path, *, static=STATIC, trial=WALK, markers=GAIT, extra=()) -> tuple[int, str, Path]:
     """``bonepose reconstruct`` on the given inputs, into ``tmp_path/out``: (exit status, stderr, the out folder)."""
     out = tmp_path / "out"
-    r = run_cli("reconstruct", "--static", str(static), "--trial", str(trial), "--markers", str(markers), "--out", str(out), *extra)
+    r = run_cli(
+        "reconstruct",
+        "--static",
+        str(static),
+        "--trial",
+        str(trial),
+        "--markers",
+        str(markers),
+        "--out",
+        str(out),
+        *extra,
+    )
     return r.returncode, r.stderr, out
 
 
@@ -45,12 +56,21 @@ TRC_CASES = {
     "truncated": (lambda L: L[:40], ["rows (truncated?)"]),
     "empty": (lambda L: [], ["expected 5 header lines"]),
     "wrong first line": (lambda L: ["XYZ"] + L[1:], ["line 1", "PathFileType"]),
-    "missing header field": (lambda L: L[:1] + [L[1].replace("Units", "Unitz")] + L[2:], ["header field Units", "missing"]),
+    "missing header field": (
+        lambda L: L[:1] + [L[1].replace("Units", "Unitz")] + L[2:],
+        ["header field Units", "missing"],
+    ),
     "unknown units": (lambda L: L[:2] + [L[2].replace("mm", "inch")] + L[3:], ["header field Units", "'inch'"]),
     "non-numeric cell": (lambda L: L[:9] + [L[9].replace("\t", "\tx1\t", 3)] + L[10:], ["line 10"]),
     "column count mismatch": (lambda L: L[:12] + ["\t".join(L[12].split("\t")[:-4])] + L[13:], ["line 13", "columns"]),
-    "duplicated labels": (lambda L: L[:3] + [L[3].replace("L.ASIS", "R.ASIS")] + L[4:], ["duplicated marker labels: R.ASIS"]),
-    "NumMarkers mismatch": (lambda L: L[:2] + [L[2].replace("\t49\t", "\t48\t")] + L[3:], ["NumMarkers=48", "49 labels"]),
+    "duplicated labels": (
+        lambda L: L[:3] + [L[3].replace("L.ASIS", "R.ASIS")] + L[4:],
+        ["duplicated marker labels: R.ASIS"],
+    ),
+    "NumMarkers mismatch": (
+        lambda L: L[:2] + [L[2].replace("\t49\t", "\t48\t")] + L[3:],
+        ["NumMarkers=48", "49 labels"],
+    ),
     "zero rate": (lambda L: L[:2] + ["0.00" + L[2][5:]] + L[3:], ["DataRate", "positive"]),
 }
 
@@ -86,14 +106,18 @@ def test_binary_file_as_trc(tmp_path):
 def test_truncated_c3d(tmp_path):
     p = tmp_path / "cut.c3d"
     p.write_bytes((PIG / "Movement_trial.c3d").read_bytes()[:5000])
-    rc, err, out = reconstruct_cli(tmp_path, static=PIG / "Static_trial.c3d", trial=p, markers=MAPS / "plugin_gait.yaml")
+    rc, err, out = reconstruct_cli(
+        tmp_path, static=PIG / "Static_trial.c3d", trial=p, markers=MAPS / "plugin_gait.yaml"
+    )
     assert_refused(rc, err, out, "cut.c3d", "do not fit in the file")
 
 
 def test_text_file_named_c3d(tmp_path):
     p = tmp_path / "fake.c3d"
     p.write_text("not a c3d\n" * 100)
-    rc, err, out = reconstruct_cli(tmp_path, static=p, trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml")
+    rc, err, out = reconstruct_cli(
+        tmp_path, static=p, trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml"
+    )
     assert_refused(rc, err, out, "fake.c3d", "C3D")
 
 
@@ -108,7 +132,9 @@ def test_c3d_without_point_data(tmp_path):
     c["data"]["analogs"] = np.zeros((1, 2, 10))
     c["data"]["points"] = np.zeros((4, 0, 1))
     c.write(str(p))
-    rc, err, out = reconstruct_cli(tmp_path, static=PIG / "Static_trial.c3d", trial=p, markers=MAPS / "plugin_gait.yaml")
+    rc, err, out = reconstruct_cli(
+        tmp_path, static=PIG / "Static_trial.c3d", trial=p, markers=MAPS / "plugin_gait.yaml"
+    )
     assert_refused(rc, err, out, "empty.c3d", "no point data")
 
 
@@ -198,7 +224,9 @@ def test_collinear_cluster_markers(method, tmp_path):
         P[:, L.index("R.Shank.Front")] = 0.5 * (a + b)
         return L, P
 
-    rc, err, out = reconstruct_cli(tmp_path, static=_trial_with(tmp_path, STATIC, collinear), extra=("--method", method))
+    rc, err, out = reconstruct_cli(
+        tmp_path, static=_trial_with(tmp_path, STATIC, collinear), extra=("--method", method)
+    )
     assert_refused(rc, err, out, "segment shank_r", "collinear", f"{method.upper()} cannot define a frame")
 
 
@@ -210,8 +238,16 @@ def test_movement_trial_missing_a_cluster_marker(tmp_path):
 
 def test_vsk_without_widths(tmp_path):
     p = tmp_path / "s.vsk"
-    p.write_text('<?xml version="1.0"?><KinematicModel><Parameters><StaticParameter NAME="Height" VALUE="1700"/></Parameters></KinematicModel>')
-    rc, err, out = reconstruct_cli(tmp_path, static=PIG / "Static_trial.c3d", trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml", extra=("--vsk", str(p)))
+    p.write_text(
+        '<?xml version="1.0"?><KinematicModel><Parameters><StaticParameter NAME="Height" VALUE="1700"/></Parameters></KinematicModel>'
+    )
+    rc, err, out = reconstruct_cli(
+        tmp_path,
+        static=PIG / "Static_trial.c3d",
+        trial=PIG / "Movement_trial.c3d",
+        markers=MAPS / "plugin_gait.yaml",
+        extra=("--vsk", str(p)),
+    )
     assert_refused(rc, err, out, "s.vsk: RightKneeWidth", "missing")
 
 
@@ -220,14 +256,29 @@ def test_out_through_a_symlink_is_refused(tmp_path):
     target.mkdir()
     link = tmp_path / "out"
     link.symlink_to(target)
-    r = run_cli("reconstruct", "--static", str(STATIC), "--trial", str(WALK), "--markers", str(GAIT), "--out", str(link))
+    r = run_cli(
+        "reconstruct", "--static", str(STATIC), "--trial", str(WALK), "--markers", str(GAIT), "--out", str(link)
+    )
     rc, err = r.returncode, r.stderr
     assert rc == 1 and "is a symbolic link" in err and not any(target.iterdir())
 
 
 def test_debug_shows_the_traceback(tmp_path):
     with pytest.raises(Exception, match="file not found"):
-        main(["--debug", "reconstruct", "--static", str(tmp_path / "gone.trc"), "--trial", str(WALK), "--markers", str(GAIT), "--out", str(tmp_path / "o")])
+        main(
+            [
+                "--debug",
+                "reconstruct",
+                "--static",
+                str(tmp_path / "gone.trc"),
+                "--trial",
+                str(WALK),
+                "--markers",
+                str(GAIT),
+                "--out",
+                str(tmp_path / "o"),
+            ]
+        )
 
 
 # ---- config (through Snakemake) -----------------------------------------------

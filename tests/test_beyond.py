@@ -94,7 +94,11 @@ def test_holm_matches_its_definition():
 
 def test_paired_tests_find_a_real_difference_and_not_a_null_one(rng):
     ref = rng.uniform(1, 2, 20)
-    vals = {"gom": {("m", "hip", "right", "x"): ref}, "worse": {("m", "hip", "right", "x"): ref + 0.5 + 0.01 * rng.standard_normal(20)}, "same": {("m", "hip", "right", "x"): ref.copy()}}
+    vals = {
+        "gom": {("m", "hip", "right", "x"): ref},
+        "worse": {("m", "hip", "right", "x"): ref + 0.5 + 0.01 * rng.standard_normal(20)},
+        "same": {("m", "hip", "right", "x"): ref.copy()},
+    }
     t = paired_tests(vals)
     p = dict(zip(t["method"], t["p_holm"], strict=True))
     assert p["worse"] < 1e-4 and p["same"] == 1.0

@@ -40,8 +40,18 @@ def test_bell_hip_centre_and_isb_frames(static):
         np.testing.assert_allclose(kjc[[0, 2]], 0.0, atol=1e-12)
         assert -0.55 < kjc[1] < -0.35
     # lateral markers are lateral: +Z on the right, -Z on the left
-    assert dict(zip(model.segment("thigh_r").markers, model.segment("thigh_r").marker_local, strict=True))["R.Thigh.Upper"][2] > 0
-    assert dict(zip(model.segment("thigh_l").markers, model.segment("thigh_l").marker_local, strict=True))["L.Thigh.Upper"][2] < 0
+    assert (
+        dict(zip(model.segment("thigh_r").markers, model.segment("thigh_r").marker_local, strict=True))[
+            "R.Thigh.Upper"
+        ][2]
+        > 0
+    )
+    assert (
+        dict(zip(model.segment("thigh_l").markers, model.segment("thigh_l").marker_local, strict=True))[
+            "L.Thigh.Upper"
+        ][2]
+        < 0
+    )
 
 
 def test_static_calibration_reproduces_the_static_markers(static):
@@ -75,7 +85,12 @@ def test_static_positions_are_the_same_whether_or_not_a_frame_has_a_gap():
     the same means and the same rejected counts, bit for bit, as the per-marker path, which a gap forces (subject01's
     static, whose head markers have outlying frames)."""
     st = read_trc(RESOURCES / "opensim_subject01" / "subject01_static.trc")
-    gap = MarkerTrial(labels=st.labels, positions=np.concatenate([st.positions, np.full((1, *st.positions.shape[1:]), np.nan)]), rate_hz=st.rate_hz, time_s=np.append(st.time_s, st.time_s[-1] + 1.0 / st.rate_hz))
+    gap = MarkerTrial(
+        labels=st.labels,
+        positions=np.concatenate([st.positions, np.full((1, *st.positions.shape[1:]), np.nan)]),
+        rate_hz=st.rate_hz,
+        time_s=np.append(st.time_s, st.time_s[-1] + 1.0 / st.rate_hz),
+    )
     labels = list(st.labels)
     a, b = static_positions(st, labels, ra := {}), static_positions(gap, labels, rb := {})
     for lab in labels:
@@ -83,7 +98,9 @@ def test_static_positions_are_the_same_whether_or_not_a_frame_has_a_gap():
     assert ra == rb and sum(ra.values()) > 0
 
 
-@pytest.mark.parametrize("markermap, sides", [("paper_simulation.yaml", ("right",)), ("opensim_gait2354.yaml", ("right", "left"))])
+@pytest.mark.parametrize(
+    "markermap, sides", [("paper_simulation.yaml", ("right",)), ("opensim_gait2354.yaml", ("right", "left"))]
+)
 def test_clusters_that_span_a_plane_are_ones_the_rank_test_finds_determined(static, markermap, sides):
     """The calibration's shortcut (every cluster spans a plane: nothing to examine) agrees with the rank of the normal
     equations, on the real clusters and on clusters squashed flat to just over the spread it asks for."""

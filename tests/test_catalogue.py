@@ -44,7 +44,18 @@ def _listing(folder: Path) -> list[str]:
 
 def run(tmp_path: Path, *, static=STATIC, trial=WALK, markers=GAIT, out: Path | str | None = None, extra=(), vsk=None):
     out = tmp_path / "out" if out is None else out
-    args = ["reconstruct", "--static", str(static), "--trial", str(trial), "--markers", str(markers), "--out", str(out), *extra]
+    args = [
+        "reconstruct",
+        "--static",
+        str(static),
+        "--trial",
+        str(trial),
+        "--markers",
+        str(markers),
+        "--out",
+        str(out),
+        *extra,
+    ]
     out = Path(out) if str(out) else tmp_path / "never-written"
     if vsk is not None:
         args += ["--vsk", str(vsk)]
@@ -52,7 +63,11 @@ def run(tmp_path: Path, *, static=STATIC, trial=WALK, markers=GAIT, out: Path | 
     before_in, before_out, parent = _digest(inputs), _listing(out), out.parent
     siblings = sorted(p.name for p in parent.iterdir()) if parent.is_dir() else []
     r = run_cli(*args)
-    return r, out, {"inputs": inputs, "before_in": before_in, "before_out": before_out, "parent": parent, "siblings": siblings}
+    return (
+        r,
+        out,
+        {"inputs": inputs, "before_in": before_in, "before_out": before_out, "parent": parent, "siblings": siblings},
+    )
 
 
 def refused(res, *parts: str, status: int = 1) -> str:
@@ -65,7 +80,9 @@ def refused(res, *parts: str, status: int = 1) -> str:
     assert _listing(out) == ctx["before_out"], "--out changed"
     assert _digest(ctx["inputs"]) == ctx["before_in"], "an input changed"
     now = sorted(p.name for p in ctx["parent"].iterdir()) if ctx["parent"].is_dir() else []
-    assert [n for n in now if "bonepose" in n] == [n for n in ctx["siblings"] if "bonepose" in n], f"left beside --out: {now}"
+    assert [n for n in now if "bonepose" in n] == [n for n in ctx["siblings"] if "bonepose" in n], (
+        f"left beside --out: {now}"
+    )
     return lines[0]
 
 
@@ -111,7 +128,12 @@ def _write(tmp_path: Path, t: MarkerTrial, name: str = "walk.trc", units: str = 
 
 
 def _with(t: MarkerTrial, positions=None, labels=None, time_s=None) -> MarkerTrial:
-    return MarkerTrial(tuple(labels or t.labels), t.positions.copy() if positions is None else positions, t.rate_hz, t.time_s.copy() if time_s is None else time_s)
+    return MarkerTrial(
+        tuple(labels or t.labels),
+        t.positions.copy() if positions is None else positions,
+        t.rate_hz,
+        t.time_s.copy() if time_s is None else time_s,
+    )
 
 
 def _map(tmp_path: Path, edit, name: str = "map.yaml") -> Path:
@@ -159,7 +181,9 @@ def test_a_segment_without_its_markers_is_nan_not_copied(tmp_path, clean):
     poses, _, _ = read_poses(res[1] / "poses.parquet")
     i = poses.index("thigh_r")
     assert np.isnan(poses.R[60:80, i]).all()
-    np.testing.assert_allclose(poses.p[:60], clean[1].p[:60], atol=1e-4)  # elsewhere the clean result (to the trial-mean weights' change)
+    np.testing.assert_allclose(
+        poses.p[:60], clean[1].p[:60], atol=1e-4
+    )  # elsewhere the clean result (to the trial-mean weights' change)
 
 
 @pytest.mark.slow
@@ -173,7 +197,12 @@ def test_the_pelvis_missing_for_a_while_leaves_those_frames_undetermined(tmp_pat
 
 def test_a_trial_with_no_marker_data_is_refused(tmp_path):
     t = _walk()
-    refused(run(tmp_path, trial=_write(tmp_path, _with(t, np.full_like(t.positions, np.nan)))), "walk.trc", "none of the model's", "markers has a position")
+    refused(
+        run(tmp_path, trial=_write(tmp_path, _with(t, np.full_like(t.positions, np.nan)))),
+        "walk.trc",
+        "none of the model's",
+        "markers has a position",
+    )
 
 
 def test_a_trial_without_pelvis_markers_is_refused(tmp_path):
@@ -214,7 +243,9 @@ def test_a_static_landmark_five_metres_off_in_one_frame_is_left_out(tmp_path, cl
     a = json.loads((res[1] / "model.json").read_text())
     assert a["meta"]["static_outlier_frames"] == {"R.Knee.Med": 1}
     b = json.loads((clean[0] / "model.json").read_text())
-    np.testing.assert_allclose(a["segments"][2]["joint_centre_in_parent_m"], b["segments"][2]["joint_centre_in_parent_m"], atol=5e-5)
+    np.testing.assert_allclose(
+        a["segments"][2]["joint_centre_in_parent_m"], b["segments"][2]["joint_centre_in_parent_m"], atol=5e-5
+    )
 
 
 @pytest.mark.slow
@@ -250,14 +281,38 @@ def _swap(d, side, seg, a, b):
 
 
 MAP_WRONG = {
-    "epicondyles swapped": (lambda d: _swap(d, "right", "thigh", "epicondyle_lat", "epicondyle_med"), ["right.thigh.landmarks", "swapped"]),
-    "malleoli swapped": (lambda d: _swap(d, "left", "shank", "malleolus_lat", "malleolus_med"), ["left.shank.landmarks", "swapped"]),
+    "epicondyles swapped": (
+        lambda d: _swap(d, "right", "thigh", "epicondyle_lat", "epicondyle_med"),
+        ["right.thigh.landmarks", "swapped"],
+    ),
+    "malleoli swapped": (
+        lambda d: _swap(d, "left", "shank", "malleolus_lat", "malleolus_med"),
+        ["left.shank.landmarks", "swapped"],
+    ),
     "sides swapped": (lambda d: d.update(right=d["left"], left=d["right"]), ["right.thigh", "swapped"]),
-    "thigh and shank swapped": (lambda d: d["right"].update(thigh=d["right"]["shank"], shank=d["right"]["thigh"]), ["right.thigh", "required landmark is missing"]),
-    "a marker on two segments": (lambda d: d["right"]["shank"]["cluster"].append("R.Thigh.Front"), ["right.shank.cluster", "also on right.thigh"]),
-    "ASIS swapped": (lambda d: d["pelvis"]["landmarks"].update(asis_r="L.ASIS", asis_l="R.ASIS"), ["pelvis landmarks", "not upright"]),
-    "one-marker thigh and shank": (lambda d: (d["right"]["thigh"].update(cluster=["R.Thigh.Front"]), d["right"]["shank"].update(cluster=["R.Shank.Front"])), ["_r: its 1 cluster marker", "cannot place it"]),
-    "a width of 2 m": (lambda d: (d["right"]["thigh"]["landmarks"].pop("epicondyle_med"), d["right"]["thigh"].update(width_m=2.0)), ["right.thigh.width_m"]),
+    "thigh and shank swapped": (
+        lambda d: d["right"].update(thigh=d["right"]["shank"], shank=d["right"]["thigh"]),
+        ["right.thigh", "required landmark is missing"],
+    ),
+    "a marker on two segments": (
+        lambda d: d["right"]["shank"]["cluster"].append("R.Thigh.Front"),
+        ["right.shank.cluster", "also on right.thigh"],
+    ),
+    "ASIS swapped": (
+        lambda d: d["pelvis"]["landmarks"].update(asis_r="L.ASIS", asis_l="R.ASIS"),
+        ["pelvis landmarks", "not upright"],
+    ),
+    "one-marker thigh and shank": (
+        lambda d: (
+            d["right"]["thigh"].update(cluster=["R.Thigh.Front"]),
+            d["right"]["shank"].update(cluster=["R.Shank.Front"]),
+        ),
+        ["_r: its 1 cluster marker", "cannot place it"],
+    ),
+    "a width of 2 m": (
+        lambda d: (d["right"]["thigh"]["landmarks"].pop("epicondyle_med"), d["right"]["thigh"].update(width_m=2.0)),
+        ["right.thigh.width_m"],
+    ),
 }
 
 
@@ -269,11 +324,17 @@ def test_a_map_that_is_well_formed_but_wrong_is_refused(tmp_path, case):
 
 def test_a_duplicate_key_in_the_map_is_refused(tmp_path):
     p = tmp_path / "map.yaml"
-    p.write_text(GAIT.read_text() + "right:\n  thigh: {cluster: [L.Thigh.Upper, L.Thigh.Front, L.Thigh.Rear], landmarks: {epicondyle_lat: L.Knee.Lat, epicondyle_med: L.Knee.Med}}\n")
+    p.write_text(
+        GAIT.read_text()
+        + "right:\n  thigh: {cluster: [L.Thigh.Upper, L.Thigh.Front, L.Thigh.Rear], landmarks: {epicondyle_lat: L.Knee.Lat, epicondyle_med: L.Knee.Med}}\n"
+    )
     refused(run(tmp_path, markers=p), "map.yaml", "the key 'right' is given twice")
 
 
-@pytest.mark.parametrize("units, factor, what", [("m", 1.0, "inter-ASIS width is 0.2"), ("mm", 1e-3, "inter-ASIS width"), ("cm", 1.0, "inter-ASIS width")])
+@pytest.mark.parametrize(
+    "units, factor, what",
+    [("m", 1.0, "inter-ASIS width is 0.2"), ("mm", 1e-3, "inter-ASIS width"), ("cm", 1.0, "inter-ASIS width")],
+)
 def test_units_that_lie_are_refused(tmp_path, units, factor, what):
     """The cells in mm but the header says m (widths of 0.26 mm), or the reverse, or cm: the anthropometry says no."""
     t = read_trc(STATIC)
@@ -291,7 +352,16 @@ def test_implausible_vsk_widths_are_refused(tmp_path, value):
 
     p = tmp_path / "subject.vsk"
     p.write_text(re.sub(r'(NAME="RightKneeWidth" VALUE=")[^"]*"', rf'\g<1>{value}"', text))
-    refused(run(tmp_path, static=PIG / "Static_trial.c3d", trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml", vsk=p), "RightKneeWidth")
+    refused(
+        run(
+            tmp_path,
+            static=PIG / "Static_trial.c3d",
+            trial=PIG / "Movement_trial.c3d",
+            markers=MAPS / "plugin_gait.yaml",
+            vsk=p,
+        ),
+        "RightKneeWidth",
+    )
 
 
 @pytest.mark.parametrize("move", ["sacrum onto the ASIS line", "malleoli along the shank"])
@@ -320,7 +390,11 @@ def test_a_cluster_marker_far_from_its_bone_is_refused(tmp_path):
     t = read_trc(STATIC)
     p = t.positions.copy()
     p[:, t.labels.index("R.Thigh.Rear")] += np.array([0.0, 0.0, 0.6])
-    refused(run(tmp_path, static=_write(tmp_path, _with(t, p), "static.trc")), "marker R.Thigh.Rear", "from the thigh_r's bone line")
+    refused(
+        run(tmp_path, static=_write(tmp_path, _with(t, p), "static.trc")),
+        "marker R.Thigh.Rear",
+        "from the thigh_r's bone line",
+    )
 
 
 # ---- 4. the C3D reader -------------------------------------------------------------
@@ -375,7 +449,11 @@ def test_a_c3d_without_point_units_is_one_line(tmp_path):
     c["parameters"]["POINT"]["UNITS"]["value"] = []
     p = tmp_path / "nounits.c3d"
     c.write(str(p))
-    refused(run(tmp_path, static=p, trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml"), "nounits.c3d", "POINT:UNITS")
+    refused(
+        run(tmp_path, static=p, trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml"),
+        "nounits.c3d",
+        "POINT:UNITS",
+    )
 
 
 @pytest.mark.slow
@@ -445,10 +523,27 @@ def test_a_signal_mid_run_leaves_the_earlier_set(tmp_path, sig, status):
     t = _walk()
     long = MarkerTrial(t.labels, np.tile(t.positions, (200, 1, 1)), t.rate_hz, np.arange(200 * t.n_frames) / t.rate_hz)
     big = _write(tmp_path, long, "long.trc")
-    cmd = [BONEPOSE, "reconstruct", "--static", str(STATIC), "--trial", str(big), "--markers", str(GAIT), "--out", str(out)]
+    cmd = [
+        BONEPOSE,
+        "reconstruct",
+        "--static",
+        str(STATIC),
+        "--trial",
+        str(big),
+        "--markers",
+        str(GAIT),
+        "--out",
+        str(out),
+    ]
     # SIGINT at its default in the child: a suite run in the background (`make test &`) ignores it, and the CLI,
     # like any program, keeps an ignored SIGINT ignored
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.monotonic() + 60
     staged = []
     while time.monotonic() < deadline and proc.poll() is None and not staged:
@@ -496,7 +591,18 @@ def test_an_input_inside_out_with_an_output_name_is_refused(tmp_path, name, whic
     else:
         p = out / name
         p.write_text((PIG / "Test.vsk").read_text())
-        refused(run(tmp_path, static=PIG / "Static_trial.c3d", trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml", vsk=p, out=out), name, "would be overwritten")
+        refused(
+            run(
+                tmp_path,
+                static=PIG / "Static_trial.c3d",
+                trial=PIG / "Movement_trial.c3d",
+                markers=MAPS / "plugin_gait.yaml",
+                vsk=p,
+                out=out,
+            ),
+            name,
+            "would be overwritten",
+        )
 
 
 # ---- 7. one line, never a traceback -------------------------------------------------
@@ -547,7 +653,10 @@ def test_hostile_marker_maps_are_one_line(tmp_path, case):
         parts = ["nested too deeply"]
     elif case == "billion laughs":
         lines = ['a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]']
-        lines += [f"{chr(98 + i)}: &{chr(98 + i)} [*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)}]" for i in range(8)]
+        lines += [
+            f"{chr(98 + i)}: &{chr(98 + i)} [*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)}]"
+            for i in range(8)
+        ]
         p.write_text("\n".join(lines) + "\nname: *i\n")
         parts = ["alias"]
     else:
@@ -558,7 +667,16 @@ def test_hostile_marker_maps_are_one_line(tmp_path, case):
     assert time.perf_counter() - t0 < 5.0
 
 
-@pytest.mark.parametrize("flag, value", [("--chunk-frames", "0"), ("--chunk-frames", "-5"), ("--max-iter", "0"), ("--max-iter", "10000000000000000000"), ("--max-iter", "ten")])
+@pytest.mark.parametrize(
+    "flag, value",
+    [
+        ("--chunk-frames", "0"),
+        ("--chunk-frames", "-5"),
+        ("--max-iter", "0"),
+        ("--max-iter", "10000000000000000000"),
+        ("--max-iter", "ten"),
+    ],
+)
 def test_out_of_range_arguments_are_one_line(tmp_path, flag, value):
     refused(run(tmp_path, extra=(flag, value)), flag, status=2)
 
@@ -584,7 +702,11 @@ def test_summary_is_json_when_a_marker_is_never_seen(tmp_path):
 # ---- 9. the TRC Time column ----------------------------------------------------------
 @pytest.mark.parametrize(
     "case, parts",
-    [("reversed", ["Time falls back"]), ("a repeated row", ["Time repeats"]), ("off the grid", ["off the DataRate grid"])],
+    [
+        ("reversed", ["Time falls back"]),
+        ("a repeated row", ["Time repeats"]),
+        ("off the grid", ["off the DataRate grid"]),
+    ],
 )
 def test_times_that_lie_are_refused(tmp_path, case, parts):
     t = _walk()
@@ -625,7 +747,9 @@ def test_a_newline_in_the_trial_name_keeps_the_mot_header(tmp_path):
 @pytest.mark.slow
 def test_dotted_out_creates_no_stray_folders(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    r = run_cli("reconstruct", "--static", str(STATIC), "--trial", str(WALK), "--markers", str(GAIT), "--out", "x/y/../../o")
+    r = run_cli(
+        "reconstruct", "--static", str(STATIC), "--trial", str(WALK), "--markers", str(GAIT), "--out", "x/y/../../o"
+    )
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
 
@@ -637,4 +761,3 @@ def test_two_runs_give_the_same_summary_bytes(tmp_path, clean):
     summary(res)
     assert (res[1] / "summary.json").read_bytes() == (clean[0] / "summary.json").read_bytes()
     assert "seconds" not in json.loads((res[1] / "summary.json").read_text())
-

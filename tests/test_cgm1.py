@@ -3,7 +3,15 @@
 import numpy as np
 import pytest
 
-from bonepose.cgm1.model import ANGLE_NAMES, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, chord, progression_frame
+from bonepose.cgm1.model import (
+    ANGLE_NAMES,
+    Subject,
+    calibrate_cgm1,
+    cgm1_angles,
+    cgm1_segments,
+    chord,
+    progression_frame,
+)
 from bonepose.exceptions import InputError
 from bonepose.io.c3d import read_c3d
 from bonepose.io.inputs import read_trial
@@ -25,7 +33,9 @@ def test_every_angle_of_the_sample_is_plug_in_gaits_own(run):
     """All five outputs, three components, both sides, 323 frames: within 1e-4 deg (the issue asks 0.5 deg mean, 2 deg max)."""
     _, _, ang = run
     names = [p + n for p in "RL" for n in ANGLE_NAMES]
-    ref = read_c3d(PIG / "Movement_trial.c3d", labels=names, vertical="Y")  # angle points: no axis mapping, stored in "mm" = deg
+    ref = read_c3d(
+        PIG / "Movement_trial.c3d", labels=names, vertical="Y"
+    )  # angle points: no axis mapping, stored in "mm" = deg
     for k, n in enumerate(names):
         r = 1e3 * ref.positions[:, k]
         assert ang[n].shape == (323, 3) and np.isfinite(ang[n]).all()
@@ -36,11 +46,20 @@ def test_joint_centres_and_segment_axes_are_plug_in_gaits_bones(run):
     """HJC = the femur's proximal point, KJC = its origin, AJC = the tibia's origin (to 1 µm); each segment's axes point at its bone points."""
     _, segs, _ = run
     for side, sfx in (("R", "_r"), ("L", "_l")):
-        b = read_c3d(PIG / "Movement_trial.c3d", labels=[f"{side}{x}" for x in ("FEP", "FEO", "TIO", "FEA", "FEL", "TIA", "TIL", "FOA", "FOL", "FOP", "FOO")])
+        b = read_c3d(
+            PIG / "Movement_trial.c3d",
+            labels=[
+                f"{side}{x}" for x in ("FEP", "FEO", "TIO", "FEA", "FEL", "TIA", "TIL", "FOA", "FOL", "FOP", "FOO")
+            ],
+        )
         p = {lab[1:]: b.positions[:, k] for k, lab in enumerate(b.labels)}
         for centre, bone in (("HJC", "FEP"), ("KJC", "FEO"), ("AJC", "TIO")):
             assert np.linalg.norm(segs.centres[centre + sfx] - p[bone], axis=1).max() < 1e-6
-        for seg, origin, axes in ((f"femur{sfx}", "FEO", ("FEA", "FEL", "FEP")), (f"tibia{sfx}", "TIO", ("TIA", "TIL", None)), (f"foot{sfx}", "FOO", ("FOA", "FOL", "FOP"))):
+        for seg, origin, axes in (
+            (f"femur{sfx}", "FEO", ("FEA", "FEL", "FEP")),
+            (f"tibia{sfx}", "TIO", ("TIA", "TIL", None)),
+            (f"foot{sfx}", "FOO", ("FOA", "FOL", "FOP")),
+        ):
             for k, name in enumerate(axes):
                 if name is None:
                     continue
@@ -62,7 +81,11 @@ def test_the_static_foot_offsets_are_those_plug_in_gait_wrote_into_the_vsk(run):
 def test_the_chord_function_is_its_geometry():
     """J at the offset from the lateral marker, the right angle at J, J in the plane, on the far side from the wand."""
     rng = np.random.default_rng(3)
-    prox, wand, lat = rng.normal(size=(50, 3)) + [0, 0.45, 0], rng.normal(size=(50, 3)) * 0.05 + [0.08, 0.2, 0], rng.normal(size=(50, 3)) * 0.02 + [0.06, 0, 0]
+    prox, wand, lat = (
+        rng.normal(size=(50, 3)) + [0, 0.45, 0],
+        rng.normal(size=(50, 3)) * 0.05 + [0.08, 0.2, 0],
+        rng.normal(size=(50, 3)) * 0.02 + [0.06, 0, 0],
+    )
     j = chord(prox, wand, lat, 0.08)
     assert np.allclose(np.linalg.norm(j - lat, axis=1), 0.08)
     assert np.allclose(np.sum((lat - j) * (prox - j), axis=1), 0.0, atol=1e-12)
@@ -74,7 +97,11 @@ def test_the_chord_function_is_its_geometry():
 
 @pytest.mark.parametrize(
     ("drop", "value", "message"),
-    [("LeftLegLength", None, "LeftLegLength: missing"), ("RightKneeWidth", "0.139", r"in metres\? Vicon writes mm"), ("RightAnkleWidth", "nan", "RightAnkleWidth: is nan")],
+    [
+        ("LeftLegLength", None, "LeftLegLength: missing"),
+        ("RightKneeWidth", "0.139", r"in metres\? Vicon writes mm"),
+        ("RightAnkleWidth", "nan", "RightAnkleWidth: is nan"),
+    ],
 )
 def test_a_bad_vsk_is_one_line_naming_the_measurement(tmp_path, drop, value, message):
     text = (PIG / "Test.vsk").read_text(encoding="utf-8")
@@ -107,7 +134,11 @@ def test_without_travel_the_progression_is_where_the_pelvis_faces(run):
     from bonepose.cgm1.model import CGM1Segments
 
     _, segs, _ = run
-    still = CGM1Segments(R=segs.R, origin={**segs.origin, "pelvis": np.repeat(segs.origin["pelvis"][:1], len(segs.origin["pelvis"]), axis=0)}, centres=segs.centres)
+    still = CGM1Segments(
+        R=segs.R,
+        origin={**segs.origin, "pelvis": np.repeat(segs.origin["pelvis"][:1], len(segs.origin["pelvis"]), axis=0)},
+        centres=segs.centres,
+    )
     P = progression_frame(segs)
     assert np.array_equal(progression_frame(still), P)
     assert np.allclose(P.T @ P, np.eye(3)) and np.isclose(np.linalg.det(P), 1.0) and np.allclose(P[:, 2], [0, 1, 0])
@@ -121,7 +152,19 @@ def test_the_cli_writes_plug_in_gaits_angles_into_a_c3d_and_a_table(tmp_path):
 
     from helpers import run_cli
 
-    args = ["reconstruct", "--model", "cgm1", "--method", "pig", "--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(MAPS / "plugin_gait.yaml")]
+    args = [
+        "reconstruct",
+        "--model",
+        "cgm1",
+        "--method",
+        "pig",
+        "--static",
+        str(PIG / "Static_trial.c3d"),
+        "--trial",
+        str(PIG / "Movement_trial.c3d"),
+        "--markers",
+        str(MAPS / "plugin_gait.yaml"),
+    ]
     r = run_cli(*args, "--vsk", str(PIG / "Test.vsk"), "--out", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["angles.c3d", "angles.csv", "summary.json"]
@@ -135,12 +178,20 @@ def test_the_cli_writes_plug_in_gaits_angles_into_a_c3d_and_a_table(tmp_path):
         assert np.abs(ours - theirs).max() < 1e-3, name  # float32 in the file
     assert "LHipAngles" in c["parameters"]["POINT"]["ANGLES"]["value"]
     for m in ("RASI", "LTOE"):  # the trial's markers, in its own axes and mm
-        assert np.abs(c["data"]["points"][:3, labels.index(m), :] - ref["data"]["points"][:3, ref_labels.index(m), :]).max() < 1e-2
+        assert (
+            np.abs(
+                c["data"]["points"][:3, labels.index(m), :] - ref["data"]["points"][:3, ref_labels.index(m), :]
+            ).max()
+            < 1e-2
+        )
     rows = list(csv.DictReader((tmp_path / "out" / "angles.csv").open(encoding="utf-8")))
     assert len(rows) == 10 * 323 and rows[0]["output"] == "RPelvisAngles"
     s = json.loads((tmp_path / "out" / "summary.json").read_text(encoding="utf-8"))
     assert s["frames"] == 323 and not any(s["frames_missing_per_output"].values())
-    for extra, message in (([], "needs the subject's .vsk"), (["--vsk", str(PIG / "Test.vsk"), "--knee-axis", "sara"], "--knee-axis: is not used with --model cgm1")):
+    for extra, message in (
+        ([], "needs the subject's .vsk"),
+        (["--vsk", str(PIG / "Test.vsk"), "--knee-axis", "sara"], "--knee-axis: is not used with --model cgm1"),
+    ):
         r = run_cli(*args, *extra, "--out", str(tmp_path / "bad"))
         assert r.returncode == 1 and r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
         assert not (tmp_path / "bad").exists()
@@ -191,7 +242,14 @@ def _kad_static(theta_rad, side="right", arm_m=0.1, stretch=1.0):
     e2 = np.cross(axis, e1)
     keep = [lab for lab in static.labels if lab != p + "KNE"]
     kad = np.stack([kne + arm_m * axis, kne + stretch * arm_m * e1, kne + arm_m * e2], axis=1)
-    trial = MarkerTrial([*keep, p + "KAX", p + "KD1", p + "KD2"], np.concatenate([static.select(keep), kad], axis=1), static.rate_hz, static.time_s, "kad static", {})
+    trial = MarkerTrial(
+        [*keep, p + "KAX", p + "KD1", p + "KD2"],
+        np.concatenate([static.select(keep), kad], axis=1),
+        static.rate_hz,
+        static.time_s,
+        "kad static",
+        {},
+    )
     return trial, segs, kne
 
 
@@ -243,21 +301,39 @@ def test_with_a_kad_the_static_knee_has_no_rotation_whatever_the_torsion(tmp_pat
 
 def test_a_kad_the_static_lacks_or_one_that_is_no_cube_corner_is_one_line(tmp_path):
     with pytest.raises(InputError, match="right KAD markers RKAX, RKD1, RKD2: not in the static trial") as e:
-        calibrate_cgm1(read_trial(PIG / "Static_trial.c3d"), load_markermap(_kad_map(tmp_path)), Subject.from_vsk(PIG / "Test.vsk"))
+        calibrate_cgm1(
+            read_trial(PIG / "Static_trial.c3d"), load_markermap(_kad_map(tmp_path)), Subject.from_vsk(PIG / "Test.vsk")
+        )
     assert "\n" not in str(e.value)
     bent, _, _ = _kad_static(0.0, stretch=1.3)
     with pytest.raises(InputError, match="their distances differ by up to"):
         calibrate_cgm1(bent, load_markermap(_kad_map(tmp_path)), Subject.from_vsk(PIG / "Test.vsk"))
     with pytest.raises(InputError, match="the KAD needs all three of kad_axis, kad_1, kad_2"):
-        calibrate_cgm1(bent, load_markermap(_kad_map(tmp_path, names=("kad_axis", "kad_1"))), Subject.from_vsk(PIG / "Test.vsk"))
+        calibrate_cgm1(
+            bent, load_markermap(_kad_map(tmp_path, names=("kad_axis", "kad_1"))), Subject.from_vsk(PIG / "Test.vsk")
+        )
 
 
 def test_the_cli_refuses_a_kad_map_on_a_static_without_one(tmp_path):
     from helpers import run_cli
 
-    args = ["reconstruct", "--model", "cgm1", "--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(_kad_map(tmp_path))]
+    args = [
+        "reconstruct",
+        "--model",
+        "cgm1",
+        "--static",
+        str(PIG / "Static_trial.c3d"),
+        "--trial",
+        str(PIG / "Movement_trial.c3d"),
+        "--markers",
+        str(_kad_map(tmp_path)),
+    ]
     r = run_cli(*args, "--vsk", str(PIG / "Test.vsk"), "--out", str(tmp_path / "out"))
-    assert r.returncode == 1 and r.stderr.count("\n") == 1 and "KAD markers RKAX, RKD1, RKD2: not in the static trial" in r.stderr, r.stderr
+    assert (
+        r.returncode == 1
+        and r.stderr.count("\n") == 1
+        and "KAD markers RKAX, RKD1, RKD2: not in the static trial" in r.stderr
+    ), r.stderr
     assert not (tmp_path / "out").exists()
 
 
@@ -268,8 +344,13 @@ def test_gom_on_cgm1_calibrates_from_a_kad_static(tmp_path):
     static, _, _ = _kad_static(0.0)
     subject = Subject.from_vsk(PIG / "Test.vsk")
     kad = cgm1_model(static, calibrate_cgm1(static, load_markermap(_kad_map(tmp_path)), subject))
-    wand = cgm1_model(read_trial(PIG / "Static_trial.c3d"), calibrate_cgm1(read_trial(PIG / "Static_trial.c3d"), load_markermap(MAPS / "plugin_gait.yaml"), subject))
+    wand = cgm1_model(
+        read_trial(PIG / "Static_trial.c3d"),
+        calibrate_cgm1(read_trial(PIG / "Static_trial.c3d"), load_markermap(MAPS / "plugin_gait.yaml"), subject),
+    )
     assert kad.marker_labels == wand.marker_labels
     for name in ("thigh_r", "thigh_l", "shank_l"):
         assert np.abs(kad.segment(name).marker_local - wand.segment(name).marker_local).max() < 1e-9, name
-    assert np.abs(kad.segment("shank_r").marker_local - wand.segment("shank_r").marker_local).max() > 0.01  # the KAD's ankle axis, not the TIB wand's
+    assert (
+        np.abs(kad.segment("shank_r").marker_local - wand.segment("shank_r").marker_local).max() > 0.01
+    )  # the KAD's ankle axis, not the TIB wand's

@@ -5,7 +5,15 @@ import numpy as np
 import pytest
 
 from bonepose.cgm1.gom import cgm1_model, cgm1_start, reconstruct_cgm1_gom, segments_from_poses
-from bonepose.cgm1.model import ANGLE_NAMES, SIDES, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, progression_frame
+from bonepose.cgm1.model import (
+    ANGLE_NAMES,
+    SIDES,
+    Subject,
+    calibrate_cgm1,
+    cgm1_angles,
+    cgm1_segments,
+    progression_frame,
+)
 from bonepose.io.inputs import read_trial
 from bonepose.io.markermap import load_markermap
 from bonepose.io.trial import MarkerTrial
@@ -29,7 +37,20 @@ def test_the_model_is_plug_in_gaits_segments_on_ball_joints(sample):
     cal, model, _, _, _ = sample
     assert model.names == ("pelvis", "thigh_r", "shank_r", "thigh_l", "shank_l")
     assert [s.joint.kind for s in model.segments[1:]] == ["ball"] * 4
-    assert model.marker_labels == ("RASI", "LASI", "RPSI", "LPSI", "RTHI", "RKNE", "RTIB", "RANK", "LTHI", "LKNE", "LTIB", "LANK")
+    assert model.marker_labels == (
+        "RASI",
+        "LASI",
+        "RPSI",
+        "LPSI",
+        "RTHI",
+        "RKNE",
+        "RTIB",
+        "RANK",
+        "LTHI",
+        "LKNE",
+        "LTIB",
+        "LANK",
+    )
     # the hip centre in the pelvis frame is Davis's, turned from Plug-in Gait's axes (X, Y left, Z up) into ISB's (X, Y up, Z right)
     for side, sfx in (("right", "_r"), ("left", "_l")):
         x, y, z = cal.hjc_pelvis_m[side]
@@ -41,7 +62,9 @@ def test_on_the_models_own_markers_both_methods_are_exact(sample):
     cal, model, trial, rec, segs = sample
     toes = trial.select([cal.markers.side[s]["TOE"] for s in SIDES])
     labels = [*model.marker_labels, *(cal.markers.side[s]["TOE"] for s in SIDES)]
-    exact = MarkerTrial(labels, np.concatenate([model.markers(rec.poses), toes], axis=1), trial.rate_hz, trial.time_s, "exact", {})
+    exact = MarkerTrial(
+        labels, np.concatenate([model.markers(rec.poses), toes], axis=1), trial.rate_hz, trial.time_s, "exact", {}
+    )
     prog = progression_frame(segs)
     want = cgm1_angles(segs, prog)
     r2, s2 = reconstruct_cgm1_gom(model, exact, cal)
@@ -71,7 +94,9 @@ def test_a_tibial_torsion_turns_the_knees_rotation_and_nothing_else(sample):
     from dataclasses import replace
 
     cal, model, _, rec, _ = sample
-    twisted = replace(cal, subject=replace(cal.subject, tibial_torsion_rad={"right": np.radians(15.0), "left": np.radians(15.0)}))
+    twisted = replace(
+        cal, subject=replace(cal.subject, tibial_torsion_rad={"right": np.radians(15.0), "left": np.radians(15.0)})
+    )
     prog = np.eye(3)
     base = cgm1_angles(segments_from_poses(model, rec.poses, cal), prog)
     turned = cgm1_angles(segments_from_poses(model, rec.poses, twisted), prog)
@@ -94,12 +119,32 @@ def test_gom_beats_the_frame_by_frame_chain_for_every_seed(artefact):
 
     cfg = yaml.safe_load((ROOT / "config.yaml").read_text(encoding="utf-8"))
     s = cfg["cgm1_study"]
-    cycle = Cycle(start_s=s["cycle_start_s"], end_s=s["cycle_end_s"], cutoff_hz=cfg["truth"]["cutoff_hz"], n_frames=s["frames"], rate_hz=s["rate_hz"])
-    subject = study_subject(static=PIG / "Static_trial.c3d", trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml", vsk=PIG / "Test.vsk", cycle=cycle)
+    cycle = Cycle(
+        start_s=s["cycle_start_s"],
+        end_s=s["cycle_end_s"],
+        cutoff_hz=cfg["truth"]["cutoff_hz"],
+        n_frames=s["frames"],
+        rate_hz=s["rate_hz"],
+    )
+    subject = study_subject(
+        static=PIG / "Static_trial.c3d",
+        trial=PIG / "Movement_trial.c3d",
+        markers=MAPS / "plugin_gait.yaml",
+        vsk=PIG / "Test.vsk",
+        cycle=cycle,
+    )
     art = ArtefactSettings(**cfg["artefact"], rigid_fraction=0.7).with_model(artefact, 0.7)
     for seed in range(5):
-        t = summary_table(study_records(subject.model, subject.cal, subject.truth, SimulationSettings(seed=seed, trials=20, artefact=art)), ci_seed=0)
-        cell = {(m, o, sd, c): v for m, o, sd, c, v in zip(t["method"], t["output"], t["side"], t["component"], t["mean"], strict=True)}
+        t = summary_table(
+            study_records(
+                subject.model, subject.cal, subject.truth, SimulationSettings(seed=seed, trials=20, artefact=art)
+            ),
+            ci_seed=0,
+        )
+        cell = {
+            (m, o, sd, c): v
+            for m, o, sd, c, v in zip(t["method"], t["output"], t["side"], t["component"], t["mean"], strict=True)
+        }
         for side in ("right", "left"):
             for output, comp in (("KneeAngles", "sagittal"), ("KneeAngles", "frontal"), ("KJC", "distance")):
                 assert cell[("gom", output, side, comp)] < cell[("pig", output, side, comp)], (seed, side, output, comp)
@@ -117,7 +162,17 @@ def test_the_cli_leaves_frames_without_a_chain_marker_empty(tmp_path):
     pos = trial.positions.copy()
     pos[40:43, trial.labels.index("RTHI")] = np.nan
     write_c3d(tmp_path / "gap.c3d", MarkerTrial(trial.labels, pos, trial.rate_hz, trial.time_s, "gap", {}))
-    common = ["reconstruct", "--model", "cgm1", "--static", str(PIG / "Static_trial.c3d"), "--markers", str(MAPS / "plugin_gait.yaml"), "--vsk", str(PIG / "Test.vsk")]
+    common = [
+        "reconstruct",
+        "--model",
+        "cgm1",
+        "--static",
+        str(PIG / "Static_trial.c3d"),
+        "--markers",
+        str(MAPS / "plugin_gait.yaml"),
+        "--vsk",
+        str(PIG / "Test.vsk"),
+    ]
     r = run_cli(*common, "--trial", str(tmp_path / "gap.c3d"), "--out", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr
     assert "RHipAngles: 3 of 323 frames lack a marker" in r.stderr
@@ -138,7 +193,19 @@ def test_the_cli_leaves_frames_without_a_chain_marker_empty(tmp_path):
 def test_options_cgm1_does_not_take_are_one_line(tmp_path, extra, message):
     from helpers import run_cli
 
-    args = ["reconstruct", "--model", "cgm1", "--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(MAPS / "plugin_gait.yaml"), "--vsk", str(PIG / "Test.vsk")]
+    args = [
+        "reconstruct",
+        "--model",
+        "cgm1",
+        "--static",
+        str(PIG / "Static_trial.c3d"),
+        "--trial",
+        str(PIG / "Movement_trial.c3d"),
+        "--markers",
+        str(MAPS / "plugin_gait.yaml"),
+        "--vsk",
+        str(PIG / "Test.vsk"),
+    ]
     r = run_cli(*args, *extra, "--out", str(tmp_path / "bad"))
     assert r.returncode == 1 and r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
     assert not (tmp_path / "bad").exists()
@@ -147,5 +214,17 @@ def test_options_cgm1_does_not_take_are_one_line(tmp_path, extra, message):
 def test_method_pig_needs_the_cgm1_model(tmp_path):
     from helpers import run_cli
 
-    r = run_cli("reconstruct", "--method", "pig", "--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(MAPS / "plugin_gait.yaml"), "--out", str(tmp_path / "o"))
+    r = run_cli(
+        "reconstruct",
+        "--method",
+        "pig",
+        "--static",
+        str(PIG / "Static_trial.c3d"),
+        "--trial",
+        str(PIG / "Movement_trial.c3d"),
+        "--markers",
+        str(MAPS / "plugin_gait.yaml"),
+        "--out",
+        str(tmp_path / "o"),
+    )
     assert r.returncode == 1 and "use it with --model cgm1" in r.stderr and r.stderr.count("\n") == 1

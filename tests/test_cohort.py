@@ -31,8 +31,23 @@ def test_a_calibrated_model_gives_the_trial_outputs_of_calibrating_with_the_tria
     assert sorted(p.name for p in calibrated.iterdir()) == sorted(CALIBRATION_OUTPUTS)
     info = json.loads((calibrated / "calibration.json").read_text())
     assert info["segments"] == ["pelvis", "thigh_r", "shank_r", "foot_r", "thigh_l", "shank_l", "foot_l"]
-    reconstruct_files(static=S01 / "subject01_static.trc", trial=S01 / "subject01_walk1.trc", markers=MAP, out=tmp_path / "a", feet="ball", report=False)
-    reconstruct_files(calibrated=calibrated / "model.json", trial=S01 / "subject01_walk1.trc", markers=MAP, out=tmp_path / "b", report=False, record=False, keep_markers=True)
+    reconstruct_files(
+        static=S01 / "subject01_static.trc",
+        trial=S01 / "subject01_walk1.trc",
+        markers=MAP,
+        out=tmp_path / "a",
+        feet="ball",
+        report=False,
+    )
+    reconstruct_files(
+        calibrated=calibrated / "model.json",
+        trial=S01 / "subject01_walk1.trc",
+        markers=MAP,
+        out=tmp_path / "b",
+        report=False,
+        record=False,
+        keep_markers=True,
+    )
     assert not (tmp_path / "b" / "recording.rrd").exists() and (tmp_path / "b" / "markers.parquet").is_file()
     for name in OUTPUTS:
         if name not in ("recording.rrd", "summary.json") and not name.startswith("kinematics."):
@@ -44,29 +59,52 @@ def test_a_calibrated_model_gives_the_trial_outputs_of_calibrating_with_the_tria
 
 @pytest.mark.parametrize(
     "kwargs, where",
-    [({"feet": "ball"}, "--feet"), ({"knee": "sara"}, "--knee-axis"), ({"static": S01 / "subject01_static.trc"}, "--static"), ({"side": "right"}, "--side"), ({"method": "gom_sc"}, "--method")],
+    [
+        ({"feet": "ball"}, "--feet"),
+        ({"knee": "sara"}, "--knee-axis"),
+        ({"static": S01 / "subject01_static.trc"}, "--static"),
+        ({"side": "right"}, "--side"),
+        ({"method": "gom_sc"}, "--method"),
+    ],
 )
 def test_a_calibrated_model_refuses_calibration_options(calibrated, tmp_path, kwargs, where):
     with pytest.raises(InputError, match=where):
-        reconstruct_files(calibrated=calibrated / "model.json", trial=S01 / "subject01_walk1.trc", markers=MAP, out=tmp_path / "o", report=False, **kwargs)
+        reconstruct_files(
+            calibrated=calibrated / "model.json",
+            trial=S01 / "subject01_walk1.trc",
+            markers=MAP,
+            out=tmp_path / "o",
+            report=False,
+            **kwargs,
+        )
     assert not (tmp_path / "o").exists()
 
 
 def test_a_model_file_that_is_not_one_is_named(tmp_path):
     (tmp_path / "model.json").write_text('{"segments": 3}')
     with pytest.raises(InputError, match="not a bonepose model.json"):
-        reconstruct_files(calibrated=tmp_path / "model.json", trial=S01 / "subject01_walk1.trc", markers=MAP, out=tmp_path / "o", report=False)
+        reconstruct_files(
+            calibrated=tmp_path / "model.json",
+            trial=S01 / "subject01_walk1.trc",
+            markers=MAP,
+            out=tmp_path / "o",
+            report=False,
+        )
 
 
 def test_a_functional_calibration_needs_its_trial(tmp_path):
     from bonepose.calibration.hip_centre import HipCentre
 
     with pytest.raises(InputError, match="--functional"):
-        calibrate_files(static=S01 / "subject01_static.trc", markers=MAP, out=tmp_path / "o", hip=HipCentre("functional"))
+        calibrate_files(
+            static=S01 / "subject01_static.trc", markers=MAP, out=tmp_path / "o", hip=HipCentre("functional")
+        )
 
 
 def _cycles_csv(folder: Path, curves: dict[tuple[str, int, str], np.ndarray]) -> None:
-    rows: dict[str, list] = {c: [] for c in ("side", "cycle", "percent", "joint", "sagittal_deg", "frontal_deg", "transverse_deg")}
+    rows: dict[str, list] = {
+        c: [] for c in ("side", "cycle", "percent", "joint", "sagittal_deg", "frontal_deg", "transverse_deg")
+    }
     for (side, cycle, joint), v in curves.items():
         rows["side"] += [side] * 101
         rows["cycle"] += [cycle] * 101
@@ -83,16 +121,22 @@ def test_the_subject_averages_are_means_over_every_cycle_of_a_condition(tmp_path
     _cycles_csv(tmp_path / "t1", {("right", 1, "knee"): a, ("right", 2, "knee"): b})
     _cycles_csv(tmp_path / "t2", {("right", 1, "knee"): c})
     _cycles_csv(tmp_path / "t3", {("right", 1, "knee"): 10 + a})
-    t = subject_cycles([("t1", "walk", tmp_path / "t1"), ("t2", "walk", tmp_path / "t2"), ("t3", "fast", tmp_path / "t3")])
+    t = subject_cycles(
+        [("t1", "walk", tmp_path / "t1"), ("t2", "walk", tmp_path / "t2"), ("t3", "fast", tmp_path / "t3")]
+    )
     walk = [k for k, cond in enumerate(t["condition"]) if cond == "walk"]
     np.testing.assert_allclose(np.asarray(t["sagittal_mean_deg"])[walk], (a + b + c)[:, 0] / 3, atol=1e-12)
-    np.testing.assert_allclose(np.asarray(t["frontal_sd_deg"])[walk], np.std([a[:, 1], b[:, 1], c[:, 1]], axis=0, ddof=1), atol=1e-12)
+    np.testing.assert_allclose(
+        np.asarray(t["frontal_sd_deg"])[walk], np.std([a[:, 1], b[:, 1], c[:, 1]], axis=0, ddof=1), atol=1e-12
+    )
     assert {t["cycles"][k] for k in walk} == {3} and {t["trials"][k] for k in walk} == {2}
     fast = [k for k, cond in enumerate(t["condition"]) if cond == "fast"]
     assert np.isnan(np.asarray(t["sagittal_sd_deg"])[fast]).all()  # one cycle: no SD
     s = kinematic_summary("s1", t)
     row = next(k for k in range(len(s["joint"])) if s["condition"][k] == "fast" and s["component"][k] == "transverse")
-    assert s["max_deg"][row] == pytest.approx(10 + a[:, 2].max()) and s["range_deg"][row] == pytest.approx(np.ptp(a[:, 2]))
+    assert s["max_deg"][row] == pytest.approx(10 + a[:, 2].max()) and s["range_deg"][row] == pytest.approx(
+        np.ptp(a[:, 2])
+    )
     assert s["max_at_pct"][row] == pytest.approx(float(np.argmax(a[:, 2])))
 
 
@@ -126,17 +170,31 @@ def test_the_cohort_workflow_writes_every_output_once_and_the_same_bytes_on_one_
     r = cohort_run(a, "--cores", "2", "-q", subjects=1, trials=2, real=True)
     assert r.returncode == 0, r.stderr[-3000:]
     out = a / "results" / "cohort"
-    for subject, trials, conditions in (("subject01", ["walk1"], ["walk"]), ("vicon", ["stairs1"], ["stairs"]), ("synth001", ["walk1", "fast2"], ["walk", "fast"])):
+    for subject, trials, conditions in (
+        ("subject01", ["walk1"], ["walk"]),
+        ("vicon", ["stairs1"], ["stairs"]),
+        ("synth001", ["walk1", "fast2"], ["walk", "fast"]),
+    ):
         for t in trials:
             names = {p.name for p in (out / subject / t).iterdir()}
-            assert names == {f for f in OUTPUTS if not f.startswith("kinematics.")} | {"markers.parquet"}, (subject, t, names)
+            assert names == {f for f in OUTPUTS if not f.startswith("kinematics.")} | {"markers.parquet"}, (
+                subject,
+                t,
+                names,
+            )
         for c in conditions:
             assert (out / subject / f"kinematics_{c}.png").stat().st_size > 10_000
     trials = read_table(out / "tables" / "trials.csv")
     assert len(trials["trial"]) == 4 and all(v == 0 for v in trials["frames_flagged"])
     st = read_table(out / "tables" / "spatiotemporal.csv")
-    speed = {(s, c): v for s, c, sd, v in zip(st["subject"], st["condition"], st["side"], st["walking_speed_m_per_s"], strict=True) if sd == "right"}
-    assert speed[("synth001", "fast")] > 1.1 * speed[("synth001", "walk")]  # the fast trials were made 1.2-1.4 times as fast
+    speed = {
+        (s, c): v
+        for s, c, sd, v in zip(st["subject"], st["condition"], st["side"], st["walking_speed_m_per_s"], strict=True)
+        if sd == "right"
+    }
+    assert (
+        speed[("synth001", "fast")] > 1.1 * speed[("synth001", "walk")]
+    )  # the fast trials were made 1.2-1.4 times as fast
     assert 0.9 < speed[("subject01", "walk")] < 1.3
     again = cohort_run(a, "--cores", "2", "-n", subjects=1, trials=2, real=True)
     assert "Nothing to be done" in again.stdout + again.stderr, again.stdout[-2000:]
@@ -156,9 +214,15 @@ def _sheets(d: Path, subjects: list[list[str]], trials: list[list[str]]) -> None
 @pytest.mark.parametrize(
     "case, message",
     [
-        ("missing file", "trials.tsv: row 3, column file: ../../resources/opensim_subject01/nothere.trc: file not found"),
+        (
+            "missing file",
+            "trials.tsv: row 3, column file: ../../resources/opensim_subject01/nothere.trc: file not found",
+        ),
         ("duplicate trial", "trials.tsv: row 3, column trial: 'walk1' is listed twice for subject 's1'"),
-        ("no static", "trials.tsv: row 3, column subject: 's2' has no row in subjects.tsv, so no static trial to calibrate from"),
+        (
+            "no static",
+            "trials.tsv: row 3, column subject: 's2' has no row in subjects.tsv, so no static trial to calibrate from",
+        ),
         ("unknown column", "subjects.tsv: column 'height': unknown"),
     ],
 )
@@ -169,8 +233,15 @@ def test_a_bad_sheet_stops_the_workflow_before_any_job(tmp_path, case, message):
 
     d = scratch_copy(tmp_path / "w")
     rel = "../../resources/opensim_subject01/"
-    subjects = [["subject", "static", "marker_map"], ["s1", rel + "subject01_static.trc", "../../resources/markermaps/opensim_gait2354.yaml"]]
-    trials = [["subject", "trial", "file", "condition"], ["s1", "walk1", rel + "subject01_walk1.trc", "walk"], ["s1", "walk2", rel + "subject01_walk1.trc", "walk"]]
+    subjects = [
+        ["subject", "static", "marker_map"],
+        ["s1", rel + "subject01_static.trc", "../../resources/markermaps/opensim_gait2354.yaml"],
+    ]
+    trials = [
+        ["subject", "trial", "file", "condition"],
+        ["s1", "walk1", rel + "subject01_walk1.trc", "walk"],
+        ["s1", "walk2", rel + "subject01_walk1.trc", "walk"],
+    ]
     if case == "missing file":
         trials[2][2] = rel + "nothere.trc"
     elif case == "duplicate trial":
@@ -181,7 +252,13 @@ def test_a_bad_sheet_stops_the_workflow_before_any_job(tmp_path, case, message):
         subjects[0].append("height")
         subjects[1].append("1.8")
     _sheets(d, subjects, trials)
-    r = subprocess.run([str(SNAKEMAKE), "--configfile", "config/cohort.yaml", "--cores", "1"], cwd=d, capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [str(SNAKEMAKE), "--configfile", "config/cohort.yaml", "--cores", "1"],
+        cwd=d,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode != 0
     assert f"bonepose: error: results/cohort_example/{message}" in r.stderr, r.stderr[-2000:]
     assert "Traceback" not in r.stderr

@@ -38,22 +38,55 @@ def test_a_good_pair_loads_with_defaults_and_relative_paths(tmp_path):
     (tmp_path / "data" / "w.trc").write_bytes((S01 / "subject01_walk1.trc").read_bytes())
     trials.append(["s01", "walk2", "data/w.trc", "walk", ""])
     s, t = load_sheets(*_write(tmp_path, subjects, trials))
-    assert [x.subject for x in s] == ["s01", "vicon"] and s[0].feet == "ball" and s[1].feet == "none" and s[1].hip_centre == "harrington"
+    assert (
+        [x.subject for x in s] == ["s01", "vicon"]
+        and s[0].feet == "ball"
+        and s[1].feet == "none"
+        and s[1].hip_centre == "harrington"
+    )
     assert s[1].vsk == PIG / "Test.vsk" and s[0].vsk is None and isinstance(s[0], Subject)
-    assert [(x.subject, x.trial, x.condition) for x in t] == [("s01", "walk1", "walk"), ("vicon", "t1", "stairs"), ("s01", "walk2", "walk")]
+    assert [(x.subject, x.trial, x.condition) for x in t] == [
+        ("s01", "walk1", "walk"),
+        ("vicon", "t1", "stairs"),
+        ("s01", "walk2", "walk"),
+    ]
     assert t[2].file == tmp_path / "data" / "w.trc" and t[0].grf is not None and t[1].grf is None
 
 
 @pytest.mark.parametrize(
     ("edit", "where", "message"),
     [
-        (lambda s, t: t[1].__setitem__(2, "/nope/walk.trc"), "trials.tsv: row 2, column file", "/nope/walk.trc: file not found"),
-        (lambda s, t: t.append(["s01", "walk1", t[1][2], "walk", ""]), "trials.tsv: row 4, column trial", "'walk1' is listed twice for subject 's01'"),
-        (lambda s, t: t.append(["s02", "walk1", t[1][2], "walk", ""]), "trials.tsv: row 4, column subject", "'s02' has no row in subjects.tsv, so no static trial"),
-        (lambda s, t: s[0].append("height_m") or [r.append("1.7") for r in s[1:]], "subjects.tsv: column 'height_m'", "unknown"),
-        (lambda s, t: s[1].__setitem__(4, "wheel"), "subjects.tsv: row 2, column feet", "'wheel'; expected one of none, ball, hinge"),
+        (
+            lambda s, t: t[1].__setitem__(2, "/nope/walk.trc"),
+            "trials.tsv: row 2, column file",
+            "/nope/walk.trc: file not found",
+        ),
+        (
+            lambda s, t: t.append(["s01", "walk1", t[1][2], "walk", ""]),
+            "trials.tsv: row 4, column trial",
+            "'walk1' is listed twice for subject 's01'",
+        ),
+        (
+            lambda s, t: t.append(["s02", "walk1", t[1][2], "walk", ""]),
+            "trials.tsv: row 4, column subject",
+            "'s02' has no row in subjects.tsv, so no static trial",
+        ),
+        (
+            lambda s, t: s[0].append("height_m") or [r.append("1.7") for r in s[1:]],
+            "subjects.tsv: column 'height_m'",
+            "unknown",
+        ),
+        (
+            lambda s, t: s[1].__setitem__(4, "wheel"),
+            "subjects.tsv: row 2, column feet",
+            "'wheel'; expected one of none, ball, hinge",
+        ),
         (lambda s, t: s[1].__setitem__(1, ""), "subjects.tsv: row 2, column static", "empty; a file is required"),
-        (lambda s, t: s[2].__setitem__(1, str(PIG / "Test.vsk")), "subjects.tsv: row 3, column static", "expected a .trc or .c3d trial"),
+        (
+            lambda s, t: s[2].__setitem__(1, str(PIG / "Test.vsk")),
+            "subjects.tsv: row 3, column static",
+            "expected a .trc or .c3d trial",
+        ),
         (lambda s, t: s.append(list(s[1])), "subjects.tsv: row 4, column subject", "'s01' is listed twice"),
         (lambda s, t: [r.pop(3) for r in t], "trials.tsv: column 'condition'", "missing; it is required"),
         (lambda s, t: t[1].__setitem__(1, "walk 1"), "trials.tsv: row 2, column trial", "expected letters, digits"),

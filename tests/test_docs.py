@@ -24,7 +24,13 @@ PAGES = ROOT / "docs" / "pages"
 def site(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("site")
     mkdocs = Path(sys.executable).with_name("mkdocs")
-    r = subprocess.run([str(mkdocs), "build", "-f", str(ROOT / "docs" / "mkdocs.yml"), "--strict", "-d", str(out)], capture_output=True, text=True, timeout=300, env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"})
+    r = subprocess.run(
+        [str(mkdocs), "build", "-f", str(ROOT / "docs" / "mkdocs.yml"), "--strict", "-d", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"},
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     return out
 
@@ -37,13 +43,21 @@ def test_the_site_builds_strict_with_every_public_module(site):
     assert [m for m in public if f"::: {m}\n" not in api] == []
     assert [m for m in modules if m not in public and f"::: {m}\n" in api] == []
     html = "".join(p.read_text() for p in sorted((site / "api").rglob("index.html")))
-    for name in ("reconstruct_files", "calibrate_files", "load_sheets", "fidelity_table", "reconstruct_parallel", "SideJob"):
+    for name in (
+        "reconstruct_files",
+        "calibrate_files",
+        "load_sheets",
+        "fidelity_table",
+        "reconstruct_parallel",
+        "SideJob",
+    ):
         assert name in html, name
 
 
 def test_every_page_is_in_the_navigation():
     with open(ROOT / "docs" / "mkdocs.yml", encoding="utf-8") as f:
         cfg = yaml.load(f, Loader=yaml.SafeLoader)  # noqa: S506 - a plain mapping
+
     def pages(items):
         for item in items:
             value = next(iter(item.values()))
@@ -65,7 +79,9 @@ def test_the_sites_tables_are_the_baselines(site):
         text = htmllib.unescape(re.sub(r"<[^>]+>", "", (site / page.stem / "index.html").read_text()))
         for name in names:
             seen.add(name)
-            cells = [c.strip().strip("*") for line in mod.TABLES[name](tables).splitlines()[2:] for c in line.split("|")]
+            cells = [
+                c.strip().strip("*") for line in mod.TABLES[name](tables).splitlines()[2:] for c in line.split("|")
+            ]
             numbers = [c for c in cells if re.search(r"\d\.\d", c)] or [c for c in cells if re.search(r"\d", c)]
             assert numbers, name
             missing = [c for c in numbers if c not in text]

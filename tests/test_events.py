@@ -58,7 +58,9 @@ def test_zeni_finds_a_synthetic_gaits_events_on_a_treadmill_and_over_ground(spee
             assert np.abs(np.array(got) - truth[side][kind]).max() <= 1, (side, kind)
     raw = zeni_events(heel, toe, pelvis, np.array([1.0, 0.0, 0.0]), t, RATE, refine=False)
     hs = [e.frame for e in raw if e.event == "heel_strike" and e.side == "right"]
-    assert np.allclose(np.array(hs) + 3, truth["right"]["heel_strike"], atol=1)  # Zeni's own reach, 30 ms before the landing
+    assert np.allclose(
+        np.array(hs) + 3, truth["right"]["heel_strike"], atol=1
+    )  # Zeni's own reach, 30 ms before the landing
 
 
 def test_a_gap_at_an_extremum_gives_no_event_there_and_one_at_the_landing_keeps_zenis_frame():
@@ -83,7 +85,12 @@ def test_subject01s_grf_gives_the_plates_events():
     sel = {s: walk.select([f"{s[0].upper()}.Heel", f"{s[0].upper()}.Toe.Tip"]) for s in ("right", "left")}
     ev, warnings = force_plate_events(read_grf_mot(S01 / "subject01_walk1_grf.mot"), sel, walk.time_s, walk.rate_hz)
     assert not warnings
-    want = {("right", "heel_strike"): [0.618, 1.853], ("right", "toe_off"): [0.163, 1.410], ("left", "toe_off"): [0.788, 2.018], ("left", "heel_strike"): [1.247, 2.460]}
+    want = {
+        ("right", "heel_strike"): [0.618, 1.853],
+        ("right", "toe_off"): [0.163, 1.410],
+        ("left", "toe_off"): [0.788, 2.018],
+        ("left", "heel_strike"): [1.247, 2.460],
+    }
     for (side, kind), times in want.items():
         got = [e.time_s for e in ev if e.side == side and e.event == kind]
         assert np.allclose(got, times, atol=1.5 / 600), (side, kind, got)
@@ -98,7 +105,12 @@ def test_subject01s_marker_events_hold_against_its_force_plates():
     heel = {s: sel(f"{s[0].upper()}.Heel") for s in ("right", "left")}
     toe = {s: sel(f"{s[0].upper()}.Toe.Tip") for s in ("right", "left")}
     markers = zeni_events(heel, toe, sacrum, forward, walk.time_s, walk.rate_hz)
-    plates, _ = force_plate_events(read_grf_mot(S01 / "subject01_walk1_grf.mot"), {s: np.stack([heel[s], toe[s]], 1) for s in heel}, walk.time_s, walk.rate_hz)
+    plates, _ = force_plate_events(
+        read_grf_mot(S01 / "subject01_walk1_grf.mot"),
+        {s: np.stack([heel[s], toe[s]], 1) for s in heel},
+        walk.time_s,
+        walk.rate_hz,
+    )
     matched = 0
     for p in plates:
         near = [m.frame for m in markers if m.side == p.side and m.event == p.event and abs(m.frame - p.frame) <= 10]
@@ -124,13 +136,21 @@ def test_a_noisy_plate_gives_its_contacts_and_not_its_noise():
     time = np.arange(400) / 100.0
     foot = {"right": np.zeros((400, 2, 3))}
     ev, _ = force_plate_events([_plate(f)], foot, time, 100.0)
-    assert [(e.event, e.frame) for e in ev] == [("toe_off", 15), ("heel_strike", 50), ("toe_off", 110), ("heel_strike", 220), ("toe_off", 280)]
+    assert [(e.event, e.frame) for e in ev] == [
+        ("toe_off", 15),
+        ("heel_strike", 50),
+        ("toe_off", 110),
+        ("heel_strike", 220),
+        ("toe_off", 280),
+    ]
 
 
 def test_a_contact_far_from_both_feet_is_warned_and_not_used():
     f = np.zeros(2000)
     f[500:1200] = 600.0
-    ev, warnings = force_plate_events([_plate(f, cop=(2.0, 0.0, 2.0))], {"right": np.zeros((200, 2, 3))}, np.arange(200) / 100.0, 100.0)
+    ev, warnings = force_plate_events(
+        [_plate(f, cop=(2.0, 0.0, 2.0))], {"right": np.zeros((200, 2, 3))}, np.arange(200) / 100.0, 100.0
+    )
     assert not ev and len(warnings) == 1 and "from either foot" in warnings[0]
 
 
@@ -140,11 +160,19 @@ def test_a_c3d_event_section_is_read_in_its_own_frame_numbers(tmp_path):
 
     c = ezc3d.c3d(str(PIG / "Movement_trial.c3d"))
     first = int(c["header"]["points"]["first_frame"]) + 1
-    for k, context, label in ((26, "Right", "Foot Strike"), (90, "Left", "Foot Off"), (150, "General", "Foot Strike"), (5000, "Right", "Foot Off")):
+    for k, context, label in (
+        (26, "Right", "Foot Strike"),
+        (90, "Left", "Foot Off"),
+        (150, "General", "Foot Strike"),
+        (5000, "Right", "Foot Off"),
+    ):
         c.add_event(time=[0, (first - 1 + k) / 120.0], context=context, label=label)
     c.write(str(tmp_path / "ev.c3d"))
     ev = read_c3d_events(tmp_path / "ev.c3d", 120.0, 323)
-    assert [(e.side, e.event, e.frame, e.source) for e in ev] == [("right", "heel_strike", 26, "c3d"), ("left", "toe_off", 90, "c3d")]
+    assert [(e.side, e.event, e.frame, e.source) for e in ev] == [
+        ("right", "heel_strike", 26, "c3d"),
+        ("left", "toe_off", 90, "c3d"),
+    ]
     assert read_c3d_events(PIG / "Movement_trial.c3d", 120.0, 323) == []
 
 
@@ -171,6 +199,10 @@ def test_find_peaks_selects_as_scipy_does(kind):
         n = int(rng.integers(3, 400))
         x = np.cumsum(rng.normal(size=n)) if kind == "walk" else rng.integers(0, 4, size=n).astype(float)
         span = float(np.ptp(x)) or 1.0
-        height, prominence, distance = x.min() + rng.uniform() * span, rng.uniform(0, 0.5) * span, int(rng.integers(1, 40))
+        height, prominence, distance = (
+            x.min() + rng.uniform() * span,
+            rng.uniform(0, 0.5) * span,
+            int(rng.integers(1, 40)),
+        )
         want, _ = scipy_find_peaks(x, height=height, prominence=prominence, distance=distance)
         np.testing.assert_array_equal(find_peaks(x, height=height, prominence=prominence, distance=distance), want)

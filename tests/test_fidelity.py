@@ -6,7 +6,16 @@ import pytest
 
 from bonepose.experiment.artefacts import amplitude_limits, trial_generators
 from bonepose.io.tables import read_table
-from bonepose.studies.fidelity import Reading, artefact, augmented, closest, dm_triplets, fidelity_table, grid, score_reading
+from bonepose.studies.fidelity import (
+    Reading,
+    artefact,
+    augmented,
+    closest,
+    dm_triplets,
+    fidelity_table,
+    grid,
+    score_reading,
+)
 from helpers import ROOT
 
 
@@ -16,13 +25,25 @@ def _limits(cfg):
 
 @pytest.fixture(scope="module")
 def default_scores(model, truth, cfg):
-    return score_reading(model, truth.poses, truth.time_s, truth.gait_frequency_hz, _limits(cfg), Reading(), trial_generators(int(cfg["seed"]), 20))
+    return score_reading(
+        model,
+        truth.poses,
+        truth.time_s,
+        truth.gait_frequency_hz,
+        _limits(cfg),
+        Reading(),
+        trial_generators(int(cfg["seed"]), 20),
+    )
 
 
 def test_the_default_reading_is_the_reproduction(default_scores):
     """Its 20 trials give the paper comparison's DM and SOM dislocations, to the last digits."""
     base = read_table(ROOT / "tests" / "baselines" / "tables" / "paper_comparison.csv")
-    want = {(m, j): v for q, m, j, v in zip(base["quantity"], base["method"], base["joint"], base["ours"], strict=True) if q == "dislocation"}
+    want = {
+        (m, j): v
+        for q, m, j, v in zip(base["quantity"], base["method"], base["joint"], base["ours"], strict=True)
+        if q == "dislocation"
+    }
     for (m, j), v in default_scores.items():
         assert 100.0 * v[:, 0].mean() == pytest.approx(want[(m, j)], rel=1e-12), (m, j)
         assert np.all(v[:, 1] >= v[:, 0])  # an RMS over time is at least the mean
@@ -74,11 +95,25 @@ def test_each_artefact_reading_draws_what_it_says(model, cfg):
 
 
 def test_dm_triplets_hold_dms_own_frame(model, truth, cfg, default_scores):
-    t = dm_triplets(model, truth.poses, truth.time_s, truth.gait_frequency_hz, _limits(cfg), Reading(), trial_generators(int(cfg["seed"]), 20))
+    t = dm_triplets(
+        model,
+        truth.poses,
+        truth.time_s,
+        truth.gait_frequency_hz,
+        _limits(cfg),
+        Reading(),
+        trial_generators(int(cfg["seed"]), 20),
+    )
     assert t["joint"].count("hip") == 6 * 24 and t["joint"].count("knee") == 24 * 24
     first = {s.name: " ".join(s.markers[:3]) for s in model.segments}
     for joint, parent, child in (("hip", "pelvis", "thigh_r"), ("knee", "thigh_r", "shank_r")):
-        k = next(k for k in range(len(t["joint"])) if t["joint"][k] == joint and t["proximal_triplet"][k] == first[parent] and t["distal_triplet"][k] == first[child])
+        k = next(
+            k
+            for k in range(len(t["joint"]))
+            if t["joint"][k] == joint
+            and t["proximal_triplet"][k] == first[parent]
+            and t["distal_triplet"][k] == first[child]
+        )
         assert t["dislocation_cm"][k] == pytest.approx(100.0 * default_scores[("dm", joint)][:, 0].mean(), rel=1e-9)
 
 
@@ -86,7 +121,9 @@ def test_the_table_and_the_closest_reading():
     readings = grid((4, 8), (1.0,))
     assert readings[0] == Reading() and len(readings) == 3 * 2 * 2 * 2 and len(set(readings)) == len(readings)
     fake = {("dm", "hip"): 3.88, ("dm", "knee"): 3.24, ("som", "hip"): 1.33, ("som", "knee"): 0.69}
-    results = [(r, {k: np.full((30, 2), v / 100 * (1 + 0.1 * i)) for k, v in fake.items()}) for i, r in enumerate(readings[:3])]
+    results = [
+        (r, {k: np.full((30, 2), v / 100 * (1 + 0.1 * i)) for k, v in fake.items()}) for i, r in enumerate(readings[:3])
+    ]
     table = fidelity_table(results, sample=20)
     assert len(table["reading"]) == 6 and table["dislocation"][:2] == ["mean", "rms"]
     assert closest(table) == 0 and table["max_abs_vs_paper"][0] == pytest.approx(0.0, abs=1e-12)

@@ -95,7 +95,9 @@ def test_a_functional_trial_with_hip_motion_in_two_planes_gives_its_centre(subje
 
     n = 240
     arc = _star_arc(n)
-    q = Coordinates(root_position=np.tile([0.0, 0.9, 0.0], (n, 1)), rotations=np.tile(np.eye(3), (n, model.n_segments, 1, 1)))
+    q = Coordinates(
+        root_position=np.tile([0.0, 0.9, 0.0], (n, 1)), rotations=np.tile(np.eye(3), (n, model.n_segments, 1, 1))
+    )
     for i, seg in enumerate(model.segments):
         if seg.kind == "thigh":
             q.rotations[:, i] = Rotation.from_rotvec(arc * [1, 1, 1 if seg.side == "right" else -1]).as_matrix()
@@ -122,7 +124,9 @@ def _ankle_trial(static, axis_lab, centre_lab, foot_labels, n=200, amplitude_deg
         for m in names:
             k = labels.index(m)
             xyz[:, k] = np.einsum("nij,j->ni", R, pos[m] - centre_lab[side]) + centre_lab[side]
-    return MarkerTrial(labels=tuple(labels), positions=xyz, rate_hz=100.0, time_s=np.arange(n) / 100.0, source="ankle-flexions")
+    return MarkerTrial(
+        labels=tuple(labels), positions=xyz, rate_hz=100.0, time_s=np.arange(n) / 100.0, source="ankle-flexions"
+    )
 
 
 @pytest.mark.parametrize("feet", ["ball", "hinge"])
@@ -142,7 +146,9 @@ def test_a_sara_ankle_from_ankle_flexions_is_the_true_axis_and_subject01s_walk_d
         centre[side] = ajc + np.array([0.01, 0.004, 0.0])  # the axis passes 1 cm from the malleoli midpoint
         feet_markers[side] = list(plain.segment(f"foot{sfx}").markers)
     moving = _ankle_trial(static, axis, centre, feet_markers)
-    model, fits, warnings = calibrate_functional(static, mmap, ("right", "left"), moving, hip=HipCentre("harrington"), feet=feet, ankle="sara")
+    model, fits, warnings = calibrate_functional(
+        static, mmap, ("right", "left"), moving, hip=HipCentre("harrington"), feet=feet, ankle="sara"
+    )
     assert not warnings and model.meta["ankle_axis"] == "functional (SARA)"
     for side, sfx in (("right", "_r"), ("left", "_l")):
         assert fits.ankles[side].determined and fits.ankles[side].residual_m < 1e-9
@@ -157,10 +163,15 @@ def test_a_sara_ankle_from_ankle_flexions_is_the_true_axis_and_subject01s_walk_d
             # moving a centre and rebuilding the frames keeps the hinge about the same axis in the lab
             from bonepose.calibration.static import recalibrate
 
-            moved = recalibrate(model, {f"KJC{sfx}": np.array(model.meta["static_frames"][f"shank{sfx}"]["origin_m"]) + [0.01, 0.0, 0.0]})
+            moved = recalibrate(
+                model,
+                {f"KJC{sfx}": np.array(model.meta["static_frames"][f"shank{sfx}"]["origin_m"]) + [0.01, 0.0, 0.0]},
+            )
             R2 = np.array(moved.meta["static_frames"][f"shank{sfx}"]["R"])
             assert abs(abs(float((R2 @ np.array(moved.segment(f"foot{sfx}").joint.axis)) @ axis[side])) - 1.0) < 1e-9
             assert not np.allclose(R2, R_sh)
     walk = read_trial(WALK)
     with pytest.raises(InputError, match="does not determine the right ankle's axis"):
-        calibrate_functional(static, mmap, ("right", "left"), walk, hip=HipCentre("harrington"), feet=feet, ankle="sara")
+        calibrate_functional(
+            static, mmap, ("right", "left"), walk, hip=HipCentre("harrington"), feet=feet, ankle="sara"
+        )

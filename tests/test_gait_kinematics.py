@@ -68,7 +68,16 @@ def _events(frames):
 
 
 def test_cycles_are_heel_strike_to_heel_strike_with_their_toe_off():
-    ev = _events([("right", "heel_strike", 10), ("right", "toe_off", 70), ("right", "heel_strike", 110), ("right", "heel_strike", 500), ("left", "heel_strike", 60), ("left", "toe_off", 120)])
+    ev = _events(
+        [
+            ("right", "heel_strike", 10),
+            ("right", "toe_off", 70),
+            ("right", "heel_strike", 110),
+            ("right", "heel_strike", 500),
+            ("left", "heel_strike", 60),
+            ("left", "toe_off", 120),
+        ]
+    )
     t = np.arange(600) / 100.0
     assert gait_cycles(ev, t) == [Cycle("right", 1, 10, 110, 70)]  # 110 → 500 is 3.9 s: a gap, not a stride
     posed = np.ones(600, dtype=bool)
@@ -87,7 +96,10 @@ def test_normalising_a_line_gives_the_line_and_the_tables_carry_it():
     assert len(per["side"]) == 2 * 2 * POINTS and set(per["joint"]) == {"hip", "knee"}
     knee = [k for k, j in enumerate(mean["joint"]) if j == "knee"]
     assert np.allclose(np.array(mean["sagittal_mean_deg"])[knee], np.linspace(7.0, 17.0, POINTS))
-    assert np.allclose(np.array(mean["frontal_sd_deg"])[knee], np.std([[-(0.2 + 0.01 * p), -(1.2 + 0.01 * p)] for p in range(POINTS)], axis=1, ddof=1))
+    assert np.allclose(
+        np.array(mean["frontal_sd_deg"])[knee],
+        np.std([[-(0.2 + 0.01 * p), -(1.2 + 0.01 * p)] for p in range(POINTS)], axis=1, ddof=1),
+    )
 
 
 def test_the_spatio_temporal_parameters_of_a_synthetic_walk():
@@ -96,8 +108,14 @@ def test_the_spatio_temporal_parameters_of_a_synthetic_walk():
     t = np.arange(600) / rate
     ev = []
     for k in range(4):
-        ev += [GaitEvent("right", "heel_strike", 20 + k * stride, 0, "m"), GaitEvent("right", "toe_off", 20 + k * stride + 72, 0, "m")]
-        ev += [GaitEvent("left", "heel_strike", 80 + k * stride, 0, "m"), GaitEvent("left", "toe_off", 80 + k * stride + 72, 0, "m")]
+        ev += [
+            GaitEvent("right", "heel_strike", 20 + k * stride, 0, "m"),
+            GaitEvent("right", "toe_off", 20 + k * stride + 72, 0, "m"),
+        ]
+        ev += [
+            GaitEvent("left", "heel_strike", 80 + k * stride, 0, "m"),
+            GaitEvent("left", "toe_off", 80 + k * stride + 72, 0, "m"),
+        ]
     phase = 2 * np.pi * (t - 0.2) / 1.2
     heel = {"right": np.column_stack([0.35 * np.cos(phase), np.zeros_like(t), np.zeros_like(t)])}
     heel["left"] = -heel["right"]
@@ -110,4 +128,8 @@ def test_the_spatio_temporal_parameters_of_a_synthetic_walk():
         assert st["step_length_m"][k] == pytest.approx(0.7) and st["stride_length_m"][k] == pytest.approx(1.4)
         assert st["walking_speed_m_per_s"][k] == pytest.approx(1.4 / 1.2)
     one = spatiotemporal(cycles, ev, {"right": heel["right"]}, X, t)
-    assert np.isnan(one["step_length_m"][0]) and np.isnan(one["walking_speed_m_per_s"][0]) and one["stance_pct"][0] == pytest.approx(60.0)
+    assert (
+        np.isnan(one["step_length_m"][0])
+        and np.isnan(one["walking_speed_m_per_s"][0])
+        and one["stance_pct"][0] == pytest.approx(60.0)
+    )

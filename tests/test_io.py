@@ -39,7 +39,10 @@ def _lines():
     [
         (lambda L: L[:60], "rows (truncated?)"),
         (lambda L: ["Nope"] + L[1:], "line 1: expected 'PathFileType"),
-        (lambda L: L[:2] + [L[2].replace("mm", "furlongs")] + L[3:], "Units: expected one of mm, cm, m, found 'furlongs'"),
+        (
+            lambda L: L[:2] + [L[2].replace("mm", "furlongs")] + L[3:],
+            "Units: expected one of mm, cm, m, found 'furlongs'",
+        ),
         (lambda L: L[:10] + [L[10].replace("\t", "\tabc\t", 3)] + L[11:], "line 11"),
         (lambda L: L[:3] + [L[3].replace("L.ASIS", "R.ASIS")] + L[4:], "duplicated marker labels: R.ASIS"),
     ],
@@ -68,8 +71,12 @@ def test_markermap_fast_yaml_reads_what_the_strict_reader_reads():
     for p in (RESOURCES / "markermaps").glob("*.yaml"):
         text = p.read_text(encoding="utf-8")
         assert load_yaml(text) == load_yaml(text, fast=False)
-    for bad, message in (("a: 1\nb: 2\na: 3\n", "the key 'a' is given twice"), ("a: &x [1]\nb: *x\n", "an alias (*name) is not allowed"),
-                         ("a: [1\n", "while parsing a flow sequence"), ("a: !!python/name:os.system\n", "could not determine a constructor")):
+    for bad, message in (
+        ("a: 1\nb: 2\na: 3\n", "the key 'a' is given twice"),
+        ("a: &x [1]\nb: *x\n", "an alias (*name) is not allowed"),
+        ("a: [1\n", "while parsing a flow sequence"),
+        ("a: !!python/name:os.system\n", "could not determine a constructor"),
+    ):
         with pytest.raises(yaml.YAMLError) as e:
             load_yaml(bad)
         assert message in str(e.value), bad
@@ -77,7 +84,9 @@ def test_markermap_fast_yaml_reads_what_the_strict_reader_reads():
 
 def test_bad_markermap_names_the_key(tmp_path):
     p = tmp_path / "m.yaml"
-    p.write_text("pelvis: {cluster: [A, B, C], landmarks: {asis_r: A, asis_l: B}}\nright: {thigh: {cluster: [D]}, shank: {cluster: [E]}}\n")
+    p.write_text(
+        "pelvis: {cluster: [A, B, C], landmarks: {asis_r: A, asis_l: B}}\nright: {thigh: {cluster: [D]}, shank: {cluster: [E]}}\n"
+    )
     with pytest.raises(InputError, match=r"m.yaml: pelvis.landmarks: expected 'sacrum' or both"):
         load_markermap(p)
 
@@ -129,18 +138,37 @@ def _csv_reference(columns: dict) -> str:
 @pytest.mark.parametrize(
     "columns",
     [
-        {"x": np.array([0.1, np.nan, -0.0, 1e-5, 1e16, np.inf, -np.inf, 5e-324]), "i": np.arange(8), "s": ["hip"] * 4 + ["knee"] * 4},
-        {"frame": list(range(5)), "v": [1.5, float("nan"), 2.0, -3.25, 1e300], "flag": [True, False, True, np.True_, False]},
+        {
+            "x": np.array([0.1, np.nan, -0.0, 1e-5, 1e16, np.inf, -np.inf, 5e-324]),
+            "i": np.arange(8),
+            "s": ["hip"] * 4 + ["knee"] * 4,
+        },
+        {
+            "frame": list(range(5)),
+            "v": [1.5, float("nan"), 2.0, -3.25, 1e300],
+            "flag": [True, False, True, np.True_, False],
+        },
         {"mixed": [np.float64(0.5), 1, "a", None, np.int64(3)], "u": np.array([1, 2, 3, 4, 5], dtype=np.uint8)},
         {"empty": ["", "", ""], "also": ["", "x", ""]},
-        {"quoted": ['a,b', 'say "hi"', "two\nlines"], "n": [1, 2, 3]},
+        {"quoted": ["a,b", 'say "hi"', "two\nlines"], "n": [1, 2, 3]},
         {"only": ["", "a", ""]},
         {"a": [], "b": np.zeros(0)},
-        {'head,er': [1, 2], "b": [3, 4]},
+        {"head,er": [1, 2], "b": [3, 4]},
         {},
         {"t": np.linspace(0.0, 1.0, 70_001), "label": ["a"] * 70_000 + ["b,c"], "k": np.arange(70_001)},
     ],
-    ids=["floats-ints-strings", "lists", "mixed-types", "empty-cells", "quoting", "one-column", "no-rows", "quoted-header", "no-columns", "blocks"],
+    ids=[
+        "floats-ints-strings",
+        "lists",
+        "mixed-types",
+        "empty-cells",
+        "quoting",
+        "one-column",
+        "no-rows",
+        "quoted-header",
+        "no-columns",
+        "blocks",
+    ],
 )
 def test_write_csv_is_the_csv_modules_bytes(tmp_path, columns):
     """write_csv's direct join writes the bytes the csv module writes (and falls back to it where a cell needs quoting),

@@ -43,7 +43,9 @@ def test_harrington_uses_the_sacrum_as_the_posterior_point(subject01):
     pos = {k: np.nanmean(st.positions[:, st.labels.index(v)], axis=0) for k, v in pl.items()}
     depth = np.linalg.norm(0.5 * (pos["asis_r"] + pos["asis_l"]) - pos["sacrum"])
     width = np.linalg.norm(pos["asis_r"] - pos["asis_l"])
-    np.testing.assert_allclose(m.segment("thigh_r").joint_centre, harrington(width, depth, +1), atol=2e-4)  # robust vs plain mean
+    np.testing.assert_allclose(
+        m.segment("thigh_r").joint_centre, harrington(width, depth, +1), atol=2e-4
+    )  # robust vs plain mean
 
 
 def test_a_given_centre_is_used_as_given_and_checked(subject01):
@@ -66,7 +68,18 @@ def test_an_unknown_rule_is_refused():
 def _cli(tmp_path, *extra):
     from helpers import WALK, run_cli
 
-    return run_cli("reconstruct", "--static", str(STATIC), "--trial", str(WALK), "--markers", str(MAPS / "opensim_gait2354.yaml"), "--out", str(tmp_path / "out"), *extra)
+    return run_cli(
+        "reconstruct",
+        "--static",
+        str(STATIC),
+        "--trial",
+        str(WALK),
+        "--markers",
+        str(MAPS / "opensim_gait2354.yaml"),
+        "--out",
+        str(tmp_path / "out"),
+        *extra,
+    )
 
 
 def test_the_cli_uses_harrington_by_default_and_says_so(tmp_path):
@@ -75,8 +88,12 @@ def test_the_cli_uses_harrington_by_default_and_says_so(tmp_path):
     r = _cli(tmp_path)
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert s["joint_centres"]["hip_rule"] == "Harrington et al. 2007" and s["joint_centres"]["knee_axis"] == "epicondyles"
-    assert -5.0 <= s["static_check"]["angles_deg"]["right"]["knee_flexion"] <= 15.0  # Bell's reads -5.6 deg of hyperextension
+    assert (
+        s["joint_centres"]["hip_rule"] == "Harrington et al. 2007" and s["joint_centres"]["knee_axis"] == "epicondyles"
+    )
+    assert (
+        -5.0 <= s["static_check"]["angles_deg"]["right"]["knee_flexion"] <= 15.0
+    )  # Bell's reads -5.6 deg of hyperextension
 
 
 def test_a_functional_hip_from_walking_alone_is_refused_in_one_line_or_replaced_with_a_warning(tmp_path):
@@ -88,16 +105,25 @@ def test_a_functional_hip_from_walking_alone_is_refused_in_one_line_or_replaced_
     r = _cli(tmp_path, "--hip-centre", "functional", "--functional-fallback", "harrington")
     assert r.returncode == 0 and r.stderr.count("Harrington et al. 2007's centre used instead") == 2
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert s["joint_centres"]["functional"]["right"]["hip"]["determined"] is False and len(s["joint_centres"]["warnings"]) == 2
+    assert (
+        s["joint_centres"]["functional"]["right"]["hip"]["determined"] is False
+        and len(s["joint_centres"]["warnings"]) == 2
+    )
 
 
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (("--hip-centre", "given", "--hip-given-right", "-88,-109,83", "--hip-given-left", "-92,-103,-88"), "expected 0.02 to 0.30 m"),
+        (
+            ("--hip-centre", "given", "--hip-given-right", "-88,-109,83", "--hip-given-left", "-92,-103,-88"),
+            "expected 0.02 to 0.30 m",
+        ),
         (("--hip-given-right", "-0.088,-0.109,0.083"), "used only with --hip-centre given"),
         (("--hip-centre", "given", "--hip-given-right", "-0.088,-0.109"), "expected three numbers X,Y,Z in metres"),
-        (("--functional", str(STATIC)), "used only with --hip-centre functional, --knee-axis sara or --ankle-axis sara"),
+        (
+            ("--functional", str(STATIC)),
+            "used only with --hip-centre functional, --knee-axis sara or --ankle-axis sara",
+        ),
         (("--hip-centre", "davis"), "invalid choice"),
         (("--ankle-axis", "sara"), "a functional ankle axis needs the feet"),
         (("--feet", "ball", "--ankle-axis", "sara"), "does not determine the right ankle's axis"),
@@ -115,19 +141,34 @@ def test_the_real_data_stage_compares_every_hip_rule(run_dir):
     import pandas as pd
 
     t = pd.read_csv(run_dir / "results" / "tables" / "realdata_hip_centres.csv")
-    assert set(t.hip_centre[t.reference == "opensim_ik"]) == {"bell", "harrington", "hara", "functional", "given", "harrington+sara", "given+sara", "harrington+gom_sc"}
+    assert set(t.hip_centre[t.reference == "opensim_ik"]) == {
+        "bell",
+        "harrington",
+        "hara",
+        "functional",
+        "given",
+        "harrington+sara",
+        "given+sara",
+        "harrington+gom_sc",
+    }
     given = t[(t.reference == "opensim_ik") & (t.hip_centre == "given")]
     assert (given.hip_adduction_r >= 0.9).all() and (given.hjc_distance_cm <= 1.0).all()
     # with SARA's knee centres as well, the knee's flexion offset against OpenSim is within 2 deg on both sides
     given_sara = t[(t.reference == "opensim_ik") & (t.hip_centre == "given+sara")]
-    assert (given_sara.knee_flexion_offset_deg.abs() <= 2.0).all() and (given_sara.hip_adduction_r >= 0.9).all() and (given_sara.hjc_distance_cm <= 1.0).all()
+    assert (
+        (given_sara.knee_flexion_offset_deg.abs() <= 2.0).all()
+        and (given_sara.hip_adduction_r >= 0.9).all()
+        and (given_sara.hjc_distance_cm <= 1.0).all()
+    )
     bell = t[(t.reference == "opensim_ik") & (t.hip_centre == "bell")]
     assert (given.hjc_distance_cm.to_numpy() < bell.hjc_distance_cm.to_numpy() / 3).all()
     functional = t[(t.reference == "opensim_ik") & (t.hip_centre == "functional")]
     assert functional.note.str.contains("does not determine").all()
     harrington = t[(t.reference == "opensim_ik") & (t.hip_centre == "harrington")]
     assert (functional.knee_flexion_offset_deg.to_numpy() == harrington.knee_flexion_offset_deg.to_numpy()).all()
-    assert t[(t.reference == "opensim_ik") & (t.hip_centre == "harrington")].static_knee_flexion_deg.between(-5, 15).all()
+    assert (
+        t[(t.reference == "opensim_ik") & (t.hip_centre == "harrington")].static_knee_flexion_deg.between(-5, 15).all()
+    )
     # the Plug-in Gait sample: its two-marker thighs cannot be fitted by SCoRE (refused, Harrington's instead), and with its
     # own hip centres (RFEP, LFEP) given the HJC is theirs while the knee's offset, its CGM1 definitions, stays
     pig = t[t.reference == "plugin_gait"]

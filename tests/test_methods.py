@@ -105,13 +105,19 @@ def test_compiled_kernel_equals_numpy_path(model, trials):
     hinge = model.with_joint("shank_r", HingeJoint(axis=(0.0, 0.0, 1.0)))
     gappy = trials[3].markers.copy()
     gappy[10:20, 2] = np.nan
-    for m, markers in ((model, np.concatenate([t.markers for t in trials[:4]])), (hinge, trials[1].markers), (model, gappy)):
+    for m, markers in (
+        (model, np.concatenate([t.markers for t in trials[:4]])),
+        (hinge, trials[1].markers),
+        (model, gappy),
+    ):
         a = gom.reconstruct(m, markers, GomOptions(backend="numba"))
         b = gom.reconstruct(m, markers, GomOptions(backend="numpy"))
         assert np.max(np.abs(a.poses.R - b.poses.R)) < 1e-11
         assert np.max(np.abs(a.poses.p - b.poses.p)) < 1e-11
         assert a.converged.all() and b.converged.all()
-        assert np.mean(a.iterations == b.iterations) > 0.95  # the same algorithm: the same iterations, bar rounding ties
+        assert (
+            np.mean(a.iterations == b.iterations) > 0.95
+        )  # the same algorithm: the same iterations, bar rounding ties
 
 
 class _VaryingAxesBall:
@@ -162,7 +168,9 @@ def test_newton_hessian_equals_finite_differences(model, trials):
         H, g, c, Hs = problem.normal_equations(q0, markers, w, newton=True)
         P = problem.n_params
         h = 1e-4
-        f = lambda d, problem=problem, q0=q0, markers=markers, w=w: problem.objective(problem.retract(q0, d), markers, w)
+        f = lambda d, problem=problem, q0=q0, markers=markers, w=w: problem.objective(
+            problem.retract(q0, d), markers, w
+        )
         fd = np.zeros((2, P, P))
         for i in range(P):
             for j in range(P):

@@ -18,7 +18,9 @@ from bonepose.model import HingeJoint
 ROOT = Path(__file__).resolve().parents[1]
 RES = ROOT / "resources" / "opensim_subject01"
 
-pytestmark = pytest.mark.skipif(not (native.available() and kernel.compiled()), reason="needs both the C kernels (a C compiler) and Numba")
+pytestmark = pytest.mark.skipif(
+    not (native.available() and kernel.compiled()), reason="needs both the C kernels (a C compiler) and Numba"
+)
 
 #: The copies of GOM's C iteration this CPU runs: two frames at a time, and four with AVX2.
 LANES = native.lane_counts() if native.available() else (2,)
@@ -34,7 +36,12 @@ def _subject01(feet: str | None):
     from bonepose.io.markermap import load_markermap
     from bonepose.io.trc import read_trc
 
-    m = calibrate(read_trc(RES / "subject01_static.trc"), load_markermap(ROOT / "resources/markermaps/opensim_gait2354.yaml"), ("right", "left"), feet=feet)
+    m = calibrate(
+        read_trc(RES / "subject01_static.trc"),
+        load_markermap(ROOT / "resources/markermaps/opensim_gait2354.yaml"),
+        ("right", "left"),
+        feet=feet,
+    )
     return m, read_trc(RES / "subject01_walk1.trc").select(list(m.marker_labels))
 
 
@@ -81,7 +88,11 @@ def test_gom_kernel_gives_numbas_bits(model, trials, lanes):
     hinge = model.with_joint("shank_r", HingeJoint(axis=(0.3, 0.2, 0.9)))
     gappy = trials[3].markers.copy()
     gappy[10:20, 2] = np.nan
-    for m, markers in ((model, np.concatenate([t.markers for t in trials[:4]])), (hinge, trials[1].markers), (model, gappy)):
+    for m, markers in (
+        (model, np.concatenate([t.markers for t in trials[:4]])),
+        (hinge, trials[1].markers),
+        (model, gappy),
+    ):
         args = _kernel_args(m, markers)
         if m is model and markers is gappy:
             args[2][5] = np.nan
@@ -116,7 +127,14 @@ def test_reconstruct_is_the_same_by_either_kernel(model, trials):
 
 
 def _python(code: str, **env: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**os.environ, **env}, timeout=300, check=False)
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={**os.environ, **env},
+        timeout=300,
+        check=False,
+    )
 
 
 def test_a_first_use_builds_the_library_once_and_says_so(tmp_path):
@@ -132,12 +150,24 @@ def test_a_first_use_builds_the_library_once_and_says_so(tmp_path):
     assert [p.name for p in (tmp_path / "a").iterdir()] == [Path(first.stdout.strip()).name]
     second = _python(code, BONEPOSE_CACHE_DIR=str(tmp_path / "a"))
     assert second.returncode == 0 and "compiling" not in second.stderr
-    racers = [subprocess.Popen([sys.executable, "-c", code], env={**os.environ, "BONEPOSE_CACHE_DIR": str(tmp_path / "b")}, stdout=subprocess.PIPE, stderr=subprocess.PIPE) for _ in range(2)]
+    racers = [
+        subprocess.Popen(
+            [sys.executable, "-c", code],
+            env={**os.environ, "BONEPOSE_CACHE_DIR": str(tmp_path / "b")},
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
+        for _ in range(2)
+    ]
     assert all(p.wait(timeout=300) == 0 for p in racers)
     assert len(list((tmp_path / "b").iterdir())) == 1
 
 
-@pytest.mark.parametrize("env", [{"CC": "/nonexistent/cc"}, {"CC": "false"}, {"BONEPOSE_NATIVE": "0"}], ids=["no compiler", "failing compiler", "turned off"])
+@pytest.mark.parametrize(
+    "env",
+    [{"CC": "/nonexistent/cc"}, {"CC": "false"}, {"BONEPOSE_NATIVE": "0"}],
+    ids=["no compiler", "failing compiler", "turned off"],
+)
 def test_without_the_library_gom_runs_on_numba(tmp_path, env):
     """No compiler, a compiler that fails, or BONEPOSE_NATIVE=0: no library, no error, and GOM's answer is Numba's."""
     code = (

@@ -43,7 +43,13 @@ def test_dm_has_the_largest_rotation_error_on_the_mean_over_seeds(model, truth, 
     from bonepose.studies.seeds import seed_cells, seed_study
 
     c = seed_cells(seed_study(model, truth, sim, range(1, 11), METHODS, GomOptions(**cfg["gom"])))
-    err = {m: v for t, m, j, side, comp, v in zip(c["table"], c["method"], c["joint"], c["side"], c["component"], c["mean"], strict=True) if t == "joint_angle_errors" and j == joint and side == "right" and comp == "rotation"}
+    err = {
+        m: v
+        for t, m, j, side, comp, v in zip(
+            c["table"], c["method"], c["joint"], c["side"], c["component"], c["mean"], strict=True
+        )
+        if t == "joint_angle_errors" and j == joint and side == "right" and comp == "rotation"
+    }
     assert max(err, key=err.get) == "dm", err
 
 

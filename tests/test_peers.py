@@ -95,7 +95,9 @@ def test_a_hinge_model_is_refused_by_name(model):
 
 @pytest.mark.parametrize("peer", ["opensim_ik", "opensim_ik_w", "biorbd_lsq", "biorbd_ekf"])
 def test_peers_recover_a_noise_free_trial(peer, model, truth):
-    pytest.importorskip("opensim" if peer.startswith("opensim") else "biorbd", reason="the peers extra is not installed")
+    pytest.importorskip(
+        "opensim" if peer.startswith("opensim") else "biorbd", reason="the peers extra is not installed"
+    )
     from bonepose.peers import reconstruct_peer
 
     x = model.markers(truth.poses)
@@ -141,8 +143,16 @@ def test_workflow_with_peers(tmp_path):
         c["realdata"]["enabled"] = False
         c["beyond"]["enabled"] = False
 
-    cfg = write_config(d, edit, trials=4, peers=["opensim_ik", "opensim_ik_w", "biorbd_lsq", "biorbd_ekf"], speed_repeats=1)
-    r = snakemake(d, "results/tables/peer_agreement.csv", "results/tables/speed.csv", "results/figures/fig2_angle_errors.png", timeout=900)
+    cfg = write_config(
+        d, edit, trials=4, peers=["opensim_ik", "opensim_ik_w", "biorbd_lsq", "biorbd_ekf"], speed_repeats=1
+    )
+    r = snakemake(
+        d,
+        "results/tables/peer_agreement.csv",
+        "results/tables/speed.csv",
+        "results/figures/fig2_angle_errors.png",
+        timeout=900,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     assert (d / "results" / "peers" / "model.osim").is_file() and (d / "results" / "peers" / "model.bioMod").is_file()
     ag = read_table(d / "results" / "tables" / "peer_agreement.csv")

@@ -64,19 +64,41 @@ def test_the_cli_flags_every_filled_sample(tmp_path):
     k = walk.labels.index("R.Thigh.Front")
     walk.positions[60:66, k] = np.nan
     write_trc(tmp_path / "gap.trc", walk)
-    args = ["reconstruct", "--static", str(S01 / "subject01_static.trc"), "--trial", str(tmp_path / "gap.trc"), "--markers", str(MAPS / "opensim_gait2354.yaml")]
+    args = [
+        "reconstruct",
+        "--static",
+        str(S01 / "subject01_static.trc"),
+        "--trial",
+        str(tmp_path / "gap.trc"),
+        "--markers",
+        str(MAPS / "opensim_gait2354.yaml"),
+    ]
     r = run_cli(*args, "--fill-gaps", "8", "--filter-hz", "6", "--out", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr
-    q = {row["marker"]: row for row in csv.DictReader((tmp_path / "out" / "markers_quality.csv").open(encoding="utf-8"))}
-    assert q["R.Thigh.Front"]["frames_filled"] == "6" and q["R.Thigh.Front"]["frames_missing"] == "0" and q["R.ASIS"]["frames_filled"] == "0"
+    q = {
+        row["marker"]: row for row in csv.DictReader((tmp_path / "out" / "markers_quality.csv").open(encoding="utf-8"))
+    }
+    assert (
+        q["R.Thigh.Front"]["frames_filled"] == "6"
+        and q["R.Thigh.Front"]["frames_missing"] == "0"
+        and q["R.ASIS"]["frames_filled"] == "0"
+    )
     s = json.loads((tmp_path / "out" / "summary.json").read_text(encoding="utf-8"))
     assert s["preprocessing"]["samples_filled"] == 6 and s["preprocessing"]["filter_hz"] == 6.0
     import pandas as pd
 
-    flags = pd.read_parquet(tmp_path / "out" / "poses.parquet").drop_duplicates("frame").set_index("frame")["markers_filled"]
+    flags = (
+        pd.read_parquet(tmp_path / "out" / "poses.parquet")
+        .drop_duplicates("frame")
+        .set_index("frame")["markers_filled"]
+    )
     assert flags.loc[60:65].eq(1).all() and flags.drop(range(60, 66)).eq(0).all()
     r = run_cli(*args, "--filter-hz", "40", "--out", str(tmp_path / "bad"))
-    assert r.returncode == 1 and "--filter-hz: is 40 Hz; expected above 0 and below the trial's Nyquist frequency, 30 Hz" in r.stderr and r.stderr.count("\n") == 1
+    assert (
+        r.returncode == 1
+        and "--filter-hz: is 40 Hz; expected above 0 and below the trial's Nyquist frequency, 30 Hz" in r.stderr
+        and r.stderr.count("\n") == 1
+    )
     assert not (tmp_path / "bad").exists()
 
 
@@ -88,7 +110,15 @@ def test_a_drifting_marker_is_named(tmp_path):
     k = walk.labels.index("L.Thigh.Front")
     walk.positions[:, k, 0] += np.linspace(0.0, 0.08, walk.n_frames)
     write_trc(tmp_path / "drift.trc", walk)
-    args = ["reconstruct", "--static", str(S01 / "subject01_static.trc"), "--trial", str(tmp_path / "drift.trc"), "--markers", str(MAPS / "opensim_gait2354.yaml")]
+    args = [
+        "reconstruct",
+        "--static",
+        str(S01 / "subject01_static.trc"),
+        "--trial",
+        str(tmp_path / "drift.trc"),
+        "--markers",
+        str(MAPS / "opensim_gait2354.yaml"),
+    ]
     r = run_cli(*args, "--out", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr
     line = next(x for x in r.stderr.splitlines() if "markers fit poorly" in x)

@@ -17,7 +17,13 @@ from bonepose.io.poses import read_poses
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods import reconstruct
 from bonepose.model import Model
-from bonepose.studies.realdata import angle_agreement, match_times, opensim_joint_centres, opensim_reference, pig_reference
+from bonepose.studies.realdata import (
+    angle_agreement,
+    match_times,
+    opensim_joint_centres,
+    opensim_reference,
+    pig_reference,
+)
 from bonepose.viz.recording import read_recording
 from helpers import MAPS, PIG, S01, run_cli
 
@@ -29,7 +35,9 @@ def test_c3d_reader_units_axes_and_known_values():
     raw = read_c3d_points(PIG / "Static_trial.c3d", ["RASI"])["RASI"][0] / 1000.0
     np.testing.assert_allclose(t.positions[0, t.labels.index("RASI")], [raw[0], raw[2], -raw[1]])  # Z-up -> Y-up
     # standing: the ASIS is about a metre above the floor on the new vertical axis
-    assert 0.6 < np.nanmean(t.positions[:, t.labels.index("RASI"), 1]) < 1.2  # the ASIS is high on the new vertical axis
+    assert (
+        0.6 < np.nanmean(t.positions[:, t.labels.index("RASI"), 1]) < 1.2
+    )  # the ASIS is high on the new vertical axis
 
 
 def test_c3d_gap_reads_back_as_nan_at_exactly_those_frames(tmp_path, rng):
@@ -63,7 +71,18 @@ def _cli(*args: str):
 @pytest.fixture(scope="module")
 def subject01_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("s01") / "out"
-    r = _cli("--static", str(S01 / "subject01_static.trc"), "--trial", str(S01 / "subject01_walk1.trc"), "--markers", str(MAPS / "opensim_gait2354.yaml"), "--side", "both", "--out", str(out))
+    r = _cli(
+        "--static",
+        str(S01 / "subject01_static.trc"),
+        "--trial",
+        str(S01 / "subject01_walk1.trc"),
+        "--markers",
+        str(MAPS / "opensim_gait2354.yaml"),
+        "--side",
+        "both",
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     return out
 
@@ -71,9 +90,23 @@ def subject01_out(tmp_path_factory):
 @pytest.fixture(scope="module")
 def pig_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("pig") / "out"
-    r = _cli("--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(MAPS / "plugin_gait.yaml"), "--vsk", str(PIG / "Test.vsk"), "--progress", "--out", str(out))
+    r = _cli(
+        "--static",
+        str(PIG / "Static_trial.c3d"),
+        "--trial",
+        str(PIG / "Movement_trial.c3d"),
+        "--markers",
+        str(MAPS / "plugin_gait.yaml"),
+        "--vsk",
+        str(PIG / "Test.vsk"),
+        "--progress",
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
-    assert "323/323 frames" in r.stderr and "calibrated pelvis" in r.stderr and "wrote poses.parquet" in r.stderr  # progress, asked for
+    assert (
+        "323/323 frames" in r.stderr and "calibrated pelvis" in r.stderr and "wrote poses.parquet" in r.stderr
+    )  # progress, asked for
     return out
 
 
@@ -83,7 +116,9 @@ def test_cli_outputs_open(which, request):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["frames_converged"] == summary["frames"] and summary["frames_flagged"] == 0
     t, cols = read_mot(out / "angles.mot")
-    assert t.size == summary["frames"] and {"hip_flexion_r", "knee_angle_r", "hip_flexion_l", "knee_angle_l"} <= set(cols)
+    assert t.size == summary["frames"] and {"hip_flexion_r", "knee_angle_r", "hip_flexion_l", "knee_angle_l"} <= set(
+        cols
+    )
     data = read_recording(out / "recording.rrd")
     f, _ = data["/world/gom/segments/shank_l"]["Transform3D:translation"]
     np.testing.assert_array_equal(np.sort(f), np.arange(summary["frames"]))
@@ -114,7 +149,9 @@ def test_against_opensim_ik(subject01_out):
         knee = angle_agreement(ang[f"knee_{sfx}"][i, 0], ref[("knee", "flexion")][k])
         assert hip["correlation"] >= 0.98 and knee["correlation"] >= 0.98, (side, hip, knee)
         assert hip["rms_offset_removed_deg"] <= 3.0, hip
-        assert knee["rms_offset_removed_deg"] <= 4.0, knee  # OpenSim's 1-DOF coupled knee vs our ball knee: 3.1 / 3.7 deg
+        assert knee["rms_offset_removed_deg"] <= 4.0, (
+            knee
+        )  # OpenSim's 1-DOF coupled knee vs our ball knee: 3.1 / 3.7 deg
         # Bell's HJC vs OpenSim's scaled-model HJC: ~5 cm apart, but by a nearly constant offset in the pelvis frame
         tb, body = opensim_joint_centres(S01 / "subject01_walk1_body_poses_opensim46.csv", side)
         jb, kb = match_times(t, tb, tol=0.005)
@@ -138,7 +175,18 @@ def test_against_plugin_gait(pig_out):
 @pytest.mark.parametrize("method", ["som", "dm"])
 def test_per_segment_methods_refuse_two_marker_segments(tmp_path, method):
     out = tmp_path / "o"
-    r = _cli("--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"), "--markers", str(MAPS / "plugin_gait.yaml"), "--method", method, "--out", str(out))
+    r = _cli(
+        "--static",
+        str(PIG / "Static_trial.c3d"),
+        "--trial",
+        str(PIG / "Movement_trial.c3d"),
+        "--markers",
+        str(MAPS / "plugin_gait.yaml"),
+        "--method",
+        method,
+        "--out",
+        str(out),
+    )
     assert r.returncode == 1
     assert f"segment thigh_r: has 2 cluster markers; {method.upper()} needs 3 per segment" in r.stderr
     assert "Traceback" not in r.stderr and not out.exists()
@@ -146,7 +194,16 @@ def test_per_segment_methods_refuse_two_marker_segments(tmp_path, method):
 
 def test_cli_bad_input_is_one_line(tmp_path):
     out = tmp_path / "o"
-    r = _cli("--static", str(tmp_path / "nope.trc"), "--trial", str(S01 / "subject01_walk1.trc"), "--markers", str(MAPS / "opensim_gait2354.yaml"), "--out", str(out))
+    r = _cli(
+        "--static",
+        str(tmp_path / "nope.trc"),
+        "--trial",
+        str(S01 / "subject01_walk1.trc"),
+        "--markers",
+        str(MAPS / "opensim_gait2354.yaml"),
+        "--out",
+        str(out),
+    )
     assert r.returncode == 1 and "nope.trc: file not found" in r.stderr and "Traceback" not in r.stderr
     assert not out.exists()
 
@@ -154,7 +211,18 @@ def test_cli_bad_input_is_one_line(tmp_path):
 @pytest.mark.parametrize("ankle", ["ball", "hinge"])
 def test_feet_on_subject01(tmp_path, ankle):
     out = tmp_path / "o"
-    r = _cli("--static", str(S01 / "subject01_static.trc"), "--trial", str(S01 / "subject01_walk1.trc"), "--markers", str(MAPS / "opensim_gait2354.yaml"), "--feet", ankle, "--out", str(out))
+    r = _cli(
+        "--static",
+        str(S01 / "subject01_static.trc"),
+        "--trial",
+        str(S01 / "subject01_walk1.trc"),
+        "--markers",
+        str(MAPS / "opensim_gait2354.yaml"),
+        "--feet",
+        ankle,
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     model = Model.load(out / "model.json")
     assert model.names == ("pelvis", "thigh_r", "shank_r", "foot_r", "thigh_l", "shank_l", "foot_l")
@@ -168,7 +236,12 @@ def test_feet_zero_noise_recovery(rng):
     from bonepose.model import Coordinates
     from bonepose.so3 import exp_so3
 
-    model = calibrate(read_trc(S01 / "subject01_static.trc"), load_markermap(MAPS / "opensim_gait2354.yaml"), ("right", "left"), feet="hinge")
+    model = calibrate(
+        read_trc(S01 / "subject01_static.trc"),
+        load_markermap(MAPS / "opensim_gait2354.yaml"),
+        ("right", "left"),
+        feet="hinge",
+    )
     n = 20
     # modest joint rotations about the calibration posture, so the SOM start is meaningful
     rot = exp_so3(rng.normal(scale=0.3, size=(n, model.n_segments, 3)))

@@ -44,7 +44,15 @@ def recorded(tmp_path_factory, model, truth, trials):
         rec = reconstruct(m, model, measured)
         results[m] = MethodResult(rec.poses, {"cost": rec.cost, "iterations": rec.iterations})
     path = tmp_path_factory.mktemp("rrd") / "trial01.rrd"
-    kwargs = dict(recording_id="trial01", model=model, time_s=truth.time_s, truth=truth.poses, true_markers=truth.markers, measured_markers=measured, methods=results)
+    kwargs = dict(
+        recording_id="trial01",
+        model=model,
+        time_s=truth.time_s,
+        truth=truth.poses,
+        true_markers=truth.markers,
+        measured_markers=measured,
+        methods=results,
+    )
     record_trial(path, **kwargs)
     return path, results, measured, kwargs
 
@@ -124,7 +132,9 @@ def test_blueprint_is_saved_with_the_frame_timeline(recorded):
 
     reader = rr.chunk.RrdReader(str(recorded[0]))
     (bp,) = reader.blueprints()
-    panels = [ch.to_record_batch().to_pydict() for ch in reader.stream(store=bp) if str(ch.entity_path) == "/time_panel"]
+    panels = [
+        ch.to_record_batch().to_pydict() for ch in reader.stream(store=bp) if str(ch.entity_path) == "/time_panel"
+    ]
     assert panels and all(p["TimePanelBlueprint:timeline"] == [["frame"]] for p in panels), panels
 
 

@@ -74,7 +74,10 @@ def test_a_curve_shifted_by_a_few_pixels_fails(run_dir, tmp_path):
     truth = read_angle_table(r / "truth" / "angles.csv", side="right")
     methods = {m: read_angle_table(r / "angles" / m / "trial01.csv", side="right") for m in ("dm", "som", "gom")}
     methods["gom"] = {j: a + 1.0 for j, a in methods["gom"].items()}  # one curve up by 1 deg: a few pixels
-    save(fig1_typical_trial(truth, methods, title="A typical trial (trial01), right side"), res / "figures" / "fig1_typical_trial")
+    save(
+        fig1_typical_trial(truth, methods, title="A typical trial (trial01), right side"),
+        res / "figures" / "fig1_typical_trial",
+    )
     diffs = compare_figures(base, res, tmp_path / "diffs")
     assert [d.where for d in diffs] == ["figure fig1_typical_trial.png"]
     assert "RMS" in diffs[0].new and (tmp_path / "diffs" / "fig1_typical_trial-failed-diff.png").is_file()
@@ -84,7 +87,11 @@ def test_a_missing_figure_fails_clearly(run_dir, tmp_path):
     base, res = _copy_results(run_dir, tmp_path / "base"), _copy_results(run_dir, tmp_path / "r")
     (res / "figures" / "fig2_angle_errors.png").unlink()
     diffs = compare_figures(base, res, tmp_path / "diffs")
-    assert len(diffs) == 1 and str(diffs[0]).startswith("figure fig2_angle_errors.png:") and "missing from the run" in str(diffs[0])
+    assert (
+        len(diffs) == 1
+        and str(diffs[0]).startswith("figure fig2_angle_errors.png:")
+        and "missing from the run" in str(diffs[0])
+    )
 
 
 def test_a_changed_seed_is_caught(small_run_dir, tmp_path):
@@ -96,8 +103,12 @@ def test_a_changed_seed_is_caught(small_run_dir, tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     base = small_run_dir / "results"
     paper = ("joint_angle_errors", "joint_dislocation", "joint_centre_errors", "paper_comparison")
-    diffs = compare_tables(base, d / "results", names=paper) + compare_figures(base, d / "results", tmp_path / "diffs", names=("fig2_angle_errors",))
+    diffs = compare_tables(base, d / "results", names=paper) + compare_figures(
+        base, d / "results", tmp_path / "diffs", names=("fig2_angle_errors",)
+    )
     where = {x.where.split(" row")[0] for x in diffs}
     assert {"table joint_angle_errors", "table joint_dislocation", "figure fig2_angle_errors.png"} <= where
-    assert recording_digest(base / "recordings" / "trial01.rrd") != recording_digest(d / "results" / "recordings" / "trial01.rrd")
+    assert recording_digest(base / "recordings" / "trial01.rrd") != recording_digest(
+        d / "results" / "recordings" / "trial01.rrd"
+    )
     assert np.all([x.baseline != x.new for x in diffs])

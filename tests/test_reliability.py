@@ -50,7 +50,10 @@ def test_gom_bridges_thigh_gaps_som_flags_them(model, truth, trials, removed):
         return dp, np.degrees(dR)
 
     (dp, dR), (dp0, dR0) = errors(gom.poses), errors(reconstruct("gom", model, trials[4].markers).poses)
-    assert np.all(dp <= dp0 + 0.002) and np.all(dR <= dR0 + (10.0 if removed == 1 else 20.0)), (np.max(dp - dp0), np.max(dR - dR0))
+    assert np.all(dp <= dp0 + 0.002) and np.all(dR <= dR0 + (10.0 if removed == 1 else 20.0)), (
+        np.max(dp - dp0),
+        np.max(dR - dR0),
+    )
     if removed == 2:
         assert not som.valid[gap].any() and som.valid[:10].all() and som.valid[30:].all()
         assert np.isnan(som.poses.R[gap, thigh]).all()
@@ -78,7 +81,19 @@ def test_cli_counts_flagged_frames(tmp_path):
 
     s01 = RESOURCES / "opensim_subject01"
     out = tmp_path / "o"
-    r = run_cli("reconstruct", "--static", str(s01 / "subject01_static.trc"), "--trial", str(s01 / "subject01_walk1.trc"), "--markers", str(RESOURCES / "markermaps" / "opensim_gait2354.yaml"), "--max-iter", "1", "--out", str(out))
+    r = run_cli(
+        "reconstruct",
+        "--static",
+        str(s01 / "subject01_static.trc"),
+        "--trial",
+        str(s01 / "subject01_walk1.trc"),
+        "--markers",
+        str(RESOURCES / "markermaps" / "opensim_gait2354.yaml"),
+        "--max-iter",
+        "1",
+        "--out",
+        str(out),
+    )
     rc, err = r.returncode, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert rc == 0 and s["frames_flagged"] > 100 and f"warning: {s['frames_flagged']} frames flagged" in err
@@ -86,17 +101,26 @@ def test_cli_counts_flagged_frames(tmp_path):
 
 # ---- interrupted runs and determinism ----------------------------------------------
 
+
 @pytest.mark.slow
 def test_interrupted_run_completes_identically(small_run_dir, tmp_path):
     """SIGTERM mid-run (then SIGKILL for whatever is left, and --unlock after it); the next `snakemake` completes, with the same bytes."""
     d = scratch_copy(tmp_path / "w")
     small_config(d)
-    proc = subprocess.Popen([str(SNAKEMAKE), "--cores", "2", "-q"], cwd=d, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    proc = subprocess.Popen(
+        [str(SNAKEMAKE), "--cores", "2", "-q"],
+        cwd=d,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     deadline = time.monotonic() + 120
     while len(list((d / "results").glob("trials/*/markers.parquet"))) < 2 and time.monotonic() < deadline:
         time.sleep(0.1)
     assert proc.poll() is None, "the run ended before it could be interrupted"
-    killed = stop_group(proc, timeout=120)  # Snakemake's SIGTERM clean-up (its lock, its jobs) can take more than 30 s on a busy machine
+    killed = stop_group(
+        proc, timeout=120
+    )  # Snakemake's SIGTERM clean-up (its lock, its jobs) can take more than 30 s on a busy machine
     assert not (d / "results" / "tables" / "joint_angle_errors.csv").exists()  # it really stopped half way
     if killed:  # a SIGKILL cannot be caught: Snakemake's lock stays, and its documented remedy is --unlock
         assert snakemake(d, "--unlock").returncode == 0
@@ -115,7 +139,6 @@ def test_one_core_gives_the_same_bytes_as_two(small_run_dir, tmp_path):
 
 
 # ---- properties -------------------------------------------------------------------
-
 
 
 @settings(max_examples=60, deadline=None)

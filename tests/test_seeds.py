@@ -41,7 +41,9 @@ def test_gom_claims_hold_at_every_seed(seed, model, truth, sim):
         a = gom.reconstruct(model, m, gom.GomOptions(backend="c" if native.available() else "numba"))
         n = gom.reconstruct(model, m, gom.GomOptions(backend="numba"))
         c = gom.reconstruct(model, m, gom.GomOptions(backend="numpy"))
-        assert np.array_equal(a.poses.R, n.poses.R) and np.array_equal(a.iterations, n.iterations), seed  # C = Numba, bit for bit
+        assert np.array_equal(a.poses.R, n.poses.R) and np.array_equal(a.iterations, n.iterations), (
+            seed
+        )  # C = Numba, bit for bit
         assert a.converged.all() and c.converged.all(), seed
         assert _certificate(model, a.poses, m) < 1e-12 and _certificate(model, c.poses, m) < 1e-12, seed
         assert np.abs(a.poses.R - c.poses.R).max() < 1e-11  # kernel = numpy
@@ -75,7 +77,9 @@ def _drawn_pose(model, truth, seed: int):
     rng = np.random.default_rng(seed)
     q = model.coordinates(truth.poses)
     n, S = q.rotations.shape[:2]
-    turn = Rotation.from_rotvec((rng.standard_normal((n * S, 3)) * np.deg2rad(4.0)).clip(-np.deg2rad(10), np.deg2rad(10))).as_matrix()
+    turn = Rotation.from_rotvec(
+        (rng.standard_normal((n * S, 3)) * np.deg2rad(4.0)).clip(-np.deg2rad(10), np.deg2rad(10))
+    ).as_matrix()
     q.rotations = q.rotations @ turn.reshape(n, S, 3, 3)
     for i in range(1, S):  # back onto what each joint admits (a hinge stays a hinge)
         q.rotations[:, i] = model.segments[i].joint.project(q.rotations[:, i])

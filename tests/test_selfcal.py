@@ -36,12 +36,20 @@ def test_recalibrate_without_a_move_is_the_model_and_with_one_is_calibrate_with_
     model = calibrate(static, mmap, ("right", "left"), feet=feet, hip=HipCentre("harrington"))
     _same(recalibrate(model, {}), model, 1e-15)
     R, o = _pelvis_frame(model)
-    given = {s: tuple(np.array(model.meta["hip_joint_centres_m"][s]) + np.array([0.02, -0.01, 0.015 * (1 if s == "right" else -1)])) for s in ("right", "left")}
+    given = {
+        s: tuple(
+            np.array(model.meta["hip_joint_centres_m"][s])
+            + np.array([0.02, -0.01, 0.015 * (1 if s == "right" else -1)])
+        )
+        for s in ("right", "left")
+    }
     direct = calibrate(static, mmap, ("right", "left"), feet=feet, hip=HipCentre("given", given))
     moved = recalibrate(model, {"HJC_r": R @ given["right"] + o, "HJC_l": R @ given["left"] + o})
     _same(moved, direct)
     for side in ("right", "left"):
-        assert moved.meta["static_check"]["angles_deg"][side] == pytest.approx(direct.meta["static_check"]["angles_deg"][side], abs=1e-9)
+        assert moved.meta["static_check"]["angles_deg"][side] == pytest.approx(
+            direct.meta["static_check"]["angles_deg"][side], abs=1e-9
+        )
     assert moved.meta["static_check"]["warnings"] == direct.meta["static_check"]["warnings"]
     with pytest.raises(ValueError, match="unknown centres"):
         recalibrate(model, {"HJC_x": o})
@@ -111,7 +119,9 @@ def test_gom_sc_refuses_a_model_without_static_frames_or_with_a_hinge(model):
     from bonepose.methods.hinge import hinge_model
     from bonepose.model import Model
 
-    bare = Model(segments=model.segments, points=model.points, meta={k: v for k, v in model.meta.items() if k != "static_frames"})
+    bare = Model(
+        segments=model.segments, points=model.points, meta={k: v for k, v in model.meta.items() if k != "static_frames"}
+    )
     with pytest.raises(ValueError, match="static frames"):
         selfcal.unknowns(bare, selfcal.CentrePrior())
     with pytest.raises(ValueError, match="ball joints"):
@@ -124,18 +134,37 @@ def test_the_cli_runs_gom_sc_and_writes_its_own_model_and_estimate(tmp_path):
     from bonepose.model import Model
     from helpers import WALK, run_cli
 
-    args = ("reconstruct", "--static", str(STATIC), "--trial", str(WALK), "--markers", str(GAIT2354), "--method", "gom_sc")
+    args = (
+        "reconstruct",
+        "--static",
+        str(STATIC),
+        "--trial",
+        str(WALK),
+        "--markers",
+        str(GAIT2354),
+        "--method",
+        "gom_sc",
+    )
     r = run_cli(*args, "--out", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     sc = s["joint_centres"]["self_calibration"]
     assert sc["settled"] and set(sc["shift_mm"]) == {f"HJC_{x}.{a}" for x in "rl" for a in "xyz"}
     model = Model.load(tmp_path / "out" / "model.json")
-    assert model.meta["self_calibration"] == sc and s["joint_centres"]["hip_centres_pelvis_m"] == model.meta["hip_joint_centres_m"]
+    assert (
+        model.meta["self_calibration"] == sc
+        and s["joint_centres"]["hip_centres_pelvis_m"] == model.meta["hip_joint_centres_m"]
+    )
     r = run_cli(*args, "--gom-sc-centres", "hip,knee", "--out", str(tmp_path / "knee"))
     assert r.returncode == 0, r.stderr
-    assert "KJC_r.axis" in json.loads((tmp_path / "knee" / "summary.json").read_text())["joint_centres"]["self_calibration"]["shift_mm"]
-    for extra, message in ((("--gom-sc-centres", "hip,elbow"), "expected a comma-separated list"), (("--method", "gom", "--gom-sc-centres", "hip"), "used only with --method gom_sc")):
+    assert (
+        "KJC_r.axis"
+        in json.loads((tmp_path / "knee" / "summary.json").read_text())["joint_centres"]["self_calibration"]["shift_mm"]
+    )
+    for extra, message in (
+        (("--gom-sc-centres", "hip,elbow"), "expected a comma-separated list"),
+        (("--method", "gom", "--gom-sc-centres", "hip"), "used only with --method gom_sc"),
+    ):
         cmd = [a for a in args if a not in ("--method", "gom_sc")] if "--method" in extra else list(args)
         r = run_cli(*cmd, *extra, "--out", str(tmp_path / "bad"))
         assert r.returncode in (1, 2) and r.stderr.count("\n") == 1 and message in r.stderr, r.stderr

@@ -17,7 +17,9 @@ ROOT = Path(__file__).resolve().parents[1]
 RES = ROOT / "resources" / "opensim_subject01"
 BONEPOSE = str(Path(sys.executable).with_name("bonepose"))
 
-pytestmark = pytest.mark.skipif(not side_jobs_enabled(), reason="side jobs fork; this system cannot (or BONEPOSE_SIDE_JOBS=0)")
+pytestmark = pytest.mark.skipif(
+    not side_jobs_enabled(), reason="side jobs fork; this system cannot (or BONEPOSE_SIDE_JOBS=0)"
+)
 
 
 def _gone(pid: int) -> bool:
@@ -44,7 +46,9 @@ def test_the_childs_input_error_is_raised_here_whole_with_its_traceback():
     with pytest.raises(InputError) as e:
         job.wait()
     assert (e.value.source, e.value.field) == ("'  '", "--out") and "empty" in e.value.problem
-    assert any("raised in a side job's process" in n and "normalise_out" in n for n in getattr(e.value, "__notes__", []))
+    assert any(
+        "raised in a side job's process" in n and "normalise_out" in n for n in getattr(e.value, "__notes__", [])
+    )
 
 
 def test_an_error_that_cannot_be_pickled_comes_back_as_its_text():
@@ -98,13 +102,27 @@ def test_the_command_line_with_side_jobs_writes_the_same_bytes_as_one_process(tm
     from bonepose._workflow.regression import recording_digest
     from bonepose.lab.pipeline import reconstruct_files
 
-    inputs = dict(static=RES / "subject01_static.trc", trial=RES / "subject01_walk1.trc", markers=ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml")
+    inputs = dict(
+        static=RES / "subject01_static.trc",
+        trial=RES / "subject01_walk1.trc",
+        markers=ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml",
+    )
     reconstruct_files(**inputs, out=tmp_path / "one", side_jobs=False)
     env = dict(os.environ, BONEPOSE_SIDE_JOBS="1")
-    r = subprocess.run([BONEPOSE, "reconstruct", *(f"--{k}={v}" for k, v in inputs.items()), "--out", str(tmp_path / "cli")], capture_output=True, text=True, env=env, timeout=300)
+    r = subprocess.run(
+        [BONEPOSE, "reconstruct", *(f"--{k}={v}" for k, v in inputs.items()), "--out", str(tmp_path / "cli")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     names = sorted(os.listdir(tmp_path / "one"))
-    assert names == sorted(os.listdir(tmp_path / "cli")) and {"kinematics.png", "kinematics.svg", "recording.rrd"} <= set(names)
+    assert names == sorted(os.listdir(tmp_path / "cli")) and {
+        "kinematics.png",
+        "kinematics.svg",
+        "recording.rrd",
+    } <= set(names)
     for name in names:
         if name == "recording.rrd":
             assert recording_digest(tmp_path / "one" / name) == recording_digest(tmp_path / "cli" / name)
@@ -122,6 +140,13 @@ def test_a_failing_figure_leaves_nothing_written(tmp_path, monkeypatch):
 
     monkeypatch.setattr(figures, "write_kinematics", broken)  # the fork copies this process, the patch with it
     with pytest.raises(OSError, match="No space left"):
-        reconstruct_files(static=RES / "subject01_static.trc", trial=RES / "subject01_walk1.trc", markers=ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml", out=tmp_path / "out", record=False, side_jobs=True)
+        reconstruct_files(
+            static=RES / "subject01_static.trc",
+            trial=RES / "subject01_walk1.trc",
+            markers=ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml",
+            out=tmp_path / "out",
+            record=False,
+            side_jobs=True,
+        )
     assert not (tmp_path / "out").exists()
     assert [p.name for p in tmp_path.iterdir()] == []

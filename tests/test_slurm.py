@@ -53,11 +53,27 @@ class _Background:
         self.remote = _reduced(scratch_copy(root / "slurm"))
         env = self.stack.enter_context(cluster(root / "cluster"))
         self.t0 = time.perf_counter()
-        cmd = [str(SNAKEMAKE), "--workflow-profile", "profiles/slurm", "--slurm-no-account", "--slurm-init-seconds-before-status-checks", "4", "--resources", "cpus_per_task=2"]
+        cmd = [
+            str(SNAKEMAKE),
+            "--workflow-profile",
+            "profiles/slurm",
+            "--slurm-no-account",
+            "--slurm-init-seconds-before-status-checks",
+            "4",
+            "--resources",
+            "cpus_per_task=2",
+        ]
         # then the cohort workflow on a small example (COHORT_EXAMPLE), on the same cluster: a subject's jobs in one submission
         example = [sys.executable, "-m", "bonepose.cohort.example", "results/cohort_example", *COHORT_EXAMPLE]
         script = f"{shlex.join(cmd)}; echo {PAPER_RC}$?; {shlex.join(example)} && {shlex.join([*cmd, '--configfile', 'config/cohort.yaml'])}; echo {COHORT_RC}$?"
-        self.proc = subprocess.Popen(["bash", "-c", script], cwd=self.remote, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.proc = subprocess.Popen(
+            ["bash", "-c", script],
+            cwd=self.remote,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
         self.stack.callback(self._kill)
 
     def _kill(self):
@@ -84,7 +100,13 @@ def test_slurm_run_equals_the_local_run(tmp_path, slurm_background):
         pytest.skip(why)
     local = _reduced(scratch_copy(tmp_path / "local"))
     t0 = time.perf_counter()
-    r = subprocess.run([str(SNAKEMAKE), "--workflow-profile", "profiles/local", "--cores", "2", "-q"], cwd=local, capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [str(SNAKEMAKE), "--workflow-profile", "profiles/local", "--cores", "2", "-q"],
+        cwd=local,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     t_local = time.perf_counter() - t0
     assert r.returncode == 0, r.stderr[-2000:]
     bg = slurm_background
@@ -100,8 +122,14 @@ def test_slurm_run_equals_the_local_run(tmp_path, slurm_background):
     assert "slurm_logs/group_simulate" in out and "slurm_logs/group_method" in out, out[-2000:]
     from conftest import SUMMARY
 
-    SUMMARY.append(f"SLURM: {submitted} sbatch submissions in {t_slurm:.1f} s; local: {t_local:.1f} s; overhead {(t_slurm - t_local) / submitted:.1f} s per submission")
-    SUMMARY += [f"  {ln.strip()}" for ln in out.splitlines() if "has been submitted with SLURM jobid" in ln or ln.strip().startswith("Finished jobid")]
+    SUMMARY.append(
+        f"SLURM: {submitted} sbatch submissions in {t_slurm:.1f} s; local: {t_local:.1f} s; overhead {(t_slurm - t_local) / submitted:.1f} s per submission"
+    )
+    SUMMARY += [
+        f"  {ln.strip()}"
+        for ln in out.splitlines()
+        if "has been submitted with SLURM jobid" in ln or ln.strip().startswith("Finished jobid")
+    ]
     same_outputs(local / "results", remote / "results", at_least=60)
     # the cohort: each subject's calibrate, reconstruct, record and summary jobs as one submission, the tables as another
     assert _exit(everything, COHORT_RC) == 0, cohort_out[-3000:]

@@ -14,7 +14,12 @@ from bonepose.methods.registry import REGISTRY, method_names, peer_names
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src" / "bonepose"
-CODE = [*SRC.rglob("*.py"), *(ROOT / "tests").glob("*.py"), *(ROOT / "benchmarks").glob("*.py"), *(ROOT / "workflow" / "scripts").glob("*.py")]
+CODE = [
+    *SRC.rglob("*.py"),
+    *(ROOT / "tests").glob("*.py"),
+    *(ROOT / "benchmarks").glob("*.py"),
+    *(ROOT / "workflow" / "scripts").glob("*.py"),
+]
 
 
 def _module_of(path: Path) -> str | None:
@@ -73,9 +78,20 @@ def test_no_module_imports_another_modules_private_name():
                 found.append(f"{path.relative_to(ROOT)}:{line}: {mod} {name or ''}")
         # attribute access to a private name of an imported bonepose module (gom._start)
         tree = ast.parse(path.read_text(encoding="utf-8"))
-        modules = {a.asname or a.name for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) for a in node.names if _absolute(path, node).split(".")[0] == "bonepose"}
+        modules = {
+            a.asname or a.name
+            for node in ast.walk(tree)
+            if isinstance(node, ast.ImportFrom)
+            for a in node.names
+            if _absolute(path, node).split(".")[0] == "bonepose"
+        }
         for node in ast.walk(tree):
-            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in modules and _private(node.attr):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.value, ast.Name)
+                and node.value.id in modules
+                and _private(node.attr)
+            ):
                 found.append(f"{path.relative_to(ROOT)}:{node.lineno}: {node.value.id}.{node.attr}")
     assert not found, "private names used across modules:\n" + "\n".join(found)
 

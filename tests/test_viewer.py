@@ -49,7 +49,13 @@ def blank_rrd(tmp_path_factory):
 
     path = tmp_path_factory.mktemp("blank") / "blank.rrd"
     rec = rr.RecordingStream(APP_ID, recording_id="blank", send_properties=False)
-    rec.save(path, default_blueprint=rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(origin="/world", name="3D"), rrb.TimeSeriesView(origin="/angles")), rrb.TimePanel(timeline="frame")))
+    rec.save(
+        path,
+        default_blueprint=rrb.Blueprint(
+            rrb.Horizontal(rrb.Spatial3DView(origin="/world", name="3D"), rrb.TimeSeriesView(origin="/angles")),
+            rrb.TimePanel(timeline="frame"),
+        ),
+    )
     rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Y_UP, static=True)
     rec.flush()
     rec.disconnect()

@@ -14,7 +14,18 @@ from helpers import ROOT, scratch_copy, snakemake, write_config
 pytestmark = pytest.mark.slow
 
 TABLE_COLUMNS = {
-    "joint_angle_errors": ["method", "joint", "side", "component", "mean_abs_deg", "ci95_low", "ci95_high", "sd_deg", "rms_deg", "n_trials"],
+    "joint_angle_errors": [
+        "method",
+        "joint",
+        "side",
+        "component",
+        "mean_abs_deg",
+        "ci95_low",
+        "ci95_high",
+        "sd_deg",
+        "rms_deg",
+        "n_trials",
+    ],
     "joint_dislocation": ["method", "joint", "side", "mean_cm", "ci95_low", "ci95_high", "sd_cm", "n_trials"],
     "joint_centre_errors": ["method", "joint_centre", "side", "mean_cm", "ci95_low", "ci95_high", "sd_cm", "n_trials"],
     "paper_comparison": ["quantity", "method", "joint", "ours", "paper", "unit", "note"],
@@ -90,14 +101,24 @@ def test_negative_amplitude_is_rejected(tmp_path):
     write_config(d, lambda c: c["artefact"]["amplitude_max_m"].update(thigh=-0.03))
     r = snakemake(d)
     assert r.returncode != 0
-    assert "instance['artefact']['amplitude_max_m']['thigh']" in r.stderr and "-0.03 is less than the minimum of 0" in r.stderr
+    assert (
+        "instance['artefact']['amplitude_max_m']['thigh']" in r.stderr
+        and "-0.03 is less than the minimum of 0" in r.stderr
+    )
     assert not (d / "results").exists()
 
 
 def test_code_hash_follows_the_imports():
     scripts = ROOT / "workflow" / "scripts"
     rec = {p.name for p in dependencies(scripts / "reconstruct.py")}
-    assert {"solver.py", "kernel.py", "kernels.c", "som.py", "dm.py", "model.py"} <= rec  # the C kernels count as their package's source
+    assert {
+        "solver.py",
+        "kernel.py",
+        "kernels.c",
+        "som.py",
+        "dm.py",
+        "model.py",
+    } <= rec  # the C kernels count as their package's source
     assert "paper.py" not in rec
     fig = {p.relative_to(ROOT / "src" / "bonepose").as_posix() for p in dependencies(scripts / "figures.py")}
     assert {"viz/paper.py", "viz/style.py"} <= fig and "methods/gom/solver.py" not in fig
@@ -121,7 +142,13 @@ def test_code_hash_keeps_each_files_imports_by_its_contents(tmp_path):
     probe = "import sys; from bonepose._workflow.codehash import code_hash, dependencies; print(code_hash(sys.argv[1]), *sorted(p.name for p in dependencies(sys.argv[1])))"
 
     def run(path) -> list[str]:
-        r = subprocess.run([sys.executable, "-c", probe, str(path)], env={**os.environ, "BONEPOSE_CACHE_DIR": str(cache)}, capture_output=True, text=True, timeout=120)
+        r = subprocess.run(
+            [sys.executable, "-c", probe, str(path)],
+            env={**os.environ, "BONEPOSE_CACHE_DIR": str(cache)},
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert r.returncode == 0, r.stderr
         return r.stdout.split()
 
@@ -144,12 +171,18 @@ def test_report_holds_every_figure_and_table(run_dir):
 
     from helpers import SNAKEMAKE
 
-    r = subprocess.run([str(SNAKEMAKE), "--report", "results/report.html"], cwd=run_dir, capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [str(SNAKEMAKE), "--report", "results/report.html"], cwd=run_dir, capture_output=True, text=True, timeout=300
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     html = (run_dir / "results" / "report.html").read_text(errors="replace")
     for name in ("fig1_typical_trial.png", "fig2_angle_errors.png", "fig3_joint_centres.png"):
         assert name in html
     for name in TABLE_COLUMNS:
         assert f"{name}.csv" in html
-    for caption in ("Equivalent of the paper", "Ensemble joint-angle errors", "Ensemble time-averaged joint dislocation"):
+    for caption in (
+        "Equivalent of the paper",
+        "Ensemble joint-angle errors",
+        "Ensemble time-averaged joint dislocation",
+    ):
         assert caption in html, caption

@@ -44,7 +44,17 @@ def serve(*files: Path) -> Iterator[str]:
     """Serve recordings (and blueprints) with the web viewer; yield its URL; stop the server by PID."""
     web, grpc = free_port(), free_port()
     proc = subprocess.Popen(
-        [str(rerun_binary()), "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", str(web), "--port", str(grpc), *map(str, files)],
+        [
+            str(rerun_binary()),
+            "--serve-web",
+            "--bind",
+            "127.0.0.1",
+            "--web-viewer-port",
+            str(web),
+            "--port",
+            str(grpc),
+            *map(str, files),
+        ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         start_new_session=True,
@@ -57,7 +67,9 @@ def serve(*files: Path) -> Iterator[str]:
                 break
             except OSError:
                 if proc.poll() is not None or time.monotonic() > deadline:
-                    raise RuntimeError(f"rerun web viewer did not start: {proc.stderr.read().decode()[-1000:] if proc.stderr else ''}") from None
+                    raise RuntimeError(
+                        f"rerun web viewer did not start: {proc.stderr.read().decode()[-1000:] if proc.stderr else ''}"
+                    ) from None
                 time.sleep(0.2)
         source = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc}/proxy", safe="")
         yield f"http://127.0.0.1:{web}/?url={source}"
@@ -81,7 +93,14 @@ def screenshot(url: str, out: Path, wait_ms: int = 9000) -> dict:
 
 def ocr(png: Path) -> str:
     """Words tesseract reads in a screenshot (the viewer draws its text on a canvas)."""
-    r = subprocess.run(["tesseract", str(png), "-", "--psm", "11"], capture_output=True, text=True, encoding="utf-8", errors="replace", timeout=120)
+    r = subprocess.run(
+        ["tesseract", str(png), "-", "--psm", "11"],
+        capture_output=True,
+        text=True,
+        encoding="utf-8",
+        errors="replace",
+        timeout=120,
+    )
     return r.stdout
 
 

@@ -59,7 +59,9 @@ def _on_sigterm(signum, frame) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="bonepose", description="Bone poses from skin markers by global optimisation under joint constraints.")
+    ap = _Parser(
+        prog="bonepose", description="Bone poses from skin markers by global optimisation under joint constraints."
+    )
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser(
@@ -92,12 +94,26 @@ def _parser() -> argparse.ArgumentParser:
         "With --model cgm1: gom (GOM over CGM1's segments and joints) or pig (frame by frame, as Plug-in Gait computes it)",
     )
     r.add_argument("--side", default="both", choices=SIDES, help="which legs to model (default both)")
-    r.add_argument("--feet", choices=["ball", "hinge"], help="add a foot on each side (the map needs one) on a ball or hinge ankle")
+    r.add_argument(
+        "--feet", choices=["ball", "hinge"], help="add a foot on each side (the map needs one) on a ball or hinge ankle"
+    )
     r.add_argument("--vsk", type=Path, help="Vicon .vsk: knee and ankle widths for maps without medial markers")
     r.add_argument("--vertical", choices=["Z", "Y"], help="the lab's vertical axis in C3D files (default Z; TRC is Y)")
-    r.add_argument("--weighting", default="trial_mean", choices=WEIGHTINGS, help="GOM weights W_i = I/e_i (default trial_mean)")
-    r.add_argument("--max-iter", type=_whole(1, MAX_ITER_LIMIT), default=50, help="GOM's iteration cap per frame; a frame that reaches it is flagged (default 50)")
-    r.add_argument("--chunk-frames", type=_whole(1, MAX_CHUNK_FRAMES), default=5000, help="GOM solves this many frames at a time, with progress (default 5000)")
+    r.add_argument(
+        "--weighting", default="trial_mean", choices=WEIGHTINGS, help="GOM weights W_i = I/e_i (default trial_mean)"
+    )
+    r.add_argument(
+        "--max-iter",
+        type=_whole(1, MAX_ITER_LIMIT),
+        default=50,
+        help="GOM's iteration cap per frame; a frame that reaches it is flagged (default 50)",
+    )
+    r.add_argument(
+        "--chunk-frames",
+        type=_whole(1, MAX_CHUNK_FRAMES),
+        default=5000,
+        help="GOM solves this many frames at a time, with progress (default 5000)",
+    )
     r.add_argument(
         "--hip-centre",
         default="harrington",
@@ -105,11 +121,35 @@ def _parser() -> argparse.ArgumentParser:
         help="hip joint centres: harrington (Harrington et al. 2007, the default; needs PSIS or sacrum), bell (Bell et al. 1990), hara (Hara et al. 2016, from leg length), "
         "functional (SCoRE from --functional, or from the trial itself), given (--hip-given-right/-left)",
     )
-    r.add_argument("--hip-given-right", type=_point, metavar="X,Y,Z", help="with --hip-centre given: the right hip centre in the pelvis's anatomical frame (m; X anterior, Y superior, Z right)")
-    r.add_argument("--hip-given-left", type=_point, metavar="X,Y,Z", help="with --hip-centre given: the left hip centre, likewise (its Z is negative)")
-    r.add_argument("--knee-axis", default="epicondyles", choices=KNEE_AXES, help="the knee's flexion axis and centre: epicondyles (default) or sara (functional, from --functional or the trial)")
-    r.add_argument("--ankle-axis", default="malleoli", choices=ANKLE_AXES, help="with --feet: the ankle's axis and centre: malleoli (default) or sara (functional, from --functional or the trial)")
-    r.add_argument("--functional", type=Path, help="a functional trial (.trc or .c3d; a hip star-arc, knee or ankle flexions) for --hip-centre functional and --knee-axis/--ankle-axis sara")
+    r.add_argument(
+        "--hip-given-right",
+        type=_point,
+        metavar="X,Y,Z",
+        help="with --hip-centre given: the right hip centre in the pelvis's anatomical frame (m; X anterior, Y superior, Z right)",
+    )
+    r.add_argument(
+        "--hip-given-left",
+        type=_point,
+        metavar="X,Y,Z",
+        help="with --hip-centre given: the left hip centre, likewise (its Z is negative)",
+    )
+    r.add_argument(
+        "--knee-axis",
+        default="epicondyles",
+        choices=KNEE_AXES,
+        help="the knee's flexion axis and centre: epicondyles (default) or sara (functional, from --functional or the trial)",
+    )
+    r.add_argument(
+        "--ankle-axis",
+        default="malleoli",
+        choices=ANKLE_AXES,
+        help="with --feet: the ankle's axis and centre: malleoli (default) or sara (functional, from --functional or the trial)",
+    )
+    r.add_argument(
+        "--functional",
+        type=Path,
+        help="a functional trial (.trc or .c3d; a hip star-arc, knee or ankle flexions) for --hip-centre functional and --knee-axis/--ankle-axis sara",
+    )
     r.add_argument(
         "--functional-fallback",
         choices=REGRESSIONS,
@@ -121,7 +161,11 @@ def _parser() -> argparse.ArgumentParser:
         metavar="auto|+x|-x|+z|-z",
         help="the direction of progression for the pelvis angles, the foot progression and the events: auto (the lab axis nearest the pelvis's travel, or its facing on a treadmill; the default) or a lab axis (bonepose's Y-up lab)",
     )
-    r.add_argument("--grf", type=Path, help="an OpenSim GRF .mot (forces and centres of pressure) for force-plate events; a C3D trial's own force plates are read without it")
+    r.add_argument(
+        "--grf",
+        type=Path,
+        help="an OpenSim GRF .mot (forces and centres of pressure) for force-plate events; a C3D trial's own force plates are read without it",
+    )
     r.add_argument(
         "--events",
         default="auto",
@@ -129,14 +173,46 @@ def _parser() -> argparse.ArgumentParser:
         help="the events the gait cycles are cut from: auto (the C3D's EVENT section when it has both sides' heel strikes, else the markers'; the default), markers (Zeni et al. 2008), force_plate, c3d",
     )
     shown = r.add_mutually_exclusive_group()
-    shown.add_argument("--quiet", action="store_true", help="no progress lines, only warnings and errors (the default when stderr is not a terminal)")
-    shown.add_argument("--progress", action="store_true", help="progress lines even when stderr is not a terminal (a CI log)")
-    r.add_argument("--filter-hz", type=float, metavar="HZ", help="low-pass the movement trial's markers at HZ first: Butterworth, order 4, forward and backward (zero lag; -6 dB at HZ). Off by default")
-    r.add_argument("--fill-gaps", type=_whole(1, MAX_FILL_FRAMES), metavar="N", help="fill each marker's gaps of at most N frames by cubic spline first, each filled sample flagged. Off by default")
-    r.add_argument("--no-report", action="store_true", help="do not draw the kinematics report figure (kinematics.png/.svg), which is most of a short trial's run time")
-    r.add_argument("--no-recording", action="store_true", help="do not write the Rerun recording (recording.rrd); with --no-report, the tables alone, without importing rerun or matplotlib")
-    r.add_argument("--normative", type=Path, help="a normative band for the kinematics report, a CSV with joint, component, percent, mean_deg, sd_deg (bonepose ships none)")
-    r.add_argument("--mot-map", type=Path, help="a YAML map of angles.mot's columns for an OpenSim model other than Gait2354 (see resources/motmaps/gait2354.yaml)")
+    shown.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no progress lines, only warnings and errors (the default when stderr is not a terminal)",
+    )
+    shown.add_argument(
+        "--progress", action="store_true", help="progress lines even when stderr is not a terminal (a CI log)"
+    )
+    r.add_argument(
+        "--filter-hz",
+        type=float,
+        metavar="HZ",
+        help="low-pass the movement trial's markers at HZ first: Butterworth, order 4, forward and backward (zero lag; -6 dB at HZ). Off by default",
+    )
+    r.add_argument(
+        "--fill-gaps",
+        type=_whole(1, MAX_FILL_FRAMES),
+        metavar="N",
+        help="fill each marker's gaps of at most N frames by cubic spline first, each filled sample flagged. Off by default",
+    )
+    r.add_argument(
+        "--no-report",
+        action="store_true",
+        help="do not draw the kinematics report figure (kinematics.png/.svg), which is most of a short trial's run time",
+    )
+    r.add_argument(
+        "--no-recording",
+        action="store_true",
+        help="do not write the Rerun recording (recording.rrd); with --no-report, the tables alone, without importing rerun or matplotlib",
+    )
+    r.add_argument(
+        "--normative",
+        type=Path,
+        help="a normative band for the kinematics report, a CSV with joint, component, percent, mean_deg, sd_deg (bonepose ships none)",
+    )
+    r.add_argument(
+        "--mot-map",
+        type=Path,
+        help="a YAML map of angles.mot's columns for an OpenSim model other than Gait2354 (see resources/motmaps/gait2354.yaml)",
+    )
     r.add_argument(
         "--gom-sc-centres",
         type=_joint_kinds,
@@ -191,7 +267,28 @@ def _hip(a: argparse.Namespace) -> HipCentre:
 
 
 #: The options the CGM1 model defines for itself, with their defaults.
-_NOT_CGM1 = {"side": "both", "weighting": "trial_mean", "progression": "auto", "grf": None, "events": "auto", "mot_map": None, "normative": None, "filter_hz": None, "fill_gaps": None, "no_report": False, "no_recording": False, "feet": None, "hip_centre": "harrington", "hip_given_right": None, "hip_given_left": None, "knee_axis": "epicondyles", "ankle_axis": "malleoli", "functional": None, "functional_fallback": None, "gom_sc_centres": None}
+_NOT_CGM1 = {
+    "side": "both",
+    "weighting": "trial_mean",
+    "progression": "auto",
+    "grf": None,
+    "events": "auto",
+    "mot_map": None,
+    "normative": None,
+    "filter_hz": None,
+    "fill_gaps": None,
+    "no_report": False,
+    "no_recording": False,
+    "feet": None,
+    "hip_centre": "harrington",
+    "hip_given_right": None,
+    "hip_given_left": None,
+    "knee_axis": "epicondyles",
+    "ankle_axis": "malleoli",
+    "functional": None,
+    "functional_fallback": None,
+    "gom_sc_centres": None,
+}
 
 
 def reconstruct_command(a: argparse.Namespace) -> None:
@@ -201,14 +298,31 @@ def reconstruct_command(a: argparse.Namespace) -> None:
         from bonepose.cgm1.pipeline import cgm1_files
 
         if a.method not in ("gom", "pig"):
-            raise InputError(None, "--method", f"is {a.method}; with --model cgm1 expected gom (GOM over CGM1's segments and joints) or pig (frame by frame, as Plug-in Gait)")
+            raise InputError(
+                None,
+                "--method",
+                f"is {a.method}; with --model cgm1 expected gom (GOM over CGM1's segments and joints) or pig (frame by frame, as Plug-in Gait)",
+            )
         used = [k for k, default in _NOT_CGM1.items() if getattr(a, k) != default]
         if used:
-            raise InputError(None, "--" + used[0].replace("_", "-"), "is not used with --model cgm1: CGM1 defines its own joint centres, segments and angles")
+            raise InputError(
+                None,
+                "--" + used[0].replace("_", "-"),
+                "is not used with --model cgm1: CGM1 defines its own joint centres, segments and angles",
+            )
         from bonepose.methods.gom import GomOptions
 
         options = GomOptions(weighting="equal", max_iter=a.max_iter)
-        cgm1_files(static=a.static, trial=a.trial, markers=a.markers, vsk=a.vsk, out=a.out, method=a.method, vertical=a.vertical, gom_options=options)
+        cgm1_files(
+            static=a.static,
+            trial=a.trial,
+            markers=a.markers,
+            vsk=a.vsk,
+            out=a.out,
+            method=a.method,
+            vertical=a.vertical,
+            gom_options=options,
+        )
         return
     if a.method == "pig":
         raise InputError(None, "--method", "pig is Plug-in Gait's own frame-by-frame CGM1: use it with --model cgm1")
@@ -249,9 +363,13 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status (1 bad input, 2 usage or internal error, 130 Ctrl-C, 143 SIGTERM)."""
     a = _parser().parse_args(_join_points(sys.argv[1:] if argv is None else argv))
     shown = getattr(a, "progress", False) or (not getattr(a, "quiet", False) and sys.stderr.isatty())
-    logging.basicConfig(level=logging.INFO if shown else logging.WARNING, format="%(message)s", stream=sys.stderr, force=True)
+    logging.basicConfig(
+        level=logging.INFO if shown else logging.WARNING, format="%(message)s", stream=sys.stderr, force=True
+    )
     where = str(getattr(a, "out", "")) or "bonepose"
-    previous = signal.signal(signal.SIGTERM, _on_sigterm) if threading.current_thread() is threading.main_thread() else None
+    previous = (
+        signal.signal(signal.SIGTERM, _on_sigterm) if threading.current_thread() is threading.main_thread() else None
+    )
     try:
         if a.command == "reconstruct":
             reconstruct_command(a)
@@ -269,17 +387,25 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as e:  # a full disk, a read-only folder, a file that vanished
         if a.debug:
             raise
-        print(f"bonepose: error: {e.filename or where}: writing: {e.strerror or e}; nothing was written", file=sys.stderr)
+        print(
+            f"bonepose: error: {e.filename or where}: writing: {e.strerror or e}; nothing was written", file=sys.stderr
+        )
         return 1
     except (MemoryError, RecursionError) as e:
         if a.debug:
             raise
-        print(f"bonepose: error: {where}: input: too large or too deeply nested to process ({type(e).__name__})", file=sys.stderr)
+        print(
+            f"bonepose: error: {where}: input: too large or too deeply nested to process ({type(e).__name__})",
+            file=sys.stderr,
+        )
         return 1
     except Exception as e:  # a bug: still one line, and the traceback with --debug
         if a.debug:
             raise
-        print(f"bonepose: error: {where}: internal error: {type(e).__name__}: {str(e)[:200]} (run with --debug for the traceback, and please report it)", file=sys.stderr)
+        print(
+            f"bonepose: error: {where}: internal error: {type(e).__name__}: {str(e)[:200]} (run with --debug for the traceback, and please report it)",
+            file=sys.stderr,
+        )
         return 2
     finally:
         if previous is not None:

@@ -304,7 +304,10 @@ class Coordinates:
     @staticmethod
     def concatenate(parts: list[Coordinates]) -> Coordinates:
         """The frames of ``parts`` one after another."""
-        return Coordinates(root_position=np.concatenate([c.root_position for c in parts], axis=0), rotations=np.concatenate([c.rotations for c in parts], axis=0))
+        return Coordinates(
+            root_position=np.concatenate([c.root_position for c in parts], axis=0),
+            rotations=np.concatenate([c.rotations for c in parts], axis=0),
+        )
 
 
 @dataclass
@@ -420,7 +423,9 @@ class Model:
     def joint_list(self) -> list[JointInfo]:
         """Every non-root joint with its kind and side, in model order."""
         par = self.parent_index()
-        return [JointInfo(s.joint_name, s.joint_kind, s.side, par[i], i) for i, s in enumerate(self.segments) if par[i] >= 0]
+        return [
+            JointInfo(s.joint_name, s.joint_kind, s.side, par[i], i) for i, s in enumerate(self.segments) if par[i] >= 0
+        ]
 
     def joint_map(self) -> dict[str, JointInfo]:
         """:meth:`joint_list` by joint name."""
@@ -500,7 +505,9 @@ class Model:
         segs = []
         for s in d["segments"]:
             if "kind" not in s:
-                raise ValueError(f"segment {s.get('name')!r} has no kind: the model was written by an older bonepose; calibrate again")
+                raise ValueError(
+                    f"segment {s.get('name')!r} has no kind: the model was written by an older bonepose; calibrate again"
+                )
             j = dict(s["joint"])
             jname = j.pop("name")
             segs.append(
@@ -531,10 +538,5 @@ class Model:
 
     def with_joint(self, segment: str, joint: Joint) -> Model:
         """A copy with one segment's joint replaced (e.g. a hinge knee)."""
-        segs = tuple(
-            replace(s, joint=joint)
-            if s.name == segment
-            else s
-            for s in self.segments
-        )
+        segs = tuple(replace(s, joint=joint) if s.name == segment else s for s in self.segments)
         return Model(segments=segs, points=dict(self.points), meta=dict(self.meta))

@@ -27,7 +27,15 @@ from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 
-__all__ = ["FILTER_ORDER", "SPLINE_SUPPORT", "true_runs", "fill_gaps", "lowpass_markers", "min_run_frames", "check_filter"]
+__all__ = [
+    "FILTER_ORDER",
+    "SPLINE_SUPPORT",
+    "true_runs",
+    "fill_gaps",
+    "lowpass_markers",
+    "min_run_frames",
+    "check_filter",
+]
 
 #: The Butterworth filter's order (each pass; forward and backward make it zero-lag).
 FILTER_ORDER = 4
@@ -53,7 +61,9 @@ def fill_gaps(positions: Array, max_frames: int) -> tuple[Array, NDArray[np.bool
         for a, b in true_runs(~ok):
             if a == 0 or b == n - 1 or b - a + 1 > max_frames:
                 continue
-            support = np.concatenate([np.flatnonzero(ok[:a])[-SPLINE_SUPPORT:], np.flatnonzero(ok[b + 1 :])[:SPLINE_SUPPORT] + b + 1])
+            support = np.concatenate(
+                [np.flatnonzero(ok[:a])[-SPLINE_SUPPORT:], np.flatnonzero(ok[b + 1 :])[:SPLINE_SUPPORT] + b + 1]
+            )
             if support.size < 4:
                 continue
             gap = np.arange(a, b + 1)
@@ -70,7 +80,11 @@ def min_run_frames(order: int = FILTER_ORDER) -> int:
 def check_filter(cutoff_hz: float, rate_hz: float, source: object = None) -> None:
     """Refuse, by name, a cut-off that is not between 0 and the trial's Nyquist frequency."""
     if not (np.isfinite(cutoff_hz) and 0 < cutoff_hz < rate_hz / 2):
-        raise InputError(source, "--filter-hz", f"is {cutoff_hz:g} Hz; expected above 0 and below the trial's Nyquist frequency, {rate_hz / 2:g} Hz")
+        raise InputError(
+            source,
+            "--filter-hz",
+            f"is {cutoff_hz:g} Hz; expected above 0 and below the trial's Nyquist frequency, {rate_hz / 2:g} Hz",
+        )
 
 
 def lowpass_markers(positions: Array, rate_hz: float, cutoff_hz: float, order: int = FILTER_ORDER) -> tuple[Array, int]:

@@ -14,7 +14,17 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
-__all__ = ["skew", "exp_so3", "rigid_fit", "normalize", "frame_from_axes", "finite_points", "compose", "rotate", "cross"]
+__all__ = [
+    "skew",
+    "exp_so3",
+    "rigid_fit",
+    "normalize",
+    "frame_from_axes",
+    "finite_points",
+    "compose",
+    "rotate",
+    "cross",
+]
 
 
 def finite_points(v: Array) -> NDArray[np.bool_]:

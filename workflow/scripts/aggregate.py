@@ -1,4 +1,5 @@
 """Snakemake wrapper: per-trial error records -> the result tables."""
+
 from bonepose._workflow.scripting import run
 from bonepose.experiment.tables import ensemble_tables, paper_comparison
 from bonepose.io.tables import read_csv, write_csv

@@ -1,4 +1,5 @@
 """Snakemake wrapper: several methods on one artefact model's simulated trials, per-trial error records."""
+
 from bonepose._workflow.scripting import log, run
 from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
 from bonepose.experiment.simulation import load_truth, score_trials

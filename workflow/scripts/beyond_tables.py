@@ -1,4 +1,5 @@
 """Snakemake wrapper: one artefact model's table with bootstrap CIs, the paired tests, and its bar figure."""
+
 from pathlib import Path
 
 from bonepose._workflow.scripting import run
@@ -18,7 +19,10 @@ def main() -> None:
     write_csv(o.tests, paired_tests(per_trial_values(records), reference="gom"))
     n = len(records["gom"])
     title = f"{snakemake.wildcards.artefact} artefact: joint-angle errors over {n} trials (mean ± SD)"
-    save(fig2_angle_errors(tables["joint_angle_errors"], side=p.side, n_trials=n, title=title), Path(o.figure).with_suffix(""))
+    save(
+        fig2_angle_errors(tables["joint_angle_errors"], side=p.side, n_trials=n, title=title),
+        Path(o.figure).with_suffix(""),
+    )
 
 
 run(main, snakemake.log[0])

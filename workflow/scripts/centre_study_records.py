@@ -1,4 +1,5 @@
 """Snakemake wrapper: the centre study's methods on one artefact model's trials under every displacement."""
+
 from bonepose._workflow.scripting import log, run
 from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
 from bonepose.experiment.simulation import load_truth
@@ -15,7 +16,14 @@ def main() -> None:
     artefact = ArtefactSettings(**p.artefact).with_model(p.model, float(p.rigid_fraction))
     sim = SimulationSettings(seed=int(p.seed), trials=int(p.trials), artefact=artefact)
     conds = conditions([float(d) for d in p.offsets_m])
-    records = study_records(model, truth, sim, conds, gom_options=GomOptions(**p.gom), progress=lambda done, total: log.info("%s artefact: %d/%d conditions", artefact.model, done, total))
+    records = study_records(
+        model,
+        truth,
+        sim,
+        conds,
+        gom_options=GomOptions(**p.gom),
+        progress=lambda done, total: log.info("%s artefact: %d/%d conditions", artefact.model, done, total),
+    )
     write_csv(snakemake.output.records, records)
 
 

@@ -1,4 +1,5 @@
 """Snakemake wrapper: SCoRE's error against the artefact's amplitude, and the centre study's answers in words."""
+
 import numpy as np
 
 from bonepose._shared.atomic import atomic_write_text
@@ -22,7 +23,12 @@ def main() -> None:
     tests = {a: read_csv(f) for a, f in zip(p.artefacts, i.tests, strict=True)}
     hip = np.degrees(joint_angles(model, truth.poses)["hip" + ("_l" if p.side == "left" else "_r")])
     hip_range = tuple(float(x) for x in np.ptp(hip, axis=0))
-    atomic_write_text(o.summary, study_report(summaries, tests, sweep, offsets_m=[float(d) for d in p.offsets_m], hip_range_deg=hip_range, side=p.side))
+    atomic_write_text(
+        o.summary,
+        study_report(
+            summaries, tests, sweep, offsets_m=[float(d) for d in p.offsets_m], hip_range_deg=hip_range, side=p.side
+        ),
+    )
 
 
 run(main, snakemake.log[0])

@@ -1,4 +1,5 @@
 """Snakemake wrapper: one artefact model's centre-study table with bootstrap CIs, the paired tests against GOM, and its figure."""
+
 from pathlib import Path
 
 from bonepose._workflow.scripting import run
@@ -16,8 +17,20 @@ def main() -> None:
     write_csv(o.tests, tests_table(records))
     colours = {m: COLOURS.get(m, "tab:brown") for m in STUDY_METHODS}
     n = max(int(k) for k in records["trial"]) + 1
-    title = f"{snakemake.wildcards.artefact} artefact: the {p.side} hip centre displaced ({n} trials per point, 95% CIs)"
-    save(fig_centre_study(summary, side=p.side, offsets_m=[float(d) for d in p.offsets_m], labels=STUDY_LABELS, colours=colours, title=title), Path(o.figure).with_suffix(""))
+    title = (
+        f"{snakemake.wildcards.artefact} artefact: the {p.side} hip centre displaced ({n} trials per point, 95% CIs)"
+    )
+    save(
+        fig_centre_study(
+            summary,
+            side=p.side,
+            offsets_m=[float(d) for d in p.offsets_m],
+            labels=STUDY_LABELS,
+            colours=colours,
+            title=title,
+        ),
+        Path(o.figure).with_suffix(""),
+    )
 
 
 run(main, snakemake.log[0])

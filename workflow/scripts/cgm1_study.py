@@ -1,4 +1,5 @@
 """Snakemake wrapper: GOM on CGM1 against Plug-in Gait's frame-by-frame CGM1 on simulated trials of the Vicon sample."""
+
 from pathlib import Path
 
 from bonepose._workflow.scripting import log, run
@@ -15,8 +16,22 @@ def main() -> None:
     i, o, p = snakemake.input, snakemake.output, snakemake.params
     s, t = p.study, p.truth
     gom = GomOptions(**p.gom)
-    cycle = Cycle(start_s=float(s["cycle_start_s"]), end_s=float(s["cycle_end_s"]), cutoff_hz=float(t["cutoff_hz"]), n_frames=int(s["frames"]), rate_hz=float(s["rate_hz"]), filter_order=int(t["filter_order"]))
-    subject = study_subject(static=Path(i.static), trial=Path(i.trial), markers=Path(i.marker_map), vsk=Path(i.vsk), cycle=cycle, gom_options=gom)
+    cycle = Cycle(
+        start_s=float(s["cycle_start_s"]),
+        end_s=float(s["cycle_end_s"]),
+        cutoff_hz=float(t["cutoff_hz"]),
+        n_frames=int(s["frames"]),
+        rate_hz=float(s["rate_hz"]),
+        filter_order=int(t["filter_order"]),
+    )
+    subject = study_subject(
+        static=Path(i.static),
+        trial=Path(i.trial),
+        markers=Path(i.marker_map),
+        vsk=Path(i.vsk),
+        cycle=cycle,
+        gom_options=gom,
+    )
     records: dict[str, list] = {}
     for model in s["artefact_models"]:
         artefact = ArtefactSettings(**p.artefact).with_model(model, float(p.rigid_fraction))
@@ -29,7 +44,12 @@ def main() -> None:
     summary = summary_table(records, ci_seed=int(p.seed))
     write_csv(o.table, summary)
     write_csv(o.tests, tests_table(records))
-    fig = fig_cgm1_study(summary, labels=STUDY_LABELS, colours={"pig": "tab:orange", "gom": "tab:blue"}, title="GOM on CGM1 against Plug-in Gait's frame-by-frame CGM1 (simulated trials of the Vicon sample)")
+    fig = fig_cgm1_study(
+        summary,
+        labels=STUDY_LABELS,
+        colours={"pig": "tab:orange", "gom": "tab:blue"},
+        title="GOM on CGM1 against Plug-in Gait's frame-by-frame CGM1 (simulated trials of the Vicon sample)",
+    )
     save(fig, Path(o.figure).with_suffix(""))
 
 

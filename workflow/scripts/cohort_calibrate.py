@@ -1,4 +1,5 @@
 """Snakemake wrapper: a cohort subject's model (bonepose.lab.pipeline.calibrate_files)."""
+
 from pathlib import Path
 
 from bonepose._workflow.scripting import run

@@ -1,4 +1,5 @@
 """Snakemake wrapper: one cohort trial with its subject's model (bonepose.lab.pipeline.reconstruct_files)."""
+
 from pathlib import Path
 
 from bonepose._workflow.scripting import run

@@ -1,4 +1,5 @@
 """Snakemake wrapper: a cohort subject's recordings, one per trial (bonepose.lab.pipeline.record_files)."""
+
 from pathlib import Path
 
 from bonepose._workflow.scripting import log, run

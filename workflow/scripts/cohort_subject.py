@@ -1,4 +1,5 @@
 """Snakemake wrapper: a cohort subject's cycle averages, summaries and report figures (bonepose.cohort.summary)."""
+
 from bonepose._workflow.scripting import run
 from bonepose.cohort.summary import kinematic_summary, subject_cycles, subject_spatiotemporal
 from bonepose.io.tables import write_csv

@@ -1,4 +1,5 @@
 """Snakemake wrapper: the cohort's tables (bonepose.cohort.summary)."""
+
 from bonepose._workflow.scripting import run
 from bonepose.cohort.summary import cohort_tables
 from bonepose.io.tables import write_csv

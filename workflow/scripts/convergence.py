@@ -1,4 +1,5 @@
 """Snakemake wrapper: every method's per-frame flags -> results/tables/convergence.csv."""
+
 from bonepose._workflow.scripting import run
 from bonepose.experiment.tables import convergence_table
 from bonepose.io.poses import read_poses

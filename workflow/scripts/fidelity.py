@@ -1,4 +1,5 @@
 """Snakemake wrapper: the readings of the paper's simulation, measured (bonepose.studies.fidelity)."""
+
 import json
 from pathlib import Path
 
@@ -23,12 +24,26 @@ def main() -> None:
     n = int(f["trials"])
     results = []
     for reading in grid(tuple(int(m) for m in f["markers"]), tuple(float(s) for s in f["spreads"])):
-        results.append((reading, score_reading(model, poses, time_s, gait_hz, limits, reading, trial_generators(int(p.seed), n), k)))
+        results.append(
+            (
+                reading,
+                score_reading(model, poses, time_s, gait_hz, limits, reading, trial_generators(int(p.seed), n), k),
+            )
+        )
     table = fidelity_table(results, sample=int(f["sample"]))
     write_csv(o.table, table)
     best = closest(table)
-    log.info("%d readings x %d trials; the closest: %s (%s), %.0f%% at worst", len(results), n, table["reading"][best], table["dislocation"][best], 100 * table["max_abs_vs_paper"][best])
-    write_csv(o.triplets, dm_triplets(model, poses, time_s, gait_hz, limits, Reading(), trial_generators(int(p.seed), n), k))
+    log.info(
+        "%d readings x %d trials; the closest: %s (%s), %.0f%% at worst",
+        len(results),
+        n,
+        table["reading"][best],
+        table["dislocation"][best],
+        100 * table["max_abs_vs_paper"][best],
+    )
+    write_csv(
+        o.triplets, dm_triplets(model, poses, time_s, gait_hz, limits, Reading(), trial_generators(int(p.seed), n), k)
+    )
     save(fig_fidelity(table, PAPER_CM, Reading().name), Path(o.figure).with_suffix(""))
 
 

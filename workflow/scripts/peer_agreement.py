@@ -1,4 +1,5 @@
 """Snakemake wrapper: every peer's angles and objective beside GOM's, over all frames."""
+
 from bonepose._workflow.scripting import run
 from bonepose.io.poses import read_poses
 from bonepose.io.tables import read_angle_table, write_csv

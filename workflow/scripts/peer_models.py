@@ -1,4 +1,5 @@
 """Snakemake wrapper: the OpenSim and biorbd models generated from model.json."""
+
 from bonepose._workflow.scripting import run
 from bonepose.model import Model
 from bonepose.peers.models import write_biomod, write_osim

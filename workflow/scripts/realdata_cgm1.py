@@ -1,4 +1,5 @@
 """Snakemake wrapper: the Vicon trial through CGM1, frame by frame and by GOM, against Plug-in Gait's own angles."""
+
 from pathlib import Path
 
 from bonepose._workflow.scripting import run
@@ -15,7 +16,15 @@ def main() -> None:
     table: dict[str, list] = {}
     curves = {}
     for method, summary in zip(CGM1_METHODS, o.summary, strict=True):
-        _, angles = cgm1_files(static=Path(i.static), trial=Path(i.trial), markers=Path(i.marker_map), vsk=Path(i.vsk), out=Path(summary).parent, method=method, gom_options=GomOptions(weighting="equal"))
+        _, angles = cgm1_files(
+            static=Path(i.static),
+            trial=Path(i.trial),
+            markers=Path(i.marker_map),
+            vsk=Path(i.vsk),
+            out=Path(summary).parent,
+            method=method,
+            gom_options=GomOptions(weighting="equal"),
+        )
         rows, curves[method] = cgm1_agreement(angles, i.trial)
         table.setdefault("method", []).extend([method] * len(rows["output"]))
         for c, v in rows.items():

@@ -1,4 +1,5 @@
 """Snakemake wrapper: both real trials' gait outputs, and the markers' events against the force plates'."""
+
 import shutil
 from pathlib import Path
 
@@ -13,8 +14,18 @@ def main() -> None:
     root = Path(o.trials[0]).parent.parent
     pre = {"filter_hz": p.filter_hz, "fill_gaps": p.fill_gaps}
     runs = {
-        "subject01": reconstruct_files(static=i.os_static, trial=i.os_trial, markers=i.os_map, out=root / "subject01", feet="ball", grf=Path(i.os_grf), **pre),
-        "pig": reconstruct_files(static=i.pig_static, trial=i.pig_trial, markers=i.pig_map, vsk=Path(i.pig_vsk), out=root / "pig", **pre),
+        "subject01": reconstruct_files(
+            static=i.os_static,
+            trial=i.os_trial,
+            markers=i.os_map,
+            out=root / "subject01",
+            feet="ball",
+            grf=Path(i.os_grf),
+            **pre,
+        ),
+        "pig": reconstruct_files(
+            static=i.pig_static, trial=i.pig_trial, markers=i.pig_map, vsk=Path(i.pig_vsk), out=root / "pig", **pre
+        ),
     }
     table: dict[str, list] = {}
     for name, r in runs.items():

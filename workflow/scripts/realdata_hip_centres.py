@@ -1,4 +1,5 @@
 """Snakemake wrapper: both real trials by GOM with every hip-centre rule, against OpenSim IK and Plug-in Gait."""
+
 import tempfile
 from pathlib import Path
 
@@ -8,7 +9,14 @@ from bonepose._workflow.scripting import log, run
 from bonepose.calibration.hip_centre import HipCentre
 from bonepose.io.tables import write_csv
 from bonepose.lab.pipeline import reconstruct_files
-from bonepose.studies.realdata import HIP_RULE_COLUMNS, hip_rule_rows, opensim_comparison, opensim_hip_centres, pig_comparison, pig_hip_centres
+from bonepose.studies.realdata import (
+    HIP_RULE_COLUMNS,
+    hip_rule_rows,
+    opensim_comparison,
+    opensim_hip_centres,
+    pig_comparison,
+    pig_hip_centres,
+)
 
 
 def _shifts(summary: dict) -> str:
@@ -53,16 +61,33 @@ def main() -> None:
             for rule in ("bell", "harrington", "hara", "functional"):
                 if knee == "sara" and rule != "harrington":
                     continue
-                r = gom(f"os_{rule}{tag}", hip=HipCentre(rule), knee=knee, functional_fallback="harrington" if rule == "functional" else None, **os_in)
-                compare(rule + tag, r, functional_note(r) if rule == "functional" else ("SARA knee axes from the walk" if tag else ""))
+                r = gom(
+                    f"os_{rule}{tag}",
+                    hip=HipCentre(rule),
+                    knee=knee,
+                    functional_fallback="harrington" if rule == "functional" else None,
+                    **os_in,
+                )
+                compare(
+                    rule + tag,
+                    r,
+                    functional_note(r) if rule == "functional" else ("SARA knee axes from the walk" if tag else ""),
+                )
                 if rule == "harrington":
                     harrington = r
             r, rounds = _given_until_still(
                 harrington,
                 lambda r: opensim_hip_centres(r.model, r.reconstruction.poses, r.time_s, i.os_body),
-                lambda c, knee=knee, tag=tag: gom(f"os_given{tag}", hip=HipCentre("given", c, source="OpenSim 4.6 scaled model"), knee=knee, **os_in),
+                lambda c, knee=knee, tag=tag: gom(
+                    f"os_given{tag}", hip=HipCentre("given", c, source="OpenSim 4.6 scaled model"), knee=knee, **os_in
+                ),
             )
-            compare("given" + tag, r, f"OpenSim's scaled-model hip centres, self-consistent after {rounds} runs" + ("; SARA knee axes from the walk" if tag else ""))
+            compare(
+                "given" + tag,
+                r,
+                f"OpenSim's scaled-model hip centres, self-consistent after {rounds} runs"
+                + ("; SARA knee axes from the walk" if tag else ""),
+            )
         # the self-calibrated GOM, started from Harrington's centres with their prior
         r = gom("os_gom_sc", hip=HipCentre("harrington"), method="gom_sc", **os_in)
         compare("harrington+gom_sc", r, _shifts(r.summary))
@@ -75,7 +100,12 @@ def main() -> None:
             log.info("Plug-in Gait sample with %s hip centres", rule)
 
         for rule in ("bell", "harrington", "hara", "functional"):
-            r = gom(f"pig_{rule}", hip=HipCentre(rule), functional_fallback="harrington" if rule == "functional" else None, **pig_in)
+            r = gom(
+                f"pig_{rule}",
+                hip=HipCentre(rule),
+                functional_fallback="harrington" if rule == "functional" else None,
+                **pig_in,
+            )
             pig(rule, r, functional_note(r) if rule == "functional" else "")
             if rule == "harrington":
                 harrington = r

@@ -1,4 +1,5 @@
 """Snakemake wrapper: the Vicon movement trial by GOM against Plug-in Gait's stored angles."""
+
 from pathlib import Path
 
 from bonepose._workflow.scripting import run
@@ -11,10 +12,23 @@ from bonepose.viz.style import save
 
 def main() -> None:
     i, o = snakemake.input, snakemake.output
-    r = reconstruct_files(static=i.static, trial=i.trial, markers=i.marker_map, vsk=i.vsk, out=Path(o.poses).parent, side="both", report=False)
+    r = reconstruct_files(
+        static=i.static,
+        trial=i.trial,
+        markers=i.marker_map,
+        vsk=i.vsk,
+        out=Path(o.poses).parent,
+        side="both",
+        report=False,
+    )
     table, curves = pig_comparison(r.model, r.reconstruction.poses, r.time_s, i.trial)
     write_csv(o.table, table)
-    save(fig_realdata_overlay(curves, reference="Plug-in Gait", title="Vicon movement trial: Plug-in Gait vs bonepose GOM"), Path(o.figure).with_suffix(""))
+    save(
+        fig_realdata_overlay(
+            curves, reference="Plug-in Gait", title="Vicon movement trial: Plug-in Gait vs bonepose GOM"
+        ),
+        Path(o.figure).with_suffix(""),
+    )
 
 
 run(main, snakemake.log[0])

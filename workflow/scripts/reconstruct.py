@@ -1,4 +1,5 @@
 """Snakemake wrapper: every trial reconstructed by one method."""
+
 from bonepose._workflow.scripting import log, run
 from bonepose.io.poses import read_model_markers, write_poses
 from bonepose.methods import check_clusters, reconstruct_trials

@@ -1,4 +1,5 @@
 """Snakemake wrapper: the default experiment at every seed of seed_study -> the spread table, the orderings, the summary."""
+
 from bonepose._shared.atomic import atomic_write_text
 from bonepose._workflow.scripting import log, run
 from bonepose.experiment.settings import ArtefactSettings, SimulationSettings

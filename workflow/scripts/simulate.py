@@ -1,4 +1,5 @@
 """Snakemake wrapper: one simulated trial's measured markers and its artefact draw."""
+
 from bonepose._workflow.scripting import log, run
 from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
 from bonepose.experiment.simulation import load_truth, save_artefact, simulate_trial

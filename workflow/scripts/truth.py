@@ -1,4 +1,5 @@
 """Snakemake wrapper: walking trial -> results/truth/ (poses, markers, angles, truth.json)."""
+
 from pathlib import Path
 
 from bonepose._workflow.scripting import log, run

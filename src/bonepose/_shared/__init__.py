@@ -1,5 +1,4 @@
-"""Private utilities of every layer: atomic writes (:mod:`.atomic`), the cache folder (:mod:`.cachedir`), lazy package faces (:mod:`.lazy`).
-"""
+"""Private utilities of every layer: atomic writes (:mod:`.atomic`), the cache folder (:mod:`.cachedir`), lazy package faces (:mod:`.lazy`)."""
 
 from bonepose._shared.lazy import attach_stub
 

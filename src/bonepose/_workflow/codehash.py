@@ -64,7 +64,9 @@ def _kept() -> dict[str, list[str]]:
         data = json.loads((cache_dir(PACKAGE) / CACHE_NAME).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return {}
-    ok = isinstance(data, dict) and all(isinstance(v, list) and all(isinstance(x, str) for x in v) for v in data.values())
+    ok = isinstance(data, dict) and all(
+        isinstance(v, list) and all(isinstance(x, str) for x in v) for v in data.values()
+    )
     return data if ok else {}
 
 
@@ -140,7 +142,9 @@ _BODIES = ("body", "orelse", "finalbody", "handlers", "cases")
 
 
 def _is_type_checking(test: ast.expr) -> bool:
-    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
 
 
 @cache

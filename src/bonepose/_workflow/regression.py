@@ -105,7 +105,9 @@ def _pairs(out: list[Difference], baseline_dir: Path, results_dir: Path, sub: st
             yield name, base_p, new_p
 
 
-def compare_tables(baseline_dir: Path, results_dir: Path, *, atol: float = TABLE_ATOL, names=TABLES) -> list[Difference]:
+def compare_tables(
+    baseline_dir: Path, results_dir: Path, *, atol: float = TABLE_ATOL, names=TABLES
+) -> list[Difference]:
     """Compare ``results_dir/tables/<name>.csv`` with ``baseline_dir/tables/<name>.csv``.
 
     Examples
@@ -132,13 +134,22 @@ def compare_tables(baseline_dir: Path, results_dir: Path, *, atol: float = TABLE
                 if fb is not None and fn is not None:
                     same = (math.isnan(fb) and math.isnan(fn)) or abs(fb - fn) <= atol
                     if not same:
-                        out.append(Difference(f"table {name} row {row + 1} column {col}", b, n, f"abs {atol:g}, off by {abs(fb - fn):.3g}"))
+                        out.append(
+                            Difference(
+                                f"table {name} row {row + 1} column {col}",
+                                b,
+                                n,
+                                f"abs {atol:g}, off by {abs(fb - fn):.3g}",
+                            )
+                        )
                 elif b != n:
                     out.append(Difference(f"table {name} row {row + 1} column {col}", repr(b), repr(n), "exact"))
     return out
 
 
-def compare_figures(baseline_dir: Path, results_dir: Path, diff_dir: Path, *, tol: float = FIGURE_RMS_TOL, names=FIGURES) -> list[Difference]:
+def compare_figures(
+    baseline_dir: Path, results_dir: Path, diff_dir: Path, *, tol: float = FIGURE_RMS_TOL, names=FIGURES
+) -> list[Difference]:
     """Compare PNG figures; on a mismatch, copy the new image and the diff into ``diff_dir``."""
     from matplotlib.testing.compare import compare_images
 
@@ -155,7 +166,11 @@ def compare_figures(baseline_dir: Path, results_dir: Path, diff_dir: Path, *, to
         if res is None:
             work.unlink()
         else:
-            out.append(Difference(f"figure {name}.png", str(base_p), f"RMS {res['rms']:.3f}; diff image {res['diff']}", f"RMS {tol}"))
+            out.append(
+                Difference(
+                    f"figure {name}.png", str(base_p), f"RMS {res['rms']:.3f}; diff image {res['diff']}", f"RMS {tol}"
+                )
+            )
     return out
 
 
@@ -204,14 +219,26 @@ def recording_fingerprint(path: Path) -> dict[str, dict]:
         for comp in sorted(data[entity]):
             shape.append([comp, [[f, _leaves(v, floats)] for f, v in _cells(*data[entity][comp])]])
         finite = [x for x in floats if math.isfinite(x)]
-        fp: dict = {"exact": hashlib.sha256(json.dumps(shape, separators=(",", ":")).encode()).hexdigest()[:24], "count": len(floats), "nonfinite": len(floats) - len(finite)}
+        fp: dict = {
+            "exact": hashlib.sha256(json.dumps(shape, separators=(",", ":")).encode()).hexdigest()[:24],
+            "count": len(floats),
+            "nonfinite": len(floats) - len(finite),
+        }
         if finite:
-            fp |= {"sum": math.fsum(finite), "abs": math.fsum(abs(x) for x in finite), "sq": math.fsum(x * x for x in finite), "min": min(finite), "max": max(finite)}
+            fp |= {
+                "sum": math.fsum(finite),
+                "abs": math.fsum(abs(x) for x in finite),
+                "sq": math.fsum(x * x for x in finite),
+                "min": min(finite),
+                "max": max(finite),
+            }
         out[entity] = fp
     return out
 
 
-def fingerprint_differences(name: str, base: dict[str, dict], new: dict[str, dict], rtol: float = RECORDING_RTOL) -> list[Difference]:
+def fingerprint_differences(
+    name: str, base: dict[str, dict], new: dict[str, dict], rtol: float = RECORDING_RTOL
+) -> list[Difference]:
     """Where recording ``name``'s fingerprint ``new`` differs from ``base`` (:func:`recording_fingerprint`): exact fields exactly, float sums within ``rtol``."""
     out = []
     for key in sorted(set(base) | set(new)):
@@ -249,14 +276,20 @@ def compare_recordings(baseline_dir: Path, results_dir: Path, *, rtol: float = R
 
 def check(baseline_dir: Path, results_dir: Path, diff_dir: Path) -> list[Difference]:
     """All three checks."""
-    return compare_tables(baseline_dir, results_dir) + compare_figures(baseline_dir, results_dir, diff_dir) + compare_recordings(baseline_dir, results_dir)
+    return (
+        compare_tables(baseline_dir, results_dir)
+        + compare_figures(baseline_dir, results_dir, diff_dir)
+        + compare_recordings(baseline_dir, results_dir)
+    )
 
 
 def _fingerprints_json(prints: dict[str, dict[str, dict]]) -> str:
     """JSON with one line per recording's entity, so that a baseline change reads as a diff of entities."""
     recs = []
     for name, fp in prints.items():
-        rows = ",\n".join(f"  {json.dumps(e)}: {json.dumps(v, sort_keys=True, separators=(',', ':'))}" for e, v in fp.items())
+        rows = ",\n".join(
+            f"  {json.dumps(e)}: {json.dumps(v, sort_keys=True, separators=(',', ':'))}" for e, v in fp.items()
+        )
         recs.append(f" {json.dumps(name)}: {{\n{rows}\n }}")
     return "{\n" + ",\n".join(recs) + "\n}\n"
 

@@ -48,7 +48,19 @@ from bonepose.model import Model, Poses
 
 Array = NDArray[np.float64]
 
-__all__ = ["CentreFit", "AxisFit", "score", "sara", "FunctionalResult", "functional_centres", "MAX_CONDITION", "MAX_BOOT_SD_M", "MAX_SENSITIVITY_M", "MIN_FRAMES", "MIN_AXIS_RATIO"]
+__all__ = [
+    "CentreFit",
+    "AxisFit",
+    "score",
+    "sara",
+    "FunctionalResult",
+    "functional_centres",
+    "MAX_CONDITION",
+    "MAX_BOOT_SD_M",
+    "MAX_SENSITIVITY_M",
+    "MIN_FRAMES",
+    "MIN_AXIS_RATIO",
+]
 
 #: Above this condition number of SCoRE's system the centre is not determined by the motion.
 MAX_CONDITION = 1e3
@@ -83,7 +95,11 @@ class CentreFit:
 
     @property
     def determined(self) -> bool:
-        return bool(self.sensitivity_m <= MAX_SENSITIVITY_M and self.condition <= MAX_CONDITION and float(np.max(self.boot_sd_m)) <= MAX_BOOT_SD_M)
+        return bool(
+            self.sensitivity_m <= MAX_SENSITIVITY_M
+            and self.condition <= MAX_CONDITION
+            and float(np.max(self.boot_sd_m)) <= MAX_BOOT_SD_M
+        )
 
 
 @dataclass(frozen=True)
@@ -105,18 +121,37 @@ class AxisFit:
 
 def _system(R_p: Array, t_p: Array, R_c: Array, t_c: Array) -> tuple[Array, Array, NDArray[np.bool_]]:
     """Per-frame blocks A_t = [R_p, −R_c] (N, 3, 6) and b_t = t_c − t_p (N, 3), and the frames where both are known."""
-    ok = np.all(np.isfinite(R_p), axis=(1, 2)) & np.all(np.isfinite(R_c), axis=(1, 2)) & np.all(np.isfinite(t_p), axis=1) & np.all(np.isfinite(t_c), axis=1)
+    ok = (
+        np.all(np.isfinite(R_p), axis=(1, 2))
+        & np.all(np.isfinite(R_c), axis=(1, 2))
+        & np.all(np.isfinite(t_p), axis=1)
+        & np.all(np.isfinite(t_c), axis=1)
+    )
     A = np.concatenate([R_p[ok], -R_c[ok]], axis=2)
     b = t_c[ok] - t_p[ok]
     return A, b, ok
 
 
-def score(R_p: Array, t_p: Array, R_c: Array, t_c: Array, *, n_boot: int = 200, seed: int = 0, source: str = "trial", where: str = "joint") -> CentreFit:
+def score(
+    R_p: Array,
+    t_p: Array,
+    R_c: Array,
+    t_c: Array,
+    *,
+    n_boot: int = 200,
+    seed: int = 0,
+    source: str = "trial",
+    where: str = "joint",
+) -> CentreFit:
     """SCoRE on poses (N, 3, 3) and origins (N, 3) m of a parent and a child segment (see the module)."""
     A, b, ok = _system(R_p, t_p, R_c, t_c)
     n = A.shape[0]
     if n < MIN_FRAMES:
-        raise InputError(source, where, f"a functional centre needs at least {MIN_FRAMES} frames with both segments' markers; {n} have them")
+        raise InputError(
+            source,
+            where,
+            f"a functional centre needs at least {MIN_FRAMES} frames with both segments' markers; {n} have them",
+        )
     M = np.einsum("nki,nkj->nij", A, A)  # (N, 6, 6): A_tᵀ A_t
     v = np.einsum("nki,nk->ni", A, b)  # (N, 6): A_tᵀ b_t
     MtM, Mtb = M.sum(axis=0), v.sum(axis=0)
@@ -133,15 +168,36 @@ def score(R_p: Array, t_p: Array, R_c: Array, t_c: Array, *, n_boot: int = 200, 
         xB = np.linalg.solve(MB + 1e-12 * np.eye(6), vB[..., None])[..., 0]
     boot_sd = np.std(xB[:, :3], axis=0, ddof=1)
     sensitivity = float(residual * np.sqrt(n) / s[-1]) if s[-1] > 0 else float("inf")
-    return CentreFit(parent_m=x[:3], child_m=x[3:], residual_m=residual, condition=condition, boot_sd_m=boot_sd, sensitivity_m=sensitivity, frames=n)
+    return CentreFit(
+        parent_m=x[:3],
+        child_m=x[3:],
+        residual_m=residual,
+        condition=condition,
+        boot_sd_m=boot_sd,
+        sensitivity_m=sensitivity,
+        frames=n,
+    )
 
 
-def sara(R_p: Array, t_p: Array, R_c: Array, t_c: Array, near_parent_m: Array | None = None, *, source: str = "trial", where: str = "joint") -> AxisFit:
+def sara(
+    R_p: Array,
+    t_p: Array,
+    R_c: Array,
+    t_c: Array,
+    near_parent_m: Array | None = None,
+    *,
+    source: str = "trial",
+    where: str = "joint",
+) -> AxisFit:
     """SARA on parent and child poses: the axis, and its point nearest ``near_parent_m`` (parent frame, m) if given."""
     A, b, _ = _system(R_p, t_p, R_c, t_c)
     n = A.shape[0]
     if n < MIN_FRAMES:
-        raise InputError(source, where, f"a functional axis needs at least {MIN_FRAMES} frames with both segments' markers; {n} have them")
+        raise InputError(
+            source,
+            where,
+            f"a functional axis needs at least {MIN_FRAMES} frames with both segments' markers; {n} have them",
+        )
     U, s, Vt = np.linalg.svd(A.reshape(-1, 6), full_matrices=False)
     axis6 = Vt[-1]
     # the minimum-norm solution with the least singular direction left out
@@ -153,7 +209,9 @@ def sara(R_p: Array, t_p: Array, R_c: Array, t_c: Array, near_parent_m: Array | 
     r = np.einsum("nki,i->nk", A, x) - b
     residual = float(np.sqrt(np.mean(np.sum(r * r, axis=1))))
     ratio = float(s[-2] / s[-1]) if s[-1] > 0 else float("inf")
-    return AxisFit(parent_axis=pa, child_axis=ca, parent_m=x[:3], child_m=x[3:], residual_m=residual, axis_ratio=ratio, frames=n)
+    return AxisFit(
+        parent_axis=pa, child_axis=ca, parent_m=x[:3], child_m=x[3:], residual_m=residual, axis_ratio=ratio, frames=n
+    )
 
 
 @dataclass
@@ -192,7 +250,9 @@ class FunctionalResult:
         return out
 
 
-def functional_centres(model: Model, poses: Poses, *, hips: bool = True, knees: bool = False, ankles: bool = False, source: str = "trial") -> FunctionalResult:
+def functional_centres(
+    model: Model, poses: Poses, *, hips: bool = True, knees: bool = False, ankles: bool = False, source: str = "trial"
+) -> FunctionalResult:
     """With ``hips`` SCoRE for each hip (pelvis → thigh), with ``knees`` SARA for each knee (thigh → shank) and with
     ``ankles`` for each ankle (shank → foot, where the model has feet), from per-segment poses.
 
@@ -207,14 +267,23 @@ def functional_centres(model: Model, poses: Poses, *, hips: bool = True, knees: 
         parent = model.segment(seg.parent)
         few = [f"{x.name} has {len(x.markers)}" for x in (parent, seg) if len(x.markers) < 3]
         if few:
-            out.unfit[(kind, seg.side)] = f"a functional fit needs each segment's own rigid fit, three cluster markers on both; {' and '.join(few)}"
+            out.unfit[(kind, seg.side)] = (
+                f"a functional fit needs each segment's own rigid fit, three cluster markers on both; {' and '.join(few)}"
+            )
         return not few
 
     for seg in model.segments:
         if not hips or seg.kind != "thigh" or seg.parent is None or not fitted(seg, "hip"):
             continue
         ip, ic = poses.index(seg.parent), poses.index(seg.name)
-        out.hips[seg.side] = score(poses.R[:, ip], poses.p[:, ip], poses.R[:, ic], poses.p[:, ic], source=source, where=f"{seg.joint_name} (functional)")
+        out.hips[seg.side] = score(
+            poses.R[:, ip],
+            poses.p[:, ip],
+            poses.R[:, ic],
+            poses.p[:, ic],
+            source=source,
+            where=f"{seg.joint_name} (functional)",
+        )
     for wanted, kind, fits in ((knees, "shank", out.knees), (ankles, "foot", out.ankles)):
         if not wanted:
             continue
@@ -222,7 +291,13 @@ def functional_centres(model: Model, poses: Poses, *, hips: bool = True, knees: 
             if seg.kind != kind or seg.parent is None or not fitted(seg, "knee" if kind == "shank" else "ankle"):
                 continue
             ip, ic = poses.index(seg.parent), poses.index(seg.name)
-            fits[seg.side] = sara(poses.R[:, ip], poses.p[:, ip], poses.R[:, ic], poses.p[:, ic], near_parent_m=seg.joint_centre, source=source, where=f"{seg.joint_name} (functional)")
+            fits[seg.side] = sara(
+                poses.R[:, ip],
+                poses.p[:, ip],
+                poses.R[:, ic],
+                poses.p[:, ic],
+                near_parent_m=seg.joint_centre,
+                source=source,
+                where=f"{seg.joint_name} (functional)",
+            )
     return out
-
-

@@ -118,10 +118,20 @@ class HipCentre:
 
     def __post_init__(self) -> None:
         if self.method not in HIP_CENTRE_METHODS:
-            raise InputError(self.source or "hip centre", "method", f"expected one of {', '.join(HIP_CENTRE_METHODS)}, got {self.method!r}")
+            raise InputError(
+                self.source or "hip centre",
+                "method",
+                f"expected one of {', '.join(HIP_CENTRE_METHODS)}, got {self.method!r}",
+            )
 
     def label(self) -> str:
-        return {"bell": "Bell et al. 1990", "harrington": "Harrington et al. 2007", "hara": "Hara et al. 2016", "functional": "SCoRE (Ehrig et al. 2006)", "given": "given"}[self.method]
+        return {
+            "bell": "Bell et al. 1990",
+            "harrington": "Harrington et al. 2007",
+            "hara": "Hara et al. 2016",
+            "functional": "SCoRE (Ehrig et al. 2006)",
+            "given": "given",
+        }[self.method]
 
 
 def hip_centre_local(spec: HipCentre, measures: PelvisMeasures, side: str, sign: float, source: str) -> Array:
@@ -130,7 +140,11 @@ def hip_centre_local(spec: HipCentre, measures: PelvisMeasures, side: str, sign:
         return bell(measures.width_m, sign)
     if spec.method == "harrington":
         if measures.depth_m is None:
-            raise InputError(source, "pelvis landmarks", "Harrington's hip centre needs the pelvic depth: the map's pelvis has no psis_r/psis_l or sacrum landmark (use --hip-centre bell or hara)")
+            raise InputError(
+                source,
+                "pelvis landmarks",
+                "Harrington's hip centre needs the pelvic depth: the map's pelvis has no psis_r/psis_l or sacrum landmark (use --hip-centre bell or hara)",
+            )
         return harrington(measures.width_m, measures.depth_m, sign)
     if spec.method == "hara":
         if side not in measures.leg_length_m:
@@ -141,10 +155,26 @@ def hip_centre_local(spec: HipCentre, measures: PelvisMeasures, side: str, sign:
             raise InputError(spec.source or source, "given hip centres", f"no point for the {side} side")
         c = np.asarray(spec.given_m[side], dtype=float)
         if c.shape != (3,) or not np.all(np.isfinite(c)):
-            raise InputError(spec.source or source, f"given hip centre ({side})", f"expected three finite numbers (m), got {spec.given_m[side]!r}")
+            raise InputError(
+                spec.source or source,
+                f"given hip centre ({side})",
+                f"expected three finite numbers (m), got {spec.given_m[side]!r}",
+            )
         if float(np.dot(c, [0.0, 0.0, sign])) <= 0:
-            raise InputError(spec.source or source, f"given hip centre ({side})", f"its Z ({c[2]:+.3f} m) puts it on the wrong side of the pelvis: Z is + to the right")
+            raise InputError(
+                spec.source or source,
+                f"given hip centre ({side})",
+                f"its Z ({c[2]:+.3f} m) puts it on the wrong side of the pelvis: Z is + to the right",
+            )
         if not 0.02 <= float(np.linalg.norm(c)) <= 0.30:
-            raise InputError(spec.source or source, f"given hip centre ({side})", f"it lies {np.linalg.norm(c):.3f} m from mid-ASIS; expected 0.02 to 0.30 m (metres, in the pelvis's anatomical frame)")
+            raise InputError(
+                spec.source or source,
+                f"given hip centre ({side})",
+                f"it lies {np.linalg.norm(c):.3f} m from mid-ASIS; expected 0.02 to 0.30 m (metres, in the pelvis's anatomical frame)",
+            )
         return c
-    raise InputError(source, "hip centre", "a functional centre is resolved into given centres first (bonepose.lab.calibrate.calibrate_functional)")
+    raise InputError(
+        source,
+        "hip centre",
+        "a functional centre is resolved into given centres first (bonepose.lab.calibrate.calibrate_functional)",
+    )

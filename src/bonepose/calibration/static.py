@@ -39,7 +39,20 @@ from bonepose.so3 import finite_points, frame_from_axes
 
 Array = NDArray[np.float64]
 
-__all__ = ["calibrate", "recalibrate", "static_frames", "StaticFrame", "static_positions", "JointAxis", "BELL_HJC", "INTER_ASIS_RANGE_M", "SEGMENT_LENGTH_RANGE_M", "MARKER_TO_BONE_MAX_M", "MIN_FRAME_ANGLE_DEG", "STANDING_RANGE_DEG"]
+__all__ = [
+    "calibrate",
+    "recalibrate",
+    "static_frames",
+    "StaticFrame",
+    "static_positions",
+    "JointAxis",
+    "BELL_HJC",
+    "INTER_ASIS_RANGE_M",
+    "SEGMENT_LENGTH_RANGE_M",
+    "MARKER_TO_BONE_MAX_M",
+    "MIN_FRAME_ANGLE_DEG",
+    "STANDING_RANGE_DEG",
+]
 
 
 #: Static outlier rule: a frame's marker farther from the marker's median position than
@@ -61,7 +74,9 @@ MIN_FRAME_ANGLE_DEG = 10.0
 STANDING_RANGE_DEG = {"knee": (-5.0, 15.0), "hip": (-10.0, 25.0)}
 
 
-def static_positions(static: MarkerTrial, labels: list[str], rejected: dict[str, int] | None = None) -> dict[str, Array]:
+def static_positions(
+    static: MarkerTrial, labels: list[str], rejected: dict[str, int] | None = None
+) -> dict[str, Array]:
     """Mean position (3,) in m of each label over the static trial's frames, outlying frames left out.
 
     A frame is an outlier for a marker when it is farther from the marker's
@@ -70,7 +85,9 @@ def static_positions(static: MarkerTrial, labels: list[str], rejected: dict[str,
     marker. Without outliers this is the plain mean.
     """
     xyz = static.select(labels, what="static-trial marker")
-    if xyz.shape[0] and finite_points(xyz).all():  # every marker in every frame: the loop below, for all markers at once
+    if (
+        xyz.shape[0] and finite_points(xyz).all()
+    ):  # every marker in every frame: the loop below, for all markers at once
         med = np.median(xyz, axis=0)  # (M, 3)
         d = np.linalg.norm(xyz - med, axis=-1)  # (N, M)
         limit = np.maximum(STATIC_OUTLIER_FLOOR_M, STATIC_OUTLIER_K * 1.4826 * np.median(d, axis=0))
@@ -106,7 +123,11 @@ def _frame(source: str, where: str, primary: Array, secondary: Array, order: str
         raise InputError(source, where, "the landmarks do not define a frame (coincident landmarks)")
     ang = _angle_deg(primary, secondary)
     if ang < MIN_FRAME_ANGLE_DEG:
-        raise InputError(source, where, f"the landmarks are nearly collinear ({ang:.1f} deg between the frame's two directions; at least {MIN_FRAME_ANGLE_DEG:g} needed)")
+        raise InputError(
+            source,
+            where,
+            f"the landmarks are nearly collinear ({ang:.1f} deg between the frame's two directions; at least {MIN_FRAME_ANGLE_DEG:g} needed)",
+        )
     return frame_from_axes(primary, secondary, order)
 
 
@@ -250,7 +271,11 @@ def calibrate(
         e_lat, e_med = lm(thigh.landmarks, "epicondyle_lat"), med(thigh, "epicondyle_lat", "epicondyle_med")
         m_lat, m_med = lm(shank.landmarks, "malleolus_lat"), med(shank, "malleolus_lat", "malleolus_med")
         asis = asis_r if sign > 0 else asis_l
-        measures = PelvisMeasures(width, float(np.linalg.norm(mid_asis - back)) if has_back else None, {side: float(np.linalg.norm(asis - m_med))})
+        measures = PelvisMeasures(
+            width,
+            float(np.linalg.norm(mid_asis - back)) if has_back else None,
+            {side: float(np.linalg.norm(asis - m_med))},
+        )
         hjc_local = hip_centre_local(hip, measures, side, sign, static.source)
         hjc = R_pel @ hjc_local + mid_asis
         hjcs[side] = hjc_local
@@ -264,34 +289,76 @@ def calibrate(
         ankle = None
         if ankle_axes is not None and side in ankle_axes:
             if feet is None:
-                raise InputError(markermap.source, f"{side} ankle", "a functional ankle axis needs the feet (--feet ball|hinge)")
+                raise InputError(
+                    markermap.source, f"{side} ankle", "a functional ankle axis needs the feet (--feet ball|hinge)"
+                )
             ankle = ankle_axes[side]
             ajc = np.asarray(ankle.centre_m, dtype=float)
-        _in_range(static.source, f"thigh{sfx} landmarks", float(np.linalg.norm(hjc - kjc)), SEGMENT_LENGTH_RANGE_M, "the thigh's length (hip to knee centre)")
-        _in_range(static.source, f"shank{sfx} landmarks", float(np.linalg.norm(kjc - ajc)), SEGMENT_LENGTH_RANGE_M, "the shank's length (knee to ankle centre)")
+        _in_range(
+            static.source,
+            f"thigh{sfx} landmarks",
+            float(np.linalg.norm(hjc - kjc)),
+            SEGMENT_LENGTH_RANGE_M,
+            "the thigh's length (hip to knee centre)",
+        )
+        _in_range(
+            static.source,
+            f"shank{sfx} landmarks",
+            float(np.linalg.norm(kjc - ajc)),
+            SEGMENT_LENGTH_RANGE_M,
+            "the shank's length (knee to ankle centre)",
+        )
         R_th = _frame(static.source, f"thigh{sfx} landmarks", hjc - kjc, knee_axis, "yz")
         R_sh = _frame(static.source, f"shank{sfx} landmarks", kjc - ajc, sign * (m_lat - m_med), "yz")
         lateral = sign * R_pel[:, 2]  # the pelvis's axis towards this side
         for seg_name, seg in (("thigh", thigh), ("shank", shank)):
             centroid = np.mean([pos[m] for m in seg.cluster], axis=0)
             if float(np.dot(centroid - mid_asis, lateral)) <= 0:
-                raise InputError(markermap.source, f"{side}.{seg_name}", f"its cluster sits on the {'left' if sign > 0 else 'right'} of the pelvis in the static trial: are the right and left segments swapped in the map?")
-        for where, a_lat, a_med, key in (("thigh", e_lat, e_med, "epicondyle_med"), ("shank", m_lat, m_med, "malleolus_med")):
+                raise InputError(
+                    markermap.source,
+                    f"{side}.{seg_name}",
+                    f"its cluster sits on the {'left' if sign > 0 else 'right'} of the pelvis in the static trial: are the right and left segments swapped in the map?",
+                )
+        for where, a_lat, a_med, key in (
+            ("thigh", e_lat, e_med, "epicondyle_med"),
+            ("shank", m_lat, m_med, "malleolus_med"),
+        ):
             seg = thigh if where == "thigh" else shank
             if key in seg.landmarks and float(np.dot(a_lat - a_med, lateral)) <= 0:
                 lat_key = key.replace("_med", "_lat")
-                raise InputError(markermap.source, f"{side}.{where}.landmarks", f"{seg.landmarks[lat_key]} ({lat_key}) is medial of {seg.landmarks[key]} ({key}) in the static trial: are the lateral and medial markers swapped?")
+                raise InputError(
+                    markermap.source,
+                    f"{side}.{where}.landmarks",
+                    f"{seg.landmarks[lat_key]} ({lat_key}) is medial of {seg.landmarks[key]} ({key}) in the static trial: are the lateral and medial markers swapped?",
+                )
         for seg_name, seg, top, bottom in (("thigh", thigh, hjc, kjc), ("shank", shank, kjc, ajc)):
             for m in seg.cluster:
                 d = _distance_to_segment(pos[m], top, bottom)
                 if d > MARKER_TO_BONE_MAX_M:
-                    raise InputError(static.source, f"marker {m}", f"sits {d:.2f} m from the {seg_name}{sfx}'s bone line in the static trial; a cluster marker lies within {MARKER_TO_BONE_MAX_M:g} m of its segment")
+                    raise InputError(
+                        static.source,
+                        f"marker {m}",
+                        f"sits {d:.2f} m from the {seg_name}{sfx}'s bone line in the static trial; a cluster marker lies within {MARKER_TO_BONE_MAX_M:g} m of its segment",
+                    )
         standing[side] = (R_pel, R_th, R_sh)
         frames[f"thigh{sfx}"] = _static_frame(R_th, hjc, knee_axis)
         frames[f"shank{sfx}"] = _static_frame(R_sh, kjc, sign * (m_lat - m_med))
-        def child(kind: str, parent: str, joint, centre_in_parent: Array, cluster, R: Array, origin: Array, sfx: str = sfx, side: str = side) -> Segment:
+
+        def child(
+            kind: str,
+            parent: str,
+            joint,
+            centre_in_parent: Array,
+            cluster,
+            R: Array,
+            origin: Array,
+            sfx: str = sfx,
+            side: str = side,
+        ) -> Segment:
             local = np.array([_local(R, origin, pos[m]) for m in cluster])
-            return Segment(f"{kind}{sfx}", parent, joint, f"{JOINT_KINDS[kind]}{sfx}", centre_in_parent, cluster, local, side, kind)
+            return Segment(
+                f"{kind}{sfx}", parent, joint, f"{JOINT_KINDS[kind]}{sfx}", centre_in_parent, cluster, local, side, kind
+            )
 
         segments.append(child("thigh", "pelvis", BallJoint(), hjc_local, thigh.cluster, R_th, hjc))
         segments.append(child("shank", f"thigh{sfx}", BallJoint(), _local(R_th, hjc, kjc), shank.cluster, R_sh, kjc))
@@ -305,7 +372,11 @@ def calibrate(
             rel0 = R_sh.T @ R_ft
             hinge_lab = None if ankle is None else _sensed(ankle.axis, sign * (m_lat - m_med))
             hinge_axis = (0.0, 0.0, 1.0) if hinge_lab is None else tuple(float(x) for x in R_sh.T @ hinge_lab)
-            joint = BallJoint() if feet == "ball" else HingeJoint(axis=hinge_axis, offset=tuple(tuple(float(x) for x in r) for r in rel0))
+            joint = (
+                BallJoint()
+                if feet == "ball"
+                else HingeJoint(axis=hinge_axis, offset=tuple(tuple(float(x) for x in r) for r in rel0))
+            )
             segments.append(child("foot", f"shank{sfx}", joint, _local(R_sh, kjc, ajc), foot.cluster, R_ft, ajc))
             frames[f"foot{sfx}"] = _static_frame(R_ft, ajc, toe - heel)
             if hinge_lab is not None:
@@ -316,7 +387,11 @@ def calibrate(
         for a in range(len(seg.markers)):
             for b in range(a + 1, len(seg.markers)):
                 if np.linalg.norm(seg.marker_local[a] - seg.marker_local[b]) < 1e-3:
-                    raise InputError(static.source, f"markers {seg.markers[a]} and {seg.markers[b]}", f"coincide (< 1 mm apart) in the static trial; segment {seg.name} needs distinct markers")
+                    raise InputError(
+                        static.source,
+                        f"markers {seg.markers[a]} and {seg.markers[b]}",
+                        f"coincide (< 1 mm apart) in the static trial; segment {seg.name} needs distinct markers",
+                    )
     model = Model(
         segments=tuple(segments),
         points=points,
@@ -366,9 +441,15 @@ def static_frames(model: Model) -> dict[str, StaticFrame]:
     """Every segment's :class:`StaticFrame`, from ``model.meta["static_frames"]`` (which :func:`calibrate` writes)."""
     frames = model.meta.get("static_frames")
     if frames is None or set(frames) != set(model.names):
-        raise ValueError("the model has no static frames for every segment (written by an older bonepose?): calibrate again")
+        raise ValueError(
+            "the model has no static frames for every segment (written by an older bonepose?): calibrate again"
+        )
     return {
-        k: StaticFrame(np.array(v["R"], dtype=float), np.array(v["origin_m"], dtype=float), np.array(v["axis"], dtype=float) if "axis" in v else None)
+        k: StaticFrame(
+            np.array(v["R"], dtype=float),
+            np.array(v["origin_m"], dtype=float),
+            np.array(v["axis"], dtype=float) if "axis" in v else None,
+        )
         for k, v in frames.items()
     }
 
@@ -425,16 +506,34 @@ def recalibrate(model: Model, centres_m: dict[str, Array]) -> Model:
         if isinstance(joint, HingeJoint) and s.parent is not None:
             # a functional hinge turns about its axis in the lab at the static pose; the default one about the parent's Z
             hinge = frames[s.name].get("hinge_axis")
-            axis_local = joint.axis if hinge is None else tuple(float(x) for x in R1[s.parent].T @ np.asarray(hinge, dtype=float))
-            joint = HingeJoint(axis=axis_local, offset=tuple(tuple(float(x) for x in r) for r in R1[s.parent].T @ R1[s.name]))
-        segments.append(Segment(s.name, s.parent, joint, s.joint_name, jc, s.markers, _local(R1[s.name], o1[s.name], x0), s.side, s.kind))
+            axis_local = (
+                joint.axis
+                if hinge is None
+                else tuple(float(x) for x in R1[s.parent].T @ np.asarray(hinge, dtype=float))
+            )
+            joint = HingeJoint(
+                axis=axis_local, offset=tuple(tuple(float(x) for x in r) for r in R1[s.parent].T @ R1[s.name])
+            )
+        segments.append(
+            Segment(
+                s.name, s.parent, joint, s.joint_name, jc, s.markers, _local(R1[s.name], o1[s.name], x0), s.side, s.kind
+            )
+        )
     points = {}
     for name, (seg, _xyz) in model.points.items():
         points[name] = (seg, _local(R1[seg], o1[seg], centre(name, static_point(name))))
     meta = dict(model.meta)
     meta["static_frames"] = {k: {**frames[k], **_static_frame(R1[k], o1[k], axis.get(k))} for k in model.names}
-    meta["hip_joint_centres_m"] = {side: [float(x) for x in _local(R1["pelvis"], o1["pelvis"], o1[f"thigh{SIDE_SUFFIX[side]}"])] for side in meta.get("sides", [])}
-    meta["static_check"] = _standing_check({side: (R1["pelvis"], R1[f"thigh{SIDE_SUFFIX[side]}"], R1[f"shank{SIDE_SUFFIX[side]}"]) for side in meta.get("sides", [])})
+    meta["hip_joint_centres_m"] = {
+        side: [float(x) for x in _local(R1["pelvis"], o1["pelvis"], o1[f"thigh{SIDE_SUFFIX[side]}"])]
+        for side in meta.get("sides", [])
+    }
+    meta["static_check"] = _standing_check(
+        {
+            side: (R1["pelvis"], R1[f"thigh{SIDE_SUFFIX[side]}"], R1[f"shank{SIDE_SUFFIX[side]}"])
+            for side in meta.get("sides", [])
+        }
+    )
     return Model(segments=tuple(segments), points=points, meta=meta)
 
 
@@ -452,14 +551,21 @@ def _standing_check(standing: dict[str, tuple[Array, Array, Array]]) -> dict:
     for side, (R_pel, R_th, R_sh) in standing.items():
         hip = np.degrees(grood_suntay(R_pel[None], R_th[None], joint="hip", side=side)[0])
         knee = np.degrees(grood_suntay(R_th[None], R_sh[None], joint="knee", side=side)[0])
-        out["angles_deg"][side] = {"hip_flexion": float(hip[0]), "hip_adduction": float(hip[1]), "hip_rotation": float(hip[2]), "knee_flexion": float(knee[0]), "knee_adduction": float(knee[1]), "knee_rotation": float(knee[2])}
+        out["angles_deg"][side] = {
+            "hip_flexion": float(hip[0]),
+            "hip_adduction": float(hip[1]),
+            "hip_rotation": float(hip[2]),
+            "knee_flexion": float(knee[0]),
+            "knee_adduction": float(knee[1]),
+            "knee_rotation": float(knee[2]),
+        }
         msgs = []
         for joint, flex in (("knee", knee[0]), ("hip", hip[0])):
             lo, hi = STANDING_RANGE_DEG[joint]
             if not lo <= flex <= hi:
-                msgs.append(f"{joint} flexion reads {flex:.1f} deg, outside the standing range {lo:g} to {hi:g} deg (a joint centre or a landmark is likely off)")
+                msgs.append(
+                    f"{joint} flexion reads {flex:.1f} deg, outside the standing range {lo:g} to {hi:g} deg (a joint centre or a landmark is likely off)"
+                )
         if msgs:
             out["warnings"][side] = "; ".join(msgs)
     return out
-
-

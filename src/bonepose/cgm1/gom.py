@@ -39,7 +39,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from bonepose.cgm1.model import SIDES, CGM1Calibration, CGM1Segments, cgm1_segments, cgm1_static_positions, cgm1_static_segments, foot_frames, untorsioned
+from bonepose.cgm1.model import (
+    SIDES,
+    CGM1Calibration,
+    CGM1Segments,
+    cgm1_segments,
+    cgm1_static_positions,
+    cgm1_static_segments,
+    foot_frames,
+    untorsioned,
+)
 from bonepose.exceptions import InputError
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods import gom
@@ -82,10 +91,22 @@ def cgm1_model(static: MarkerTrial, cal: CGM1Calibration) -> Model:
         labels["shank" + _SFX[side]] = [mk.side[side]["TIB"], mk.side[side]["ANK"]]
     at = cgm1_static_positions(static, cal)  # a KAD side's KNE is the KAD's vertex, where the movement trials' KNE goes
     pos = np.stack([at[lab] for v in labels.values() for lab in v], axis=1)
-    ok = np.all(np.isfinite(pos), axis=(1, 2)) & np.all([np.all(np.isfinite(segs.centres[c]), axis=1) for c in segs.centres], axis=0)
+    ok = np.all(np.isfinite(pos), axis=(1, 2)) & np.all(
+        [np.all(np.isfinite(segs.centres[c]), axis=1) for c in segs.centres], axis=0
+    )
     if not ok.any():
         raise InputError(static.source, "markers", "no static frame has every marker CGM1 needs")
-    segments = [Segment("pelvis", None, FreeJoint(), "root", np.zeros(3), tuple(labels["pelvis"]), np.stack([_local_mean(*frames["pelvis"], at[m], ok) for m in labels["pelvis"]]))]
+    segments = [
+        Segment(
+            "pelvis",
+            None,
+            FreeJoint(),
+            "root",
+            np.zeros(3),
+            tuple(labels["pelvis"]),
+            np.stack([_local_mean(*frames["pelvis"], at[m], ok) for m in labels["pelvis"]]),
+        )
+    ]
     points = {}
     for side in SIDES:
         s = _SFX[side]
@@ -94,13 +115,17 @@ def cgm1_model(static: MarkerTrial, cal: CGM1Calibration) -> Model:
             R, o = frames[name]
             local = np.stack([_local_mean(R, o, at[m], ok) for m in labels[name]])
             centre = _local_mean(*frames[parent], o, ok)
-            segments.append(Segment(name, parent, BallJoint(), joint + s, centre, tuple(labels[name]), local, side=side, kind=kind))
+            segments.append(
+                Segment(name, parent, BallJoint(), joint + s, centre, tuple(labels[name]), local, side=side, kind=kind)
+            )
         points["AJC" + s] = ("shank" + s, _local_mean(*frames["shank" + s], segs.centres["AJC" + s], ok))
     meta = {"model": "cgm1", "static_trial": str(static.source), "static_frames_used": int(ok.sum())}
     return Model(segments=tuple(segments), points=points, meta=meta)
 
 
-def segments_from_poses(model: Model, poses: Poses, cal: CGM1Calibration, toe: dict[str, Array] | None = None) -> CGM1Segments:
+def segments_from_poses(
+    model: Model, poses: Poses, cal: CGM1Calibration, toe: dict[str, Array] | None = None
+) -> CGM1Segments:
     """Plug-in Gait's segments (:class:`~bonepose.cgm1.model.CGM1Segments`) of the CGM1 model's poses.
 
     ``toe`` gives each side's toe marker (N, 3) m for the feet (built from
@@ -118,9 +143,14 @@ def segments_from_poses(model: Model, poses: Poses, cal: CGM1Calibration, toe: d
         Rt = poses.R[:, i["shank" + s]] @ back
         R["femur" + s], origin["femur" + s] = poses.R[:, i["thigh" + s]] @ back, kjc
         R["tibia" + s], origin["tibia" + s] = Rt, ajc
-        R["tibia_untorsioned" + s], origin["tibia_untorsioned" + s] = untorsioned(Rt, cal.subject.tibial_torsion_rad[side], side), ajc
+        R["tibia_untorsioned" + s], origin["tibia_untorsioned" + s] = (
+            untorsioned(Rt, cal.subject.tibial_torsion_rad[side], side),
+            ajc,
+        )
         if toe is not None:
-            R["foot" + s] = foot_frames(ajc, toe[side], Rt, side, (cal.static_plantarflexion_rad[side], cal.static_rotation_rad[side]))
+            R["foot" + s] = foot_frames(
+                ajc, toe[side], Rt, side, (cal.static_plantarflexion_rad[side], cal.static_rotation_rad[side])
+            )
         else:
             R["foot" + s] = np.full_like(Rt, np.nan)
         origin["foot" + s] = ajc
@@ -138,7 +168,12 @@ def cgm1_start(model: Model, per_segment: CGM1Segments) -> Coordinates:
 
 
 def reconstruct_cgm1_gom(
-    model: Model, trial: MarkerTrial, cal: CGM1Calibration, options: gom.GomOptions = gom.GomOptions(), *, feet: bool = True
+    model: Model,
+    trial: MarkerTrial,
+    cal: CGM1Calibration,
+    options: gom.GomOptions = gom.GomOptions(),
+    *,
+    feet: bool = True,
 ) -> tuple[Reconstruction, CGM1Segments]:
     """GOM on the CGM1 model for a movement trial: the reconstruction, and Plug-in Gait's segments of its poses.
 
@@ -152,7 +187,9 @@ def reconstruct_cgm1_gom(
     q0 = cgm1_start(model, per_segment)
     w = np.ones(markers.shape[:2])
     q, info = gom.solve(gom.Problem(model), markers, q0, w, options)
-    rec = gom.result(model, q, info, markers, w, np.full((markers.shape[0], model.n_segments), np.nan), method="gom_cgm1")
+    rec = gom.result(
+        model, q, info, markers, w, np.full((markers.shape[0], model.n_segments), np.nan), method="gom_cgm1"
+    )
     if not feet:
         return rec, segments_from_poses(model, rec.poses, cal)
     toes = trial.select([cal.markers.side[s]["TOE"] for s in SIDES], what="CGM1 marker")

@@ -159,7 +159,9 @@ class Subject:
         def mm(name: str, lo: float, hi: float, required: bool = True) -> float | None:
             if name not in p:
                 if required:
-                    raise InputError(path, name, "missing: CGM1 needs the leg lengths and the knee and ankle widths (mm)")
+                    raise InputError(
+                        path, name, "missing: CGM1 needs the leg lengths and the knee and ankle widths (mm)"
+                    )
                 return None
             v = p[name]
             if not math.isfinite(v) or not lo <= v <= hi:
@@ -179,7 +181,9 @@ class Subject:
             leg_length_m=side("LegLength", 300.0, 1500.0),
             knee_width_m=side("KneeWidth", 20.0, 300.0),
             ankle_width_m=side("AnkleWidth", 20.0, 300.0),
-            asis_trochanter_m={s: opt_mm(f"{'Right' if s == 'right' else 'Left'}AsisTrocanterDistance", 1.0, 300.0) for s in SIDES},
+            asis_trochanter_m={
+                s: opt_mm(f"{'Right' if s == 'right' else 'Left'}AsisTrocanterDistance", 1.0, 300.0) for s in SIDES
+            },
             inter_asis_m=opt_mm("InterAsisDistance", 120.0, 400.0),
             tibial_torsion_rad=torsion,
             marker_diameter_m=marker_diameter_m,
@@ -205,18 +209,35 @@ class CGM1Markers:
         kad: dict[str, tuple[str, str, str] | None] = {}
         for s in SIDES:
             if s not in mmap.sides or "foot" not in mmap.sides[s]:
-                raise InputError(mmap.source, s, "CGM1 needs the thigh, shank and foot of both sides (THI, KNE, TIB, ANK, HEE, TOE)")
+                raise InputError(
+                    mmap.source, s, "CGM1 needs the thigh, shank and foot of both sides (THI, KNE, TIB, ANK, HEE, TOE)"
+                )
             th, sh, ft = (mmap.sides[s][k] for k in ("thigh", "shank", "foot"))
             kne, ank = th.landmarks["epicondyle_lat"], sh.landmarks["malleolus_lat"]
             thi = [m for m in th.cluster if m != kne]
             tib = [m for m in sh.cluster if m != ank]
             if len(thi) != 1 or len(tib) != 1:
-                raise InputError(mmap.source, f"{s}.thigh/shank", "CGM1 needs one wand marker (THI, TIB) beside the lateral knee and ankle markers in each cluster")
-            sides[s] = {"THI": thi[0], "KNE": kne, "TIB": tib[0], "ANK": ank, "HEE": ft.landmarks["heel"], "TOE": ft.landmarks["toe"]}
+                raise InputError(
+                    mmap.source,
+                    f"{s}.thigh/shank",
+                    "CGM1 needs one wand marker (THI, TIB) beside the lateral knee and ankle markers in each cluster",
+                )
+            sides[s] = {
+                "THI": thi[0],
+                "KNE": kne,
+                "TIB": tib[0],
+                "ANK": ank,
+                "HEE": ft.landmarks["heel"],
+                "TOE": ft.landmarks["toe"],
+            }
             named = [k for k in KAD_LANDMARKS if k in th.landmarks]
             if named and len(named) < 3:
                 missing = next(k for k in KAD_LANDMARKS if k not in th.landmarks)
-                raise InputError(mmap.source, f"{s}.thigh.landmarks.{missing}", f"the KAD needs all three of {', '.join(KAD_LANDMARKS)}")
+                raise InputError(
+                    mmap.source,
+                    f"{s}.thigh.landmarks.{missing}",
+                    f"the KAD needs all three of {', '.join(KAD_LANDMARKS)}",
+                )
             kad[s] = tuple(th.landmarks[k] for k in KAD_LANDMARKS) if named else None
         return cls(rasi=pl["asis_r"], lasi=pl["asis_l"], back=back, side=sides, kad=kad)
 
@@ -359,7 +380,10 @@ def _segments(
         R[f"femur{sfx}"], origin[f"femur{sfx}"] = frame_from_axes(hjc - kjc, knee_axis, "zy"), kjc
         Rt = frame_from_axes(kjc - ajc, ankle_axis, "zy")
         R[f"tibia{sfx}"], origin[f"tibia{sfx}"] = Rt, ajc
-        R[f"tibia_untorsioned{sfx}"], origin[f"tibia_untorsioned{sfx}"] = untorsioned(Rt, subject.tibial_torsion_rad[side], side), ajc
+        R[f"tibia_untorsioned{sfx}"], origin[f"tibia_untorsioned{sfx}"] = (
+            untorsioned(Rt, subject.tibial_torsion_rad[side], side),
+            ajc,
+        )
         if m["TOE"] in pos:
             R[f"foot{sfx}"] = foot_frames(ajc, pos[m["TOE"]], Rt, side, None if offsets is None else offsets[side])
         else:
@@ -379,7 +403,10 @@ def kad_vertex(kax: Array, kd1: Array, kd2: Array, medial: Array) -> tuple[Array
     mean distance over √2). The vertex stands in for the KNE marker in the
     static trial.
     """
-    d = np.stack([np.linalg.norm(kax - kd1, axis=-1), np.linalg.norm(kax - kd2, axis=-1), np.linalg.norm(kd1 - kd2, axis=-1)], axis=-1)
+    d = np.stack(
+        [np.linalg.norm(kax - kd1, axis=-1), np.linalg.norm(kax - kd2, axis=-1), np.linalg.norm(kd1 - kd2, axis=-1)],
+        axis=-1,
+    )
     arm = d.mean(axis=-1, keepdims=True) / math.sqrt(2.0)
     n = normalize(cross(kd1 - kax, kd2 - kax))
     n = n * np.sign(np.sum(n * medial, axis=-1, keepdims=True))
@@ -404,7 +431,9 @@ def _inter_asis(static: MarkerTrial, pos: dict[str, Array], markers: CGM1Markers
     return iad
 
 
-def _static_positions(static: MarkerTrial, markers: CGM1Markers, subject: Subject) -> tuple[dict[str, Array], dict[str, tuple[float, float]]]:
+def _static_positions(
+    static: MarkerTrial, markers: CGM1Markers, subject: Subject
+) -> tuple[dict[str, Array], dict[str, tuple[float, float]]]:
     """The static's positions, each KAD side's KNE replaced by the KAD's vertex, and each side's (thigh, shank) rotation offsets (rad).
 
     With a KAD, the KJC is the chord function's with the KAD's axis marker as
@@ -418,7 +447,11 @@ def _static_positions(static: MarkerTrial, markers: CGM1Markers, subject: Subjec
         kad = markers.kad[side]
         if kad is not None and not all(m in static.labels for m in kad):
             absent = ", ".join(m for m in kad if m not in static.labels)
-            raise InputError(static.source, f"{side} KAD markers {absent}", "not in the static trial; the marker map names a KAD (remove its kad_* landmarks for the wand-only calibration)")
+            raise InputError(
+                static.source,
+                f"{side} KAD markers {absent}",
+                "not in the static trial; the marker map names a KAD (remove its kad_* landmarks for the wand-only calibration)",
+            )
     xyz = static.select(markers.static_labels(), what="CGM1 marker")
     pos = {lab: xyz[:, k] for k, lab in enumerate(markers.static_labels())}
     rotations = {s: (0.0, 0.0) for s in SIDES}
@@ -433,10 +466,21 @@ def _static_positions(static: MarkerTrial, markers: CGM1Markers, subject: Subjec
             continue
         m = markers.side[side]
         kax, kd1, kd2 = (pos[k] for k in kad)
-        d = np.stack([np.linalg.norm(kax - kd1, axis=-1), np.linalg.norm(kax - kd2, axis=-1), np.linalg.norm(kd1 - kd2, axis=-1)], axis=-1)
+        d = np.stack(
+            [
+                np.linalg.norm(kax - kd1, axis=-1),
+                np.linalg.norm(kax - kd2, axis=-1),
+                np.linalg.norm(kd1 - kd2, axis=-1),
+            ],
+            axis=-1,
+        )
         spread = np.nanmax(np.ptp(d, axis=-1) / d.mean(axis=-1)) if np.isfinite(d).any() else np.nan
         if not spread <= KAD_TOLERANCE:
-            raise InputError(static.source, f"{side} KAD markers {', '.join(kad)}", f"their distances differ by up to {100 * spread:.0f}% of their mean; a KAD's three arms are equal (expected within {100 * KAD_TOLERANCE:.0f}%)")
+            raise InputError(
+                static.source,
+                f"{side} KAD markers {', '.join(kad)}",
+                f"their distances differ by up to {100 * spread:.0f}% of their mean; a KAD's three arms are equal (expected within {100 * KAD_TOLERANCE:.0f}%)",
+            )
         medial = Rp[..., 1] * (1.0 if side == "right" else -1.0)  # Plug-in Gait's Y points left
         vertex, _ = kad_vertex(kax, kd1, kd2, medial)
         pos[m["KNE"]] = vertex
@@ -444,9 +488,13 @@ def _static_positions(static: MarkerTrial, markers: CGM1Markers, subject: Subjec
         knee, ankle = 0.5 * subject.knee_width_m[side] + r, 0.5 * subject.ankle_width_m[side] + r
         tau = subject.tibial_torsion_rad[side]
         kjc_kad = chord(hjc, kax, vertex, knee)
-        thigh = _angle_about(chord(hjc, pos[m["THI"]], vertex, knee) - vertex, kjc_kad - vertex, normalize(hjc - vertex))
+        thigh = _angle_about(
+            chord(hjc, pos[m["THI"]], vertex, knee) - vertex, kjc_kad - vertex, normalize(hjc - vertex)
+        )
         ank = pos[m["ANK"]]
-        ajc_kad = chord(kjc_kad, kax, ank, ankle, -tau if side == "right" else tau)  # external torsion: the ankle axis turned outward
+        ajc_kad = chord(
+            kjc_kad, kax, ank, ankle, -tau if side == "right" else tau
+        )  # external torsion: the ankle axis turned outward
         shank = _angle_about(chord(kjc_kad, pos[m["TIB"]], ank, ankle) - ank, ajc_kad - ank, normalize(kjc_kad - ank))
         ok = np.isfinite(thigh) & np.isfinite(shank)
         if not ok.any():

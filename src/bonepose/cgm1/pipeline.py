@@ -48,7 +48,15 @@ CGM1_METHODS = ("pig", "gom")
 
 
 def cgm1_files(
-    *, static: Path, trial: Path, markers: Path, vsk: Path | None, out: Path, method: str = "pig", vertical: str | None = None, gom_options: GomOptions = GomOptions()
+    *,
+    static: Path,
+    trial: Path,
+    markers: Path,
+    vsk: Path | None,
+    out: Path,
+    method: str = "pig",
+    vertical: str | None = None,
+    gom_options: GomOptions = GomOptions(),
 ) -> tuple[dict, dict[str, np.ndarray]]:
     """Calibrate CGM1 on ``static`` with the subject's ``vsk``, compute ``trial``'s angles by ``method`` (:data:`CGM1_METHODS`),
     write :data:`CGM1_OUTPUTS`; return the summary and the angles ({``RHipAngles``: (N, 3) deg, ...}) that were written."""
@@ -85,7 +93,11 @@ def cgm1_files(
         poses = rec.poses
         incomplete = ~np.all(np.isfinite(lab), axis=(1, 2))
         not_converged = ~rec.converged & ~incomplete
-        extra = {"frames_converged": int(rec.converged.sum()), "frames_not_converged": int(not_converged.sum()), "iterations_max": int(rec.iterations.max(initial=0))}
+        extra = {
+            "frames_converged": int(rec.converged.sum()),
+            "frames_not_converged": int(not_converged.sum()),
+            "iterations_max": int(rec.iterations.max(initial=0)),
+        }
     else:
         segs, incomplete = per_segment, np.zeros(tr.n_frames, dtype=bool)
         not_converged = incomplete
@@ -102,7 +114,10 @@ def cgm1_files(
         raise InputError(trial, "markers", "no frame has every marker CGM1 needs for any output")
     summary = {
         "model": "CGM1 (Plug-in Gait lower body)",
-        "method": {"pig": "frame by frame, as Plug-in Gait computes it", "gom": "GOM over CGM1's segments and joint centres"}[method],
+        "method": {
+            "pig": "frame by frame, as Plug-in Gait computes it",
+            "gom": "GOM over CGM1's segments and joint centres",
+        }[method],
         "static": str(static),
         "trial": str(trial),
         "vsk": str(vsk),
@@ -124,7 +139,14 @@ def cgm1_files(
         **extra,
     }
     frame = np.arange(n)
-    cols: dict[str, list] = {"frame": [], "time_s": [], "output": [], "sagittal_deg": [], "frontal_deg": [], "transverse_deg": []}
+    cols: dict[str, list] = {
+        "frame": [],
+        "time_s": [],
+        "output": [],
+        "sagittal_deg": [],
+        "frontal_deg": [],
+        "transverse_deg": [],
+    }
     for k in names:
         cols["frame"] += frame.tolist()
         cols["time_s"] += tr.time_s.tolist()
@@ -134,13 +156,27 @@ def cgm1_files(
     with outputs as stage:
         write_csv(stage / "angles.csv", cols)
         # the trial's own markers in its own axes (a C3D's vertical as read, a TRC's Y), then the angles
-        write_c3d(stage / "angles.c3d", tr, vertical=tr.meta.get("vertical_axis", "Z") if tr.meta.get("format") == "c3d" else "Y", angles={k: ang[k] for k in names})
+        write_c3d(
+            stage / "angles.c3d",
+            tr,
+            vertical=tr.meta.get("vertical_axis", "Z") if tr.meta.get("format") == "c3d" else "Y",
+            angles={k: ang[k] for k in names},
+        )
         atomic_write_text(stage / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
         outputs.commit()
     if not_converged.any():
-        log.warning("warning: GOM did not converge in %d of %d frames (empty in angles.csv, counted in summary.json)", int(not_converged.sum()), n)
+        log.warning(
+            "warning: GOM did not converge in %d of %d frames (empty in angles.csv, counted in summary.json)",
+            int(not_converged.sum()),
+            n,
+        )
     for k, v in missing.items():
         if v:
-            log.warning("warning: %s: %d of %d frames lack a marker it needs (empty in angles.csv, a gap in angles.c3d)", k, v, n)
+            log.warning(
+                "warning: %s: %d of %d frames lack a marker it needs (empty in angles.csv, a gap in angles.c3d)",
+                k,
+                v,
+                n,
+            )
     log.info("wrote %s into %s: CGM1 angles (%s) of %d frames", ", ".join(CGM1_OUTPUTS), outputs.out, method, n)
     return summary, {k: ang[k] for k in names}

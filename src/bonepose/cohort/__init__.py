@@ -1,5 +1,4 @@
-"""A lab's cohort, for the cohort workflow: its sample sheets (:mod:`.sheets`), its summaries (:mod:`.summary`), and the example cohort (:mod:`.example`).
-"""
+"""A lab's cohort, for the cohort workflow: its sample sheets (:mod:`.sheets`), its summaries (:mod:`.summary`), and the example cohort (:mod:`.example`)."""
 
 from bonepose._shared.lazy import attach_stub
 

@@ -37,7 +37,16 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["write_example", "ExampleSources", "SCALE_RANGE", "WIDTH_RANGE", "SPEEDS", "AMPLITUDE_MAX_M", "CUTOFF_HZ", "main"]
+__all__ = [
+    "write_example",
+    "ExampleSources",
+    "SCALE_RANGE",
+    "WIDTH_RANGE",
+    "SPEEDS",
+    "AMPLITUDE_MAX_M",
+    "CUTOFF_HZ",
+    "main",
+]
 
 Array = NDArray[np.float64]
 
@@ -91,7 +100,15 @@ def _scaled(x: Array, centre: Array, s: float, w: float) -> Array:
     return centre + (x - centre) * np.array([s, s, s * w])
 
 
-def write_example(out: str | Path, *, subjects: int = 8, trials: int = 5, seed: int = 20261214, real: bool = True, root: str | Path = ".") -> tuple[Path, Path]:
+def write_example(
+    out: str | Path,
+    *,
+    subjects: int = 8,
+    trials: int = 5,
+    seed: int = 20261214,
+    real: bool = True,
+    root: str | Path = ".",
+) -> tuple[Path, Path]:
     """Write the example cohort into ``out``: ``subjects`` synthetic subjects of ``trials`` trials (see the module), and with ``real`` subject01 and the Vicon sample.
 
     Returns the paths of ``subjects.tsv`` and ``trials.tsv``. The synthetic
@@ -110,7 +127,9 @@ def write_example(out: str | Path, *, subjects: int = 8, trials: int = 5, seed: 
     from bonepose.model import Coordinates
 
     if not 0 <= subjects <= 1000 or not 1 <= trials <= 100:
-        raise InputError(None, "--subjects/--trials", f"expected 0 to 1000 subjects of 1 to 100 trials, got {subjects} and {trials}")
+        raise InputError(
+            None, "--subjects/--trials", f"expected 0 to 1000 subjects of 1 to 100 trials, got {subjects} and {trials}"
+        )
     src = ExampleSources(Path(root).resolve())
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -125,7 +144,9 @@ def write_example(out: str | Path, *, subjects: int = 8, trials: int = 5, seed: 
     base = calibrate(static, mmap, sides, feet="ball")
     rec = gom.reconstruct(base, walk.select(list(base.marker_labels), what="walking-trial marker"))
     if not rec.valid.all():
-        raise InputError(walk.source, "markers", "GOM could not pose every frame of the walk the synthetic subjects are made from")
+        raise InputError(
+            walk.source, "markers", "GOM could not pose every frame of the walk the synthetic subjects are made from"
+        )
     q = base.coordinates(rec.poses)
     pelvis = [static.labels.index(lab) for lab in base.segments[0].markers]
     centre = np.nanmean(static.positions[:, pelvis], axis=(0, 1)) * np.array([1.0, 0.0, 1.0])
@@ -147,7 +168,13 @@ def write_example(out: str | Path, *, subjects: int = 8, trials: int = 5, seed: 
         folder.mkdir(parents=True, exist_ok=True)
         s, w = rng.uniform(*SCALE_RANGE), rng.uniform(*WIDTH_RANGE)
         keep = slice(0, STATIC_FRAMES)  # a second of standing is plenty to calibrate on
-        st = MarkerTrial(static.labels, _scaled(static.positions[keep], centre, s, w), static.rate_hz, static.time_s[keep], source=name)
+        st = MarkerTrial(
+            static.labels,
+            _scaled(static.positions[keep], centre, s, w),
+            static.rate_hz,
+            static.time_s[keep],
+            source=name,
+        )
         _put(folder / "static.trc", lambda p, st=st: write_trc(p, st))
         model = calibrate(st, mmap, sides, feet="ball")
         limits = amplitude_limits(model, AMPLITUDE_MAX_M)
@@ -156,7 +183,18 @@ def write_example(out: str | Path, *, subjects: int = 8, trials: int = 5, seed: 
         for j, condition in enumerate(_conditions(trials)):
             v = rng.uniform(*SPEEDS[condition])
             n = max(8, int(round(walk.positions.shape[0] / v)))
-            truth = smoothed_cycle(model, qs, walk, Cycle(start_s=float(walk.time_s[0]), end_s=float(walk.time_s[-1]), cutoff_hz=CUTOFF_HZ, n_frames=n, rate_hz=walk.rate_hz))
+            truth = smoothed_cycle(
+                model,
+                qs,
+                walk,
+                Cycle(
+                    start_s=float(walk.time_s[0]),
+                    end_s=float(walk.time_s[-1]),
+                    cutoff_hz=CUTOFF_HZ,
+                    n_frames=n,
+                    rate_hz=walk.rate_hz,
+                ),
+            )
             art = sinusoid(rng, limits, FREQUENCY_MULTIPLE * 2.0 * np.pi * stride_hz * v)
             markers = truth.markers + art.displacement(truth.time_s)
             trial_name = f"{condition}{j + 1}"
@@ -180,10 +218,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trials", type=int, default=5, help="trials per synthetic subject (default 5: 3 walk, 2 fast)")
     ap.add_argument("--no-real", action="store_true", help="leave out subject01 and the Vicon sample")
     ap.add_argument("--seed", type=int, default=20261214)
-    ap.add_argument("--root", type=Path, default=Path("."), help="the repository's root, where resources/ is (default .)")
+    ap.add_argument(
+        "--root", type=Path, default=Path("."), help="the repository's root, where resources/ is (default .)"
+    )
     a = ap.parse_args(argv)
     try:
-        sheets = write_example(a.out, subjects=a.subjects, trials=a.trials, seed=a.seed, real=not a.no_real, root=a.root)
+        sheets = write_example(
+            a.out, subjects=a.subjects, trials=a.trials, seed=a.seed, real=not a.no_real, root=a.root
+        )
     except InputError as e:
         print(f"bonepose: error: {e}", file=sys.stderr)
         return 1

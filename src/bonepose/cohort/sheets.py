@@ -47,7 +47,11 @@ __all__ = ["Subject", "Trial", "SUBJECT_COLUMNS", "TRIAL_COLUMNS", "load_sheets"
 SUBJECT_COLUMNS = ("subject", "static", "marker_map", "functional", "vsk", "hip_centre", "side", "feet")
 TRIAL_COLUMNS = ("subject", "trial", "file", "condition", "grf")
 _REQUIRED = {"subjects": SUBJECT_COLUMNS[:3], "trials": TRIAL_COLUMNS[:4]}
-_CHOICES = {"hip_centre": ("harrington", "bell", "hara", "functional"), "side": ("both", "right", "left"), "feet": ("none", "ball", "hinge")}
+_CHOICES = {
+    "hip_centre": ("harrington", "bell", "hara", "functional"),
+    "side": ("both", "right", "left"),
+    "feet": ("none", "ball", "hinge"),
+}
 _DEFAULTS = {"hip_centre": "harrington", "side": "both", "feet": "none"}
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _FILES = {"subjects": ("static", "marker_map", "functional", "vsk"), "trials": ("file", "grf")}
@@ -103,7 +107,11 @@ def _read(path: Path, kind: str, columns: tuple[str, ...]) -> list[tuple[int, di
         if not any(cell.strip() for cell in row):
             continue  # a blank line
         if len(row) != len(header):
-            raise InputError(path, f"row {line}", f"has {len(row)} cells; the header has {len(header)} (tabs, not spaces, separate them)")
+            raise InputError(
+                path,
+                f"row {line}",
+                f"has {len(row)} cells; the header has {len(header)} (tabs, not spaces, separate them)",
+            )
         out.append((line, {c: cell.strip() for c, cell in zip(header, row, strict=True)}))
     if not out:
         raise InputError(path, None, f"no {kind} rows under the header")
@@ -125,7 +133,11 @@ def _file(sheet: Path, line: int, column: str, value: str, required: bool, trial
 
 def _name(sheet: Path, line: int, column: str, value: str) -> str:
     if not _NAME.match(value):
-        raise InputError(sheet, f"row {line}, column {column}", f"{value!r}: expected letters, digits, '_', '-' or '.' (it names output folders)")
+        raise InputError(
+            sheet,
+            f"row {line}, column {column}",
+            f"{value!r}: expected letters, digits, '_', '-' or '.' (it names output folders)",
+        )
     return value
 
 
@@ -143,16 +155,27 @@ def load_sheets(subjects_tsv: str | Path, trials_tsv: str | Path) -> tuple[list[
             if v not in choices:
                 raise InputError(sp, f"row {line}, column {c}", f"{v!r}; expected one of {', '.join(choices)}")
             values[c] = v
-        files = {c: _file(sp, line, c, row.get(c, ""), c in _REQUIRED["subjects"], c in ("static", "functional")) for c in _FILES["subjects"]}
+        files = {
+            c: _file(sp, line, c, row.get(c, ""), c in _REQUIRED["subjects"], c in ("static", "functional"))
+            for c in _FILES["subjects"]
+        }
         if values["hip_centre"] == "functional" and files["functional"] is None:
-            raise InputError(sp, f"row {line}, column functional", "empty; hip_centre functional fits the hip centres to a functional trial")
+            raise InputError(
+                sp,
+                f"row {line}, column functional",
+                "empty; hip_centre functional fits the hip centres to a functional trial",
+            )
         subjects[sid] = Subject(subject=sid, **files, **values)  # type: ignore[arg-type]
     trials: list[Trial] = []
     seen: set[tuple[str, str]] = set()
     for line, row in _read(tp, "trials", TRIAL_COLUMNS):
         sid = row.get("subject", "")
         if sid not in subjects:
-            raise InputError(tp, f"row {line}, column subject", f"{sid!r} has no row in {sp.name}, so no static trial to calibrate from")
+            raise InputError(
+                tp,
+                f"row {line}, column subject",
+                f"{sid!r} has no row in {sp.name}, so no static trial to calibrate from",
+            )
         tid = _name(tp, line, "trial", row.get("trial", ""))
         if (sid, tid) in seen:
             raise InputError(tp, f"row {line}, column trial", f"{tid!r} is listed twice for subject {sid!r}")
@@ -163,5 +186,7 @@ def load_sheets(subjects_tsv: str | Path, trials_tsv: str | Path) -> tuple[list[
         trials.append(Trial(subject=sid, trial=tid, file=f, condition=cond, grf=g))  # type: ignore[arg-type]
     unused = [s for s in subjects if not any(t.subject == s for t in trials)]
     if unused:
-        logging.getLogger("bonepose").warning("warning: %s: %s: no trial in %s; not run", sp, ", ".join(unused), tp.name)
+        logging.getLogger("bonepose").warning(
+            "warning: %s: %s: no trial in %s; not run", sp, ", ".join(unused), tp.name
+        )
     return [s for s in subjects.values() if s.subject not in unused], trials

@@ -30,10 +30,32 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["subject_cycles", "subject_spatiotemporal", "kinematic_summary", "cohort_tables", "trial_row", "concat", "KINEMATIC_COLUMNS", "TRIAL_COLUMNS", "COMPONENTS"]
+__all__ = [
+    "subject_cycles",
+    "subject_spatiotemporal",
+    "kinematic_summary",
+    "cohort_tables",
+    "trial_row",
+    "concat",
+    "KINEMATIC_COLUMNS",
+    "TRIAL_COLUMNS",
+    "COMPONENTS",
+]
 
 COMPONENTS = ("sagittal", "frontal", "transverse")
-KINEMATIC_COLUMNS = ("subject", "condition", "side", "joint", "component", "cycles", "min_deg", "min_at_pct", "max_deg", "max_at_pct", "range_deg")
+KINEMATIC_COLUMNS = (
+    "subject",
+    "condition",
+    "side",
+    "joint",
+    "component",
+    "cycles",
+    "min_deg",
+    "min_at_pct",
+    "max_deg",
+    "max_at_pct",
+    "range_deg",
+)
 
 
 def _conditions(trials: Sequence[tuple[str, str, Path]]) -> list[str]:
@@ -55,7 +77,18 @@ def subject_cycles(trials: Sequence[tuple[str, str, Path]]) -> dict[str, list]:
     """The per-condition cycle averages (see the module) of ``trials``: (trial id, condition, its output folder) each."""
     from bonepose.io.tables import read_table
 
-    out: dict[str, list] = {c: [] for c in ("condition", "side", "percent", "joint", "cycles", "trials", *(f"{c}_{m}_deg" for c in COMPONENTS for m in ("mean", "sd")))}
+    out: dict[str, list] = {
+        c: []
+        for c in (
+            "condition",
+            "side",
+            "percent",
+            "joint",
+            "cycles",
+            "trials",
+            *(f"{c}_{m}_deg" for c in COMPONENTS for m in ("mean", "sd")),
+        )
+    }
     for condition in _conditions(trials):
         curves: dict[tuple[str, str], list[np.ndarray]] = {}
         sources: dict[tuple[str, str], set[str]] = {}
@@ -128,7 +161,19 @@ def kinematic_summary(subject: str, cycles: dict[str, list]) -> dict[str, list]:
             if not np.isfinite(m).any():
                 continue
             lo, hi = int(np.nanargmin(m)), int(np.nanargmax(m))
-            row = (subject, condition, side, joint, comp, cycles["cycles"][start], float(m[lo]), float(pct[start + lo]), float(m[hi]), float(pct[start + hi]), float(m[hi] - m[lo]))
+            row = (
+                subject,
+                condition,
+                side,
+                joint,
+                comp,
+                cycles["cycles"][start],
+                float(m[lo]),
+                float(pct[start + lo]),
+                float(m[hi]),
+                float(pct[start + hi]),
+                float(m[hi] - m[lo]),
+            )
             for c, v in zip(KINEMATIC_COLUMNS, row, strict=True):
                 out[c].append(v)
     return out
@@ -165,7 +210,9 @@ def trial_row(subject: str, trial: str, condition: str, file: str, summary: dict
     )  # fmt: skip
 
 
-def cohort_tables(results: str | Path, subjects: Sequence[str], trials: Sequence[tuple[str, str, str, str]]) -> dict[str, dict[str, list]]:
+def cohort_tables(
+    results: str | Path, subjects: Sequence[str], trials: Sequence[tuple[str, str, str, str]]
+) -> dict[str, dict[str, list]]:
     """The cohort's three tables from ``results``' subject folders: ``spatiotemporal`` and ``kinematics`` (every subject's, one after
     another) and ``trials`` (a row per trial of ``trials``: subject, trial id, condition, file; :data:`TRIAL_COLUMNS`)."""
     import json
@@ -173,7 +220,10 @@ def cohort_tables(results: str | Path, subjects: Sequence[str], trials: Sequence
     from bonepose.io.tables import read_table
 
     root = Path(results)
-    out = {name: concat([read_table(root / s / f"{name}.csv") for s in subjects]) for name in ("spatiotemporal", "kinematics")}
+    out = {
+        name: concat([read_table(root / s / f"{name}.csv") for s in subjects])
+        for name in ("spatiotemporal", "kinematics")
+    }
     for table in out.values():  # counts read back as floats
         for c in ("trials", "cycles"):
             if c in table:

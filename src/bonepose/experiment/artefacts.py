@@ -28,7 +28,17 @@ from bonepose.model import Model
 
 Array = NDArray[np.float64]
 
-__all__ = ["SinusoidArtefact", "JointDrivenArtefact", "RigidClusterArtefact", "trial_generators", "amplitude_limits", "sinusoid", "joint_driven", "rigid_cluster", "MODELS"]
+__all__ = [
+    "SinusoidArtefact",
+    "JointDrivenArtefact",
+    "RigidClusterArtefact",
+    "trial_generators",
+    "amplitude_limits",
+    "sinusoid",
+    "joint_driven",
+    "rigid_cluster",
+    "MODELS",
+]
 
 #: The artefact models, by config name (``artefact.model``).
 MODELS = ("sinusoid", "joint_driven", "rigid_cluster")
@@ -48,7 +58,11 @@ class SinusoidArtefact:
         return self.amplitude * np.sin(self.omega * t + self.phase)
 
     def to_dict(self) -> dict:
-        return {"amplitude_m": self.amplitude.tolist(), "omega_rad_s": self.omega.tolist(), "phase_rad": self.phase.tolist()}
+        return {
+            "amplitude_m": self.amplitude.tolist(),
+            "omega_rad_s": self.omega.tolist(),
+            "phase_rad": self.phase.tolist(),
+        }
 
 
 def trial_generators(seed: int, n_trials: int) -> list[np.random.Generator]:
@@ -111,7 +125,11 @@ class JointDrivenArtefact:
         return self.amplitude * raw / np.where(peak > 0, peak, 1.0)
 
     def to_dict(self) -> dict:
-        return {"model": "joint_driven", "amplitude_m": self.amplitude.tolist(), "coefficients": self.coefficients.tolist()}
+        return {
+            "model": "joint_driven",
+            "amplitude_m": self.amplitude.tolist(),
+            "coefficients": self.coefficients.tolist(),
+        }
 
 
 @dataclass(frozen=True)
@@ -145,14 +163,21 @@ class RigidClusterArtefact:
         return np.einsum("nmij,nmj->nmi", self.R[:, s], local_d) + self.deform.displacement(time_s)
 
     def to_dict(self) -> dict:
-        return {"model": "rigid_cluster", "rotation_rad": self.rot.to_dict(), "translation_m": self.trans.to_dict(), "deformation_m": self.deform.to_dict()}
+        return {
+            "model": "rigid_cluster",
+            "rotation_rad": self.rot.to_dict(),
+            "translation_m": self.trans.to_dict(),
+            "deformation_m": self.deform.to_dict(),
+        }
 
 
 #: Which joint angles drive each segment kind's markers in the joint-driven model.
 DRIVERS = {"pelvis": ("hip",), "thigh": ("hip", "knee"), "shank": ("knee",)}
 
 
-def joint_driven(rng: np.random.Generator, model: Model, amplitude_max_m: Array, angles: dict[str, Array]) -> JointDrivenArtefact:
+def joint_driven(
+    rng: np.random.Generator, model: Model, amplitude_max_m: Array, angles: dict[str, Array]
+) -> JointDrivenArtefact:
     """Draw a joint-driven artefact; ``angles`` maps joint names (``hip_r``) to (N, 3) rad."""
     names = sorted(angles)
     theta = np.concatenate([angles[j] for j in names], axis=1)
@@ -198,4 +223,6 @@ def rigid_cluster(
     trans = sinusoid(rng, f * seg_max, omega_max_rad_s, phase_max_rad)
     rot = sinusoid(rng, f * seg_max / np.maximum(radius, 1e-3), omega_max_rad_s, phase_max_rad)
     deform = sinusoid(rng, (1.0 - f) * a_max, omega_max_rad_s, phase_max_rad)
-    return RigidClusterArtefact(R=poses_R, segment_of=seg, local=local, centroid=centroid, rot=rot, trans=trans, deform=deform)
+    return RigidClusterArtefact(
+        R=poses_R, segment_of=seg, local=local, centroid=centroid, rot=rot, trans=trans, deform=deform
+    )

@@ -24,14 +24,24 @@ from bonepose.so3 import rotate
 
 Array = NDArray[np.float64]
 
-__all__ = ["dislocation", "joint_centres", "measure_sides", "joint_centre_error", "angle_errors", "summarise", "ensemble"]
+__all__ = [
+    "dislocation",
+    "joint_centres",
+    "measure_sides",
+    "joint_centre_error",
+    "angle_errors",
+    "summarise",
+    "ensemble",
+]
 
 
 def dislocation(model: Model, poses: Poses) -> dict[str, Array]:
     """Per joint, (N,) distance in m between its proximal and distal estimates."""
     out = {}
     for name, ip, ic in model.joints():
-        from_parent = rotate(poses.R[:, ip], model.segments[ic].joint_centre) + poses.p[:, ip]  # as Model.forward places the child: exactly 0 on a joint
+        from_parent = (
+            rotate(poses.R[:, ip], model.segments[ic].joint_centre) + poses.p[:, ip]
+        )  # as Model.forward places the child: exactly 0 on a joint
         out[name] = np.linalg.norm(from_parent - poses.p[:, ic], axis=-1)
     return out
 
@@ -78,7 +88,9 @@ def angle_errors(model: Model, poses: Poses, truth: Poses) -> dict[str, Array]:
     return {k: est[k] - ref[k] for k in est}
 
 
-def summarise(model: Model, poses: Poses, truth: Poses, truth_model: Model | None = None) -> dict[str, dict[str, Array]]:
+def summarise(
+    model: Model, poses: Poses, truth: Poses, truth_model: Model | None = None
+) -> dict[str, dict[str, Array]]:
     """One trial's time-averaged measures.
 
     ``model`` is the one the estimated poses belong to; ``truth_model`` the
@@ -97,7 +109,9 @@ def summarise(model: Model, poses: Poses, truth: Poses, truth_model: Model | Non
         "angle_mean_abs": {k: np.nanmean(np.abs(v), axis=0) for k, v in ae.items()},
         "angle_rms": {k: np.sqrt(np.nanmean(v * v, axis=0)) for k, v in ae.items()},
         "dislocation_mean": {k: float(np.nanmean(v)) for k, v in dislocation(model, poses).items()},
-        "joint_centre_error_mean": {k: float(np.nanmean(v)) for k, v in joint_centre_error(model, poses, truth, truth_model).items()},
+        "joint_centre_error_mean": {
+            k: float(np.nanmean(v)) for k, v in joint_centre_error(model, poses, truth, truth_model).items()
+        },
     }
 
 

@@ -17,7 +17,14 @@ from typing import Literal, get_args
 
 from bonepose.model import Side, sides_of
 
-__all__ = ["ArtefactModel", "ARTEFACT_MODELS", "DataSettings", "TruthSettings", "ArtefactSettings", "SimulationSettings"]
+__all__ = [
+    "ArtefactModel",
+    "ARTEFACT_MODELS",
+    "DataSettings",
+    "TruthSettings",
+    "ArtefactSettings",
+    "SimulationSettings",
+]
 
 ArtefactModel = Literal["sinusoid", "joint_driven", "rigid_cluster"]
 ARTEFACT_MODELS: tuple[str, ...] = get_args(ArtefactModel)
@@ -89,7 +96,9 @@ class TruthSettings:
 
     def __post_init__(self) -> None:
         if not self.cycle_end_s > self.cycle_start_s >= 0:
-            raise ValueError(f"the cycle must satisfy 0 <= cycle_start_s < cycle_end_s, got {self.cycle_start_s} and {self.cycle_end_s}")
+            raise ValueError(
+                f"the cycle must satisfy 0 <= cycle_start_s < cycle_end_s, got {self.cycle_start_s} and {self.cycle_end_s}"
+            )
         if self.frames < 4 or self.rate_hz <= 0 or self.cutoff_hz <= 0 or self.filter_order < 1:
             raise ValueError("truth settings out of range: frames >= 4, rate_hz > 0, cutoff_hz > 0, filter_order >= 1")
 
@@ -129,7 +138,13 @@ class ArtefactSettings:
 
     def scaled(self, scale: float) -> ArtefactSettings:
         """The same artefact with every amplitude limit times ``scale``."""
-        return ArtefactSettings(self.model, {k: v * scale for k, v in self.amplitude_max_m.items()}, self.frequency_max_gait_multiple, self.phase_max_rad, self.rigid_fraction)
+        return ArtefactSettings(
+            self.model,
+            {k: v * scale for k, v in self.amplitude_max_m.items()},
+            self.frequency_max_gait_multiple,
+            self.phase_max_rad,
+            self.rigid_fraction,
+        )
 
     def with_model(self, model: ArtefactModel, rigid_fraction: float | None = None) -> ArtefactSettings:
         """The same limits under another artefact model."""

@@ -19,7 +19,14 @@ from numpy.typing import NDArray
 from bonepose._shared.atomic import atomic_write_text
 from bonepose.calibration.static import calibrate
 from bonepose.exceptions import InputError
-from bonepose.experiment.artefacts import JointDrivenArtefact, RigidClusterArtefact, SinusoidArtefact, amplitude_limits, sinusoid, trial_generators
+from bonepose.experiment.artefacts import (
+    JointDrivenArtefact,
+    RigidClusterArtefact,
+    SinusoidArtefact,
+    amplitude_limits,
+    sinusoid,
+    trial_generators,
+)
 from bonepose.experiment.settings import DataSettings, SimulationSettings, TruthSettings
 from bonepose.io.markermap import load_markermap
 from bonepose.io.trc import read_trc
@@ -66,14 +73,20 @@ def calibrate_experiment(data: DataSettings) -> Model:
     return model
 
 
-def true_motion(model: Model, data: DataSettings, truth: TruthSettings, gom_options: GomOptions = GomOptions()) -> Truth:
+def true_motion(
+    model: Model, data: DataSettings, truth: TruthSettings, gom_options: GomOptions = GomOptions()
+) -> Truth:
     """The true motion from ``data.walk``, reconstructed by GOM with ``gom_options`` (see :mod:`bonepose.experiment.truth`)."""
     from bonepose.experiment.truth import experimental_motion
 
     walk = read_trc(data.walk)
     expected = data.walk_rate_hz
     if expected is not None and abs(walk.rate_hz - float(expected)) > 1e-9:
-        raise InputError(walk.source, "DataRate", f"the trial is sampled at {walk.rate_hz:g} Hz; config data.walk_rate_hz expects {float(expected):g} Hz")
+        raise InputError(
+            walk.source,
+            "DataRate",
+            f"the trial is sampled at {walk.rate_hz:g} Hz; config data.walk_rate_hz expects {float(expected):g} Hz",
+        )
     return experimental_motion(
         model,
         walk,
@@ -145,7 +158,11 @@ def save_truth(truth: Truth, model: Model, folder: str | Path) -> None:
     write_poses(folder / "poses.parquet", truth.poses, truth.time_s)
     write_markers(folder / "markers.parquet", model.marker_labels, truth.markers, truth.time_s)
     write_angles(folder / "angles.csv", joint_angles(model, truth.poses), model.joint_map(), truth.time_s)
-    meta = {"frames": int(truth.time_s.size), "rate_hz": float(1.0 / (truth.time_s[1] - truth.time_s[0])), "gait_frequency_hz": truth.gait_frequency_hz}
+    meta = {
+        "frames": int(truth.time_s.size),
+        "rate_hz": float(1.0 / (truth.time_s[1] - truth.time_s[0])),
+        "gait_frequency_hz": truth.gait_frequency_hz,
+    }
     atomic_write_text(folder / "truth.json", json.dumps(meta, indent=2) + "\n")
 
 
@@ -159,10 +176,18 @@ def load_truth(model: Model, poses: str | Path, markers: str | Path, meta: str |
     if labels != model.marker_labels:
         raise ValueError(f"{markers}: truth markers {labels} do not match the model's {model.marker_labels}")
     doc = json.loads(Path(meta).read_text(encoding="utf-8"))
-    return Truth(coordinates=model.coordinates(p), poses=p, markers=m, time_s=time_s, gait_frequency_hz=float(doc["gait_frequency_hz"]))
+    return Truth(
+        coordinates=model.coordinates(p),
+        poses=p,
+        markers=m,
+        time_s=time_s,
+        gait_frequency_hz=float(doc["gait_frequency_hz"]),
+    )
 
 
-def score_trials(model: Model, truth: Truth, sim: SimulationSettings, method: str, gom_options: GomOptions = GomOptions()) -> list[dict[str, list]]:
+def score_trials(
+    model: Model, truth: Truth, sim: SimulationSettings, method: str, gom_options: GomOptions = GomOptions()
+) -> list[dict[str, list]]:
     """Simulate the trials of ``sim`` and score one method: one record dict per trial.
 
     Each record has the columns of :func:`bonepose.experiment.tables.trial_records`.
@@ -172,4 +197,7 @@ def score_trials(model: Model, truth: Truth, sim: SimulationSettings, method: st
     from bonepose.methods import reconstruct_trials
 
     markers = [t.markers for t in simulate_trials(model, truth, sim)]
-    return [trial_records(rec.model or model, rec.poses, truth.poses, model) for rec in reconstruct_trials(method, model, markers, gom_options)]
+    return [
+        trial_records(rec.model or model, rec.poses, truth.poses, model)
+        for rec in reconstruct_trials(method, model, markers, gom_options)
+    ]

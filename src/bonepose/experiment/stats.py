@@ -20,7 +20,13 @@ def bootstrap_indices(rng: np.random.Generator, n: int, resamples: int = BOOTSTR
     return rng.integers(0, n, size=(resamples, n))
 
 
-def bootstrap_ci(values: NDArray | list[float], rng: np.random.Generator | None = None, level: float = 0.95, resamples: int = BOOTSTRAP_RESAMPLES, indices: NDArray | None = None) -> tuple[float, float]:
+def bootstrap_ci(
+    values: NDArray | list[float],
+    rng: np.random.Generator | None = None,
+    level: float = 0.95,
+    resamples: int = BOOTSTRAP_RESAMPLES,
+    indices: NDArray | None = None,
+) -> tuple[float, float]:
     """Percentile bootstrap interval of the mean over trials (NaN with fewer than two values).
 
     ``indices`` (from :func:`bootstrap_indices`) reuses one set of resamples,
@@ -61,7 +67,23 @@ def paired_tests(values: dict[str, dict[tuple, NDArray]], reference: str = "gom"
     """
     from scipy.stats import wilcoxon
 
-    rows: dict[str, list] = {c: [] for c in ("method", "measure", "joint", "side", "component", "n_trials", "mean_method", "mean_reference", "mean_difference", "method_better_trials", "p_value", "p_holm")}
+    rows: dict[str, list] = {
+        c: []
+        for c in (
+            "method",
+            "measure",
+            "joint",
+            "side",
+            "component",
+            "n_trials",
+            "mean_method",
+            "mean_reference",
+            "mean_difference",
+            "method_better_trials",
+            "p_value",
+            "p_holm",
+        )
+    }
     ref = values[reference]
     for m, by_key in values.items():
         if m == reference:
@@ -73,7 +95,11 @@ def paired_tests(values: dict[str, dict[tuple, NDArray]], reference: str = "gom"
                 p = 1.0
             else:
                 p = float(wilcoxon(v, r, zero_method="wilcox").pvalue)
-            for c, x in zip(rows, (m, *key, int(d.size), float(np.mean(v)), float(np.mean(r)), float(np.mean(d)), int(np.sum(d < 0)), p), strict=False):
+            for c, x in zip(
+                rows,
+                (m, *key, int(d.size), float(np.mean(v)), float(np.mean(r)), float(np.mean(d)), int(np.sum(d < 0)), p),
+                strict=False,
+            ):
                 rows[c].append(x)
             rows["p_holm"].append(float("nan"))
     rows["p_holm"] = [float(x) for x in holm(rows["p_value"])]

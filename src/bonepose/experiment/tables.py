@@ -28,7 +28,16 @@ from bonepose.experiment.metrics import measure_sides, summarise
 from bonepose.methods.registry import paper_methods
 from bonepose.model import Model, Poses
 
-__all__ = ["trial_records", "ensemble_tables", "paper_comparison", "convergence_table", "per_trial_values", "PAPER", "PAPER_METHODS", "RECORD_COLUMNS"]
+__all__ = [
+    "trial_records",
+    "ensemble_tables",
+    "paper_comparison",
+    "convergence_table",
+    "per_trial_values",
+    "PAPER",
+    "PAPER_METHODS",
+    "RECORD_COLUMNS",
+]
 
 RECORD_COLUMNS = ("measure", "joint", "side", "component", "value")
 
@@ -43,6 +52,7 @@ PAPER = {
     ("dislocation_cm", "gom", "hip"): 0.0,
     ("dislocation_cm", "gom", "knee"): 0.0,
 }
+
 
 def trial_records(model: Model, poses: Poses, truth: Poses, truth_model: Model | None = None) -> dict[str, list]:
     """One trial's error records, as columns (see the module docstring); ``truth_model`` as in :func:`~bonepose.experiment.metrics.summarise`."""
@@ -76,7 +86,9 @@ def _mean_sd(values: list[float]) -> tuple[float, float]:
     return float(np.mean(v)), float(np.std(v, ddof=1)) if v.size > 1 else 0.0
 
 
-def ensemble_tables(records: dict[str, list[dict[str, list]]], ci_seed: int | None = None) -> dict[str, dict[str, list]]:
+def ensemble_tables(
+    records: dict[str, list[dict[str, list]]], ci_seed: int | None = None
+) -> dict[str, dict[str, list]]:
     """The documented tables from ``{method: [trial records, ...]}``.
 
     Returns columns for ``joint_angle_errors``, ``joint_dislocation`` and
@@ -100,7 +112,9 @@ def ensemble_tables(records: dict[str, list[dict[str, list]]], ci_seed: int | No
 
     ci = ("ci95_low", "ci95_high") if rng is not None else ()
     resamples: dict[int, NDArray] = {}
-    ang: dict[str, list] = {c: [] for c in ("method", "joint", "side", "component", "mean_abs_deg", *ci, "sd_deg", "rms_deg", "n_trials")}
+    ang: dict[str, list] = {
+        c: [] for c in ("method", "joint", "side", "component", "mean_abs_deg", *ci, "sd_deg", "rms_deg", "n_trials")
+    }
     dis: dict[str, list] = {c: [] for c in ("method", "joint", "side", "mean_cm", *ci, "sd_cm", "n_trials")}
     jce: dict[str, list] = {c: [] for c in ("method", "joint_centre", "side", "mean_cm", *ci, "sd_cm", "n_trials")}
     for method, measure, joint, side, comp in order:
@@ -147,18 +161,60 @@ def paper_comparison(tables: dict[str, dict[str, list]], side: str = "right") ->
     ang = tables["joint_angle_errors"]
     for joint in ("hip", "knee"):
         for comp in ("adduction", "rotation"):
-            errs = {m: v for m, j, s, c, v in zip(ang["method"], ang["joint"], ang["side"], ang["component"], ang["mean_abs_deg"], strict=True) if j == joint and s == side and c == comp and m in PAPER_METHODS}
+            errs = {
+                m: v
+                for m, j, s, c, v in zip(
+                    ang["method"], ang["joint"], ang["side"], ang["component"], ang["mean_abs_deg"], strict=True
+                )
+                if j == joint and s == side and c == comp and m in PAPER_METHODS
+            }
             if not errs:
                 continue
             best, worst = min(errs, key=errs.get), max(errs, key=errs.get)
-            row(f"{comp} error: smallest", best, joint, errs[best], "gom", "deg", "Fig. 2 gives bars, no numbers; the text says GOM is best")
-            row(f"{comp} error: largest", worst, joint, errs[worst], "dm", "deg", "Fig. 2 gives bars, no numbers; the text says DM is worst")
+            row(
+                f"{comp} error: smallest",
+                best,
+                joint,
+                errs[best],
+                "gom",
+                "deg",
+                "Fig. 2 gives bars, no numbers; the text says GOM is best",
+            )
+            row(
+                f"{comp} error: largest",
+                worst,
+                joint,
+                errs[worst],
+                "dm",
+                "deg",
+                "Fig. 2 gives bars, no numbers; the text says DM is worst",
+            )
     jce = tables["joint_centre_errors"]
-    hjc = {m: v for m, c, s, v in zip(jce["method"], jce["joint_centre"], jce["side"], jce["mean_cm"], strict=True) if c == "HJC" and s == side and m in PAPER_METHODS}
+    hjc = {
+        m: v
+        for m, c, s, v in zip(jce["method"], jce["joint_centre"], jce["side"], jce["mean_cm"], strict=True)
+        if c == "HJC" and s == side and m in PAPER_METHODS
+    }
     if hjc:
         best, worst = min(hjc, key=hjc.get), max(hjc, key=hjc.get)
-        row("HJC error: smallest", best, "hip", hjc[best], "gom", "cm", "Fig. 3b gives bars, no numbers; the text says GOM is best")
-        row("HJC error: largest", worst, "hip", hjc[worst], "dm", "cm", "Fig. 3b gives bars, no numbers; the text says DM is worst")
+        row(
+            "HJC error: smallest",
+            best,
+            "hip",
+            hjc[best],
+            "gom",
+            "cm",
+            "Fig. 3b gives bars, no numbers; the text says GOM is best",
+        )
+        row(
+            "HJC error: largest",
+            worst,
+            "hip",
+            hjc[worst],
+            "dm",
+            "cm",
+            "Fig. 3b gives bars, no numbers; the text says DM is worst",
+        )
     return out
 
 
@@ -186,7 +242,10 @@ def convergence_table(flags: dict[str, list[dict[str, NDArray]]]) -> dict[str, l
     return out
 
 
-def per_trial_values(records: dict[str, list[dict[str, list]]], measures: tuple[str, ...] = ("angle_mean_abs_deg", "dislocation_cm", "joint_centre_error_cm")) -> dict[str, dict[tuple, NDArray]]:
+def per_trial_values(
+    records: dict[str, list[dict[str, list]]],
+    measures: tuple[str, ...] = ("angle_mean_abs_deg", "dislocation_cm", "joint_centre_error_cm"),
+) -> dict[str, dict[tuple, NDArray]]:
     """{method: {(measure, joint, side, component): (n_trials,) values}} from trial records."""
     out: dict[str, dict[tuple, list]] = {}
     for method, trials in records.items():
@@ -197,5 +256,3 @@ def per_trial_values(records: dict[str, list[dict[str, list]]], measures: tuple[
                     d.setdefault(tuple(key), []).append(float(value))
         out[method] = d
     return {m: {k: np.asarray(v) for k, v in d.items()} for m, d in out.items()}
-
-

@@ -103,7 +103,14 @@ def experimental_motion(
     gom_options: gom.GomOptions = gom.GomOptions(),
 ) -> Truth:
     """Build the true motion from a real walking trial (see the module docstring); step 1 runs GOM with ``gom_options``."""
-    cycle = Cycle(start_s=cycle_start_s, end_s=cycle_end_s, cutoff_hz=cutoff_hz, n_frames=n_frames, rate_hz=rate_hz, filter_order=filter_order)
+    cycle = Cycle(
+        start_s=cycle_start_s,
+        end_s=cycle_end_s,
+        cutoff_hz=cutoff_hz,
+        n_frames=n_frames,
+        rate_hz=rate_hz,
+        filter_order=filter_order,
+    )
     cycle.check(walk)
     markers = walk.select(list(model.marker_labels), what="walking-trial marker", absent="nan")
     # markers the model carries but the walk lacks (landmarks kept on in the
@@ -111,7 +118,9 @@ def experimental_motion(
     rec = gom.reconstruct(model, markers, gom_options)
     if not rec.valid.all():
         bad = int((~rec.valid).sum())
-        raise InputError(walk.source, "markers", f"GOM could not reconstruct {bad} frames of the walking trial (missing markers)")
+        raise InputError(
+            walk.source, "markers", f"GOM could not reconstruct {bad} frames of the walking trial (missing markers)"
+        )
     return smoothed_cycle(model, model.coordinates(rec.poses), walk, cycle)
 
 
@@ -129,9 +138,15 @@ class Cycle:
     def check(self, walk: MarkerTrial) -> None:
         """Refuse, by name, a cycle that is empty or outside ``walk``, or fewer than 4 frames for it."""
         if not self.end_s > self.start_s:
-            raise InputError(walk.source, "truth.cycle", f"the cycle must end after it starts ({self.start_s} s to {self.end_s} s)")
+            raise InputError(
+                walk.source, "truth.cycle", f"the cycle must end after it starts ({self.start_s} s to {self.end_s} s)"
+            )
         if self.start_s < walk.time_s[0] - 1e-9 or self.end_s > walk.time_s[-1] + 1e-9:
-            raise InputError(walk.source, "truth.cycle", f"{self.start_s}–{self.end_s} s is outside the trial ({walk.time_s[0]:.3f}–{walk.time_s[-1]:.3f} s)")
+            raise InputError(
+                walk.source,
+                "truth.cycle",
+                f"{self.start_s}–{self.end_s} s is outside the trial ({walk.time_s[0]:.3f}–{walk.time_s[-1]:.3f} s)",
+            )
         if self.n_frames < 4:
             raise InputError(None, "truth.n_frames", f"expected at least 4 frames, got {self.n_frames}")
 

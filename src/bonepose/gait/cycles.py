@@ -27,7 +27,16 @@ from bonepose.gait.events import GaitEvent
 
 Array = NDArray[np.float64]
 
-__all__ = ["Cycle", "MAX_STRIDE_S", "POINTS", "gait_cycles", "normalise", "cycle_tables", "spatiotemporal", "SPATIOTEMPORAL_COLUMNS"]
+__all__ = [
+    "Cycle",
+    "MAX_STRIDE_S",
+    "POINTS",
+    "gait_cycles",
+    "normalise",
+    "cycle_tables",
+    "spatiotemporal",
+    "SPATIOTEMPORAL_COLUMNS",
+]
 
 #: The longest stride (s) taken as one cycle: two heel strikes further apart leave a gap in the events.
 MAX_STRIDE_S = 3.0
@@ -72,11 +81,17 @@ def normalise(values: Array, cycle: Cycle, time_s: Array, points: int = POINTS) 
     v = values[cycle.start : cycle.end + 1]
     tq = np.linspace(t[0], t[-1], points)
     flat = v.reshape(v.shape[0], -1)
-    out = np.column_stack([np.interp(tq, t, flat[:, j]) for j in range(flat.shape[1])]) if flat.shape[1] else np.zeros((points, 0))
+    out = (
+        np.column_stack([np.interp(tq, t, flat[:, j]) for j in range(flat.shape[1])])
+        if flat.shape[1]
+        else np.zeros((points, 0))
+    )
     return out.reshape((points,) + v.shape[1:])
 
 
-def cycle_tables(angles: dict[tuple[str, str], Array], cycles: list[Cycle], time_s: Array) -> tuple[dict[str, list | Array], dict[str, list]]:
+def cycle_tables(
+    angles: dict[tuple[str, str], Array], cycles: list[Cycle], time_s: Array
+) -> tuple[dict[str, list | Array], dict[str, list]]:
     """``cycles.csv`` (each cycle's normalised angles) and ``cycles_mean.csv`` (their mean and SD per side), in degrees.
 
     ``angles`` maps (joint, side) to (N, 3) rad (:func:`bonepose.gait.kinematics.clinical_angles`).
@@ -89,14 +104,28 @@ def cycle_tables(angles: dict[tuple[str, str], Array], cycles: list[Cycle], time
 
     pct = np.linspace(0.0, 100.0, POINTS)
     parts: list[tuple[str, str, Array, Array]] = []  # (side, joint, each row's cycle, the curves (cycles x POINTS, 3))
-    mean: dict[str, list] = {c: [] for c in ("side", "percent", "joint", "cycles", *(f"{c}_{m}_deg" for c in COMPONENTS for m in ("mean", "sd")))}
+    mean: dict[str, list] = {
+        c: []
+        for c in ("side", "percent", "joint", "cycles", *(f"{c}_{m}_deg" for c in COMPONENTS for m in ("mean", "sd")))
+    }
     for side in ("right", "left"):
         mine = [c for c in cycles if c.side == side]
         for joint in JOINTS:
             if (joint, side) not in angles:
                 continue
-            curves = np.stack([np.degrees(normalise(angles[(joint, side)], c, time_s)) for c in mine]) if mine else np.zeros((0, POINTS, 3))
-            parts.append((side, joint, np.repeat(np.array([c.index for c in mine], dtype=np.int64), POINTS), curves.reshape(-1, 3)))
+            curves = (
+                np.stack([np.degrees(normalise(angles[(joint, side)], c, time_s)) for c in mine])
+                if mine
+                else np.zeros((0, POINTS, 3))
+            )
+            parts.append(
+                (
+                    side,
+                    joint,
+                    np.repeat(np.array([c.index for c in mine], dtype=np.int64), POINTS),
+                    curves.reshape(-1, 3),
+                )
+            )
             if not mine:
                 continue
             m = curves.mean(axis=0)
@@ -126,7 +155,9 @@ def _mean_sd(v: list[float]) -> tuple[float, float]:
     return float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else float("nan")
 
 
-def spatiotemporal(cycles: list[Cycle], events: list[GaitEvent], heel: dict[str, Array], forward: Array, time_s: Array) -> dict[str, list]:
+def spatiotemporal(
+    cycles: list[Cycle], events: list[GaitEvent], heel: dict[str, Array], forward: Array, time_s: Array
+) -> dict[str, list]:
     """The spatio-temporal parameters per side (:data:`SPATIOTEMPORAL_COLUMNS`) of ``cycles`` and the heel strikes in ``events``;
     ``heel`` maps each side to its heel marker (N, 3) m (a side without one has no step length)."""
     f = np.asarray(forward, dtype=float)
@@ -142,16 +173,37 @@ def spatiotemporal(cycles: list[Cycle], events: list[GaitEvent], heel: dict[str,
         mine = [c for c in cycles if c.side == side]
         theirs = sorted({e.frame for e in events if e.side == other[side] and e.event == "heel_strike"})
         strides = [float(time_s[c.end] - time_s[c.start]) for c in mine]
-        stance = [100.0 * (time_s[c.toe_off] - time_s[c.start]) / (time_s[c.end] - time_s[c.start]) if c.toe_off >= 0 else float("nan") for c in mine]
+        stance = [
+            100.0 * (time_s[c.toe_off] - time_s[c.start]) / (time_s[c.end] - time_s[c.start])
+            if c.toe_off >= 0
+            else float("nan")
+            for c in mine
+        ]
         steps = [step(side, c.start) for c in mine]
         # the other side's heel strikes inside this side's cycles: its steps in them
-        other_steps = [step(other[side], o) for c in mine for o in theirs[bisect.bisect_right(theirs, c.start) : bisect.bisect_left(theirs, c.end)]]
+        other_steps = [
+            step(other[side], o)
+            for c in mine
+            for o in theirs[bisect.bisect_right(theirs, c.start) : bisect.bisect_left(theirs, c.end)]
+        ]
         stride_t, stride_sd = _mean_sd(strides)
         st, st_sd = _mean_sd(stance)
         sl, sl_sd = _mean_sd(steps)
         osl, _ = _mean_sd(other_steps)
         stride_len = sl + osl
-        row = (side, len(mine), stride_t, stride_sd, 120.0 / stride_t if stride_t > 0 else float("nan"), st, st_sd, sl, sl_sd, stride_len, stride_len / stride_t if stride_t > 0 else float("nan"))
+        row = (
+            side,
+            len(mine),
+            stride_t,
+            stride_sd,
+            120.0 / stride_t if stride_t > 0 else float("nan"),
+            st,
+            st_sd,
+            sl,
+            sl_sd,
+            stride_len,
+            stride_len / stride_t if stride_t > 0 else float("nan"),
+        )
         for c, v in zip(SPATIOTEMPORAL_COLUMNS, row, strict=True):
             out[c].append(v)
     return out

@@ -140,8 +140,15 @@ def _extrema(x: Array, rate_hz: float) -> NDArray[np.int64]:
     if span <= 0:
         return np.zeros(0, dtype=np.int64)
     lo = float(filled.min())
-    peaks = find_peaks(filled, height=lo + ZENI_HEIGHT * span, prominence=ZENI_PROMINENCE * span, distance=max(1, int(round(MIN_EVENT_GAP_S * rate_hz))))
-    keep = [p for p in peaks if EDGE_FRAMES <= p < x.size - EDGE_FRAMES and ok[p - EDGE_FRAMES : p + EDGE_FRAMES + 1].all()]
+    peaks = find_peaks(
+        filled,
+        height=lo + ZENI_HEIGHT * span,
+        prominence=ZENI_PROMINENCE * span,
+        distance=max(1, int(round(MIN_EVENT_GAP_S * rate_hz))),
+    )
+    keep = [
+        p for p in peaks if EDGE_FRAMES <= p < x.size - EDGE_FRAMES and ok[p - EDGE_FRAMES : p + EDGE_FRAMES + 1].all()
+    ]
     return np.asarray(keep, dtype=np.int64)
 
 
@@ -158,7 +165,14 @@ def _landing(height: Array, k: int, rate_hz: float) -> int:
 
 
 def zeni_events(
-    heel: dict[str, Array], toe: dict[str, Array], pelvis_m: Array, forward: Array, time_s: Array, rate_hz: float, *, refine: bool = True
+    heel: dict[str, Array],
+    toe: dict[str, Array],
+    pelvis_m: Array,
+    forward: Array,
+    time_s: Array,
+    rate_hz: float,
+    *,
+    refine: bool = True,
 ) -> list[GaitEvent]:
     """Zeni et al. (2008)'s events per side from the heel and toe markers ({side: (N, 3) m}) and a pelvis point (N, 3) m.
 
@@ -172,7 +186,10 @@ def zeni_events(
         for k in _extrema((heel[side] - pelvis_m) @ f, rate_hz):
             k = _landing(heel[side][:, 1], int(k), rate_hz) if refine else int(k)
             out.append(GaitEvent(side, "heel_strike", k, float(time_s[k]), "markers"))
-        out += [GaitEvent(side, "toe_off", int(k), float(time_s[k]), "markers") for k in _extrema(-((toe[side] - pelvis_m) @ f), rate_hz)]
+        out += [
+            GaitEvent(side, "toe_off", int(k), float(time_s[k]), "markers")
+            for k in _extrema(-((toe[side] - pelvis_m) @ f), rate_hz)
+        ]
     return sorted(out, key=lambda e: (e.frame, e.side, e.event))
 
 
@@ -191,14 +208,18 @@ def _contacts(plate: Plate) -> list[tuple[int, int]]:
     gap = int(np.ceil(MIN_GAP_S * rate))
     out = []
     for a, b in true_runs(on):
-        if (b - a + 1) < MIN_CONTACT_S * rate and a > 0 and b < f.size - 1:  # a blip; a contact the recording cuts may be short
+        if (
+            (b - a + 1) < MIN_CONTACT_S * rate and a > 0 and b < f.size - 1
+        ):  # a blip; a contact the recording cuts may be short
             continue
         # -1 marks an end the recording cuts: no event there
         out.append((int(a) if a >= gap else -1, int(b) if b <= f.size - 1 - gap else -1))
     return out
 
 
-def force_plate_events(plates: list[Plate], feet: dict[str, Array], time_s: Array, rate_hz: float) -> tuple[list[GaitEvent], list[str]]:
+def force_plate_events(
+    plates: list[Plate], feet: dict[str, Array], time_s: Array, rate_hz: float
+) -> tuple[list[GaitEvent], list[str]]:
     """Heel strikes and toe offs from the plates' contacts; ``feet`` maps each side to its heel and toe markers (N, 2, 3) m.
 
     Returns the events (sorted by frame) and a warning per contact that no foot could be given.
@@ -212,11 +233,16 @@ def force_plate_events(plates: list[Plate], feet: dict[str, Array], time_s: Arra
             if not t0 <= tm <= t1 or not np.all(np.isfinite(plate.cop_m[mid])):
                 continue
             frame = int(np.clip(round((tm - t0) * rate_hz), 0, len(time_s) - 1))
-            dist = {s: float(np.nanmin(np.linalg.norm(_horizontal(xy[frame] - plate.cop_m[mid]), axis=-1))) for s, xy in feet.items()}
+            dist = {
+                s: float(np.nanmin(np.linalg.norm(_horizontal(xy[frame] - plate.cop_m[mid]), axis=-1)))
+                for s, xy in feet.items()
+            }
             dist = {s: d for s, d in dist.items() if np.isfinite(d)}
             side = min(dist, key=dist.__getitem__) if dist else None
             if side is None or dist[side] > MAX_COP_DISTANCE_M:
-                warnings.append(f"{plate.name}: the contact at {tm:.3f} s is more than {MAX_COP_DISTANCE_M} m from either foot; not used")
+                warnings.append(
+                    f"{plate.name}: the contact at {tm:.3f} s is more than {MAX_COP_DISTANCE_M} m from either foot; not used"
+                )
                 continue
             for kind, k, inside in (("heel_strike", a, a >= 0), ("toe_off", b, b >= 0)):
                 t = float(plate.time_s[k])
@@ -238,8 +264,17 @@ def read_grf_mot(path: str | Path) -> list[Plate]:
         prefix = name[: -len("vy")]
         pnames = [prefix + "p" + a for a in "xyz"]
         if not all(p in cols for p in pnames):
-            raise InputError(path, name, f"a vertical force without its centre of pressure columns ({', '.join(pnames)})")
-        plates.append(Plate(name=prefix.rstrip("_"), time_s=t, vertical_n=cols[name], cop_m=np.column_stack([cols[p] for p in pnames])))
+            raise InputError(
+                path, name, f"a vertical force without its centre of pressure columns ({', '.join(pnames)})"
+            )
+        plates.append(
+            Plate(
+                name=prefix.rstrip("_"),
+                time_s=t,
+                vertical_n=cols[name],
+                cop_m=np.column_stack([cols[p] for p in pnames]),
+            )
+        )
     if not plates:
         raise InputError(path, "columns", "no vertical force column (ending in 'vy', as OpenSim's ground_force_vy)")
     return plates
@@ -265,7 +300,9 @@ def read_c3d_plates(path: str | Path, to_lab: Array) -> list[Plate]:
         f = R @ np.asarray(p["force"], dtype=float)
         scale = 1e-3 if str(p.get("unit_position", "mm")).strip().lower() == "mm" else 1.0
         cop = (R @ (np.asarray(p["center_of_pressure"], dtype=float) * scale)).T
-        plates.append(Plate(name=f"plate{k + 1}", time_s=np.arange(f.shape[1]) / rate, vertical_n=np.abs(f[1]), cop_m=cop))
+        plates.append(
+            Plate(name=f"plate{k + 1}", time_s=np.arange(f.shape[1]) / rate, vertical_n=np.abs(f[1]), cop_m=cop)
+        )
     return plates
 
 
@@ -283,7 +320,11 @@ def read_c3d_events(path: str | Path, rate_hz: float, n_frames: int) -> list[Gai
     if not labels:
         return []
     if times.ndim != 2 or times.shape[1] != len(labels) or len(contexts) != len(labels):
-        raise InputError(path, "EVENT", f"{len(labels)} labels, {len(contexts)} contexts and times of shape {times.shape}: expected one of each per event")
+        raise InputError(
+            path,
+            "EVENT",
+            f"{len(labels)} labels, {len(contexts)} contexts and times of shape {times.shape}: expected one of each per event",
+        )
     kinds = {"foot strike": "heel_strike", "foot off": "toe_off"}
     out = []
     for label, context, minutes, seconds in zip(labels, contexts, times[0], times[1], strict=True):

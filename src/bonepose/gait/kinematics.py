@@ -47,7 +47,16 @@ from bonepose.so3 import cross
 
 Array = NDArray[np.float64]
 
-__all__ = ["JOINTS", "COMPONENTS", "COMPONENT_NAMES", "progression_axes", "pelvis_angles", "ankle_angles", "foot_progression", "clinical_angles"]
+__all__ = [
+    "JOINTS",
+    "COMPONENTS",
+    "COMPONENT_NAMES",
+    "progression_axes",
+    "pelvis_angles",
+    "ankle_angles",
+    "foot_progression",
+    "clinical_angles",
+]
 
 #: The clinical joints, in report order.
 JOINTS = ("pelvis", "hip", "knee", "ankle", "foot_progression")
@@ -93,7 +102,9 @@ def foot_progression(foot_axis: Array, forward: Array, side: str, up: tuple[floa
     return -_SIGN[side] * a
 
 
-def clinical_angles(model, poses, forward: Array, toe_heel: dict[str, tuple[Array, Array]] | None = None) -> dict[tuple[str, str], Array]:
+def clinical_angles(
+    model, poses, forward: Array, toe_heel: dict[str, tuple[Array, Array]] | None = None
+) -> dict[tuple[str, str], Array]:
     """Every clinical angle the model has, {(joint, side): (N, 3) rad}; see the module for the components.
 
     ``toe_heel`` gives each side's toe and heel markers (N, 3) m for the

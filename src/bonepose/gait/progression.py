@@ -42,12 +42,16 @@ def progression_direction(origin_m: Array, facing: Array, up: tuple[float, float
         travel = np.mean(facing[ok], axis=0)
         travel = travel - np.dot(travel, upv) * upv
     axes = [a for a in np.eye(3) if abs(float(np.dot(a, upv))) < 0.5]
-    return max(((abs(float(np.dot(a, travel))), a * np.sign(float(np.dot(a, travel)))) for a in axes), key=lambda t: t[0])[1]
+    return max(
+        ((abs(float(np.dot(a, travel))), a * np.sign(float(np.dot(a, travel)))) for a in axes), key=lambda t: t[0]
+    )[1]
 
 
 def parse_direction(text: str) -> Array:
     """A given direction of progression, ``+x``, ``-x``, ``+z`` or ``-z`` (bonepose's lab, Y up), as a unit vector (3,)."""
     key = text.strip().lower()
     if key not in DIRECTIONS:
-        raise InputError(None, "--progression", f"expected one of {', '.join(DIRECTIONS)} (bonepose's lab, Y up), got {text!r}")
+        raise InputError(
+            None, "--progression", f"expected one of {', '.join(DIRECTIONS)} (bonepose's lab, Y up), got {text!r}"
+        )
     return np.asarray(DIRECTIONS[key])

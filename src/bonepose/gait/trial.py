@@ -18,16 +18,43 @@ from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
 from bonepose.gait.cycles import Cycle, cycle_tables, gait_cycles, spatiotemporal
-from bonepose.gait.events import GaitEvent, events_table, force_plate_events, read_c3d_events, read_c3d_plates, read_grf_mot, zeni_events
+from bonepose.gait.events import (
+    GaitEvent,
+    events_table,
+    force_plate_events,
+    read_c3d_events,
+    read_c3d_plates,
+    read_grf_mot,
+    zeni_events,
+)
 from bonepose.gait.kinematics import clinical_angles
 from bonepose.gait.progression import parse_direction, progression_direction
 
 Array = NDArray[np.float64]
 
-__all__ = ["EVENT_SOURCES", "MAX_EVENT_DISAGREEMENT_FRAMES", "NORMATIVE_COLUMNS", "AGREEMENT_COLUMNS", "event_agreement", "GaitMarkers", "GaitResult", "gait_markers", "gait_outputs", "read_normative"]
+__all__ = [
+    "EVENT_SOURCES",
+    "MAX_EVENT_DISAGREEMENT_FRAMES",
+    "NORMATIVE_COLUMNS",
+    "AGREEMENT_COLUMNS",
+    "event_agreement",
+    "GaitMarkers",
+    "GaitResult",
+    "gait_markers",
+    "gait_outputs",
+    "read_normative",
+]
 
 #: The columns of :func:`event_agreement`.
-AGREEMENT_COLUMNS = ("side", "event", "force_plate_frame", "force_plate_time_s", "markers_frame", "difference_frames", "difference_ms")
+AGREEMENT_COLUMNS = (
+    "side",
+    "event",
+    "force_plate_frame",
+    "force_plate_time_s",
+    "markers_frame",
+    "difference_frames",
+    "difference_ms",
+)
 #: A normative band's columns (a CSV the user supplies): joint and component as in angles.csv, percent 0–100, mean and SD (deg).
 NORMATIVE_COLUMNS = ("joint", "component", "percent", "mean_deg", "sd_deg")
 
@@ -110,11 +137,26 @@ def gait_outputs(
 
     pelvis_point = markers.pelvis if markers.pelvis is not None else poses.p[:, 0]
     have = [s for s in sides if s in markers.heel and s in markers.toe]
-    found: dict[str, list[GaitEvent]] = {"markers": zeni_events({s: markers.heel[s] for s in have}, {s: markers.toe[s] for s in have}, pelvis_point, forward, time_s, rate_hz)}
+    found: dict[str, list[GaitEvent]] = {
+        "markers": zeni_events(
+            {s: markers.heel[s] for s in have},
+            {s: markers.toe[s] for s in have},
+            pelvis_point,
+            forward,
+            time_s,
+            rate_hz,
+        )
+    }
     if len(have) < len(sides):
-        warnings.append(f"no heel and toe markers for the {', '.join(s for s in sides if s not in have)} side in the map or the trial: no marker events there")
+        warnings.append(
+            f"no heel and toe markers for the {', '.join(s for s in sides if s not in have)} side in the map or the trial: no marker events there"
+        )
     is_c3d = trial_path is not None and trial_path.suffix.lower() == ".c3d"
-    feet = {s: np.stack([markers.heel.get(s, markers.toe.get(s)), markers.toe.get(s, markers.heel.get(s))], axis=1) for s in sides if s in markers.heel or s in markers.toe}
+    feet = {
+        s: np.stack([markers.heel.get(s, markers.toe.get(s)), markers.toe.get(s, markers.heel.get(s))], axis=1)
+        for s in sides
+        if s in markers.heel or s in markers.toe
+    }
     plates = []
     if grf is not None:
         plates = read_grf_mot(grf)
@@ -127,15 +169,25 @@ def gait_outputs(
         found["c3d"] = read_c3d_events(trial_path, rate_hz, len(time_s))
     if events == "auto":
         c3d = found.get("c3d", [])
-        use = "c3d" if all(any(e.side == s and e.event == "heel_strike" for e in c3d) for s in sides) and c3d else "markers"
+        use = (
+            "c3d"
+            if all(any(e.side == s and e.event == "heel_strike" for e in c3d) for s in sides) and c3d
+            else "markers"
+        )
     else:
         use = events
         if use not in found:
-            raise InputError(trial_path, "--events", f"{use} events asked for, but the trial has none ({'no force plates or --grf' if use == 'force_plate' else 'not a C3D'})")
+            raise InputError(
+                trial_path,
+                "--events",
+                f"{use} events asked for, but the trial has none ({'no force plates or --grf' if use == 'force_plate' else 'not a C3D'})",
+            )
     cycles = gait_cycles(found[use], time_s, posed)
     for s in sides:
         if not any(c.side == s for c in cycles):
-            warnings.append(f"no complete gait cycle on the {s} side (two heel strikes with a pose between them): cycles.csv and the report have none there")
+            warnings.append(
+                f"no complete gait cycle on the {s} side (two heel strikes with a pose between them): cycles.csv and the report have none there"
+            )
     per, mean = cycle_tables(angles, cycles, time_s)
     st = spatiotemporal(cycles, found[use], markers.heel, forward, time_s)
     all_events = sorted((e for v in found.values() for e in v), key=lambda e: (e.frame, e.side, e.event, e.source))
@@ -150,14 +202,33 @@ def gait_outputs(
         "progression": {"rule": progression, "forward_lab_axis": [float(x) for x in forward]},
         "events": {
             "cycles_from": use,
-            "counts": {src: {s: {k: sum(1 for e in v if e.side == s and e.event == k) for k in ("heel_strike", "toe_off")} for s in ("right", "left")} for src, v in found.items()},
+            "counts": {
+                src: {
+                    s: {k: sum(1 for e in v if e.side == s and e.event == k) for k in ("heel_strike", "toe_off")}
+                    for s in ("right", "left")
+                }
+                for src, v in found.items()
+            },
             **({"markers_vs_force_plate_frames": agreement} if agreement is not None else {}),
         },
         "cycles": {s: sum(1 for c in cycles if c.side == s) for s in ("right", "left")},
         "spatiotemporal": {st["side"][k]: {c: st[c][k] for c in st if c != "side"} for k in range(len(st["side"]))},
     }
-    tables = {"events.csv": events_table(all_events), "cycles.csv": per, "cycles_mean.csv": mean, "spatiotemporal.csv": st}
-    return GaitResult(forward=forward, angles=angles, events=all_events, cycles=cycles, tables=tables, summary=summary, warnings=warnings)
+    tables = {
+        "events.csv": events_table(all_events),
+        "cycles.csv": per,
+        "cycles_mean.csv": mean,
+        "spatiotemporal.csv": st,
+    }
+    return GaitResult(
+        forward=forward,
+        angles=angles,
+        events=all_events,
+        cycles=cycles,
+        tables=tables,
+        summary=summary,
+        warnings=warnings,
+    )
 
 
 def _agreement(markers: list[GaitEvent], plates: list[GaitEvent], window: int = 15) -> dict:
@@ -166,10 +237,19 @@ def _agreement(markers: list[GaitEvent], plates: list[GaitEvent], window: int = 
     for kind in ("heel_strike", "toe_off"):
         gaps = []
         for p in (e for e in plates if e.event == kind):
-            near = [abs(m.frame - p.frame) for m in markers if m.side == p.side and m.event == kind and abs(m.frame - p.frame) <= window]
+            near = [
+                abs(m.frame - p.frame)
+                for m in markers
+                if m.side == p.side and m.event == kind and abs(m.frame - p.frame) <= window
+            ]
             if near:
                 gaps.append(min(near))
-        out[kind] = {"matched": len(gaps), "of": sum(1 for e in plates if e.event == kind), "mean_frames": float(np.mean(gaps)) if gaps else None, "max_frames": int(max(gaps)) if gaps else None}
+        out[kind] = {
+            "matched": len(gaps),
+            "of": sum(1 for e in plates if e.event == kind),
+            "mean_frames": float(np.mean(gaps)) if gaps else None,
+            "max_frames": int(max(gaps)) if gaps else None,
+        }
     return out
 
 
@@ -192,7 +272,11 @@ def read_normative(path: Path) -> dict[str, list]:
     out: dict[str, list] = {c: [] for c in NORMATIVE_COLUMNS}
     for k, row in enumerate(rows, start=2):
         if row["joint"] not in JOINTS or row["component"] not in COMPONENTS:
-            raise InputError(path, f"line {k}", f"joint {row['joint']!r} and component {row['component']!r}; expected one of {', '.join(JOINTS)} and of {', '.join(COMPONENTS)}")
+            raise InputError(
+                path,
+                f"line {k}",
+                f"joint {row['joint']!r} and component {row['component']!r}; expected one of {', '.join(JOINTS)} and of {', '.join(COMPONENTS)}",
+            )
         try:
             vals = [float(row[c]) for c in ("percent", "mean_deg", "sd_deg")]
         except ValueError:
@@ -212,7 +296,11 @@ def event_agreement(events: list[GaitEvent], rate_hz: float, window: int = 15) -
     out: dict[str, list] = {c: [] for c in AGREEMENT_COLUMNS}
     marks = [e for e in events if e.source == "markers"]
     for p in (e for e in events if e.source == "force_plate"):
-        near = sorted((abs(m.frame - p.frame), m.frame) for m in marks if m.side == p.side and m.event == p.event and abs(m.frame - p.frame) <= window)
+        near = sorted(
+            (abs(m.frame - p.frame), m.frame)
+            for m in marks
+            if m.side == p.side and m.event == p.event and abs(m.frame - p.frame) <= window
+        )
         m = near[0][1] if near else None
         d = None if m is None else m - p.frame
         row = (p.side, p.event, p.frame, p.time_s, m, d, None if d is None else 1000.0 * d / rate_hz)

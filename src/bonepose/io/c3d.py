@@ -65,16 +65,22 @@ def validate_c3d(path: str | Path) -> dict:
             raise InputError(path, "header", f"byte 2 is {head[1]:#04x}, not C3D's key 0x50: not a C3D file")
         pblock = head[0]
         if pblock < 2 or (pblock - 1) * 512 + 4 > size:
-            raise InputError(path, "header", f"the parameter section starts at block {pblock}, outside the file ({size} bytes)")
+            raise InputError(
+                path, "header", f"the parameter section starts at block {pblock}, outside the file ({size} bytes)"
+            )
         f.seek((pblock - 1) * 512)
         phead = f.read(4)
         nblocks, ptype = phead[2], phead[3]
         if ptype not in _PROCESSORS:
-            raise InputError(path, "parameter section", f"unknown processor type {ptype} (expected 84 Intel, 85 DEC or 86 MIPS)")
+            raise InputError(
+                path, "parameter section", f"unknown processor type {ptype} (expected 84 Intel, 85 DEC or 86 MIPS)"
+            )
         proc = _PROCESSORS[ptype]
         end = (pblock - 1 + nblocks) * 512
         if nblocks < 1 or end > size + 511:
-            raise InputError(path, "parameter section", f"{nblocks} blocks from block {pblock} do not fit in the file ({size} bytes)")
+            raise InputError(
+                path, "parameter section", f"{nblocks} blocks from block {pblock} do not fit in the file ({size} bytes)"
+            )
         f.seek((pblock - 1) * 512)
         params = f.read(nblocks * 512)
     endian = ">" if proc == ">" else "<"
@@ -89,14 +95,27 @@ def validate_c3d(path: str | Path) -> dict:
     if points and last < first:
         raise InputError(path, "header", f"the last frame ({last}) comes before the first ({first})")
     if data_block < 2 or (data_block - 1) * 512 > size:
-        raise InputError(path, "header", f"the data section starts at block {data_block}, outside the file ({size} bytes)")
+        raise InputError(
+            path, "header", f"the data section starts at block {data_block}, outside the file ({size} bytes)"
+        )
     frames = last - first + 1 if (points or analog) else 0
     word = 4 if scale < 0 else 2
     need = (data_block - 1) * 512 + frames * (4 * points + analog) * word
     if last < 65535 and need > size:
-        raise InputError(path, "data", f"the header's {frames} frames of {points} points and {analog} analog samples need {need} bytes; the file has {size} (truncated?)")
+        raise InputError(
+            path,
+            "data",
+            f"the header's {frames} frames of {points} points and {analog} analog samples need {need} bytes; the file has {size} (truncated?)",
+        )
     _check_counts(values, points, analog, frames, last, path)
-    return {"points": points, "analog_per_frame": analog, "first_frame": first, "last_frame": last, "rate_hz": rate, "float": scale < 0}
+    return {
+        "points": points,
+        "analog_per_frame": analog,
+        "first_frame": first,
+        "last_frame": last,
+        "rate_hz": rate,
+        "float": scale < 0,
+    }
 
 
 def _check_counts(values: dict, points: int, analog: int, frames: int, last: int, path: Path) -> None:
@@ -110,10 +129,14 @@ def _check_counts(values: dict, points: int, analog: int, frames: int, last: int
     if used is not None and used != points:
         raise InputError(path, "POINT:USED", f"is {used}; the header has {points} points")
     a_used = first_int(("ANALOG", "USED"))
-    if a_used is not None and (a_used < 0 or (a_used > 0 and (analog % a_used != 0 or a_used > analog)) or (a_used == 0 and analog)):
+    if a_used is not None and (
+        a_used < 0 or (a_used > 0 and (analog % a_used != 0 or a_used > analog)) or (a_used == 0 and analog)
+    ):
         raise InputError(path, "ANALOG:USED", f"is {a_used}; the header has {analog} analog samples per frame")
     p_frames = first_int(("POINT", "FRAMES"))
-    if p_frames is not None and last < 65535 and int(p_frames) & 0xFFFF != frames & 0xFFFF:  # an int16: above 32767 it reads negative
+    if (
+        p_frames is not None and last < 65535 and int(p_frames) & 0xFFFF != frames & 0xFFFF
+    ):  # an int16: above 32767 it reads negative
         raise InputError(path, "POINT:FRAMES", f"is {p_frames}; the header has {frames} frames")
 
 
@@ -139,7 +162,11 @@ def _walk_parameters(params: bytes, endian: str, path: Path) -> dict[tuple[str, 
             raise InputError(path, "parameter section", f"entry {entries + 1} runs past the section's end")
         name = params[pos + 2 : off_at]
         if not all(32 <= c < 127 for c in name):
-            raise InputError(path, "parameter section", f"entry {entries + 1} has a name that is not printable ASCII: the section is corrupt")
+            raise InputError(
+                path,
+                "parameter section",
+                f"entry {entries + 1} has a name that is not printable ASCII: the section is corrupt",
+            )
         offset = struct.unpack(endian + "h", params[off_at : off_at + 2])[0]
         body = off_at + 2
         if ident > 0:  # a parameter: type, dimensions, data, description
@@ -148,12 +175,20 @@ def _walk_parameters(params: bytes, endian: str, path: Path) -> dict[tuple[str, 
             ptype = struct.unpack("b", params[body : body + 1])[0]
             ndims = params[body + 1]
             if ptype not in (-1, 1, 2, 4) or ndims > 7:
-                raise InputError(path, "parameter section", f"parameter {name.decode()} has type {ptype} and {ndims} dimensions; expected type -1, 1, 2 or 4 and at most 7")
+                raise InputError(
+                    path,
+                    "parameter section",
+                    f"parameter {name.decode()} has type {ptype} and {ndims} dimensions; expected type -1, 1, 2 or 4 and at most 7",
+                )
             dims = params[body + 2 : body + 2 + ndims]
             length = abs(ptype) * math.prod(dims) if ndims else abs(ptype)
             stop = body + 2 + ndims + length
             if len(dims) < ndims or stop + 1 > n:
-                raise InputError(path, "parameter section", f"parameter {name.decode()}'s data ({length} bytes) run past the section's end")
+                raise InputError(
+                    path,
+                    "parameter section",
+                    f"parameter {name.decode()}'s data ({length} bytes) run past the section's end",
+                )
             raw = params[body + 2 + ndims : stop]
             seen.add((ident, name.decode().upper()))
             if ptype == 2 and length:
@@ -166,7 +201,11 @@ def _walk_parameters(params: bytes, endian: str, path: Path) -> dict[tuple[str, 
             break
         nxt = off_at + offset
         if offset < 0 or nxt <= pos or nxt > n:
-            raise InputError(path, "parameter section", f"entry {name.decode(errors='replace')} points to byte {nxt}, outside the section ({n} bytes)")
+            raise InputError(
+                path,
+                "parameter section",
+                f"entry {name.decode(errors='replace')} points to byte {nxt}, outside the section ({n} bytes)",
+            )
         pos = nxt
         entries += 1
         if entries > 100_000:
@@ -176,7 +215,11 @@ def _walk_parameters(params: bytes, endian: str, path: Path) -> dict[tuple[str, 
     found = {(groups.get(gid, "?"), pname) for gid, pname in seen}
     for key in (("POINT", "USED"), ("POINT", "RATE")):
         if key not in found:
-            raise InputError(path, "parameter section", f"the parameter chain ends after {entries + 1} entries without {key[0]}:{key[1]}: the section is corrupt or incomplete")
+            raise InputError(
+                path,
+                "parameter section",
+                f"the parameter chain ends after {entries + 1} entries without {key[0]}:{key[1]}: the section is corrupt or incomplete",
+            )
     return values
 
 
@@ -238,10 +281,14 @@ def _read_isolated(path: Path) -> dict:
             if time.monotonic() > deadline:
                 os.kill(pid, signal.SIGKILL)
                 os.waitpid(pid, 0)
-                raise InputError(path, None, f"not a readable C3D file (the reader took more than {READ_TIMEOUT_S:g} s)")
+                raise InputError(
+                    path, None, f"not a readable C3D file (the reader took more than {READ_TIMEOUT_S:g} s)"
+                )
             time.sleep(0.002)
         if os.WIFSIGNALED(status):
-            raise InputError(path, None, f"not a readable C3D file (the reader crashed with signal {os.WTERMSIG(status)})")
+            raise InputError(
+                path, None, f"not a readable C3D file (the reader crashed with signal {os.WTERMSIG(status)})"
+            )
         if os.WEXITSTATUS(status) != 0 or not out.is_file():
             why = err.read_text() if err.is_file() else f"exit status {os.WEXITSTATUS(status)}"
             if "MemoryError" in why or "bad_alloc" in why:
@@ -272,7 +319,11 @@ def _open(path: Path) -> dict:
     data = {"points": raw["points"]}
     if "residuals" in raw:
         data["meta_points"] = {"residuals": raw["residuals"]}
-    return {"parameters": {"POINT": point}, "data": data, "header": {"points": {"first_frame": int(raw["first_frame"][0])}}}
+    return {
+        "parameters": {"POINT": point},
+        "data": data,
+        "header": {"points": {"first_frame": int(raw["first_frame"][0])}},
+    }
 
 
 def _labels(c, path: Path) -> list[str]:
@@ -310,10 +361,18 @@ def read_c3d(path: str | Path, *, vertical: str = "Z", labels: list[str] | None 
     if vertical not in ("Z", "Y"):
         raise InputError(path, "vertical", f"expected 'Z' or 'Y', found {vertical!r}")
     dup = sorted({lab for lab in all_labels if all_labels.count(lab) > 1})
-    keep = list(range(len(all_labels))) if labels is None else [all_labels.index(lab) for lab in labels if lab in all_labels]
+    keep = (
+        list(range(len(all_labels)))
+        if labels is None
+        else [all_labels.index(lab) for lab in labels if lab in all_labels]
+    )
     keep = [k for k in keep if all_labels[k] not in dup] if labels is None else keep
     xyz = np.transpose(pts[:3, keep, :], (2, 1, 0)).astype(float) * UNIT_SCALE[units]
-    resid = np.transpose(c["data"]["meta_points"]["residuals"][0, keep, :], (1, 0)) if "meta_points" in c["data"] else np.zeros(xyz.shape[:2])
+    resid = (
+        np.transpose(c["data"]["meta_points"]["residuals"][0, keep, :], (1, 0))
+        if "meta_points" in c["data"]
+        else np.zeros(xyz.shape[:2])
+    )
     gap = (resid < 0) | np.all(xyz == 0.0, axis=-1) | ~finite_points(xyz)
     xyz[gap] = np.nan
     if vertical == "Z":
@@ -326,7 +385,13 @@ def read_c3d(path: str | Path, *, vertical: str = "Z", labels: list[str] | None 
         rate_hz=rate,
         time_s=(first + np.arange(n)) / rate - first / rate,
         source=str(path),
-        meta={"format": "c3d", "units": units, "vertical_axis": vertical, "lab_to_bonepose": (Z_UP_TO_Y_UP if vertical == "Z" else np.eye(3)).tolist(), "gaps": int(gap.sum())},
+        meta={
+            "format": "c3d",
+            "units": units,
+            "vertical_axis": vertical,
+            "lab_to_bonepose": (Z_UP_TO_Y_UP if vertical == "Z" else np.eye(3)).tolist(),
+            "gaps": int(gap.sum()),
+        },
     )
 
 
@@ -343,7 +408,9 @@ def read_c3d_points(path: str | Path, names: list[str]) -> dict[str, NDArray]:
     return out
 
 
-def write_c3d(path: str | Path, trial: MarkerTrial, *, vertical: str = "Z", angles: dict[str, NDArray] | None = None) -> None:
+def write_c3d(
+    path: str | Path, trial: MarkerTrial, *, vertical: str = "Z", angles: dict[str, NDArray] | None = None
+) -> None:
     """Write a trial as C3D in mm (NaN becomes a gap: residual −1); for tests and export.
 
     ``angles`` (name → (N, 3) deg) are written after the markers as points
@@ -373,7 +440,10 @@ def write_c3d(path: str | Path, trial: MarkerTrial, *, vertical: str = "Z", angl
         c.add_parameter("POINT", "ANGLE_UNITS", ["deg"])
     c["data"]["points"] = data
     resid = np.where(gap.T, -1.0, 0.0)[None, :, :]
-    c["data"]["meta_points"] = {"residuals": resid, "camera_masks": np.zeros((7, len(labels), trial.n_frames), dtype=bool)}
+    c["data"]["meta_points"] = {
+        "residuals": resid,
+        "camera_masks": np.zeros((7, len(labels), trial.n_frames), dtype=bool),
+    }
     with atomic_path(path) as tmp:
         c.write(str(tmp.with_suffix(".c3d")))
         tmp.with_suffix(".c3d").replace(tmp)

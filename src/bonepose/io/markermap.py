@@ -47,7 +47,16 @@ import yaml
 
 from bonepose.exceptions import InputError
 
-__all__ = ["SegmentMarkers", "MarkerMap", "load_markermap", "load_yaml", "markermap_from_dict", "LANDMARKS", "SIDES", "MAX_MAP_BYTES"]
+__all__ = [
+    "SegmentMarkers",
+    "MarkerMap",
+    "load_markermap",
+    "load_yaml",
+    "markermap_from_dict",
+    "LANDMARKS",
+    "SIDES",
+    "MAX_MAP_BYTES",
+]
 
 SIDES = ("right", "left")
 LANDMARKS = {
@@ -94,7 +103,9 @@ def _segment(raw: object, source: str, key: str, kind: str) -> SegmentMarkers:
         raise InputError(source, key, "expected a mapping with 'cluster' and 'landmarks'")
     unknown = set(raw) - {"cluster", "landmarks", "width_m"}
     if unknown:
-        raise InputError(source, f"{key}.{sorted(unknown)[0]}", "unknown key; expected 'cluster', 'landmarks' and 'width_m'")
+        raise InputError(
+            source, f"{key}.{sorted(unknown)[0]}", "unknown key; expected 'cluster', 'landmarks' and 'width_m'"
+        )
     width = raw.get("width_m")
     if width is not None and (not isinstance(width, (int, float)) or not 0.02 < float(width) < 0.3):
         raise InputError(source, f"{key}.width_m", f"expected a joint width in m between 0.02 and 0.3, found {width!r}")
@@ -116,7 +127,9 @@ def _segment(raw: object, source: str, key: str, kind: str) -> SegmentMarkers:
     allowed = set(required) | set(alternatives)
     extra = sorted(set(lm) - allowed)
     if extra:
-        raise InputError(source, f"{key}.landmarks.{extra[0]}", f"unknown landmark; expected {', '.join(sorted(allowed))}")
+        raise InputError(
+            source, f"{key}.landmarks.{extra[0]}", f"unknown landmark; expected {', '.join(sorted(allowed))}"
+        )
     return SegmentMarkers(cluster=tuple(cluster), landmarks=dict(lm), width_m=None if width is None else float(width))
 
 
@@ -131,7 +144,9 @@ class _StrictLoader(yaml.SafeLoader):
     def compose_node(self, parent, index):  # type: ignore[override]
         if self.check_event(yaml.AliasEvent):
             event = self.peek_event()
-            raise yaml.constructor.ConstructorError(None, None, "an alias (*name) is not allowed in a marker map", event.start_mark)
+            raise yaml.constructor.ConstructorError(
+                None, None, "an alias (*name) is not allowed in a marker map", event.start_mark
+            )
         return super().compose_node(parent, index)
 
     def construct_mapping(self, node, deep=False):  # type: ignore[override]
@@ -139,7 +154,9 @@ class _StrictLoader(yaml.SafeLoader):
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=deep)
             if key in seen:
-                raise yaml.constructor.ConstructorError(None, None, f"the key {key!r} is given twice", key_node.start_mark)
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"the key {key!r} is given twice", key_node.start_mark
+                )
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
 
@@ -209,7 +226,9 @@ def load_markermap(path: str | Path) -> MarkerMap:
     src = str(path)
     try:
         if path.stat().st_size > MAX_MAP_BYTES:
-            raise InputError(path, None, f"is {path.stat().st_size} bytes; a marker map is at most {MAX_MAP_BYTES} bytes")
+            raise InputError(
+                path, None, f"is {path.stat().st_size} bytes; a marker map is at most {MAX_MAP_BYTES} bytes"
+            )
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputError(path, None, "marker map not found") from None
@@ -237,7 +256,9 @@ def markermap_from_dict(raw: object, source: str = "<memory>") -> MarkerMap:
         raise InputError(source, None, "expected a mapping at the top level")
     unknown = set(raw) - {"name", "pelvis", "marker_diameter_m", *SIDES}
     if unknown:
-        raise InputError(source, sorted(unknown)[0], "unknown key; expected name, marker_diameter_m, pelvis, right, left")
+        raise InputError(
+            source, sorted(unknown)[0], "unknown key; expected name, marker_diameter_m, pelvis, right, left"
+        )
     diameter = raw.get("marker_diameter_m", 0.014)
     if not isinstance(diameter, (int, float)) or not 0 <= float(diameter) < 0.05:
         raise InputError(source, "marker_diameter_m", f"expected a marker diameter in m below 0.05, found {diameter!r}")
@@ -261,11 +282,22 @@ def markermap_from_dict(raw: object, source: str = "<memory>") -> MarkerMap:
     if not sides:
         raise InputError(source, "right/left", "the map needs at least one side")
     owner: dict[str, str] = {}
-    for key, seg in [("pelvis", pelvis), *((f"{side}.{k}", v) for side, segs in sides.items() for k, v in segs.items())]:
+    for key, seg in [
+        ("pelvis", pelvis),
+        *((f"{side}.{k}", v) for side, segs in sides.items() for k, v in segs.items()),
+    ]:
         for m in seg.cluster:
             if m in owner and owner[m] != key:
-                raise InputError(source, f"{key}.cluster", f"marker {m} is also on {owner[m]}; a marker moves with one segment only")
+                raise InputError(
+                    source, f"{key}.cluster", f"marker {m} is also on {owner[m]}; a marker moves with one segment only"
+                )
             owner[m] = key
     if not isinstance(raw.get("name", ""), str):
         raise InputError(source, "name", "expected a text")
-    return MarkerMap(name=str(raw.get("name", Path(source).stem)), pelvis=pelvis, sides=sides, source=source, marker_diameter_m=float(diameter))
+    return MarkerMap(
+        name=str(raw.get("name", Path(source).stem)),
+        pelvis=pelvis,
+        sides=sides,
+        source=source,
+        marker_diameter_m=float(diameter),
+    )

@@ -86,7 +86,9 @@ def load_mot_map(path: str | Path) -> MotMap:
     except (yaml.YAMLError, UnicodeDecodeError) as e:
         raise InputError(path, None, f"not YAML ({type(e).__name__})") from None
     if not isinstance(raw, dict) or not isinstance(raw.get("columns"), dict) or not raw["columns"]:
-        raise InputError(path, "columns", "expected a mapping of column names to {angle: joint.side.component, sign: ±1}")
+        raise InputError(
+            path, "columns", "expected a mapping of column names to {angle: joint.side.component, sign: ±1}"
+        )
     cols = {}
     for name, entry in raw["columns"].items():
         where = f"columns.{name}"
@@ -95,8 +97,17 @@ def load_mot_map(path: str | Path) -> MotMap:
         if not isinstance(entry, dict) or set(entry) - {"angle", "sign"} or "angle" not in entry:
             raise InputError(path, where, "expected {angle: joint.side.component} and an optional sign")
         parts = str(entry["angle"]).split(".")
-        if len(parts) != 3 or parts[0] not in _JOINTS or parts[1] not in ("right", "left") or parts[2] not in _COMPONENTS:
-            raise InputError(path, f"{where}.angle", f"is {entry['angle']!r}; expected joint.side.component with joint one of {', '.join(_JOINTS)}, side right or left, component one of {', '.join(_COMPONENTS)}")
+        if (
+            len(parts) != 3
+            or parts[0] not in _JOINTS
+            or parts[1] not in ("right", "left")
+            or parts[2] not in _COMPONENTS
+        ):
+            raise InputError(
+                path,
+                f"{where}.angle",
+                f"is {entry['angle']!r}; expected joint.side.component with joint one of {', '.join(_JOINTS)}, side right or left, component one of {', '.join(_COMPONENTS)}",
+            )
         sign = entry.get("sign", 1)
         if sign not in (1, -1):
             raise InputError(path, f"{where}.sign", f"is {sign!r}; expected 1 or -1")
@@ -117,8 +128,22 @@ def write_mot(path: str | Path, time_s: NDArray, columns: dict[str, NDArray], *,
     name = "".join(c if c.isprintable() else "?" for c in name)  # a newline in a file name must not end the header line
     names = ["time", *columns]
     data = np.column_stack([np.asarray(time_s, float), *[np.asarray(v, float) for v in columns.values()]])
-    lines = [name, "version=1", f"nRows={data.shape[0]}", f"nColumns={data.shape[1]}", "inDegrees=yes", "", "Units are S.I. units (second, meters, Newtons, ...)", "Angles are in degrees.", "", "endheader", "\t".join(names)]
-    fmt = "\t".join(["%.8f"] * data.shape[1])  # one format per row, on Python floats: a tenth of formatting numpy's one by one
+    lines = [
+        name,
+        "version=1",
+        f"nRows={data.shape[0]}",
+        f"nColumns={data.shape[1]}",
+        "inDegrees=yes",
+        "",
+        "Units are S.I. units (second, meters, Newtons, ...)",
+        "Angles are in degrees.",
+        "",
+        "endheader",
+        "\t".join(names),
+    ]
+    fmt = "\t".join(
+        ["%.8f"] * data.shape[1]
+    )  # one format per row, on Python floats: a tenth of formatting numpy's one by one
     lines += [fmt % tuple(row) for row in data.tolist()]
     with atomic_path(path) as tmp:
         tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -100,7 +100,11 @@ class OutputSet:
         targets = {self._key(out / n) for n in self.names}
         for src in inputs:
             if src is not None and self._key(Path(src)) in targets:
-                raise InputError(src, "--out", f"this input would be overwritten by an output of the same name in {out}; write the outputs elsewhere")
+                raise InputError(
+                    src,
+                    "--out",
+                    f"this input would be overwritten by an output of the same name in {out}; write the outputs elsewhere",
+                )
 
     @staticmethod
     def _key(p: Path) -> str:
@@ -120,10 +124,18 @@ class OutputSet:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(fd)
-            raise InputError(self.out, "--out", "another bonepose run is writing into this folder; wait for it or choose another --out") from None
+            raise InputError(
+                self.out,
+                "--out",
+                "another bonepose run is writing into this folder; wait for it or choose another --out",
+            ) from None
         if os.fstat(fd).st_ino != os.stat(self.lock_path).st_ino:  # the lock file was replaced meanwhile
             os.close(fd)
-            raise InputError(self.out, "--out", "another bonepose run is writing into this folder; wait for it or choose another --out")
+            raise InputError(
+                self.out,
+                "--out",
+                "another bonepose run is writing into this folder; wait for it or choose another --out",
+            )
         self._lock_fd = fd
         for stale in self.parent.glob(_STAGING.format(name=self.out.name, pid="*")):
             shutil.rmtree(stale, ignore_errors=True)

@@ -34,14 +34,27 @@ from bonepose._shared.atomic import atomic_path
 from bonepose.exceptions import InputError
 from bonepose.model import Model, Poses
 
-__all__ = ["write_poses", "read_poses", "write_markers", "read_markers", "read_model_markers", "POSE_COLUMNS", "FLAG_COLUMNS", "EXTRA_FLAG_COLUMNS"]
+__all__ = [
+    "write_poses",
+    "read_poses",
+    "write_markers",
+    "read_markers",
+    "read_model_markers",
+    "POSE_COLUMNS",
+    "FLAG_COLUMNS",
+    "EXTRA_FLAG_COLUMNS",
+]
 
-POSE_COLUMNS = ["frame", "time_s", "segment"] + [f"R{i}{j}" for i in range(1, 4) for j in range(1, 4)] + ["px", "py", "pz"]
+POSE_COLUMNS = (
+    ["frame", "time_s", "segment"] + [f"R{i}{j}" for i in range(1, 4) for j in range(1, 4)] + ["px", "py", "pz"]
+)
 FLAG_COLUMNS = ["valid", "converged", "iterations", "cost", "markers_used"]
 #: Per-frame flags only a lab trial's poses have: the marker samples gap-filled in the frame (bonepose.signal).
 EXTRA_FLAG_COLUMNS = ["markers_filled"]
 
-_PARQUET_OPTIONS = dict(compression="zstd", compression_level=3, use_dictionary=True, write_statistics=False, store_schema=False)
+_PARQUET_OPTIONS = dict(
+    compression="zstd", compression_level=3, use_dictionary=True, write_statistics=False, store_schema=False
+)
 
 
 _NUMPY_TYPES = {pa.float64(): np.float64, pa.int32(): np.int32, pa.int64(): np.int64}
@@ -120,9 +133,17 @@ def write_poses(path: str | Path, poses: Poses, time_s: NDArray, flags: dict[str
     for k, name in enumerate(("px", "py", "pz")):
         cols[name] = pf[:, k]
     if flags is not None:
-        for name in FLAG_COLUMNS + [k for k in flags if k not in FLAG_COLUMNS]:  # a lab trial's markers_filled after the standard ones
+        for name in FLAG_COLUMNS + [
+            k for k in flags if k not in FLAG_COLUMNS
+        ]:  # a lab trial's markers_filled after the standard ones
             v = np.asarray(flags[name])
-            v = v.astype(np.int64) if v.dtype.kind in "iu" else v.astype(float) if v.dtype.kind == "f" else v.astype(bool)
+            v = (
+                v.astype(np.int64)
+                if v.dtype.kind in "iu"
+                else v.astype(float)
+                if v.dtype.kind == "f"
+                else v.astype(bool)
+            )
             cols[name] = np.repeat(v, S)
     _write_table(path, _table(cols))
 
@@ -165,7 +186,9 @@ def read_model_markers(path: str | Path, model: Model) -> tuple[NDArray, NDArray
     """The markers (N, M, 3) m and times (N,) s of :func:`write_markers`, checked against the model's marker order."""
     labels, markers, time_s = read_markers(path)
     if labels != model.marker_labels:
-        raise InputError(path, "markers", f"{', '.join(labels)} differ from the model's {', '.join(model.marker_labels)}")
+        raise InputError(
+            path, "markers", f"{', '.join(labels)} differ from the model's {', '.join(model.marker_labels)}"
+        )
     return markers, time_s
 
 
@@ -177,5 +200,3 @@ def read_markers(path: str | Path) -> tuple[tuple[str, ...], NDArray, NDArray]:
     m = len(lab_all) // n
     xyz = np.column_stack([_numpy(t, c) for c in ("x_m", "y_m", "z_m")]).reshape(n, m, 3)
     return tuple(lab_all[:m]), xyz, _numpy(t, "time_s")[::m]
-
-

@@ -14,7 +14,15 @@ from numpy.typing import NDArray
 from bonepose._shared.atomic import atomic_path
 from bonepose.model import JointInfo
 
-__all__ = ["CSV_BLOCK_ROWS", "write_csv", "read_csv", "write_angles", "write_clinical_angles", "read_table", "read_angle_table"]
+__all__ = [
+    "CSV_BLOCK_ROWS",
+    "write_csv",
+    "read_csv",
+    "write_angles",
+    "write_clinical_angles",
+    "read_table",
+    "read_angle_table",
+]
 
 
 def _cell(v: object) -> str:
@@ -92,7 +100,9 @@ def read_csv(path: str | Path) -> dict[str, list[str]]:
     return {c: [r[k] for r in rows[1:]] for k, c in enumerate(names)}
 
 
-def write_angles(path: str | Path, angles: dict[str, NDArray], joints: Mapping[str, JointInfo], time_s: NDArray) -> None:
+def write_angles(
+    path: str | Path, angles: dict[str, NDArray], joints: Mapping[str, JointInfo], time_s: NDArray
+) -> None:
     """Write joint angles ({joint name: (N, 3) rad}) in the documented CSV, in degrees; ``joints`` is the model's :meth:`~bonepose.model.Model.joint_map`."""
     names = list(angles)
     n = [angles[j].shape[0] for j in names]
@@ -154,7 +164,9 @@ def read_angle_table(path: str | Path, *, side: str) -> dict[str, NDArray]:
     """Angles CSV -> {``hip``/``knee``: (N, 3) degrees} for one side."""
     t = read_csv(path)
     out: dict[str, list] = {}
-    for j, s, f, a, r in zip(t["joint"], t["side"], t["flexion_deg"], t["adduction_deg"], t["rotation_deg"], strict=True):
+    for j, s, f, a, r in zip(
+        t["joint"], t["side"], t["flexion_deg"], t["adduction_deg"], t["rotation_deg"], strict=True
+    ):
         if s == side:
             out.setdefault(j, []).append((float(f), float(a), float(r)))
     return {j: np.asarray(v) for j, v in out.items()}

@@ -68,7 +68,11 @@ def _header(path: Path) -> tuple[list[str], int]:
             try:
                 lines.append(raw.decode("utf-8").rstrip("\r\n"))
             except UnicodeDecodeError as e:
-                raise InputError(path, f"line {len(lines) + 1}", f"not a text TRC file ({e.reason} at byte {offset - len(raw) + e.start})") from None
+                raise InputError(
+                    path,
+                    f"line {len(lines) + 1}",
+                    f"not a text TRC file ({e.reason} at byte {offset - len(raw) + e.start})",
+                ) from None
     return lines, offset
 
 
@@ -148,10 +152,14 @@ def read_trc(path: str | Path) -> MarkerTrial:
     header = {k.strip(): v.strip() for k, v in zip(keys, vals, strict=False)}
     for k in ("DataRate", "NumFrames", "NumMarkers", "Units"):
         if k not in header:
-            raise InputError(path, f"header field {k}", f"missing from line 2; found {', '.join(h for h in header if h)}")
+            raise InputError(
+                path, f"header field {k}", f"missing from line 2; found {', '.join(h for h in header if h)}"
+            )
     rate = _float(header["DataRate"], path, "header field DataRate")
     if not (math.isfinite(rate) and 0 < rate <= 1e6):
-        raise InputError(path, "header field DataRate", f"expected a positive, finite rate in Hz, found {header['DataRate']!r}")
+        raise InputError(
+            path, "header field DataRate", f"expected a positive, finite rate in Hz, found {header['DataRate']!r}"
+        )
     units = header["Units"]
     if units not in UNIT_SCALE:
         raise InputError(path, "header field Units", f"expected one of {', '.join(UNIT_SCALE)}, found {units!r}")
@@ -160,7 +168,11 @@ def read_trc(path: str | Path) -> MarkerTrial:
     if n_markers < 1 or n_markers > 100_000:
         raise InputError(path, "header field NumMarkers", f"expected 1 to 100000 markers, found {n_markers}")
     if n_frames_header * (2 + 3 * n_markers) > 4 * size + 16:
-        raise InputError(path, "header field NumFrames", f"NumFrames={n_frames_header} cannot fit in a file of {size} bytes (truncated, or a wrong header)")
+        raise InputError(
+            path,
+            "header field NumFrames",
+            f"NumFrames={n_frames_header} cannot fit in a file of {size} bytes (truncated, or a wrong header)",
+        )
 
     names = lines[3].split("\t")
     if len(names) < 2 or names[0].strip() != "Frame#" or names[1].strip() != "Time":
@@ -182,11 +194,17 @@ def read_trc(path: str | Path) -> MarkerTrial:
         ok = (tabs == ncol - 1) | (tabs == ncol)
         if not ok.all():
             k = int(np.flatnonzero(~ok)[0])
-            raise InputError(path, f"line {6 + int(line_of[k])}", f"expected {ncol} columns (frame, time, 3 x {n_markers} markers), found {int(tabs[k]) + 1}")
+            raise InputError(
+                path,
+                f"line {6 + int(line_of[k])}",
+                f"expected {ncol} columns (frame, time, 3 x {n_markers} markers), found {int(tabs[k]) + 1}",
+            )
         f.seek(offset)
         time_col, cells = _parse_rows(f, tabs, ncol, path, line_of)
     if cells.shape[0] != n_frames_header:
-        raise InputError(path, "data", f"header says NumFrames={n_frames_header} but the file has {cells.shape[0]} rows (truncated?)")
+        raise InputError(
+            path, "data", f"header says NumFrames={n_frames_header} but the file has {cells.shape[0]} rows (truncated?)"
+        )
     pos = cells.reshape(cells.shape[0], n_markers, 3)
     del cells
     pos *= UNIT_SCALE[units]
@@ -260,7 +278,12 @@ def _parse_rows_arrow(data: bytes, n: int, ncol: int, trailing: bool) -> tuple[n
             io.BytesIO(data),
             read_options=pacsv.ReadOptions(column_names=names, use_threads=False),
             parse_options=pacsv.ParseOptions(delimiter="\t", ignore_empty_lines=True),
-            convert_options=pacsv.ConvertOptions(column_types={c: pa.float64() for c in names[:ncol]}, include_columns=names[:ncol], null_values=[""], strings_can_be_null=False),
+            convert_options=pacsv.ConvertOptions(
+                column_types={c: pa.float64() for c in names[:ncol]},
+                include_columns=names[:ncol],
+                null_values=[""],
+                strings_can_be_null=False,
+            ),
         )
     except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError):
         return None
@@ -295,8 +318,18 @@ def _frame_index(time_s: np.ndarray, rate: float, path: Path) -> tuple[np.ndarra
     if bad.any():
         i = max(int(np.flatnonzero(bad)[0]), 1)
         d = (time_s[i] - time_s[i - 1]) * rate
-        what = "falls back" if d < 0 else "repeats" if abs(d) < 0.5 else f"is {pos[i] - k[i]:+.2f} frames off the DataRate grid"
-        raise InputError(path, f"data row {i + 1}", f"Time {what} (row {i}: {time_s[i - 1]:.6g} s, row {i + 1}: {time_s[i]:.6g} s); expected steps of whole frames of 1/DataRate = {1 / rate:.6g} s")
+        what = (
+            "falls back"
+            if d < 0
+            else "repeats"
+            if abs(d) < 0.5
+            else f"is {pos[i] - k[i]:+.2f} frames off the DataRate grid"
+        )
+        raise InputError(
+            path,
+            f"data row {i + 1}",
+            f"Time {what} (row {i}: {time_s[i - 1]:.6g} s, row {i + 1}: {time_s[i]:.6g} s); expected steps of whole frames of 1/DataRate = {1 / rate:.6g} s",
+        )
     frames = k.astype(np.int64)
     return frames, int(frames[-1] + 1 - n)
 

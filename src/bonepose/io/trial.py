@@ -73,4 +73,6 @@ class MarkerTrial:
         keep = (self.time_s >= t0 - tol) & (self.time_s <= t1 + tol)
         if not keep.any():
             raise InputError(self.source, "time", f"no frame between {t0} s and {t1} s")
-        return MarkerTrial(self.labels, self.positions[keep], self.rate_hz, self.time_s[keep], self.source, dict(self.meta))
+        return MarkerTrial(
+            self.labels, self.positions[keep], self.rate_hz, self.time_s[keep], self.source, dict(self.meta)
+        )

@@ -49,7 +49,9 @@ def joint_widths(path: str | Path) -> dict[tuple[str, str], float]:
             if not math.isfinite(v) or v <= 0:
                 raise InputError(path, key, f"is {v:g}; expected a width in mm between {lo:g} and {hi:g}")
             if v < 1.0:
-                raise InputError(path, key, f"is {v:g}: in metres? Vicon writes mm; expected a width in mm between {lo:g} and {hi:g}")
+                raise InputError(
+                    path, key, f"is {v:g}: in metres? Vicon writes mm; expected a width in mm between {lo:g} and {hi:g}"
+                )
             if not lo <= v <= hi:
                 raise InputError(path, key, f"is {v:g} mm; expected a width in mm between {lo:g} and {hi:g}")
             out[(side, seg)] = v / 1000.0

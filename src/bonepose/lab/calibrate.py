@@ -60,7 +60,9 @@ def calibrate_functional(
     if hip.method != "functional":
         first_rule = hip
     else:
-        first_rule = HipCentre("harrington") if ("sacrum" in pl or ("psis_r" in pl and "psis_l" in pl)) else HipCentre("bell")
+        first_rule = (
+            HipCentre("harrington") if ("sacrum" in pl or ("psis_r" in pl and "psis_l" in pl)) else HipCentre("bell")
+        )
     first = calibrate(static, markermap, sides, hip=first_rule, feet=feet)
     check_determined(first, static.source)
     labels = list(first.marker_labels)
@@ -70,19 +72,42 @@ def calibrate_functional(
     idx = [movement.labels.index(m) for m in labels]
     poses = reconstruct("som", first, movement.positions[:, idx]).poses
     if ankle == "sara" and feet is None:
-        raise InputError(None, "--ankle-axis", "a functional ankle axis needs the feet (--feet ball|hinge): the foot's own markers")
-    fits = functional_centres(first, poses, hips=hip.method == "functional", knees=knee == "sara", ankles=ankle == "sara", source=movement.source)
+        raise InputError(
+            None, "--ankle-axis", "a functional ankle axis needs the feet (--feet ball|hinge): the foot's own markers"
+        )
+    fits = functional_centres(
+        first,
+        poses,
+        hips=hip.method == "functional",
+        knees=knee == "sara",
+        ankles=ankle == "sara",
+        source=movement.source,
+    )
     warnings: list[str] = []
     for (joint, side), why in fits.unfit.items():
-        _refuse_or_warn(movement.source, joint, side, f"the {side} {joint} cannot be fitted: {why}", "use a marker set with three markers per segment", fallback, warnings)
-    given: dict[str, tuple[float, float, float]] = {side: tuple(float(x) for x in c) for side, c in first.meta["hip_joint_centres_m"].items()} if hip.method != "functional" else {}  # type: ignore[misc]
+        _refuse_or_warn(
+            movement.source,
+            joint,
+            side,
+            f"the {side} {joint} cannot be fitted: {why}",
+            "use a marker set with three markers per segment",
+            fallback,
+            warnings,
+        )
+    given: dict[str, tuple[float, float, float]] = (
+        {side: tuple(float(x) for x in c) for side, c in first.meta["hip_joint_centres_m"].items()}
+        if hip.method != "functional"
+        else {}
+    )  # type: ignore[misc]
     for side, f in fits.hips.items():
         if not f.determined:
             why = (
                 f"the movement does not determine the {side} hip centre (a systematic mismatch the size of the residual, {1e3 * f.residual_m:.1f} mm, "
                 f"could move it {1e2 * f.sensitivity_m:.1f} cm; at most {1e2 * MAX_SENSITIVITY_M:g} cm is accepted: it needs hip motion in two planes)"
             )
-            _refuse_or_warn(movement.source, "hip", side, why, "give a hip star-arc trial with --functional", fallback, warnings)
+            _refuse_or_warn(
+                movement.source, "hip", side, why, "give a hip star-arc trial with --functional", fallback, warnings
+            )
             continue
         given[side] = (float(f.parent_m[0]), float(f.parent_m[1]), float(f.parent_m[2]))
     wanted = set(sides) if hip.method == "functional" else set()
@@ -101,14 +126,34 @@ def calibrate_functional(
                         f"the movement does not determine the {side} {joint}'s axis (its second-least singular value is {k.axis_ratio:.1f} times the least; "
                         f"at least {MIN_AXIS_RATIO:g} is needed: a hinge-like motion of the {joint})"
                     )
-                    _refuse_or_warn(movement.source, joint, side, why, "give a functional trial with --functional", fallback, warnings)
+                    _refuse_or_warn(
+                        movement.source,
+                        joint,
+                        side,
+                        why,
+                        "give a functional trial with --functional",
+                        fallback,
+                        warnings,
+                    )
                     continue
                 i = st.index(f"{parent}{SIDE_SUFFIX[side]}")
                 R, p = st.R[0, i], st.p[0, i]
                 axes[joint][side] = JointAxis(axis=R @ k.parent_axis, centre_m=R @ k.parent_m + p)
-    model = calibrate(static, markermap, sides, hip=HipCentre("given", given, source=movement.source), knee_axes=axes["knee"] or None, ankle_axes=axes["ankle"] or None, feet=feet)
+    model = calibrate(
+        static,
+        markermap,
+        sides,
+        hip=HipCentre("given", given, source=movement.source),
+        knee_axes=axes["knee"] or None,
+        ankle_axes=axes["ankle"] or None,
+        feet=feet,
+    )
     check_determined(model, static.source)
-    model.meta["hip_joint_centre"] = first_rule.label() if hip.method != "functional" else "SCoRE (Ehrig et al. 2006)" + (f", with {fallback.label()} where undetermined" if warnings else "")
+    model.meta["hip_joint_centre"] = (
+        first_rule.label()
+        if hip.method != "functional"
+        else "SCoRE (Ehrig et al. 2006)" + (f", with {fallback.label()} where undetermined" if warnings else "")
+    )
     model.meta["functional"] = {"trial": movement.source, **fits.summary()}
     return model, fits, warnings
 
@@ -117,7 +162,9 @@ def calibrate_functional(
 _ANATOMICAL_AXIS = {"knee": "the epicondylar axis", "ankle": "the malleolar axis"}
 
 
-def _refuse_or_warn(source: str, joint: str, side: str, why: str, hint: str, fallback: HipCentre | None, warnings: list[str]) -> None:
+def _refuse_or_warn(
+    source: str, joint: str, side: str, why: str, hint: str, fallback: HipCentre | None, warnings: list[str]
+) -> None:
     """An undetermined or unfitted functional fit of ``joint`` on ``side``: an InputError (``hint``, or --functional-fallback),
     or with a fallback a warning that names what is used instead (the fallback's hip centre, the anatomical axis)."""
     if fallback is None:

@@ -20,18 +20,50 @@ from bonepose.methods.checks import check_determined
 from bonepose.model import Model
 from bonepose.so3 import finite_points
 
-__all__ = ["reconstruct_files", "calibrate_files", "record_files", "fits_poorly", "CALIBRATION_OUTPUTS", "TrialRun", "OUTPUTS", "GAIT_OUTPUTS", "QUALITY_COLUMNS", "MARKER_WARN_RMS_MM", "MARKER_WARN_MAX_MM", "MAX_FILL_FRAMES", "MAX_ITER_LIMIT", "MAX_CHUNK_FRAMES"]
+__all__ = [
+    "reconstruct_files",
+    "calibrate_files",
+    "record_files",
+    "fits_poorly",
+    "CALIBRATION_OUTPUTS",
+    "TrialRun",
+    "OUTPUTS",
+    "GAIT_OUTPUTS",
+    "QUALITY_COLUMNS",
+    "MARKER_WARN_RMS_MM",
+    "MARKER_WARN_MAX_MM",
+    "MAX_FILL_FRAMES",
+    "MAX_ITER_LIMIT",
+    "MAX_CHUNK_FRAMES",
+]
 
 log = logging.getLogger("bonepose")
 
 #: The gait outputs (:mod:`bonepose.gait.trial`), among :data:`OUTPUTS`.
 GAIT_OUTPUTS = ("events.csv", "cycles.csv", "cycles_mean.csv", "spatiotemporal.csv", "kinematics.png", "kinematics.svg")
-OUTPUTS = ("poses.parquet", "angles.csv", "angles.mot", "recording.rrd", "summary.json", "model.json", "markers_quality.csv", *GAIT_OUTPUTS)
+OUTPUTS = (
+    "poses.parquet",
+    "angles.csv",
+    "angles.mot",
+    "recording.rrd",
+    "summary.json",
+    "model.json",
+    "markers_quality.csv",
+    *GAIT_OUTPUTS,
+)
 #: A marker is named in a warning when its residual's RMS or its largest value passes these (mm).
 MARKER_WARN_RMS_MM = 20.0
 MARKER_WARN_MAX_MM = 50.0
 #: ``markers_quality.csv``'s columns.
-QUALITY_COLUMNS = ("marker", "segment", "residual_rms_mm", "residual_max_mm", "frames_outlier", "frames_missing", "frames_filled")
+QUALITY_COLUMNS = (
+    "marker",
+    "segment",
+    "residual_rms_mm",
+    "residual_max_mm",
+    "frames_outlier",
+    "frames_missing",
+    "frames_filled",
+)
 
 
 @dataclass
@@ -65,7 +97,9 @@ def _check_model_options(side: str, feet: str | None, vertical: str | None) -> N
         raise InputError(None, "--vertical", f"expected Z or Y, got {vertical!r}")
 
 
-def _check_ranges(method: str, side: str, feet: str | None, vertical: str | None, weighting: str, max_iter: int, chunk_frames: int) -> None:
+def _check_ranges(
+    method: str, side: str, feet: str | None, vertical: str | None, weighting: str, max_iter: int, chunk_frames: int
+) -> None:
     from bonepose.methods.gom.options import WEIGHTINGS
     from bonepose.methods.registry import method_names
 
@@ -76,7 +110,9 @@ def _check_ranges(method: str, side: str, feet: str | None, vertical: str | None
     if not isinstance(max_iter, int) or not 1 <= max_iter <= MAX_ITER_LIMIT:
         raise InputError(None, "--max-iter", f"expected a whole number from 1 to {MAX_ITER_LIMIT}, got {max_iter!r}")
     if not isinstance(chunk_frames, int) or not 1 <= chunk_frames <= MAX_CHUNK_FRAMES:
-        raise InputError(None, "--chunk-frames", f"expected a whole number from 1 to {MAX_CHUNK_FRAMES}, got {chunk_frames!r}")
+        raise InputError(
+            None, "--chunk-frames", f"expected a whole number from 1 to {MAX_CHUNK_FRAMES}, got {chunk_frames!r}"
+        )
 
 
 def _json_safe(x):
@@ -99,48 +135,77 @@ def _quality(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> tupl
     seg = model.marker_segment
     present = finite_points(mk)
     undetermined = ~finite_points(rec.poses.p)  # (N, S)
-    with np.errstate(all="ignore"), warnings.catch_warnings():  # a marker never seen: its NaN is reported, numpy's warning is noise
+    with (
+        np.errstate(all="ignore"),
+        warnings.catch_warnings(),
+    ):  # a marker never seen: its NaN is reported, numpy's warning is noise
         warnings.simplefilter("ignore", RuntimeWarning)
         rms = {s.name: float(1000 * np.sqrt(np.nanmean(r[:, seg == i] ** 2))) for i, s in enumerate(model.segments)}
         per_marker = {
-            lab: {"residual_rms_mm": float(1000 * np.sqrt(np.nanmean(r[:, k] ** 2))), "residual_max_mm": float(1000 * np.nanmax(r[:, k])) if np.isfinite(r[:, k]).any() else math.nan, "frames_missing": int(np.sum(~present[:, k]))}
+            lab: {
+                "residual_rms_mm": float(1000 * np.sqrt(np.nanmean(r[:, k] ** 2))),
+                "residual_max_mm": float(1000 * np.nanmax(r[:, k])) if np.isfinite(r[:, k]).any() else math.nan,
+                "frames_missing": int(np.sum(~present[:, k])),
+            }
             for k, lab in enumerate(model.marker_labels)
         }
     blocks = {
         "residual_rms_mm": rms,
         "frames_implausible_fit": int(bad_fit.sum()),
-        "frames_undetermined_per_segment": {s.name: int(undetermined[:, i].sum()) for i, s in enumerate(model.segments)},
+        "frames_undetermined_per_segment": {
+            s.name: int(undetermined[:, i].sum()) for i, s in enumerate(model.segments)
+        },
         "markers": per_marker,
         "missing_frames_per_marker": {lab: v["frames_missing"] for lab, v in per_marker.items()},
     }
     return blocks, bad_fit
 
 
-def _quality_table(model: Model, per_marker: dict[str, dict], outliers: NDArray[np.bool_], filled: NDArray[np.bool_]) -> dict[str, list]:
+def _quality_table(
+    model: Model, per_marker: dict[str, dict], outliers: NDArray[np.bool_], filled: NDArray[np.bool_]
+) -> dict[str, list]:
     """``markers_quality.csv``: per marker (:data:`QUALITY_COLUMNS`), its segment, its residual's RMS and largest value (mm), and its
     frames flagged as outliers, missing and filled."""
     seg = model.marker_segment
     out: dict[str, list] = {c: [] for c in QUALITY_COLUMNS}
     for k, lab in enumerate(model.marker_labels):
         q = per_marker[lab]
-        row = (lab, model.names[seg[k]], q["residual_rms_mm"], q["residual_max_mm"], int(outliers[:, k].sum()), q["frames_missing"], int(filled[:, k].sum()))
+        row = (
+            lab,
+            model.names[seg[k]],
+            q["residual_rms_mm"],
+            q["residual_max_mm"],
+            int(outliers[:, k].sum()),
+            q["frames_missing"],
+            int(filled[:, k].sum()),
+        )
         for c, v in zip(QUALITY_COLUMNS, row, strict=True):
             out[c].append(v)
     return out
 
 
-def _gom_with_outlier_rule(model: Model, mk: NDArray[np.float64], options, chunk_frames: int) -> tuple[Reconstruction, NDArray[np.bool_]]:
+def _gom_with_outlier_rule(
+    model: Model, mk: NDArray[np.float64], options, chunk_frames: int
+) -> tuple[Reconstruction, NDArray[np.bool_]]:
     """GOM, then the outlier rule (:func:`bonepose.methods.quality.marker_outliers`): outliers dropped, the trial solved again."""
     from bonepose.methods import gom
     from bonepose.methods.quality import marker_outliers, residuals
 
     def solve(m: NDArray[np.float64]) -> Reconstruction:
-        return gom.reconstruct_chunked(model, m, options, chunk_frames=chunk_frames, progress=lambda done, total: log.info("  %d/%d frames", done, total))
+        return gom.reconstruct_chunked(
+            model,
+            m,
+            options,
+            chunk_frames=chunk_frames,
+            progress=lambda done, total: log.info("  %d/%d frames", done, total),
+        )
 
     rec = solve(mk)
     out = marker_outliers(residuals(model, rec.poses, mk))
     if out.any():
-        log.info("  %d marker samples are outliers (residual above the rule's limit): dropped, solving again", int(out.sum()))
+        log.info(
+            "  %d marker samples are outliers (residual above the rule's limit): dropped, solving again", int(out.sum())
+        )
         rec = solve(np.where(out[..., None], np.nan, mk))
     return rec, out
 
@@ -157,23 +222,45 @@ def _determined(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> N
     return und
 
 
-def _check_calibration_options(hip: HipCentre, knee: str, ankle: str, feet: str | None, functional: Path | None, functional_fallback: str | None) -> bool:
+def _check_calibration_options(
+    hip: HipCentre, knee: str, ankle: str, feet: str | None, functional: Path | None, functional_fallback: str | None
+) -> bool:
     """Refuse, by option, calibration options that do not go together; whether a functional trial is wanted."""
     if knee not in KNEE_AXES:
         raise InputError(None, "--knee-axis", f"expected one of {', '.join(KNEE_AXES)}, got {knee!r}")
     if ankle not in ANKLE_AXES:
         raise InputError(None, "--ankle-axis", f"expected one of {', '.join(ANKLE_AXES)}, got {ankle!r}")
     if ankle == "sara" and feet is None:
-        raise InputError(None, "--ankle-axis", "a functional ankle axis needs the feet (--feet ball|hinge): the foot's own markers")
+        raise InputError(
+            None, "--ankle-axis", "a functional ankle axis needs the feet (--feet ball|hinge): the foot's own markers"
+        )
     if functional_fallback is not None and functional_fallback not in REGRESSIONS:
-        raise InputError(None, "--functional-fallback", f"expected one of {', '.join(REGRESSIONS)}, got {functional_fallback!r}")
+        raise InputError(
+            None, "--functional-fallback", f"expected one of {', '.join(REGRESSIONS)}, got {functional_fallback!r}"
+        )
     functional_wanted = hip.method == "functional" or knee == "sara" or ankle == "sara"
     if functional is not None and not functional_wanted:
-        raise InputError(None, "--functional", "a functional trial is used only with --hip-centre functional, --knee-axis sara or --ankle-axis sara")
+        raise InputError(
+            None,
+            "--functional",
+            "a functional trial is used only with --hip-centre functional, --knee-axis sara or --ankle-axis sara",
+        )
     return functional_wanted
 
 
-def _calibrate(st, mmap, sides: tuple[str, ...], moving, *, feet: str | None, hip: HipCentre, knee: str, ankle: str, functional_fallback: str | None, functional_wanted: bool) -> tuple[Model, list[str]]:
+def _calibrate(
+    st,
+    mmap,
+    sides: tuple[str, ...],
+    moving,
+    *,
+    feet: str | None,
+    hip: HipCentre,
+    knee: str,
+    ankle: str,
+    functional_fallback: str | None,
+    functional_wanted: bool,
+) -> tuple[Model, list[str]]:
     """The model of static trial ``st``, its joint centres from ``moving`` (a MarkerTrial) where functional ones are wanted; and the centres' warnings."""
     from bonepose.calibration.static import calibrate
 
@@ -181,7 +268,9 @@ def _calibrate(st, mmap, sides: tuple[str, ...], moving, *, feet: str | None, hi
         from bonepose.lab.calibrate import calibrate_functional
 
         fallback = HipCentre(functional_fallback) if functional_fallback else None
-        model, _, warnings = calibrate_functional(st, mmap, sides, moving, hip=hip, knee=knee, fallback=fallback, feet=feet, ankle=ankle)
+        model, _, warnings = calibrate_functional(
+            st, mmap, sides, moving, hip=hip, knee=knee, fallback=fallback, feet=feet, ankle=ankle
+        )
         return model, warnings
     model = calibrate(st, mmap, sides, feet=feet, hip=hip)
     check_determined(model, st.source)
@@ -225,7 +314,11 @@ def calibrate_files(
     _check_model_options(side, feet, vertical)
     functional_wanted = _check_calibration_options(hip, knee, ankle, feet, functional, functional_fallback)
     if functional_wanted and functional is None:
-        raise InputError(None, "--functional", "a functional hip centre, knee or ankle axis is fitted to a functional trial; give one")
+        raise InputError(
+            None,
+            "--functional",
+            "a functional hip centre, knee or ankle axis is fitted to a functional trial; give one",
+        )
     static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
     markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
     vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
@@ -238,7 +331,18 @@ def calibrate_files(
 
         mmap = mmap.with_widths(joint_widths(vsk))
     moving = read_trial(functional, vertical=vertical) if functional else None
-    model, warnings = _calibrate(read_trial(static, vertical=vertical), mmap, sides_of(side), moving, feet=feet, hip=hip, knee=knee, ankle=ankle, functional_fallback=functional_fallback, functional_wanted=functional_wanted)
+    model, warnings = _calibrate(
+        read_trial(static, vertical=vertical),
+        mmap,
+        sides_of(side),
+        moving,
+        feet=feet,
+        hip=hip,
+        knee=knee,
+        ankle=ankle,
+        functional_fallback=functional_fallback,
+        functional_wanted=functional_wanted,
+    )
     info = {
         "static": str(static),
         "marker_map": mmap.name,
@@ -277,7 +381,11 @@ def _load_model(path: Path) -> Model:
     try:
         return Model.load(path)
     except (ValueError, KeyError, TypeError, IndexError, AttributeError) as e:
-        raise InputError(path, "model", f"not a bonepose model.json ({type(e).__name__}: {str(e)[:120]}); write one with bonepose.lab.pipeline.calibrate_files") from None
+        raise InputError(
+            path,
+            "model",
+            f"not a bonepose model.json ({type(e).__name__}: {str(e)[:120]}); write one with bonepose.lab.pipeline.calibrate_files",
+        ) from None
 
 
 def _model_sides(model: Model) -> str:
@@ -400,20 +508,46 @@ def reconstruct_files(
         from bonepose.model import sides_of
 
         if (static is None) == (calibrated is None):
-            raise InputError(None, "--static", "give a static trial to calibrate on, or a calibrated model, not both" if static is not None else "a static trial (or a calibrated model) is required")
+            raise InputError(
+                None,
+                "--static",
+                "give a static trial to calibrate on, or a calibrated model, not both"
+                if static is not None
+                else "a static trial (or a calibrated model) is required",
+            )
         if calibrated is not None:
-            given = [name for name, v in (("--hip-centre", hip), ("--knee-axis", knee != "epicondyles"), ("--ankle-axis", ankle != "malleoli"), ("--functional", functional), ("--functional-fallback", functional_fallback), ("--vsk", vsk), ("--feet", feet)) if v]
+            given = [
+                name
+                for name, v in (
+                    ("--hip-centre", hip),
+                    ("--knee-axis", knee != "epicondyles"),
+                    ("--ankle-axis", ankle != "malleoli"),
+                    ("--functional", functional),
+                    ("--functional-fallback", functional_fallback),
+                    ("--vsk", vsk),
+                    ("--feet", feet),
+                )
+                if v
+            ]
             if given:
-                raise InputError(calibrated, given[0], "is a calibration option; the calibrated model already holds its calibration")
+                raise InputError(
+                    calibrated, given[0], "is a calibration option; the calibrated model already holds its calibration"
+                )
             if method == "gom_sc":
-                raise InputError(calibrated, "--method", "gom_sc calibrates its own joint centres from the static trial's model; give the static trial")
+                raise InputError(
+                    calibrated,
+                    "--method",
+                    "gom_sc calibrates its own joint centres from the static trial's model; give the static trial",
+                )
         hip = hip if hip is not None else HipCentre("harrington")
         _check_ranges(method, side or "both", feet, vertical, weighting, max_iter, chunk_frames)
         functional_wanted = _check_calibration_options(hip, knee, ankle, feet, functional, functional_fallback)
         if gom_sc_centres is not None and method != "gom_sc":
             raise InputError(None, "--gom-sc-centres", "used only with --method gom_sc")
         if fill_gaps is not None and (not isinstance(fill_gaps, int) or not 1 <= fill_gaps <= MAX_FILL_FRAMES):
-            raise InputError(None, "--fill-gaps", f"expected a whole number of frames from 1 to {MAX_FILL_FRAMES}, got {fill_gaps!r}")
+            raise InputError(
+                None, "--fill-gaps", f"expected a whole number of frames from 1 to {MAX_FILL_FRAMES}, got {fill_gaps!r}"
+            )
         if events not in EVENT_SOURCES:
             raise InputError(None, "--events", f"expected one of {', '.join(EVENT_SOURCES)}, got {events!r}")
         if progression != "auto":
@@ -421,13 +555,19 @@ def reconstruct_files(
 
             parse_direction(progression)
         static = check_input_file(static, "static trial", MAX_TRIAL_BYTES) if static is not None else None
-        calibrated = check_input_file(calibrated, "calibrated model", MAX_TEXT_BYTES) if calibrated is not None else None
+        calibrated = (
+            check_input_file(calibrated, "calibrated model", MAX_TEXT_BYTES) if calibrated is not None else None
+        )
         trial = check_input_file(trial, "movement trial", MAX_TRIAL_BYTES)
         grf = check_input_file(grf, "GRF file", MAX_TRIAL_BYTES) if grf else None
         if events == "c3d" and trial.suffix.lower() != ".c3d":
             raise InputError(trial, "--events", "c3d events asked for, but the trial is not a C3D")
         if events == "force_plate" and grf is None and trial.suffix.lower() != ".c3d":
-            raise InputError(trial, "--events", "force_plate events asked for, but the trial is not a C3D (with its plates) and no --grf is given")
+            raise InputError(
+                trial,
+                "--events",
+                "force_plate events asked for, but the trial is not a C3D (with its plates) and no --grf is given",
+            )
         mot_map = check_input_file(mot_map, "mot map", MAX_TEXT_BYTES) if mot_map else None
         normative = check_input_file(normative, "normative band", MAX_TEXT_BYTES) if normative else None
         if normative is not None and not report:
@@ -435,7 +575,9 @@ def reconstruct_files(
         functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
         markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
         vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
-        names = tuple(f for f in OUTPUTS if (report or not f.startswith("kinematics.")) and (record or f != "recording.rrd"))
+        names = tuple(
+            f for f in OUTPUTS if (report or not f.startswith("kinematics.")) and (record or f != "recording.rrd")
+        )
         outputs = OutputSet(out, names + (("markers.parquet",) if keep_markers else ()))
         outputs.check([static, calibrated, trial, markers, vsk, functional, grf, mot_map, normative])
         columns_map = load_mot_map(mot_map) if mot_map else GAIT2354
@@ -466,30 +608,64 @@ def reconstruct_files(
             from bonepose.signal import FILTER_ORDER, lowpass_markers
 
             tr.positions, unfiltered = lowpass_markers(tr.positions, tr.rate_hz, filter_hz)
-            log.info("low-passed the markers at %g Hz (Butterworth, order %d, forward and backward)", filter_hz, FILTER_ORDER)
+            log.info(
+                "low-passed the markers at %g Hz (Butterworth, order %d, forward and backward)", filter_hz, FILTER_ORDER
+            )
         centre_warnings: list[str] = []
         if subject is not None:
             model = subject
-            log.info("the model of %s (%d markers; hip centres: %s; knee axes: %s)", calibrated, len(model.marker_labels), model.meta["hip_joint_centre"], model.meta["knee_axis"])
+            log.info(
+                "the model of %s (%d markers; hip centres: %s; knee axes: %s)",
+                calibrated,
+                len(model.marker_labels),
+                model.meta["hip_joint_centre"],
+                model.meta["knee_axis"],
+            )
         else:
             moving = (read_trial(functional, vertical=vertical) if functional else tr) if functional_wanted else None
             st = read_trial(static, vertical=vertical)
-            model, centre_warnings = _calibrate(st, mmap, sides, moving, feet=feet, hip=hip, knee=knee, ankle=ankle, functional_fallback=functional_fallback, functional_wanted=functional_wanted)
+            model, centre_warnings = _calibrate(
+                st,
+                mmap,
+                sides,
+                moving,
+                feet=feet,
+                hip=hip,
+                knee=knee,
+                ankle=ankle,
+                functional_fallback=functional_fallback,
+                functional_wanted=functional_wanted,
+            )
             del moving, st
-            log.info("calibrated %s from %s (%d markers; hip centres: %s; knee axes: %s)", ", ".join(model.names), static, len(model.marker_labels), model.meta["hip_joint_centre"], model.meta["knee_axis"])
+            log.info(
+                "calibrated %s from %s (%d markers; hip centres: %s; knee axes: %s)",
+                ", ".join(model.names),
+                static,
+                len(model.marker_labels),
+                model.meta["hip_joint_centre"],
+                model.meta["knee_axis"],
+            )
         mk = np.ascontiguousarray(tr.select(list(model.marker_labels), what="movement-trial marker"))
         filled = filled_all[:, [tr.labels.index(lab) for lab in model.marker_labels]]
         del filled_all
         gm = gait_markers(tr, mmap, sides)
-        tr.positions = np.empty((0, *tr.positions.shape[1:]))  # the markers the model does not use are not needed again: free them
+        tr.positions = np.empty(
+            (0, *tr.positions.shape[1:])
+        )  # the markers the model does not use are not needed again: free them
         check_clusters(model, method, str(markers))
         n = mk.shape[0]
         present = finite_points(mk)
         if not present.any():
-            raise InputError(trial, "markers", f"none of the model's {len(model.marker_labels)} markers has a position in any frame")
+            raise InputError(
+                trial, "markers", f"none of the model's {len(model.marker_labels)} markers has a position in any frame"
+            )
         pelvis = model.marker_segment == 0
         if not present[:, pelvis].any():
-            raise InputError(trial, "pelvis markers", f"{', '.join(model.segments[0].markers)} have no position in any frame; the pelvis carries every other segment")
+            raise InputError(
+                trial,
+                "pelvis markers",
+                f"{', '.join(model.segments[0].markers)} have no position in any frame; the pelvis carries every other segment",
+            )
         log.info("reconstructing %d frames of %s with %s", n, trial, spec(method).label)
         options = gom.GomOptions(weighting=weighting, max_iter=max_iter)
         outliers = np.zeros(mk.shape[:2], dtype=bool)
@@ -500,7 +676,11 @@ def reconstruct_files(
 
             prior = CentrePrior(joints=gom_sc_centres or ("hip",))
             if "ankle" in prior.joints and feet == "hinge":
-                raise InputError(None, "--gom-sc-centres", "gom_sc estimates the centres of ball joints; with --feet hinge leave out the ankle")
+                raise InputError(
+                    None,
+                    "--gom-sc-centres",
+                    "gom_sc estimates the centres of ball joints; with --feet hinge leave out the ankle",
+                )
             rec, _ = self_calibrate(model, mk, options, prior)
         else:
             rec = run_method(method, model, mk, options)
@@ -510,10 +690,27 @@ def reconstruct_files(
         quality, bad_fit = _quality(model, rec, np.where(outliers[..., None], np.nan, mk))
         rec.converged &= ~bad_fit & np.isfinite(rec.cost)
         flagged = ~rec.valid | ~rec.converged | outliers.any(axis=1)
-        flags = {"valid": rec.valid, "converged": rec.converged, "iterations": rec.iterations, "cost": rec.cost, "markers_used": rec.markers_used, "markers_filled": filled.sum(axis=1)}
+        flags = {
+            "valid": rec.valid,
+            "converged": rec.converged,
+            "iterations": rec.iterations,
+            "cost": rec.cost,
+            "markers_used": rec.markers_used,
+            "markers_filled": filled.sum(axis=1),
+        }
         posed = np.all(np.isfinite(rec.poses.p), axis=(1, 2)) & rec.converged
         gait = gait_outputs(
-            model, rec.poses, tr.time_s, tr.rate_hz, gm, posed=posed, trial_path=trial, trial_meta=tr.meta, progression=progression, grf=grf, events=events
+            model,
+            rec.poses,
+            tr.time_s,
+            tr.rate_hz,
+            gm,
+            posed=posed,
+            trial_path=trial,
+            trial_meta=tr.meta,
+            progression=progression,
+            grf=grf,
+            events=events,
         )
         summary = {
             "method": method,
@@ -551,14 +748,36 @@ def reconstruct_files(
             toe_off = {sd: st["stance_pct"][k] for k, sd in enumerate(st["side"])}
             if figure is not None:
                 title = f"{trial.name}: {spec(method).label}, mean ± SD over each side's cycles"
-                figure.submit("bonepose.viz.kinematics:write_kinematics", stage / "kinematics", gait.tables["cycles_mean.csv"], toe_off, title=title, normative=band, spatiotemporal=st)
+                figure.submit(
+                    "bonepose.viz.kinematics:write_kinematics",
+                    stage / "kinematics",
+                    gait.tables["cycles_mean.csv"],
+                    toe_off,
+                    title=title,
+                    normative=band,
+                    spatiotemporal=st,
+                )
             if recording is not None:
                 from bonepose.viz.recording import MethodResult
 
-                recording.submit("bonepose.viz.recording:record_trial", stage / "recording.rrd", recording_id=trial.stem, model=model, time_s=tr.time_s, measured_markers=mk, methods={method: MethodResult(rec.poses, flags)}, clinical_deg={k: np.degrees(v) for k, v in gait.angles.items()})
+                recording.submit(
+                    "bonepose.viz.recording:record_trial",
+                    stage / "recording.rrd",
+                    recording_id=trial.stem,
+                    model=model,
+                    time_s=tr.time_s,
+                    measured_markers=mk,
+                    methods={method: MethodResult(rec.poses, flags)},
+                    clinical_deg={k: np.degrees(v) for k, v in gait.angles.items()},
+                )
             write_poses(stage / "poses.parquet", rec.poses, tr.time_s, flags)
             write_clinical_angles(stage / "angles.csv", gait.angles, tr.time_s)
-            write_mot(stage / "angles.mot", tr.time_s, mapped_columns(gait.angles, columns_map), name=f"bonepose {method} {trial.name}")
+            write_mot(
+                stage / "angles.mot",
+                tr.time_s,
+                mapped_columns(gait.angles, columns_map),
+                name=f"bonepose {method} {trial.name}",
+            )
             for name, table in gait.tables.items():
                 write_csv(stage / name, table)
             write_csv(stage / "markers_quality.csv", _quality_table(model, quality["markers"], outliers, filled))
@@ -570,7 +789,13 @@ def reconstruct_files(
                 if job is not None:
                     job.wait()
             outputs.commit()
-        log.info("wrote %s into %s: %d/%d frames converged", ", ".join(outputs.names), outputs.out, summary["frames_converged"], n)
+        log.info(
+            "wrote %s into %s: %d/%d frames converged",
+            ", ".join(outputs.names),
+            outputs.out,
+            summary["frames_converged"],
+            n,
+        )
         _warn(summary, max_iter)
         return TrialRun(model=model, reconstruction=rec, time_s=tr.time_s, summary=summary, events=gait.events)
     finally:
@@ -602,7 +827,15 @@ def record_files(folder: Path, out: Path) -> None:
     comps = np.column_stack([np.asarray(t[c], dtype=float) for c in ("sagittal_deg", "frontal_deg", "transverse_deg")])
     for k in range(0, len(t["joint"]), n):
         clinical[(str(t["joint"][k]), str(t["side"][k]))] = comps[k : k + n]
-    record_trial(out, recording_id=Path(summary["trial"]).stem, model=model, time_s=time_s, measured_markers=markers, methods={summary["method"]: MethodResult(poses, flags)}, clinical_deg=clinical)
+    record_trial(
+        out,
+        recording_id=Path(summary["trial"]).stem,
+        model=model,
+        time_s=time_s,
+        measured_markers=markers,
+        methods={summary["method"]: MethodResult(poses, flags)},
+        clinical_deg=clinical,
+    )
 
 
 def fits_poorly(marker: dict) -> bool:
@@ -619,18 +852,36 @@ def _warn(summary: dict, max_iter: int) -> None:
         )
     if summary["frames_undetermined"]:
         segs = ", ".join(f"{k} {v}" for k, v in summary["frames_undetermined_per_segment"].items() if v)
-        log.warning("warning: %d frames have segments that their markers do not determine (NaN, not filled): %s", summary["frames_undetermined"], segs)
+        log.warning(
+            "warning: %d frames have segments that their markers do not determine (NaN, not filled): %s",
+            summary["frames_undetermined"],
+            segs,
+        )
     if summary["frames_with_outliers"]:
         worst = sorted(((v, k) for k, v in summary["outliers_per_marker"].items() if v), reverse=True)[:3]
-        log.warning("warning: %d frames had outlying markers, dropped and solved again: %s", summary["frames_with_outliers"], ", ".join(f"{k} ({v} frames)" for v, k in worst))
-    poor = sorted(((v["residual_rms_mm"], k, v["residual_max_mm"]) for k, v in summary.get("markers", {}).items() if fits_poorly(v)), reverse=True)
+        log.warning(
+            "warning: %d frames had outlying markers, dropped and solved again: %s",
+            summary["frames_with_outliers"],
+            ", ".join(f"{k} ({v} frames)" for v, k in worst),
+        )
+    poor = sorted(
+        (
+            (v["residual_rms_mm"], k, v["residual_max_mm"])
+            for k, v in summary.get("markers", {}).items()
+            if fits_poorly(v)
+        ),
+        reverse=True,
+    )
     if poor:
         log.warning(
             "warning: %d markers fit poorly (residual RMS above %g mm or max above %g mm), worst first: %s; see markers_quality.csv",
             len(poor), MARKER_WARN_RMS_MM, MARKER_WARN_MAX_MM, ", ".join(f"{k} (RMS {r:.0f} mm, max {m:.0f} mm)" for r, k, m in poor[:3]),
         )  # fmt: skip
     if summary["frames_implausible_fit"]:
-        log.warning("warning: %d frames fit implausibly (residual RMS above 5 cm): flagged as not converged", summary["frames_implausible_fit"])
+        log.warning(
+            "warning: %d frames fit implausibly (residual RMS above 5 cm): flagged as not converged",
+            summary["frames_implausible_fit"],
+        )
     for msg in summary.get("joint_centres", {}).get("warnings", []):
         log.warning("warning: %s", msg)
     for msg in summary.get("gait_warnings", []):

@@ -77,7 +77,10 @@ class Reconstruction:
             cost=self.cost[sl],
             initial_cost=self.initial_cost[sl],
             markers_used=self.markers_used[sl],
-            extra={k: v[sl] if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n else v for k, v in self.extra.items()},
+            extra={
+                k: v[sl] if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n else v
+                for k, v in self.extra.items()
+            },
             model=self.model,
         )
 

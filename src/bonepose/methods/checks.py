@@ -54,7 +54,11 @@ def check_determined(model: Model, source: str) -> None:
     und = undetermined_segments(model, np.ones((1, len(model.marker_labels)), dtype=bool))[0]
     for i in np.flatnonzero(und):
         s = model.segments[i]
-        raise InputError(source, f"segment {s.name}", f"its {len(s.markers)} cluster marker(s) {', '.join(s.markers)} cannot place it, even through its joints: add markers to it or to its neighbours")
+        raise InputError(
+            source,
+            f"segment {s.name}",
+            f"its {len(s.markers)} cluster marker(s) {', '.join(s.markers)} cannot place it, even through its joints: add markers to it or to its neighbours",
+        )
 
 
 #: Relative eigenvalue below which a direction of the coordinates counts as free.
@@ -77,7 +81,9 @@ def undetermined_segments(model: Model, present: NDArray[np.bool_]) -> NDArray[n
     full = np.ones(len(model.marker_labels), dtype=bool)
     pats = np.vstack([patterns, full[None]])
     y = np.where(pats[..., None], x[None], np.nan)
-    qq = Coordinates(root_position=np.zeros((len(pats), 3)), rotations=np.broadcast_to(np.eye(3), (len(pats), S, 3, 3)).copy())
+    qq = Coordinates(
+        root_position=np.zeros((len(pats), 3)), rotations=np.broadcast_to(np.eye(3), (len(pats), S, 3, 3)).copy()
+    )
     H, _, _ = problem.normal_equations(qq, y, np.ones(pats.shape))
     lam, vec = np.linalg.eigh(H)
     scale = lam[-1, -1]
@@ -113,7 +119,15 @@ def check_clusters(model: Model, method: str, source: str = "marker map") -> Non
     label = spec(method).label
     for s in model.segments:
         if len(s.markers) < 3:
-            raise InputError(source, f"segment {s.name}", f"has {len(s.markers)} cluster markers; {label} needs 3 per segment (GOM does not: use --method gom)")
+            raise InputError(
+                source,
+                f"segment {s.name}",
+                f"has {len(s.markers)} cluster markers; {label} needs 3 per segment (GOM does not: use --method gom)",
+            )
         sv = s.cluster_spread()
         if sv[1] < 1e-3 * sv[0]:
-            raise InputError(source, f"segment {s.name}", f"its cluster markers {', '.join(s.markers)} are collinear; {label} cannot define a frame from them (GOM can)")
+            raise InputError(
+                source,
+                f"segment {s.name}",
+                f"its cluster markers {', '.join(s.markers)} are collinear; {label} cannot define a frame from them (GOM can)",
+            )

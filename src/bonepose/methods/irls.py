@@ -48,7 +48,9 @@ SCALE_FLOOR_M = 1e-3
 ROUNDS = 200
 
 
-def reconstruct_irls(model: Model, markers: Array, options: gom.GomOptions = gom.GomOptions(), rounds: int = ROUNDS) -> Reconstruction:
+def reconstruct_irls(
+    model: Model, markers: Array, options: gom.GomOptions = gom.GomOptions(), rounds: int = ROUNDS
+) -> Reconstruction:
     """GOM with per-marker weights re-estimated by robust IRLS from its residuals (see the module)."""
     return irls_many(model, [markers], options, rounds)[0]
 
@@ -56,14 +58,18 @@ def reconstruct_irls(model: Model, markers: Array, options: gom.GomOptions = gom
 def irls_weights(r: Array, present: NDArray) -> Array:
     """Robust IRLS weights (N, M) from one trial's residual norms r (N, M) in m."""
     r2 = r * r
-    s2 = np.median(r2, axis=0) if present.all() else np.nanmedian(np.where(present, r2, np.nan), axis=0)  # (M,) robust per-marker variance
+    s2 = (
+        np.median(r2, axis=0) if present.all() else np.nanmedian(np.where(present, r2, np.nan), axis=0)
+    )  # (M,) robust per-marker variance
     s2 = np.where(np.isfinite(s2), np.maximum(s2, SCALE_FLOOR_M**2), np.nanmax(s2))
     u = np.where(present, r, 0.0) / (CAUCHY_C * np.sqrt(s2))
     w = (1.0 / s2)[None, :] / (1.0 + u * u)
     return w / w.max(axis=1, keepdims=True)
 
 
-def irls_many(model: Model, trials: list[Array], options: gom.GomOptions = gom.GomOptions(), rounds: int = ROUNDS) -> list[Reconstruction]:
+def irls_many(
+    model: Model, trials: list[Array], options: gom.GomOptions = gom.GomOptions(), rounds: int = ROUNDS
+) -> list[Reconstruction]:
     """:func:`reconstruct_irls` on several trials, every round one batched solve over the trials still moving.
 
     A trial stops when none of its weights changes by more than 1e-3, so
@@ -122,5 +128,3 @@ def irls_many(model: Model, trials: list[Array], options: gom.GomOptions = gom.G
         rec.extra["irls_settled"] = np.array([not moving[k]])
         out.append(rec)
     return out
-
-

@@ -50,7 +50,9 @@ def residuals(model: Model, poses, markers: NDArray[np.float64]) -> NDArray[np.f
 
 def marker_outliers(r: NDArray[np.float64]) -> NDArray[np.bool_]:
     """(N, M) True where a residual (N, M) m is an outlier by the rule of the module."""
-    with warnings.catch_warnings():  # a marker never seen has no median: numpy's warning is noise, its count is reported
+    with (
+        warnings.catch_warnings()
+    ):  # a marker never seen has no median: numpy's warning is noise, its count is reported
         warnings.simplefilter("ignore", RuntimeWarning)
         mad = np.nanmedian(np.abs(r), axis=0)
     scale = np.where(np.isfinite(mad), 1.4826 * mad, 0.0)

@@ -35,7 +35,9 @@ def _options(name: str, options: Any, kwargs: dict[str, Any]) -> Any:
     return options
 
 
-def reconstruct(method: str, model: Model, markers: NDArray[np.float64], options: Any = None, **kwargs: Any) -> Reconstruction:
+def reconstruct(
+    method: str, model: Model, markers: NDArray[np.float64], options: Any = None, **kwargs: Any
+) -> Reconstruction:
     """Run the named method on one trial; ``options`` (or their fields as keywords) go to methods that take them.
 
     Examples
@@ -53,7 +55,9 @@ def reconstruct(method: str, model: Model, markers: NDArray[np.float64], options
     return reconstruct_trials(method, model, [markers], options, **kwargs)[0]
 
 
-def reconstruct_trials(method: str, model: Model, trials: list[NDArray[np.float64]], options: Any = None, **kwargs: Any) -> list[Reconstruction]:
+def reconstruct_trials(
+    method: str, model: Model, trials: list[NDArray[np.float64]], options: Any = None, **kwargs: Any
+) -> list[Reconstruction]:
     """Run the named method on several trials, [(N_k, M, 3) markers, ...], one result each.
 
     ``options`` (a GomOptions, or its fields as keywords) go to the GOM

@@ -77,7 +77,20 @@ from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 
-__all__ = ["CentrePrior", "CentreUnknown", "SelfCalibration", "self_calibrate", "gom_sc_many", "unknowns", "shifted", "reduced", "KNEE_SD_M", "ANKLE_SD_M", "OUTER_ITERATIONS", "STEP_TOL_M"]
+__all__ = [
+    "CentrePrior",
+    "CentreUnknown",
+    "SelfCalibration",
+    "self_calibrate",
+    "gom_sc_many",
+    "unknowns",
+    "shifted",
+    "reduced",
+    "KNEE_SD_M",
+    "ANKLE_SD_M",
+    "OUTER_ITERATIONS",
+    "STEP_TOL_M",
+]
 
 #: Prior SD (m) of the knee centre along its axis: about the spread of palpating an epicondyle.
 KNEE_SD_M = 0.01
@@ -97,12 +110,21 @@ class CentrePrior:
     the pelvis frame's X, Y, Z; the knee and the ankle along their axes."""
 
     joints: tuple[str, ...] = ("hip",)
-    hip_sd_m: tuple[float, float, float] = (float(HARRINGTON_SD_M[0]), float(HARRINGTON_SD_M[1]), float(HARRINGTON_SD_M[2]))
+    hip_sd_m: tuple[float, float, float] = (
+        float(HARRINGTON_SD_M[0]),
+        float(HARRINGTON_SD_M[1]),
+        float(HARRINGTON_SD_M[2]),
+    )
     knee_sd_m: float = KNEE_SD_M
     ankle_sd_m: float = ANKLE_SD_M
 
     def to_dict(self) -> dict:
-        return {"joints": list(self.joints), "hip_sd_m": list(self.hip_sd_m), "knee_sd_m": self.knee_sd_m, "ankle_sd_m": self.ankle_sd_m}
+        return {
+            "joints": list(self.joints),
+            "hip_sd_m": list(self.hip_sd_m),
+            "knee_sd_m": self.knee_sd_m,
+            "ankle_sd_m": self.ankle_sd_m,
+        }
 
 
 @dataclass(frozen=True)
@@ -207,13 +229,20 @@ def shifted(model: Model, blocks: list[CentreUnknown], theta: Array) -> Model:
         local[i] = local[i] - delta[i]
         if par[i] >= 0:  # its centre in the parent's frame moves with the parent's origin
             jc[i] = jc[i] - delta[par[i]]
-    segs = tuple(Segment(s.name, s.parent, s.joint, s.joint_name, jc[i], s.markers, local[i], s.side, s.kind) for i, s in enumerate(model.segments))
+    segs = tuple(
+        Segment(s.name, s.parent, s.joint, s.joint_name, jc[i], s.markers, local[i], s.side, s.kind)
+        for i, s in enumerate(model.segments)
+    )
     names = model.names
-    points = {n: (seg, np.asarray(xyz, dtype=float) - delta[names.index(seg)]) for n, (seg, xyz) in model.points.items()}
+    points = {
+        n: (seg, np.asarray(xyz, dtype=float) - delta[names.index(seg)]) for n, (seg, xyz) in model.points.items()
+    }
     return Model(segments=segs, points=points, meta=model.meta)
 
 
-def _residuals(model: Model, blocks: list[CentreUnknown], q: Coordinates, markers: Array, wm: Array, frames: NDArray) -> tuple[gom.Problem, Coordinates, Array, Array, Array]:
+def _residuals(
+    model: Model, blocks: list[CentreUnknown], q: Coordinates, markers: Array, wm: Array, frames: NDArray
+) -> tuple[gom.Problem, Coordinates, Array, Array, Array]:
     """At GOM's poses ``q`` over ``frames``: the problem, the frames' coordinates, J_θ (n, 3M, K), the weights (n, 3M) and the residuals (n, 3M)."""
     problem = gom.Problem(model)
     qf = q.take(frames)
@@ -234,13 +263,17 @@ def _residuals(model: Model, blocks: list[CentreUnknown], q: Coordinates, marker
     return problem, qf, Jt.reshape(n, 3 * m, K), np.repeat(wm[frames], 3, axis=1), r.reshape(n, 3 * m)
 
 
-def _gradient(model: Model, blocks: list[CentreUnknown], q: Coordinates, markers: Array, wm: Array, frames: NDArray) -> Array:
+def _gradient(
+    model: Model, blocks: list[CentreUnknown], q: Coordinates, markers: Array, wm: Array, frames: NDArray
+) -> Array:
     """The reduced gradient Σ J_θᵀ W r (K,) over ``frames`` at GOM's poses ``q`` (half the objective's: the envelope theorem)."""
     _, _, Jt, w3, r = _residuals(model, blocks, q, markers, wm, frames)
     return np.einsum("nik,ni->k", Jt, w3 * r)
 
 
-def reduced(model: Model, blocks: list[CentreUnknown], q: Coordinates, markers: Array, wm: Array, frames: NDArray) -> tuple[Array, Array]:
+def reduced(
+    model: Model, blocks: list[CentreUnknown], q: Coordinates, markers: Array, wm: Array, frames: NDArray
+) -> tuple[Array, Array]:
     """The reduced gradient (K,) and the Gauss–Newton Hessian of the Schur complement (K, K), at GOM's poses ``q``."""
     problem, qf, Jt, w3, r = _residuals(model, blocks, q, markers, wm, frames)
     n = Jt.shape[0]
@@ -271,7 +304,9 @@ def _correlation_time(r: Array, present: NDArray) -> float:
     return min(tau, float(n))
 
 
-def _data_scale(model: Model, markers: Array, wm: Array, frames: NDArray, options: gom.GomOptions, correlated: bool) -> float:
+def _data_scale(
+    model: Model, markers: Array, wm: Array, frames: NDArray, options: gom.GomOptions, correlated: bool
+) -> float:
     """1 / (s² τ), from the segments' own rigid fits (SOM), whose residuals are the clusters' deformation, whatever the joint centres.
 
     Only segments with three markers or more have a rigid fit of their own;
@@ -285,7 +320,9 @@ def _data_scale(model: Model, markers: Array, wm: Array, frames: NDArray, option
     som, _ = gom.som_fits(model, markers[frames], options)
     x = model.markers(som)
     y = markers[frames]
-    fitted = np.array([len(model.segments[i].markers) >= 3 for i in model.marker_segment])  # a rigid fit needs three markers
+    fitted = np.array(
+        [len(model.segments[i].markers) >= 3 for i in model.marker_segment]
+    )  # a rigid fit needs three markers
     present = finite_points(y) & finite_points(x) & fitted
     r = np.where(present[..., None], (x - np.where(present[..., None], y, 0.0)) * np.sqrt(wm[frames])[..., None], 0.0)
     n_obs = 3 * int(present.sum())
@@ -298,7 +335,14 @@ def _data_scale(model: Model, markers: Array, wm: Array, frames: NDArray, option
     return 1.0 / (s2 * tau)
 
 
-def self_calibrate(model: Model, markers: Array, options: gom.GomOptions = gom.GomOptions(), prior: CentrePrior = CentrePrior(), *, correlated: bool = True) -> tuple[Reconstruction, SelfCalibration]:
+def self_calibrate(
+    model: Model,
+    markers: Array,
+    options: gom.GomOptions = gom.GomOptions(),
+    prior: CentrePrior = CentrePrior(),
+    *,
+    correlated: bool = True,
+) -> tuple[Reconstruction, SelfCalibration]:
     """``gom_sc`` on one trial of (N, M, 3) markers (m, ``model.marker_labels`` order); see the module.
 
     Returns the GOM reconstruction on the recalibrated model (which it
@@ -370,13 +414,23 @@ def self_calibrate(model: Model, markers: Array, options: gom.GomOptions = gom.G
         initial_objective=F0,
         prior=prior,
     )
-    final.meta["hip_joint_centre"] = f"self-calibrated by gom_sc from {model.meta.get('hip_joint_centre', 'the calibration')}"
+    final.meta["hip_joint_centre"] = (
+        f"self-calibrated by gom_sc from {model.meta.get('hip_joint_centre', 'the calibration')}"
+    )
     final.meta["self_calibration"] = est.summary()
     # GOM on the rebuilt model, started from the estimate's poses in the new frames (the same optimum: the frames are a gauge)
     frames1 = static_frames(final)
     last = current.forward(q)
-    change = np.stack([frames0[n].R.T @ frames1[n].R for n in model.names])  # (S, 3, 3): old frame to new, fixed in each segment
-    qs, info = gom.solve(gom.Problem(final), markers, final.coordinates(Poses(R=last.R @ change, p=last.p, segments=last.segments)), w, options)
+    change = np.stack(
+        [frames0[n].R.T @ frames1[n].R for n in model.names]
+    )  # (S, 3, 3): old frame to new, fixed in each segment
+    qs, info = gom.solve(
+        gom.Problem(final),
+        markers,
+        final.coordinates(Poses(R=last.R @ change, p=last.p, segments=last.segments)),
+        w,
+        options,
+    )
     rec = gom.result(final, qs, info, markers, w, e, method="gom_sc")
     rec.model = final
     rec.converged = rec.converged & settled

@@ -35,7 +35,15 @@ from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 
-__all__ = ["reconstruct_smoothed", "smoothed_many", "chart", "chart_jacobian", "regularised_step", "discrepancy", "LAMBDA_GRID"]
+__all__ = [
+    "reconstruct_smoothed",
+    "smoothed_many",
+    "chart",
+    "chart_jacobian",
+    "regularised_step",
+    "discrepancy",
+    "LAMBDA_GRID",
+]
 
 
 def _second_difference_band(n: int) -> Array:
@@ -148,7 +156,9 @@ def reconstruct_smoothed(model: Model, markers: Array, options: gom.GomOptions =
     return smoothed_many(model, [markers], options)[0]
 
 
-def smoothed_many(model: Model, trials: list[Array], options: gom.GomOptions = gom.GomOptions()) -> list[Reconstruction]:
+def smoothed_many(
+    model: Model, trials: list[Array], options: gom.GomOptions = gom.GomOptions()
+) -> list[Reconstruction]:
     """:func:`reconstruct_smoothed` on several trials: GOM and its normal matrices batched, the smoothing trial by trial."""
     whole, markers, bounds = gom.reconstruct_batch(model, trials, options)
     recs = [whole.frames(slice(int(a), int(b))) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
@@ -190,7 +200,11 @@ def smoothed_many(model: Model, trials: list[Array], options: gom.GomOptions = g
                 cost=problem.objective(qs, m, rec.extra["weights"]),
                 initial_cost=rec.initial_cost,
                 markers_used=rec.markers_used,
-                extra={"som_residual": rec.extra["som_residual"], "weights": rec.extra["weights"], "lambda": np.array([lam])},
+                extra={
+                    "som_residual": rec.extra["som_residual"],
+                    "weights": rec.extra["weights"],
+                    "lambda": np.array([lam]),
+                },
             )
         )
     return out

@@ -52,7 +52,9 @@ def _compiled_fits(backend: str):
     return None
 
 
-def segment_fits_compiled(model: Model, markers: NDArray[np.float64], backend: str = "auto") -> tuple[Poses, NDArray[np.float64]] | None:
+def segment_fits_compiled(
+    model: Model, markers: NDArray[np.float64], backend: str = "auto"
+) -> tuple[Poses, NDArray[np.float64]] | None:
     """:func:`segment_fits` by the compiled QCP, or None where it cannot serve.
 
     The QCP is C's (:mod:`.native`) or Numba's (:mod:`.som_kernel`), as

@@ -38,11 +38,24 @@ def warm() -> float:
     def seg(name: str, parent: str | None, centre: list[float], side: str, kind: str) -> Segment:
         joint = FreeJoint() if parent is None else BallJoint()
         labels = tuple(f"{name}.{k}" for k in range(4))
-        return Segment(name, parent, joint, "root" if parent is None else f"j_{name}", np.asarray(centre, dtype=float), labels, rng.normal(scale=0.05, size=(4, 3)), side, kind)
+        return Segment(
+            name,
+            parent,
+            joint,
+            "root" if parent is None else f"j_{name}",
+            np.asarray(centre, dtype=float),
+            labels,
+            rng.normal(scale=0.05, size=(4, 3)),
+            side,
+            kind,
+        )
 
     segments = [seg("pelvis", None, [0, 0, 0], "none", "pelvis")]
     for sfx, side, z in (("_r", "right", 0.08), ("_l", "left", -0.08)):
-        segments += [seg(f"thigh{sfx}", "pelvis", [0, -0.1, z], side, "thigh"), seg(f"shank{sfx}", f"thigh{sfx}", [0, -0.4, 0], side, "shank")]
+        segments += [
+            seg(f"thigh{sfx}", "pelvis", [0, -0.1, z], side, "thigh"),
+            seg(f"shank{sfx}", f"thigh{sfx}", [0, -0.4, 0], side, "shank"),
+        ]
     model = Model(segments=tuple(segments), points={}, meta={})
     n = 8
     R = np.broadcast_to(np.eye(3), (n, model.n_segments, 3, 3)).copy()
@@ -64,8 +77,14 @@ def main() -> int:
         return 0
     warm()
     seconds = time.perf_counter() - t0
-    where = f"the C library {native.library_path()}" if native.available() else "Numba's cache (no C compiler: the C kernels are not built)"
-    print(f"bonepose: the solver is compiled, in {where} ({seconds:.1f} s{', most of it compiling' if seconds > 3 else ''}); runs load it from there")
+    where = (
+        f"the C library {native.library_path()}"
+        if native.available()
+        else "Numba's cache (no C compiler: the C kernels are not built)"
+    )
+    print(
+        f"bonepose: the solver is compiled, in {where} ({seconds:.1f} s{', most of it compiling' if seconds > 3 else ''}); runs load it from there"
+    )
     return 0
 
 

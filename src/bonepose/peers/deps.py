@@ -16,7 +16,11 @@ def require(module: str):
     try:
         mod = importlib.import_module(module)
     except ImportError as e:
-        raise InputError("config.yaml", "peers", f"needs {_EXTRA[module]}, which is not installed ({e}); install the extra: uv sync --extra peers") from None
+        raise InputError(
+            "config.yaml",
+            "peers",
+            f"needs {_EXTRA[module]}, which is not installed ({e}); install the extra: uv sync --extra peers",
+        ) from None
     if module == "opensim":  # no opensim.log in the working directory, and only its warnings
         mod.Logger.removeFileSink()
         mod.Logger.setLevelString("warn")

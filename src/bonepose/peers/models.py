@@ -28,7 +28,17 @@ from bonepose.model import Coordinates, Model
 
 Array = NDArray[np.float64]
 
-__all__ = ["check_supported", "to_vector", "from_vector", "opensim_coordinate_names", "write_osim", "write_biomod", "build_osim", "euler_xyz", "matrix_xyz"]
+__all__ = [
+    "check_supported",
+    "to_vector",
+    "from_vector",
+    "opensim_coordinate_names",
+    "write_osim",
+    "write_biomod",
+    "build_osim",
+    "euler_xyz",
+    "matrix_xyz",
+]
 
 #: Mass (kg) and principal inertia (kg m²) given to every body: IK never uses them.
 _MASS_KG = 1.0
@@ -42,7 +52,11 @@ def check_supported(model: Model) -> None:
     for i, s in enumerate(model.segments):
         kind = s.joint.kind
         if (i == 0 and kind != "free") or (i > 0 and kind != "ball"):
-            raise InputError(model.meta.get("source", "model"), f"joint {s.joint_name}", f"is a {kind} joint; the peer models take a free root and ball joints only")
+            raise InputError(
+                model.meta.get("source", "model"),
+                f"joint {s.joint_name}",
+                f"is a {kind} joint; the peer models take a free root and ball joints only",
+            )
 
 
 def euler_xyz(R: Array) -> Array:
@@ -171,7 +185,14 @@ def biomod_text(model: Model) -> str:
             "",
         ]
         for label, xyz in zip(s.markers, s.marker_local, strict=True):
-            lines += [f"marker {label}", f"    parent {s.name}", f"    position {v(xyz)}", "    technical 1", "endmarker", ""]
+            lines += [
+                f"marker {label}",
+                f"    parent {s.name}",
+                f"    position {v(xyz)}",
+                "    technical 1",
+                "endmarker",
+                "",
+            ]
     return "\n".join(lines)
 
 

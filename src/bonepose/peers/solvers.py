@@ -50,8 +50,16 @@ OPENSIM_DEFAULT_ACCURACY = 1e-5
 OPENSIM_MATCHED_ACCURACY = 1e-9
 
 
-
-def _result(name: str, model: Model, v: Array, layout: str, markers: Array, solve_s: float, options: gom.GomOptions, converged: Array | None = None) -> Reconstruction:
+def _result(
+    name: str,
+    model: Model,
+    v: Array,
+    layout: str,
+    markers: Array,
+    solve_s: float,
+    options: gom.GomOptions,
+    converged: Array | None = None,
+) -> Reconstruction:
     q = models.from_vector(model, v, layout)
     poses = model.forward(q)
     _, w, e = gom.start(model, markers, options)
@@ -70,7 +78,15 @@ def _result(name: str, model: Model, v: Array, layout: str, markers: Array, solv
     )
 
 
-def _opensim(model: Model, markers: Array, time_s: Array, weights: Array | None, accuracy: float, name: str, options: gom.GomOptions) -> Reconstruction:
+def _opensim(
+    model: Model,
+    markers: Array,
+    time_s: Array,
+    weights: Array | None,
+    accuracy: float,
+    name: str,
+    options: gom.GomOptions,
+) -> Reconstruction:
     osim = require("opensim")
     from bonepose.io.trc import write_trc
     from bonepose.io.trial import MarkerTrial
@@ -80,7 +96,9 @@ def _opensim(model: Model, markers: Array, time_s: Array, weights: Array | None,
     rate = 1.0 / float(np.median(np.diff(time_s))) if len(time_s) > 1 else 1.0
     with tempfile.TemporaryDirectory(prefix="bonepose-opensim-") as tmp:
         trc = Path(tmp) / "trial.trc"
-        write_trc(trc, MarkerTrial(labels=labels, positions=markers, rate_hz=rate, time_s=time_s, source=str(trc)), units="m")
+        write_trc(
+            trc, MarkerTrial(labels=labels, positions=markers, rate_hz=rate, time_s=time_s, source=str(trc)), units="m"
+        )
         ws = osim.SetMarkerWeights()
         for k, label in enumerate(labels):
             ws.cloneAndAppend(osim.MarkerWeight(label, 1.0 if weights is None else float(weights[k])))
@@ -105,16 +123,24 @@ def _opensim(model: Model, markers: Array, time_s: Array, weights: Array | None,
     return _result(name, model, v, "opensim", markers, solve_s, options)
 
 
-def opensim_ik(model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()) -> Reconstruction:
+def opensim_ik(
+    model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()
+) -> Reconstruction:
     """OpenSim IK with equal marker weights at its default accuracy."""
     return _opensim(model, markers, time_s, None, OPENSIM_DEFAULT_ACCURACY, "opensim_ik", options)
 
 
-def opensim_ik_w(model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()) -> Reconstruction:
+def opensim_ik_w(
+    model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()
+) -> Reconstruction:
     """OpenSim IK with GOM's marker weights W_i = 1/e_i, tight accuracy: GOM's objective."""
     _, w, _ = gom.start(model, markers, options)
     if not np.allclose(w, w[:1]):
-        raise InputError("config", "gom.weighting", "opensim_ik_w takes one weight per marker over the trial, so it needs GOM's trial_mean or equal weighting")
+        raise InputError(
+            "config",
+            "gom.weighting",
+            "opensim_ik_w takes one weight per marker over the trial, so it needs GOM's trial_mean or equal weighting",
+        )
     return _opensim(model, markers, time_s, w[0], OPENSIM_MATCHED_ACCURACY, "opensim_ik_w", options)
 
 
@@ -135,7 +161,9 @@ def _biorbd_model(model: Model, tmp: str):
     return biorbd, bm
 
 
-def biorbd_lsq(model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()) -> Reconstruction:
+def biorbd_lsq(
+    model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()
+) -> Reconstruction:
     """``biorbd.InverseKinematics``: per-frame least squares (its default ``solve()``)."""
     with tempfile.TemporaryDirectory(prefix="bonepose-biorbd-") as tmp:
         biorbd, bm = _biorbd_model(model, tmp)
@@ -148,7 +176,9 @@ def biorbd_lsq(model: Model, markers: Array, time_s: Array, options: gom.GomOpti
     return _result("biorbd_lsq", model, np.asarray(q).T, "biorbd", markers, solve_s, options, ok)
 
 
-def biorbd_ekf(model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()) -> Reconstruction:
+def biorbd_ekf(
+    model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()
+) -> Reconstruction:
     """``biorbd.KalmanReconsMarkers`` at the trial's rate: one filter step per frame."""
     if not np.all(np.isfinite(markers)):
         raise InputError("trial", "markers", "biorbd_ekf is run on complete trials only (a gap was found)")
@@ -177,7 +207,9 @@ PEERS: dict[str, Callable[[Model, Array, Array, gom.GomOptions], Reconstruction]
 }
 
 
-def reconstruct_peer(name: str, model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()) -> Reconstruction:
+def reconstruct_peer(
+    name: str, model: Model, markers: Array, time_s: Array, options: gom.GomOptions = gom.GomOptions()
+) -> Reconstruction:
     """Run the named peer on (N, M, 3) markers (m) at times ``time_s`` (s).
 
     ``options`` are GOM's: the peer's ``cost`` is Eq. (3) with the weights

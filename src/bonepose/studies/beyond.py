@@ -10,29 +10,54 @@ __all__ = ["beat_gom_report", "long_records", "split_records", "beyond_table", "
 
 
 def beat_gom_report(tests: dict[str, dict[str, list]], *, alpha: float = 0.05, side: str = "right") -> str:
-    """"Does anything beat GOM?": plain statements from the paired tests, per artefact model (Markdown).
+    """ "Does anything beat GOM?": plain statements from the paired tests, per artefact model (Markdown).
 
     ``tests[artefact]`` are the columns of :func:`bonepose.experiment.stats.paired_tests`.
     A method beats GOM on a measure where its mean error is lower and the
     Holm-adjusted p-value is below ``alpha``; GOM beats it where the
     reverse holds; the rest are no different at that level.
     """
-    lines = ["# Does anything beat GOM?", "", f"Paired Wilcoxon signed-rank tests over trials against GOM, Holm-adjusted within each artefact model, at {alpha}. Errors are the per-trial time averages; lower is better. {side} side.", ""]
+    lines = [
+        "# Does anything beat GOM?",
+        "",
+        f"Paired Wilcoxon signed-rank tests over trials against GOM, Holm-adjusted within each artefact model, at {alpha}. Errors are the per-trial time averages; lower is better. {side} side.",
+        "",
+    ]
     for art, t in tests.items():
         n = int(t["n_trials"][0]) if t["n_trials"] else 0
         lines += [f"## Artefact model: {art} ({n} trials)", ""]
-        rows = list(zip(t["method"], t["measure"], t["joint"], t["component"], t["mean_method"], t["mean_reference"], t["p_holm"], t["side"], strict=True))
+        rows = list(
+            zip(
+                t["method"],
+                t["measure"],
+                t["joint"],
+                t["component"],
+                t["mean_method"],
+                t["mean_reference"],
+                t["p_holm"],
+                t["side"],
+                strict=True,
+            )
+        )
         rows = [r for r in rows if r[7] in (side, "") and r[1] != "dislocation_cm"]
         for m in dict.fromkeys(r[0] for r in rows):
             mine = [r for r in rows if r[0] == m]
             better = [r for r in mine if r[6] < alpha and r[4] < r[5]]
             worse = [r for r in mine if r[6] < alpha and r[4] > r[5]]
+
             def fmt(r):
                 unit = "deg" if r[1].startswith("angle") else "cm"
                 what = f"{r[2]} {r[3]}".strip()
                 return f"{what} {r[4]:.2f} vs {r[5]:.2f} {unit} (p_holm {r[6]:.2g})"
-            lines.append(f"- **{m}**: beats GOM on {len(better)} of {len(mine)} measures" + (": " + "; ".join(fmt(r) for r in better) if better else "") + ".")
-            lines.append(f"  GOM beats it on {len(worse)}" + (": " + "; ".join(fmt(r) for r in worse) if worse else "") + ".")
+
+            lines.append(
+                f"- **{m}**: beats GOM on {len(better)} of {len(mine)} measures"
+                + (": " + "; ".join(fmt(r) for r in better) if better else "")
+                + "."
+            )
+            lines.append(
+                f"  GOM beats it on {len(worse)}" + (": " + "; ".join(fmt(r) for r in worse) if worse else "") + "."
+            )
         lines.append("")
     return "\n".join(lines) + "\n"
 
@@ -64,7 +89,22 @@ def beyond_table(tables: dict[str, dict[str, list]]) -> dict[str, list]:
     centre), ``side``, ``component`` (empty for distances), ``mean``,
     ``ci95_low``, ``ci95_high``, ``sd``, ``unit`` (deg or cm), ``n_trials``.
     """
-    rows: dict[str, list] = {c: [] for c in ("table", "method", "joint", "side", "component", "mean", "ci95_low", "ci95_high", "sd", "unit", "n_trials")}
+    rows: dict[str, list] = {
+        c: []
+        for c in (
+            "table",
+            "method",
+            "joint",
+            "side",
+            "component",
+            "mean",
+            "ci95_low",
+            "ci95_high",
+            "sd",
+            "unit",
+            "n_trials",
+        )
+    }
     for name, unit, mean_col, sd_col, joint_col in (
         ("joint_angle_errors", "deg", "mean_abs_deg", "sd_deg", "joint"),
         ("joint_dislocation", "cm", "mean_cm", "sd_cm", "joint"),
@@ -73,13 +113,27 @@ def beyond_table(tables: dict[str, dict[str, list]]) -> dict[str, list]:
         t = tables[name]
         for i in range(len(t["method"])):
             comp = t["component"][i] if "component" in t else ""
-            vals = (name, t["method"][i], t[joint_col][i], t["side"][i], comp, t[mean_col][i], t["ci95_low"][i], t["ci95_high"][i], t[sd_col][i], unit, t["n_trials"][i])
+            vals = (
+                name,
+                t["method"][i],
+                t[joint_col][i],
+                t["side"][i],
+                comp,
+                t[mean_col][i],
+                t["ci95_low"][i],
+                t["ci95_high"][i],
+                t[sd_col][i],
+                unit,
+                t["n_trials"][i],
+            )
             for c, v in zip(rows, vals, strict=True):
                 rows[c].append(v)
     return rows
 
 
-def sweep_points(sweep: dict[float, dict[str, list[dict[str, list]]]], *, side: str) -> dict[str, dict[tuple, list[tuple[float, float]]]]:
+def sweep_points(
+    sweep: dict[float, dict[str, list[dict[str, list]]]], *, side: str
+) -> dict[str, dict[tuple, list[tuple[float, float]]]]:
     """The amplitude sweep's curves: {method: {(measure, joint, component): [(scale, mean over trials), ...]}}.
 
     ``sweep`` maps each amplitude scale to ``{method: [trial records]}``;
@@ -90,5 +144,7 @@ def sweep_points(sweep: dict[float, dict[str, list[dict[str, list]]]], *, side: 
         for m, vals in per_trial_values(records).items():
             for (measure, joint, s, comp), v in vals.items():
                 if s in (side, ""):
-                    points.setdefault(m, {}).setdefault((measure, joint, comp), []).append((float(scale), float(np.mean(v))))
+                    points.setdefault(m, {}).setdefault((measure, joint, comp), []).append(
+                        (float(scale), float(np.mean(v)))
+                    )
     return points

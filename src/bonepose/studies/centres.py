@@ -116,11 +116,17 @@ def score_model(model: Model, markers: Array) -> Model:
     som = reconstruct("som", model, markers)
     fits = functional_centres(model, som.poses, hips=True)
     pelvis = static_frames(model)["pelvis"]
-    return recalibrate(model, {f"HJC{SIDE_SUFFIX[side]}": pelvis.R @ fit.parent_m + pelvis.origin_m for side, fit in fits.hips.items()})
+    return recalibrate(
+        model, {f"HJC{SIDE_SUFFIX[side]}": pelvis.R @ fit.parent_m + pelvis.origin_m for side, fit in fits.hips.items()}
+    )
 
 
 def _keep(rec: dict[str, list]) -> list[tuple]:
-    return [row for row in zip(*(rec[c] for c in ("measure", "joint", "side", "component", "value")), strict=True) if row[0] in MEASURES]
+    return [
+        row
+        for row in zip(*(rec[c] for c in ("measure", "joint", "side", "component", "value")), strict=True)
+        if row[0] in MEASURES
+    ]
 
 
 def study_records(
@@ -142,7 +148,11 @@ def study_records(
 
     def add(cond: Condition, method: str, k: int, rec_model: Model, poses) -> None:
         for measure, joint, side, comp, value in _keep(trial_records(rec_model, poses, truth.poses, model)):
-            for c, v in zip(RECORD_COLUMNS, (cond.name, cond.axis, cond.offset_cm, method, k, measure, joint, side, comp, value), strict=True):
+            for c, v in zip(
+                RECORD_COLUMNS,
+                (cond.name, cond.axis, cond.offset_cm, method, k, measure, joint, side, comp, value),
+                strict=True,
+            ):
                 out[c].append(v)
 
     score_recs = None
@@ -155,7 +165,9 @@ def study_records(
         if cond.offset_m is None:
             models = [displaced(model, draws[k]) for k in range(n)]
         else:
-            one = displaced(model, np.asarray(cond.offset_m)) if np.any(cond.offset_m) else model  # no offset: the truth's own model
+            one = (
+                displaced(model, np.asarray(cond.offset_m)) if np.any(cond.offset_m) else model
+            )  # no offset: the truth's own model
             models = [one] * n
         for method in methods:
             if method == "gom_score":
@@ -178,8 +190,12 @@ def _groups(records: dict[str, list]) -> tuple[dict[tuple, dict[str, dict[tuple,
     """records → {(condition, axis, offset): {method: {(measure, joint, side, component): [value per trial]}}}, conditions in order."""
     by: dict[tuple, dict[str, dict[tuple, list[float]]]] = defaultdict(lambda: defaultdict(lambda: defaultdict(list)))
     order: list[tuple] = []
-    for cond, axis, off, method, _k, measure, joint, side, comp, value in zip(*(records[c] for c in RECORD_COLUMNS), strict=True):
-        offset = None if off in ("", None) or not np.isfinite(float(off)) else float(off)  # a random draw has none (NaN is no dict key)
+    for cond, axis, off, method, _k, measure, joint, side, comp, value in zip(
+        *(records[c] for c in RECORD_COLUMNS), strict=True
+    ):
+        offset = (
+            None if off in ("", None) or not np.isfinite(float(off)) else float(off)
+        )  # a random draw has none (NaN is no dict key)
         key = (cond, axis, offset)
         if key not in by:
             order.append(key)
@@ -201,7 +217,24 @@ def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
 
     rng = np.random.default_rng(ci_seed)
     by, order = _groups(records)
-    cols: dict[str, list] = {c: [] for c in ("condition", "axis", "offset_cm", "method", "measure", "joint", "side", "component", "mean", "ci95_low", "ci95_high", "sd", "n_trials")}
+    cols: dict[str, list] = {
+        c: []
+        for c in (
+            "condition",
+            "axis",
+            "offset_cm",
+            "method",
+            "measure",
+            "joint",
+            "side",
+            "component",
+            "mean",
+            "ci95_low",
+            "ci95_high",
+            "sd",
+            "n_trials",
+        )
+    }
     idx: dict[int, NDArray] = {}
     for key in order:
         for method, measures in by[key].items():
@@ -210,7 +243,16 @@ def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
                 if v.size not in idx:
                     idx[v.size] = bootstrap_indices(rng, v.size)
                 lo, hi = bootstrap_ci(v, indices=idx[v.size])
-                row = (*_written(key), method, *mkey, float(v.mean()), lo, hi, float(v.std(ddof=1)) if v.size > 1 else 0.0, int(v.size))
+                row = (
+                    *_written(key),
+                    method,
+                    *mkey,
+                    float(v.mean()),
+                    lo,
+                    hi,
+                    float(v.std(ddof=1)) if v.size > 1 else 0.0,
+                    int(v.size),
+                )
                 for c, x in zip(cols, row, strict=True):
                     cols[c].append(x)
     return cols
@@ -235,7 +277,9 @@ def tests_table(records: dict[str, list]) -> dict[str, list]:
     return dict(cols)
 
 
-def score_sweep(model: Model, truth: Truth, sim: SimulationSettings, scales: list[float], ci_seed: int) -> dict[str, list]:
+def score_sweep(
+    model: Model, truth: Truth, sim: SimulationSettings, scales: list[float], ci_seed: int
+) -> dict[str, list]:
     """SCoRE's hip centre from each simulated trial's SOM poses, with the artefact's amplitude limits scaled.
 
     Per scale and side: the mean distance from the true centre (cm) with its
@@ -249,12 +293,28 @@ def score_sweep(model: Model, truth: Truth, sim: SimulationSettings, scales: lis
     from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices
 
     rng = np.random.default_rng(ci_seed)
-    cols: dict[str, list] = {c: [] for c in ("scale", "side", "n_trials", "mean_error_cm", "ci95_low", "ci95_high", "median_error_cm", "median_sensitivity_cm", "determined_trials")}
+    cols: dict[str, list] = {
+        c: []
+        for c in (
+            "scale",
+            "side",
+            "n_trials",
+            "mean_error_cm",
+            "ci95_low",
+            "ci95_high",
+            "median_error_cm",
+            "median_sensitivity_cm",
+            "determined_trials",
+        )
+    }
     true_local = {side: np.array(c) for side, c in model.meta["hip_joint_centres_m"].items()}
     idx = None
     for scale in scales:
         if scale > 0:
-            trials = [t.markers for t in simulate_trials(model, truth, replace(sim, artefact=sim.artefact.scaled(float(scale))))]
+            trials = [
+                t.markers
+                for t in simulate_trials(model, truth, replace(sim, artefact=sim.artefact.scaled(float(scale))))
+            ]
         else:
             trials = [truth.markers] * int(sim.trials)
         err: dict[str, list[float]] = defaultdict(list)
@@ -271,22 +331,50 @@ def score_sweep(model: Model, truth: Truth, sim: SimulationSettings, scales: lis
             if idx is None:
                 idx = bootstrap_indices(rng, v.size)
             lo, hi = bootstrap_ci(v, indices=idx)
-            for c, x in zip(cols, (float(scale), side, int(v.size), float(v.mean()), lo, hi, float(np.median(v)), float(np.median(sens[side])), det[side]), strict=True):
+            for c, x in zip(
+                cols,
+                (
+                    float(scale),
+                    side,
+                    int(v.size),
+                    float(v.mean()),
+                    lo,
+                    hi,
+                    float(np.median(v)),
+                    float(np.median(sens[side])),
+                    det[side],
+                ),
+                strict=True,
+            ):
                 cols[c].append(x)
     return cols
 
 
-def _row(table: dict[str, list], condition: str, method: str, measure: str, joint: str, side: str, component: str) -> int | None:
+def _row(
+    table: dict[str, list], condition: str, method: str, measure: str, joint: str, side: str, component: str
+) -> int | None:
     """The index of one (condition, method, measure, joint, side, component) row of a summary or tests table, None if absent."""
     want = (condition, method, measure, joint, side, component)
-    keys = zip(table["condition"], table["method"], table["measure"], table["joint"], table["side"], table["component"], strict=True)
+    keys = zip(
+        table["condition"],
+        table["method"],
+        table["measure"],
+        table["joint"],
+        table["side"],
+        table["component"],
+        strict=True,
+    )
     return next((k for k, (*head, comp) in enumerate(keys) if (*head, str(comp)) == want), None)
 
 
 def _cell(summary: dict[str, list], *key: str) -> tuple[float, float, float]:
     """(mean, CI low, CI high) of one summary row (NaN if absent)."""
     k = _row(summary, *key)
-    return (float("nan"),) * 3 if k is None else (float(summary["mean"][k]), float(summary["ci95_low"][k]), float(summary["ci95_high"][k]))
+    return (
+        (float("nan"),) * 3
+        if k is None
+        else (float(summary["mean"][k]), float(summary["ci95_low"][k]), float(summary["ci95_high"][k]))
+    )
 
 
 def _test(tests: dict[str, list], *key: str) -> tuple[float, float]:
@@ -331,7 +419,13 @@ def study_report(
     for art, summ in summaries.items():
         tt = tests[art]
         n = int(summ["n_trials"][0]) if summ["n_trials"] else 0
-        lines += ["", f"## {art} artefact ({n} trials per condition)", "", f"**How fast each method degrades** (at the true centre → at {worst} along each axis):", ""]
+        lines += [
+            "",
+            f"## {art} artefact ({n} trials per condition)",
+            "",
+            f"**How fast each method degrades** (at the true centre → at {worst} along each axis):",
+            "",
+        ]
         lines.append("| method | axis | " + " | ".join(q[3] for q in _QUANTITIES) + " |")
         lines.append("|---|---|" + "---|" * len(_QUANTITIES))
         for method in STUDY_METHODS:
@@ -359,13 +453,23 @@ def study_report(
             lines.append("**GOM against SOM:** SOM is significantly better than GOM for " + "; ".join(som_wins) + ".")
         else:
             m, cond, label = min(margins)
-            lines.append(f"**GOM against SOM:** GOM keeps its advantage in every condition and every angle; its narrowest lead is {-m:.2f} deg ({label}, {cond}).")
+            lines.append(
+                f"**GOM against SOM:** GOM keeps its advantage in every condition and every angle; its narrowest lead is {-m:.2f} deg ({label}, {cond})."
+            )
         # SCoRE from the same trial
         sc = _cell(summ, "none", "gom_score", "joint_centre_error_cm", "HJC", side, "")
-        lines += ["", f"**SCoRE from the same trial:** GOM with SCoRE's centre is {sc[0]:.2f} cm (95% CI {sc[1]:.2f}–{sc[2]:.2f}) from the true hip centre on average, against the 1.5 cm asked; " + ("it recovers it." if sc[0] <= 1.5 else "it does not recover it (the sweep below says why).")]
+        lines += [
+            "",
+            f"**SCoRE from the same trial:** GOM with SCoRE's centre is {sc[0]:.2f} cm (95% CI {sc[1]:.2f}–{sc[2]:.2f}) from the true hip centre on average, against the 1.5 cm asked; "
+            + ("it recovers it." if sc[0] <= 1.5 else "it does not recover it (the sweep below says why)."),
+        ]
         # gom_sc at 2 cm
         lines += ["", f"**gom_sc against GOM with the displaced centre, at {two}:**", ""]
-        lines.append("| offset | " + " | ".join(f"{q[3]}: GOM / GOM_SC (Holm p)" for q in (_QUANTITIES[0], _QUANTITIES[2], _QUANTITIES[3])) + " | gom_sc better on all three |")
+        lines.append(
+            "| offset | "
+            + " | ".join(f"{q[3]}: GOM / GOM_SC (Holm p)" for q in (_QUANTITIES[0], _QUANTITIES[2], _QUANTITIES[3]))
+            + " | gom_sc better on all three |"
+        )
         lines.append("|---|---|---|---|---|")
         for a in "xyz":
             cond = f"{a}+{two}"
@@ -378,11 +482,21 @@ def study_report(
                 cells.append(f"{g:.2f} / {s_:.2f} ({p:.2g})")
             lines.append(f"| {cond} | " + " | ".join(cells) + f" | {'yes' if better else 'no'} |")
     if sweep["scale"]:
-        lines += ["", "## Why SCoRE cannot find the centre in one simulated gait cycle", "", "SCoRE on the SOM poses of the simulated trials, the artefact's amplitude limits scaled (scale 1 is the paper's):", ""]
-        lines.append("| artefact scale | side | mean error (cm) | 95% CI | median sensitivity (cm) | trials determined |")
+        lines += [
+            "",
+            "## Why SCoRE cannot find the centre in one simulated gait cycle",
+            "",
+            "SCoRE on the SOM poses of the simulated trials, the artefact's amplitude limits scaled (scale 1 is the paper's):",
+            "",
+        ]
+        lines.append(
+            "| artefact scale | side | mean error (cm) | 95% CI | median sensitivity (cm) | trials determined |"
+        )
         lines.append("|---|---|---|---|---|---|")
         for k in range(len(sweep["scale"])):
-            lines.append(f"| {sweep['scale'][k]:g} | {sweep['side'][k]} | {sweep['mean_error_cm'][k]:.2f} | {sweep['ci95_low'][k]:.2f}–{sweep['ci95_high'][k]:.2f} | {sweep['median_sensitivity_cm'][k]:.1f} | {sweep['determined_trials'][k]}/{sweep['n_trials'][k]} |")
+            lines.append(
+                f"| {sweep['scale'][k]:g} | {sweep['side'][k]} | {sweep['mean_error_cm'][k]:.2f} | {sweep['ci95_low'][k]:.2f}–{sweep['ci95_high'][k]:.2f} | {sweep['median_sensitivity_cm'][k]:.1f} | {sweep['determined_trials'][k]}/{sweep['n_trials'][k]} |"
+            )
         f, a, r = hip_range_deg
         lines += [
             "",

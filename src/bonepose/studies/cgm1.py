@@ -34,7 +34,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.cgm1.gom import cgm1_model, reconstruct_cgm1_gom, segments_from_poses
-from bonepose.cgm1.model import SIDES, CGM1Calibration, CGM1Segments, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, progression_frame
+from bonepose.cgm1.model import (
+    SIDES,
+    CGM1Calibration,
+    CGM1Segments,
+    Subject,
+    calibrate_cgm1,
+    cgm1_angles,
+    cgm1_segments,
+    progression_frame,
+)
 from bonepose.exceptions import InputError
 from bonepose.experiment.settings import SimulationSettings
 from bonepose.experiment.simulation import simulate_trials
@@ -45,7 +54,17 @@ from bonepose.model import Model
 
 Array = NDArray[np.float64]
 
-__all__ = ["STUDY_METHODS", "STUDY_LABELS", "OUTPUTS", "RECORD_COLUMNS", "StudySubject", "study_subject", "study_records", "summary_table", "tests_table"]
+__all__ = [
+    "STUDY_METHODS",
+    "STUDY_LABELS",
+    "OUTPUTS",
+    "RECORD_COLUMNS",
+    "StudySubject",
+    "study_subject",
+    "study_records",
+    "summary_table",
+    "tests_table",
+]
 
 #: The methods, in table order: Plug-in Gait's per-segment CGM1, and GOM on CGM1.
 STUDY_METHODS = ("pig", "gom")
@@ -65,7 +84,9 @@ class StudySubject:
     truth: Truth
 
 
-def study_subject(*, static: Path, trial: Path, markers: Path, vsk: Path, cycle: Cycle, gom_options: GomOptions = GomOptions()) -> StudySubject:
+def study_subject(
+    *, static: Path, trial: Path, markers: Path, vsk: Path, cycle: Cycle, gom_options: GomOptions = GomOptions()
+) -> StudySubject:
     """Calibrate CGM1 on ``static`` with ``vsk``, and take the truth from GOM on ``trial`` over ``cycle`` (low-passed and resampled)."""
     from bonepose.experiment.truth import smoothed_cycle
     from bonepose.io.inputs import read_trial
@@ -77,7 +98,11 @@ def study_subject(*, static: Path, trial: Path, markers: Path, vsk: Path, cycle:
     walk = read_trial(trial)
     rec, _ = reconstruct_cgm1_gom(model, walk, cal, gom_options, feet=False)
     if not rec.converged.all():
-        raise InputError(walk.source, "markers", f"GOM on CGM1 did not converge in {int((~rec.converged).sum())} frames of the walking trial")
+        raise InputError(
+            walk.source,
+            "markers",
+            f"GOM on CGM1 did not converge in {int((~rec.converged).sum())} frames of the walking trial",
+        )
     return StudySubject(cal=cal, model=model, truth=smoothed_cycle(model, model.coordinates(rec.poses), walk, cycle))
 
 
@@ -86,7 +111,9 @@ def _angles(segs: CGM1Segments, progression: Array) -> dict[str, Array]:
     return {p + o: a[p + o] for p in "RL" for o in OUTPUTS}
 
 
-def _scores(est: CGM1Segments, ang: dict[str, Array], truth_segs: CGM1Segments, truth_ang: dict[str, Array]) -> list[tuple[str, str, str, str, float]]:
+def _scores(
+    est: CGM1Segments, ang: dict[str, Array], truth_segs: CGM1Segments, truth_ang: dict[str, Array]
+) -> list[tuple[str, str, str, str, float]]:
     """(measure, output, side, component, value) of one reconstruction against the truth."""
     rows = []
     for k, a in ang.items():
@@ -101,7 +128,9 @@ def _scores(est: CGM1Segments, ang: dict[str, Array], truth_segs: CGM1Segments, 
     return rows
 
 
-def study_records(model: Model, cal: CGM1Calibration, truth: Truth, sim: SimulationSettings, gom_options: GomOptions = GomOptions()) -> dict[str, list]:
+def study_records(
+    model: Model, cal: CGM1Calibration, truth: Truth, sim: SimulationSettings, gom_options: GomOptions = GomOptions()
+) -> dict[str, list]:
     """Both methods on every trial of ``sim``: the long records (:data:`RECORD_COLUMNS`)."""
     truth_segs = segments_from_poses(model, truth.poses, cal)
     progression = progression_frame(truth_segs)
@@ -109,12 +138,18 @@ def study_records(model: Model, cal: CGM1Calibration, truth: Truth, sim: Simulat
     rate = 1.0 / float(truth.time_s[1] - truth.time_s[0])
     out: dict[str, list] = {c: [] for c in RECORD_COLUMNS}
     for t in simulate_trials(model, truth, sim):
-        trial = MarkerTrial(list(model.marker_labels), t.markers, rate, truth.time_s, f"simulated trial {t.index + 1}", {})
+        trial = MarkerTrial(
+            list(model.marker_labels), t.markers, rate, truth.time_s, f"simulated trial {t.index + 1}", {}
+        )
         pig = cgm1_segments(trial, cal, feet=False)
         _, g = reconstruct_cgm1_gom(model, trial, cal, gom_options, feet=False)
         for method, segs in (("pig", pig), ("gom", g)):
             for measure, output, side, comp, value in _scores(segs, _angles(segs, progression), truth_segs, truth_ang):
-                for c, v in zip(RECORD_COLUMNS, (sim.artefact.model, method, t.index, measure, output, side, comp, value), strict=True):
+                for c, v in zip(
+                    RECORD_COLUMNS,
+                    (sim.artefact.model, method, t.index, measure, output, side, comp, value),
+                    strict=True,
+                ):
                     out[c].append(v)
     return out
 
@@ -131,7 +166,22 @@ def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
     from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices
 
     rng = np.random.default_rng(ci_seed)
-    cols: dict[str, list] = {c: [] for c in ("artefact", "method", "measure", "output", "side", "component", "mean", "ci95_low", "ci95_high", "sd", "n_trials")}
+    cols: dict[str, list] = {
+        c: []
+        for c in (
+            "artefact",
+            "method",
+            "measure",
+            "output",
+            "side",
+            "component",
+            "mean",
+            "ci95_low",
+            "ci95_high",
+            "sd",
+            "n_trials",
+        )
+    }
     idx: dict[int, NDArray] = {}
     for art, methods in _groups(records).items():
         for method in STUDY_METHODS:
@@ -140,7 +190,16 @@ def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
                 if v.size not in idx:
                     idx[v.size] = bootstrap_indices(rng, v.size)
                 lo, hi = bootstrap_ci(v, indices=idx[v.size])
-                row = (art, method, *key, float(v.mean()), lo, hi, float(v.std(ddof=1)) if v.size > 1 else 0.0, int(v.size))
+                row = (
+                    art,
+                    method,
+                    *key,
+                    float(v.mean()),
+                    lo,
+                    hi,
+                    float(v.std(ddof=1)) if v.size > 1 else 0.0,
+                    int(v.size),
+                )
                 for c, x in zip(cols, row, strict=True):
                     cols[c].append(x)
     return cols

@@ -100,11 +100,17 @@ class Reading:
     spread: float = 1.0
 
     def __post_init__(self) -> None:
-        for name, value, allowed in (("draw", self.draw, DRAWS), ("amplitude", self.amplitude, AMPLITUDES), ("omega", self.omega, OMEGAS)):
+        for name, value, allowed in (
+            ("draw", self.draw, DRAWS),
+            ("amplitude", self.amplitude, AMPLITUDES),
+            ("omega", self.omega, OMEGAS),
+        ):
             if value not in allowed:
                 raise ValueError(f"fidelity: {name} {value!r}; expected one of {', '.join(allowed)}")
         if self.markers < 3 or self.spread <= 0:
-            raise ValueError(f"fidelity: expected at least 3 markers and a positive spread, got {self.markers} and {self.spread}")
+            raise ValueError(
+                f"fidelity: expected at least 3 markers and a positive spread, got {self.markers} and {self.spread}"
+            )
 
     @property
     def name(self) -> str:
@@ -155,7 +161,9 @@ def augmented(model: Model, markers: int, spread: float = 1.0) -> Model:
     return Model(segments=tuple(segs), points=dict(model.points), meta=dict(model.meta))
 
 
-def artefact(rng: np.random.Generator, limits_m: Array, omega_max_rad_s: float, reading: Reading, time_s: Array) -> Array:
+def artefact(
+    rng: np.random.Generator, limits_m: Array, omega_max_rad_s: float, reading: Reading, time_s: Array
+) -> Array:
     """One trial's displacements (N, M, 3) m under ``reading``, for markers with amplitude limits (M,) m and ω's limit (rad/s, the angular reading's)."""
     lim = np.asarray(limits_m, dtype=float) * (0.5 if reading.amplitude == "peak_to_peak" else 1.0)
     w_max = omega_max_rad_s if reading.omega == "angular" else omega_max_rad_s / (2.0 * np.pi)
@@ -179,11 +187,23 @@ def artefact(rng: np.random.Generator, limits_m: Array, omega_max_rad_s: float, 
 
 def grid(markers: tuple[int, ...] = (4, 8, 12), spreads: tuple[float, ...] = (0.5, 1.0, 2.0)) -> list[Reading]:
     """Every combination of the factors (see the module), the default first."""
-    out = [Reading(draw=d, amplitude=a, omega=o, markers=m, spread=s) for d, a, o, m, s in itertools.product(DRAWS, AMPLITUDES, OMEGAS, markers, spreads)]
+    out = [
+        Reading(draw=d, amplitude=a, omega=o, markers=m, spread=s)
+        for d, a, o, m, s in itertools.product(DRAWS, AMPLITUDES, OMEGAS, markers, spreads)
+    ]
     return sorted(out, key=lambda r: r != Reading())
 
 
-def _measured(model: Model, true_poses: Poses, time_s: Array, gait_frequency_hz: float, limits_m: dict[str, float], reading: Reading, rngs: list[np.random.Generator], frequency_multiple: float) -> tuple[Model, Array]:
+def _measured(
+    model: Model,
+    true_poses: Poses,
+    time_s: Array,
+    gait_frequency_hz: float,
+    limits_m: dict[str, float],
+    reading: Reading,
+    rngs: list[np.random.Generator],
+    frequency_multiple: float,
+) -> tuple[Model, Array]:
     """``reading``'s model and its trials' measured markers (T, N, M, 3) m: the true markers plus one artefact draw per generator."""
     aug = augmented(model, reading.markers, reading.spread)
     true_markers = aug.markers(true_poses)
@@ -192,7 +212,16 @@ def _measured(model: Model, true_poses: Poses, time_s: Array, gait_frequency_hz:
     return aug, np.stack([true_markers + artefact(rng, lim, omega_max, reading, time_s) for rng in rngs])
 
 
-def score_reading(model: Model, true_poses: Poses, time_s: Array, gait_frequency_hz: float, limits_m: dict[str, float], reading: Reading, rngs: list[np.random.Generator], frequency_multiple: float = 3.0) -> dict[tuple[str, str], Array]:
+def score_reading(
+    model: Model,
+    true_poses: Poses,
+    time_s: Array,
+    gait_frequency_hz: float,
+    limits_m: dict[str, float],
+    reading: Reading,
+    rngs: list[np.random.Generator],
+    frequency_multiple: float = 3.0,
+) -> dict[tuple[str, str], Array]:
     """DM's and SOM's dislocations under ``reading`` on one trial per generator: {(method, joint): (trials, 2) m}, the mean and RMS over time (right leg)."""
     from bonepose.experiment.metrics import dislocation
     from bonepose.methods import reconstruct_trials
@@ -215,7 +244,16 @@ def score_reading(model: Model, true_poses: Poses, time_s: Array, gait_frequency
     return out
 
 
-def dm_triplets(model: Model, true_poses: Poses, time_s: Array, gait_frequency_hz: float, limits_m: dict[str, float], reading: Reading, rngs: list[np.random.Generator], frequency_multiple: float = 3.0) -> dict[str, list]:
+def dm_triplets(
+    model: Model,
+    true_poses: Poses,
+    time_s: Array,
+    gait_frequency_hz: float,
+    limits_m: dict[str, float],
+    reading: Reading,
+    rngs: list[np.random.Generator],
+    frequency_multiple: float = 3.0,
+) -> dict[str, list]:
     """DM's ensemble dislocations (cm, the mean over time and trials) for every ordered marker triplet of each segment under ``reading``.
 
     Columns: joint (hip, knee), proximal_triplet, distal_triplet (the markers'
@@ -273,7 +311,16 @@ def fidelity_table(results: list[tuple[Reading, dict[tuple[str, str], Array]]], 
     out["max_abs_vs_paper"] = []
     for reading, values in results:
         for k, definition in enumerate(DISLOCATIONS):
-            row = [reading.name, reading.draw, reading.amplitude, reading.omega, reading.markers, reading.spread, definition, int(next(iter(values.values())).shape[0])]
+            row = [
+                reading.name,
+                reading.draw,
+                reading.amplitude,
+                reading.omega,
+                reading.markers,
+                reading.spread,
+                definition,
+                int(next(iter(values.values())).shape[0]),
+            ]
             for c, v in zip(cols, row, strict=True):
                 out[c].append(v)
             worst = 0.0

@@ -48,7 +48,18 @@ __all__ = [
     "HIP_RULE_COLUMNS",
 ]
 
-COLUMNS = ("reference", "side", "quantity", "unit", "n_frames", "rms", "rms_offset_removed", "mean_offset", "correlation", "mean_distance")
+COLUMNS = (
+    "reference",
+    "side",
+    "quantity",
+    "unit",
+    "n_frames",
+    "rms",
+    "rms_offset_removed",
+    "mean_offset",
+    "correlation",
+    "mean_distance",
+)
 
 
 def rows_for_angles(reference: str, side: str, agreement: dict[tuple[str, str], dict[str, float]]) -> list[dict]:
@@ -75,7 +86,18 @@ def row_for_centre(reference: str, side: str, name: str, ours: NDArray, ref: NDA
     d = np.linalg.norm(ours - ref, axis=1)
     ok = np.isfinite(d)
     nan = float("nan")
-    return {"reference": reference, "side": side, "quantity": f"{name}_distance", "unit": "cm", "n_frames": int(ok.sum()), "rms": nan, "rms_offset_removed": nan, "mean_offset": nan, "correlation": nan, "mean_distance": float(100 * d[ok].mean())}
+    return {
+        "reference": reference,
+        "side": side,
+        "quantity": f"{name}_distance",
+        "unit": "cm",
+        "n_frames": int(ok.sum()),
+        "rms": nan,
+        "rms_offset_removed": nan,
+        "mean_offset": nan,
+        "correlation": nan,
+        "mean_distance": float(100 * d[ok].mean()),
+    }
 
 
 def angle_agreement(ours: NDArray, ref: NDArray) -> dict[str, float]:
@@ -139,7 +161,9 @@ def _joint_of(model: Model, kind: str, side: str) -> str:
     return next(j.name for j in model.joint_list() if j.kind == kind and j.side == side)
 
 
-def opensim_comparison(model: Model, poses: Poses, time_s: NDArray, ik_mot: str | Path, body_poses_csv: str | Path) -> tuple[dict[str, list], dict]:
+def opensim_comparison(
+    model: Model, poses: Poses, time_s: NDArray, ik_mot: str | Path, body_poses_csv: str | Path
+) -> tuple[dict[str, list], dict]:
     """A bilateral reconstruction against OpenSim IK: the table (:data:`COLUMNS`) and the overlay curves.
 
     Angles against the IK motion file (over the frames both have), and the
@@ -215,7 +239,9 @@ def pelvis_local(poses: Poses, points: NDArray) -> tuple[float, float, float]:
     return (float(c[0]), float(c[1]), float(c[2]))
 
 
-def opensim_hip_centres(model: Model, poses: Poses, time_s: NDArray, body_poses_csv: str | Path) -> dict[str, tuple[float, float, float]]:
+def opensim_hip_centres(
+    model: Model, poses: Poses, time_s: NDArray, body_poses_csv: str | Path
+) -> dict[str, tuple[float, float, float]]:
     """OpenSim's hip centres (the femurs' origins) in ``model``'s pelvis frame: per side, the median over the frames both have (m)."""
     out = {}
     for side in ("right", "left"):
@@ -232,7 +258,18 @@ def pig_hip_centres(poses: Poses, c3d: str | Path) -> dict[str, tuple[float, flo
 
 
 #: The columns of :func:`hip_rule_rows`.
-HIP_RULE_COLUMNS = ("reference", "hip_centre", "side", "knee_flexion_offset_deg", "knee_flexion_r", "hip_adduction_offset_deg", "hip_adduction_r", "hjc_distance_cm", "static_knee_flexion_deg", "note")
+HIP_RULE_COLUMNS = (
+    "reference",
+    "hip_centre",
+    "side",
+    "knee_flexion_offset_deg",
+    "knee_flexion_r",
+    "hip_adduction_offset_deg",
+    "hip_adduction_r",
+    "hjc_distance_cm",
+    "static_knee_flexion_deg",
+    "note",
+)
 
 
 def hip_rule_rows(reference: str, rule: str, model: Model, table: dict[str, list], note: str = "") -> list[dict]:
@@ -260,7 +297,15 @@ def hip_rule_rows(reference: str, rule: str, model: Model, table: dict[str, list
 
 
 #: The columns of :func:`cgm1_agreement`.
-CGM1_COLUMNS = ("output", "side", "component", "n_frames", "mean_abs_diff_deg", "max_abs_diff_deg", "reference_range_deg")
+CGM1_COLUMNS = (
+    "output",
+    "side",
+    "component",
+    "n_frames",
+    "mean_abs_diff_deg",
+    "max_abs_diff_deg",
+    "reference_range_deg",
+)
 
 
 def cgm1_agreement(angles: dict[str, NDArray], c3d: str | Path) -> tuple[dict[str, list], dict]:
@@ -280,7 +325,19 @@ def cgm1_agreement(angles: dict[str, NDArray], c3d: str | Path) -> tuple[dict[st
         for k, comp in enumerate(("sagittal", "frontal", "transverse")):
             d = np.abs(ours[:, k] - ref[:, k])
             ok = np.isfinite(d)
-            for c, v in zip(CGM1_COLUMNS, (name[1:], side, comp, int(ok.sum()), float(d[ok].mean()), float(d[ok].max()), float(np.ptp(ref[ok, k]))), strict=True):
+            for c, v in zip(
+                CGM1_COLUMNS,
+                (
+                    name[1:],
+                    side,
+                    comp,
+                    int(ok.sum()),
+                    float(d[ok].mean()),
+                    float(d[ok].max()),
+                    float(np.ptp(ref[ok, k])),
+                ),
+                strict=True,
+            ):
                 rows[c].append(v)
         t = np.arange(len(ours))
         joint = name[1:].removesuffix("Angles")

@@ -35,7 +35,14 @@ Tables = dict[str, dict[str, list]]
 DISLOCATION_ZERO_CM = 1e-6
 
 
-def seed_study(model: Model, truth: Truth, sim: SimulationSettings, seeds: Sequence[int], methods: Sequence[str], gom_options: GomOptions = GomOptions()) -> dict[int, Tables]:
+def seed_study(
+    model: Model,
+    truth: Truth,
+    sim: SimulationSettings,
+    seeds: Sequence[int],
+    methods: Sequence[str],
+    gom_options: GomOptions = GomOptions(),
+) -> dict[int, Tables]:
     """The paper's ensemble tables (:func:`bonepose.experiment.tables.ensemble_tables`, no CIs) at each seed.
 
     Everything but the seed is ``sim``'s: trial k of seed s is
@@ -74,13 +81,29 @@ def seed_cells(per_seed: dict[int, Tables]) -> dict[str, list]:
     """
     rows = {seed: _rows(t) for seed, t in per_seed.items()}
     keys = list(next(iter(rows.values())))
-    cols = ("table", "method", "joint", "side", "component", "unit", "mean", "sd", "min", "max", "n_seeds", "paper", "gap_in_sd")
+    cols = (
+        "table",
+        "method",
+        "joint",
+        "side",
+        "component",
+        "unit",
+        "mean",
+        "sd",
+        "min",
+        "max",
+        "n_seeds",
+        "paper",
+        "gap_in_sd",
+    )
     out: dict[str, list] = {c: [] for c in cols}
     for key in keys:
         v = np.array([r[key] for r in rows.values()])
         mean, sd = float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else float("nan")
         table, method, joint = key[0], key[1], key[2]
-        paper = PAPER.get(("dislocation_cm", method, joint), float("nan")) if table == "joint_dislocation" else float("nan")
+        paper = (
+            PAPER.get(("dislocation_cm", method, joint), float("nan")) if table == "joint_dislocation" else float("nan")
+        )
         gap = (mean - paper) / sd if np.isfinite(paper) and np.isfinite(sd) and sd > 0 else float("nan")
         for c, x in zip(cols, (*key, mean, sd, float(v.min()), float(v.max()), int(v.size), paper, gap), strict=True):
             out[c].append(x)
@@ -115,15 +138,23 @@ def _extreme(joint: str, component: str, best: bool) -> Callable[[dict[tuple, fl
 
 
 def _dm_over_som(joint: str) -> Callable[[dict[tuple, float], str], bool]:
-    return lambda r, side: _value(r, "joint_dislocation", "dm", joint, side) > _value(r, "joint_dislocation", "som", joint, side)
+    return lambda r, side: (
+        _value(r, "joint_dislocation", "dm", joint, side) > _value(r, "joint_dislocation", "som", joint, side)
+    )
 
 
 def _linked_never_dislocate(r: dict[tuple, float], side: str) -> bool:
-    return all(_value(r, "joint_dislocation", m, j, side) <= DISLOCATION_ZERO_CM for m in ("ta", "ba", "gom") for j in ("hip", "knee"))
+    return all(
+        _value(r, "joint_dislocation", m, j, side) <= DISLOCATION_ZERO_CM
+        for m in ("ta", "ba", "gom")
+        for j in ("hip", "knee")
+    )
 
 
 def _ta_grows(proximal: str, distal: str) -> Callable[[dict[tuple, float], str], bool]:
-    return lambda r, side: _value(r, "joint_centre_errors", "ta", proximal, side) < _value(r, "joint_centre_errors", "ta", distal, side)
+    return lambda r, side: (
+        _value(r, "joint_centre_errors", "ta", proximal, side) < _value(r, "joint_centre_errors", "ta", distal, side)
+    )
 
 
 #: The orderings the paper states (its Results and Discussion), each testable on one seed.
@@ -143,8 +174,16 @@ ORDERINGS: tuple[Ordering, ...] = (
     Ordering("linked_never_dislocate", "TA, BA and GOM never dislocate", _linked_never_dislocate),
     Ordering("gom_smallest_hjc", "GOM's hip centre is the closest to the truth", _extreme("HJC", "", True)),
     Ordering("dm_largest_hjc", "DM's hip centre is the farthest from the truth", _extreme("HJC", "", False)),
-    Ordering("ta_kjc_over_hjc", "TA's error grows down the chain: its KJC error exceeds its HJC error", _ta_grows("HJC", "KJC")),
-    Ordering("ta_ajc_over_kjc", "TA's error grows down the chain: its AJC error exceeds its KJC error", _ta_grows("KJC", "AJC")),
+    Ordering(
+        "ta_kjc_over_hjc",
+        "TA's error grows down the chain: its KJC error exceeds its HJC error",
+        _ta_grows("HJC", "KJC"),
+    ),
+    Ordering(
+        "ta_ajc_over_kjc",
+        "TA's error grows down the chain: its AJC error exceeds its KJC error",
+        _ta_grows("KJC", "AJC"),
+    ),
 )
 
 
@@ -172,7 +211,11 @@ def seed_summary(cells: dict[str, list], orderings: dict[str, list], side: str =
         "",
     ]
     for o in ORDERINGS:
-        held = [s for s, name, h in zip(orderings["seed"], orderings["ordering"], orderings["holds"], strict=True) if name == o.name and h]
+        held = [
+            s
+            for s, name, h in zip(orderings["seed"], orderings["ordering"], orderings["holds"], strict=True)
+            if name == o.name and h
+        ]
         failed = [s for s in seeds if s not in held]
         tail = f"; not at seed {', '.join(map(str, failed))}" if failed else ""
         lines.append(f"- {o.statement}: {len(held)} of {n} seeds{tail}.")
@@ -186,9 +229,16 @@ def seed_summary(cells: dict[str, list], orderings: dict[str, list], side: str =
         "",
     ]
     for i, table in enumerate(cells["table"]):
-        if table != "joint_dislocation" or cells["side"][i] != side or not np.isfinite(cells["paper"][i]) or cells["paper"][i] == 0:
+        if (
+            table != "joint_dislocation"
+            or cells["side"][i] != side
+            or not np.isfinite(cells["paper"][i])
+            or cells["paper"][i] == 0
+        ):
             continue
-        m, j, mean, sd, lo, hi, paper, gap = (cells[c][i] for c in ("method", "joint", "mean", "sd", "min", "max", "paper", "gap_in_sd"))
+        m, j, mean, sd, lo, hi, paper, gap = (
+            cells[c][i] for c in ("method", "joint", "mean", "sd", "min", "max", "paper", "gap_in_sd")
+        )
         two = gap / np.sqrt(2.0)
         verdict = "larger than the draw" if abs(two) > 3 else "within the draw"
         lines.append(

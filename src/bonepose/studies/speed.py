@@ -43,7 +43,19 @@ def speed_table(
     from bonepose.peers import reconstruct_peer
 
     frames = int(sum(len(m) for m, _ in trials))
-    rows: dict[str, list] = {k: [] for k in ("method", "kind", "frames", "solve_s", "wall_s", "frames_per_s", "frames_per_s_with_startup", "gom_speedup")}
+    rows: dict[str, list] = {
+        k: []
+        for k in (
+            "method",
+            "kind",
+            "frames",
+            "solve_s",
+            "wall_s",
+            "frames_per_s",
+            "frames_per_s_with_startup",
+            "gom_speedup",
+        )
+    }
     for kind, names in (("method", methods), ("peer", peers)):
         for name in names:
             solve, wall = [], []
@@ -61,7 +73,9 @@ def speed_table(
                 solve.append(s)
                 wall.append(w)
             s, w = float(np.median(solve)), float(np.median(wall))
-            log.info("%s: %d frames, solve %.4f s (%.0f frames/s), with start-up %.4f s", name, frames, s, frames / s, w)
+            log.info(
+                "%s: %d frames, solve %.4f s (%.0f frames/s), with start-up %.4f s", name, frames, s, frames / s, w
+            )
             rows["method"].append(name)
             rows["kind"].append(kind)
             rows["frames"].append(frames)

@@ -18,7 +18,10 @@ KINEMATICS_ROWS = (
     ("pelvis", (("Pelvic tilt", "Ant", "Post"), ("Pelvic obliquity", "Up", "Down"), ("Pelvic rotation", "Int", "Ext"))),
     ("hip", (("Hip flexion", "Flex", "Ext"), ("Hip adduction", "Add", "Abd"), ("Hip rotation", "Int", "Ext"))),
     ("knee", (("Knee flexion", "Flex", "Ext"), ("Knee adduction", "Var", "Val"), ("Knee rotation", "Int", "Ext"))),
-    ("ankle", (("Ankle dorsiflexion", "Dors", "Plan"), ("Ankle inversion", "Inv", "Eve"), ("Ankle rotation", "Int", "Ext"))),
+    (
+        "ankle",
+        (("Ankle dorsiflexion", "Dors", "Plan"), ("Ankle inversion", "Inv", "Eve"), ("Ankle rotation", "Int", "Ext")),
+    ),
     ("foot_progression", (None, None, ("Foot progression", "Int", "Ext"))),
 )
 
@@ -56,7 +59,13 @@ def fig_kinematics(
         with plt.rc_context(STYLE):
             fig, ax = plt.subplots(figsize=(10.5, 2.0))
             ax.set_axis_off()
-            ax.text(0.5, 0.5, "no complete gait cycle on either side: no heel and toe markers, or no two heel strikes with a pose between them", ha="center", va="center")
+            ax.text(
+                0.5,
+                0.5,
+                "no complete gait cycle on either side: no heel and toe markers, or no two heel strikes with a pose between them",
+                ha="center",
+                va="center",
+            )
             fig.suptitle(title, x=0.02, ha="left", fontsize=10)
         return fig
     with plt.rc_context(STYLE):
@@ -67,18 +76,33 @@ def fig_kinematics(
                 if panel is None:
                     ax.set_axis_off()
                     if c == 0 and spatiotemporal is not None:
-                        ax.text(0.0, 1.0, _spatiotemporal_text(spatiotemporal), transform=ax.transAxes, va="top", ha="left", fontsize=8, family="DejaVu Sans Mono")
+                        ax.text(
+                            0.0,
+                            1.0,
+                            _spatiotemporal_text(spatiotemporal),
+                            transform=ax.transAxes,
+                            va="top",
+                            ha="left",
+                            fontsize=8,
+                            family="DejaVu Sans Mono",
+                        )
                     continue
                 name, up, down = panel
                 if normative is not None:
-                    keep = [k for k in range(len(normative["joint"])) if normative["joint"][k] == joint and normative["component"][k] == comps[c]]
+                    keep = [
+                        k
+                        for k in range(len(normative["joint"]))
+                        if normative["joint"][k] == joint and normative["component"][k] == comps[c]
+                    ]
                     if keep:
                         x = np.asarray([normative["percent"][k] for k in keep], dtype=float)
                         m = np.asarray([normative["mean_deg"][k] for k in keep], dtype=float)
                         sd = np.asarray([normative["sd_deg"][k] for k in keep], dtype=float)
                         ax.fill_between(x, m - sd, m + sd, color="0.85", lw=0, label="normative ±1 SD")
                 for side, colour in SIDE_COLOURS.items():
-                    keep = [k for k in range(len(mean["joint"])) if mean["joint"][k] == joint and mean["side"][k] == side]
+                    keep = [
+                        k for k in range(len(mean["joint"])) if mean["joint"][k] == joint and mean["side"][k] == side
+                    ]
                     if not keep:
                         continue
                     x = np.asarray([mean["percent"][k] for k in keep], dtype=float)
@@ -110,14 +134,30 @@ def fig_kinematics(
     return fig
 
 
-def write_kinematics(stem: str | Path, mean: dict[str, list], toe_off_pct: dict[str, float], *, title: str, normative: dict[str, list] | None = None, spatiotemporal: dict[str, list] | None = None) -> list[Path]:
+def write_kinematics(
+    stem: str | Path,
+    mean: dict[str, list],
+    toe_off_pct: dict[str, float],
+    *,
+    title: str,
+    normative: dict[str, list] | None = None,
+    spatiotemporal: dict[str, list] | None = None,
+) -> list[Path]:
     """Draw :func:`fig_kinematics` and :func:`save` it as ``stem.png`` and ``stem.svg``: the report ``bonepose reconstruct`` writes."""
-    return save(fig_kinematics(mean, toe_off_pct, title=title, normative=normative, spatiotemporal=spatiotemporal), stem)
+    return save(
+        fig_kinematics(mean, toe_off_pct, title=title, normative=normative, spatiotemporal=spatiotemporal), stem
+    )
 
 
 def _spatiotemporal_text(st: dict[str, list]) -> str:
-    rows = (("cycles", "cycles", "{:.0f}"), ("cadence (steps/min)", "cadence_steps_per_min", "{:.1f}"), ("stride time (s)", "stride_time_s", "{:.2f}"),
-            ("stance (%)", "stance_pct", "{:.1f}"), ("step length (m)", "step_length_m", "{:.2f}"), ("speed (m/s)", "walking_speed_m_per_s", "{:.2f}"))
+    rows = (
+        ("cycles", "cycles", "{:.0f}"),
+        ("cadence (steps/min)", "cadence_steps_per_min", "{:.1f}"),
+        ("stride time (s)", "stride_time_s", "{:.2f}"),
+        ("stance (%)", "stance_pct", "{:.1f}"),
+        ("step length (m)", "step_length_m", "{:.2f}"),
+        ("speed (m/s)", "walking_speed_m_per_s", "{:.2f}"),
+    )
     sides = list(st["side"])
     lines = [f"{'':20s}" + "".join(f"{s:>8s}" for s in sides)]
     for label, key, fmt in rows:
@@ -129,7 +169,9 @@ def _spatiotemporal_text(st: dict[str, list]) -> str:
     return "\n".join(lines)
 
 
-def fig_subject_kinematics(cycles: dict[str, list], spatiotemporal: dict[str, list], *, subject: str, condition: str) -> plt.Figure:
+def fig_subject_kinematics(
+    cycles: dict[str, list], spatiotemporal: dict[str, list], *, subject: str, condition: str
+) -> plt.Figure:
     """A cohort subject's kinematics report for one condition: :func:`fig_kinematics` of the condition's rows of
     ``cycles`` (:func:`bonepose.cohort.summary.subject_cycles`) and of ``spatiotemporal``
     (:func:`bonepose.cohort.summary.subject_spatiotemporal`), the mean over every cycle of the condition's trials."""
@@ -139,4 +181,9 @@ def fig_subject_kinematics(cycles: dict[str, list], spatiotemporal: dict[str, li
     st = {c: [v[k] for k in srows] for c, v in spatiotemporal.items()}
     toe_off = {sd: st["stance_pct"][k] for k, sd in enumerate(st["side"])}
     trials = int(max((cycles["trials"][k] for k in rows), default=0))
-    return fig_kinematics(mean, toe_off, title=f"{subject}, {condition}: mean ± SD over each side's cycles ({trials} trials)", spatiotemporal=st)
+    return fig_kinematics(
+        mean,
+        toe_off,
+        title=f"{subject}, {condition}: mean ± SD over each side's cycles ({trials} trials)",
+        spatiotemporal=st,
+    )

@@ -60,7 +60,16 @@ def _bars(ax, groups: list[str], methods: list[str], mean: NDArray, sd: NDArray,
     x = np.arange(len(groups))
     width = 0.8 / max(len(methods), 1)
     for k, m in enumerate(methods):
-        ax.bar(x + (k - (len(methods) - 1) / 2) * width, mean[k], width, yerr=sd[k], capsize=2, color=COLOURS.get(m, "grey"), label=label(m), error_kw={"lw": 0.8})
+        ax.bar(
+            x + (k - (len(methods) - 1) / 2) * width,
+            mean[k],
+            width,
+            yerr=sd[k],
+            capsize=2,
+            color=COLOURS.get(m, "grey"),
+            label=label(m),
+            error_kw={"lw": 0.8},
+        )
     ax.set_xticks(x, groups)
     ax.set_ylabel(ylabel)
     top = float(np.nanmax(mean + sd)) if mean.size else 1.0
@@ -73,7 +82,15 @@ def fig2_angle_errors(table: dict[str, list], *, side: str, n_trials: int, title
     groups = [(j, c) for j in ("hip", "knee") for c in ("flexion", "adduction", "rotation")]
     mean = np.zeros((len(methods), len(groups)))
     sd = np.zeros_like(mean)
-    for m, j, s, c, v, e in zip(table["method"], table["joint"], table["side"], table["component"], table["mean_abs_deg"], table["sd_deg"], strict=True):
+    for m, j, s, c, v, e in zip(
+        table["method"],
+        table["joint"],
+        table["side"],
+        table["component"],
+        table["mean_abs_deg"],
+        table["sd_deg"],
+        strict=True,
+    ):
         if s == side and (j, c) in groups:
             mean[methods.index(m), groups.index((j, c))] = v
             sd[methods.index(m), groups.index((j, c))] = e
@@ -81,11 +98,15 @@ def fig2_angle_errors(table: dict[str, list], *, side: str, n_trials: int, title
         fig, ax = plt.subplots(figsize=(9, 4), layout="constrained")
         _bars(ax, [f"{j}\n{c}" for j, c in groups], methods, mean, sd, "mean |error| (deg)")
         ax.legend(ncols=len(methods), fontsize=8, frameon=False, loc="upper left")
-        ax.set_title(title or f"Ensemble time-averaged joint-angle errors over {n_trials} trials (mean ± SD)", fontsize=10)
+        ax.set_title(
+            title or f"Ensemble time-averaged joint-angle errors over {n_trials} trials (mean ± SD)", fontsize=10
+        )
     return fig
 
 
-def fig3_joint_centres(dislocation: dict[str, list], centres: dict[str, list], *, side: str, n_trials: int) -> plt.Figure:
+def fig3_joint_centres(
+    dislocation: dict[str, list], centres: dict[str, list], *, side: str, n_trials: int
+) -> plt.Figure:
     """(a) Dislocation at hip and knee for DM and SOM; (b) HJC/KJC/AJC errors, every method."""
     with plt.rc_context(STYLE):
         fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4), layout="constrained", width_ratios=(1, 1.6))
@@ -93,7 +114,14 @@ def fig3_joint_centres(dislocation: dict[str, list], centres: dict[str, list], *
         joints = ["hip", "knee"]
         mean = np.zeros((len(dm_som), 2))
         sd = np.zeros_like(mean)
-        for m, j, s, v, e in zip(dislocation["method"], dislocation["joint"], dislocation["side"], dislocation["mean_cm"], dislocation["sd_cm"], strict=True):
+        for m, j, s, v, e in zip(
+            dislocation["method"],
+            dislocation["joint"],
+            dislocation["side"],
+            dislocation["mean_cm"],
+            dislocation["sd_cm"],
+            strict=True,
+        ):
             if s == side and m in dm_som and j in joints:
                 mean[dm_som.index(m), joints.index(j)] = v
                 sd[dm_som.index(m), joints.index(j)] = e
@@ -104,7 +132,14 @@ def fig3_joint_centres(dislocation: dict[str, list], centres: dict[str, list], *
         names = ["HJC", "KJC", "AJC"]
         mean = np.zeros((len(methods), 3))
         sd = np.zeros_like(mean)
-        for m, c, s, v, e in zip(centres["method"], centres["joint_centre"], centres["side"], centres["mean_cm"], centres["sd_cm"], strict=True):
+        for m, c, s, v, e in zip(
+            centres["method"],
+            centres["joint_centre"],
+            centres["side"],
+            centres["mean_cm"],
+            centres["sd_cm"],
+            strict=True,
+        ):
             if s == side and c in names:
                 mean[methods.index(m), names.index(c)] = v
                 sd[methods.index(m), names.index(c)] = e
@@ -113,5 +148,3 @@ def fig3_joint_centres(dislocation: dict[str, list], centres: dict[str, list], *
         b.set_title("(b) joint-centre position errors", fontsize=10)
         fig.suptitle(f"Ensemble time-averaged values over {n_trials} trials (mean ± SD)", fontsize=10)
     return fig
-
-

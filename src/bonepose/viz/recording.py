@@ -38,7 +38,16 @@ from bonepose.methods.registry import OTHER_RGB, REGISTRY
 from bonepose.model import Model, Poses
 from bonepose.so3 import rotate
 
-__all__ = ["MethodResult", "record_trial", "read_recording", "Paths", "COLOURS", "DISLOCATION_COLOUR", "save_gallery_blueprint", "APP_ID"]
+__all__ = [
+    "MethodResult",
+    "record_trial",
+    "read_recording",
+    "Paths",
+    "COLOURS",
+    "DISLOCATION_COLOUR",
+    "save_gallery_blueprint",
+    "APP_ID",
+]
 
 APP_ID = "bonepose"
 
@@ -159,7 +168,9 @@ def _dislocation_lines(model: Model, poses: Poses) -> NDArray:
     """(N, joints, 2, 3): each joint centre as carried by the proximal segment, then the distal."""
     lines = []
     for _name, ip, ic in model.joints():
-        prox = rotate(poses.R[:, ip], model.segments[ic].joint_centre) + poses.p[:, ip]  # as Model.forward places the child
+        prox = (
+            rotate(poses.R[:, ip], model.segments[ic].joint_centre) + poses.p[:, ip]
+        )  # as Model.forward places the child
         lines.append(np.stack([prox, poses.p[:, ic]], axis=1))
     return np.stack(lines, axis=1)
 
@@ -183,8 +194,12 @@ def _blueprint(model: Model, simulated: bool, clinical: bool = False):
         ]
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin=Paths.WORLD, name="3D: truth and methods" if simulated else "3D: markers and methods"),
-            rrb.Vertical(*angle_views, rrb.Tabs(*error_views, rrb.TimeSeriesView(origin="/gom", name="GOM cost and iterations"))),
+            rrb.Spatial3DView(
+                origin=Paths.WORLD, name="3D: truth and methods" if simulated else "3D: markers and methods"
+            ),
+            rrb.Vertical(
+                *angle_views, rrb.Tabs(*error_views, rrb.TimeSeriesView(origin="/gom", name="GOM cost and iterations"))
+            ),
             column_shares=[3, 2],
         ),
         rrb.TimePanel(timeline="frame", state="expanded"),
@@ -203,14 +218,26 @@ def save_gallery_blueprint(path: str | Path, look_target: NDArray, methods: tupl
     import rerun.blueprint as rrb
 
     target = np.asarray(look_target, dtype=float) - np.array([0.0, 0.2, 0.0])  # about the knee
-    eye = rrb.EyeControls3D(position=(target + np.array([0.6, 0.0, 1.3])).tolist(), look_target=target.tolist(), eye_up=[0.0, 1.0, 0.0])
+    eye = rrb.EyeControls3D(
+        position=(target + np.array([0.6, 0.0, 1.3])).tolist(), look_target=target.tolist(), eye_up=[0.0, 1.0, 0.0]
+    )
 
     contents = ["+ /world/markers/measured/**", "+ /world/truth/skeleton/**", "+ /world/truth/joint_centres/**"]
     for m in methods:
-        contents += [f"+ /world/{m}/skeleton/**", f"+ /world/{m}/joint_centres/**", f"+ /world/{m}/dislocation/**", f"+ /world/{m}/segments/**"]
+        contents += [
+            f"+ /world/{m}/skeleton/**",
+            f"+ /world/{m}/joint_centres/**",
+            f"+ /world/{m}/dislocation/**",
+            f"+ /world/{m}/segments/**",
+        ]
     bp = rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin=Paths.WORLD, contents=contents, name=f"3D: truth, {', '.join(REGISTRY[m].label if m in REGISTRY else m.upper() for m in methods)}", eye_controls=eye),
+            rrb.Spatial3DView(
+                origin=Paths.WORLD,
+                contents=contents,
+                name=f"3D: truth, {', '.join(REGISTRY[m].label if m in REGISTRY else m.upper() for m in methods)}",
+                eye_controls=eye,
+            ),
             rrb.Vertical(
                 # fixed ranges, so a capture does not depend on how much data had streamed in
                 rrb.TimeSeriesView(
@@ -219,7 +246,11 @@ def save_gallery_blueprint(path: str | Path, look_target: NDArray, methods: tupl
                     contents=["+ $origin/truth/**"] + [f"+ $origin/{m}/**" for m in methods],
                     axis_y=rrb.ScalarAxis(range=(-15.0, 25.0), zoom_lock=True),
                 ),
-                rrb.TimeSeriesView(origin="/errors/dislocation", name="dislocation (cm)", axis_y=rrb.ScalarAxis(range=(0.0, 12.0), zoom_lock=True)),
+                rrb.TimeSeriesView(
+                    origin="/errors/dislocation",
+                    name="dislocation (cm)",
+                    axis_y=rrb.ScalarAxis(range=(0.0, 12.0), zoom_lock=True),
+                ),
             ),
             column_shares=[3, 2],
         ),
@@ -268,30 +299,53 @@ def record_trial(
 
     sources = (["truth"] if truth is not None else []) + list(methods)
     all_poses = {**({"truth": truth} if truth is not None else {}), **{k: v.poses for k, v in methods.items()}}
-    index = [rr.TimeColumn("frame", sequence=np.arange(n)), rr.TimeColumn("time", duration=np.asarray(time_s, dtype=float))]
+    index = [
+        rr.TimeColumn("frame", sequence=np.arange(n)),
+        rr.TimeColumn("time", duration=np.asarray(time_s, dtype=float)),
+    ]
 
     with atomic_path(path) as tmp:
         # no wall-clock anywhere: no log_time timeline, no start-time property
         # no time-based flushing: the chunks then depend on the data alone, not on how
         # busy the machine is, so two recordings of the same data compare equal chunk by chunk
-        rec = rr.RecordingStream(APP_ID, recording_id=recording_id, send_properties=False, batcher_config=rr.ChunkBatcherConfig.NEVER())
+        rec = rr.RecordingStream(
+            APP_ID, recording_id=recording_id, send_properties=False, batcher_config=rr.ChunkBatcherConfig.NEVER()
+        )
         rec.set_log_time_enabled(False)
-        rec.save(tmp, default_blueprint=_blueprint(model, simulated=truth is not None, clinical=clinical_deg is not None))
+        rec.save(
+            tmp, default_blueprint=_blueprint(model, simulated=truth is not None, clinical=clinical_deg is not None)
+        )
         rec.send_recording_name(recording_id)
 
         def points(entity: str, xyz: NDArray, colour, radius: float, point_labels=None) -> None:
-            rec.log(entity, rr.Points3D.from_fields(colors=[colour], radii=[radius], labels=point_labels, show_labels=False), static=True)
+            rec.log(
+                entity,
+                rr.Points3D.from_fields(colors=[colour], radii=[radius], labels=point_labels, show_labels=False),
+                static=True,
+            )
             k = xyz.shape[1]
-            rec.send_columns(entity, indexes=index, columns=rr.Points3D.columns(positions=xyz.reshape(n * k, 3)).partition([k] * n))
+            rec.send_columns(
+                entity, indexes=index, columns=rr.Points3D.columns(positions=xyz.reshape(n * k, 3)).partition([k] * n)
+            )
 
         def strips(entity: str, lines: NDArray, colour, radius: float) -> None:
             rec.log(entity, rr.LineStrips3D.from_fields(colors=[colour], radii=[radius]), static=True)
             k = lines.shape[1]
             # one (strips, points, 3) array: rerun's numpy path, the same Arrow data as a list of strips
-            rec.send_columns(entity, indexes=index, columns=rr.LineStrips3D.columns(strips=np.ascontiguousarray(lines.reshape(n * k, *lines.shape[2:]))).partition([k] * n))
+            rec.send_columns(
+                entity,
+                indexes=index,
+                columns=rr.LineStrips3D.columns(
+                    strips=np.ascontiguousarray(lines.reshape(n * k, *lines.shape[2:]))
+                ).partition([k] * n),
+            )
 
         def series(entity: str, values: NDArray, colour, name: str) -> None:
-            rec.log(entity, rr.SeriesLines(colors=[colour], names=[name], widths=[2.0 if name == "truth" else 1.2]), static=True)
+            rec.log(
+                entity,
+                rr.SeriesLines(colors=[colour], names=[name], widths=[2.0 if name == "truth" else 1.2]),
+                static=True,
+            )
             rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
 
         rec.log(Paths.WORLD, rr.ViewCoordinates.RIGHT_HAND_Y_UP, static=True)
@@ -307,7 +361,11 @@ def record_trial(
             for i, seg in enumerate(model.names):
                 e = Paths.segment(src, seg)
                 rec.log(e, rr.TransformAxes3D(0.08), static=True)
-                rec.send_columns(e, indexes=index, columns=rr.Transform3D.columns(translation=poses.p[:, i], mat3x3=_mat3x3_arrow(poses.R[:, i])))
+                rec.send_columns(
+                    e,
+                    indexes=index,
+                    columns=rr.Transform3D.columns(translation=poses.p[:, i], mat3x3=_mat3x3_arrow(poses.R[:, i])),
+                )
             strips(Paths.skeleton(src), _skeleton(model, poses), colour, 0.006 if src == "truth" else 0.004)
             centres = joint_centres(model, poses)
             points(Paths.joint_centres(src), np.stack(list(centres.values()), axis=1), colour, 0.012, list(centres))
@@ -319,7 +377,12 @@ def record_trial(
                 for k, comp in enumerate(COMPONENTS):
                     series(Paths.angle(joint, comp, src), deg[:, k], colour, src)
                     if src != "truth" and truth is not None:
-                        series(Paths.angle_error(joint, comp, src), deg[:, k] - np.degrees(true_angles[joint][:, k]), colour, src)
+                        series(
+                            Paths.angle_error(joint, comp, src),
+                            deg[:, k] - np.degrees(true_angles[joint][:, k]),
+                            colour,
+                            src,
+                        )
             if truth is None:
                 resid = 1000.0 * residuals(model, poses, measured_markers)
                 for k, lab in enumerate(labels):
@@ -337,7 +400,6 @@ def record_trial(
             series(Paths.GOM_ITERATIONS, f["iterations"], OTHER_RGB, "iterations")
         rec.flush()
         rec.disconnect()
-
 
 
 def read_recording(path: str | Path) -> dict[str, dict[str, tuple[NDArray, list]]]:

@@ -8,7 +8,14 @@ from numpy.typing import NDArray  # noqa: E402
 
 from bonepose.viz.style import COLOURS, STYLE, label
 
-__all__ = ["SWEEP_PANELS", "fig_amplitude_sweep", "fig_centre_study", "fig_cgm1_study", "fig_fidelity", "fig_realdata_overlay"]
+__all__ = [
+    "SWEEP_PANELS",
+    "fig_amplitude_sweep",
+    "fig_centre_study",
+    "fig_cgm1_study",
+    "fig_fidelity",
+    "fig_realdata_overlay",
+]
 
 
 #: The measures of the amplitude sweep: (measure, joint, component, panel title).
@@ -22,7 +29,9 @@ SWEEP_PANELS = (
 )
 
 
-def fig_amplitude_sweep(points: dict[str, dict[tuple, list[tuple[float, float]]]], *, side: str, n_trials: int) -> plt.Figure:
+def fig_amplitude_sweep(
+    points: dict[str, dict[tuple, list[tuple[float, float]]]], *, side: str, n_trials: int
+) -> plt.Figure:
     """Mean error against the artefact amplitude limit (scale of the config's), per method.
 
     ``points[method][(measure, joint, component)]`` is [(scale, mean over trials), ...].
@@ -33,13 +42,23 @@ def fig_amplitude_sweep(points: dict[str, dict[tuple, list[tuple[float, float]]]
             for m, by in points.items():
                 pts = sorted(by.get((measure, joint, comp), []))
                 if pts:
-                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", ms=3, lw=1.2, color=COLOURS.get(m, "grey"), label=label(m))
+                    ax.plot(
+                        [p[0] for p in pts],
+                        [p[1] for p in pts],
+                        marker="o",
+                        ms=3,
+                        lw=1.2,
+                        color=COLOURS.get(m, "grey"),
+                        label=label(m),
+                    )
             ax.set_title(title, fontsize=9)
             ax.set_ylim(bottom=0)
         for ax in axes[1]:
             ax.set_xlabel("artefact amplitude limit (× the paper's)")
         axes[0, 0].legend(fontsize=7, frameon=False)
-        fig.suptitle(f"Error against the sinusoid's amplitude limit ({side} side, {n_trials} trials per point)", fontsize=10)
+        fig.suptitle(
+            f"Error against the sinusoid's amplitude limit ({side} side, {n_trials} trials per point)", fontsize=10
+        )
     return fig
 
 
@@ -63,7 +82,13 @@ def fig_realdata_overlay(
     sides = list(curves)
     keys = list(dict.fromkeys(k for side in sides for k in curves[side]))
     with plt.rc_context(STYLE):
-        fig, axes = plt.subplots(len(sides), len(keys), figsize=(2.6 * len(keys), 2.4 * len(sides) + 0.6), squeeze=False, layout="constrained")
+        fig, axes = plt.subplots(
+            len(sides),
+            len(keys),
+            figsize=(2.6 * len(keys), 2.4 * len(sides) + 0.6),
+            squeeze=False,
+            layout="constrained",
+        )
         for r, side in enumerate(sides):
             for c, key in enumerate(keys):
                 ax = axes[r, c]
@@ -85,27 +110,50 @@ def fig_realdata_overlay(
     return fig
 
 
-def fig_cgm1_study(summary: dict[str, list], *, labels: dict[str, str], colours: dict[str, str], side: str = "right", title: str = "") -> plt.Figure:
+def fig_cgm1_study(
+    summary: dict[str, list], *, labels: dict[str, str], colours: dict[str, str], side: str = "right", title: str = ""
+) -> plt.Figure:
     """The CGM1 study: per artefact model (rows), the mean RMS angle errors of each Plug-in Gait output component and the joint-centre errors
     (two panels), one bar per method with its 95% interval."""
     index = {}
     for k in range(len(summary["mean"])):
         if summary["side"][k] == side:
-            index[(summary["artefact"][k], summary["method"][k], summary["output"][k], summary["component"][k])] = (summary["mean"][k], summary["ci95_low"][k], summary["ci95_high"][k])
+            index[(summary["artefact"][k], summary["method"][k], summary["output"][k], summary["component"][k])] = (
+                summary["mean"][k],
+                summary["ci95_low"][k],
+                summary["ci95_high"][k],
+            )
     arts = list(dict.fromkeys(summary["artefact"]))
     angle_keys = list(dict.fromkeys((o, c) for a, _m, o, c in index if c != "distance"))
     centre_keys = list(dict.fromkeys((o, c) for a, _m, o, c in index if c == "distance"))
     with plt.rc_context(STYLE):
-        fig, axes = plt.subplots(len(arts), 2, figsize=(11, 3.0 * len(arts) + 0.6), squeeze=False, gridspec_kw={"width_ratios": [3, 1]})
+        fig, axes = plt.subplots(
+            len(arts), 2, figsize=(11, 3.0 * len(arts) + 0.6), squeeze=False, gridspec_kw={"width_ratios": [3, 1]}
+        )
         for r, art in enumerate(arts):
-            for c, (keys, ylabel) in enumerate(((angle_keys, "RMS angle error (deg)"), (centre_keys, "joint-centre error (cm)"))):
+            for c, (keys, ylabel) in enumerate(
+                ((angle_keys, "RMS angle error (deg)"), (centre_keys, "joint-centre error (cm)"))
+            ):
                 ax = axes[r][c]
                 x = np.arange(len(keys))
                 width = 0.8 / len(labels)
                 for j, (m, lab) in enumerate(labels.items()):
                     v = np.array([index.get((art, m, *key), (np.nan,) * 3) for key in keys], dtype=float)
-                    ax.bar(x + (j - (len(labels) - 1) / 2) * width, v[:, 0], width, color=colours[m], label=lab, yerr=np.abs(v[:, 1:].T - v[:, 0]), capsize=2, error_kw={"lw": 0.8})
-                ax.set_xticks(x, [f"{o.removesuffix('Angles').lower()}\n{comp}" if comp != "distance" else o for o, comp in keys], fontsize=7)
+                    ax.bar(
+                        x + (j - (len(labels) - 1) / 2) * width,
+                        v[:, 0],
+                        width,
+                        color=colours[m],
+                        label=lab,
+                        yerr=np.abs(v[:, 1:].T - v[:, 0]),
+                        capsize=2,
+                        error_kw={"lw": 0.8},
+                    )
+                ax.set_xticks(
+                    x,
+                    [f"{o.removesuffix('Angles').lower()}\n{comp}" if comp != "distance" else o for o, comp in keys],
+                    fontsize=7,
+                )
                 ax.set_ylabel(ylabel)
                 ax.set_title(f"{art} artefact, {side} side", fontsize=9)
         axes[0][0].legend(frameon=False, fontsize=8)
@@ -115,12 +163,33 @@ def fig_cgm1_study(summary: dict[str, list], *, labels: dict[str, str], colours:
     return fig
 
 
-def fig_centre_study(summary: dict[str, list], *, side: str, offsets_m: list[float], labels: dict[str, str], colours: dict[str, str], title: str) -> plt.Figure:
+def fig_centre_study(
+    summary: dict[str, list],
+    *,
+    side: str,
+    offsets_m: list[float],
+    labels: dict[str, str],
+    colours: dict[str, str],
+    title: str,
+) -> plt.Figure:
     """The centre study: HJC error and the hip's angle errors (rows) against the hip centre's offset along x, y, z (columns), one line per method."""
-    rows = (("joint_centre_error_cm", "HJC", "", "HJC error (cm)"), ("angle_rms_deg", "hip", "adduction", "hip adduction RMS (deg)"), ("angle_rms_deg", "hip", "rotation", "hip rotation RMS (deg)"))
+    rows = (
+        ("joint_centre_error_cm", "HJC", "", "HJC error (cm)"),
+        ("angle_rms_deg", "hip", "adduction", "hip adduction RMS (deg)"),
+        ("angle_rms_deg", "hip", "rotation", "hip rotation RMS (deg)"),
+    )
     index = {}
     for k in range(len(summary["mean"])):
-        index[(summary["condition"][k], summary["method"][k], summary["measure"][k], summary["joint"][k], summary["side"][k], str(summary["component"][k]))] = (summary["mean"][k], summary["ci95_low"][k], summary["ci95_high"][k])
+        index[
+            (
+                summary["condition"][k],
+                summary["method"][k],
+                summary["measure"][k],
+                summary["joint"][k],
+                summary["side"][k],
+                str(summary["component"][k]),
+            )
+        ] = (summary["mean"][k], summary["ci95_low"][k], summary["ci95_high"][k])
     xs = [0.0] + [100 * float(d) for d in offsets_m]
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(len(rows), 3, figsize=(10, 7.5), sharex=True, squeeze=False)
@@ -128,8 +197,16 @@ def fig_centre_study(summary: dict[str, list], *, side: str, offsets_m: list[flo
             for c, a in enumerate("xyz"):
                 ax = axes[r][c]
                 conds = ["none"] + [f"{a}+{100 * float(d):g}cm" for d in offsets_m]
-                curves = {m: np.array([index.get((cond, m, measure, joint, side, comp), (np.nan, np.nan, np.nan)) for cond in conds], dtype=float) for m in labels}
-                constant = {m for m, v in curves.items() if np.ptp(v[:, 0]) == 0}  # a method the offset does not reach (GOM+SCoRE)
+                curves = {
+                    m: np.array(
+                        [index.get((cond, m, measure, joint, side, comp), (np.nan, np.nan, np.nan)) for cond in conds],
+                        dtype=float,
+                    )
+                    for m in labels
+                }
+                constant = {
+                    m for m, v in curves.items() if np.ptp(v[:, 0]) == 0
+                }  # a method the offset does not reach (GOM+SCoRE)
                 top = 1.15 * max(float(np.nanmax(v[:, 2])) for m, v in curves.items() if m not in constant)
                 notes = []
                 for method, lab in labels.items():
@@ -145,9 +222,20 @@ def fig_centre_study(summary: dict[str, list], *, side: str, offsets_m: list[flo
                     ax.fill_between(xs, v[:, 1], v[:, 2], color=colours[method], alpha=0.15, lw=0)
                 ax.set_ylim(0, top)
                 if notes:
-                    ax.text(0.98, 0.97, "; ".join(notes), transform=ax.transAxes, ha="right", va="top", fontsize=7, color="0.3")
+                    ax.text(
+                        0.98,
+                        0.97,
+                        "; ".join(notes),
+                        transform=ax.transAxes,
+                        ha="right",
+                        va="top",
+                        fontsize=7,
+                        color="0.3",
+                    )
                 if r == 0:
-                    ax.set_title(f"offset along {a} ({'anterior' if a == 'x' else 'superior' if a == 'y' else 'lateral'})")
+                    ax.set_title(
+                        f"offset along {a} ({'anterior' if a == 'x' else 'superior' if a == 'y' else 'lateral'})"
+                    )
                 if c == 0:
                     ax.set_ylabel(ylabel)
                 if r == len(rows) - 1:
@@ -164,7 +252,11 @@ def fig_fidelity(table: dict[str, list], paper_cm: dict[tuple[str, str], float],
     relative difference from it; the reproduction's default (``default_reading``, its time-averaged row) and the closest
     reading marked."""
     order = np.argsort(np.asarray(table["max_abs_vs_paper"]), kind="stable")
-    default = next(k for k in range(len(table["reading"])) if table["reading"][k] == default_reading and table["dislocation"][k] == "mean")
+    default = next(
+        k
+        for k in range(len(table["reading"]))
+        if table["reading"][k] == default_reading and table["dislocation"][k] == "mean"
+    )
     best = int(order[0])
     x = np.arange(order.size)
     rank = {int(k): r for r, k in enumerate(order)}
@@ -182,6 +274,11 @@ def fig_fidelity(table: dict[str, list], paper_cm: dict[tuple[str, str], float],
         for ax in axes[1]:
             ax.set_xlabel("readings, closest to the paper's first")
         axes[0][0].legend(fontsize=8, frameon=False)
-        fig.suptitle(f"Which reading reproduces the paper's dislocations? Closest: {table['reading'][best]} ({table['dislocation'][best]}), {100 * table['max_abs_vs_paper'][best]:.0f}% off at worst", x=0.02, ha="left", fontsize=10)
+        fig.suptitle(
+            f"Which reading reproduces the paper's dislocations? Closest: {table['reading'][best]} ({table['dislocation'][best]}), {100 * table['max_abs_vs_paper'][best]:.0f}% off at worst",
+            x=0.02,
+            ha="left",
+            fontsize=10,
+        )
         fig.tight_layout(rect=(0, 0, 1, 0.95))
     return fig

@@ -31,7 +31,9 @@ STYLE = {
 
 #: Line styles of Fig. 1, after the paper's caption: the truth, and every method the registry gives a line style.
 LINES = {"truth": dict(color="black", lw=3.0, ls="-", label="True")} | {
-    n: dict(color=s.colour, lw=s.line_width, ls=s.line_style, label=s.label) for n, s in REGISTRY.items() if s.line_style is not None
+    n: dict(color=s.colour, lw=s.line_width, ls=s.line_style, label=s.label)
+    for n, s in REGISTRY.items()
+    if s.line_style is not None
 }
 
 
@@ -44,14 +46,21 @@ def label(method: str) -> str:
     return REGISTRY[method].label if method in REGISTRY else method.upper()
 
 
-COMPONENT_TITLES = {"flexion": "flexion(+)/extension", "adduction": "adduction(+)/abduction", "rotation": "internal(+)/external rotation"}
+COMPONENT_TITLES = {
+    "flexion": "flexion(+)/extension",
+    "adduction": "adduction(+)/abduction",
+    "rotation": "internal(+)/external rotation",
+}
 
 
 def save(fig: plt.Figure, stem: str | Path) -> list[Path]:
     """Write ``stem.png`` and ``stem.svg`` (atomically) and close the figure."""
     stem = Path(stem)
     out = []
-    for ext, meta in (("png", {"Software": None}), ("svg", {"Date": None, "Creator": None, "Format": None, "Type": None})):
+    for ext, meta in (
+        ("png", {"Software": None}),
+        ("svg", {"Date": None, "Creator": None, "Format": None, "Type": None}),
+    ):
         path = stem.with_suffix(f".{ext}")
         with atomic_path(path) as tmp, plt.rc_context(STYLE):  # svg.hashsalt is read at save time
             fig.savefig(tmp, format=ext, metadata=meta)

@@ -114,7 +114,9 @@ def _axis_dot(Aw, a, ka, T, kb):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _normal_equations(Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, W, m1, M2, qs, ps, Nm, Aw, H, Hs, g, B, T):
+def _normal_equations(
+    Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, W, m1, M2, qs, ps, Nm, Aw, H, Hs, g, B, T
+):
     S = parent.shape[0]
     P = H.shape[0]
     for s in range(S):
@@ -204,7 +206,12 @@ def _normal_equations(Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, W,
             cb0, cb1, cb2 = pw[b, 0], pw[b, 1], pw[b, 2]
             Wb = W[b]
             mb0, mb1, mb2 = m1[b, 0], m1[b, 1], m1[b, 2]
-            dot = (M2[b, 0, 0] + M2[b, 1, 1] + M2[b, 2, 2]) - (mb0 * cb0 + mb1 * cb1 + mb2 * cb2) - (ca0 * mb0 + ca1 * mb1 + ca2 * mb2) + Wb * (ca0 * cb0 + ca1 * cb1 + ca2 * cb2)
+            dot = (
+                (M2[b, 0, 0] + M2[b, 1, 1] + M2[b, 2, 2])
+                - (mb0 * cb0 + mb1 * cb1 + mb2 * cb2)
+                - (ca0 * mb0 + ca1 * mb1 + ca2 * mb2)
+                + Wb * (ca0 * cb0 + ca1 * cb1 + ca2 * cb2)
+            )
             ca = (ca0, ca1, ca2)
             cb = (cb0, cb1, cb2)
             mb = (mb0, mb1, mb2)
@@ -289,7 +296,9 @@ def _retract(Rrel, proot, delta, axes, naxes, col, Rout, pout, E):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps):
+def solve_frames(
+    markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps
+):
     """LM for every frame; returns (R (N, S, 3, 3), p (N, 3), converged, iterations, cost, initial_cost).
 
     ``weights`` (N, M) must already be 0 where a marker is missing.
@@ -347,7 +356,9 @@ def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, se
             continue
         lam = 1e-3
         for _ in range(max_iter):
-            _normal_equations(Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, W, m1, M2, qs, ps, Nm, Aw, H, Hs, g, B, T)
+            _normal_equations(
+                Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, W, m1, M2, qs, ps, Nm, Aw, H, Hs, g, B, T
+            )
             dmax = 0.0
             for i in range(P):
                 if H[i, i] > dmax:

@@ -100,7 +100,11 @@ class Problem:
         r = np.where(present[..., None], x - y, 0.0)
         wm = np.where(present, w, 0.0)
         cost = np.sum(wm * np.sum(r * r, axis=-1), axis=1)
-        noise = NOISE_FACTOR * np.finfo(float).eps * np.sum(wm * np.sum(np.abs(r) * (np.abs(x) + np.abs(y)), axis=-1), axis=1)
+        noise = (
+            NOISE_FACTOR
+            * np.finfo(float).eps
+            * np.sum(wm * np.sum(np.abs(r) * (np.abs(x) + np.abs(y)), axis=-1), axis=1)
+        )
         return cost, noise
 
     # ---- moving ----------------------------------------------------------
@@ -209,7 +213,9 @@ class Problem:
                 if Nm is not None and Hs is not None:
                     cb = pivots[b]
                     G = Nm[b] - cb[:, :, None] * qs[b][:, None, :]
-                    G = G - (np.trace(Nm[b], axis1=1, axis2=2) - np.einsum("ni,ni->n", cb, qs[b]))[:, None, None] * np.eye(3)
+                    G = G - (np.trace(Nm[b], axis1=1, axis2=2) - np.einsum("ni,ni->n", cb, qs[b]))[
+                        :, None, None
+                    ] * np.eye(3)
                     K = Aa.transpose(0, 2, 1) @ G @ axes[b]
                     if b == a:
                         Hs[:, sa, sa] = 0.5 * (K + K.transpose(0, 2, 1))
@@ -290,6 +296,16 @@ class Problem:
 
 def _cross_matrix_sum(W: Array, m: Array, M: Array, ca: Array, cb: Array) -> Array:
     """sum_k w_k [x_k - ca]_x^T [x_k - cb]_x (N, 3, 3) from the moments W (N,), m (N, 3), M (N, 3, 3)."""
-    dot = np.trace(M, axis1=1, axis2=2) - np.einsum("ni,ni->n", m, cb) - np.einsum("ni,ni->n", ca, m) + W * np.einsum("ni,ni->n", ca, cb)
-    outer = M - m[:, :, None] * ca[:, None, :] - cb[:, :, None] * m[:, None, :] + W[:, None, None] * cb[:, :, None] * ca[:, None, :]
+    dot = (
+        np.trace(M, axis1=1, axis2=2)
+        - np.einsum("ni,ni->n", m, cb)
+        - np.einsum("ni,ni->n", ca, m)
+        + W * np.einsum("ni,ni->n", ca, cb)
+    )
+    outer = (
+        M
+        - m[:, :, None] * ca[:, None, :]
+        - cb[:, :, None] * m[:, None, :]
+        + W[:, None, None] * cb[:, :, None] * ca[:, None, :]
+    )
     return dot[:, None, None] * np.eye(3) - outer

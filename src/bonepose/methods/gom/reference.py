@@ -36,7 +36,9 @@ __all__ = ["reconstruct_reference", "newton_polish", "POLISH_TOL"]
 POLISH_TOL = 1e-13
 
 
-def newton_polish(problem: Problem, q: Coordinates, markers: Array, w: Array, steps: int = 20) -> tuple[Coordinates, NDArray]:
+def newton_polish(
+    problem: Problem, q: Coordinates, markers: Array, w: Array, steps: int = 20
+) -> tuple[Coordinates, NDArray]:
     """Full Newton steps (Gauss-Newton where the full Hessian is not positive definite) from ``q``, every frame at once.
 
     Returns the polished coordinates and each frame's last Newton distance
@@ -83,11 +85,18 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
             J = problem.jacobian(qq)[0]
             return (J[present] * sw[:, None, None]).reshape(-1, P)
 
-        sol = least_squares(resid, np.zeros(P), jac=jac, method="trf", x_scale=1.0, ftol=None, xtol=None, gtol=1e-14, max_nfev=200)
+        sol = least_squares(
+            resid, np.zeros(P), jac=jac, method="trf", x_scale=1.0, ftol=None, xtol=None, gtol=1e-14, max_nfev=200
+        )
         qq = problem.retract(qk, sol.x[None, :])
         q.root_position[k] = qq.root_position[0]
         q.rotations[k] = qq.rotations[0]
         nit[k] = sol.nfev
     q, dist = newton_polish(problem, q, markers, w)
-    info = {"converged": dist < POLISH_TOL * 10, "iterations": nit, "cost": problem.objective(q, markers, w), "initial_cost": problem.objective(q0, markers, w)}
+    info = {
+        "converged": dist < POLISH_TOL * 10,
+        "iterations": nit,
+        "cost": problem.objective(q, markers, w),
+        "initial_cost": problem.objective(q0, markers, w),
+    }
     return result(model, q, info, markers, w, e, method="gom_reference")

@@ -22,7 +22,16 @@ from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 
-__all__ = ["solve", "solve_numpy", "kernel_available", "kernel_cached", "compiled_kernel", "kernel_arguments", "newton_step", "COMPILE_SECONDS"]
+__all__ = [
+    "solve",
+    "solve_numpy",
+    "kernel_available",
+    "kernel_cached",
+    "compiled_kernel",
+    "kernel_arguments",
+    "newton_step",
+    "COMPILE_SECONDS",
+]
 
 
 def kernel_available() -> bool:
@@ -63,7 +72,11 @@ def kernel_cached() -> bool:
 
     if getattr(kernel.solve_frames, "signatures", None):
         return True
-    roots = [os.environ["NUMBA_CACHE_DIR"]] if os.environ.get("NUMBA_CACHE_DIR") else [os.path.join(os.path.dirname(kernel.__file__), "__pycache__")]
+    roots = (
+        [os.environ["NUMBA_CACHE_DIR"]]
+        if os.environ.get("NUMBA_CACHE_DIR")
+        else [os.path.join(os.path.dirname(kernel.__file__), "__pycache__")]
+    )
     return any(glob.glob(os.path.join(r, "**", "kernel.solve_frames-*.nbi"), recursive=True) for r in roots)
 
 
@@ -71,7 +84,9 @@ def _announce_compile() -> None:
     import logging
 
     if not kernel_cached():
-        logging.getLogger("bonepose").info("compiling the solver (once, about %d s; later runs use the cache)", COMPILE_SECONDS)
+        logging.getLogger("bonepose").info(
+            "compiling the solver (once, about %d s; later runs use the cache)", COMPILE_SECONDS
+        )
 
 
 def solve(
@@ -107,15 +122,24 @@ def solve(
     """
     enc = problem.kernel_model if options.backend != "numpy" else None
     if enc is None and options.backend in ("c", "numba"):
-        raise RuntimeError(f"the {options.backend} GOM backend does not serve this model: a joint's axes are not constant")
+        raise RuntimeError(
+            f"the {options.backend} GOM backend does not serve this model: a joint's axes are not constant"
+        )
     solve_frames = compiled_kernel(options.backend) if enc is not None else None
     if solve_frames is not None:
         R, p, conv, nit, cost, c0 = solve_frames(*kernel_arguments(problem, markers, q0, w, options))
-        return Coordinates(root_position=p, rotations=R), {"converged": conv, "iterations": nit, "cost": cost, "initial_cost": c0}
+        return Coordinates(root_position=p, rotations=R), {
+            "converged": conv,
+            "iterations": nit,
+            "cost": cost,
+            "initial_cost": c0,
+        }
     return solve_numpy(problem, markers, q0, w, options)
 
 
-def kernel_arguments(problem: Problem, markers: Array, q0: Coordinates, w: Array, options: GomOptions = GomOptions()) -> tuple:
+def kernel_arguments(
+    problem: Problem, markers: Array, q0: Coordinates, w: Array, options: GomOptions = GomOptions()
+) -> tuple:
     """The arguments of a compiled ``solve_frames`` (C's or Numba's) for :func:`solve`'s: missing markers as weight 0.
 
     ``problem.kernel_model`` must not be None (every joint's axes constant).

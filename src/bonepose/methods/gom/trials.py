@@ -17,7 +17,15 @@ from bonepose.so3 import finite_points
 
 Array = NDArray[np.float64]
 
-__all__ = ["reconstruct", "reconstruct_many", "reconstruct_batch", "reconstruct_chunked", "reconstruct_parallel", "result", "BLOCK_FRAMES"]
+__all__ = [
+    "reconstruct",
+    "reconstruct_many",
+    "reconstruct_batch",
+    "reconstruct_chunked",
+    "reconstruct_parallel",
+    "result",
+    "BLOCK_FRAMES",
+]
 
 
 def reconstruct(model: Model, markers: Array, options: GomOptions = GomOptions()) -> Reconstruction:
@@ -51,7 +59,9 @@ def reconstruct_many(model: Model, trials: list[Array], options: GomOptions = Go
     return [whole.frames(slice(int(a), int(b))) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
 
 
-def reconstruct_batch(model: Model, trials: list[Array], options: GomOptions = GomOptions()) -> tuple[Reconstruction, Array, NDArray]:
+def reconstruct_batch(
+    model: Model, trials: list[Array], options: GomOptions = GomOptions()
+) -> tuple[Reconstruction, Array, NDArray]:
     """:func:`reconstruct_many` before the split: one result for all frames, the markers (N, M, 3) and the trial bounds (T + 1,)."""
     markers = np.concatenate(trials, axis=0)
     bounds = np.cumsum([0] + [len(m) for m in trials])
@@ -89,7 +99,10 @@ def reconstruct_chunked(
     problem = Problem(model)
     n = markers.shape[0]
     q = Coordinates(root_position=q0.root_position.copy(), rotations=q0.rotations.copy())
-    info = {k: np.empty(n, dtype=t) for k, t in (("converged", bool), ("iterations", np.int64), ("cost", float), ("initial_cost", float))}
+    info = {
+        k: np.empty(n, dtype=t)
+        for k, t in (("converged", bool), ("iterations", np.int64), ("cost", float), ("initial_cost", float))
+    }
     for first in range(0, n, chunk_frames):
         sl = slice(first, min(first + chunk_frames, n))
         qc, ic = solve(problem, markers[sl], q0.take(np.arange(sl.start, sl.stop)), w[sl], options)
@@ -101,7 +114,16 @@ def reconstruct_chunked(
     return result(model, q, info, markers, w, e)
 
 
-def result(model: Model, q: Coordinates, info: dict[str, NDArray], markers: Array, w: Array, e: Array, method: str = "gom", poses: Poses | None = None) -> Reconstruction:
+def result(
+    model: Model,
+    q: Coordinates,
+    info: dict[str, NDArray],
+    markers: Array,
+    w: Array,
+    e: Array,
+    method: str = "gom",
+    poses: Poses | None = None,
+) -> Reconstruction:
     """The :class:`Reconstruction` of a solution ``q`` with the solver's ``info``, weights ``w`` and SOM residuals ``e``
     (``poses``: ``model.forward(q)``, where the caller has it already)."""
     poses = model.forward(q) if poses is None else poses
@@ -122,7 +144,14 @@ def result(model: Model, q: Coordinates, info: dict[str, NDArray], markers: Arra
 BLOCK_FRAMES = 10_000
 
 
-def reconstruct_parallel(model: Model, markers: Array, options: GomOptions = GomOptions(), *, workers: int = 2, block_frames: int = BLOCK_FRAMES) -> Reconstruction:
+def reconstruct_parallel(
+    model: Model,
+    markers: Array,
+    options: GomOptions = GomOptions(),
+    *,
+    workers: int = 2,
+    block_frames: int = BLOCK_FRAMES,
+) -> Reconstruction:
     """:func:`reconstruct` on ``workers`` threads: the trial cut into blocks of ``block_frames``, solved side by side.
 
     The compiled kernels release the GIL, so the blocks run in parallel. The
@@ -150,6 +179,7 @@ def reconstruct_parallel(model: Model, markers: Array, options: GomOptions = Gom
     blocks = [slice(a, min(a + block_frames, n)) for a in range(0, n, block_frames)]
     # SOM's compiled fit serves complete trials only, so a trial with gaps is fitted whole, as reconstruct() fits it
     parts = blocks if np.all(np.isfinite(markers)) else [slice(0, n)]
+
     # every step that is frame by frame runs in the blocks (numpy releases the GIL too): the start's coordinates,
     # the solve and the poses; the gap filling and the weights look across frames and run once, on the whole
     def fit_block(sl: slice) -> tuple[Coordinates, Array]:
@@ -171,5 +201,7 @@ def reconstruct_parallel(model: Model, markers: Array, options: GomOptions = Gom
         solved = list(pool.map(solve_block, blocks))
     q = Coordinates.concatenate([s[0] for s in solved])
     info = {k: np.concatenate([s[1][k] for s in solved]) for k in solved[0][1]}
-    poses = Poses(R=np.concatenate([s[2].R for s in solved]), p=np.concatenate([s[2].p for s in solved]), segments=model.names)
+    poses = Poses(
+        R=np.concatenate([s[2].R for s in solved]), p=np.concatenate([s[2].p for s in solved]), segments=model.names
+    )
     return result(model, q, info, markers, w, e, poses=poses)

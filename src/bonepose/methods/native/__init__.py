@@ -48,7 +48,18 @@ from numpy.typing import NDArray
 
 from bonepose._shared.cachedir import cache_dir
 
-__all__ = ["library", "available", "compiled_backend", "library_path", "build", "lanes", "lane_counts", "solve_frames", "segment_fits", "BUILD_SECONDS"]
+__all__ = [
+    "library",
+    "available",
+    "compiled_backend",
+    "library_path",
+    "build",
+    "lanes",
+    "lane_counts",
+    "solve_frames",
+    "segment_fits",
+    "BUILD_SECONDS",
+]
 
 SOURCE = Path(__file__).with_name("kernels.c")
 FLAGS = ("-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-std=c99")
@@ -75,7 +86,13 @@ def _compiler() -> str | None:
 def library_path(cc: str | None = None) -> Path:
     """Where the library for this source, compiler and architecture is (or would be) kept."""
     key = hashlib.sha256()
-    for part in (SOURCE.read_bytes(), (cc or _compiler() or "").encode(), " ".join(FLAGS + AVX2_FLAGS).encode(), platform.machine().encode(), sys.platform.encode()):
+    for part in (
+        SOURCE.read_bytes(),
+        (cc or _compiler() or "").encode(),
+        " ".join(FLAGS + AVX2_FLAGS).encode(),
+        platform.machine().encode(),
+        sys.platform.encode(),
+    ):
         key.update(part)
         key.update(b"\0")
     suffix = ".dll" if sys.platform == "win32" else ".dylib" if sys.platform == "darwin" else ".so"
@@ -100,7 +117,9 @@ def build(announce: bool = True) -> Path | None:
         if not _compile(cc.split(), Path(tmp)):
             return None
         os.replace(tmp, out)
-        if out.parent == Path(__file__).parent / "__pycache__":  # this package's own cache: older builds are of older sources
+        if (
+            out.parent == Path(__file__).parent / "__pycache__"
+        ):  # this package's own cache: older builds are of older sources
             for stale in out.parent.glob("bonepose_kernels-*"):
                 if stale != out and not stale.name.endswith(".tmp"):
                     stale.unlink(missing_ok=True)
@@ -125,14 +144,24 @@ def _compile(cc: list[str], out: Path) -> bool:
     if _x86_64():
         with tempfile.TemporaryDirectory(prefix=out.stem + ".", dir=out.parent) as d:
             base, wide = Path(d) / "base.o", Path(d) / "avx2.o"
-            jobs = [[*cc, *FLAGS, "-DBP_WITH_AVX2", "-c", str(SOURCE), "-o", str(base)], [*cc, *FLAGS, *AVX2_FLAGS, "-c", str(SOURCE), "-o", str(wide)]]
+            jobs = [
+                [*cc, *FLAGS, "-DBP_WITH_AVX2", "-c", str(SOURCE), "-o", str(base)],
+                [*cc, *FLAGS, *AVX2_FLAGS, "-c", str(SOURCE), "-o", str(wide)],
+            ]
             procs = [subprocess.Popen(j, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) for j in jobs]
             errs = [pr.communicate()[1] for pr in procs]
             if not any(failed(pr, e) for pr, e in zip(procs, errs, strict=True)):
-                r = subprocess.run([*cc, "-shared", "-o", str(out), str(base), str(wide), "-lm"], capture_output=True, text=True, check=False)
+                r = subprocess.run(
+                    [*cc, "-shared", "-o", str(out), str(base), str(wide), "-lm"],
+                    capture_output=True,
+                    text=True,
+                    check=False,
+                )
                 return not failed(r, r.stderr)
             _log.debug("the AVX2 copy of the C kernels could not be built: building the baseline alone")
-    r = subprocess.run([*cc, *FLAGS, "-shared", "-o", str(out), str(SOURCE), "-lm"], capture_output=True, text=True, check=False)
+    r = subprocess.run(
+        [*cc, *FLAGS, "-shared", "-o", str(out), str(SOURCE), "-lm"], capture_output=True, text=True, check=False
+    )
     return not failed(r, r.stderr)
 
 
@@ -157,7 +186,9 @@ def library() -> ctypes.CDLL | None:
     for name in ("bp_gom_solve_frames", "bp_gom_solve_lanes2", "bp_gom_solve_lanes4"):
         if hasattr(lib, name):
             getattr(lib, name).restype = ctypes.c_int
-            getattr(lib, name).argtypes = [_i64, _i64, _i64] + [_ptr] * 4 + [_ptr] * 5 + [_ptr] * 3 + [_i64, _dbl, _dbl, _dbl] + [_ptr] * 4
+            getattr(lib, name).argtypes = (
+                [_i64, _i64, _i64] + [_ptr] * 4 + [_ptr] * 5 + [_ptr] * 3 + [_i64, _dbl, _dbl, _dbl] + [_ptr] * 4
+            )
     lib.bp_som_segment_fits.restype = ctypes.c_int
     lib.bp_som_segment_fits.argtypes = [_i64, _i64, _i64] + [_ptr] * 7
     _lib = lib
@@ -181,7 +212,9 @@ def compiled_backend(backend: str, *, strict: bool = True) -> str | None:
         if available():
             return "c"
         if backend == "c" and strict:
-            raise RuntimeError("the C GOM backend is not available (no C compiler, the build failed, or BONEPOSE_NATIVE=0)")
+            raise RuntimeError(
+                "the C GOM backend is not available (no C compiler, the build failed, or BONEPOSE_NATIVE=0)"
+            )
     if backend in ("auto", "numba"):
         from bonepose.methods.jit import compiled
 
@@ -213,14 +246,34 @@ def lane_counts() -> tuple[int, ...]:
     return (2, 4) if lanes() == 4 else (2,)
 
 
-def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps, lanes: int | None = None):
+def solve_frames(
+    markers,
+    weights,
+    R0,
+    p0,
+    parent,
+    jc,
+    axes,
+    naxes,
+    col,
+    anc,
+    seg_of,
+    local,
+    max_iter,
+    xtol,
+    gtol,
+    noise_eps,
+    lanes: int | None = None,
+):
     """:func:`bonepose.methods.gom.kernel.solve_frames` in C: the same arguments and returns.
 
     ``lanes`` picks the copy (one of :func:`lane_counts`); None takes the widest this CPU runs.
     """
     lib = library()
     assert lib is not None, "the C kernels are not available"
-    assert lanes is None or lanes in lane_counts(), f"no copy of the C kernel solves {lanes} frames at a time on this CPU"
+    assert lanes is None or lanes in lane_counts(), (
+        f"no copy of the C kernel solves {lanes} frames at a time on this CPU"
+    )
     entry = lib.bp_gom_solve_frames if lanes is None else getattr(lib, f"bp_gom_solve_lanes{lanes}")
     y, w = _c(markers, np.float64), _c(weights, np.float64)
     N, M = y.shape[0], y.shape[1]
@@ -232,11 +285,34 @@ def solve_frames(markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, se
     nit = np.zeros(N, dtype=np.int64)
     cost = np.empty(N)
     init = np.empty(N)
-    args = [_c(jc, np.float64), _c(axes, np.float64), _c(naxes, np.int64), _c(col, np.int64), _c(anc, np.bool_), _c(seg_of, np.int64), _c(local, np.float64)]
+    args = [
+        _c(jc, np.float64),
+        _c(axes, np.float64),
+        _c(naxes, np.int64),
+        _c(col, np.int64),
+        _c(anc, np.bool_),
+        _c(seg_of, np.int64),
+        _c(local, np.float64),
+    ]
     _call(
         entry(
-            N, S, M, y.ctypes.data, w.ctypes.data, R.ctypes.data, p.ctypes.data, parent.ctypes.data, *(a.ctypes.data for a in args),
-            int(max_iter), float(xtol), float(gtol), float(noise_eps), conv.ctypes.data, nit.ctypes.data, cost.ctypes.data, init.ctypes.data,
+            N,
+            S,
+            M,
+            y.ctypes.data,
+            w.ctypes.data,
+            R.ctypes.data,
+            p.ctypes.data,
+            parent.ctypes.data,
+            *(a.ctypes.data for a in args),
+            int(max_iter),
+            float(xtol),
+            float(gtol),
+            float(noise_eps),
+            conv.ctypes.data,
+            nit.ctypes.data,
+            cost.ctypes.data,
+            init.ctypes.data,
         )  # fmt: skip
     )
     return R, p, conv, nit, cost, init
@@ -252,5 +328,18 @@ def segment_fits(markers, local, first, count):
     R = np.empty((N, S, 3, 3))
     p = np.empty((N, S, 3))
     e = np.empty((N, S))
-    _call(lib.bp_som_segment_fits(N, S, M, y.ctypes.data, loc.ctypes.data, first.ctypes.data, count.ctypes.data, R.ctypes.data, p.ctypes.data, e.ctypes.data))
+    _call(
+        lib.bp_som_segment_fits(
+            N,
+            S,
+            M,
+            y.ctypes.data,
+            loc.ctypes.data,
+            first.ctypes.data,
+            count.ctypes.data,
+            R.ctypes.data,
+            p.ctypes.data,
+            e.ctypes.data,
+        )
+    )
     return R, p, e
