@@ -18,4 +18,21 @@ from bonepose.model import Poses as Poses
 
 __version__: str
 
-__all__ = ["__version__", "Coordinates", "GomOptions", "InputError", "Model", "Poses", "REGISTRY", "calibrate", "joint_angles", "load_markermap", "read_c3d", "read_trc", "read_trial", "reconstruct", "reconstruct_files", "reconstruct_trials"]
+__all__ = [
+    "__version__",
+    "Coordinates",
+    "GomOptions",
+    "InputError",
+    "Model",
+    "Poses",
+    "REGISTRY",
+    "calibrate",
+    "joint_angles",
+    "load_markermap",
+    "read_c3d",
+    "read_trc",
+    "read_trial",
+    "reconstruct",
+    "reconstruct_files",
+    "reconstruct_trials",
+]

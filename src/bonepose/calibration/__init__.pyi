@@ -9,4 +9,13 @@ from bonepose.calibration.static import calibrate as calibrate
 from bonepose.calibration.static import recalibrate as recalibrate
 from bonepose.calibration.static import static_positions as static_positions
 
-__all__ = ["HipCentre", "JointAxis", "calibrate", "functional_centres", "recalibrate", "sara", "score", "static_positions"]
+__all__ = [
+    "HipCentre",
+    "JointAxis",
+    "calibrate",
+    "functional_centres",
+    "recalibrate",
+    "sara",
+    "score",
+    "static_positions",
+]

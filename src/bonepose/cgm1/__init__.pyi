@@ -8,4 +8,12 @@ from bonepose.cgm1.model import cgm1_angles as cgm1_angles
 from bonepose.cgm1.model import cgm1_segments as cgm1_segments
 from bonepose.cgm1.pipeline import cgm1_files as cgm1_files
 
-__all__ = ["Subject", "calibrate_cgm1", "cgm1_angles", "cgm1_files", "cgm1_model", "cgm1_segments", "reconstruct_cgm1_gom"]
+__all__ = [
+    "Subject",
+    "calibrate_cgm1",
+    "cgm1_angles",
+    "cgm1_files",
+    "cgm1_model",
+    "cgm1_segments",
+    "reconstruct_cgm1_gom",
+]

@@ -9,4 +9,13 @@ from bonepose.experiment.simulation import simulate_trials as simulate_trials
 from bonepose.experiment.simulation import true_motion as true_motion
 from bonepose.experiment.truth import Truth as Truth
 
-__all__ = ["ArtefactSettings", "DataSettings", "SimulationSettings", "Truth", "TruthSettings", "calibrate_experiment", "simulate_trials", "true_motion"]
+__all__ = [
+    "ArtefactSettings",
+    "DataSettings",
+    "SimulationSettings",
+    "Truth",
+    "TruthSettings",
+    "calibrate_experiment",
+    "simulate_trials",
+    "true_motion",
+]

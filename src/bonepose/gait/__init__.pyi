@@ -8,4 +8,12 @@ from bonepose.gait.progression import progression_direction as progression_direc
 from bonepose.gait.trial import gait_markers as gait_markers
 from bonepose.gait.trial import gait_outputs as gait_outputs
 
-__all__ = ["GaitEvent", "clinical_angles", "gait_cycles", "gait_markers", "gait_outputs", "progression_direction", "zeni_events"]
+__all__ = [
+    "GaitEvent",
+    "clinical_angles",
+    "gait_cycles",
+    "gait_markers",
+    "gait_outputs",
+    "progression_direction",
+    "zeni_events",
+]

@@ -17,4 +17,21 @@ from bonepose.io.trc import write_trc as write_trc
 from bonepose.io.trial import MarkerTrial as MarkerTrial
 from bonepose.io.vsk import read_vsk as read_vsk
 
-__all__ = ["MarkerMap", "MarkerTrial", "check_input_file", "load_markermap", "read_c3d", "read_mot", "read_poses", "read_table", "read_trc", "read_trial", "read_vsk", "write_c3d", "write_csv", "write_mot", "write_poses", "write_trc"]
+__all__ = [
+    "MarkerMap",
+    "MarkerTrial",
+    "check_input_file",
+    "load_markermap",
+    "read_c3d",
+    "read_mot",
+    "read_poses",
+    "read_table",
+    "read_trc",
+    "read_trial",
+    "read_vsk",
+    "write_c3d",
+    "write_csv",
+    "write_mot",
+    "write_poses",
+    "write_trc",
+]

@@ -14,4 +14,17 @@ from bonepose.methods.run import reconstruct_trials as reconstruct_trials
 
 from . import gom as gom
 
-__all__ = ["MethodSpec", "REGISTRY", "Reconstruction", "check_clusters", "gom", "method_names", "paper_methods", "peer_names", "reconstruct", "reconstruct_trials", "spec", "undetermined_segments"]
+__all__ = [
+    "MethodSpec",
+    "REGISTRY",
+    "Reconstruction",
+    "check_clusters",
+    "gom",
+    "method_names",
+    "paper_methods",
+    "peer_names",
+    "reconstruct",
+    "reconstruct_trials",
+    "spec",
+    "undetermined_segments",
+]

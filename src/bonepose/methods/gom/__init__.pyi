@@ -19,4 +19,23 @@ from bonepose.methods.gom.trials import reconstruct_many as reconstruct_many
 from bonepose.methods.gom.trials import reconstruct_parallel as reconstruct_parallel
 from bonepose.methods.gom.trials import result as result
 
-__all__ = ["BLOCK_FRAMES", "GomOptions", "Problem", "fill_unplaced", "kernel_available", "reconstruct", "reconstruct_batch", "reconstruct_chunked", "reconstruct_many", "reconstruct_parallel", "reconstruct_reference", "result", "solve", "solve_numpy", "som_fits", "start", "starts", "weights_from_residuals"]
+__all__ = [
+    "BLOCK_FRAMES",
+    "GomOptions",
+    "Problem",
+    "fill_unplaced",
+    "kernel_available",
+    "reconstruct",
+    "reconstruct_batch",
+    "reconstruct_chunked",
+    "reconstruct_many",
+    "reconstruct_parallel",
+    "reconstruct_reference",
+    "result",
+    "solve",
+    "solve_numpy",
+    "som_fits",
+    "start",
+    "starts",
+    "weights_from_residuals",
+]
