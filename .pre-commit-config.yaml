@@ -13,6 +13,12 @@ repos:
         entry: .venv/bin/ruff format --check --force-exclude
         language: system
         types: [python]
+      - id: mypy
+        name: mypy (the whole package, as make lint runs it)
+        entry: .venv/bin/mypy
+        language: system
+        pass_filenames: false
+        files: ^src/bonepose/
       - id: lint-imports
         name: the layers of src/bonepose (import-linter)
         entry: .venv/bin/lint-imports --no-cache

@@ -61,12 +61,13 @@ slurm-env:
 	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null; } || \
 	  echo "slurm-wlm could not be installed: the SLURM test will be skipped"
 
-## Lint: ruff (E, F, W, I, B, UP and no eval/exec/unsafe YAML), ruff's formatting (120 columns), the layers of
-## src/bonepose (import-linter's contract in pyproject.toml) and Snakemake's own lint, all clean (.pre-commit-config.yaml
-## runs the first three before a commit).
+## Lint: ruff (E, F, W, I, B, UP and no eval/exec/unsafe YAML), ruff's formatting (120 columns), mypy over the whole
+## package (every definition typed), the layers of src/bonepose (import-linter's contract in pyproject.toml) and
+## Snakemake's own lint, all clean (.pre-commit-config.yaml runs the first four before a commit).
 lint: env
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
 	$(VENV)/bin/lint-imports --no-cache
 	@out=$$($(VENV)/bin/snakemake --lint 2>&1); status=$$?; \
 	  echo "$$out" | grep -q "Congratulations, your workflow is in a good condition" || { echo "$$out"; exit 1; }; \

@@ -28,10 +28,15 @@ All angles are in rad.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.so3 import cross, exp_so3
+
+if TYPE_CHECKING:  # annotations only: the angles need no model at run time
+    from bonepose.model import Model, Poses
 
 Array = NDArray[np.float64]
 
@@ -104,7 +109,7 @@ def grood_suntay(R_prox: Array, R_dist: Array, *, joint: str, side: str) -> Arra
     return abc * np.array([f, s, s])
 
 
-def joint_angles(model, poses) -> dict[str, Array]:
+def joint_angles(model: Model, poses: Poses) -> dict[str, Array]:
     """Clinical angles (N, 3) in rad for every hip and knee of the model.
 
     Keys are joint names (``hip_r``, ``knee_r``, ...).

@@ -15,6 +15,7 @@ import math
 import signal
 import sys
 import threading
+from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
 
@@ -28,7 +29,7 @@ from bonepose.model import SIDES
 __all__ = ["main"]
 
 
-def _whole(lo: int, hi: int):
+def _whole(lo: int, hi: int) -> Callable[[str], int]:
     """An argparse type: a whole number in [lo, hi]."""
 
     def parse(text: str) -> int:
@@ -54,7 +55,7 @@ class Terminated(Exception):
     """SIGTERM, raised where the run is so that its clean-up runs."""
 
 
-def _on_sigterm(signum, frame) -> None:
+def _on_sigterm(signum: int, frame: object) -> None:
     raise Terminated()
 
 
@@ -231,7 +232,7 @@ def _point(text: str) -> tuple[float, float, float]:
         x = ()
     if len(x) != 3 or not all(math.isfinite(v) for v in x):
         raise argparse.ArgumentTypeError(f"expected three numbers X,Y,Z in metres, got {text!r}")
-    return x  # type: ignore[return-value]
+    return (x[0], x[1], x[2])
 
 
 def _joint_kinds(text: str) -> tuple[str, ...]:

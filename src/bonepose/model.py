@@ -114,7 +114,10 @@ class Joint(Protocol):
     :meth:`axes`.
     """
 
-    kind: str
+    @property
+    def kind(self) -> str:
+        """``ball``, ``hinge``, ``free`` ...: the joint's type, as its ``to_dict`` names it."""
+        ...
 
     @property
     def n_dof(self) -> int: ...

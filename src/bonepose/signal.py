@@ -19,6 +19,8 @@ Positions are (N, M, 3) m, NaN where missing.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -77,7 +79,7 @@ def min_run_frames(order: int = FILTER_ORDER) -> int:
     return 3 * (2 * order + 1) + 1
 
 
-def check_filter(cutoff_hz: float, rate_hz: float, source: object = None) -> None:
+def check_filter(cutoff_hz: float, rate_hz: float, source: str | Path | None = None) -> None:
     """Refuse, by name, a cut-off that is not between 0 and the trial's Nyquist frequency."""
     if not (np.isfinite(cutoff_hz) and 0 < cutoff_hz < rate_hz / 2):
         raise InputError(

@@ -34,7 +34,7 @@ def finite_points(v: Array) -> NDArray[np.bool_]:
     """
     f = np.isfinite(v)
     if f.shape[-1] != 3:
-        return f.all(axis=-1)
+        return np.asarray(f.all(axis=-1))
     return f[..., 0] & f[..., 1] & f[..., 2]
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import ast
 import hashlib
 import json
+from collections.abc import Iterator
 from functools import cache
 from pathlib import Path
 
@@ -119,7 +120,7 @@ def _parse_imports(text: str, here: str, is_pkg: bool) -> frozenset[str]:
     return frozenset(out)
 
 
-def _runtime_nodes(tree: ast.AST):
+def _runtime_nodes(tree: ast.AST) -> Iterator[ast.AST]:
     """Every statement of ``tree`` but those under ``if TYPE_CHECKING:``, whose imports never run.
 
     Only statements: an import is one, so expressions (most of a module's nodes) need not be visited.

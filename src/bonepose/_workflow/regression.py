@@ -28,8 +28,10 @@ import json
 import math
 import shutil
 import sys
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from bonepose._shared.atomic import atomic_write_text
 from bonepose.io.tables import read_csv
@@ -91,7 +93,9 @@ def _number(s: str) -> float | None:
         return None
 
 
-def _pairs(out: list[Difference], baseline_dir: Path, results_dir: Path, sub: str, names, ext: str, kind: str):
+def _pairs(
+    out: list[Difference], baseline_dir: Path, results_dir: Path, sub: str, names: Iterable[str], ext: str, kind: str
+) -> Iterator[tuple[str, Path, Path]]:
     """Yield (name, baseline path, new path), recording a Difference where either is missing."""
     for name in names:
         base_p = baseline_dir / sub / f"{name}.{ext}"
@@ -106,7 +110,7 @@ def _pairs(out: list[Difference], baseline_dir: Path, results_dir: Path, sub: st
 
 
 def compare_tables(
-    baseline_dir: Path, results_dir: Path, *, atol: float = TABLE_ATOL, names=TABLES
+    baseline_dir: Path, results_dir: Path, *, atol: float = TABLE_ATOL, names: Iterable[str] = TABLES
 ) -> list[Difference]:
     """Compare ``results_dir/tables/<name>.csv`` with ``baseline_dir/tables/<name>.csv``.
 
@@ -148,7 +152,12 @@ def compare_tables(
 
 
 def compare_figures(
-    baseline_dir: Path, results_dir: Path, diff_dir: Path, *, tol: float = FIGURE_RMS_TOL, names=FIGURES
+    baseline_dir: Path,
+    results_dir: Path,
+    diff_dir: Path,
+    *,
+    tol: float = FIGURE_RMS_TOL,
+    names: Iterable[str] = FIGURES,
 ) -> list[Difference]:
     """Compare PNG figures; on a mismatch, copy the new image and the diff into ``diff_dir``."""
     from matplotlib.testing.compare import compare_images
@@ -174,7 +183,7 @@ def compare_figures(
     return out
 
 
-def _cells(frames, values: list) -> list[tuple[int | None, object]]:
+def _cells(frames: Any, values: list) -> list[tuple[int | None, object]]:
     """A component's cells as (frame, value) in frame order (static data: None, in row order)."""
     order = sorted(range(len(values)), key=lambda k: int(frames[k]) if len(frames) else k)
     return [(int(frames[k]) if len(frames) else None, values[k]) for k in order]
@@ -193,7 +202,7 @@ def recording_digest(path: Path) -> str:
     return h.hexdigest()
 
 
-def _leaves(v, floats: list[float]) -> object:
+def _leaves(v: Any, floats: list[float]) -> object:
     """Split a cell into its floats (appended) and its shape with everything else (returned)."""
     if isinstance(v, float):
         floats.append(v)

@@ -39,12 +39,13 @@ optionally, knee axes and centres (SARA) come from a movement trial.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
-from bonepose.model import Model, Poses
+from bonepose.model import Model, Poses, Segment
 
 Array = NDArray[np.float64]
 
@@ -262,9 +263,9 @@ def functional_centres(
     """
     out = FunctionalResult()
 
-    def fitted(seg, kind: str) -> bool:
+    def fitted(seg: Segment, kind: str) -> bool:
         """Both segments have a rigid fit of their own; else say why in ``out.unfit``."""
-        parent = model.segment(seg.parent)
+        parent = model.segment(cast(str, seg.parent))  # a joint's child: never the root
         few = [f"{x.name} has {len(x.markers)}" for x in (parent, seg) if len(x.markers) < 3]
         if few:
             out.unfit[(kind, seg.side)] = (

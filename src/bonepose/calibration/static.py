@@ -26,15 +26,16 @@ P*), and each joint centre in its parent's frame.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.calibration.hip_centre import BELL_HJC, HipCentre, PelvisMeasures, hip_centre_local
 from bonepose.exceptions import InputError
-from bonepose.io.markermap import MarkerMap
+from bonepose.io.markermap import MarkerMap, SegmentMarkers
 from bonepose.io.trial import MarkerTrial
-from bonepose.model import JOINT_KINDS, SIDE_SIGN, SIDE_SUFFIX, BallJoint, FreeJoint, HingeJoint, Model, Segment
+from bonepose.model import JOINT_KINDS, SIDE_SIGN, SIDE_SUFFIX, BallJoint, FreeJoint, HingeJoint, Joint, Model, Segment
 from bonepose.so3 import finite_points, frame_from_axes
 
 Array = NDArray[np.float64]
@@ -263,10 +264,10 @@ def calibrate(
         # pelvis's medio-lateral axis
         medial = -sign * R_pel[:, 2]
 
-        def med(seg, lat_key: str, med_key: str, medial: Array = medial) -> Array:
+        def med(seg: SegmentMarkers, lat_key: str, med_key: str, medial: Array = medial) -> Array:
             if med_key in seg.landmarks:
                 return lm(seg.landmarks, med_key)
-            return lm(seg.landmarks, lat_key) + (seg.width_m + markermap.marker_diameter_m) * medial
+            return lm(seg.landmarks, lat_key) + (cast(float, seg.width_m) + markermap.marker_diameter_m) * medial
 
         e_lat, e_med = lm(thigh.landmarks, "epicondyle_lat"), med(thigh, "epicondyle_lat", "epicondyle_med")
         m_lat, m_med = lm(shank.landmarks, "malleolus_lat"), med(shank, "malleolus_lat", "malleolus_med")
@@ -347,9 +348,9 @@ def calibrate(
         def child(
             kind: str,
             parent: str,
-            joint,
+            joint: Joint,
             centre_in_parent: Array,
-            cluster,
+            cluster: tuple[str, ...],
             R: Array,
             origin: Array,
             sfx: str = sfx,
@@ -371,26 +372,22 @@ def calibrate(
                 raise InputError(static.source, f"foot{sfx} landmarks", "the heel and toe coincide")
             rel0 = R_sh.T @ R_ft
             hinge_lab = None if ankle is None else _sensed(ankle.axis, sign * (m_lat - m_med))
-            hinge_axis = (0.0, 0.0, 1.0) if hinge_lab is None else tuple(float(x) for x in R_sh.T @ hinge_lab)
-            joint = (
-                BallJoint()
-                if feet == "ball"
-                else HingeJoint(axis=hinge_axis, offset=tuple(tuple(float(x) for x in r) for r in rel0))
-            )
+            hinge_axis = (0.0, 0.0, 1.0) if hinge_lab is None else _triple(R_sh.T @ hinge_lab)
+            joint = BallJoint() if feet == "ball" else HingeJoint(axis=hinge_axis, offset=_matrix(rel0))
             segments.append(child("foot", f"shank{sfx}", joint, _local(R_sh, kjc, ajc), foot.cluster, R_ft, ajc))
             frames[f"foot{sfx}"] = _static_frame(R_ft, ajc, toe - heel)
             if hinge_lab is not None:
                 frames[f"foot{sfx}"]["hinge_axis"] = [float(x) for x in hinge_lab]
             points[f"TOE{sfx}"] = (f"foot{sfx}", _local(R_ft, ajc, toe))
     model_meta_check = _standing_check(standing)
-    for seg in segments:
-        for a in range(len(seg.markers)):
-            for b in range(a + 1, len(seg.markers)):
-                if np.linalg.norm(seg.marker_local[a] - seg.marker_local[b]) < 1e-3:
+    for built in segments:
+        for a in range(len(built.markers)):
+            for b in range(a + 1, len(built.markers)):
+                if np.linalg.norm(built.marker_local[a] - built.marker_local[b]) < 1e-3:
                     raise InputError(
                         static.source,
-                        f"markers {seg.markers[a]} and {seg.markers[b]}",
-                        f"coincide (< 1 mm apart) in the static trial; segment {seg.name} needs distinct markers",
+                        f"markers {built.markers[a]} and {built.markers[b]}",
+                        f"coincide (< 1 mm apart) in the static trial; segment {built.name} needs distinct markers",
                     )
     model = Model(
         segments=tuple(segments),
@@ -420,9 +417,19 @@ def _sensed(axis: Array, like: Array) -> Array:
     return a * (np.sign(float(np.dot(a, like))) or 1.0)
 
 
+def _triple(v: Array) -> tuple[float, float, float]:
+    """A 3-vector as three Python floats (a joint's axis, as the model stores it)."""
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _matrix(R: Array) -> tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]:
+    """A 3 x 3 matrix as rows of Python floats (a hinge's offset, as the model stores it)."""
+    return (_triple(R[0]), _triple(R[1]), _triple(R[2]))
+
+
 def _static_frame(R: Array, origin: Array, axis: Array | None = None) -> dict[str, list]:
     """A segment's frame in the static trial as JSON lists: rotation (3, 3), origin (m) and the landmark axis that set it."""
-    out = {"R": [[float(x) for x in row] for row in R], "origin_m": [float(x) for x in origin]}
+    out: dict[str, list] = {"R": [[float(x) for x in row] for row in R], "origin_m": [float(x) for x in origin]}
     if axis is not None:
         out["axis"] = [float(x) for x in axis]
     return out
@@ -506,14 +513,8 @@ def recalibrate(model: Model, centres_m: dict[str, Array]) -> Model:
         if isinstance(joint, HingeJoint) and s.parent is not None:
             # a functional hinge turns about its axis in the lab at the static pose; the default one about the parent's Z
             hinge = frames[s.name].get("hinge_axis")
-            axis_local = (
-                joint.axis
-                if hinge is None
-                else tuple(float(x) for x in R1[s.parent].T @ np.asarray(hinge, dtype=float))
-            )
-            joint = HingeJoint(
-                axis=axis_local, offset=tuple(tuple(float(x) for x in r) for r in R1[s.parent].T @ R1[s.name])
-            )
+            axis_local = joint.axis if hinge is None else _triple(R1[s.parent].T @ np.asarray(hinge, dtype=float))
+            joint = HingeJoint(axis=axis_local, offset=_matrix(R1[s.parent].T @ R1[s.name]))
         segments.append(
             Segment(
                 s.name, s.parent, joint, s.joint_name, jc, s.markers, _local(R1[s.name], o1[s.name], x0), s.side, s.kind

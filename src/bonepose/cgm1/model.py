@@ -238,7 +238,11 @@ class CGM1Markers:
                     f"{s}.thigh.landmarks.{missing}",
                     f"the KAD needs all three of {', '.join(KAD_LANDMARKS)}",
                 )
-            kad[s] = tuple(th.landmarks[k] for k in KAD_LANDMARKS) if named else None
+            kad[s] = (
+                (th.landmarks[KAD_LANDMARKS[0]], th.landmarks[KAD_LANDMARKS[1]], th.landmarks[KAD_LANDMARKS[2]])
+                if named
+                else None
+            )
         return cls(rasi=pl["asis_r"], lasi=pl["asis_l"], back=back, side=sides, kad=kad)
 
     def labels(self) -> list[str]:

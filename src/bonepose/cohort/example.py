@@ -31,7 +31,9 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -86,7 +88,7 @@ def _conditions(trials: int) -> list[str]:
     return ["walk"] * walk + ["fast"] * (trials - walk)
 
 
-def _put(path: Path, write) -> None:
+def _put(path: Path, write: Callable[[Path], object]) -> None:
     """``write(tmp)`` then ``path`` replaced by it only where its bytes differ, so that a rerun leaves the files (and their times) as they were."""
     tmp = path.with_name(path.name + ".new")
     write(tmp)
@@ -175,7 +177,7 @@ def write_example(
             static.time_s[keep],
             source=name,
         )
-        _put(folder / "static.trc", lambda p, st=st: write_trc(p, st))
+        _put(folder / "static.trc", partial(write_trc, trial=st))
         model = calibrate(st, mmap, sides, feet="ball")
         limits = amplitude_limits(model, AMPLITUDE_MAX_M)
         qs = Coordinates(root_position=_scaled(q.root_position, centre, s, w), rotations=q.rotations)
@@ -199,12 +201,13 @@ def write_example(
             markers = truth.markers + art.displacement(truth.time_s)
             trial_name = f"{condition}{j + 1}"
             moving = MarkerTrial(model.marker_labels, markers, walk.rate_hz, truth.time_s, source=name)
-            _put(folder / f"{trial_name}.trc", lambda p, m=moving: write_trc(p, m))
+            _put(folder / f"{trial_name}.trc", partial(write_trc, trial=moving))
             trial_rows.append((name, trial_name, rel(folder / f"{trial_name}.trc"), condition, ""))
     out.mkdir(parents=True, exist_ok=True)
     sheets = out / "subjects.tsv", out / "trials.tsv"
     for path, rows in zip(sheets, (subject_rows, trial_rows), strict=True):
-        _put(path, lambda p, rows=rows: p.write_text("".join("\t".join(r) + "\n" for r in rows), encoding="utf-8"))
+        text = "".join("\t".join(r) + "\n" for r in rows)
+        _put(path, partial(Path.write_text, data=text, encoding="utf-8"))
     return sheets
 
 

@@ -126,6 +126,7 @@ def simulate_trial(model: Model, truth: Truth, sim: SimulationSettings, index: i
     limits = amplitude_limits(model, dict(a.amplitude_max_m))
     omega_max = float(a.frequency_max_gait_multiple) * 2.0 * np.pi * truth.gait_frequency_hz
     phase_max = float(a.phase_max_rad)
+    art: SinusoidArtefact | JointDrivenArtefact | RigidClusterArtefact
     if a.model == "sinusoid":
         art = sinusoid(rng, limits, omega_max, phase_max)
     elif a.model == "joint_driven":

@@ -6,6 +6,8 @@ intervals are the same, byte for byte, for the same config.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -36,7 +38,9 @@ def bootstrap_ci(
     v = np.asarray(values, dtype=float)
     if v.size < 2:
         return float("nan"), float("nan")
-    idx = indices if indices is not None else bootstrap_indices(rng, v.size, resamples)
+    if indices is None and rng is None:
+        raise ValueError("bootstrap_ci needs a seeded rng or the indices of its resamples")
+    idx = indices if indices is not None else bootstrap_indices(cast(np.random.Generator, rng), v.size, resamples)
     means = v[idx].mean(axis=1)
     a = (1.0 - level) / 2.0
     lo, hi = np.quantile(means, [a, 1.0 - a])

@@ -60,7 +60,7 @@ def trial_records(model: Model, poses: Poses, truth: Poses, truth_model: Model |
     cols: dict[str, list] = {c: [] for c in RECORD_COLUMNS}
     where = measure_sides(model)
 
-    def add(measure: str, name: str, component: str, value: float) -> None:
+    def add(measure: str, name: str, component: str, value: float | NDArray) -> None:
         joint, side = where[name]
         cols["measure"].append(measure)
         cols["joint"].append(joint)
@@ -150,7 +150,7 @@ def paper_comparison(tables: dict[str, dict[str, list]], side: str = "right") ->
     """
     out: dict[str, list] = {c: [] for c in ("quantity", "method", "joint", "ours", "paper", "unit", "note")}
 
-    def row(q, m, j, ours, paper, unit, note):
+    def row(q: str, m: str, j: str, ours: object, paper: object, unit: str, note: str) -> None:
         for c, v in zip(out, (q, m, j, ours, paper, unit, note), strict=True):
             out[c].append(v)
 
@@ -170,7 +170,7 @@ def paper_comparison(tables: dict[str, dict[str, list]], side: str = "right") ->
             }
             if not errs:
                 continue
-            best, worst = min(errs, key=errs.get), max(errs, key=errs.get)
+            best, worst = min(errs, key=errs.__getitem__), max(errs, key=errs.__getitem__)
             row(
                 f"{comp} error: smallest",
                 best,
@@ -196,7 +196,7 @@ def paper_comparison(tables: dict[str, dict[str, list]], side: str = "right") ->
         if c == "HJC" and s == side and m in PAPER_METHODS
     }
     if hjc:
-        best, worst = min(hjc, key=hjc.get), max(hjc, key=hjc.get)
+        best, worst = min(hjc, key=hjc.__getitem__), max(hjc, key=hjc.__getitem__)
         row(
             "HJC error: smallest",
             best,

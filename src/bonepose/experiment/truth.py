@@ -65,7 +65,7 @@ def lowpass(x: Array, rate_hz: float, cutoff_hz: float, order: int = 4) -> Array
     if not 0 < cutoff_hz < rate_hz / 2:
         raise InputError(None, "truth.cutoff_hz", f"expected 0 < cut-off < Nyquist ({rate_hz / 2} Hz), got {cutoff_hz}")
     sos = butter(order, cutoff_hz, btype="low", fs=rate_hz, output="sos")
-    return sosfiltfilt(sos, x, axis=0)
+    return np.asarray(sosfiltfilt(sos, x, axis=0), dtype=np.float64)
 
 
 def _to_vectors(q: Coordinates, R_ref: Array) -> Array:

@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 
 from bonepose.angles import cardan_yxz, cardan_zxy, grood_suntay
 from bonepose.gait.progression import LAB_UP
+from bonepose.model import Model, Poses
 from bonepose.so3 import cross
 
 Array = NDArray[np.float64]
@@ -103,7 +104,7 @@ def foot_progression(foot_axis: Array, forward: Array, side: str, up: tuple[floa
 
 
 def clinical_angles(
-    model, poses, forward: Array, toe_heel: dict[str, tuple[Array, Array]] | None = None
+    model: Model, poses: Poses, forward: Array, toe_heel: dict[str, tuple[Array, Array]] | None = None
 ) -> dict[tuple[str, str], Array]:
     """Every clinical angle the model has, {(joint, side): (N, 3) rad}; see the module for the components.
 

@@ -10,8 +10,10 @@ strikes and toe offs fall from them is in the summary.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,6 +31,9 @@ from bonepose.gait.events import (
 )
 from bonepose.gait.kinematics import clinical_angles
 from bonepose.gait.progression import parse_direction, progression_direction
+from bonepose.io.markermap import MarkerMap
+from bonepose.io.trial import MarkerTrial
+from bonepose.model import Model, Poses
 
 Array = NDArray[np.float64]
 
@@ -81,12 +86,12 @@ class GaitResult:
     angles: dict[tuple[str, str], Array]
     events: list[GaitEvent]
     cycles: list[Cycle]
-    tables: dict[str, dict[str, list]]
+    tables: dict[str, Mapping[str, list | NDArray]]
     summary: dict
     warnings: list[str]
 
 
-def gait_markers(trial, mmap, sides: tuple[str, ...]) -> GaitMarkers:
+def gait_markers(trial: MarkerTrial, mmap: MarkerMap, sides: tuple[str, ...]) -> GaitMarkers:
     """The heel, toe and pelvis-point markers of ``trial`` (a :class:`~bonepose.io.trial.MarkerTrial`) named by the marker map."""
     out = GaitMarkers()
 
@@ -104,14 +109,15 @@ def gait_markers(trial, mmap, sides: tuple[str, ...]) -> GaitMarkers:
             out.toe[side] = toe
     pl = mmap.pelvis.landmarks
     back = [take(pl[k]) for k in (("sacrum",) if "sacrum" in pl else ("psis_r", "psis_l")) if k in pl]
-    if back and all(b is not None for b in back):
-        out.pelvis = np.mean(back, axis=0)
+    placed = [b for b in back if b is not None]
+    if back and len(placed) == len(back):
+        out.pelvis = np.mean(placed, axis=0)
     return out
 
 
 def gait_outputs(
-    model,
-    poses,
+    model: Model,
+    poses: Poses,
     time_s: Array,
     rate_hz: float,
     markers: GaitMarkers,
@@ -153,19 +159,25 @@ def gait_outputs(
         )
     is_c3d = trial_path is not None and trial_path.suffix.lower() == ".c3d"
     feet = {
-        s: np.stack([markers.heel.get(s, markers.toe.get(s)), markers.toe.get(s, markers.heel.get(s))], axis=1)
+        s: np.stack(
+            [
+                cast(Array, markers.heel.get(s, markers.toe.get(s))),
+                cast(Array, markers.toe.get(s, markers.heel.get(s))),
+            ],
+            axis=1,
+        )
         for s in sides
         if s in markers.heel or s in markers.toe
     }
     plates = []
     if grf is not None:
         plates = read_grf_mot(grf)
-    elif is_c3d:
+    elif is_c3d and trial_path is not None:
         plates = read_c3d_plates(trial_path, np.asarray((trial_meta or {}).get("lab_to_bonepose", np.eye(3))))
     if plates and feet:
         found["force_plate"], w = force_plate_events(plates, feet, time_s, rate_hz)
         warnings += w
-    if is_c3d:
+    if is_c3d and trial_path is not None:
         found["c3d"] = read_c3d_events(trial_path, rate_hz, len(time_s))
     if events == "auto":
         c3d = found.get("c3d", [])
@@ -214,7 +226,7 @@ def gait_outputs(
         "cycles": {s: sum(1 for c in cycles if c.side == s) for s in ("right", "left")},
         "spatiotemporal": {st["side"][k]: {c: st[c][k] for c in st if c != "side"} for k in range(len(st["side"]))},
     }
-    tables = {
+    tables: dict[str, Mapping[str, list | NDArray]] = {
         "events.csv": events_table(all_events),
         "cycles.csv": per,
         "cycles_mean.csv": mean,

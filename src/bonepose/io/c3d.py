@@ -19,6 +19,7 @@ import math
 import os
 import struct
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -121,7 +122,7 @@ def validate_c3d(path: str | Path) -> dict:
 def _check_counts(values: dict, points: int, analog: int, frames: int, last: int, path: Path) -> None:
     """The counts a reader allocates from must agree with the header's."""
 
-    def first_int(key):
+    def first_int(key: tuple[str, str]) -> Any:
         v = values.get(key)
         return None if v is None or len(v) == 0 else v[0]
 
@@ -326,7 +327,7 @@ def _open(path: Path) -> dict:
     }
 
 
-def _labels(c, path: Path) -> list[str]:
+def _labels(c: Any, path: Path) -> list[str]:
     point = c["parameters"].get("POINT", {})
     if "LABELS" not in point:
         raise InputError(path, "POINT:LABELS", "no point data in the file")

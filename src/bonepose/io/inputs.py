@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 
 from bonepose.exceptions import InputError
+from bonepose.io.trial import MarkerTrial
 
 __all__ = ["MAX_TRIAL_BYTES", "MAX_TEXT_BYTES", "check_input_file", "read_trial"]
 
@@ -42,7 +43,7 @@ def check_input_file(path: str | Path, what: str, max_bytes: int) -> Path:
     return p
 
 
-def read_trial(path: str | Path, *, vertical: str | None = None):
+def read_trial(path: str | Path, *, vertical: str | None = None) -> MarkerTrial:
     """A TRC or C3D trial by its extension (C3D is taken as Z-up unless told).
 
     Examples

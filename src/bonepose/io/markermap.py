@@ -42,6 +42,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -141,7 +142,7 @@ MAX_DEPTH = 8
 class _StrictLoader(yaml.SafeLoader):
     """safe_load, refusing duplicate keys (the last copy would silently win) and aliases (a 'billion laughs' map)."""
 
-    def compose_node(self, parent, index):  # type: ignore[override]
+    def compose_node(self, parent: Any, index: Any) -> Any:
         if self.check_event(yaml.AliasEvent):
             event = self.peek_event()
             raise yaml.constructor.ConstructorError(
@@ -149,7 +150,7 @@ class _StrictLoader(yaml.SafeLoader):
             )
         return super().compose_node(parent, index)
 
-    def construct_mapping(self, node, deep=False):  # type: ignore[override]
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
         seen = set()
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=deep)
@@ -173,7 +174,7 @@ if _CLoader is not None:
     class _FastLoader(_CLoader):  # type: ignore[misc,valid-type]
         """libyaml's safe loader, giving up (:class:`_Refused`) on a duplicate key; aliases are found in its events first."""
 
-        def construct_mapping(self, node, deep=False):  # type: ignore[override]
+        def construct_mapping(self, node: Any, deep: bool = False) -> Any:
             keys = [self.construct_object(k, deep=deep) for k, _ in node.value]
             try:
                 if len(set(keys)) != len(keys):

@@ -82,7 +82,7 @@ class OutputSet:
         self._committed = False
 
     # ---- before any work -------------------------------------------------
-    def check(self, inputs: Iterable[str | Path]) -> None:
+    def check(self, inputs: Iterable[str | Path | None]) -> None:
         """Refuse (InputError) an ``--out`` that cannot take the set, or that would overwrite an input."""
         out = self.out
         if out.is_symlink():

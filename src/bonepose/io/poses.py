@@ -24,6 +24,7 @@ each segment's row.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 import pyarrow as pa
@@ -52,7 +53,7 @@ FLAG_COLUMNS = ["valid", "converged", "iterations", "cost", "markers_used"]
 #: Per-frame flags only a lab trial's poses have: the marker samples gap-filled in the frame (bonepose.signal).
 EXTRA_FLAG_COLUMNS = ["markers_filled"]
 
-_PARQUET_OPTIONS = dict(
+_PARQUET_OPTIONS: dict[str, Any] = dict(
     compression="zstd", compression_level=3, use_dictionary=True, write_statistics=False, store_schema=False
 )
 
@@ -72,7 +73,9 @@ def _numpy(table: pa.Table, name: str) -> NDArray:
     dtype = _NUMPY_TYPES.get(a.type)
     if dtype is None or a.null_count:
         raise ValueError(f"column {name!r}: unsupported type {a.type} or nulls")
-    return np.frombuffer(a.buffers()[1], dtype=dtype, count=len(a), offset=a.offset * np.dtype(dtype).itemsize).copy()
+    data = a.buffers()[1]
+    assert data is not None  # a numeric array without nulls has its data buffer
+    return np.frombuffer(cast(Any, data), dtype=dtype, count=len(a), offset=a.offset * np.dtype(dtype).itemsize).copy()
 
 
 def _array(x: NDArray) -> pa.Array:
@@ -81,8 +84,8 @@ def _array(x: NDArray) -> pa.Array:
     types = {np.dtype(np.float64): pa.float64(), np.dtype(np.int32): pa.int32(), np.dtype(np.int64): pa.int64()}
     if x.dtype == np.bool_:
         bits = np.packbits(x, bitorder="little")
-        return pa.Array.from_buffers(pa.bool_(), len(x), [None, pa.py_buffer(bits)])
-    return pa.Array.from_buffers(types[x.dtype], len(x), [None, pa.py_buffer(x)])
+        return pa.Array.from_buffers(pa.bool_(), len(x), [None, pa.py_buffer(cast(Any, bits))])
+    return pa.Array.from_buffers(types[x.dtype], len(x), [None, pa.py_buffer(cast(Any, x))])
 
 
 def _strings(values: list[str]) -> pa.Array:
@@ -90,7 +93,9 @@ def _strings(values: list[str]) -> pa.Array:
     raw = [v.encode("utf-8") for v in values]
     offsets = np.zeros(len(raw) + 1, dtype=np.int32)
     np.cumsum([len(b) for b in raw], out=offsets[1:])
-    return pa.Array.from_buffers(pa.string(), len(raw), [None, pa.py_buffer(offsets), pa.py_buffer(b"".join(raw))])
+    return pa.Array.from_buffers(
+        pa.string(), len(raw), [None, pa.py_buffer(cast(Any, offsets)), pa.py_buffer(b"".join(raw))]
+    )
 
 
 def _table(columns: dict[str, NDArray | list[str]]) -> pa.Table:
@@ -155,7 +160,7 @@ def read_poses(path: str | Path) -> tuple[Poses, NDArray, dict[str, NDArray]]:
     frames = _numpy(t, "frame")
     n = int(frames.max()) + 1
     S = len(seg_all) // n
-    segments = tuple(seg_all[:S])
+    segments = tuple(str(s) for s in seg_all[:S])
     R = np.column_stack([_numpy(t, c) for c in POSE_COLUMNS[3:12]]).reshape(n, S, 3, 3)
     p = np.column_stack([_numpy(t, c) for c in ("px", "py", "pz")]).reshape(n, S, 3)
     time_s = _numpy(t, "time_s")[::S]
@@ -199,4 +204,4 @@ def read_markers(path: str | Path) -> tuple[tuple[str, ...], NDArray, NDArray]:
     n = int(_numpy(t, "frame").max()) + 1
     m = len(lab_all) // n
     xyz = np.column_stack([_numpy(t, c) for c in ("x_m", "y_m", "z_m")]).reshape(n, m, 3)
-    return tuple(lab_all[:m]), xyz, _numpy(t, "time_s")[::m]
+    return tuple(str(x) for x in lab_all[:m]), xyz, _numpy(t, "time_s")[::m]

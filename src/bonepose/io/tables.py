@@ -5,8 +5,9 @@ from __future__ import annotations
 import csv
 import io
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,7 +35,7 @@ def _cell(v: object) -> str:
     return str(v)
 
 
-def _column_cells(values: list | NDArray) -> tuple[list[str], bool]:
+def _column_cells(values: Sequence[Any] | NDArray) -> tuple[list[str], bool]:
     """A column's cells as :func:`_cell` writes them, and whether they are plain (no character CSV would quote).
 
     Numbers, and columns of one built-in type, in one pass each: a long trial's tables have millions of cells.
@@ -45,7 +46,7 @@ def _column_cells(values: list | NDArray) -> tuple[list[str], bool]:
         return list(map(str, values.tolist())), True
     kinds = set(map(type, values))
     if kinds == {float}:
-        return _float_cells(values), True
+        return _float_cells(list(values)), True
     if kinds == {int}:
         return list(map(str, values)), True
     cells = list(values) if kinds == {str} else [_cell(v) for v in values]
@@ -64,7 +65,7 @@ _QUOTED = re.compile(r'[,"\r\n]')
 CSV_BLOCK_ROWS = 1 << 16
 
 
-def write_csv(path: str | Path, columns: dict[str, list | NDArray]) -> None:
+def write_csv(path: str | Path, columns: Mapping[str, Sequence[Any] | NDArray]) -> None:
     """Write columns as CSV (RFC 4180 quoting), floats as their shortest round-trip repr, NaN empty.
 
     Written a block of :data:`CSV_BLOCK_ROWS` rows at a time. Where no cell of a block needs quoting (and there

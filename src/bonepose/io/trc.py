@@ -20,6 +20,7 @@ import io
 import math
 import os
 from pathlib import Path
+from typing import Any, BinaryIO, cast
 
 import numpy as np
 
@@ -92,7 +93,7 @@ def _line_tabs(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return tabs[idx], idx
 
 
-def _column_counts(f, chunk: int = 1 << 23) -> tuple[np.ndarray, np.ndarray]:
+def _column_counts(f: BinaryIO, chunk: int = 1 << 23) -> tuple[np.ndarray, np.ndarray]:
     """(tab count, 0-based line number) of every non-blank line from ``f``'s position on, read in chunks, no loop per line."""
     tabs, lines = [], []
     carry = b""
@@ -193,11 +194,11 @@ def read_trc(path: str | Path) -> MarkerTrial:
         # a trailing tab is allowed (some writers leave one); anything else must have ncol columns
         ok = (tabs == ncol - 1) | (tabs == ncol)
         if not ok.all():
-            k = int(np.flatnonzero(~ok)[0])
+            bad = int(np.flatnonzero(~ok)[0])
             raise InputError(
                 path,
-                f"line {6 + int(line_of[k])}",
-                f"expected {ncol} columns (frame, time, 3 x {n_markers} markers), found {int(tabs[k]) + 1}",
+                f"line {6 + int(line_of[bad])}",
+                f"expected {ncol} columns (frame, time, 3 x {n_markers} markers), found {int(tabs[bad]) + 1}",
             )
         f.seek(offset)
         time_col, cells = _parse_rows(f, tabs, ncol, path, line_of)
@@ -226,7 +227,9 @@ def read_trc(path: str | Path) -> MarkerTrial:
     )
 
 
-def _parse_rows(f, tabs: np.ndarray, ncol: int, path: Path, line_of: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _parse_rows(
+    f: BinaryIO, tabs: np.ndarray, ncol: int, path: Path, line_of: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """The Time column (R,) and the marker cells (R, ncol - 2) as floats, from ``f`` (at the data); empty cells NaN.
 
     Parsed by pandas' C reader in blocks of rows straight into the result, so the
@@ -290,11 +293,13 @@ def _parse_rows_arrow(data: bytes, n: int, ncol: int, trailing: bool) -> tuple[n
     if t.num_rows != n:
         return None
     # one row-major (R, ncol - 1) copy, nulls NaN, in one call (a column at a time took six times as long)
-    m = np.asarray(t.select(names[1:ncol]).to_tensor(null_to_nan=True, row_major=True))
+    m = np.asarray(
+        cast(Any, t.select(names[1:ncol])).to_tensor(null_to_nan=True, row_major=True)
+    )  # the stubs lack to_tensor
     return m[:, 0].copy(), np.ascontiguousarray(m[:, 1:])
 
 
-def _locate_bad_cell(f, path: Path) -> None:
+def _locate_bad_cell(f: BinaryIO, path: Path) -> None:
     """Raise the InputError of the first cell that is not a number (slow: only after pandas failed)."""
     for k, raw in enumerate(f):
         line = raw.decode("utf-8", errors="replace").rstrip("\r\n")

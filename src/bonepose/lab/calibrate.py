@@ -95,10 +95,10 @@ def calibrate_functional(
             warnings,
         )
     given: dict[str, tuple[float, float, float]] = (
-        {side: tuple(float(x) for x in c) for side, c in first.meta["hip_joint_centres_m"].items()}
+        {side: (float(c[0]), float(c[1]), float(c[2])) for side, c in first.meta["hip_joint_centres_m"].items()}
         if hip.method != "functional"
         else {}
-    )  # type: ignore[misc]
+    )
     for side, f in fits.hips.items():
         if not f.determined:
             why = (
@@ -152,7 +152,8 @@ def calibrate_functional(
     model.meta["hip_joint_centre"] = (
         first_rule.label()
         if hip.method != "functional"
-        else "SCoRE (Ehrig et al. 2006)" + (f", with {fallback.label()} where undetermined" if warnings else "")
+        else "SCoRE (Ehrig et al. 2006)"
+        + (f", with {fallback.label()} where undetermined" if warnings and fallback else "")
     )
     model.meta["functional"] = {"trial": movement.source, **fits.summary()}
     return model, fits, warnings

@@ -8,6 +8,7 @@ import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,8 +16,11 @@ from numpy.typing import NDArray
 from bonepose.calibration.hip_centre import ANKLE_AXES, KNEE_AXES, REGRESSIONS, HipCentre
 from bonepose.exceptions import InputError
 from bonepose.io.inputs import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file, read_trial
+from bonepose.io.markermap import MarkerMap
+from bonepose.io.trial import MarkerTrial
 from bonepose.methods.base import Reconstruction
 from bonepose.methods.checks import check_determined
+from bonepose.methods.gom.options import GomOptions, Weighting
 from bonepose.model import Model
 from bonepose.so3 import finite_points
 
@@ -115,7 +119,7 @@ def _check_ranges(
         )
 
 
-def _json_safe(x):
+def _json_safe(x: Any) -> Any:
     """``x`` with every non-finite float replaced by None (RFC 8259 has no NaN or Infinity)."""
     if isinstance(x, dict):
         return {k: _json_safe(v) for k, v in x.items()}
@@ -185,7 +189,7 @@ def _quality_table(
 
 
 def _gom_with_outlier_rule(
-    model: Model, mk: NDArray[np.float64], options, chunk_frames: int
+    model: Model, mk: NDArray[np.float64], options: GomOptions, chunk_frames: int
 ) -> tuple[Reconstruction, NDArray[np.bool_]]:
     """GOM, then the outlier rule (:func:`bonepose.methods.quality.marker_outliers`): outliers dropped, the trial solved again."""
     from bonepose.methods import gom
@@ -249,10 +253,10 @@ def _check_calibration_options(
 
 
 def _calibrate(
-    st,
-    mmap,
+    st: MarkerTrial,
+    mmap: MarkerMap,
     sides: tuple[str, ...],
-    moving,
+    moving: MarkerTrial | None,
     *,
     feet: str | None,
     hip: HipCentre,
@@ -268,6 +272,7 @@ def _calibrate(
         from bonepose.lab.calibrate import calibrate_functional
 
         fallback = HipCentre(functional_fallback) if functional_fallback else None
+        assert moving is not None  # the functional trial, or the movement trial itself
         model, _, warnings = calibrate_functional(
             st, mmap, sides, moving, hip=hip, knee=knee, fallback=fallback, feet=feet, ankle=ankle
         )
@@ -405,7 +410,7 @@ def reconstruct_files(
     feet: str | None = None,
     vsk: Path | None = None,
     vertical: str | None = None,
-    weighting: str = "trial_mean",
+    weighting: Weighting = "trial_mean",
     max_iter: int = 50,
     chunk_frames: int = 5000,
     hip: HipCentre | None = None,
@@ -622,6 +627,7 @@ def reconstruct_files(
                 model.meta["knee_axis"],
             )
         else:
+            assert static is not None  # given, when no calibrated model is (checked above)
             moving = (read_trial(functional, vertical=vertical) if functional else tr) if functional_wanted else None
             st = read_trial(static, vertical=vertical)
             model, centre_warnings = _calibrate(
@@ -744,8 +750,8 @@ def reconstruct_files(
         }
         text = json.dumps(_json_safe(summary), indent=2, allow_nan=False) + "\n"
         with outputs as stage:
-            st = gait.tables["spatiotemporal.csv"]
-            toe_off = {sd: st["stance_pct"][k] for k, sd in enumerate(st["side"])}
+            spatio = gait.tables["spatiotemporal.csv"]
+            toe_off = {sd: spatio["stance_pct"][k] for k, sd in enumerate(spatio["side"])}
             if figure is not None:
                 title = f"{trial.name}: {spec(method).label}, mean ± SD over each side's cycles"
                 figure.submit(
@@ -755,7 +761,7 @@ def reconstruct_files(
                     toe_off,
                     title=title,
                     normative=band,
-                    spatiotemporal=st,
+                    spatiotemporal=spatio,
                 )
             if recording is not None:
                 from bonepose.viz.recording import MethodResult

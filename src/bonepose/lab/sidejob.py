@@ -51,7 +51,7 @@ def _resolve(target: str) -> Callable[..., Any]:
 
 
 def _read_all(fd: int) -> bytes:
-    chunks = []
+    chunks: list[bytes] = []
     while True:
         b = os.read(fd, 1 << 20)
         if not b:

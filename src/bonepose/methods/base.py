@@ -109,7 +109,7 @@ class Reconstruction:
         )
 
 
-def cluster_markers(model, markers: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+def cluster_markers(model: Model, markers: NDArray[np.float64]) -> list[NDArray[np.float64]]:
     """Split (N, M, 3) measured markers, in ``model.marker_labels`` order, per segment."""
     n_m = len(model.marker_labels)
     if markers.ndim != 3 or markers.shape[1:] != (n_m, 3):

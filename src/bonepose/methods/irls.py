@@ -122,9 +122,9 @@ def irls_many(
         extra={**first.extra, "irls_weights": w},
     )
     out = []
-    for k in range(len(trials)):
-        rec = whole.frames(slice(int(bounds[k]), int(bounds[k + 1])))
-        rec.extra["irls_rounds"] = np.array([n_rounds[k]])
-        rec.extra["irls_settled"] = np.array([not moving[k]])
+    for i in range(len(trials)):
+        rec = whole.frames(slice(int(bounds[i]), int(bounds[i + 1])))
+        rec.extra["irls_rounds"] = np.array([n_rounds[i]])
+        rec.extra["irls_settled"] = np.array([not moving[i]])
         out.append(rec)
     return out

@@ -8,6 +8,7 @@ says which; ``BONEPOSE_NUMBA=0`` turns Numba off.
 from __future__ import annotations
 
 import os
+from typing import Any
 
 __all__ = ["njit", "compiled"]
 
@@ -20,8 +21,8 @@ try:  # pragma: no cover - exercised by whichever environment runs the tests
 except ImportError:  # pragma: no cover
     HAVE_NUMBA = False
 
-    def njit(*args, **kwargs):  # type: ignore[no-redef]
-        def wrap(f):
+    def njit(*args: Any, **kwargs: Any) -> Any:  # type: ignore[no-redef]
+        def wrap(f: Any) -> Any:
             return f
 
         return wrap if not (len(args) == 1 and callable(args[0])) else args[0]

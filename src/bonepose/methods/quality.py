@@ -21,7 +21,7 @@ import warnings
 import numpy as np
 from numpy.typing import NDArray
 
-from bonepose.model import Model
+from bonepose.model import Model, Poses
 from bonepose.so3 import finite_points
 
 __all__ = ["marker_outliers", "residuals", "OUTLIER_K", "OUTLIER_FLOOR_M", "PLAUSIBLE_RMS_M", "implausible"]
@@ -34,7 +34,7 @@ OUTLIER_FLOOR_M = 0.03
 PLAUSIBLE_RMS_M = 0.05
 
 
-def residuals(model: Model, poses, markers: NDArray[np.float64]) -> NDArray[np.float64]:
+def residuals(model: Model, poses: Poses, markers: NDArray[np.float64]) -> NDArray[np.float64]:
     """(N, M) distance in m of each measured marker from the model's, NaN where the marker is missing."""
     n = markers.shape[0]
     out = np.empty(markers.shape[:2])

@@ -96,7 +96,7 @@ class MethodSpec:
         return getattr(importlib.import_module(module), fn)
 
 
-_G = "gom"
+_G: Literal["gom"] = "gom"
 _M = "bonepose.methods.batched:"
 REGISTRY: dict[str, MethodSpec] = {
     s.name: s

@@ -8,6 +8,9 @@ may dislocate. The minimum of the fit is the segmental residual ``e``
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -38,7 +41,7 @@ def reconstruct(model: Model, markers: NDArray[np.float64]) -> Reconstruction:
     return Reconstruction.closed_form("som", poses, markers, valid, e.sum(axis=1), {"som_residual": e})
 
 
-def _compiled_fits(backend: str):
+def _compiled_fits(backend: str) -> Callable[..., Any] | None:
     """The compiled QCP that ``backend`` asks for ("auto": C, else Numba), or None (the SVD serves)."""
     from bonepose.methods import native
 

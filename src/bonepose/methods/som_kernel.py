@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 
 from bonepose.methods.jit import compiled, njit
 
@@ -19,12 +20,14 @@ __all__ = ["compiled", "segment_fits"]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
+def _det3(
+    a00: float, a01: float, a02: float, a10: float, a11: float, a12: float, a20: float, a21: float, a22: float
+) -> float:
     return a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _minor(A, i, j):
+def _minor(A: NDArray, i: int, j: int) -> float:
     """Determinant of the 3x3 minor of the 4x4 A without row i and column j."""
     r0 = 1 if i == 0 else 0
     r1 = 2 if i <= 1 else 1
@@ -36,7 +39,7 @@ def _minor(A, i, j):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _qcp(local, y, R, v, K, A, S):
+def _qcp(local: NDArray, y: NDArray, R: NDArray, v: NDArray, K: NDArray, A: NDArray, S: NDArray) -> float:
     """Least-squares rigid fit y ≈ R x + v of one cluster by Horn's quaternion, λmax by Newton (QCP).
 
     ``local`` (m, 3), ``y`` (m, 3), all present. Writes R and v; returns the
@@ -146,7 +149,7 @@ def _qcp(local, y, R, v, K, A, S):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def segment_fits(markers, local, first, count):
+def segment_fits(markers: NDArray, local: NDArray, first: NDArray, count: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     """SOM of every segment in every frame: R (N, S, 3, 3), p (N, S, 3), residual e (N, S) in m².
 
     ``first``/``count`` (S,) locate each segment's markers; every marker must be present.

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import ModuleType
+
 from bonepose.exceptions import InputError
 
 __all__ = ["require"]
@@ -9,7 +11,7 @@ __all__ = ["require"]
 _EXTRA = {"opensim": "opensim==4.6", "biorbd": "biorbd==1.12.4"}
 
 
-def require(module: str):
+def require(module: str) -> ModuleType:
     """Import a peer's package, or fail with one line that says how to get it."""
     import importlib
 

@@ -29,6 +29,7 @@ import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -144,7 +145,7 @@ def opensim_ik_w(
     return _opensim(model, markers, time_s, w[0], OPENSIM_MATCHED_ACCURACY, "opensim_ik_w", options)
 
 
-def _biorbd_model(model: Model, tmp: str):
+def _biorbd_model(model: Model, tmp: str) -> Any:
     biorbd = require("biorbd")
     path = Path(tmp) / "model.bioMod"
     models.write_biomod(model, path)

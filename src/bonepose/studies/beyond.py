@@ -45,7 +45,7 @@ def beat_gom_report(tests: dict[str, dict[str, list]], *, alpha: float = 0.05, s
             better = [r for r in mine if r[6] < alpha and r[4] < r[5]]
             worse = [r for r in mine if r[6] < alpha and r[4] > r[5]]
 
-            def fmt(r):
+            def fmt(r: tuple) -> str:
                 unit = "deg" if r[1].startswith("angle") else "cm"
                 what = f"{r[2]} {r[3]}".strip()
                 return f"{what} {r[4]:.2f} vs {r[5]:.2f} {unit} (p_holm {r[6]:.2g})"

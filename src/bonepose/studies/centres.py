@@ -30,6 +30,7 @@ each condition's family.
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,7 +44,7 @@ from bonepose.experiment.tables import trial_records
 from bonepose.experiment.truth import Truth
 from bonepose.methods import reconstruct, reconstruct_trials
 from bonepose.methods.gom import GomOptions
-from bonepose.model import SIDE_SIGN, SIDE_SUFFIX, Model
+from bonepose.model import SIDE_SIGN, SIDE_SUFFIX, Model, Poses
 
 Array = NDArray[np.float64]
 
@@ -137,7 +138,7 @@ def study_records(
     *,
     methods: tuple[str, ...] = STUDY_METHODS,
     gom_options: GomOptions = GomOptions(),
-    progress=None,
+    progress: Callable[[int, int], object] | None = None,
 ) -> dict[str, list]:
     """Every method on every trial of ``sim`` under every condition: the long records (:data:`RECORD_COLUMNS`)."""
     trials = [t.markers for t in simulate_trials(model, truth, sim)]
@@ -146,7 +147,7 @@ def study_records(
     draws = rng.standard_normal((n, 3)) * HARRINGTON_SD_M
     out: dict[str, list] = {c: [] for c in RECORD_COLUMNS}
 
-    def add(cond: Condition, method: str, k: int, rec_model: Model, poses) -> None:
+    def add(cond: Condition, method: str, k: int, rec_model: Model, poses: Poses) -> None:
         for measure, joint, side, comp, value in _keep(trial_records(rec_model, poses, truth.poses, model)):
             for c, v in zip(
                 RECORD_COLUMNS,
@@ -497,10 +498,10 @@ def study_report(
             lines.append(
                 f"| {sweep['scale'][k]:g} | {sweep['side'][k]} | {sweep['mean_error_cm'][k]:.2f} | {sweep['ci95_low'][k]:.2f}–{sweep['ci95_high'][k]:.2f} | {sweep['median_sensitivity_cm'][k]:.1f} | {sweep['determined_trials'][k]}/{sweep['n_trials'][k]} |"
             )
-        f, a, r = hip_range_deg
+        flex_deg, add_deg, rot_deg = hip_range_deg
         lines += [
             "",
-            f"The error grows in proportion to the artefact. The true cycle moves the hip through {f:.0f} deg of flexion but only {a:.0f} deg of adduction and {r:.0f} deg of rotation, "
+            f"The error grows in proportion to the artefact. The true cycle moves the hip through {flex_deg:.0f} deg of flexion but only {add_deg:.0f} deg of adduction and {rot_deg:.0f} deg of rotation, "
             "so the system SCoRE solves is nearly singular in the directions gait barely explores (the sensitivity, the residual's effect on the centre, is tens of cm), "
             "and the thigh cluster's deformation, seen from the pelvis, moves the centre as much as a real shift would. A functional trial with a wide star arc is what SCoRE needs.",
         ]

@@ -139,7 +139,7 @@ def study_records(
     out: dict[str, list] = {c: [] for c in RECORD_COLUMNS}
     for t in simulate_trials(model, truth, sim):
         trial = MarkerTrial(
-            list(model.marker_labels), t.markers, rate, truth.time_s, f"simulated trial {t.index + 1}", {}
+            tuple(model.marker_labels), t.markers, rate, truth.time_s, f"simulated trial {t.index + 1}", {}
         )
         pig = cgm1_segments(trial, cal, feet=False)
         _, g = reconstruct_cgm1_gom(model, trial, cal, gom_options, feet=False)

@@ -167,7 +167,7 @@ def artefact(
     """One trial's displacements (N, M, 3) m under ``reading``, for markers with amplitude limits (M,) m and ω's limit (rad/s, the angular reading's)."""
     lim = np.asarray(limits_m, dtype=float) * (0.5 if reading.amplitude == "peak_to_peak" else 1.0)
     w_max = omega_max_rad_s if reading.omega == "angular" else omega_max_rad_s / (2.0 * np.pi)
-    m = lim.shape[0]
+    m = int(lim.shape[0])
     t = np.asarray(time_s, dtype=float)[:, None, None]
     if reading.draw == "coordinate":
         A = rng.uniform(0.0, 1.0, size=(m, 3)) * lim[:, None]

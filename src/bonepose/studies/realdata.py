@@ -191,9 +191,9 @@ def opensim_comparison(
         t_body, body = opensim_joint_centres(body_poses_csv, side)
         jb, kb = match_times(time_s, t_body, tol=0.25 / 60.0)  # the CSV's times are rounded to 1 ms
         for kind in ("hip", "knee"):
-            j = model.joint_map()[_joint_of(model, kind, side)]
+            joint = model.joint_map()[_joint_of(model, kind, side)]
             name = CENTRE_LABELS[kind]
-            rows.append(row_for_centre("opensim_ik", side, name, centres[j.centre_label][jb], body[name][kb]))
+            rows.append(row_for_centre("opensim_ik", side, name, centres[joint.centre_label][jb], body[name][kb]))
     return {c: [r[c] for r in rows] for c in COLUMNS}, curves
 
 
@@ -226,9 +226,9 @@ def pig_comparison(model: Model, poses: Poses, time_s: NDArray, c3d: str | Path)
         rows += rows_for_angles("plugin_gait", side, agree)
         pig = pig_joint_centres(c3d, side)
         for kind in ("hip", "knee"):
-            j = model.joint_map()[_joint_of(model, kind, side)]
+            joint = model.joint_map()[_joint_of(model, kind, side)]
             name = CENTRE_LABELS[kind]
-            rows.append(row_for_centre("plugin_gait", side, name, centres[j.centre_label], pig[name]))
+            rows.append(row_for_centre("plugin_gait", side, name, centres[joint.centre_label], pig[name]))
     return {c: [r[c] for r in rows] for c in COLUMNS}, curves
 
 

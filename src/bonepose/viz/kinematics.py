@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.ticker import FixedLocator, MaxNLocator  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.ticker import FixedLocator, MaxNLocator
 
-from bonepose.viz.style import STYLE, save
+from bonepose.viz.style import save, style
 
 __all__ = ["KINEMATICS_ROWS", "SIDE_COLOURS", "fig_kinematics", "write_kinematics", "fig_subject_kinematics"]
 
@@ -56,7 +56,7 @@ def fig_kinematics(
     have = {(j, sd) for j, sd in zip(mean["joint"], mean["side"], strict=True)}
     rows = [(j, panels) for j, panels in KINEMATICS_ROWS if any((j, sd) in have for sd in SIDE_COLOURS)]
     if not rows:
-        with plt.rc_context(STYLE):
+        with style():
             fig, ax = plt.subplots(figsize=(10.5, 2.0))
             ax.set_axis_off()
             ax.text(
@@ -68,7 +68,7 @@ def fig_kinematics(
             )
             fig.suptitle(title, x=0.02, ha="left", fontsize=10)
         return fig
-    with plt.rc_context(STYLE):
+    with style():
         fig, axes = plt.subplots(len(rows), 3, figsize=(10.5, 2.15 * len(rows) + 0.8), squeeze=False, sharex=True)
         for r, (joint, panels) in enumerate(rows):
             for c, panel in enumerate(panels):

@@ -7,17 +7,13 @@ metadata: the same inputs give the same bytes on one machine.
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from numpy.typing import NDArray
 
-from bonepose.viz.style import COLOURS, COMPONENT_TITLES, LINES, STYLE, label
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
-
-from bonepose.methods.registry import REGISTRY  # noqa: E402
+from bonepose.methods.registry import REGISTRY
+from bonepose.viz.style import COLOURS, COMPONENT_TITLES, LINES, label, style
 
 __all__ = ["fig1_typical_trial", "fig2_angle_errors", "fig3_joint_centres"]
 
@@ -35,7 +31,7 @@ def fig1_typical_trial(
     method to the same. Only methods in ``show`` are drawn (TA and BA share
     SOM's joint rotations, so their angles are SOM's).
     """
-    with plt.rc_context(STYLE):
+    with style():
         fig, axes = plt.subplots(2, 3, figsize=(10, 5.6), sharex=True, layout="constrained")
         letters = "abcdef"
         for r, joint in enumerate(("hip", "knee")):
@@ -56,7 +52,7 @@ def fig1_typical_trial(
     return fig
 
 
-def _bars(ax, groups: list[str], methods: list[str], mean: NDArray, sd: NDArray, ylabel: str) -> None:
+def _bars(ax: Axes, groups: list[str], methods: list[str], mean: NDArray, sd: NDArray, ylabel: str) -> None:
     x = np.arange(len(groups))
     width = 0.8 / max(len(methods), 1)
     for k, m in enumerate(methods):
@@ -94,7 +90,7 @@ def fig2_angle_errors(table: dict[str, list], *, side: str, n_trials: int, title
         if s == side and (j, c) in groups:
             mean[methods.index(m), groups.index((j, c))] = v
             sd[methods.index(m), groups.index((j, c))] = e
-    with plt.rc_context(STYLE):
+    with style():
         fig, ax = plt.subplots(figsize=(9, 4), layout="constrained")
         _bars(ax, [f"{j}\n{c}" for j, c in groups], methods, mean, sd, "mean |error| (deg)")
         ax.legend(ncols=len(methods), fontsize=8, frameon=False, loc="upper left")
@@ -108,7 +104,7 @@ def fig3_joint_centres(
     dislocation: dict[str, list], centres: dict[str, list], *, side: str, n_trials: int
 ) -> plt.Figure:
     """(a) Dislocation at hip and knee for DM and SOM; (b) HJC/KJC/AJC errors, every method."""
-    with plt.rc_context(STYLE):
+    with style():
         fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4), layout="constrained", width_ratios=(1, 1.6))
         dm_som = [m for m in dict.fromkeys(dislocation["method"]) if m in REGISTRY and not REGISTRY[m].linked]
         joints = ["hip", "knee"]

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -119,7 +120,7 @@ class MethodResult:
     flags: dict[str, NDArray]
 
 
-def _mat3x3_arrow(R: NDArray):
+def _mat3x3_arrow(R: NDArray) -> Any:
     """(N, 3, 3) rotations as rerun's Mat3x3 Arrow array (column-major float32), built in one numpy step.
 
     The same array rerun builds from the matrices one by one in Python, which for
@@ -129,7 +130,7 @@ def _mat3x3_arrow(R: NDArray):
     import rerun as rr
 
     flat = np.ascontiguousarray(np.transpose(R, (0, 2, 1)).reshape(-1), dtype=np.float32)
-    return pa.FixedSizeListArray.from_arrays(flat, type=rr.components.TransformMat3x3Batch._ARROW_DATATYPE)
+    return cast(Any, pa.FixedSizeListArray).from_arrays(flat, type=rr.components.TransformMat3x3Batch._ARROW_DATATYPE)
 
 
 def _colour(src: str) -> tuple[int, int, int]:
@@ -175,7 +176,7 @@ def _dislocation_lines(model: Model, poses: Poses) -> NDArray:
     return np.stack(lines, axis=1)
 
 
-def _blueprint(model: Model, simulated: bool, clinical: bool = False):
+def _blueprint(model: Model, simulated: bool, clinical: bool = False) -> Any:
     import rerun.blueprint as rrb
 
     joints = [name for name, _ip, _ic in model.joints()]
@@ -317,7 +318,13 @@ def record_trial(
         )
         rec.send_recording_name(recording_id)
 
-        def points(entity: str, xyz: NDArray, colour, radius: float, point_labels=None) -> None:
+        def points(
+            entity: str,
+            xyz: NDArray,
+            colour: tuple[int, int, int],
+            radius: float,
+            point_labels: list[str] | None = None,
+        ) -> None:
             rec.log(
                 entity,
                 rr.Points3D.from_fields(colors=[colour], radii=[radius], labels=point_labels, show_labels=False),
@@ -328,7 +335,7 @@ def record_trial(
                 entity, indexes=index, columns=rr.Points3D.columns(positions=xyz.reshape(n * k, 3)).partition([k] * n)
             )
 
-        def strips(entity: str, lines: NDArray, colour, radius: float) -> None:
+        def strips(entity: str, lines: NDArray, colour: tuple[int, int, int], radius: float) -> None:
             rec.log(entity, rr.LineStrips3D.from_fields(colors=[colour], radii=[radius]), static=True)
             k = lines.shape[1]
             # one (strips, points, 3) array: rerun's numpy path, the same Arrow data as a list of strips
@@ -340,7 +347,7 @@ def record_trial(
                 ).partition([k] * n),
             )
 
-        def series(entity: str, values: NDArray, colour, name: str) -> None:
+        def series(entity: str, values: NDArray, colour: tuple[int, int, int], name: str) -> None:
             rec.log(
                 entity,
                 rr.SeriesLines(colors=[colour], names=[name], widths=[2.0 if name == "truth" else 1.2]),
@@ -349,7 +356,7 @@ def record_trial(
             rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
 
         rec.log(Paths.WORLD, rr.ViewCoordinates.RIGHT_HAND_Y_UP, static=True)
-        if truth is not None:
+        if truth is not None and true_markers is not None:
             points(Paths.TRUE_MARKERS, true_markers, _colour("truth"), 0.008, labels)
         points(Paths.MEASURED_MARKERS, measured_markers, _colour("measured"), 0.010, labels)
 

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from numpy.typing import NDArray
 
-from bonepose.viz.style import COLOURS, STYLE, label
+from bonepose.viz.style import COLOURS, label, style
 
 __all__ = [
     "SWEEP_PANELS",
@@ -36,7 +36,7 @@ def fig_amplitude_sweep(
 
     ``points[method][(measure, joint, component)]`` is [(scale, mean over trials), ...].
     """
-    with plt.rc_context(STYLE):
+    with style():
         fig, axes = plt.subplots(2, 3, figsize=(10, 5.6), layout="constrained", sharex=True)
         for ax, (measure, joint, comp, title) in zip(axes.ravel(), SWEEP_PANELS, strict=True):
             for m, by in points.items():
@@ -81,7 +81,7 @@ def fig_realdata_overlay(
     """
     sides = list(curves)
     keys = list(dict.fromkeys(k for side in sides for k in curves[side]))
-    with plt.rc_context(STYLE):
+    with style():
         fig, axes = plt.subplots(
             len(sides),
             len(keys),
@@ -126,7 +126,7 @@ def fig_cgm1_study(
     arts = list(dict.fromkeys(summary["artefact"]))
     angle_keys = list(dict.fromkeys((o, c) for a, _m, o, c in index if c != "distance"))
     centre_keys = list(dict.fromkeys((o, c) for a, _m, o, c in index if c == "distance"))
-    with plt.rc_context(STYLE):
+    with style():
         fig, axes = plt.subplots(
             len(arts), 2, figsize=(11, 3.0 * len(arts) + 0.6), squeeze=False, gridspec_kw={"width_ratios": [3, 1]}
         )
@@ -191,7 +191,7 @@ def fig_centre_study(
             )
         ] = (summary["mean"][k], summary["ci95_low"][k], summary["ci95_high"][k])
     xs = [0.0] + [100 * float(d) for d in offsets_m]
-    with plt.rc_context(STYLE):
+    with style():
         fig, axes = plt.subplots(len(rows), 3, figsize=(10, 7.5), sharex=True, squeeze=False)
         for r, (measure, joint, comp, ylabel) in enumerate(rows):
             for c, a in enumerate("xyz"):
@@ -260,7 +260,7 @@ def fig_fidelity(table: dict[str, list], paper_cm: dict[tuple[str, str], float],
     best = int(order[0])
     x = np.arange(order.size)
     rank = {int(k): r for r, k in enumerate(order)}
-    with plt.rc_context(STYLE):
+    with style():
         fig, axes = plt.subplots(2, 2, figsize=(10.5, 6.4), sharex=True)
         for ax, (m, j) in zip(axes.ravel(), paper_cm, strict=True):
             y = np.asarray(table[f"{m}_{j}_expected_cm"])[order]

@@ -7,14 +7,20 @@ metadata: the same inputs give the same bytes on one machine.
 
 from __future__ import annotations
 
+from contextlib import AbstractContextManager
 from pathlib import Path
+from typing import Any, cast
+
+import matplotlib
+
+matplotlib.use("Agg")  # before pyplot: every figure module draws through this one
 
 import matplotlib.pyplot as plt  # noqa: E402
 
 from bonepose._shared.atomic import atomic_path  # noqa: E402
 from bonepose.methods.registry import REGISTRY  # noqa: E402
 
-__all__ = ["STYLE", "LINES", "COLOURS", "label", "COMPONENT_TITLES", "save"]
+__all__ = ["STYLE", "LINES", "COLOURS", "label", "COMPONENT_TITLES", "save", "style"]
 
 
 STYLE = {
@@ -53,6 +59,11 @@ COMPONENT_TITLES = {
 }
 
 
+def style() -> AbstractContextManager[None]:
+    """The figures' rc settings (:data:`STYLE`), as a context: every figure is built and saved inside it."""
+    return plt.rc_context(cast(Any, STYLE))
+
+
 def save(fig: plt.Figure, stem: str | Path) -> list[Path]:
     """Write ``stem.png`` and ``stem.svg`` (atomically) and close the figure."""
     stem = Path(stem)
@@ -62,7 +73,7 @@ def save(fig: plt.Figure, stem: str | Path) -> list[Path]:
         ("svg", {"Date": None, "Creator": None, "Format": None, "Type": None}),
     ):
         path = stem.with_suffix(f".{ext}")
-        with atomic_path(path) as tmp, plt.rc_context(STYLE):  # svg.hashsalt is read at save time
+        with atomic_path(path) as tmp, style():  # svg.hashsalt is read at save time
             fig.savefig(tmp, format=ext, metadata=meta)
         out.append(path)
     plt.close(fig)

@@ -43,7 +43,7 @@ def weights_from_residuals(model: Model, e: Array, weighting: str, bounds: NDArr
         counts = finite.sum(axis=0)
         ee = np.where(counts > 0, np.where(finite, e, 0.0).sum(axis=0) / np.maximum(counts, 1), np.nan)[None]
         sizes = np.array([n])
-    elif weighting == "trial_mean":
+    elif weighting == "trial_mean" and bounds is not None:
         starts_, sizes = np.asarray(bounds[:-1]), np.diff(bounds)
         counts = np.add.reduceat(finite.astype(np.int64), starts_, axis=0)
         sums = np.add.reduceat(np.where(finite, e, 0.0), starts_, axis=0)

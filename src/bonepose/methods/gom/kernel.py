@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 
 from bonepose.methods.jit import compiled, njit
 
@@ -26,7 +27,7 @@ __all__ = ["compiled", "solve_frames"]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _exp(w0, w1, w2, out):
+def _exp(w0: float, w1: float, w2: float, out: NDArray) -> None:
     """Rodrigues' formula into out (3, 3), with the series near zero as in so3.exp_so3."""
     t2 = w0 * w0 + w1 * w1 + w2 * w2
     if t2 < 1e-12:
@@ -49,14 +50,14 @@ def _exp(w0, w1, w2, out):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _transform(R, p, v, out):
+def _transform(R: NDArray, p: NDArray, v: NDArray, out: NDArray) -> None:
     """out = R v + p for one point: R (3, 3), p and v (3,)."""
     for i in range(3):
         out[i] = p[i] + R[i, 0] * v[0] + R[i, 1] * v[1] + R[i, 2] * v[2]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _forward(Rrel, proot, parent, jc, Rw, pw):
+def _forward(Rrel: NDArray, proot: NDArray, parent: NDArray, jc: NDArray, Rw: NDArray, pw: NDArray) -> None:
     S = parent.shape[0]
     for i in range(3):
         pw[0, i] = proot[i]
@@ -74,7 +75,17 @@ def _forward(Rrel, proot, parent, jc, Rw, pw):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _residuals(Rw, pw, seg_of, local, y, w, x, r, out):
+def _residuals(
+    Rw: NDArray,
+    pw: NDArray,
+    seg_of: NDArray,
+    local: NDArray,
+    y: NDArray,
+    w: NDArray,
+    x: NDArray,
+    r: NDArray,
+    out: NDArray,
+) -> None:
     """Model markers x, residuals r = x - y (0 where w = 0); out = (cost, its rounding size / eps)."""
     cost = 0.0
     noise = 0.0
@@ -100,7 +111,7 @@ def _residuals(Rw, pw, seg_of, local, y, w, x, r, out):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _times_axes(B, Aw, b, nb, T):
+def _times_axes(B: NDArray, Aw: NDArray, b: int, nb: int, T: NDArray) -> None:
     """T[:, :nb] = B (3, 3) times segment b's world axes Aw[b] (3, nb)."""
     for i in range(3):
         for kk in range(nb):
@@ -108,15 +119,37 @@ def _times_axes(B, Aw, b, nb, T):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _axis_dot(Aw, a, ka, T, kb):
+def _axis_dot(Aw: NDArray, a: int, ka: int, T: NDArray, kb: int) -> float:
     """Segment a's world axis ka dotted with column kb of T: one entry of Aw_aᵀ T."""
     return Aw[a, 0, ka] * T[0, kb] + Aw[a, 1, ka] * T[1, kb] + Aw[a, 2, ka] * T[2, kb]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _normal_equations(
-    Rw, pw, parent, axes, naxes, col, anc, seg_of, x, r, w, W, m1, M2, qs, ps, Nm, Aw, H, Hs, g, B, T
-):
+    Rw: NDArray,
+    pw: NDArray,
+    parent: NDArray,
+    axes: NDArray,
+    naxes: NDArray,
+    col: NDArray,
+    anc: NDArray,
+    seg_of: NDArray,
+    x: NDArray,
+    r: NDArray,
+    w: NDArray,
+    W: NDArray,
+    m1: NDArray,
+    M2: NDArray,
+    qs: NDArray,
+    ps: NDArray,
+    Nm: NDArray,
+    Aw: NDArray,
+    H: NDArray,
+    Hs: NDArray,
+    g: NDArray,
+    B: NDArray,
+    T: NDArray,
+) -> None:
     S = parent.shape[0]
     P = H.shape[0]
     for s in range(S):
@@ -246,7 +279,7 @@ def _normal_equations(
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _cholesky_solve(A, b, L, out, inv):
+def _cholesky_solve(A: NDArray, b: NDArray, L: NDArray, out: NDArray, inv: NDArray) -> bool:
     """Solve A out = b for symmetric positive definite A; False if A is not (``inv``: scratch (n,))."""
     n = A.shape[0]
     for j in range(n):
@@ -276,7 +309,17 @@ def _cholesky_solve(A, b, L, out, inv):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _retract(Rrel, proot, delta, axes, naxes, col, Rout, pout, E):
+def _retract(
+    Rrel: NDArray,
+    proot: NDArray,
+    delta: NDArray,
+    axes: NDArray,
+    naxes: NDArray,
+    col: NDArray,
+    Rout: NDArray,
+    pout: NDArray,
+    E: NDArray,
+) -> None:
     S = Rrel.shape[0]
     for i in range(3):
         pout[i] = proot[i] + delta[i]
@@ -297,8 +340,23 @@ def _retract(Rrel, proot, delta, axes, naxes, col, Rout, pout, E):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def solve_frames(
-    markers, weights, R0, p0, parent, jc, axes, naxes, col, anc, seg_of, local, max_iter, xtol, gtol, noise_eps
-):
+    markers: NDArray,
+    weights: NDArray,
+    R0: NDArray,
+    p0: NDArray,
+    parent: NDArray,
+    jc: NDArray,
+    axes: NDArray,
+    naxes: NDArray,
+    col: NDArray,
+    anc: NDArray,
+    seg_of: NDArray,
+    local: NDArray,
+    max_iter: int,
+    xtol: float,
+    gtol: float,
+    noise_eps: float,
+) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray, NDArray]:
     """LM for every frame; returns (R (N, S, 3, 3), p (N, 3), converged, iterations, cost, initial_cost).
 
     ``weights`` (N, M) must already be 0 where a marker is missing.

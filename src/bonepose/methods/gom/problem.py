@@ -23,6 +23,7 @@ joint's rotational DOF (rad) about world axes through its joint centre
 from __future__ import annotations
 
 from functools import cached_property
+from typing import Literal, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -120,6 +121,14 @@ class Problem:
         return Coordinates(root_position=root, rotations=rot)
 
     # ---- derivatives -----------------------------------------------------
+    @overload
+    def normal_equations(
+        self, q: Coordinates, markers: Array, w: Array, newton: Literal[False] = False
+    ) -> tuple[Array, Array, Array]: ...
+    @overload
+    def normal_equations(
+        self, q: Coordinates, markers: Array, w: Array, newton: Literal[True]
+    ) -> tuple[Array, Array, Array, Array]: ...
     def normal_equations(
         self, q: Coordinates, markers: Array, w: Array, newton: bool = False
     ) -> tuple[Array, Array, Array] | tuple[Array, Array, Array, Array]:

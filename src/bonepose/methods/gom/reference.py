@@ -16,6 +16,8 @@ Slow; it is what the tests hold the batched solver against.
 
 from __future__ import annotations
 
+from typing import Any, cast
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -72,12 +74,14 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
         present = finite_points(mk[0])
         sw = np.sqrt(w[k, present])
 
-        def resid(d: Array, qk=qk, mk=mk, present=present, sw=sw) -> Array:
+        def resid(
+            d: Array, qk: Coordinates = qk, mk: Array = mk, present: NDArray[np.bool_] = present, sw: Array = sw
+        ) -> Array:
             qq = problem.retract(qk, d[None, :])
             x = model.markers(model.forward(qq))[0]
             return ((x[present] - mk[0, present]) * sw[:, None]).ravel()
 
-        def jac(d: Array, qk=qk, present=present, sw=sw) -> Array:
+        def jac(d: Array, qk: Coordinates = qk, present: NDArray[np.bool_] = present, sw: Array = sw) -> Array:
             # increments compose on the left, so at d the Jacobian in d is the
             # one at the retracted point up to O(|d|): exact at the solution,
             # where the stopping test is made
@@ -85,7 +89,7 @@ def reconstruct_reference(model: Model, markers: Array, options: GomOptions = Go
             J = problem.jacobian(qq)[0]
             return (J[present] * sw[:, None, None]).reshape(-1, P)
 
-        sol = least_squares(
+        sol = cast(Any, least_squares)(  # scipy-stubs 1.16 take the name for its module
             resid, np.zeros(P), jac=jac, method="trf", x_scale=1.0, ftol=None, xtol=None, gtol=1e-14, max_nfev=200
         )
         qq = problem.retract(qk, sol.x[None, :])

@@ -12,6 +12,9 @@ rounding noise.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -41,7 +44,7 @@ def kernel_available() -> bool:
     return native.compiled_backend("auto") is not None
 
 
-def compiled_kernel(backend: str):
+def compiled_kernel(backend: str) -> Callable[..., Any] | None:
     """The compiled ``solve_frames`` that ``backend`` asks for ("auto": C, else Numba), or None for numpy.
 
     Raises RuntimeError where ``backend`` names a kernel that is not available here.
@@ -164,7 +167,7 @@ def newton_step(A: Array, Hs: Array, g: Array) -> Array:
     """
     An = A + Hs
     pd = np.linalg.eigvalsh(An)[:, 0] > 0.0
-    return -np.linalg.solve(np.where(pd[:, None, None], An, A), g[..., None])[..., 0]
+    return np.asarray(-np.linalg.solve(np.where(pd[:, None, None], An, A), g[..., None])[..., 0], dtype=np.float64)
 
 
 def solve_numpy(

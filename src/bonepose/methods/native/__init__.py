@@ -44,7 +44,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import DTypeLike, NDArray
 
 from bonepose._shared.cachedir import cache_dir
 
@@ -225,7 +225,7 @@ def compiled_backend(backend: str, *, strict: bool = True) -> str | None:
     return None
 
 
-def _c(a: NDArray, dtype) -> NDArray:
+def _c(a: NDArray, dtype: DTypeLike) -> NDArray:
     return np.ascontiguousarray(a, dtype=dtype)
 
 
@@ -247,24 +247,24 @@ def lane_counts() -> tuple[int, ...]:
 
 
 def solve_frames(
-    markers,
-    weights,
-    R0,
-    p0,
-    parent,
-    jc,
-    axes,
-    naxes,
-    col,
-    anc,
-    seg_of,
-    local,
-    max_iter,
-    xtol,
-    gtol,
-    noise_eps,
+    markers: NDArray,
+    weights: NDArray,
+    R0: NDArray,
+    p0: NDArray,
+    parent: NDArray,
+    jc: NDArray,
+    axes: NDArray,
+    naxes: NDArray,
+    col: NDArray,
+    anc: NDArray,
+    seg_of: NDArray,
+    local: NDArray,
+    max_iter: int,
+    xtol: float,
+    gtol: float,
+    noise_eps: float,
     lanes: int | None = None,
-):
+) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray, NDArray]:
     """:func:`bonepose.methods.gom.kernel.solve_frames` in C: the same arguments and returns.
 
     ``lanes`` picks the copy (one of :func:`lane_counts`); None takes the widest this CPU runs.
@@ -318,7 +318,7 @@ def solve_frames(
     return R, p, conv, nit, cost, init
 
 
-def segment_fits(markers, local, first, count):
+def segment_fits(markers: NDArray, local: NDArray, first: NDArray, count: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     """:func:`bonepose.methods.som_kernel.segment_fits` in C: R (N, S, 3, 3), p (N, S, 3), e (N, S) in m²."""
     lib = library()
     assert lib is not None, "the C kernels are not available"
