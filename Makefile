@@ -21,7 +21,7 @@ $(UV):
 	$(TOOLS)/bin/pip install --quiet --disable-pip-version-check uv==$(UV_VERSION)
 
 $(VENV)/.synced: $(UV) uv.lock pyproject.toml
-	$(UV) sync --frozen --compile-bytecode --extra test --extra cluster --extra peers --extra bench --extra docs
+	$(UV) sync --frozen --compile-bytecode --extra viz --extra fast --extra workflow --extra test --extra cluster --extra peers --extra bench --extra docs
 	@touch $@
 
 # The project's own bytecode (the environment may turn off writing it, and every workflow job would then compile

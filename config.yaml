@@ -10,7 +10,7 @@ data:
   # Static (calibration) and walking trials, and the marker map (YAML).
   static: resources/opensim_subject01/subject01_static.trc
   walk: resources/opensim_subject01/subject01_walk1.trc
-  marker_map: resources/markermaps/paper_simulation.yaml
+  marker_map: src/bonepose/data/markermaps/paper_simulation.yaml
   # The walking trial's sampling rate, checked against the file (optional).
   walk_rate_hz: 60.0
   # right | left | both (the paper: one leg, the right). The tables hold every
@@ -118,7 +118,7 @@ realdata:
   opensim:
     static: resources/opensim_subject01/subject01_static.trc
     trial: resources/opensim_subject01/subject01_walk1.trc
-    marker_map: resources/markermaps/opensim_gait2354.yaml
+    marker_map: src/bonepose/data/markermaps/opensim_gait2354.yaml
     ik_reference: resources/opensim_subject01/subject01_walk1_ik_reference.mot
     body_poses: resources/opensim_subject01/subject01_walk1_body_poses_opensim46.csv
     # its force plates (OpenSim's GRF .mot), for the force-plate events
@@ -126,7 +126,7 @@ realdata:
   pig:
     static: resources/pycgm_vicon/Static_trial.c3d
     trial: resources/pycgm_vicon/Movement_trial.c3d
-    marker_map: resources/markermaps/plugin_gait.yaml
+    marker_map: src/bonepose/data/markermaps/plugin_gait.yaml
     vsk: resources/pycgm_vicon/Test.vsk
   # the gait stage's marker preprocessing (bonepose reconstruct --filter-hz, --fill-gaps): off (null)
   # by default, as in the CLI; e.g. filter_hz: 6.0, fill_gaps: 10

@@ -34,7 +34,7 @@ from wholeproc import paired, runs  # noqa: E402
 
 BONEPOSE = Path(sys.executable).with_name("bonepose")
 RES = ROOT / "resources" / "opensim_subject01"
-MAP = ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml"
+MAP = ROOT / "src" / "bonepose" / "data" / "markermaps" / "opensim_gait2354.yaml"
 
 
 def trial_500(path: Path) -> None:

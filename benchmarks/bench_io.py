@@ -75,7 +75,7 @@ def main() -> None:
             "--static",
             str(S01 / "subject01_static.trc"),
             "--markers",
-            str(ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml"),
+            str(ROOT / "src" / "bonepose" / "data" / "markermaps" / "opensim_gait2354.yaml"),
         ]
         t_read, m_read = measure(read)
         t_small, m_small = measure([*run, "--trial", str(small), "--out", str(Path(tmp) / "o_small")])

@@ -24,7 +24,7 @@ SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 RESOURCES = ROOT / "resources"
 S01 = RESOURCES / "opensim_subject01"
 PIG = RESOURCES / "pycgm_vicon"
-MAPS = RESOURCES / "markermaps"
+MAPS = ROOT / "src" / "bonepose" / "data" / "markermaps"
 STATIC = S01 / "subject01_static.trc"
 WALK = S01 / "subject01_walk1.trc"
 GAIT = MAPS / "opensim_gait2354.yaml"
@@ -35,7 +35,7 @@ def scratch_copy(dest: Path) -> Path:
     dest.mkdir(parents=True, exist_ok=True)
     for name in ("Snakefile", "config.yaml"):
         shutil.copy2(ROOT / name, dest / name)
-    for name in ("workflow", "resources", "profiles", "config"):
+    for name in ("workflow", "resources", "profiles", "config", "src/bonepose/data"):
         shutil.copytree(ROOT / name, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
     return dest
 

@@ -311,7 +311,7 @@ def test_bad_config(case, tmp_path):
 @pytest.mark.slow
 def test_marker_map_naming_labels_absent_from_the_data(tmp_path):
     d = scratch_copy(tmp_path / "w")
-    mp = d / "resources" / "markermaps" / "paper_simulation.yaml"
+    mp = d / "src" / "bonepose" / "data" / "markermaps" / "paper_simulation.yaml"
     mp.write_text(mp.read_text().replace("R.Thigh.Rear", "R.Thigh.Back"))
     r = snakemake(d, "results/calibration/model.json")
     assert r.returncode != 0

@@ -7,9 +7,10 @@ from bonepose.io import load_markermap, read_trc
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods.checks import PLANE_SPREAD_M, undetermined_segments
 from conftest import RESOURCES
+from helpers import MAPS
 
 STATIC = RESOURCES / "opensim_subject01" / "subject01_static.trc"
-GAIT2354 = RESOURCES / "markermaps" / "opensim_gait2354.yaml"
+GAIT2354 = MAPS / "opensim_gait2354.yaml"
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +109,7 @@ def test_clusters_that_span_a_plane_are_ones_the_rank_test_finds_determined(stat
 
     from bonepose.model import Model
 
-    model = calibrate(static, load_markermap(RESOURCES / "markermaps" / markermap), sides)
+    model = calibrate(static, load_markermap(MAPS / markermap), sides)
     every = np.ones((1, len(model.marker_labels)), dtype=bool)
     assert not undetermined_segments(model, every).any()
     squashed = []

@@ -14,10 +14,10 @@ from bonepose.cohort.summary import kinematic_summary, subject_cycles, subject_s
 from bonepose.exceptions import InputError
 from bonepose.io.tables import read_table, write_csv
 from bonepose.lab.pipeline import CALIBRATION_OUTPUTS, OUTPUTS, calibrate_files, reconstruct_files, record_files
-from helpers import ROOT, cohort_run, same_tree, scratch_copy
+from helpers import MAPS, ROOT, cohort_run, same_tree, scratch_copy
 
 S01 = ROOT / "resources" / "opensim_subject01"
-MAP = ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml"
+MAP = MAPS / "opensim_gait2354.yaml"
 
 
 @pytest.fixture(scope="module")
@@ -235,7 +235,7 @@ def test_a_bad_sheet_stops_the_workflow_before_any_job(tmp_path, case, message):
     rel = "../../resources/opensim_subject01/"
     subjects = [
         ["subject", "static", "marker_map"],
-        ["s1", rel + "subject01_static.trc", "../../resources/markermaps/opensim_gait2354.yaml"],
+        ["s1", rel + "subject01_static.trc", "../../src/bonepose/data/markermaps/opensim_gait2354.yaml"],
     ]
     trials = [
         ["subject", "trial", "file", "condition"],

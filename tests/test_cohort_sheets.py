@@ -5,11 +5,10 @@ import pytest
 
 from bonepose.cohort.sheets import Subject, load_sheets
 from bonepose.exceptions import InputError
-from helpers import ROOT
+from helpers import MAPS, ROOT
 
 S01 = ROOT / "resources" / "opensim_subject01"
 PIG = ROOT / "resources" / "pycgm_vicon"
-MAPS = ROOT / "resources" / "markermaps"
 
 
 def _write(tmp_path, subjects, trials):

@@ -139,7 +139,7 @@ def test_a_mot_map_names_the_columns(tmp_path):
 def test_the_shipped_gait2354_map_is_the_built_in_default():
     from bonepose.io.mot import GAIT2354, load_mot_map
 
-    assert load_mot_map(ROOT / "resources" / "motmaps" / "gait2354.yaml").columns == GAIT2354.columns
+    assert load_mot_map(ROOT / "src" / "bonepose" / "data" / "motmaps" / "gait2354.yaml").columns == GAIT2354.columns
 
 
 def test_a_normative_band_goes_behind_the_report(tmp_path):

@@ -4,6 +4,7 @@ import pytest
 from bonepose.exceptions import InputError
 from bonepose.io import MarkerTrial, load_markermap, read_trc, write_trc
 from conftest import RESOURCES
+from helpers import MAPS
 
 WALK = RESOURCES / "opensim_subject01" / "subject01_walk1.trc"
 
@@ -56,7 +57,7 @@ def test_bad_trc_is_named(tmp_path, edit, message):
 
 
 def test_markermaps_shipped_are_valid():
-    for p in (RESOURCES / "markermaps").glob("*.yaml"):
+    for p in MAPS.glob("*.yaml"):
         mm = load_markermap(p)
         assert "right" in mm.sides
 
@@ -68,7 +69,7 @@ def test_markermap_fast_yaml_reads_what_the_strict_reader_reads():
 
     from bonepose.io.markermap import load_yaml
 
-    for p in (RESOURCES / "markermaps").glob("*.yaml"):
+    for p in MAPS.glob("*.yaml"):
         text = p.read_text(encoding="utf-8")
         assert load_yaml(text) == load_yaml(text, fast=False)
     for bad, message in (

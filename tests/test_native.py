@@ -38,7 +38,7 @@ def _subject01(feet: str | None):
 
     m = calibrate(
         read_trc(RES / "subject01_static.trc"),
-        load_markermap(ROOT / "resources/markermaps/opensim_gait2354.yaml"),
+        load_markermap(ROOT / "src/bonepose/data/markermaps/opensim_gait2354.yaml"),
         ("right", "left"),
         feet=feet,
     )
@@ -188,7 +188,7 @@ def test_the_tables_alone_import_no_numba_rerun_matplotlib_or_pandas(tmp_path):
     code = (
         "import sys\nfrom bonepose.cli import main\n"
         f"rc = main(['reconstruct', '--static', {str(RES / 'subject01_static.trc')!r}, '--trial', {str(RES / 'subject01_walk1.trc')!r}, "
-        f"'--markers', {str(ROOT / 'resources/markermaps/opensim_gait2354.yaml')!r}, '--no-report', '--no-recording', '--out', {str(out)!r}])\n"
+        f"'--markers', {str(ROOT / 'src/bonepose/data/markermaps/opensim_gait2354.yaml')!r}, '--no-report', '--no-recording', '--out', {str(out)!r}])\n"
         "assert rc == 0, rc\nprint(sorted(m for m in sys.modules if m.split('.')[0] in ('numba', 'llvmlite', 'rerun', 'matplotlib', 'pandas')))"
     )
     r = _python(code, BONEPOSE_SIDE_JOBS="0")

@@ -16,7 +16,7 @@ from bonepose.io import read_trc, write_trc
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods import reconstruct
 from bonepose.so3 import rigid_fit
-from helpers import SNAKEMAKE, same_outputs, scratch_copy, small_config, snakemake, stop_group
+from helpers import MAPS, SNAKEMAKE, same_outputs, scratch_copy, small_config, snakemake, stop_group
 
 # ---- gaps ----------------------------------------------------------------------
 
@@ -88,7 +88,7 @@ def test_cli_counts_flagged_frames(tmp_path):
         "--trial",
         str(s01 / "subject01_walk1.trc"),
         "--markers",
-        str(RESOURCES / "markermaps" / "opensim_gait2354.yaml"),
+        str(MAPS / "opensim_gait2354.yaml"),
         "--max-iter",
         "1",
         "--out",

@@ -12,7 +12,7 @@ from bonepose.methods import gom, reconstruct, selfcal
 from helpers import ROOT
 
 STATIC = ROOT / "resources/opensim_subject01/subject01_static.trc"
-GAIT2354 = ROOT / "resources/markermaps/opensim_gait2354.yaml"
+GAIT2354 = ROOT / "src/bonepose/data/markermaps/opensim_gait2354.yaml"
 
 
 def _pelvis_frame(model):

@@ -14,6 +14,7 @@ from bonepose.exceptions import InputError
 from bonepose.lab.sidejob import SideJob, side_jobs_enabled
 
 ROOT = Path(__file__).resolve().parents[1]
+MAPS = ROOT / "src" / "bonepose" / "data" / "markermaps"
 RES = ROOT / "resources" / "opensim_subject01"
 BONEPOSE = str(Path(sys.executable).with_name("bonepose"))
 
@@ -105,7 +106,7 @@ def test_the_command_line_with_side_jobs_writes_the_same_bytes_as_one_process(tm
     inputs = dict(
         static=RES / "subject01_static.trc",
         trial=RES / "subject01_walk1.trc",
-        markers=ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml",
+        markers=MAPS / "opensim_gait2354.yaml",
     )
     reconstruct_files(**inputs, out=tmp_path / "one", side_jobs=False)
     env = dict(os.environ, BONEPOSE_SIDE_JOBS="1")
@@ -143,7 +144,7 @@ def test_a_failing_figure_leaves_nothing_written(tmp_path, monkeypatch):
         reconstruct_files(
             static=RES / "subject01_static.trc",
             trial=RES / "subject01_walk1.trc",
-            markers=ROOT / "resources" / "markermaps" / "opensim_gait2354.yaml",
+            markers=MAPS / "opensim_gait2354.yaml",
             out=tmp_path / "out",
             record=False,
             side_jobs=True,

@@ -21,6 +21,7 @@ from typing import NoReturn
 
 from bonepose.calibration.hip_centre import ANKLE_AXES, HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS, HipCentre
 from bonepose.exceptions import InputError
+from bonepose.io.shipped import shipped_maps
 from bonepose.lab.pipeline import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
 from bonepose.methods.gom.options import WEIGHTINGS
 from bonepose.methods.registry import method_names
@@ -80,7 +81,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--static", required=True, type=Path, help="static (standing) trial, .trc or .c3d")
     r.add_argument("--trial", required=True, type=Path, help="movement trial, .trc or .c3d")
-    r.add_argument("--markers", required=True, type=Path, help="marker map, YAML (see resources/markermaps/)")
+    r.add_argument(
+        "--markers",
+        required=True,
+        type=Path,
+        help=f"marker map: a YAML file, or the name of one bonepose ships ({', '.join(shipped_maps('marker map'))})",
+    )
     r.add_argument(
         "--model",
         default="bonepose",
@@ -212,7 +218,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--mot-map",
         type=Path,
-        help="a YAML map of angles.mot's columns for an OpenSim model other than Gait2354 (see resources/motmaps/gait2354.yaml)",
+        help="a YAML map of angles.mot's columns for an OpenSim model other than Gait2354, or the name of a shipped one "
+        f"({', '.join(shipped_maps('mot map'))}; src/bonepose/data/motmaps/gait2354.yaml is the template)",
     )
     r.add_argument(
         "--gom-sc-centres",

@@ -197,12 +197,12 @@ def calibrate(
     --------
     >>> from bonepose.io import read_trc, load_markermap
     >>> from bonepose.calibration.static import calibrate
-    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"))
+    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("src/bonepose/data/markermaps/opensim_gait2354.yaml"))
     >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
     >>> markers = walk.select(list(model.marker_labels))
     >>> model.names, len(model.marker_labels)
     (('pelvis', 'thigh_r', 'shank_r'), 9)
-    >>> both = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"), ("right", "left"))
+    >>> both = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("src/bonepose/data/markermaps/opensim_gait2354.yaml"), ("right", "left"))
     >>> both.names
     ('pelvis', 'thigh_r', 'shank_r', 'thigh_l', 'shank_l')
     """

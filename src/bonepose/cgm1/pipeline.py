@@ -66,6 +66,7 @@ def cgm1_files(
     from bonepose.io.inputs import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file, read_trial
     from bonepose.io.markermap import load_markermap
     from bonepose.io.outset import OutputSet
+    from bonepose.io.shipped import resolve_map
     from bonepose.io.tables import write_csv
 
     if method not in CGM1_METHODS:
@@ -74,7 +75,7 @@ def cgm1_files(
         raise InputError(None, "--vsk", "--model cgm1 needs the subject's .vsk (leg lengths, knee and ankle widths)")
     static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
     trial = check_input_file(trial, "movement trial", MAX_TRIAL_BYTES)
-    markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
+    markers = check_input_file(resolve_map(markers, "marker map"), "marker map", MAX_TEXT_BYTES)
     vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES)
     outputs = OutputSet(out, CGM1_OUTPUTS)
     outputs.check([static, trial, markers, vsk])

@@ -75,10 +75,10 @@ class ExampleSources:
     os_static: str = "resources/opensim_subject01/subject01_static.trc"
     os_walk: str = "resources/opensim_subject01/subject01_walk1.trc"
     os_grf: str = "resources/opensim_subject01/subject01_walk1_grf.mot"
-    os_map: str = "resources/markermaps/opensim_gait2354.yaml"
+    os_map: str = "src/bonepose/data/markermaps/opensim_gait2354.yaml"
     pig_static: str = "resources/pycgm_vicon/Static_trial.c3d"
     pig_trial: str = "resources/pycgm_vicon/Movement_trial.c3d"
-    pig_map: str = "resources/markermaps/plugin_gait.yaml"
+    pig_map: str = "src/bonepose/data/markermaps/plugin_gait.yaml"
     pig_vsk: str = "resources/pycgm_vicon/Test.vsk"
 
 

@@ -2,7 +2,7 @@
 
 A map names, for the pelvis and for each side's thigh and shank, the
 *cluster* markers tracked during movement and the *landmarks* palpated in
-the static trial. Format (see ``resources/markermaps/`` for complete ones)::
+the static trial. Format (see ``src/bonepose/data/markermaps/`` for complete ones)::
 
     name: OpenSim Gait2354 marker set
     pelvis:
@@ -47,6 +47,7 @@ from typing import Any
 import yaml
 
 from bonepose.exceptions import InputError
+from bonepose.io.shipped import resolve_map
 
 __all__ = [
     "SegmentMarkers",
@@ -215,15 +216,18 @@ def _depth(x: object, d: int = 0) -> int:
 def load_markermap(path: str | Path) -> MarkerMap:
     """Read and check a marker map YAML file (UTF-8, at most 1 MiB, no aliases, no duplicate keys).
 
+    ``path`` may also be the name of a map bonepose ships (:mod:`bonepose.io.shipped`): ``plugin_gait``,
+    ``opensim_gait2354``, ``paper_simulation``.
+
     Examples
     --------
-    >>> m = load_markermap("resources/markermaps/opensim_gait2354.yaml")
+    >>> m = load_markermap("opensim_gait2354")
     >>> m.pelvis.cluster
     ('R.ASIS', 'L.ASIS', 'V.Sacral')
     >>> m.pelvis.landmarks["sacrum"]
     'V.Sacral'
     """
-    path = Path(path)
+    path = resolve_map(path, "marker map")
     src = str(path)
     try:
         if path.stat().st_size > MAX_MAP_BYTES:

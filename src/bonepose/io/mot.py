@@ -14,7 +14,7 @@ bonepose's rotation–obliquity–tilt angles; OpenSim's pelvis coordinates are
 a tilt–list–rotation sequence, equal to them to first order.
 
 A map for another model is a YAML file (``--mot-map``; see
-``resources/motmaps/gait2354.yaml``, which is :data:`GAIT2354`)::
+``src/bonepose/data/motmaps/gait2354.yaml``, which is :data:`GAIT2354`)::
 
     name: OpenSim Gait2354
     columns:
@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from bonepose._shared.atomic import atomic_path
 from bonepose.exceptions import InputError
+from bonepose.io.shipped import resolve_map
 
 __all__ = ["write_mot", "read_mot", "MotMap", "GAIT2354", "load_mot_map", "mapped_columns"]
 
@@ -75,10 +76,10 @@ _COMPONENTS = ("sagittal", "frontal", "transverse")
 
 
 def load_mot_map(path: str | Path) -> MotMap:
-    """A mot map from YAML (see the module); a bad entry is an InputError naming it."""
+    """A mot map from YAML (see the module), or the name of one bonepose ships (``gait2354``); a bad entry is an InputError naming it."""
     import yaml
 
-    path = Path(path)
+    path = resolve_map(path, "mot map")
     try:
         raw = yaml.safe_load(path.read_text(encoding="utf-8"))
     except FileNotFoundError:

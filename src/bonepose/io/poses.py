@@ -115,7 +115,7 @@ def write_poses(path: str | Path, poses: Poses, time_s: NDArray, flags: dict[str
     --------
     >>> from bonepose.io import read_trc, load_markermap
     >>> from bonepose.calibration.static import calibrate
-    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"))
+    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("src/bonepose/data/markermaps/opensim_gait2354.yaml"))
     >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
     >>> markers = walk.select(list(model.marker_labels))
     >>> from bonepose.methods import reconstruct

@@ -13,10 +13,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from bonepose._shared.extras import require_extra
 from bonepose.calibration.hip_centre import ANKLE_AXES, KNEE_AXES, REGRESSIONS, HipCentre
 from bonepose.exceptions import InputError
 from bonepose.io.inputs import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file, read_trial
 from bonepose.io.markermap import MarkerMap
+from bonepose.io.shipped import resolve_map
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods.base import Reconstruction
 from bonepose.methods.checks import check_determined
@@ -325,7 +327,7 @@ def calibrate_files(
             "a functional hip centre, knee or ankle axis is fitted to a functional trial; give one",
         )
     static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
-    markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
+    markers = check_input_file(resolve_map(markers, "marker map"), "marker map", MAX_TEXT_BYTES)
     vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
     functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
     outputs = OutputSet(out, CALIBRATION_OUTPUTS)
@@ -489,7 +491,7 @@ def reconstruct_files(
     ``tmp`` below is a scratch folder:
 
     >>> run = reconstruct_files(static="resources/opensim_subject01/subject01_static.trc", trial="resources/opensim_subject01/subject01_walk1.trc",
-    ...                         markers="resources/markermaps/opensim_gait2354.yaml", out=tmp + "out", report=False, record=False)
+    ...                         markers="src/bonepose/data/markermaps/opensim_gait2354.yaml", out=tmp + "out", report=False, record=False)
     >>> run.summary["frames"], run.summary["frames_converged"]
     (151, 151)
     >>> sorted(p.name for p in Path(tmp, "out").iterdir())[:4]
@@ -498,6 +500,10 @@ def reconstruct_files(
     from bonepose.lab.sidejob import SideJob
 
     # forked before the solver's imports: each child imports its writer's libraries while this process solves
+    if report:
+        require_extra("matplotlib", "the kinematics report (kinematics.png/.svg; --no-report leaves it out)")
+    if record:
+        require_extra("rerun", "the recording (recording.rrd; --no-recording leaves it out)")
     figure = SideJob("kinematics figure", ("bonepose.viz.kinematics",), fork=side_jobs) if report else None
     recording = SideJob("recording", ("bonepose.viz.recording", "rerun"), fork=side_jobs) if record else None
     try:
@@ -573,12 +579,12 @@ def reconstruct_files(
                 "--events",
                 "force_plate events asked for, but the trial is not a C3D (with its plates) and no --grf is given",
             )
-        mot_map = check_input_file(mot_map, "mot map", MAX_TEXT_BYTES) if mot_map else None
+        mot_map = check_input_file(resolve_map(mot_map, "mot map"), "mot map", MAX_TEXT_BYTES) if mot_map else None
         normative = check_input_file(normative, "normative band", MAX_TEXT_BYTES) if normative else None
         if normative is not None and not report:
             raise InputError(None, "--normative", "is drawn in the kinematics report, which --no-report turns off")
         functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
-        markers = check_input_file(markers, "marker map", MAX_TEXT_BYTES)
+        markers = check_input_file(resolve_map(markers, "marker map"), "marker map", MAX_TEXT_BYTES)
         vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
         names = tuple(
             f for f in OUTPUTS if (report or not f.startswith("kinematics.")) and (record or f != "recording.rrd")
@@ -819,7 +825,9 @@ def record_files(folder: Path, out: Path) -> None:
     """
     from bonepose.io.poses import read_model_markers, read_poses
     from bonepose.io.tables import read_table
-    from bonepose.viz.recording import MethodResult, record_trial
+
+    require_extra("rerun", "the recording")
+    from bonepose.viz.recording import MethodResult, record_trial  # rerun: a second's import, for this job only
 
     folder = Path(folder)
     model = _load_model(folder / "model.json")

@@ -44,7 +44,7 @@ def reconstruct(
     --------
     >>> from bonepose.io import read_trc, load_markermap
     >>> from bonepose.calibration.static import calibrate
-    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("resources/markermaps/opensim_gait2354.yaml"))
+    >>> model = calibrate(read_trc("resources/opensim_subject01/subject01_static.trc"), load_markermap("src/bonepose/data/markermaps/opensim_gait2354.yaml"))
     >>> walk = read_trc("resources/opensim_subject01/subject01_walk1.trc")
     >>> markers = walk.select(list(model.marker_labels))
     >>> rec = reconstruct("gom", model, markers)

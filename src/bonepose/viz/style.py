@@ -11,7 +11,12 @@ from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Any, cast
 
-import matplotlib
+from bonepose._shared.extras import missing_extra_message
+
+try:
+    import matplotlib
+except ImportError as e:  # the viz extra
+    raise ImportError(f"bonepose's figures {missing_extra_message('matplotlib')}") from e
 
 matplotlib.use("Agg")  # before pyplot: every figure module draws through this one
 
