@@ -26,7 +26,9 @@ def test_paper_model_shape(model):
 
 
 def test_bell_hip_centre_and_isb_frames(static):
-    model = calibrate(static, load_markermap(GAIT2354), ("right", "left"))
+    from bonepose.calibration.hip_centre import HipCentre
+
+    model = calibrate(static, load_markermap(GAIT2354), ("right", "left"), hip=HipCentre("bell"))
     width = model.meta["inter_asis_width_m"]
     assert 0.2 < width < 0.3
     np.testing.assert_allclose(model.segment("thigh_r").joint_centre, BELL_HJC * width, atol=1e-12)

@@ -501,12 +501,12 @@ def test_a_failed_run_leaves_an_earlier_set_intact(tmp_path):
 def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, monkeypatch):
     import errno
 
-    import bonepose.io.mot as mot
+    import bonepose.lab.write as writers
 
     def full(*a, **k):
         raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "out" / "angles.mot"))
 
-    monkeypatch.setattr(mot, "write_mot", full)
+    monkeypatch.setattr(writers, "write_mot", full)  # the writer's own name for it
     line = refused(run(tmp_path), "No space left on device", "nothing was written")
     assert "angles.mot" in line
     assert not (tmp_path / "out").exists()

@@ -13,7 +13,9 @@ from bonepose.cohort.example import write_example
 from bonepose.cohort.summary import kinematic_summary, subject_cycles, subject_spatiotemporal
 from bonepose.exceptions import InputError
 from bonepose.io.tables import read_table, write_csv
-from bonepose.lab.pipeline import CALIBRATION_OUTPUTS, OUTPUTS, calibrate_files, reconstruct_files, record_files
+from bonepose.lab.options import CalibrationOptions, OutputOptions, TrialInputs, TrialOptions
+from bonepose.lab.pipeline import CALIBRATION_OUTPUTS, OUTPUTS, calibrate_files, reconstruct_files
+from bonepose.lab.write import record_files
 from helpers import MAPS, ROOT, cohort_run, same_tree, scratch_copy
 
 S01 = ROOT / "resources" / "opensim_subject01"
@@ -23,7 +25,9 @@ MAP = MAPS / "opensim_gait2354.yaml"
 @pytest.fixture(scope="module")
 def calibrated(tmp_path_factory):
     out = tmp_path_factory.mktemp("subject")
-    calibrate_files(static=S01 / "subject01_static.trc", markers=MAP, out=out, feet="ball")
+    calibrate_files(
+        static=S01 / "subject01_static.trc", markers=MAP, out=out, calibration=CalibrationOptions(feet="ball")
+    )
     return out
 
 
@@ -32,21 +36,15 @@ def test_a_calibrated_model_gives_the_trial_outputs_of_calibrating_with_the_tria
     info = json.loads((calibrated / "calibration.json").read_text())
     assert info["segments"] == ["pelvis", "thigh_r", "shank_r", "foot_r", "thigh_l", "shank_l", "foot_l"]
     reconstruct_files(
-        static=S01 / "subject01_static.trc",
-        trial=S01 / "subject01_walk1.trc",
-        markers=MAP,
-        out=tmp_path / "a",
-        feet="ball",
-        report=False,
+        TrialInputs(static=S01 / "subject01_static.trc", trial=S01 / "subject01_walk1.trc", markers=MAP),
+        TrialOptions(calibration=CalibrationOptions(feet="ball")),
+        tmp_path / "a",
+        OutputOptions(report=False),
     )
     reconstruct_files(
-        calibrated=calibrated / "model.json",
-        trial=S01 / "subject01_walk1.trc",
-        markers=MAP,
+        TrialInputs(calibrated=calibrated / "model.json", trial=S01 / "subject01_walk1.trc", markers=MAP),
         out=tmp_path / "b",
-        report=False,
-        record=False,
-        keep_markers=True,
+        outputs=OutputOptions(report=False, record=False, keep_markers=True),
     )
     assert not (tmp_path / "b" / "recording.rrd").exists() and (tmp_path / "b" / "markers.parquet").is_file()
     for name in OUTPUTS:
@@ -60,22 +58,21 @@ def test_a_calibrated_model_gives_the_trial_outputs_of_calibrating_with_the_tria
 @pytest.mark.parametrize(
     "kwargs, where",
     [
-        ({"feet": "ball"}, "--feet"),
-        ({"knee": "sara"}, "--knee-axis"),
+        ({"calibration": CalibrationOptions(feet="ball")}, "--feet"),
+        ({"calibration": CalibrationOptions(knee="sara")}, "--knee-axis"),
         ({"static": S01 / "subject01_static.trc"}, "--static"),
         ({"side": "right"}, "--side"),
         ({"method": "gom_sc"}, "--method"),
     ],
 )
 def test_a_calibrated_model_refuses_calibration_options(calibrated, tmp_path, kwargs, where):
+    files = {k: kwargs.pop(k) for k in ("static",) if k in kwargs}
     with pytest.raises(InputError, match=where):
         reconstruct_files(
-            calibrated=calibrated / "model.json",
-            trial=S01 / "subject01_walk1.trc",
-            markers=MAP,
-            out=tmp_path / "o",
-            report=False,
-            **kwargs,
+            TrialInputs(calibrated=calibrated / "model.json", trial=S01 / "subject01_walk1.trc", markers=MAP, **files),
+            TrialOptions(**kwargs),
+            tmp_path / "o",
+            OutputOptions(report=False),
         )
     assert not (tmp_path / "o").exists()
 
@@ -84,11 +81,9 @@ def test_a_model_file_that_is_not_one_is_named(tmp_path):
     (tmp_path / "model.json").write_text('{"segments": 3}')
     with pytest.raises(InputError, match="not a bonepose model.json"):
         reconstruct_files(
-            calibrated=tmp_path / "model.json",
-            trial=S01 / "subject01_walk1.trc",
-            markers=MAP,
+            TrialInputs(calibrated=tmp_path / "model.json", trial=S01 / "subject01_walk1.trc", markers=MAP),
             out=tmp_path / "o",
-            report=False,
+            outputs=OutputOptions(report=False),
         )
 
 
@@ -97,7 +92,10 @@ def test_a_functional_calibration_needs_its_trial(tmp_path):
 
     with pytest.raises(InputError, match="--functional"):
         calibrate_files(
-            static=S01 / "subject01_static.trc", markers=MAP, out=tmp_path / "o", hip=HipCentre("functional")
+            static=S01 / "subject01_static.trc",
+            markers=MAP,
+            out=tmp_path / "o",
+            calibration=CalibrationOptions(hip=HipCentre("functional")),
         )
 
 

@@ -108,7 +108,9 @@ def test_the_command_line_with_side_jobs_writes_the_same_bytes_as_one_process(tm
         trial=RES / "subject01_walk1.trc",
         markers=MAPS / "opensim_gait2354.yaml",
     )
-    reconstruct_files(**inputs, out=tmp_path / "one", side_jobs=False)
+    from bonepose.lab.options import TrialInputs
+
+    reconstruct_files(TrialInputs(**inputs), out=tmp_path / "one")
     env = dict(os.environ, BONEPOSE_SIDE_JOBS="1")
     r = subprocess.run(
         [BONEPOSE, "reconstruct", *(f"--{k}={v}" for k, v in inputs.items()), "--out", str(tmp_path / "cli")],
@@ -134,6 +136,7 @@ def test_the_command_line_with_side_jobs_writes_the_same_bytes_as_one_process(tm
 def test_a_failing_figure_leaves_nothing_written(tmp_path, monkeypatch):
     """The figure's child fails (a normative band the figure cannot draw is not the point: any failure there): no --out, no staging."""
     import bonepose.viz.kinematics as figures
+    from bonepose.lab.options import OutputOptions, TrialInputs
     from bonepose.lab.pipeline import reconstruct_files
 
     def broken(*a, **k):
@@ -142,12 +145,13 @@ def test_a_failing_figure_leaves_nothing_written(tmp_path, monkeypatch):
     monkeypatch.setattr(figures, "write_kinematics", broken)  # the fork copies this process, the patch with it
     with pytest.raises(OSError, match="No space left"):
         reconstruct_files(
-            static=RES / "subject01_static.trc",
-            trial=RES / "subject01_walk1.trc",
-            markers=MAPS / "opensim_gait2354.yaml",
+            TrialInputs(
+                static=RES / "subject01_static.trc",
+                trial=RES / "subject01_walk1.trc",
+                markers=MAPS / "opensim_gait2354.yaml",
+            ),
             out=tmp_path / "out",
-            record=False,
-            side_jobs=True,
+            outputs=OutputOptions(record=False, side_jobs=True),
         )
     assert not (tmp_path / "out").exists()
     assert [p.name for p in tmp_path.iterdir()] == []

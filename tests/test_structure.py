@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src" / "bonepose"
 CODE = [
     *SRC.rglob("*.py"),
-    *(ROOT / "tests").glob("*.py"),
+    *(p for p in (ROOT / "tests").rglob("*.py") if "node_modules" not in p.parts),
     *(ROOT / "benchmarks").glob("*.py"),
     *(ROOT / "workflow" / "scripts").glob("*.py"),
 ]
@@ -146,3 +146,19 @@ def _imports_any(path: Path):
         elif isinstance(node, ast.Import):
             for a in node.names:
                 yield a.name, None, node.lineno
+
+
+#: The longest a function of the pipelines' packages may be (lines, its signature and docstring included).
+MAX_PIPELINE_FUNCTION_LINES = 80
+
+
+def test_no_function_of_the_pipelines_is_longer_than_the_limit():
+    long = []
+    for package in ("lab", "cgm1"):
+        for path in sorted((SRC / package).glob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    lines = (node.end_lineno or node.lineno) - node.lineno + 1
+                    if lines > MAX_PIPELINE_FUNCTION_LINES:
+                        long.append(f"{path.relative_to(ROOT)}:{node.lineno}: {node.name} has {lines} lines")
+    assert not long, "\n".join(long)

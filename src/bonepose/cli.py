@@ -19,15 +19,22 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
 
-from bonepose.calibration.hip_centre import ANKLE_AXES, HIP_CENTRE_METHODS, KNEE_AXES, REGRESSIONS, HipCentre
+from bonepose.calibration.hip_centre import (
+    ANKLE_AXES,
+    DEFAULT_HIP_CENTRE,
+    HIP_CENTRE_METHODS,
+    KNEE_AXES,
+    REGRESSIONS,
+    HipCentre,
+)
 from bonepose.exceptions import InputError
 from bonepose.io.shipped import shipped_maps
-from bonepose.lab.pipeline import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
+from bonepose.lab.options import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
 from bonepose.methods.gom.options import WEIGHTINGS
 from bonepose.methods.registry import method_names
 from bonepose.model import SIDES
 
-__all__ = ["main"]
+__all__ = ["main", "build_parser"]
 
 
 def _whole(lo: int, hi: int) -> Callable[[str], int]:
@@ -60,7 +67,7 @@ def _on_sigterm(signum: int, frame: object) -> None:
     raise Terminated()
 
 
-def _parser() -> argparse.ArgumentParser:
+def build_parser() -> argparse.ArgumentParser:
     ap = _Parser(
         prog="bonepose", description="Bone poses from skin markers by global optimisation under joint constraints."
     )
@@ -100,7 +107,7 @@ def _parser() -> argparse.ArgumentParser:
         help="reconstruction method (default gom; gom_ks, gom_irls, gom_hinge and the self-calibrated gom_sc are GOM's variants beyond the paper). "
         "With --model cgm1: gom (GOM over CGM1's segments and joints) or pig (frame by frame, as Plug-in Gait computes it)",
     )
-    r.add_argument("--side", default="both", choices=SIDES, help="which legs to model (default both)")
+    r.add_argument("--side", choices=SIDES, help="which legs to model (default both)")
     r.add_argument(
         "--feet", choices=["ball", "hinge"], help="add a foot on each side (the map needs one) on a ball or hinge ankle"
     )
@@ -123,7 +130,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--hip-centre",
-        default="harrington",
+        default=DEFAULT_HIP_CENTRE,
         choices=HIP_CENTRE_METHODS,
         help="hip joint centres: harrington (Harrington et al. 2007, the default; needs PSIS or sacrum), bell (Bell et al. 1990), hara (Hara et al. 2016, from leg length), "
         "functional (SCoRE from --functional, or from the trial itself), given (--hip-given-right/-left)",
@@ -274,102 +281,49 @@ def _hip(a: argparse.Namespace) -> HipCentre:
     return HipCentre(a.hip_centre, given, source="--hip-given")
 
 
-#: The options the CGM1 model defines for itself, with their defaults.
-_NOT_CGM1 = {
-    "side": "both",
-    "weighting": "trial_mean",
-    "progression": "auto",
-    "grf": None,
-    "events": "auto",
-    "mot_map": None,
-    "normative": None,
-    "filter_hz": None,
-    "fill_gaps": None,
-    "no_report": False,
-    "no_recording": False,
-    "feet": None,
-    "hip_centre": "harrington",
-    "hip_given_right": None,
-    "hip_given_left": None,
-    "knee_axis": "epicondyles",
-    "ankle_axis": "malleoli",
-    "functional": None,
-    "functional_fallback": None,
-    "gom_sc_centres": None,
-}
-
-
 def reconstruct_command(a: argparse.Namespace) -> None:
+    from bonepose.lab.options import CalibrationOptions, OutputOptions, TrialInputs, TrialOptions
     from bonepose.lab.pipeline import reconstruct_files
 
-    if a.model == "cgm1":
-        from bonepose.cgm1.pipeline import cgm1_files
-
-        if a.method not in ("gom", "pig"):
-            raise InputError(
-                None,
-                "--method",
-                f"is {a.method}; with --model cgm1 expected gom (GOM over CGM1's segments and joints) or pig (frame by frame, as Plug-in Gait)",
-            )
-        used = [k for k, default in _NOT_CGM1.items() if getattr(a, k) != default]
-        if used:
-            raise InputError(
-                None,
-                "--" + used[0].replace("_", "-"),
-                "is not used with --model cgm1: CGM1 defines its own joint centres, segments and angles",
-            )
-        from bonepose.methods.gom import GomOptions
-
-        options = GomOptions(weighting="equal", max_iter=a.max_iter)
-        cgm1_files(
-            static=a.static,
-            trial=a.trial,
-            markers=a.markers,
-            vsk=a.vsk,
-            out=a.out,
-            method=a.method,
-            vertical=a.vertical,
-            gom_options=options,
-        )
-        return
-    if a.method == "pig":
-        raise InputError(None, "--method", "pig is Plug-in Gait's own frame-by-frame CGM1: use it with --model cgm1")
-
-    reconstruct_files(
-        static=a.static,
-        trial=a.trial,
-        markers=a.markers,
-        out=a.out,
+    calibration = CalibrationOptions(
+        feet=a.feet,
+        hip=_hip(a),
+        knee=a.knee_axis,
+        ankle=a.ankle_axis,
+        functional_fallback=a.functional_fallback,
+    )
+    options = TrialOptions(
+        model=a.model,
         method=a.method,
         side=a.side,
-        feet=a.feet,
-        vsk=a.vsk,
         vertical=a.vertical,
         weighting=a.weighting,
         max_iter=a.max_iter,
         chunk_frames=a.chunk_frames,
-        hip=_hip(a),
-        knee=a.knee_axis,
-        functional=a.functional,
-        functional_fallback=a.functional_fallback,
         gom_sc_centres=a.gom_sc_centres,
-        ankle=a.ankle_axis,
         progression=a.progression,
-        grf=a.grf,
         events=a.events,
-        mot_map=a.mot_map,
-        normative=a.normative,
         filter_hz=a.filter_hz,
         fill_gaps=a.fill_gaps,
-        report=not a.no_report,
-        record=not a.no_recording,
-        side_jobs=True,
+        calibration=calibration,
     )
+    inputs = TrialInputs(
+        trial=a.trial,
+        markers=a.markers,
+        static=a.static,
+        vsk=a.vsk,
+        functional=a.functional,
+        grf=a.grf,
+        mot_map=a.mot_map,
+        normative=a.normative,
+    )
+    outputs = OutputOptions(report=not a.no_report, record=not a.no_recording, side_jobs=True)
+    reconstruct_files(inputs, options, a.out, outputs)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status (1 bad input, 2 usage or internal error, 130 Ctrl-C, 143 SIGTERM)."""
-    a = _parser().parse_args(_join_points(sys.argv[1:] if argv is None else argv))
+    a = build_parser().parse_args(_join_points(sys.argv[1:] if argv is None else argv))
     shown = getattr(a, "progress", False) or (not getattr(a, "quiet", False) and sys.stderr.isatty())
     logging.basicConfig(
         level=logging.INFO if shown else logging.WARNING, format="%(message)s", stream=sys.stderr, force=True

@@ -4,6 +4,7 @@ from pathlib import Path
 
 from bonepose._workflow.scripting import run
 from bonepose.calibration.hip_centre import HipCentre
+from bonepose.lab.options import CalibrationOptions
 from bonepose.lab.pipeline import calibrate_files
 
 
@@ -14,10 +15,9 @@ def main() -> None:
         markers=Path(i.marker_map),
         out=Path(o[0]).parent,
         side=p.side,
-        feet=None if p.feet == "none" else p.feet,
         vsk=Path(i.vsk[0]) if i.vsk else None,
-        hip=HipCentre(p.hip),
         functional=Path(i.functional[0]) if i.functional else None,
+        calibration=CalibrationOptions(feet=None if p.feet == "none" else p.feet, hip=HipCentre(p.hip)),
     )
 
 

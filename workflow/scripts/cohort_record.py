@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from bonepose._workflow.scripting import log, run
-from bonepose.lab.pipeline import record_files
+from bonepose.lab.write import record_files
 
 
 def main() -> None:

@@ -5,7 +5,6 @@ from pathlib import Path
 from bonepose._workflow.scripting import run
 from bonepose.cgm1.pipeline import CGM1_METHODS, cgm1_files
 from bonepose.io.tables import write_csv
-from bonepose.methods.gom import GomOptions
 from bonepose.studies.realdata import cgm1_agreement
 from bonepose.viz.studies import fig_realdata_overlay
 from bonepose.viz.style import save
@@ -16,15 +15,14 @@ def main() -> None:
     table: dict[str, list] = {}
     curves = {}
     for method, summary in zip(CGM1_METHODS, o.summary, strict=True):
-        _, angles = cgm1_files(
+        angles = cgm1_files(
             static=Path(i.static),
             trial=Path(i.trial),
             markers=Path(i.marker_map),
             vsk=Path(i.vsk),
             out=Path(summary).parent,
             method=method,
-            gom_options=GomOptions(weighting="equal"),
-        )
+        ).angles
         rows, curves[method] = cgm1_agreement(angles, i.trial)
         table.setdefault("method", []).extend([method] * len(rows["output"]))
         for c, v in rows.items():

@@ -6,25 +6,24 @@ from pathlib import Path
 from bonepose._workflow.scripting import run
 from bonepose.gait.trial import event_agreement
 from bonepose.io.tables import write_csv
+from bonepose.lab.options import TrialInputs, TrialOptions
 from bonepose.lab.pipeline import reconstruct_files
 
 
 def main() -> None:
     i, o, p = snakemake.input, snakemake.output, snakemake.params
     root = Path(o.trials[0]).parent.parent
-    pre = {"filter_hz": p.filter_hz, "fill_gaps": p.fill_gaps}
+    pre = TrialOptions(filter_hz=p.filter_hz, fill_gaps=p.fill_gaps)
     runs = {
         "subject01": reconstruct_files(
-            static=i.os_static,
-            trial=i.os_trial,
-            markers=i.os_map,
-            out=root / "subject01",
-            feet="ball",
-            grf=Path(i.os_grf),
-            **pre,
+            TrialInputs(static=i.os_static, trial=i.os_trial, markers=i.os_map, grf=Path(i.os_grf)),
+            pre.with_calibration(feet="ball"),
+            root / "subject01",
         ),
         "pig": reconstruct_files(
-            static=i.pig_static, trial=i.pig_trial, markers=i.pig_map, vsk=Path(i.pig_vsk), out=root / "pig", **pre
+            TrialInputs(static=i.pig_static, trial=i.pig_trial, markers=i.pig_map, vsk=Path(i.pig_vsk)),
+            pre,
+            root / "pig",
         ),
     }
     table: dict[str, list] = {}

@@ -8,6 +8,7 @@ import numpy as np
 from bonepose._workflow.scripting import log, run
 from bonepose.calibration.hip_centre import HipCentre
 from bonepose.io.tables import write_csv
+from bonepose.lab.options import CalibrationOptions, OutputOptions, TrialInputs, TrialOptions
 from bonepose.lab.pipeline import reconstruct_files
 from bonepose.studies.realdata import (
     HIP_RULE_COLUMNS,
@@ -43,8 +44,10 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
 
-        def gom(name: str, **kw):
-            return reconstruct_files(out=Path(tmp) / name, side="both", report=False, **kw)
+        def gom(name: str, *, hip, knee="epicondyles", functional_fallback=None, method="gom", **files):
+            calibration = CalibrationOptions(hip=hip, knee=knee, functional_fallback=functional_fallback)
+            options = TrialOptions(method=method, side="both", calibration=calibration)
+            return reconstruct_files(TrialInputs(**files), options, Path(tmp) / name, OutputOptions(report=False))
 
         def functional_note(r) -> str:
             return "; ".join(r.summary["joint_centres"]["warnings"]) or "SCoRE from the movement trial"

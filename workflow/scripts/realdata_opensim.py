@@ -4,6 +4,7 @@ from pathlib import Path
 
 from bonepose._workflow.scripting import run
 from bonepose.io.tables import write_csv
+from bonepose.lab.options import OutputOptions, TrialInputs, TrialOptions
 from bonepose.lab.pipeline import reconstruct_files
 from bonepose.studies.realdata import opensim_comparison
 from bonepose.viz.studies import fig_realdata_overlay
@@ -13,7 +14,10 @@ from bonepose.viz.style import save
 def main() -> None:
     i, o = snakemake.input, snakemake.output
     r = reconstruct_files(
-        static=i.static, trial=i.trial, markers=i.marker_map, out=Path(o.poses).parent, side="both", report=False
+        TrialInputs(static=i.static, trial=i.trial, markers=i.marker_map),
+        TrialOptions(side="both"),
+        Path(o.poses).parent,
+        OutputOptions(report=False),
     )
     table, curves = opensim_comparison(r.model, r.reconstruction.poses, r.time_s, i.ik, i.body)
     write_csv(o.table, table)

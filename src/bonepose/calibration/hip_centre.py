@@ -46,6 +46,8 @@ __all__ = [
     "HARRINGTON_SD_M",
     "HARA_SD_M",
     "BELL_HJC",
+    "DEFAULT_HIP_CENTRE",
+    "PAPER_HIP_CENTRE",
 ]
 
 #: Bell et al. (1990): the hip centre as a fraction of the inter-ASIS width, for the right hip.
@@ -58,6 +60,12 @@ HARA_SD_M = np.array([0.0052, 0.0044, 0.0038])
 #: The regressions, by name; ``functional`` and ``given`` need more than the static's landmarks.
 REGRESSIONS = ("bell", "harrington", "hara")
 HIP_CENTRE_METHODS = (*REGRESSIONS, "functional", "given")
+#: The hip-centre rule wherever none is given: the library's calibrate, the command line, the cohort sheets, the
+#: workflow's real-data stages (Harrington et al. 2007, the regression nearest the bone in its comparisons;
+#: it needs the pelvic depth, a sacrum or both PSIS markers).
+DEFAULT_HIP_CENTRE = "harrington"
+#: The paper's simulated experiment places its hip centres by Bell et al. (1990), as its truth does.
+PAPER_HIP_CENTRE = "bell"
 #: The knee's axis and centre: from the epicondyles (and widths), or functional (SARA, :mod:`bonepose.calibration.functional`).
 KNEE_AXES = ("epicondyles", "sara")
 #: The ankle's axis and centre: from the malleoli, or functional (SARA; it needs the feet).
@@ -112,7 +120,7 @@ class HipCentre:
     into ``given`` centres before calibration.
     """
 
-    method: str = "bell"
+    method: str = DEFAULT_HIP_CENTRE
     given_m: dict[str, tuple[float, float, float]] = field(default_factory=dict)
     source: str = ""
 

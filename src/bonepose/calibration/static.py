@@ -178,7 +178,8 @@ def calibrate(
         origin at the ankle centre, X from heel to toe, Z the shank's Z made
         orthogonal to it, Y = Z × X.
     hip : HipCentre, optional
-        The hip-centre rule (Bell's when None; see :mod:`bonepose.calibration.hip_centre`).
+        The hip-centre rule (:data:`~bonepose.calibration.hip_centre.DEFAULT_HIP_CENTRE`, Harrington's, when
+        None; see :mod:`bonepose.calibration.hip_centre`).
     knee_axes : dict, optional
         Per side, a functional knee axis and centre (:class:`JointAxis`) that
         replace the epicondylar axis and the epicondyle midpoint.

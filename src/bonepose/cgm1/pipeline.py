@@ -29,46 +29,193 @@ from __future__ import annotations
 import json
 import logging
 import math
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
+from bonepose._shared.atomic import atomic_write_text
 from bonepose.cgm1.gom import cgm1_model, cgm1_start, reconstruct_cgm1_gom
-from bonepose.cgm1.model import ANGLE_NAMES, Subject, calibrate_cgm1, cgm1_angles, cgm1_segments, progression_frame
+from bonepose.cgm1.model import (
+    ANGLE_NAMES,
+    CGM1Calibration,
+    Subject,
+    calibrate_cgm1,
+    cgm1_angles,
+    cgm1_segments,
+    progression_frame,
+)
+from bonepose.exceptions import InputError
+from bonepose.io.c3d import write_c3d
+from bonepose.io.inputs import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file, read_trial
+from bonepose.io.markermap import load_markermap
+from bonepose.io.outset import OutputSet
+from bonepose.io.shipped import resolve_map
+from bonepose.io.tables import write_csv
+from bonepose.io.trial import MarkerTrial
 from bonepose.methods.gom import GomOptions
+from bonepose.methods.gom.options import Weighting
+from bonepose.model import Model, Poses
 
-__all__ = ["CGM1_OUTPUTS", "CGM1_METHODS", "cgm1_files"]
+__all__ = ["CGM1_OUTPUTS", "CGM1_METHODS", "Cgm1Run", "cgm1_files", "run_cgm1", "write_cgm1"]
 
-log = logging.getLogger("bonepose")
+log = logging.getLogger(__name__)
 
 CGM1_OUTPUTS = ("angles.csv", "angles.c3d", "summary.json")
 #: The methods on the CGM1 model: Plug-in Gait's own frame by frame, and GOM.
 CGM1_METHODS = ("pig", "gom")
 
 
-def cgm1_files(
+#: GOM's options on CGM1: every marker weighed alike (CGM1's markers sit on bony landmarks, not in clusters).
+CGM1_GOM_WEIGHTING: Weighting = "equal"
+#: Plug-in Gait's outputs, right then left (``RHipAngles`` ...).
+OUTPUT_NAMES = tuple(p + n for p in "RL" for n in ANGLE_NAMES)
+#: The summary's words for each method.
+_METHOD_TEXT = {
+    "pig": "frame by frame, as Plug-in Gait computes it",
+    "gom": "GOM over CGM1's segments and joint centres",
+}
+
+
+@dataclass
+class Cgm1Run:
+    """What :func:`run_cgm1` computed: the summary, the angles ({``RHipAngles``: (N, 3) deg, ...}; NaN where an
+    output could not be computed), the movement trial, and the frames GOM did not converge in (N,)."""
+
+    summary: dict
+    angles: dict[str, NDArray[np.float64]]
+    trial: MarkerTrial
+    not_converged: NDArray[np.bool_]
+
+
+def _angles(
+    method: str, tr: MarkerTrial, cal: CGM1Calibration, model: Model, options: GomOptions
+) -> tuple[dict[str, NDArray[np.float64]], NDArray[np.bool_], NDArray[np.bool_], Poses, dict]:
+    """The method's angles, the frames without every marker (GOM) and not converged, its poses and its counts."""
+    per_segment = cgm1_segments(tr, cal)
+    progression = progression_frame(per_segment)
+    if method == "gom":
+        lab = tr.select(list(model.marker_labels), what="CGM1 marker")
+        rec, segs = reconstruct_cgm1_gom(model, tr, cal, options)
+        poses = rec.poses
+        incomplete = ~np.all(np.isfinite(lab), axis=(1, 2))
+        not_converged = ~rec.converged & ~incomplete
+        counts: dict = {
+            "frames_converged": int(rec.converged.sum()),
+            "frames_not_converged": int(not_converged.sum()),
+            "iterations_max": int(rec.iterations.max(initial=0)),
+        }
+    else:
+        segs, incomplete, counts = per_segment, np.zeros(tr.n_frames, dtype=bool), {}
+        not_converged = incomplete
+        poses = model.forward(cgm1_start(model, per_segment))
+    ang = cgm1_angles(segs, progression)
+    for k in OUTPUT_NAMES:
+        ang[k][incomplete | not_converged] = np.nan
+    counts["progression_lab_axis"] = [float(x) for x in progression[:, 0]]  # taken out by run_cgm1
+    return ang, incomplete, not_converged, poses, counts
+
+
+def run_cgm1(
     *,
     static: Path,
     trial: Path,
     markers: Path,
-    vsk: Path | None,
-    out: Path,
+    vsk: Path,
     method: str = "pig",
     vertical: str | None = None,
     gom_options: GomOptions = GomOptions(),
-) -> tuple[dict, dict[str, np.ndarray]]:
-    """Calibrate CGM1 on ``static`` with the subject's ``vsk``, compute ``trial``'s angles by ``method`` (:data:`CGM1_METHODS`),
-    write :data:`CGM1_OUTPUTS`; return the summary and the angles ({``RHipAngles``: (N, 3) deg, ...}) that were written."""
-    from bonepose._shared.atomic import atomic_write_text
-    from bonepose.exceptions import InputError
-    from bonepose.io.c3d import write_c3d
-    from bonepose.io.inputs import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file, read_trial
-    from bonepose.io.markermap import load_markermap
-    from bonepose.io.outset import OutputSet
-    from bonepose.io.shipped import resolve_map
-    from bonepose.io.tables import write_csv
+) -> Cgm1Run:
+    """Calibrate CGM1 on ``static`` (checked files) with the subject's ``vsk`` and compute ``trial``'s angles by
+    ``method`` (:data:`CGM1_METHODS`), in memory."""
+    subject = Subject.from_vsk(vsk)
+    mmap = load_markermap(markers)
+    static_trial = read_trial(static, vertical=vertical)
+    cal = calibrate_cgm1(static_trial, mmap, subject)
+    model = cgm1_model(static_trial, cal)
+    tr = read_trial(trial, vertical=vertical)
+    ang, _, not_converged, poses, counts = _angles(method, tr, cal, model, gom_options)
+    lab = tr.select(list(model.marker_labels), what="CGM1 marker")
+    resid = np.linalg.norm(model.markers(poses) - lab, axis=2)
+    n = tr.n_frames
+    missing = {k: int((~np.all(np.isfinite(ang[k]), axis=1)).sum()) for k in OUTPUT_NAMES}
+    if all(v == n for v in missing.values()):
+        raise InputError(trial, "markers", "no frame has every marker CGM1 needs for any output")
+    progression_axis = counts.pop("progression_lab_axis")
+    summary = {
+        "model": "CGM1 (Plug-in Gait lower body)",
+        "method": _METHOD_TEXT[method],
+        "static": str(static),
+        "trial": str(trial),
+        "vsk": str(vsk),
+        "frames": int(n),
+        "rate_hz": tr.rate_hz,
+        "frames_missing_per_output": missing,
+        "subject_m": {k: v for k, v in asdict(subject).items() if k != "tibial_torsion_rad"},
+        "tibial_torsion_deg": {s: math.degrees(v) for s, v in subject.tibial_torsion_rad.items()},
+        **_calibration_block(cal),
+        "progression_lab_axis": progression_axis,
+        "components": "sagittal, frontal, transverse: Plug-in Gait's X, Y, Z of each output",
+        "marker_rms_mm": {
+            m: float(1e3 * np.sqrt(np.nanmean(resid[:, j] ** 2))) for j, m in enumerate(model.marker_labels)
+        },
+        **counts,
+    }
+    return Cgm1Run(summary=summary, angles={k: ang[k] for k in OUTPUT_NAMES}, trial=tr, not_converged=not_converged)
 
+
+def _calibration_block(cal: CGM1Calibration) -> dict:
+    """The summary's calibration: the pelvis, the hip centres, the static offsets, the KAD sides and offsets."""
+    return {
+        "inter_asis_m": cal.inter_asis_m,
+        "hip_centres_pelvis_m": {s: [float(x) for x in c] for s, c in cal.hjc_pelvis_m.items()},
+        "static_plantarflexion_deg": {s: math.degrees(v) for s, v in cal.static_plantarflexion_rad.items()},
+        "static_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.static_rotation_rad.items()},
+        "kad_sides": [s for s, k in cal.markers.kad.items() if k is not None],
+        "thigh_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.thigh_rotation_rad.items()},
+        "shank_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.shank_rotation_rad.items()},
+    }
+
+
+def write_cgm1(run: Cgm1Run, stage: Path) -> None:
+    """Write :data:`CGM1_OUTPUTS` of ``run`` into ``stage``."""
+    tr, n = run.trial, run.trial.n_frames
+    frame = np.arange(n)
+    cols: dict[str, list] = {
+        c: [] for c in ("frame", "time_s", "output", "sagittal_deg", "frontal_deg", "transverse_deg")
+    }
+    for k in OUTPUT_NAMES:
+        cols["frame"] += frame.tolist()
+        cols["time_s"] += tr.time_s.tolist()
+        cols["output"] += [k] * n
+        for j, c in enumerate(("sagittal_deg", "frontal_deg", "transverse_deg")):
+            cols[c] += run.angles[k][:, j].tolist()
+    write_csv(stage / "angles.csv", cols)
+    # the trial's own markers in its own axes (a C3D's vertical as read, a TRC's Y), then the angles
+    write_c3d(
+        stage / "angles.c3d",
+        tr,
+        vertical=tr.meta.get("vertical_axis", "Z") if tr.meta.get("format") == "c3d" else "Y",
+        angles=run.angles,
+    )
+    atomic_write_text(stage / "summary.json", json.dumps(run.summary, indent=2, allow_nan=False) + "\n")
+
+
+def cgm1_files(
+    *,
+    static: Path,
+    trial: Path,
+    markers: Path | str,
+    vsk: Path | None,
+    out: Path | str,
+    method: str = "pig",
+    vertical: str | None = None,
+    max_iter: int = 50,
+) -> Cgm1Run:
+    """Calibrate CGM1 on ``static`` with the subject's ``vsk``, compute ``trial``'s angles by ``method``
+    (:data:`CGM1_METHODS`; GOM with :data:`CGM1_GOM_WEIGHTING` weights and at most ``max_iter`` iterations a
+    frame), write :data:`CGM1_OUTPUTS` into ``out`` as one set; return the run."""
     if method not in CGM1_METHODS:
         raise InputError(None, "--method", f"is {method}; with --model cgm1 expected one of {', '.join(CGM1_METHODS)}")
     if vsk is None:
@@ -79,99 +226,26 @@ def cgm1_files(
     vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES)
     outputs = OutputSet(out, CGM1_OUTPUTS)
     outputs.check([static, trial, markers, vsk])
-    subject = Subject.from_vsk(vsk)
-    mmap = load_markermap(markers)
-    static_trial = read_trial(static, vertical=vertical)
-    cal = calibrate_cgm1(static_trial, mmap, subject)
-    model = cgm1_model(static_trial, cal)
-    tr = read_trial(trial, vertical=vertical)
-    per_segment = cgm1_segments(tr, cal)
-    progression = progression_frame(per_segment)
-    lab = tr.select(list(model.marker_labels), what="CGM1 marker")
-    extra: dict = {}
-    if method == "gom":
-        rec, segs = reconstruct_cgm1_gom(model, tr, cal, gom_options)
-        poses = rec.poses
-        incomplete = ~np.all(np.isfinite(lab), axis=(1, 2))
-        not_converged = ~rec.converged & ~incomplete
-        extra = {
-            "frames_converged": int(rec.converged.sum()),
-            "frames_not_converged": int(not_converged.sum()),
-            "iterations_max": int(rec.iterations.max(initial=0)),
-        }
-    else:
-        segs, incomplete = per_segment, np.zeros(tr.n_frames, dtype=bool)
-        not_converged = incomplete
-        poses = model.forward(cgm1_start(model, per_segment))
-    ang = cgm1_angles(segs, progression)
-    names = [p + n for p in "RL" for n in ANGLE_NAMES]
-    for k in names:
-        ang[k][incomplete | not_converged] = np.nan
-    resid = np.linalg.norm(model.markers(poses) - lab, axis=2)
-    marker_rms = {m: float(1e3 * np.sqrt(np.nanmean(resid[:, j] ** 2))) for j, m in enumerate(model.marker_labels)}
-    n = tr.n_frames
-    missing = {k: int((~np.all(np.isfinite(ang[k]), axis=1)).sum()) for k in names}
-    if all(v == n for v in missing.values()):
-        raise InputError(trial, "markers", "no frame has every marker CGM1 needs for any output")
-    summary = {
-        "model": "CGM1 (Plug-in Gait lower body)",
-        "method": {
-            "pig": "frame by frame, as Plug-in Gait computes it",
-            "gom": "GOM over CGM1's segments and joint centres",
-        }[method],
-        "static": str(static),
-        "trial": str(trial),
-        "vsk": str(vsk),
-        "frames": int(n),
-        "rate_hz": tr.rate_hz,
-        "frames_missing_per_output": missing,
-        "subject_m": {k: v for k, v in asdict(subject).items() if k != "tibial_torsion_rad"},
-        "tibial_torsion_deg": {s: math.degrees(v) for s, v in subject.tibial_torsion_rad.items()},
-        "inter_asis_m": cal.inter_asis_m,
-        "hip_centres_pelvis_m": {s: [float(x) for x in c] for s, c in cal.hjc_pelvis_m.items()},
-        "static_plantarflexion_deg": {s: math.degrees(v) for s, v in cal.static_plantarflexion_rad.items()},
-        "static_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.static_rotation_rad.items()},
-        "kad_sides": [s for s, k in cal.markers.kad.items() if k is not None],
-        "thigh_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.thigh_rotation_rad.items()},
-        "shank_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.shank_rotation_rad.items()},
-        "progression_lab_axis": [float(x) for x in progression[:, 0]],
-        "components": "sagittal, frontal, transverse: Plug-in Gait's X, Y, Z of each output",
-        "marker_rms_mm": marker_rms,
-        **extra,
-    }
-    frame = np.arange(n)
-    cols: dict[str, list] = {
-        "frame": [],
-        "time_s": [],
-        "output": [],
-        "sagittal_deg": [],
-        "frontal_deg": [],
-        "transverse_deg": [],
-    }
-    for k in names:
-        cols["frame"] += frame.tolist()
-        cols["time_s"] += tr.time_s.tolist()
-        cols["output"] += [k] * n
-        for j, c in enumerate(("sagittal_deg", "frontal_deg", "transverse_deg")):
-            cols[c] += ang[k][:, j].tolist()
+    run = run_cgm1(
+        static=static,
+        trial=trial,
+        markers=markers,
+        vsk=vsk,
+        method=method,
+        vertical=vertical,
+        gom_options=GomOptions(weighting=CGM1_GOM_WEIGHTING, max_iter=max_iter),
+    )
     with outputs as stage:
-        write_csv(stage / "angles.csv", cols)
-        # the trial's own markers in its own axes (a C3D's vertical as read, a TRC's Y), then the angles
-        write_c3d(
-            stage / "angles.c3d",
-            tr,
-            vertical=tr.meta.get("vertical_axis", "Z") if tr.meta.get("format") == "c3d" else "Y",
-            angles={k: ang[k] for k in names},
-        )
-        atomic_write_text(stage / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        write_cgm1(run, stage)
         outputs.commit()
-    if not_converged.any():
+    n = run.trial.n_frames
+    if run.not_converged.any():
         log.warning(
             "warning: GOM did not converge in %d of %d frames (empty in angles.csv, counted in summary.json)",
-            int(not_converged.sum()),
+            int(run.not_converged.sum()),
             n,
         )
-    for k, v in missing.items():
+    for k, v in run.summary["frames_missing_per_output"].items():
         if v:
             log.warning(
                 "warning: %s: %d of %d frames lack a marker it needs (empty in angles.csv, a gap in angles.c3d)",
@@ -180,4 +254,4 @@ def cgm1_files(
                 n,
             )
     log.info("wrote %s into %s: CGM1 angles (%s) of %d frames", ", ".join(CGM1_OUTPUTS), outputs.out, method, n)
-    return summary, {k: ang[k] for k in names}
+    return run

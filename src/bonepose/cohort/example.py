@@ -118,6 +118,7 @@ def write_example(
     ``root``'s resources. Every path in the sheets is relative to ``out``,
     so that the outputs name the same paths wherever the repository is.
     """
+    from bonepose.calibration.hip_centre import HipCentre
     from bonepose.calibration.static import calibrate
     from bonepose.exceptions import InputError
     from bonepose.experiment.artefacts import amplitude_limits, sinusoid
@@ -143,7 +144,8 @@ def write_example(
     static = read_trc(src.path(src.os_static))
     walk = read_trc(src.path(src.os_walk))
     sides = ("right", "left")
-    base = calibrate(static, mmap, sides, feet="ball")
+    # the synthetic subjects were made on Bell's centres, and stay the same subjects
+    base = calibrate(static, mmap, sides, feet="ball", hip=HipCentre("bell"))
     rec = gom.reconstruct(base, walk.select(list(base.marker_labels), what="walking-trial marker"))
     if not rec.valid.all():
         raise InputError(
@@ -178,7 +180,7 @@ def write_example(
             source=name,
         )
         _put(folder / "static.trc", partial(write_trc, trial=st))
-        model = calibrate(st, mmap, sides, feet="ball")
+        model = calibrate(st, mmap, sides, feet="ball", hip=HipCentre("bell"))
         limits = amplitude_limits(model, AMPLITUDE_MAX_M)
         qs = Coordinates(root_position=_scaled(q.root_position, centre, s, w), rotations=q.rotations)
         subject_rows.append((name, rel(folder / "static.trc"), rel(src.path(src.os_map)), "ball", ""))

@@ -199,7 +199,7 @@ TRIAL_COLUMNS = (
 
 def trial_row(subject: str, trial: str, condition: str, file: str, summary: dict) -> tuple:
     """One row of ``trials.csv`` (:data:`TRIAL_COLUMNS`) from a trial's ``summary.json``."""
-    from bonepose.lab.pipeline import fits_poorly
+    from bonepose.lab.write import fits_poorly
 
     poor = sum(1 for v in summary.get("markers", {}).values() if fits_poorly(v))
     warnings = len(summary.get("gait_warnings", [])) + len(summary.get("joint_centres", {}).get("warnings", []))

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose._shared.atomic import atomic_write_text
+from bonepose.calibration.hip_centre import PAPER_HIP_CENTRE, HipCentre
 from bonepose.calibration.static import calibrate
 from bonepose.exceptions import InputError
 from bonepose.experiment.artefacts import (
@@ -67,7 +68,7 @@ def calibrate_experiment(data: DataSettings) -> Model:
     """Calibrate the model from ``data.static`` and the marker map, for ``data.side``."""
     static = read_trc(data.static)
     mmap = load_markermap(data.marker_map)
-    model = calibrate(static, mmap, data.sides)
+    model = calibrate(static, mmap, data.sides, hip=HipCentre(PAPER_HIP_CENTRE))
     check_determined(model, static.source)
     model.meta["static_trial"] = str(data.static)
     return model

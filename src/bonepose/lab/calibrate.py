@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.calibration.functional import MAX_SENSITIVITY_M, MIN_AXIS_RATIO, FunctionalResult, functional_centres
-from bonepose.calibration.hip_centre import HipCentre
+from bonepose.calibration.hip_centre import DEFAULT_HIP_CENTRE, HipCentre
 from bonepose.calibration.static import JointAxis, calibrate, static_positions
 from bonepose.exceptions import InputError
 from bonepose.io.markermap import MarkerMap
@@ -23,7 +23,18 @@ from bonepose.model import SIDE_SUFFIX, Model
 
 Array = NDArray[np.float64]
 
-__all__ = ["calibrate_functional"]
+__all__ = ["calibrate_functional", "first_rule"]
+
+
+def first_rule(hip: HipCentre, markermap: MarkerMap) -> HipCentre:
+    """The rule of the first model: ``hip``'s, or for a functional hip the default regression
+    (:data:`~bonepose.calibration.hip_centre.DEFAULT_HIP_CENTRE`) where the pelvis has the landmarks it needs (a
+    sacrum or both PSIS), else Bell's."""
+    if hip.method != "functional":
+        return hip
+    pl = markermap.pelvis.landmarks
+    depth = "sacrum" in pl or ("psis_r" in pl and "psis_l" in pl)
+    return HipCentre(DEFAULT_HIP_CENTRE) if depth else HipCentre("bell")
 
 
 def calibrate_functional(
@@ -42,39 +53,30 @@ def calibrate_functional(
     with ``knee="sara"`` whose knee axes and centres come from SARA, and with ``ankle="sara"`` (and ``feet``)
     whose ankle axes and centres do.
 
-    A first model (``hip``'s rule, or for a functional hip Harrington's where
-    the pelvis has posterior markers, else Bell's) gives each cluster's rigid
-    fit over ``movement``; the fits are moved to the static pose and the
-    static is calibrated again with them. A hip whose centre the movement
-    does not determine (:attr:`CentreFit.determined`) raises an
-    :class:`InputError`, or, with ``fallback``, takes that rule's centre and
-    a warning. A SARA axis the movement does not determine
-    (:attr:`AxisFit.determined`) is refused likewise, or with ``fallback``
-    the anatomical axis (epicondyles, malleoli) is kept with a warning.
+    A first model (:func:`first_rule`) gives each cluster's rigid fit over
+    ``movement``; the fits are moved to the static pose and the static is
+    calibrated again with them. A hip whose centre the movement does not
+    determine (:attr:`CentreFit.determined`) raises an :class:`InputError`,
+    or, with ``fallback``, takes that rule's centre and a warning. A SARA
+    axis the movement does not determine (:attr:`AxisFit.determined`) is
+    refused likewise, or with ``fallback`` the anatomical axis (epicondyles,
+    malleoli) is kept with a warning.
 
     Returns the model, the fits and the warnings.
     """
-
     hip = hip if hip is not None else HipCentre("functional")
-    pl = markermap.pelvis.landmarks
-    if hip.method != "functional":
-        first_rule = hip
-    else:
-        first_rule = (
-            HipCentre("harrington") if ("sacrum" in pl or ("psis_r" in pl and "psis_l" in pl)) else HipCentre("bell")
+    if ankle == "sara" and feet is None:
+        raise InputError(
+            None, "--ankle-axis", "a functional ankle axis needs the feet (--feet ball|hinge): the foot's own markers"
         )
-    first = calibrate(static, markermap, sides, hip=first_rule, feet=feet)
+    rule = first_rule(hip, markermap)
+    first = calibrate(static, markermap, sides, hip=rule, feet=feet)
     check_determined(first, static.source)
     labels = list(first.marker_labels)
     missing = [m for m in labels if m not in movement.labels]
     if missing:
         raise InputError(movement.source, "markers", f"the functional trial lacks {', '.join(missing[:5])}")
-    idx = [movement.labels.index(m) for m in labels]
-    poses = reconstruct("som", first, movement.positions[:, idx]).poses
-    if ankle == "sara" and feet is None:
-        raise InputError(
-            None, "--ankle-axis", "a functional ankle axis needs the feet (--feet ball|hinge): the foot's own markers"
-        )
+    poses = reconstruct("som", first, movement.positions[:, [movement.labels.index(m) for m in labels]]).poses
     fits = functional_centres(
         first,
         poses,
@@ -85,60 +87,12 @@ def calibrate_functional(
     )
     warnings: list[str] = []
     for (joint, side), why in fits.unfit.items():
+        hint = "use a marker set with three markers per segment"
         _refuse_or_warn(
-            movement.source,
-            joint,
-            side,
-            f"the {side} {joint} cannot be fitted: {why}",
-            "use a marker set with three markers per segment",
-            fallback,
-            warnings,
+            movement.source, joint, side, f"the {side} {joint} cannot be fitted: {why}", hint, fallback, warnings
         )
-    given: dict[str, tuple[float, float, float]] = (
-        {side: (float(c[0]), float(c[1]), float(c[2])) for side, c in first.meta["hip_joint_centres_m"].items()}
-        if hip.method != "functional"
-        else {}
-    )
-    for side, f in fits.hips.items():
-        if not f.determined:
-            why = (
-                f"the movement does not determine the {side} hip centre (a systematic mismatch the size of the residual, {1e3 * f.residual_m:.1f} mm, "
-                f"could move it {1e2 * f.sensitivity_m:.1f} cm; at most {1e2 * MAX_SENSITIVITY_M:g} cm is accepted: it needs hip motion in two planes)"
-            )
-            _refuse_or_warn(
-                movement.source, "hip", side, why, "give a hip star-arc trial with --functional", fallback, warnings
-            )
-            continue
-        given[side] = (float(f.parent_m[0]), float(f.parent_m[1]), float(f.parent_m[2]))
-    wanted = set(sides) if hip.method == "functional" else set()
-    if wanted - set(given):  # the fallback rule's centres, for the undetermined or unfitted sides only
-        assert fallback is not None
-        other = calibrate(static, markermap, sides, hip=fallback, feet=feet)
-        for side in sorted(wanted - set(given)):
-            given[side] = tuple(float(x) for x in other.meta["hip_joint_centres_m"][side])  # type: ignore[assignment]
-    axes: dict[str, dict[str, JointAxis]] = {"knee": {}, "ankle": {}}
-    if fits.knees or fits.ankles:
-        st = reconstruct("som", first, _static_markers(static, labels)).poses
-        for joint, parent, joint_fits in (("knee", "thigh", fits.knees), ("ankle", "shank", fits.ankles)):
-            for side, k in joint_fits.items():
-                if not k.determined:
-                    why = (
-                        f"the movement does not determine the {side} {joint}'s axis (its second-least singular value is {k.axis_ratio:.1f} times the least; "
-                        f"at least {MIN_AXIS_RATIO:g} is needed: a hinge-like motion of the {joint})"
-                    )
-                    _refuse_or_warn(
-                        movement.source,
-                        joint,
-                        side,
-                        why,
-                        "give a functional trial with --functional",
-                        fallback,
-                        warnings,
-                    )
-                    continue
-                i = st.index(f"{parent}{SIDE_SUFFIX[side]}")
-                R, p = st.R[0, i], st.p[0, i]
-                axes[joint][side] = JointAxis(axis=R @ k.parent_axis, centre_m=R @ k.parent_m + p)
+    given = _hip_centres(static, markermap, sides, first, fits, hip, fallback, feet, movement.source, warnings)
+    axes = _axes(static, first, labels, fits, fallback, movement.source, warnings)
     model = calibrate(
         static,
         markermap,
@@ -150,13 +104,83 @@ def calibrate_functional(
     )
     check_determined(model, static.source)
     model.meta["hip_joint_centre"] = (
-        first_rule.label()
+        rule.label()
         if hip.method != "functional"
         else "SCoRE (Ehrig et al. 2006)"
         + (f", with {fallback.label()} where undetermined" if warnings and fallback else "")
     )
     model.meta["functional"] = {"trial": movement.source, **fits.summary()}
     return model, fits, warnings
+
+
+def _hip_centres(
+    static: MarkerTrial,
+    markermap: MarkerMap,
+    sides: tuple[str, ...],
+    first: Model,
+    fits: FunctionalResult,
+    hip: HipCentre,
+    fallback: HipCentre | None,
+    feet: str | None,
+    source: str,
+    warnings: list[str],
+) -> dict[str, tuple[float, float, float]]:
+    """Each side's hip centre in the pelvis frame (m): SCoRE's where determined, else the fallback rule's (or an
+    InputError); the first model's where the hips are not functional."""
+    given: dict[str, tuple[float, float, float]] = (
+        {side: (float(c[0]), float(c[1]), float(c[2])) for side, c in first.meta["hip_joint_centres_m"].items()}
+        if hip.method != "functional"
+        else {}
+    )
+    for side, f in fits.hips.items():
+        if not f.determined:
+            why = (
+                f"the movement does not determine the {side} hip centre (a systematic mismatch the size of the residual, {1e3 * f.residual_m:.1f} mm, "
+                f"could move it {1e2 * f.sensitivity_m:.1f} cm; at most {1e2 * MAX_SENSITIVITY_M:g} cm is accepted: it needs hip motion in two planes)"
+            )
+            _refuse_or_warn(source, "hip", side, why, "give a hip star-arc trial with --functional", fallback, warnings)
+            continue
+        given[side] = (float(f.parent_m[0]), float(f.parent_m[1]), float(f.parent_m[2]))
+    wanted = set(sides) if hip.method == "functional" else set()
+    if wanted - set(given):  # the fallback rule's centres, for the undetermined or unfitted sides only
+        assert fallback is not None
+        other = calibrate(static, markermap, sides, hip=fallback, feet=feet)
+        for side in sorted(wanted - set(given)):
+            c = other.meta["hip_joint_centres_m"][side]
+            given[side] = (float(c[0]), float(c[1]), float(c[2]))
+    return given
+
+
+def _axes(
+    static: MarkerTrial,
+    first: Model,
+    labels: list[str],
+    fits: FunctionalResult,
+    fallback: HipCentre | None,
+    source: str,
+    warnings: list[str],
+) -> dict[str, dict[str, JointAxis]]:
+    """SARA's knee and ankle axes and centres in the static pose, per joint and side, where the movement determines
+    them (else an InputError, or with ``fallback`` a warning and the anatomical axis)."""
+    axes: dict[str, dict[str, JointAxis]] = {"knee": {}, "ankle": {}}
+    if not (fits.knees or fits.ankles):
+        return axes
+    st = reconstruct("som", first, _static_markers(static, labels)).poses
+    for joint, parent, joint_fits in (("knee", "thigh", fits.knees), ("ankle", "shank", fits.ankles)):
+        for side, k in joint_fits.items():
+            if not k.determined:
+                why = (
+                    f"the movement does not determine the {side} {joint}'s axis (its second-least singular value is {k.axis_ratio:.1f} times the least; "
+                    f"at least {MIN_AXIS_RATIO:g} is needed: a hinge-like motion of the {joint})"
+                )
+                _refuse_or_warn(
+                    source, joint, side, why, "give a functional trial with --functional", fallback, warnings
+                )
+                continue
+            i = st.index(f"{parent}{SIDE_SUFFIX[side]}")
+            R, p = st.R[0, i], st.p[0, i]
+            axes[joint][side] = JointAxis(axis=R @ k.parent_axis, centre_m=R @ k.parent_m + p)
+    return axes
 
 
 #: What an undetermined functional axis falls back to, by joint.

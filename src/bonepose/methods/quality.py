@@ -4,8 +4,9 @@
 - :func:`marker_outliers`: a marker whose residual in a frame exceeds
   ``max(OUTLIER_K × its robust scale, OUTLIER_FLOOR_M)`` is an outlier
   there (the robust scale: 1.4826 × the median absolute residual of that
-  marker over the trial). ``bonepose reconstruct`` drops it for that frame,
-  solves again and flags the frame.
+  marker over the trial). :func:`drop_outliers` drops it for that frame and
+  solves the trial again: the policy of the methods whose registry row says
+  ``outliers="drop"`` (GOM), wherever they are run by name.
 - :data:`PLAUSIBLE_RMS_M`: a frame whose residual RMS over its present
   markers is above this is not "converged", whatever the solver said: no
   skin artefact moves markers by that much on average.
@@ -17,14 +18,24 @@ Whether the markers present determine a segment's pose at all is
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
+from bonepose.methods.base import Reconstruction
 from bonepose.model import Model, Poses
 from bonepose.so3 import finite_points
 
-__all__ = ["marker_outliers", "residuals", "OUTLIER_K", "OUTLIER_FLOOR_M", "PLAUSIBLE_RMS_M", "implausible"]
+__all__ = [
+    "marker_outliers",
+    "drop_outliers",
+    "residuals",
+    "OUTLIER_K",
+    "OUTLIER_FLOOR_M",
+    "PLAUSIBLE_RMS_M",
+    "implausible",
+]
 
 #: Outlier rule: residual above OUTLIER_K robust scales ...
 OUTLIER_K = 6.0
@@ -58,6 +69,27 @@ def marker_outliers(r: NDArray[np.float64]) -> NDArray[np.bool_]:
     scale = np.where(np.isfinite(mad), 1.4826 * mad, 0.0)
     limit = np.maximum(OUTLIER_K * scale, OUTLIER_FLOOR_M)
     return np.isfinite(r) & (r > limit[None, :])
+
+
+def drop_outliers(
+    model: Model,
+    trials: list[NDArray[np.float64]],
+    recs: list[Reconstruction],
+    solve: Callable[[list[NDArray[np.float64]]], list[Reconstruction]],
+) -> tuple[list[Reconstruction], list[NDArray[np.bool_]]]:
+    """The outlier rule over solved trials: each trial with an outlier (:func:`marker_outliers`) solved again without it.
+
+    ``trials`` are (N_k, M, 3) markers (m), ``recs`` their results, ``solve`` the method on a list of trials. The
+    trials with outliers are solved again in one call, their outlying samples NaN; the others keep their
+    result. Returns the results and each trial's (N_k, M) outlier mask.
+    """
+    masks = [marker_outliers(residuals(rec.model or model, rec.poses, m)) for m, rec in zip(trials, recs, strict=True)]
+    again = [k for k, mask in enumerate(masks) if mask.any()]
+    out = list(recs)
+    if again:
+        for k, rec in zip(again, solve([np.where(masks[k][..., None], np.nan, trials[k]) for k in again]), strict=True):
+            out[k] = rec
+    return out, masks
 
 
 def implausible(r: NDArray[np.float64]) -> NDArray[np.bool_]:

@@ -74,6 +74,11 @@ class MethodSpec:
     run : str or None
         Its batched callable as ``module:function`` (see the module); None
         for the peers.
+    outliers : {"drop", "keep"}
+        Its policy on outlying marker samples (:func:`bonepose.methods.quality.drop_outliers`): ``"drop"``
+        solves a trial with outliers again without them, wherever the method is run by name (the library's
+        :func:`bonepose.methods.reconstruct`, the command line, the cohort); ``"keep"`` fits every marker (the
+        robust and per-segment methods, and the paper's experiment, which asks for it).
     """
 
     name: str
@@ -87,6 +92,7 @@ class MethodSpec:
     linked: bool
     options: Literal["gom"] | None
     run: str | None
+    outliers: Literal["drop", "keep"] = "keep"
 
     def runner(self) -> Callable[..., Any]:
         """The batched callable, imported now."""
@@ -119,6 +125,7 @@ REGISTRY: dict[str, MethodSpec] = {
             True,
             _G,
             "bonepose.methods.gom:reconstruct_many",
+            outliers="drop",
         ),
         MethodSpec(
             "gom_ks",

@@ -6,7 +6,7 @@ Every method is run on (N, M, 3) markers in ``model.marker_labels`` order
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,7 +15,10 @@ from bonepose.methods.base import Reconstruction
 from bonepose.methods.registry import spec
 from bonepose.model import Model
 
-__all__ = ["reconstruct", "reconstruct_trials"]
+__all__ = ["reconstruct", "reconstruct_trials", "Outliers"]
+
+#: What to do with outlying marker samples: the method's registered policy (None), drop them, or keep them.
+Outliers = Literal["drop", "keep"] | None
 
 
 def _options(name: str, options: Any, kwargs: dict[str, Any]) -> Any:
@@ -36,9 +39,17 @@ def _options(name: str, options: Any, kwargs: dict[str, Any]) -> Any:
 
 
 def reconstruct(
-    method: str, model: Model, markers: NDArray[np.float64], options: Any = None, **kwargs: Any
+    method: str,
+    model: Model,
+    markers: NDArray[np.float64],
+    options: Any = None,
+    *,
+    outliers: Outliers = None,
+    **kwargs: Any,
 ) -> Reconstruction:
     """Run the named method on one trial; ``options`` (or their fields as keywords) go to methods that take them.
+
+    ``outliers``: see :func:`reconstruct_trials`. ``bonepose reconstruct --method NAME`` gives the same poses.
 
     Examples
     --------
@@ -52,11 +63,17 @@ def reconstruct(
     ((151, 3, 3, 3), True)
     >>> dm = reconstruct("dm", model, markers)  # any registered method by name
     """
-    return reconstruct_trials(method, model, [markers], options, **kwargs)[0]
+    return reconstruct_trials(method, model, [markers], options, outliers=outliers, **kwargs)[0]
 
 
 def reconstruct_trials(
-    method: str, model: Model, trials: list[NDArray[np.float64]], options: Any = None, **kwargs: Any
+    method: str,
+    model: Model,
+    trials: list[NDArray[np.float64]],
+    options: Any = None,
+    *,
+    outliers: Outliers = None,
+    **kwargs: Any,
 ) -> list[Reconstruction]:
     """Run the named method on several trials, [(N_k, M, 3) markers, ...], one result each.
 
@@ -67,10 +84,23 @@ def reconstruct_trials(
     GOM solves the frames of all trials in one batch, each trial with its
     own weights, which is the same result as one trial at a time (every
     frame is its own problem) at a fraction of the per-call overhead.
+
+    ``outliers`` is the method's registered policy when None
+    (:attr:`~bonepose.methods.registry.MethodSpec.outliers`: GOM drops them), or ``"drop"`` or ``"keep"``.
+    Where they are dropped (:func:`bonepose.methods.quality.drop_outliers`) each result's
+    ``extra["outliers"]`` is its (N_k, M) mask of the samples dropped.
     """
     # the modules the registry's callables live in, named here so that the
     # workflow's code hash (bonepose._workflow.codehash) follows them
     from bonepose.methods import batched, gom, irls, selfcal, smoother  # noqa: F401
+    from bonepose.methods.quality import drop_outliers
 
     opts = _options(method, options, kwargs)
-    return spec(method).runner()(model, trials, opts)
+    s = spec(method)
+    recs: list[Reconstruction] = s.runner()(model, trials, opts)
+    if (outliers or s.outliers) == "keep":
+        return recs
+    recs, masks = drop_outliers(model, trials, recs, lambda again: s.runner()(model, again, opts))
+    for rec, mask in zip(recs, masks, strict=True):
+        rec.extra["outliers"] = mask
+    return recs
