@@ -39,7 +39,8 @@ MAP = ROOT / "src" / "bonepose" / "data" / "markermaps" / "opensim_gait2354.yaml
 
 def trial_500(path: Path) -> None:
     from bonepose.calibration.static import calibrate
-    from bonepose.experiment.truth import Cycle, smoothed_cycle
+    from bonepose.experiment.settings import TruthSettings
+    from bonepose.experiment.truth import smoothed_cycle
     from bonepose.io.markermap import load_markermap
     from bonepose.io.trc import read_trc, write_trc
     from bonepose.io.trial import MarkerTrial
@@ -52,7 +53,14 @@ def trial_500(path: Path) -> None:
         model,
         model.coordinates(rec.poses),
         walk,
-        Cycle(start_s=float(walk.time_s[0]), end_s=float(walk.time_s[-1]), cutoff_hz=6.0, n_frames=500, rate_hz=200.0),
+        TruthSettings(
+            cycle_start_s=float(walk.time_s[0]),
+            cycle_end_s=float(walk.time_s[-1]),
+            cutoff_hz=6.0,
+            frames=500,
+            rate_hz=200.0,
+            filter_order=4,
+        ),
     )
     noise = np.random.default_rng(0).normal(scale=0.002, size=t.markers.shape)
     write_trc(path, MarkerTrial(model.marker_labels, t.markers + noise, 200.0, t.time_s))

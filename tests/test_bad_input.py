@@ -325,5 +325,7 @@ def test_walk_rate_differs_from_the_config(tmp_path):
     write_config(d, lambda c: c["data"].update(walk_rate_hz=100))
     r = snakemake(d, "results/truth/angles.csv")
     assert r.returncode != 0
-    assert "DataRate: the trial is sampled at 60 Hz; config data.walk_rate_hz expects 100 Hz" in r.stdout + r.stderr
+    assert (
+        "DataRate: the trial is sampled at 60 Hz; the experiment expects 100 Hz (walk_rate_hz)" in r.stdout + r.stderr
+    )
     assert not (d / "results" / "truth").exists() or not any((d / "results" / "truth").iterdir())

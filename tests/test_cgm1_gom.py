@@ -113,18 +113,18 @@ def test_gom_beats_the_frame_by_frame_chain_for_every_seed(artefact):
     """Knee flexion, knee adduction and the KJC: GOM's mean error over 20 trials is below Plug-in Gait's at each of 5 seeds, both sides."""
     import yaml
 
-    from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
-    from bonepose.experiment.truth import Cycle
+    from bonepose.experiment.settings import ArtefactSettings, SimulationSettings, TruthSettings
     from bonepose.studies.cgm1 import study_records, study_subject, summary_table
 
     cfg = yaml.safe_load((ROOT / "config.yaml").read_text(encoding="utf-8"))
     s = cfg["cgm1_study"]
-    cycle = Cycle(
-        start_s=s["cycle_start_s"],
-        end_s=s["cycle_end_s"],
+    cycle = TruthSettings(
+        cycle_start_s=s["cycle_start_s"],
+        cycle_end_s=s["cycle_end_s"],
         cutoff_hz=cfg["truth"]["cutoff_hz"],
-        n_frames=s["frames"],
+        frames=s["frames"],
         rate_hz=s["rate_hz"],
+        filter_order=4,
     )
     subject = study_subject(
         static=PIG / "Static_trial.c3d",

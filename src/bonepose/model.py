@@ -35,7 +35,9 @@ __all__ = [
     "Side",
     "SIDES",
     "sides_of",
+    "LEGS",
     "SIDE_SUFFIX",
+    "SIDE_PREFIX",
     "SIDE_SIGN",
     "SEGMENT_KINDS",
     "JOINT_KINDS",
@@ -62,11 +64,15 @@ def sides_of(side: str) -> tuple[str, ...]:
     """The modelled sides of a ``side`` setting: ``both`` is right and left."""
     if side not in SIDES:
         raise ValueError(f"unknown side {side!r}; expected one of {', '.join(SIDES)}")
-    return ("right", "left") if side == "both" else (side,)
+    return LEGS if side == "both" else (side,)
 
 
+#: The two legs, right first: the order of every per-side loop, table and file.
+LEGS: tuple[str, str] = ("right", "left")
 #: The one side map: each side and the suffix of its segment, joint and point names.
 SIDE_SUFFIX: dict[str, str] = {"right": "_r", "left": "_l", "none": ""}
+#: Each leg's prefix in Vicon's and Plug-in Gait's labels (``RASI``, ``LHipAngles``).
+SIDE_PREFIX: dict[str, str] = {"right": "R", "left": "L"}
 #: The sign that mirrors a left-side lateral quantity onto the right's (ISB Z points right).
 SIDE_SIGN: dict[str, float] = {"right": 1.0, "left": -1.0}
 #: The kinds of segment a model is made of.

@@ -34,6 +34,7 @@ __all__ = [
     "SPLINE_SUPPORT",
     "true_runs",
     "fill_gaps",
+    "lowpass",
     "lowpass_markers",
     "min_run_frames",
     "check_filter",
@@ -87,6 +88,19 @@ def check_filter(cutoff_hz: float, rate_hz: float, source: str | Path | None = N
             "--filter-hz",
             f"is {cutoff_hz:g} Hz; expected above 0 and below the trial's Nyquist frequency, {rate_hz / 2:g} Hz",
         )
+
+
+def lowpass(x: Array, rate_hz: float, cutoff_hz: float, order: int = FILTER_ORDER) -> Array:
+    """The zero-lag Butterworth low-pass (order ``order``, forward and backward) of ``x`` (N, ...) along time, at
+    ``cutoff_hz`` for samples at ``rate_hz``; every sample must be finite (:func:`lowpass_markers` takes gaps)."""
+    from scipy.signal import butter, sosfiltfilt
+
+    if not (np.isfinite(cutoff_hz) and 0 < cutoff_hz < rate_hz / 2):
+        raise InputError(
+            None, "low-pass", f"the cut-off is {cutoff_hz:g} Hz; expected above 0 and below Nyquist, {rate_hz / 2:g} Hz"
+        )
+    sos = butter(order, cutoff_hz, btype="low", fs=rate_hz, output="sos")
+    return np.asarray(sosfiltfilt(sos, x, axis=0), dtype=np.float64)
 
 
 def lowpass_markers(positions: Array, rate_hz: float, cutoff_hz: float, order: int = FILTER_ORDER) -> tuple[Array, int]:

@@ -88,6 +88,7 @@ def test_every_option_cgm1_does_not_use_is_refused_with_it():
         "side": "right",
         "weighting": "equal",
         "chunk_frames": 7,
+        "xtol": 1e-9,
         "progression": "+x",
         "events": "markers",
         "filter_hz": 6.0,

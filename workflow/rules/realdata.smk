@@ -38,6 +38,7 @@ rule realdata_opensim:
     benchmark:
         bench_of("realdata_opensim")
     params:
+        gom=config["gom"],
         code=code("realdata_opensim"),
     script:
         "../scripts/realdata_opensim.py"
@@ -71,6 +72,7 @@ rule realdata_pig:
     benchmark:
         bench_of("realdata_pig")
     params:
+        gom=config["gom"],
         code=code("realdata_pig"),
     script:
         "../scripts/realdata_pig.py"
@@ -100,6 +102,7 @@ rule realdata_hip_centres:
     benchmark:
         bench_of("realdata_hip_centres")
     params:
+        gom=config["gom"],
         code=code("realdata_hip_centres"),
     script:
         "../scripts/realdata_hip_centres.py"
@@ -129,6 +132,7 @@ rule realdata_cgm1:
     benchmark:
         bench_of("realdata_cgm1")
     params:
+        max_iter=config["gom"]["max_iter"],
         code=code("realdata_cgm1"),
     script:
         "../scripts/realdata_cgm1.py"
@@ -167,6 +171,7 @@ rule realdata_gait:
     params:
         filter_hz=RD.get("filter_hz"),
         fill_gaps=RD.get("fill_gaps"),
+        gom=config["gom"],
         code=code("realdata_gait"),
     script:
         "../scripts/realdata_gait.py"

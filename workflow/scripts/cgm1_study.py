@@ -3,8 +3,7 @@
 from pathlib import Path
 
 from bonepose._workflow.scripting import log, run
-from bonepose.experiment.settings import ArtefactSettings, SimulationSettings
-from bonepose.experiment.truth import Cycle
+from bonepose.experiment.settings import ArtefactSettings, SimulationSettings, TruthSettings
 from bonepose.io.tables import write_csv
 from bonepose.methods.gom import GomOptions
 from bonepose.studies.cgm1 import STUDY_LABELS, study_records, study_subject, summary_table, tests_table
@@ -16,11 +15,11 @@ def main() -> None:
     i, o, p = snakemake.input, snakemake.output, snakemake.params
     s, t = p.study, p.truth
     gom = GomOptions(**p.gom)
-    cycle = Cycle(
-        start_s=float(s["cycle_start_s"]),
-        end_s=float(s["cycle_end_s"]),
+    cycle = TruthSettings(
+        cycle_start_s=float(s["cycle_start_s"]),
+        cycle_end_s=float(s["cycle_end_s"]),
         cutoff_hz=float(t["cutoff_hz"]),
-        n_frames=int(s["frames"]),
+        frames=int(s["frames"]),
         rate_hz=float(s["rate_hz"]),
         filter_order=int(t["filter_order"]),
     )

@@ -22,6 +22,7 @@ def main() -> None:
             vsk=Path(i.vsk),
             out=Path(summary).parent,
             method=method,
+            max_iter=snakemake.params.max_iter,
         ).angles
         rows, curves[method] = cgm1_agreement(angles, i.trial)
         table.setdefault("method", []).extend([method] * len(rows["output"]))

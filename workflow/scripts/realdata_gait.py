@@ -13,7 +13,7 @@ from bonepose.lab.pipeline import reconstruct_files
 def main() -> None:
     i, o, p = snakemake.input, snakemake.output, snakemake.params
     root = Path(o.trials[0]).parent.parent
-    pre = TrialOptions(filter_hz=p.filter_hz, fill_gaps=p.fill_gaps)
+    pre = TrialOptions(filter_hz=p.filter_hz, fill_gaps=p.fill_gaps, **p.gom)
     runs = {
         "subject01": reconstruct_files(
             TrialInputs(static=i.os_static, trial=i.os_trial, markers=i.os_map, grf=Path(i.os_grf)),

@@ -46,7 +46,7 @@ def main() -> None:
 
         def gom(name: str, *, hip, knee="epicondyles", functional_fallback=None, method="gom", **files):
             calibration = CalibrationOptions(hip=hip, knee=knee, functional_fallback=functional_fallback)
-            options = TrialOptions(method=method, side="both", calibration=calibration)
+            options = TrialOptions(method=method, side="both", calibration=calibration, **snakemake.params.gom)
             return reconstruct_files(TrialInputs(**files), options, Path(tmp) / name, OutputOptions(report=False))
 
         def functional_note(r) -> str:

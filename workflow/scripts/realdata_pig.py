@@ -15,7 +15,7 @@ def main() -> None:
     i, o = snakemake.input, snakemake.output
     r = reconstruct_files(
         TrialInputs(static=i.static, trial=i.trial, markers=i.marker_map, vsk=i.vsk),
-        TrialOptions(side="both"),
+        TrialOptions(side="both", **snakemake.params.gom),
         Path(o.poses).parent,
         OutputOptions(report=False),
     )

@@ -53,7 +53,7 @@ from bonepose.exceptions import InputError
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods import gom
 from bonepose.methods.base import Reconstruction
-from bonepose.model import BallJoint, Coordinates, FreeJoint, Model, Poses, Segment
+from bonepose.model import SIDE_SUFFIX, BallJoint, Coordinates, FreeJoint, Model, Poses, Segment
 
 Array = NDArray[np.float64]
 
@@ -62,14 +62,12 @@ __all__ = ["PIG_TO_ISB", "cgm1_model", "cgm1_start", "reconstruct_cgm1_gom", "se
 #: ``R_isb = R_pig @ PIG_TO_ISB``: ISB's X, Y, Z are Plug-in Gait's X, Z, −Y.
 PIG_TO_ISB = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 
-_SFX = {"right": "_r", "left": "_l"}
-
 
 def _model_frames(segs: CGM1Segments) -> dict[str, tuple[Array, Array]]:
     """Each model segment's (R (N, 3, 3) in ISB order, origin (N, 3) m) from CGM1's segments."""
     out = {"pelvis": (segs.R["pelvis"] @ PIG_TO_ISB, segs.origin["pelvis"])}
     for side in SIDES:
-        s = _SFX[side]
+        s = SIDE_SUFFIX[side]
         out["thigh" + s] = (segs.R["femur" + s] @ PIG_TO_ISB, segs.centres["HJC" + s])
         out["shank" + s] = (segs.R["tibia" + s] @ PIG_TO_ISB, segs.centres["KJC" + s])
     return out
@@ -87,8 +85,8 @@ def cgm1_model(static: MarkerTrial, cal: CGM1Calibration) -> Model:
     mk = cal.markers
     labels = {"pelvis": [mk.rasi, mk.lasi, *mk.back]}
     for side in SIDES:
-        labels["thigh" + _SFX[side]] = [mk.side[side]["THI"], mk.side[side]["KNE"]]
-        labels["shank" + _SFX[side]] = [mk.side[side]["TIB"], mk.side[side]["ANK"]]
+        labels["thigh" + SIDE_SUFFIX[side]] = [mk.side[side]["THI"], mk.side[side]["KNE"]]
+        labels["shank" + SIDE_SUFFIX[side]] = [mk.side[side]["TIB"], mk.side[side]["ANK"]]
     at = cgm1_static_positions(static, cal)  # a KAD side's KNE is the KAD's vertex, where the movement trials' KNE goes
     pos = np.stack([at[lab] for v in labels.values() for lab in v], axis=1)
     ok = np.all(np.isfinite(pos), axis=(1, 2)) & np.all(
@@ -109,7 +107,7 @@ def cgm1_model(static: MarkerTrial, cal: CGM1Calibration) -> Model:
     ]
     points = {}
     for side in SIDES:
-        s = _SFX[side]
+        s = SIDE_SUFFIX[side]
         for kind, parent, joint in (("thigh", "pelvis", "hip"), ("shank", "thigh" + s, "knee")):
             name = kind + s
             R, o = frames[name]
@@ -138,7 +136,7 @@ def segments_from_poses(
     origin = {"pelvis": poses.p[:, i["pelvis"]]}
     centres = {}
     for side in SIDES:
-        s = _SFX[side]
+        s = SIDE_SUFFIX[side]
         hjc, kjc, ajc = poses.p[:, i["thigh" + s]], poses.p[:, i["shank" + s]], model.point(poses, "AJC" + s)
         Rt = poses.R[:, i["shank" + s]] @ back
         R["femur" + s], origin["femur" + s] = poses.R[:, i["thigh" + s]] @ back, kjc

@@ -88,6 +88,7 @@ from bonepose.exceptions import InputError
 from bonepose.gait.progression import LAB_UP, MIN_TRAVEL_M, progression_direction
 from bonepose.io.markermap import MarkerMap
 from bonepose.io.trial import MarkerTrial
+from bonepose.model import LEGS, SIDE_PREFIX, SIDE_SIGN, SIDE_SUFFIX
 from bonepose.so3 import cross, exp_so3, frame_from_axes, normalize
 
 Array = NDArray[np.float64]
@@ -116,8 +117,7 @@ __all__ = [
     "LAB_UP",
 ]
 
-SIDES = ("right", "left")
-_P = {"right": "R", "left": "L"}
+SIDES = LEGS
 #: The angle outputs per side, as Plug-in Gait names them (``R``/``L`` + name).
 ANGLE_NAMES = ("PelvisAngles", "HipAngles", "KneeAngles", "AnkleAngles", "FootProgressAngles")
 #: The thigh landmarks that name the knee alignment device's markers (KAX, KD1, KD2), static only.
@@ -375,7 +375,7 @@ def _segments(
     r = 0.5 * subject.marker_diameter_m
     rot = rotations or {s: (0.0, 0.0) for s in SIDES}
     for side in SIDES:
-        m, sfx, right = markers.side[side], "_r" if side == "right" else "_l", side == "right"
+        m, sfx, right = markers.side[side], SIDE_SUFFIX[side], side == "right"
         hjc = np.einsum("nij,j->ni", Rp, hjc_pelvis[side]) + mid
         kjc = chord(hjc, pos[m["THI"]], pos[m["KNE"]], 0.5 * subject.knee_width_m[side] + r, rot[side][0])
         ajc = chord(kjc, pos[m["TIB"]], pos[m["ANK"]], 0.5 * subject.ankle_width_m[side] + r, rot[side][1])
@@ -525,7 +525,7 @@ def calibrate_cgm1(static: MarkerTrial, markermap: MarkerMap, subject: Subject) 
     segs = _segments(pos, markers, subject, hjc, None, rotations)
     pf, ro = {}, {}
     for side in SIDES:
-        m, sfx = markers.side[side], "_r" if side == "right" else "_l"
+        m, sfx = markers.side[side], SIDE_SUFFIX[side]
         unc = segs.R[f"foot{sfx}"]
         flat = frame_from_axes(pos[m["HEE"]] - pos[m["TOE"]], segs.R[f"tibia{sfx}"][..., 1], "zy")
         ang = cardan_yxz(np.einsum("nji,njk->nik", unc, flat))
@@ -585,7 +585,7 @@ def cgm1_angles(segs: CGM1Segments, progression: Array) -> dict[str, Array]:
     out = {}
     P = np.broadcast_to(progression, segs.R["pelvis"].shape)
     for side in SIDES:
-        s, sfx, p = (1.0 if side == "right" else -1.0), ("_r" if side == "right" else "_l"), _P[side]
+        s, sfx, p = SIDE_SIGN[side], SIDE_SUFFIX[side], SIDE_PREFIX[side]
         a = np.degrees(rel(P, segs.R["pelvis"]))
         out[f"{p}PelvisAngles"] = np.stack([a[:, 0], -s * a[:, 1], s * a[:, 2]], axis=1)
         a = np.degrees(rel(segs.R["pelvis"], segs.R[f"femur{sfx}"]))

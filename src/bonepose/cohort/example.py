@@ -122,7 +122,8 @@ def write_example(
     from bonepose.calibration.static import calibrate
     from bonepose.exceptions import InputError
     from bonepose.experiment.artefacts import amplitude_limits, sinusoid
-    from bonepose.experiment.truth import Cycle, smoothed_cycle
+    from bonepose.experiment.settings import TruthSettings
+    from bonepose.experiment.truth import smoothed_cycle
     from bonepose.io.markermap import load_markermap
     from bonepose.io.trc import read_trc, write_trc
     from bonepose.io.trial import MarkerTrial
@@ -191,12 +192,13 @@ def write_example(
                 model,
                 qs,
                 walk,
-                Cycle(
-                    start_s=float(walk.time_s[0]),
-                    end_s=float(walk.time_s[-1]),
+                TruthSettings(
+                    cycle_start_s=float(walk.time_s[0]),
+                    cycle_end_s=float(walk.time_s[-1]),
                     cutoff_hz=CUTOFF_HZ,
-                    n_frames=n,
+                    frames=n,
                     rate_hz=walk.rate_hz,
+                    filter_order=4,
                 ),
             )
             art = sinusoid(rng, limits, FREQUENCY_MULTIPLE * 2.0 * np.pi * stride_hz * v)

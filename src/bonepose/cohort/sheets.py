@@ -186,7 +186,5 @@ def load_sheets(subjects_tsv: str | Path, trials_tsv: str | Path) -> tuple[list[
         trials.append(Trial(subject=sid, trial=tid, file=f, condition=cond, grf=g))  # type: ignore[arg-type]
     unused = [s for s in subjects if not any(t.subject == s for t in trials)]
     if unused:
-        logging.getLogger("bonepose").warning(
-            "warning: %s: %s: no trial in %s; not run", sp, ", ".join(unused), tp.name
-        )
+        logging.getLogger(__name__).warning("warning: %s: %s: no trial in %s; not run", sp, ", ".join(unused), tp.name)
     return [s for s in subjects.values() if s.subject not in unused], trials

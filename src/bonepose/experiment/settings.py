@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal, get_args
 
+from bonepose.exceptions import InputError
+from bonepose.io.trial import MarkerTrial
 from bonepose.model import Side, sides_of
 
 __all__ = [
@@ -101,6 +103,15 @@ class TruthSettings:
             )
         if self.frames < 4 or self.rate_hz <= 0 or self.cutoff_hz <= 0 or self.filter_order < 1:
             raise ValueError("truth settings out of range: frames >= 4, rate_hz > 0, cutoff_hz > 0, filter_order >= 1")
+
+    def check_against(self, walk: MarkerTrial) -> None:
+        """Refuse, by name, a cycle outside ``walk`` (its times, s)."""
+        if self.cycle_start_s < walk.time_s[0] - 1e-9 or self.cycle_end_s > walk.time_s[-1] + 1e-9:
+            raise InputError(
+                walk.source,
+                "cycle",
+                f"{self.cycle_start_s}–{self.cycle_end_s} s is outside the trial ({walk.time_s[0]:.3f}–{walk.time_s[-1]:.3f} s)",
+            )
 
 
 @dataclass(frozen=True)

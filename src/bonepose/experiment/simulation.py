@@ -86,19 +86,9 @@ def true_motion(
         raise InputError(
             walk.source,
             "DataRate",
-            f"the trial is sampled at {walk.rate_hz:g} Hz; config data.walk_rate_hz expects {float(expected):g} Hz",
+            f"the trial is sampled at {walk.rate_hz:g} Hz; the experiment expects {float(expected):g} Hz (walk_rate_hz)",
         )
-    return experimental_motion(
-        model,
-        walk,
-        cycle_start_s=float(truth.cycle_start_s),
-        cycle_end_s=float(truth.cycle_end_s),
-        cutoff_hz=float(truth.cutoff_hz),
-        n_frames=int(truth.frames),
-        rate_hz=float(truth.rate_hz),
-        filter_order=int(truth.filter_order),
-        gom_options=gom_options,
-    )
+    return experimental_motion(model, walk, truth, gom_options)
 
 
 @dataclass

@@ -22,16 +22,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
+from bonepose.experiment.settings import TruthSettings
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods import gom
 from bonepose.model import Coordinates, Model, Poses
+from bonepose.signal import lowpass
 
 Array = NDArray[np.float64]
 
 # scipy is imported inside the functions that use it: the workflow's
 # per-trial jobs load a saved Truth and should not pay for scipy's import.
 
-__all__ = ["Truth", "Cycle", "experimental_motion", "smoothed_cycle", "lowpass"]
+__all__ = ["Truth", "experimental_motion", "smoothed_cycle"]
 
 
 @dataclass
@@ -58,16 +60,6 @@ class Truth:
     gait_frequency_hz: float
 
 
-def lowpass(x: Array, rate_hz: float, cutoff_hz: float, order: int = 4) -> Array:
-    """Zero-lag Butterworth low-pass of ``x`` (N, ...) along time."""
-    from scipy.signal import butter, sosfiltfilt
-
-    if not 0 < cutoff_hz < rate_hz / 2:
-        raise InputError(None, "truth.cutoff_hz", f"expected 0 < cut-off < Nyquist ({rate_hz / 2} Hz), got {cutoff_hz}")
-    sos = butter(order, cutoff_hz, btype="low", fs=rate_hz, output="sos")
-    return np.asarray(sosfiltfilt(sos, x, axis=0), dtype=np.float64)
-
-
 def _to_vectors(q: Coordinates, R_ref: Array) -> Array:
     from scipy.spatial.transform import Rotation
 
@@ -91,27 +83,11 @@ def _from_vectors(model: Model, v: Array, R_ref: Array) -> Coordinates:
 
 
 def experimental_motion(
-    model: Model,
-    walk: MarkerTrial,
-    *,
-    cycle_start_s: float,
-    cycle_end_s: float,
-    cutoff_hz: float,
-    n_frames: int,
-    rate_hz: float,
-    filter_order: int = 4,
-    gom_options: gom.GomOptions = gom.GomOptions(),
+    model: Model, walk: MarkerTrial, truth: TruthSettings, gom_options: gom.GomOptions = gom.GomOptions()
 ) -> Truth:
-    """Build the true motion from a real walking trial (see the module docstring); step 1 runs GOM with ``gom_options``."""
-    cycle = Cycle(
-        start_s=cycle_start_s,
-        end_s=cycle_end_s,
-        cutoff_hz=cutoff_hz,
-        n_frames=n_frames,
-        rate_hz=rate_hz,
-        filter_order=filter_order,
-    )
-    cycle.check(walk)
+    """Build the true motion from a real walking trial (see the module docstring) as ``truth`` says; step 1 runs
+    GOM with ``gom_options``."""
+    truth.check_against(walk)
     markers = walk.select(list(model.marker_labels), what="walking-trial marker", absent="nan")
     # markers the model carries but the walk lacks (landmarks kept on in the
     # simulation) are missing values: GOM drops their residuals
@@ -121,43 +97,16 @@ def experimental_motion(
         raise InputError(
             walk.source, "markers", f"GOM could not reconstruct {bad} frames of the walking trial (missing markers)"
         )
-    return smoothed_cycle(model, model.coordinates(rec.poses), walk, cycle)
+    return smoothed_cycle(model, model.coordinates(rec.poses), walk, truth)
 
 
-@dataclass(frozen=True)
-class Cycle:
-    """Steps 2–3 of the module docstring: the cycle ``start_s``–``end_s`` of a trial (s), the low-pass (Hz, order), and the frames and rate it is resampled onto."""
-
-    start_s: float
-    end_s: float
-    cutoff_hz: float
-    n_frames: int
-    rate_hz: float
-    filter_order: int = 4
-
-    def check(self, walk: MarkerTrial) -> None:
-        """Refuse, by name, a cycle that is empty or outside ``walk``, or fewer than 4 frames for it."""
-        if not self.end_s > self.start_s:
-            raise InputError(
-                walk.source, "truth.cycle", f"the cycle must end after it starts ({self.start_s} s to {self.end_s} s)"
-            )
-        if self.start_s < walk.time_s[0] - 1e-9 or self.end_s > walk.time_s[-1] + 1e-9:
-            raise InputError(
-                walk.source,
-                "truth.cycle",
-                f"{self.start_s}–{self.end_s} s is outside the trial ({walk.time_s[0]:.3f}–{walk.time_s[-1]:.3f} s)",
-            )
-        if self.n_frames < 4:
-            raise InputError(None, "truth.n_frames", f"expected at least 4 frames, got {self.n_frames}")
-
-
-def smoothed_cycle(model: Model, q: Coordinates, walk: MarkerTrial, cycle: Cycle) -> Truth:
+def smoothed_cycle(model: Model, q: Coordinates, walk: MarkerTrial, cycle: TruthSettings) -> Truth:
     """Steps 2–4 of the module docstring on coordinates ``q`` of every frame of ``walk``: low-pass, the cycle resampled, forward kinematics."""
     from scipy.interpolate import CubicSpline
     from scipy.spatial.transform import Rotation
 
-    cycle.check(walk)
-    cycle_start_s, cycle_end_s, n_frames, rate_hz = cycle.start_s, cycle.end_s, cycle.n_frames, cycle.rate_hz
+    cycle.check_against(walk)
+    cycle_start_s, cycle_end_s, n_frames, rate_hz = cycle.cycle_start_s, cycle.cycle_end_s, cycle.frames, cycle.rate_hz
     R_ref = Rotation.from_matrix(q.rotations[:, 0]).mean().as_matrix()
     v = lowpass(_to_vectors(q, R_ref), walk.rate_hz, cycle.cutoff_hz, cycle.filter_order)
     spline = CubicSpline(walk.time_s, v, axis=0)

@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 
 from bonepose.angles import cardan_yxz, cardan_zxy, grood_suntay
 from bonepose.gait.progression import LAB_UP
-from bonepose.model import Model, Poses
+from bonepose.model import SIDE_SUFFIX, Model, Poses
 from bonepose.so3 import cross
 
 Array = NDArray[np.float64]
@@ -123,7 +123,7 @@ def clinical_angles(
         elif j.kind == "ankle":
             out[("ankle", j.side)] = ankle_angles(poses.R[:, j.parent], poses.R[:, j.child], j.side)
     for side in sides:
-        sfx = "_r" if side == "right" else "_l"
+        sfx = SIDE_SUFFIX[side]
         axis = None
         if f"foot{sfx}" in names:
             axis = poses.R[:, names.index(f"foot{sfx}"), :, 0]

@@ -48,6 +48,7 @@ import yaml
 
 from bonepose.exceptions import InputError
 from bonepose.io.shipped import resolve_map
+from bonepose.model import LEGS
 
 __all__ = [
     "SegmentMarkers",
@@ -60,7 +61,7 @@ __all__ = [
     "MAX_MAP_BYTES",
 ]
 
-SIDES = ("right", "left")
+SIDES = LEGS  # the legs a map names
 LANDMARKS = {
     "pelvis": (("asis_r", "asis_l"), ("sacrum", "psis_r", "psis_l")),
     "thigh": (("epicondyle_lat", "epicondyle_med"), ("kad_axis", "kad_1", "kad_2")),

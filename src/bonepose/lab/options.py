@@ -71,6 +71,7 @@ FLAGS = {
     "vertical": "--vertical",
     "weighting": "--weighting",
     "max_iter": "--max-iter",
+    "xtol": "xtol",
     "chunk_frames": "--chunk-frames",
     "gom_sc_centres": "--gom-sc-centres",
     "progression": "--progression",
@@ -149,7 +150,7 @@ class TrialOptions:
     ``model``: one of :data:`MODELS` (CGM1 takes only :data:`CGM1_OPTIONS`, and its methods are
     :data:`CGM1_METHODS`); ``method``: a registered method (:mod:`bonepose.methods.registry`), with its own policy on outlying
     markers; ``side``: the legs (None: both, or a calibrated model's); ``vertical``: a C3D's vertical axis
-    (None: Z); ``weighting``, ``max_iter``: GOM's (:class:`~bonepose.methods.gom.GomOptions`);
+    (None: Z); ``weighting``, ``max_iter``, ``xtol``: GOM's (:class:`~bonepose.methods.gom.GomOptions`);
     ``chunk_frames``: GOM solves this many frames at a time; ``gom_sc_centres``: the centres ``gom_sc``
     estimates (None: the hips); ``progression``: ``auto`` or ``+x`` ...; ``events``: one of
     :data:`EVENT_SOURCES`; ``filter_hz``: a zero-lag low-pass of the markers (Hz); ``fill_gaps``: the longest
@@ -162,6 +163,7 @@ class TrialOptions:
     vertical: str | None = None
     weighting: Weighting = "trial_mean"
     max_iter: int = 50
+    xtol: float = 1e-12
     chunk_frames: int = 5000
     gom_sc_centres: tuple[str, ...] | None = None
     progression: str = "auto"
@@ -186,6 +188,10 @@ class TrialOptions:
         if self.vertical not in (None, "Z", "Y"):
             raise InputError(None, "--vertical", f"expected Z or Y, got {self.vertical!r}")
         _whole("max_iter", self.max_iter, MAX_ITER_LIMIT)
+        if not (isinstance(self.xtol, float) and 0 < self.xtol < 1):
+            raise InputError(
+                None, "xtol", f"expected a step tolerance above 0 and below 1 (m or rad), got {self.xtol!r}"
+            )
         _whole("chunk_frames", self.chunk_frames, MAX_CHUNK_FRAMES)
         if self.fill_gaps is not None:
             _whole("fill_gaps", self.fill_gaps, MAX_FILL_FRAMES, " of frames")
@@ -228,7 +234,7 @@ class TrialOptions:
     @property
     def gom(self) -> GomOptions:
         """GOM's options of this run."""
-        return GomOptions(weighting=self.weighting, max_iter=self.max_iter)
+        return GomOptions(weighting=self.weighting, max_iter=self.max_iter, xtol=self.xtol)
 
     def with_calibration(self, **changes: object) -> TrialOptions:
         """These options with the calibration's fields ``changes`` replaced."""

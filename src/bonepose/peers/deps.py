@@ -19,9 +19,9 @@ def require(module: str) -> ModuleType:
         mod = importlib.import_module(module)
     except ImportError as e:
         raise InputError(
-            "config.yaml",
+            None,
             "peers",
-            f"needs {_EXTRA[module]}, which is not installed ({e}); install the extra: uv sync --extra peers",
+            f"needs {_EXTRA[module]}, which is not installed ({e}); install the extra: pip install 'bonepose[peers]'",
         ) from None
     if module == "opensim":  # no opensim.log in the working directory, and only its warnings
         mod.Logger.removeFileSink()

@@ -138,8 +138,8 @@ def opensim_ik_w(
     _, w, _ = gom.start(model, markers, options)
     if not np.allclose(w, w[:1]):
         raise InputError(
-            "config",
-            "gom.weighting",
+            None,
+            "GomOptions.weighting",
             "opensim_ik_w takes one weight per marker over the trial, so it needs GOM's trial_mean or equal weighting",
         )
     return _opensim(model, markers, time_s, w[0], OPENSIM_MATCHED_ACCURACY, "opensim_ik_w", options)

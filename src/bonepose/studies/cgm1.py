@@ -45,12 +45,12 @@ from bonepose.cgm1.model import (
     progression_frame,
 )
 from bonepose.exceptions import InputError
-from bonepose.experiment.settings import SimulationSettings
+from bonepose.experiment.settings import SimulationSettings, TruthSettings
 from bonepose.experiment.simulation import simulate_trials
-from bonepose.experiment.truth import Cycle, Truth
+from bonepose.experiment.truth import Truth
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods.gom import GomOptions
-from bonepose.model import Model
+from bonepose.model import SIDE_SUFFIX, Model
 
 Array = NDArray[np.float64]
 
@@ -85,7 +85,7 @@ class StudySubject:
 
 
 def study_subject(
-    *, static: Path, trial: Path, markers: Path, vsk: Path, cycle: Cycle, gom_options: GomOptions = GomOptions()
+    *, static: Path, trial: Path, markers: Path, vsk: Path, cycle: TruthSettings, gom_options: GomOptions = GomOptions()
 ) -> StudySubject:
     """Calibrate CGM1 on ``static`` with ``vsk``, and take the truth from GOM on ``trial`` over ``cycle`` (low-passed and resampled)."""
     from bonepose.experiment.truth import smoothed_cycle
@@ -121,7 +121,7 @@ def _scores(
         rms = np.sqrt(np.mean((a - truth_ang[k]) ** 2, axis=0))
         rows += [("angle_rms_deg", k[1:], side, c, float(v)) for c, v in zip(COMPONENTS, rms, strict=True)]
     for side in SIDES:
-        sfx = "_r" if side == "right" else "_l"
+        sfx = SIDE_SUFFIX[side]
         for c in ("HJC", "KJC", "AJC"):
             d = np.linalg.norm(est.centres[c + sfx] - truth_segs.centres[c + sfx], axis=1)
             rows.append(("joint_centre_error_cm", c, side, "distance", float(100.0 * d.mean())))

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.angles import COMPONENTS
-from bonepose.model import CENTRE_LABELS, Model, Poses
+from bonepose.model import CENTRE_LABELS, SIDE_PREFIX, Model, Poses
 
 __all__ = [
     "rows_for_angles",
@@ -142,7 +142,7 @@ def opensim_joint_centres(csv_path: str | Path, side: str) -> tuple[NDArray, dic
 
 def pig_reference(points: dict[str, NDArray], side: str) -> dict[tuple[str, str], NDArray]:
     """{(joint, component): (N,) deg} from Plug-in Gait's angle points; an all-zero frame is a gap."""
-    p = "R" if side == "right" else "L"
+    p = SIDE_PREFIX[side]
     out = {}
     for joint, name in (("hip", f"{p}HipAngles"), ("knee", f"{p}KneeAngles")):
         a = _zero_frames_as_gaps(points[name])
@@ -201,7 +201,7 @@ def pig_joint_centres(c3d: str | Path, side: str) -> dict[str, NDArray]:
     """Plug-in Gait's hip and knee centres (N, 3) in m, in bonepose's lab axes (Y up), from the femur's bone points."""
     from bonepose.io.c3d import read_c3d
 
-    p = "R" if side == "right" else "L"
+    p = SIDE_PREFIX[side]
     t = read_c3d(c3d, labels=[f"{p}FEP", f"{p}FEO"])
     return {"HJC": t.positions[:, 0], "KJC": t.positions[:, 1]}
 

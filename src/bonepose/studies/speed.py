@@ -19,7 +19,7 @@ from bonepose.model import Model
 
 __all__ = ["speed_table"]
 
-log = logging.getLogger("bonepose")
+log = logging.getLogger(__name__)
 
 
 def speed_table(

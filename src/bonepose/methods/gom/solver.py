@@ -87,7 +87,7 @@ def _announce_compile() -> None:
     import logging
 
     if not kernel_cached():
-        logging.getLogger("bonepose").info(
+        logging.getLogger(__name__).info(
             "compiling the solver (once, about %d s; later runs use the cache)", COMPILE_SECONDS
         )
 

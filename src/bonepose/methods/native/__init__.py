@@ -69,7 +69,7 @@ ABI_VERSION = 2
 #: About how long the build takes (s), for the message that announces it.
 BUILD_SECONDS = 4
 
-_log = logging.getLogger("bonepose")
+_log = logging.getLogger(__name__)
 _lib: ctypes.CDLL | None = None
 _tried = False
 
