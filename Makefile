@@ -14,7 +14,7 @@ export UV_PROJECT_ENVIRONMENT := $(VENV)
 # text files and subprocess output are UTF-8 whatever the machine's locale (CI may have none)
 export PYTHONUTF8 := 1
 
-.PHONY: env browser-env slurm-env reproduce cohort docs lint test test-fast bench bench-cohort view view-web gallery baselines clean lock
+.PHONY: env browser-env slurm-env reproduce cohort docs lint test test-fast coverage bench bench-cohort view view-web gallery baselines clean lock
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
@@ -42,7 +42,7 @@ cohort: env
 	$(VENV)/bin/snakemake --configfile config/cohort.yaml --cores $(CORES)
 	$(VENV)/bin/snakemake --configfile config/cohort.yaml --report results/cohort/report.html
 
-## The documentation site (docs/mkdocs.yml), offline and --strict: results/site/. The tests build it too (tests/test_docs.py).
+## The documentation site (docs/mkdocs.yml), offline and --strict: results/site/. The tests build it too (tests/system/test_docs.py).
 docs: env
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build -f docs/mkdocs.yml --strict
 
@@ -77,13 +77,20 @@ lint: env
 	  echo "$$out" | grep -q "Congratulations, your workflow is in a good condition" || { echo "$$out"; exit 1; }; \
 	  [ $$status -eq 0 ] || { echo "$$out"; exit $$status; }; echo "snakemake --lint (the cohort workflow): no findings"
 
-## Run the whole test suite (slow, browser and SLURM groups included), after the lint.
+## Run the whole test suite (slow, browser and SLURM groups included), after the lint: the fast tiers on both cores
+## with their line coverage of src/bonepose (a floor of 85%, pyproject's [tool.coverage]), then the slow group.
 test: env browser-env slurm-env lint
-	$(VENV)/bin/python -m pytest
+	$(VENV)/bin/python -m pytest -m "not slow" -n 2 --cov=bonepose --cov-report=term
+	$(VENV)/bin/python -m pytest -m slow
 
-## The fast tests only, for the edit loop.
+## The whole suite's coverage, the slow group's subprocesses included (about 8 minutes; `make test` floors the fast tiers').
+coverage: env
+	$(VENV)/bin/python -m pytest --cov=bonepose --cov-report=term
+
+## The unit tier only, for the edit loop (about 30 s on 2 cores): the library's tests, without the slow group and
+## without tests/system (the command line, the docs, the wheel) and tests/workflow (Snakemake runs).
 test-fast: env
-	$(VENV)/bin/python -m pytest -m "not slow"
+	$(VENV)/bin/python -m pytest -m "not slow" -n 2 --ignore=tests/system --ignore=tests/workflow
 
 ## Benchmarks (never part of the tests): results/bench/*.csv, scaling.png, summary.csv
 bench: env

@@ -4,7 +4,7 @@ Each table sits between ``<!-- table:NAME -->`` and ``<!-- /table:NAME -->``.
 The README holds the headline tables (:data:`README_TABLES`), written into it:
 ``python docs/readme_tables.py`` rewrites them from ``tests/baselines/tables``;
 ``--check`` exits 1 when the README differs (the fast test
-``tests/test_readme.py`` runs the check). The site's pages (``docs/pages``)
+``tests/system/test_readme.py`` runs the check). The site's pages (``docs/pages``)
 hold empty blocks, which ``docs/hooks.py`` fills when the site is built.
 
 Usage: python docs/readme_tables.py [--check] [--baselines DIR] [--readme FILE]

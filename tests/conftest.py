@@ -14,14 +14,28 @@ ROOT = Path(__file__).resolve().parents[1]
 RESOURCES = ROOT / "resources"
 
 
-def load_config(path: Path = ROOT / "config.yaml") -> dict:
-    """A workflow config, validated and with the schema's defaults filled, as the workflow reads it."""
-    from snakemake.utils import validate
+def _with_defaults(value: object, schema: dict) -> object:
+    """``value`` with every default of the JSON schema ``schema`` filled in where it is absent (objects, recursively)."""
+    if not isinstance(value, dict):
+        return value
+    for key, sub in schema.get("properties", {}).items():
+        if key not in value and "default" in sub:
+            value[key] = sub["default"]
+        if key in value:
+            value[key] = _with_defaults(value[key], sub)
+    return value
 
+
+def load_config(path: Path = ROOT / "config.yaml") -> dict:
+    """The workflow's config with the schema's defaults filled, as the workflow reads it; read with PyYAML alone, so
+    that the library's fixtures need no Snakemake (the workflow tests validate it with Snakemake's own check)."""
     with open(path, encoding="utf-8") as f:
         cfg = yaml.safe_load(f)
-    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
-    return cfg
+    with open(ROOT / "workflow" / "schemas" / "config.schema.yaml", encoding="utf-8") as f:
+        schema = yaml.safe_load(f)
+    out = _with_defaults(cfg, schema)
+    assert isinstance(out, dict)
+    return out
 
 
 def simulation_settings(cfg: dict) -> SimulationSettings:
@@ -95,18 +109,16 @@ def small_run_dir(tmp_path_factory):
     return d
 
 
-#: Lines a test wants in CI's log whatever pytest captures (e.g. the SLURM run's sbatch submissions).
-SUMMARY: list[str] = []
-
-
 def pytest_terminal_summary(terminalreporter) -> None:
+    from helpers import SUMMARY
+
     if SUMMARY:
         terminalreporter.section("bonepose summary")
         for line in SUMMARY:
             terminalreporter.write_line(line)
 
 
-#: The SLURM run started in the background (tests/test_slurm.py), if a slurm test was collected.
+#: The SLURM run started in the background (tests/workflow/test_slurm.py), if a slurm test was collected.
 _SLURM: dict = {}
 
 
@@ -116,7 +128,7 @@ def pytest_collection_finish(session) -> None:
         return
     import tempfile
 
-    from test_slurm import start_background
+    from slurm_helpers import start_background
 
     root = Path(tempfile.mkdtemp(prefix="bonepose-slurm-"))
     try:

@@ -20,6 +20,9 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 
+#: Lines a test wants in CI's log whatever pytest captures (e.g. the SLURM run's sbatch submissions); conftest prints them.
+SUMMARY: list[str] = []
+
 #: The shipped trials and maps the tests read.
 RESOURCES = ROOT / "resources"
 S01 = RESOURCES / "opensim_subject01"
@@ -132,7 +135,7 @@ def small_config(workdir: Path, trials: int = 4) -> dict:
         cfg["seed_study"]["seeds"] = [cfg["seed"], 1, 2]
         cfg["centre_study"].update(trials=3, artefact_models=["sinusoid"], offsets_m=[0.02], score_scales=[0.0, 1.0])
         cfg["cgm1_study"]["enabled"] = (
-            False  # the default run and tests/test_cgm1_gom.py cover it; one sbatch job less on SLURM
+            False  # the default run and tests/cgm1/test_gom.py cover it; one sbatch job less on SLURM
         )
         cfg["fidelity"].update(
             trials=6, sample=3, markers=[4, 8], spreads=[1.0]
@@ -159,7 +162,7 @@ def run_cli(*args: str) -> CliResult:
     """``bonepose ARGS`` in this process (its exit status and what it printed), so the test pays no start-up.
 
     Without side jobs (:mod:`bonepose.lab.sidejob`): pytest's process runs threads (rerun's among them) that a fork
-    should not copy. tests/test_sidejob.py runs the command line as a process of its own, with them.
+    should not copy. tests/lab/test_sidejob.py runs the command line as a process of its own, with them.
     """
     from bonepose.cli import main
 

@@ -11,14 +11,17 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shlex
+import shutil
 import signal
 import socket
 import subprocess
+import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
-from helpers import free_port
+from helpers import SNAKEMAKE, free_port, scratch_copy, small_config, write_config
 
 DAEMONS = ("/usr/sbin/slurmctld", "/usr/sbin/slurmd", "/usr/sbin/munged")
 
@@ -123,3 +126,77 @@ def cluster(d: Path) -> Iterator[dict[str, str]]:
         conf.unlink(missing_ok=True)
         if had_conf:
             backup.replace(conf)
+
+
+#: The cohort the SLURM run reconstructs after the paper: one synthetic subject of two trials (its group job, then the
+#: cohort's tables: each sbatch round trip costs about a minute on the one-node test cluster).
+COHORT_EXAMPLE = ["--subjects", "1", "--trials", "2", "--no-real"]
+PAPER_RC, COHORT_RC = "@@paper-exit=", "@@cohort-exit="
+
+
+def exit_status(out: str, marker: str) -> int:
+    return int(out.split(marker, 1)[1].split()[0]) if marker in out else -1
+
+
+def reduced(d):
+    """The small config without the seed and centre studies and the fidelity grid: fewer sbatch submissions, the same checks of the cluster path."""
+    small_config(d)
+
+    def edit(cfg):
+        cfg["seed_study"]["enabled"] = False
+        cfg["centre_study"]["enabled"] = False
+        cfg["fidelity"]["enabled"] = False
+
+    write_config(d, edit)
+    return d
+
+
+class _Background:
+    """The SLURM run, started when collection ends (``pytest_collection_finish`` in conftest) so that its sbatch round trips
+    overlap the rest of the suite; :meth:`wait` gives its output and wall time."""
+
+    def __init__(self, root):
+        self.stack = contextlib.ExitStack()
+        self.stack.callback(shutil.rmtree, root, True)
+        self.remote = reduced(scratch_copy(root / "slurm"))
+        env = self.stack.enter_context(cluster(root / "cluster"))
+        self.t0 = time.perf_counter()
+        cmd = [
+            str(SNAKEMAKE),
+            "--workflow-profile",
+            "profiles/slurm",
+            "--slurm-no-account",
+            "--slurm-init-seconds-before-status-checks",
+            "4",
+            "--resources",
+            "cpus_per_task=2",
+        ]
+        # then the cohort workflow on a small example (COHORT_EXAMPLE), on the same cluster: a subject's jobs in one submission
+        example = [sys.executable, "-m", "bonepose.cohort.example", "results/cohort_example", *COHORT_EXAMPLE]
+        script = f"{shlex.join(cmd)}; echo {PAPER_RC}$?; {shlex.join(example)} && {shlex.join([*cmd, '--configfile', 'config/cohort.yaml'])}; echo {COHORT_RC}$?"
+        self.proc = subprocess.Popen(
+            ["bash", "-c", script],
+            cwd=self.remote,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        self.stack.callback(self._kill)
+
+    def _kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+    def wait(self, timeout: float = 1200) -> tuple[int, str, float]:
+        out, _ = self.proc.communicate(timeout=timeout)
+        return self.proc.returncode, out, time.perf_counter() - self.t0
+
+    def close(self):
+        self.stack.close()
+
+
+def start_background(root):
+    """Start the SLURM run in the background (conftest calls it when a slurm test is collected and SLURM is here); None without SLURM."""
+    return None if slurm_missing() else _Background(root)

@@ -1,7 +1,7 @@
 # Real trials: GOM on both legs, beside OpenSim IK (subject01) and Plug-in Gait (Vicon C3D).
 # Each writes what `bonepose reconstruct` writes, and its comparison table and figure.
 RD = config["realdata"]
-# What `bonepose reconstruct` writes (bonepose.lab.pipeline.OUTPUTS; tests/test_gait_trial.py keeps them equal):
+# What `bonepose reconstruct` writes (bonepose.lab.pipeline.OUTPUTS; tests/gait/test_trial.py keeps them equal):
 # the files the rules below name one by one, the gait tables, and the report figure, which only the
 # gait stage draws (report=False elsewhere: it is most of a short trial's run time).
 GAIT_FILES = ["markers_quality.csv", "events.csv", "cycles.csv", "cycles_mean.csv", "spatiotemporal.csv"]

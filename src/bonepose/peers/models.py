@@ -6,7 +6,7 @@ the joint centre and aligned with the parent's at zero; the root is a free
 joint whose translation is the root origin in the lab. With that, our
 :class:`~bonepose.model.Coordinates` map one to one onto the peers'
 generalised coordinates, and every marker sits at its bonepose local
-position. ``tests/test_peers.py`` pins that forward kinematics agree to
+position. ``tests/peers/test_solvers.py`` pins that forward kinematics agree to
 1e-9 m.
 
 Coordinate layouts (per frame, rad and m):

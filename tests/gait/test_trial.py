@@ -105,6 +105,7 @@ def test_the_recording_holds_the_clinical_angles(s01):
     )
 
 
+@pytest.mark.slow  # a compile (or a whole CLI run on a long trial): the slow tier
 def test_the_vicon_stairs_warn_that_zenis_heel_strikes_are_not_the_plates(tmp_path):
     """Stair descent lands on the forefoot: the C3D's plates see the contacts 13 frames from Zeni's heel strikes, and the run says so."""
     r = run_cli(*PIG_ARGS, "--out", str(tmp_path / "out"))

@@ -13,7 +13,7 @@ import pytest
 from bonepose.exceptions import InputError
 from bonepose.lab.sidejob import SideJob, side_jobs_enabled
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 MAPS = ROOT / "src" / "bonepose" / "data" / "markermaps"
 RES = ROOT / "resources" / "opensim_subject01"
 BONEPOSE = str(Path(sys.executable).with_name("bonepose"))

@@ -15,7 +15,7 @@ from bonepose.methods.gom import GomOptions, kernel
 from bonepose.methods.gom.solver import kernel_arguments
 from bonepose.model import HingeJoint
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 RES = ROOT / "resources" / "opensim_subject01"
 
 pytestmark = pytest.mark.skipif(
@@ -137,6 +137,7 @@ def _python(code: str, **env: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow  # a compile (or a whole CLI run on a long trial): the slow tier
 def test_a_first_use_builds_the_library_once_and_says_so(tmp_path):
     """An empty cache: the first process builds the library (saying so on the log), leaves one file and no partial one;
     the next loads it silently. Two processes racing on an empty cache both get a working library."""
