@@ -162,3 +162,24 @@ def test_no_function_of_the_pipelines_is_longer_than_the_limit():
                     if lines > MAX_PIPELINE_FUNCTION_LINES:
                         long.append(f"{path.relative_to(ROOT)}:{node.lineno}: {node.name} has {lines} lines")
     assert not long, "\n".join(long)
+
+
+def test_every_import_inside_a_function_says_why():
+    """Imports sit at the top of a module; one inside a function (a heavy optional library, a compiled kernel, the
+    pipeline after the side jobs fork) carries its reason on its line, or above its block of imports."""
+    silent = []
+    for path in sorted(SRC.rglob("*.py")):
+        lines = path.read_text(encoding="utf-8").splitlines()
+        for node in ast.walk(ast.parse("\n".join(lines))):
+            if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            for st in ast.walk(node):
+                if isinstance(st, (ast.Import, ast.ImportFrom)):
+                    here = lines[st.lineno - 1 : (st.end_lineno or st.lineno)]
+                    k = st.lineno - 2
+                    while k >= 0 and lines[k].strip().startswith(("from ", "import ")):
+                        k -= 1  # up over the block of imports this one belongs to
+                    above = lines[k].strip() if k >= 0 else ""
+                    if not any("#" in ln for ln in here) and not above.startswith("#"):
+                        silent.append(f"{path.relative_to(ROOT)}:{st.lineno}")
+    assert not silent, "imports inside functions without a reason: " + ", ".join(silent)

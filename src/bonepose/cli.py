@@ -282,6 +282,7 @@ def _hip(a: argparse.Namespace) -> HipCentre:
 
 
 def reconstruct_command(a: argparse.Namespace) -> None:
+    # the pipeline after the parser: --help and usage errors stay instant
     from bonepose.lab.options import CalibrationOptions, OutputOptions, TrialInputs, TrialOptions
     from bonepose.lab.pipeline import reconstruct_files
 

@@ -27,6 +27,7 @@ from typing import Literal, Protocol, get_args
 import numpy as np
 from numpy.typing import NDArray
 
+from bonepose._shared.atomic import atomic_write_text
 from bonepose.so3 import compose, exp_so3, rotate
 
 Array = NDArray[np.float64]
@@ -536,7 +537,6 @@ class Model:
         return cls(segments=tuple(segs), points=pts, meta=d.get("meta", {}))
 
     def save(self, path: str | Path) -> None:
-        from bonepose._shared.atomic import atomic_write_text
 
         atomic_write_text(path, json.dumps(self.to_dict(), indent=2, sort_keys=False) + "\n")
 

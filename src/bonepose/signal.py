@@ -54,7 +54,7 @@ def true_runs(ok: NDArray[np.bool_]) -> list[tuple[int, int]]:
 
 def fill_gaps(positions: Array, max_frames: int) -> tuple[Array, NDArray[np.bool_]]:
     """Fill every interior gap of at most ``max_frames`` frames (see the module): the filled positions, and the mask (N, M) of filled samples."""
-    from scipy.interpolate import CubicSpline
+    from scipy.interpolate import CubicSpline  # scipy's submodule on first use: start-up does not pay for it
 
     out = np.array(positions, dtype=float)
     filled = np.zeros(out.shape[:2], dtype=bool)
@@ -93,7 +93,7 @@ def check_filter(cutoff_hz: float, rate_hz: float, source: str | Path | None = N
 def lowpass(x: Array, rate_hz: float, cutoff_hz: float, order: int = FILTER_ORDER) -> Array:
     """The zero-lag Butterworth low-pass (order ``order``, forward and backward) of ``x`` (N, ...) along time, at
     ``cutoff_hz`` for samples at ``rate_hz``; every sample must be finite (:func:`lowpass_markers` takes gaps)."""
-    from scipy.signal import butter, sosfiltfilt
+    from scipy.signal import butter, sosfiltfilt  # scipy's submodule on first use: start-up does not pay for it
 
     if not (np.isfinite(cutoff_hz) and 0 < cutoff_hz < rate_hz / 2):
         raise InputError(
@@ -105,7 +105,7 @@ def lowpass(x: Array, rate_hz: float, cutoff_hz: float, order: int = FILTER_ORDE
 
 def lowpass_markers(positions: Array, rate_hz: float, cutoff_hz: float, order: int = FILTER_ORDER) -> tuple[Array, int]:
     """The low-passed positions (see the module), and how many present samples were in runs too short to filter."""
-    from scipy.signal import butter, sosfiltfilt
+    from scipy.signal import butter, sosfiltfilt  # scipy's submodule on first use: start-up does not pay for it
 
     check_filter(cutoff_hz, rate_hz)
     sos = butter(order, cutoff_hz, btype="low", fs=rate_hz, output="sos")

@@ -24,6 +24,7 @@ from collections.abc import Iterator
 from functools import cache
 from pathlib import Path
 
+from bonepose._shared.atomic import atomic_write_text
 from bonepose._shared.cachedir import cache_dir
 from bonepose._shared.lazy import stub_names
 
@@ -75,7 +76,6 @@ def _keep() -> None:
     """Add the imports found in this process to the file, atomically; a cache that cannot be written is skipped."""
     if not _fresh:
         return
-    from bonepose._shared.atomic import atomic_write_text
 
     merged = {**{k: v for k, v in _kept().items() if k not in _fresh}, **_fresh}
     merged = dict(list(merged.items())[-CACHE_ENTRIES:])

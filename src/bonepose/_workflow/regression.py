@@ -35,6 +35,7 @@ from typing import Any
 
 from bonepose._shared.atomic import atomic_write_text
 from bonepose.io.tables import read_csv
+from bonepose.viz.recording import read_recording
 
 __all__ = [
     "Difference",
@@ -160,7 +161,7 @@ def compare_figures(
     names: Iterable[str] = FIGURES,
 ) -> list[Difference]:
     """Compare PNG figures; on a mismatch, copy the new image and the diff into ``diff_dir``."""
-    from matplotlib.testing.compare import compare_images
+    from matplotlib.testing.compare import compare_images  # matplotlib on first use: the figure check only
 
     out: list[Difference] = []
     for name, base_p, new_p in _pairs(out, baseline_dir, results_dir, "figures", names, "png", "figure"):
@@ -191,7 +192,6 @@ def _cells(frames: Any, values: list) -> list[tuple[int | None, object]]:
 
 def recording_digest(path: Path) -> str:
     """SHA-256 of a recording's logical content (the blueprint excluded)."""
-    from bonepose.viz.recording import read_recording
 
     data = read_recording(path)
     h = hashlib.sha256()
@@ -218,7 +218,6 @@ def recording_fingerprint(path: Path) -> dict[str, dict]:
     """A recording's logical content (the blueprint excluded), by entity: ``exact`` (a SHA-256 of its
     components' names, frames and every value that is not a float, with the cells' shapes), and its floats'
     ``count``, ``nonfinite``, ``sum``, ``abs`` (sum of magnitudes), ``sq`` (sum of squares), ``min`` and ``max``."""
-    from bonepose.viz.recording import read_recording
 
     data = read_recording(path)
     out: dict[str, dict] = {}

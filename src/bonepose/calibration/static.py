@@ -31,6 +31,7 @@ from typing import cast
 import numpy as np
 from numpy.typing import NDArray
 
+from bonepose.angles import grood_suntay
 from bonepose.calibration.hip_centre import BELL_HJC, HipCentre, PelvisMeasures, hip_centre_local
 from bonepose.exceptions import InputError
 from bonepose.io.markermap import MarkerMap, SegmentMarkers
@@ -547,7 +548,6 @@ def _distance_to_segment(x: Array, a: Array, b: Array) -> float:
 
 def _standing_check(standing: dict[str, tuple[Array, Array, Array]]) -> dict:
     """The static pose's own hip and knee angles per side (deg), and a warning where they leave the standing ranges."""
-    from bonepose.angles import grood_suntay
 
     out: dict = {"angles_deg": {}, "warnings": {}}
     for side, (R_pel, R_th, R_sh) in standing.items():

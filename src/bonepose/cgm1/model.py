@@ -88,6 +88,7 @@ from bonepose.exceptions import InputError
 from bonepose.gait.progression import LAB_UP, MIN_TRAVEL_M, progression_direction
 from bonepose.io.markermap import MarkerMap
 from bonepose.io.trial import MarkerTrial
+from bonepose.io.vsk import read_vsk
 from bonepose.model import LEGS, SIDE_PREFIX, SIDE_SIGN, SIDE_SUFFIX
 from bonepose.so3 import cross, exp_so3, frame_from_axes, normalize
 
@@ -152,7 +153,6 @@ class Subject:
     @classmethod
     def from_vsk(cls, path: str | Path, marker_diameter_m: float = 0.014) -> Subject:
         """The measurements of a Plug-in Gait ``.vsk``; a missing or implausible required one is an InputError naming it."""
-        from bonepose.io.vsk import read_vsk
 
         p = read_vsk(path)
 

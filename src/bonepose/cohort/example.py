@@ -39,6 +39,18 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from bonepose.calibration.hip_centre import HipCentre
+from bonepose.calibration.static import calibrate
+from bonepose.exceptions import InputError
+from bonepose.experiment.artefacts import amplitude_limits, sinusoid
+from bonepose.experiment.settings import TruthSettings
+from bonepose.experiment.truth import smoothed_cycle
+from bonepose.io.markermap import load_markermap
+from bonepose.io.trc import read_trc, write_trc
+from bonepose.io.trial import MarkerTrial
+from bonepose.methods import gom
+from bonepose.model import Coordinates
+
 __all__ = [
     "write_example",
     "ExampleSources",
@@ -118,17 +130,6 @@ def write_example(
     ``root``'s resources. Every path in the sheets is relative to ``out``,
     so that the outputs name the same paths wherever the repository is.
     """
-    from bonepose.calibration.hip_centre import HipCentre
-    from bonepose.calibration.static import calibrate
-    from bonepose.exceptions import InputError
-    from bonepose.experiment.artefacts import amplitude_limits, sinusoid
-    from bonepose.experiment.settings import TruthSettings
-    from bonepose.experiment.truth import smoothed_cycle
-    from bonepose.io.markermap import load_markermap
-    from bonepose.io.trc import read_trc, write_trc
-    from bonepose.io.trial import MarkerTrial
-    from bonepose.methods import gom
-    from bonepose.model import Coordinates
 
     if not 0 <= subjects <= 1000 or not 1 <= trials <= 100:
         raise InputError(
@@ -217,7 +218,6 @@ def write_example(
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m bonepose.cohort.example OUT [--subjects N] [--trials M] [--no-real]``: write the example cohort."""
-    from bonepose.exceptions import InputError
 
     ap = argparse.ArgumentParser(prog="python -m bonepose.cohort.example", description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path, help="the folder to write the trials and the sheets into")

@@ -25,10 +25,15 @@ appearance), then side (right, left) and the joints' order.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
+
+from bonepose.gait.cycles import SPATIOTEMPORAL_COLUMNS
+from bonepose.io.tables import read_table
+from bonepose.lab.write import fits_poorly
 
 __all__ = [
     "subject_cycles",
@@ -75,7 +80,6 @@ def _runs(keys: list[tuple]) -> Iterator[tuple[int, int]]:
 
 def subject_cycles(trials: Sequence[tuple[str, str, Path]]) -> dict[str, list]:
     """The per-condition cycle averages (see the module) of ``trials``: (trial id, condition, its output folder) each."""
-    from bonepose.io.tables import read_table
 
     out: dict[str, list] = {
         c: []
@@ -126,8 +130,6 @@ def subject_cycles(trials: Sequence[tuple[str, str, Path]]) -> dict[str, list]:
 
 def subject_spatiotemporal(subject: str, trials: Sequence[tuple[str, str, Path]]) -> dict[str, list]:
     """A subject's spatio-temporal parameters per condition and side (see the module)."""
-    from bonepose.gait.cycles import SPATIOTEMPORAL_COLUMNS
-    from bonepose.io.tables import read_table
 
     params = [c for c in SPATIOTEMPORAL_COLUMNS[2:] if "_sd_" not in c]
     out: dict[str, list] = {c: [] for c in ("subject", "condition", "side", "trials", "cycles", *params)}
@@ -199,7 +201,6 @@ TRIAL_COLUMNS = (
 
 def trial_row(subject: str, trial: str, condition: str, file: str, summary: dict) -> tuple:
     """One row of ``trials.csv`` (:data:`TRIAL_COLUMNS`) from a trial's ``summary.json``."""
-    from bonepose.lab.write import fits_poorly
 
     poor = sum(1 for v in summary.get("markers", {}).values() if fits_poorly(v))
     warnings = len(summary.get("gait_warnings", [])) + len(summary.get("joint_centres", {}).get("warnings", []))
@@ -215,9 +216,6 @@ def cohort_tables(
 ) -> dict[str, dict[str, list]]:
     """The cohort's three tables from ``results``' subject folders: ``spatiotemporal`` and ``kinematics`` (every subject's, one after
     another) and ``trials`` (a row per trial of ``trials``: subject, trial id, condition, file; :data:`TRIAL_COLUMNS`)."""
-    import json
-
-    from bonepose.io.tables import read_table
 
     root = Path(results)
     out = {

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.model import Model
+from bonepose.so3 import exp_so3
 
 Array = NDArray[np.float64]
 
@@ -152,7 +153,6 @@ class RigidClusterArtefact:
     deform: SinusoidArtefact  # (M, 3) m
 
     def displacement(self, time_s: Array) -> Array:
-        from bonepose.so3 import exp_so3
 
         rho = self.rot.displacement(time_s)  # (N, S, 3)
         tau = self.trans.displacement(time_s)

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose._shared.atomic import atomic_write_text
+from bonepose.angles import joint_angles
 from bonepose.calibration.hip_centre import PAPER_HIP_CENTRE, HipCentre
 from bonepose.calibration.static import calibrate
 from bonepose.exceptions import InputError
@@ -25,12 +26,19 @@ from bonepose.experiment.artefacts import (
     RigidClusterArtefact,
     SinusoidArtefact,
     amplitude_limits,
+    joint_driven,
+    rigid_cluster,
     sinusoid,
     trial_generators,
 )
 from bonepose.experiment.settings import DataSettings, SimulationSettings, TruthSettings
+from bonepose.experiment.tables import trial_records
+from bonepose.experiment.truth import Truth, experimental_motion
 from bonepose.io.markermap import load_markermap
+from bonepose.io.poses import read_markers, read_poses, write_markers, write_poses
+from bonepose.io.tables import write_angles
 from bonepose.io.trc import read_trc
+from bonepose.methods import reconstruct_trials
 from bonepose.methods.checks import check_determined
 from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
@@ -78,7 +86,6 @@ def true_motion(
     model: Model, data: DataSettings, truth: TruthSettings, gom_options: GomOptions = GomOptions()
 ) -> Truth:
     """The true motion from ``data.walk``, reconstructed by GOM with ``gom_options`` (see :mod:`bonepose.experiment.truth`)."""
-    from bonepose.experiment.truth import experimental_motion
 
     walk = read_trc(data.walk)
     expected = data.walk_rate_hz
@@ -107,7 +114,6 @@ def simulate_trial(model: Model, truth: Truth, sim: SimulationSettings, index: i
     spawned ``sim.trials`` times, so each trial is rebuilt alone, byte for
     byte, whatever else runs.
     """
-    from bonepose.experiment.artefacts import joint_driven, rigid_cluster
 
     a = sim.artefact
     n_trials = int(sim.trials)
@@ -121,8 +127,6 @@ def simulate_trial(model: Model, truth: Truth, sim: SimulationSettings, index: i
     if a.model == "sinusoid":
         art = sinusoid(rng, limits, omega_max, phase_max)
     elif a.model == "joint_driven":
-        from bonepose.angles import joint_angles
-
         art = joint_driven(rng, model, limits, joint_angles(model, truth.poses))
     else:
         art = rigid_cluster(rng, model, truth.poses.R, limits, omega_max, float(a.rigid_fraction), phase_max)
@@ -142,9 +146,6 @@ def save_artefact(path: str | Path, trial: SimulatedTrial, sim: SimulationSettin
 
 def save_truth(truth: Truth, model: Model, folder: str | Path) -> None:
     """Write ``poses.parquet``, ``markers.parquet``, ``angles.csv`` and ``truth.json``."""
-    from bonepose.angles import joint_angles
-    from bonepose.io.poses import write_markers, write_poses
-    from bonepose.io.tables import write_angles
 
     folder = Path(folder)
     write_poses(folder / "poses.parquet", truth.poses, truth.time_s)
@@ -160,8 +161,6 @@ def save_truth(truth: Truth, model: Model, folder: str | Path) -> None:
 
 def load_truth(model: Model, poses: str | Path, markers: str | Path, meta: str | Path) -> Truth:
     """Read what :func:`save_truth` wrote: its ``poses.parquet``, ``markers.parquet`` and ``truth.json``."""
-    from bonepose.experiment.truth import Truth
-    from bonepose.io.poses import read_markers, read_poses
 
     p, time_s, _ = read_poses(poses)
     labels, m, _ = read_markers(markers)
@@ -185,8 +184,6 @@ def score_trials(
     Each record has the columns of :func:`bonepose.experiment.tables.trial_records`.
     Methods of the GOM family run with ``gom_options``.
     """
-    from bonepose.experiment.tables import trial_records
-    from bonepose.methods import reconstruct_trials
 
     markers = [t.markers for t in simulate_trials(model, truth, sim)]
     return [

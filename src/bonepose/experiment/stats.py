@@ -69,7 +69,7 @@ def paired_tests(values: dict[str, dict[tuple, NDArray]], reference: str = "gom"
     The family for Holm's correction is every (method, key) test here. A
     test whose differences are all zero has p = 1.
     """
-    from scipy.stats import wilcoxon
+    from scipy.stats import wilcoxon  # scipy's submodule on first use: start-up does not pay for it
 
     rows: dict[str, list] = {
         c: []

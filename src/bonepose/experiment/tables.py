@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from bonepose.angles import COMPONENTS
 from bonepose.experiment.metrics import measure_sides, summarise
+from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices
 from bonepose.methods.registry import paper_methods
 from bonepose.model import Model, Poses
 
@@ -97,7 +98,6 @@ def ensemble_tables(
     (``ci95_low``, ``ci95_high``); one set of 2,000 resamples of the
     trials, drawn from ``default_rng(ci_seed)``, serves every row.
     """
-    from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices
 
     rng = np.random.default_rng(ci_seed) if ci_seed is not None else None
     groups: dict[tuple, list[float]] = defaultdict(list)

@@ -61,7 +61,7 @@ class Truth:
 
 
 def _to_vectors(q: Coordinates, R_ref: Array) -> Array:
-    from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation  # scipy's submodule on first use: start-up does not pay for it
 
     n, S = q.rotations.shape[:2]
     rel = q.rotations.copy()
@@ -71,7 +71,7 @@ def _to_vectors(q: Coordinates, R_ref: Array) -> Array:
 
 
 def _from_vectors(model: Model, v: Array, R_ref: Array) -> Coordinates:
-    from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation  # scipy's submodule on first use: start-up does not pay for it
 
     n = v.shape[0]
     S = model.n_segments
@@ -102,8 +102,8 @@ def experimental_motion(
 
 def smoothed_cycle(model: Model, q: Coordinates, walk: MarkerTrial, cycle: TruthSettings) -> Truth:
     """Steps 2–4 of the module docstring on coordinates ``q`` of every frame of ``walk``: low-pass, the cycle resampled, forward kinematics."""
-    from scipy.interpolate import CubicSpline
-    from scipy.spatial.transform import Rotation
+    from scipy.interpolate import CubicSpline  # scipy's submodule on first use: start-up does not pay for it
+    from scipy.spatial.transform import Rotation  # scipy's submodule on first use: start-up does not pay for it
 
     cycle.check_against(walk)
     cycle_start_s, cycle_end_s, n_frames, rate_hz = cycle.cycle_start_s, cycle.cycle_end_s, cycle.frames, cycle.rate_hz

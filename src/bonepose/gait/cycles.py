@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.gait.events import GaitEvent
+from bonepose.gait.kinematics import COMPONENTS, JOINTS
 
 Array = NDArray[np.float64]
 
@@ -100,7 +101,6 @@ def cycle_tables(
     in ``cycles_mean.csv``, the SD over the side's cycles, NaN with one).
     ``cycles.csv``'s numeric columns are arrays (a long trial has thousands of cycles), its text columns lists.
     """
-    from bonepose.gait.kinematics import COMPONENTS, JOINTS
 
     pct = np.linspace(0.0, 100.0, POINTS)
     parts: list[tuple[str, str, Array, Array]] = []  # (side, joint, each row's cycle, the curves (cycles x POINTS, 3))

@@ -51,6 +51,7 @@ from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
 from bonepose.gait.peaks import find_peaks
+from bonepose.io.mot import read_mot
 from bonepose.signal import true_runs
 
 Array = NDArray[np.float64]
@@ -254,7 +255,6 @@ def force_plate_events(
 
 def read_grf_mot(path: str | Path) -> list[Plate]:
     """The plates of an OpenSim GRF ``.mot`` (Y up, N and m): one per ``<prefix>vy`` column with its ``<prefix>px``/``py``/``pz``."""
-    from bonepose.io.mot import read_mot
 
     t, cols = read_mot(path)
     plates = []
@@ -287,7 +287,7 @@ def read_c3d_plates(path: str | Path, to_lab: Array) -> list[Plate]:
     trial's ``meta["lab_to_bonepose"]``); times are on the marker trial's
     clock (its first frame at 0, where the analog samples start).
     """
-    import ezc3d
+    import ezc3d  # ezc3d on first use: only C3D files need it
 
     try:
         c = ezc3d.c3d(str(path), extract_forceplat_data=True)
@@ -309,7 +309,7 @@ def read_c3d_plates(path: str | Path, to_lab: Array) -> list[Plate]:
 def read_c3d_events(path: str | Path, rate_hz: float, n_frames: int) -> list[GaitEvent]:
     """A C3D's EVENT section as events: ``Foot Strike``/``Foot Off`` in context ``Right``/``Left`` (others, and events outside the
     trial's ``n_frames``, are left out)."""
-    import ezc3d
+    import ezc3d  # ezc3d on first use: only C3D files need it
 
     c = ezc3d.c3d(str(path))
     first_frame = int(c["header"]["points"]["first_frame"]) + 1  # ezc3d counts from 0, the file from 1

@@ -10,6 +10,7 @@ strikes and toe offs fall from them is in the summary.
 
 from __future__ import annotations
 
+import csv
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,7 +30,7 @@ from bonepose.gait.events import (
     read_grf_mot,
     zeni_events,
 )
-from bonepose.gait.kinematics import clinical_angles
+from bonepose.gait.kinematics import COMPONENTS, JOINTS, clinical_angles
 from bonepose.gait.progression import parse_direction, progression_direction
 from bonepose.io.markermap import MarkerMap
 from bonepose.io.trial import MarkerTrial
@@ -267,9 +268,6 @@ def _agreement(markers: list[GaitEvent], plates: list[GaitEvent], window: int = 
 
 def read_normative(path: Path) -> dict[str, list]:
     """A normative band (:data:`NORMATIVE_COLUMNS`, CSV); a missing column or a bad cell is an InputError naming it."""
-    import csv
-
-    from bonepose.gait.kinematics import COMPONENTS, JOINTS
 
     try:
         with open(path, encoding="utf-8", newline="") as f:

@@ -18,12 +18,15 @@ from __future__ import annotations
 import math
 import os
 import struct
+import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from bonepose._shared.atomic import atomic_path
 from bonepose.exceptions import InputError
 from bonepose.io.trc import UNIT_SCALE
 from bonepose.io.trial import MarkerTrial
@@ -231,7 +234,7 @@ READ_TIMEOUT_S = 60.0
 
 def _extract(path: Path) -> dict:
     """What bonepose needs of a C3D, read by ezc3d: point labels, units, rate, first frame, points, residuals."""
-    import ezc3d
+    import ezc3d  # ezc3d on first use: only C3D files need it
 
     c = ezc3d.c3d(str(path), extract_forceplat_data=False)
     point = c["parameters"].get("POINT", {})
@@ -255,10 +258,8 @@ def _extract(path: Path) -> dict:
 def _read_isolated(path: Path) -> dict:
     """:func:`_extract` in a forked child with a memory limit and a time limit, so that a reader crash, an
     exhausted memory or a hang on a corrupt file becomes an InputError, never a dead or stuck process."""
-    import resource
-    import signal
-    import tempfile
-    import time
+    import resource  # POSIX only, for the reader's guarded child
+    import signal  # POSIX only, for the reader's guarded child
 
     with tempfile.TemporaryDirectory(prefix="bonepose-c3d-") as tmp:
         out = Path(tmp) / "data.npz"
@@ -418,9 +419,7 @@ def write_c3d(
     holding degrees, the way Plug-in Gait stores its angle outputs, with no
     unit or axis change, and are listed in ``POINT:ANGLES``.
     """
-    import ezc3d
-
-    from bonepose._shared.atomic import atomic_path
+    import ezc3d  # ezc3d on first use: only C3D files need it
 
     c = ezc3d.c3d()
     xyz = trial.positions @ Z_UP_TO_Y_UP if vertical == "Z" else trial.positions  # inverse of the read mapping

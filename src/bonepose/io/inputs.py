@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import os
+import stat as stat_
 from pathlib import Path
 
 from bonepose.exceptions import InputError
+from bonepose.io.c3d import read_c3d
+from bonepose.io.trc import read_trc
 from bonepose.io.trial import MarkerTrial
 
 __all__ = ["MAX_TRIAL_BYTES", "MAX_TEXT_BYTES", "check_input_file", "read_trial"]
@@ -30,7 +33,6 @@ def check_input_file(path: str | Path, what: str, max_bytes: int) -> Path:
         raise InputError(p, None, "file not found") from None
     except OSError as e:
         raise InputError(p, what, f"cannot be read ({e.strerror})") from None
-    import stat as stat_
 
     if stat_.S_ISDIR(st.st_mode):
         raise InputError(p, what, "is a folder; expected a file")
@@ -54,11 +56,7 @@ def read_trial(path: str | Path, *, vertical: str | None = None) -> MarkerTrial:
     p = Path(path)
     ext = p.suffix.lower()
     if ext == ".trc":
-        from bonepose.io.trc import read_trc
-
         return read_trc(p)
     if ext == ".c3d":
-        from bonepose.io.c3d import read_c3d
-
         return read_c3d(p, vertical=vertical or "Z")
     raise InputError(p, None, f"unknown trial format {ext!r}; expected .trc or .c3d")

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 from numpy.typing import NDArray
 
 from bonepose._shared.atomic import atomic_path
@@ -77,7 +78,6 @@ _COMPONENTS = ("sagittal", "frontal", "transverse")
 
 def load_mot_map(path: str | Path) -> MotMap:
     """A mot map from YAML (see the module), or the name of one bonepose ships (``gait2354``); a bad entry is an InputError naming it."""
-    import yaml
 
     path = resolve_map(path, "mot map")
     try:

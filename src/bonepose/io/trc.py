@@ -242,7 +242,7 @@ def _parse_rows(
         if fast is not None:
             return fast
         f.seek(start)
-    import pandas as pd
+    import pandas as pd  # pandas on first use: its import costs more than a small trial
 
     time_col = np.empty(n)
     cells = np.empty((n, ncol - 2))
@@ -272,8 +272,8 @@ def _parse_rows_arrow(data: bytes, n: int, ncol: int, trailing: bool) -> tuple[n
     """:func:`_parse_rows` of a small file's data rows by pyarrow's CSV reader (already imported for the result files, where
     pandas' import costs more than a short trial's whole reconstruction); None where it would not read them all as
     numbers, for pandas' reader to read them or to say where they fail."""
-    import pyarrow as pa
-    from pyarrow import csv as pacsv
+    import pyarrow as pa  # pyarrow on first use: after the side jobs fork
+    from pyarrow import csv as pacsv  # pyarrow on first use: after the side jobs fork
 
     names = [f"c{k}" for k in range(ncol + (1 if trailing else 0))]
     try:

@@ -22,6 +22,7 @@ from typing import Literal
 
 from bonepose.calibration.hip_centre import ANKLE_AXES, DEFAULT_HIP_CENTRE, KNEE_AXES, REGRESSIONS, HipCentre
 from bonepose.exceptions import InputError
+from bonepose.gait.progression import parse_direction
 from bonepose.gait.trial import EVENT_SOURCES
 from bonepose.io.inputs import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file
 from bonepose.io.shipped import resolve_map
@@ -197,8 +198,6 @@ class TrialOptions:
             _whole("fill_gaps", self.fill_gaps, MAX_FILL_FRAMES, " of frames")
         _choice("events", self.events, EVENT_SOURCES)
         if self.progression != "auto":
-            from bonepose.gait.progression import parse_direction
-
             parse_direction(self.progression)
         if self.gom_sc_centres is not None and self.method != "gom_sc":
             raise InputError(None, "--gom-sc-centres", "used only with --method gom_sc")

@@ -28,7 +28,6 @@ from bonepose.lab.options import (
     TrialInputs,
     TrialOptions,
 )
-from bonepose.lab.run import TrialRun
 from bonepose.lab.sidejob import SideJob
 from bonepose.model import Model, sides_of
 
@@ -44,8 +43,9 @@ __all__ = [
     "MAX_CHUNK_FRAMES",
 ]
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # imported by the run itself after the side jobs fork (reconstruct_files)
     from bonepose.cgm1.pipeline import Cgm1Run
+    from bonepose.lab.run import TrialRun
 
 log = logging.getLogger(__name__)
 
@@ -97,6 +97,7 @@ def calibrate_files(
     there being no movement trial to take it from. Bad input is an
     InputError and leaves ``out`` as it was.
     """
+    # the run's modules load with the first call, as reconstruct_files' do after its fork
     from bonepose._shared.atomic import atomic_write_text
     from bonepose.lab.run import calibrate_static, joint_centres, json_safe, marker_map
 

@@ -25,17 +25,24 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.calibration.hip_centre import HipCentre
+from bonepose.calibration.static import calibrate
 from bonepose.exceptions import InputError
 from bonepose.gait.trial import GaitResult, gait_markers, gait_outputs
 from bonepose.io.inputs import read_trial
 from bonepose.io.markermap import MarkerMap, load_markermap
 from bonepose.io.trial import MarkerTrial
+from bonepose.io.vsk import joint_widths
+from bonepose.lab.calibrate import calibrate_functional
 from bonepose.lab.options import CalibrationOptions, TrialInputs, TrialOptions
 from bonepose.methods.base import Reconstruction
 from bonepose.methods.checks import check_clusters, check_determined, undetermined_segments
+from bonepose.methods.gom import reconstruct_chunked
 from bonepose.methods.quality import drop_outliers, implausible, residuals
 from bonepose.methods.registry import spec
+from bonepose.methods.run import reconstruct_trials
+from bonepose.methods.selfcal import CentrePrior, self_calibrate
 from bonepose.model import Model, sides_of
+from bonepose.signal import FILTER_ORDER, check_filter, fill_gaps, lowpass_markers
 from bonepose.so3 import finite_points
 
 __all__ = [
@@ -124,8 +131,6 @@ def marker_map(markers: Path | str, vsk: Path | None) -> MarkerMap:
     """The marker map ``markers`` (a checked file), with the ``.vsk``'s joint widths where one is given."""
     mmap = load_markermap(markers)
     if vsk:
-        from bonepose.io.vsk import joint_widths
-
         mmap = mmap.with_widths(joint_widths(vsk))
     return mmap
 
@@ -139,11 +144,8 @@ def calibrate_static(
 ) -> tuple[Model, list[str]]:
     """The model of static trial ``st``, its joint centres from ``moving`` where functional ones are wanted; and
     the centres' warnings."""
-    from bonepose.calibration.static import calibrate
 
     if options.functional_wanted:
-        from bonepose.lab.calibrate import calibrate_functional
-
         fallback = HipCentre(options.functional_fallback) if options.functional_fallback else None
         assert moving is not None  # the functional trial, or the movement trial itself
         model, _, warnings = calibrate_functional(
@@ -170,17 +172,11 @@ def _read_movement(inputs: TrialInputs, options: TrialOptions) -> tuple[MarkerTr
     filled = np.zeros(tr.positions.shape[:2], dtype=bool)
     unfiltered = 0
     if options.filter_hz is not None:
-        from bonepose.signal import check_filter
-
         check_filter(options.filter_hz, tr.rate_hz, inputs.trial)
     if options.fill_gaps is not None:
-        from bonepose.signal import fill_gaps
-
         tr.positions, filled = fill_gaps(tr.positions, options.fill_gaps)
         log.info("filled %d marker samples in gaps of at most %d frames", int(filled.sum()), options.fill_gaps)
     if options.filter_hz is not None:
-        from bonepose.signal import FILTER_ORDER, lowpass_markers
-
         tr.positions, unfiltered = lowpass_markers(tr.positions, tr.rate_hz, options.filter_hz)
         log.info(
             "low-passed the markers at %g Hz (Butterworth, order %d, forward and backward)",
@@ -247,8 +243,6 @@ def solve(model: Model, mk: NDArray[np.float64], options: TrialOptions) -> tuple
 
     def run(trials: list[NDArray[np.float64]]) -> list[Reconstruction]:
         if method == "gom":
-            from bonepose.methods.gom import reconstruct_chunked
-
             return [
                 reconstruct_chunked(
                     model,
@@ -260,11 +254,8 @@ def solve(model: Model, mk: NDArray[np.float64], options: TrialOptions) -> tuple
                 for m in trials
             ]
         if method == "gom_sc":
-            from bonepose.methods.selfcal import CentrePrior, self_calibrate
-
             prior = CentrePrior(joints=options.gom_sc_centres or CentrePrior().joints)
             return [self_calibrate(model, m, options.gom, prior)[0] for m in trials]
-        from bonepose.methods.run import reconstruct_trials
 
         return reconstruct_trials(method, model, trials, options.gom, outliers="keep")
 

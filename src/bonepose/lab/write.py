@@ -18,12 +18,13 @@ from numpy.typing import NDArray
 from bonepose._shared.atomic import atomic_write_text
 from bonepose._shared.extras import require_extra
 from bonepose.io.mot import GAIT2354, MotMap, mapped_columns, write_mot
-from bonepose.io.poses import write_markers, write_poses
-from bonepose.io.tables import write_clinical_angles, write_csv
+from bonepose.io.poses import read_model_markers, read_poses, write_markers, write_poses
+from bonepose.io.tables import read_table, write_clinical_angles, write_csv
 from bonepose.lab.run import TrialRun, json_safe, load_model
 from bonepose.lab.sidejob import SideJob
 from bonepose.methods.registry import spec
 from bonepose.model import Model
+from bonepose.viz.recording import MethodResult, record_trial
 
 __all__ = [
     "write_trial",
@@ -96,8 +97,6 @@ def submit_side_jobs(
             spatiotemporal=spatio,
         )
     if recording is not None:
-        from bonepose.viz.recording import MethodResult
-
         recording.submit(
             "bonepose.viz.recording:record_trial",
             stage / "recording.rrd",
@@ -142,11 +141,8 @@ def record_files(folder: Path, out: Path) -> None:
     flags), ``angles.csv`` and ``summary.json``'s method: the same recording,
     made in a later job.
     """
-    from bonepose.io.poses import read_model_markers, read_poses
-    from bonepose.io.tables import read_table
 
     require_extra("rerun", "the recording")
-    from bonepose.viz.recording import MethodResult, record_trial  # rerun: a second's import, for this job only
 
     folder = Path(folder)
     model = load_model(folder / "model.json")

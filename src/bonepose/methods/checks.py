@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
+from bonepose.methods.gom import Problem
 from bonepose.methods.registry import spec
 from bonepose.model import Coordinates, Model, Segment
 
@@ -47,7 +48,6 @@ def check_determined(model: Model, source: str) -> None:
     where every segment's do, nothing is left to examine. Otherwise the rank of the normal equations decides
     (:func:`undetermined_segments`), joints included.
     """
-    from bonepose.methods.checks import undetermined_segments
 
     if all(_spans_a_plane(s) for s in model.segments):
         return
@@ -71,7 +71,6 @@ SHARE_TOL = 1e-3
 
 def undetermined_segments(model: Model, present: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """(N, S) True where segment s's pose in frame n is not determined by the markers ``present`` (N, M) there."""
-    from bonepose.methods.gom import Problem
 
     problem = Problem(model)
     S = model.n_segments

@@ -12,6 +12,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.methods.base import Reconstruction
+from bonepose.methods.gom.options import GomOptions
+from bonepose.methods.quality import drop_outliers
 from bonepose.methods.registry import spec
 from bonepose.model import Model
 
@@ -22,8 +24,6 @@ Outliers = Literal["drop", "keep"] | None
 
 
 def _options(name: str, options: Any, kwargs: dict[str, Any]) -> Any:
-    from bonepose.methods.gom import GomOptions
-
     s = spec(name)
     if s.run is None:
         raise ValueError(f"{name} is a peer: run it with bonepose.peers.reconstruct_peer")
@@ -93,7 +93,6 @@ def reconstruct_trials(
     # the modules the registry's callables live in, named here so that the
     # workflow's code hash (bonepose._workflow.codehash) follows them
     from bonepose.methods import batched, gom, irls, selfcal, smoother  # noqa: F401
-    from bonepose.methods.quality import drop_outliers
 
     opts = _options(method, options, kwargs)
     s = spec(method)

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 from bonepose.methods import gom
 from bonepose.methods.base import Reconstruction
 from bonepose.model import Coordinates, HingeJoint, Model
-from bonepose.so3 import finite_points
+from bonepose.so3 import finite_points, skew
 
 Array = NDArray[np.float64]
 
@@ -68,7 +68,6 @@ def _second_difference_band(n: int) -> Array:
 
 def _inv_left_jacobian(phi: Array) -> Array:
     """(N, 3, 3) inverse left Jacobian of SO(3) at rotation vectors ``phi`` (N, 3)."""
-    from bonepose.so3 import skew
 
     th = np.linalg.norm(phi, axis=-1)
     K = skew(phi)
@@ -80,7 +79,7 @@ def _inv_left_jacobian(phi: Array) -> Array:
 
 def chart_jacobian(model: Model, q: Coordinates) -> Array:
     """(N, D, P) derivative of :func:`chart`'s coordinates in the solver's increments."""
-    from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation  # scipy's submodule on first use: start-up does not pay for it
 
     cols = gom.Problem(model).cols
     P = cols[-1].stop
@@ -100,8 +99,8 @@ def chart_jacobian(model: Model, q: Coordinates) -> Array:
 
 def regularised_step(Hs: Array, J: Array, z: Array, winv: Array, lam: float) -> Array:
     """The increments δ (N, P) minimising Σ δᵀ Hs δ + λ Σ_d winv_d |Δ²(z + J δ)_d|²: one sparse banded solve."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.linalg import spsolve
+    from scipy.sparse import coo_matrix  # scipy's submodule on first use: start-up does not pay for it
+    from scipy.sparse.linalg import spsolve  # scipy's submodule on first use: start-up does not pay for it
 
     n, P, _ = Hs.shape
     band = _second_difference_band(n)  # DᵀD: band[2] diagonal, band[1] first, band[0] second off-diagonal
@@ -140,7 +139,7 @@ def _band_matvec(band: Array, x: Array) -> Array:
 
 def chart(model: Model, q: Coordinates) -> Array:
     """Generalised coordinates as (N, D) numbers: root position, then rotation vectors (hinges: the angle)."""
-    from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation  # scipy's submodule on first use: start-up does not pay for it
 
     cols = [q.root_position]
     for i, s in enumerate(model.segments):

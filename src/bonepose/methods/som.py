@@ -43,13 +43,13 @@ def reconstruct(model: Model, markers: NDArray[np.float64]) -> Reconstruction:
 
 def _compiled_fits(backend: str) -> Callable[..., Any] | None:
     """The compiled QCP that ``backend`` asks for ("auto": C, else Numba), or None (the SVD serves)."""
-    from bonepose.methods import native
+    from bonepose.methods import native  # the compiled kernels on first use: Numba's import costs a second
 
     which = native.compiled_backend(backend, strict=False)
     if which == "c":
         return native.segment_fits
     if which == "numba":
-        from bonepose.methods import som_kernel
+        from bonepose.methods import som_kernel  # the compiled kernels on first use: Numba's import costs a second
 
         return som_kernel.segment_fits
     return None

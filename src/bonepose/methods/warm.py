@@ -25,9 +25,15 @@ __all__ = ["warm", "main"]
 
 def warm() -> float:
     """Build or compile (or load from the caches) the kernels of GOM and of its start, C's and Numba's; return the seconds it took."""
-    from bonepose.methods import gom, native
-    from bonepose.methods.gom import kernel
-    from bonepose.model import BallJoint, FreeJoint, Model, Poses, Segment
+    from bonepose.methods import gom, native  # the compiled kernels on first use: Numba's import costs a second
+    from bonepose.methods.gom import kernel  # the compiled kernels on first use: Numba's import costs a second
+    from bonepose.model import (  # the compiled kernels on first use: Numba's import costs a second
+        BallJoint,
+        FreeJoint,
+        Model,
+        Poses,
+        Segment,
+    )
 
     t0 = time.perf_counter()
     backends = [b for b, ok in (("c", native.available()), ("numba", kernel.compiled())) if ok]
@@ -68,8 +74,10 @@ def warm() -> float:
 
 
 def main() -> int:
-    from bonepose.methods import native
-    from bonepose.methods.gom.solver import kernel_available
+    from bonepose.methods import native  # the compiled kernels on first use: Numba's import costs a second
+    from bonepose.methods.gom.solver import (
+        kernel_available,  # the compiled kernels on first use: Numba's import costs a second
+    )
 
     t0 = time.perf_counter()  # the C library is built by the first question about it, below
     if not kernel_available():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 from types import ModuleType
 
 from bonepose.exceptions import InputError
@@ -13,7 +14,6 @@ _EXTRA = {"opensim": "opensim==4.6", "biorbd": "biorbd==1.12.4"}
 
 def require(module: str) -> ModuleType:
     """Import a peer's package, or fail with one line that says how to get it."""
-    import importlib
 
     try:
         mod = importlib.import_module(module)

@@ -25,7 +25,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose._shared.atomic import atomic_path, atomic_write_text
+from bonepose.exceptions import InputError
 from bonepose.model import Coordinates, Model
+from bonepose.peers.deps import require
 
 Array = NDArray[np.float64]
 
@@ -48,7 +50,6 @@ _INERTIA_KG_M2 = 0.01
 
 def check_supported(model: Model) -> None:
     """The peers take a free root and ball joints; a hinge has no one-to-one map here."""
-    from bonepose.exceptions import InputError
 
     for i, s in enumerate(model.segments):
         kind = s.joint.kind
@@ -61,14 +62,14 @@ def check_supported(model: Model) -> None:
 
 
 def euler_xyz(R: Array) -> Array:
-    from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation  # scipy's submodule on first use: start-up does not pay for it
 
     shape = R.shape[:-2]
     return Rotation.from_matrix(R.reshape(-1, 3, 3)).as_euler("XYZ").reshape(*shape, 3)
 
 
 def matrix_xyz(e: Array) -> Array:
-    from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation  # scipy's submodule on first use: start-up does not pay for it
 
     shape = e.shape[:-1]
     return Rotation.from_euler("XYZ", e.reshape(-1, 3)).as_matrix().reshape(*shape, 3, 3)
@@ -112,7 +113,6 @@ def opensim_coordinate_names(model: Model) -> list[str]:
 
 def build_osim(model: Model) -> Any:
     """An ``opensim.Model`` with our segments, ball joints and markers (needs the peers extra)."""
-    from bonepose.peers.deps import require
 
     osim = require("opensim")
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import locale
 import tempfile
 import time
 from collections.abc import Callable
@@ -35,6 +36,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
+from bonepose.io.trc import write_trc
+from bonepose.io.trial import MarkerTrial
 from bonepose.methods import gom
 from bonepose.methods.base import Reconstruction
 from bonepose.model import Model
@@ -89,8 +92,6 @@ def _opensim(
     options: gom.GomOptions,
 ) -> Reconstruction:
     osim = require("opensim")
-    from bonepose.io.trc import write_trc
-    from bonepose.io.trial import MarkerTrial
 
     om = models.build_osim(model)
     labels = model.marker_labels
@@ -149,7 +150,6 @@ def _biorbd_model(model: Model, tmp: str) -> Any:
     biorbd = require("biorbd")
     path = Path(tmp) / "model.bioMod"
     models.write_biomod(model, path)
-    import locale
 
     saved = locale.setlocale(locale.LC_ALL)
     try:

@@ -31,15 +31,17 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
+from bonepose.calibration.functional import functional_centres
 from bonepose.calibration.hip_centre import HARRINGTON_SD_M
 from bonepose.calibration.static import recalibrate, static_frames
 from bonepose.experiment.settings import SimulationSettings
 from bonepose.experiment.simulation import simulate_trials
+from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices, paired_tests
 from bonepose.experiment.tables import trial_records
 from bonepose.experiment.truth import Truth
 from bonepose.methods import reconstruct, reconstruct_trials
@@ -112,7 +114,6 @@ def displaced(model: Model, offset_m: Array) -> Model:
 
 def score_model(model: Model, markers: Array) -> Model:
     """``model`` with the hip centres SCoRE finds in this trial's SOM poses (whether or not they are determined)."""
-    from bonepose.calibration.functional import functional_centres
 
     som = reconstruct("som", model, markers)
     fits = functional_centres(model, som.poses, hips=True)
@@ -214,7 +215,6 @@ def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
 
     One set of resamples of the trials, from ``default_rng(ci_seed)``, serves every row.
     """
-    from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices
 
     rng = np.random.default_rng(ci_seed)
     by, order = _groups(records)
@@ -261,7 +261,6 @@ def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
 
 def tests_table(records: dict[str, list]) -> dict[str, list]:
     """Per condition, the Wilcoxon signed-rank test of every method against GOM, trial by trial, Holm-corrected over the condition's tests."""
-    from bonepose.experiment.stats import paired_tests
 
     by, order = _groups(records)
     cols: dict[str, list] = defaultdict(list)
@@ -288,10 +287,6 @@ def score_sweep(
     :mod:`bonepose.calibration.functional`) and the trials whose fit counts as
     determined. Scale 0 is the artefact-free check (the error is then 0).
     """
-    from dataclasses import replace
-
-    from bonepose.calibration.functional import functional_centres
-    from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices
 
     rng = np.random.default_rng(ci_seed)
     cols: dict[str, list] = {

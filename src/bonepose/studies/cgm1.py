@@ -47,7 +47,10 @@ from bonepose.cgm1.model import (
 from bonepose.exceptions import InputError
 from bonepose.experiment.settings import SimulationSettings, TruthSettings
 from bonepose.experiment.simulation import simulate_trials
-from bonepose.experiment.truth import Truth
+from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices, paired_tests
+from bonepose.experiment.truth import Truth, smoothed_cycle
+from bonepose.io.inputs import read_trial
+from bonepose.io.markermap import load_markermap
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods.gom import GomOptions
 from bonepose.model import SIDE_SUFFIX, Model
@@ -88,9 +91,6 @@ def study_subject(
     *, static: Path, trial: Path, markers: Path, vsk: Path, cycle: TruthSettings, gom_options: GomOptions = GomOptions()
 ) -> StudySubject:
     """Calibrate CGM1 on ``static`` with ``vsk``, and take the truth from GOM on ``trial`` over ``cycle`` (low-passed and resampled)."""
-    from bonepose.experiment.truth import smoothed_cycle
-    from bonepose.io.inputs import read_trial
-    from bonepose.io.markermap import load_markermap
 
     st = read_trial(static)
     cal = calibrate_cgm1(st, load_markermap(markers), Subject.from_vsk(vsk))
@@ -163,7 +163,6 @@ def _groups(records: dict[str, list]) -> dict[str, dict[str, dict[tuple, list[fl
 
 def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
     """Per artefact model, method and measure: the mean over trials, its 95% percentile-bootstrap interval and the SD."""
-    from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices
 
     rng = np.random.default_rng(ci_seed)
     cols: dict[str, list] = {
@@ -210,7 +209,6 @@ def tests_table(records: dict[str, list]) -> dict[str, list]:
 
     ``method_better_trials`` counts the trials where GOM's error is the smaller.
     """
-    from bonepose.experiment.stats import paired_tests
 
     cols: dict[str, list] = defaultdict(list)
     for art, methods in _groups(records).items():

@@ -56,6 +56,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.experiment.artefacts import amplitude_limits
+from bonepose.experiment.metrics import dislocation
+from bonepose.methods import reconstruct_trials
+from bonepose.methods.dm import technical_frame
+from bonepose.methods.gom import GomOptions, som_fits
 from bonepose.model import Model, Poses
 from bonepose.so3 import cross
 
@@ -223,9 +227,6 @@ def score_reading(
     frequency_multiple: float = 3.0,
 ) -> dict[tuple[str, str], Array]:
     """DM's and SOM's dislocations under ``reading`` on one trial per generator: {(method, joint): (trials, 2) m}, the mean and RMS over time (right leg)."""
-    from bonepose.experiment.metrics import dislocation
-    from bonepose.methods import reconstruct_trials
-    from bonepose.methods.gom import GomOptions, som_fits
 
     aug, measured = _measured(model, true_poses, time_s, gait_frequency_hz, limits_m, reading, rngs, frequency_multiple)
     n = time_s.shape[0]
@@ -261,7 +262,6 @@ def dm_triplets(
     dislocation_cm. The hip pairs each pelvis triplet with each thigh triplet,
     the knee each thigh triplet with each shank triplet (right leg).
     """
-    from bonepose.methods.dm import technical_frame
 
     aug, measured = _measured(model, true_poses, time_s, gait_frequency_hz, limits_m, reading, rngs, frequency_multiple)
     seg_of = aug.marker_segment

@@ -23,7 +23,10 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from bonepose.angles import COMPONENTS
+from bonepose.angles import COMPONENTS, joint_angles
+from bonepose.experiment.metrics import joint_centres
+from bonepose.io.c3d import read_c3d, read_c3d_points
+from bonepose.io.mot import read_mot
 from bonepose.model import CENTRE_LABELS, SIDE_PREFIX, Model, Poses
 
 __all__ = [
@@ -152,7 +155,6 @@ def pig_reference(points: dict[str, NDArray], side: str) -> dict[tuple[str, str]
 
 
 def _clinical_deg(model: Model, poses: Poses) -> dict[str, NDArray]:
-    from bonepose.angles import joint_angles
 
     return {k: np.degrees(v) for k, v in joint_angles(model, poses).items()}
 
@@ -171,8 +173,6 @@ def opensim_comparison(
     The curves are ``{side: {(joint, component): (t, ours, t_ref, ref)}}``
     for :func:`bonepose.viz.studies.fig_realdata_overlay`.
     """
-    from bonepose.experiment.metrics import joint_centres
-    from bonepose.io.mot import read_mot
 
     ang = _clinical_deg(model, poses)
     t_ref, mot = read_mot(ik_mot)
@@ -199,7 +199,6 @@ def opensim_comparison(
 
 def pig_joint_centres(c3d: str | Path, side: str) -> dict[str, NDArray]:
     """Plug-in Gait's hip and knee centres (N, 3) in m, in bonepose's lab axes (Y up), from the femur's bone points."""
-    from bonepose.io.c3d import read_c3d
 
     p = SIDE_PREFIX[side]
     t = read_c3d(c3d, labels=[f"{p}FEP", f"{p}FEO"])
@@ -208,8 +207,6 @@ def pig_joint_centres(c3d: str | Path, side: str) -> dict[str, NDArray]:
 
 def pig_comparison(model: Model, poses: Poses, time_s: NDArray, c3d: str | Path) -> tuple[dict[str, list], dict]:
     """A bilateral reconstruction against the Plug-in Gait angles and joint centres stored in the trial's C3D: the table and the curves."""
-    from bonepose.experiment.metrics import joint_centres
-    from bonepose.io.c3d import read_c3d_points
 
     ang = _clinical_deg(model, poses)
     centres = joint_centres(model, poses)
@@ -349,7 +346,6 @@ def cgm1_agreement(angles: dict[str, NDArray], c3d: str | Path) -> tuple[dict[st
 
 def read_c3d_points_raw(c3d: str | Path, names: list[str]) -> dict[str, NDArray]:
     """Named C3D points as stored (Plug-in Gait's angles: degrees in the point slots); an all-zero frame is a gap."""
-    from bonepose.io.c3d import read_c3d_points
 
     return {k: _zero_frames_as_gaps(a) for k, a in read_c3d_points(c3d, names).items()}
 

@@ -14,8 +14,10 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from bonepose.methods import reconstruct_trials
 from bonepose.methods.gom import GomOptions
 from bonepose.model import Model
+from bonepose.peers import reconstruct_peer
 
 __all__ = ["speed_table"]
 
@@ -39,8 +41,6 @@ def speed_table(
     ``frames_per_s_with_startup`` and ``gom_speedup`` (GOM's frames/s over
     this row's; empty without GOM).
     """
-    from bonepose.methods import reconstruct_trials
-    from bonepose.peers import reconstruct_peer
 
     frames = int(sum(len(m) for m, _ in trials))
     rows: dict[str, list] = {

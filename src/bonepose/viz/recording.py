@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 
 from bonepose._shared.atomic import atomic_path
 from bonepose.angles import COMPONENTS, joint_angles
+from bonepose.exceptions import InputError
 from bonepose.experiment.metrics import dislocation, joint_centres
 from bonepose.methods.quality import residuals
 from bonepose.methods.registry import OTHER_RGB, REGISTRY
@@ -126,8 +127,8 @@ def _mat3x3_arrow(R: NDArray) -> Any:
     The same array rerun builds from the matrices one by one in Python, which for
     a long trial took most of the recording's time.
     """
-    import pyarrow as pa
-    import rerun as rr
+    import pyarrow as pa  # pyarrow on first use: after the side jobs fork
+    import rerun as rr  # rerun on first use: a second's import, for the recording only
 
     flat = np.ascontiguousarray(np.transpose(R, (0, 2, 1)).reshape(-1), dtype=np.float32)
     return cast(Any, pa.FixedSizeListArray).from_arrays(flat, type=rr.components.TransformMat3x3Batch._ARROW_DATATYPE)
@@ -177,7 +178,7 @@ def _dislocation_lines(model: Model, poses: Poses) -> NDArray:
 
 
 def _blueprint(model: Model, simulated: bool, clinical: bool = False) -> Any:
-    import rerun.blueprint as rrb
+    import rerun.blueprint as rrb  # rerun on first use: a second's import, for the recording only
 
     joints = [name for name, _ip, _ic in model.joints()]
     angle_views = [rrb.TimeSeriesView(origin=f"/angles/{j}", name=f"{j} angles (deg)") for j in joints]
@@ -216,7 +217,7 @@ def save_gallery_blueprint(path: str | Path, look_target: NDArray, methods: tupl
     camera looks at ``look_target`` (3,) m from the front right, fixed, so
     that two captures frame the scene alike.
     """
-    import rerun.blueprint as rrb
+    import rerun.blueprint as rrb  # rerun on first use: a second's import, for the recording only
 
     target = np.asarray(look_target, dtype=float) - np.array([0.0, 0.2, 0.0])  # about the knee
     eye = rrb.EyeControls3D(
@@ -293,7 +294,7 @@ def record_trial(
         ``/clinical/{joint}_{side}/{sagittal|frontal|transverse}``, with a
         view of their own.
     """
-    import rerun as rr
+    import rerun as rr  # rerun on first use: a second's import, for the recording only
 
     n = time_s.shape[0]
     labels = list(model.marker_labels)
@@ -417,9 +418,7 @@ def read_recording(path: str | Path) -> dict[str, dict[str, tuple[NDArray, list]
     file raises :class:`~bonepose.exceptions.InputError`, never returns partial
     content. Meant for tests and quick checks; the viewer is the way to look.
     """
-    import rerun as rr
-
-    from bonepose.exceptions import InputError
+    import rerun as rr  # rerun on first use: a second's import, for the recording only
 
     out: dict[str, dict[str, tuple[NDArray, list]]] = {}
     try:

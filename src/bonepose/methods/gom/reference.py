@@ -60,7 +60,7 @@ def newton_polish(
 
 def reconstruct_reference(model: Model, markers: Array, options: GomOptions = GomOptions()) -> Reconstruction:
     """GOM of (N, M, 3) markers (m) by ``least_squares``, frame by frame (see the module)."""
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # scipy's submodule on first use: start-up does not pay for it
 
     problem = Problem(model)
     q0, w, e = start(model, markers, options)

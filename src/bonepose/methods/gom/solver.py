@@ -12,6 +12,9 @@ rounding noise.
 
 from __future__ import annotations
 
+import glob
+import logging
+import os
 from collections.abc import Callable
 from typing import Any
 
@@ -39,7 +42,7 @@ __all__ = [
 
 def kernel_available() -> bool:
     """True where a compiled kernel runs (the C library, or Numba importable; not turned off)."""
-    from bonepose.methods import native
+    from bonepose.methods import native  # the compiled kernels on first use: Numba's import costs a second
 
     return native.compiled_backend("auto") is not None
 
@@ -49,13 +52,13 @@ def compiled_kernel(backend: str) -> Callable[..., Any] | None:
 
     Raises RuntimeError where ``backend`` names a kernel that is not available here.
     """
-    from bonepose.methods import native
+    from bonepose.methods import native  # the compiled kernels on first use: Numba's import costs a second
 
     which = native.compiled_backend(backend)
     if which == "c":
         return native.solve_frames
     if which == "numba":
-        from bonepose.methods.gom import kernel
+        from bonepose.methods.gom import kernel  # the compiled kernels on first use: Numba's import costs a second
 
         _announce_compile()
         return kernel.solve_frames
@@ -68,10 +71,8 @@ COMPILE_SECONDS = 25
 
 def kernel_cached() -> bool:
     """True when this process has Numba's kernel, or Numba's cache on disk has it (so no compile is due)."""
-    import glob
-    import os
 
-    from bonepose.methods.gom import kernel
+    from bonepose.methods.gom import kernel  # the compiled kernels on first use: Numba's import costs a second
 
     if getattr(kernel.solve_frames, "signatures", None):
         return True
@@ -84,7 +85,6 @@ def kernel_cached() -> bool:
 
 
 def _announce_compile() -> None:
-    import logging
 
     if not kernel_cached():
         logging.getLogger(__name__).info(

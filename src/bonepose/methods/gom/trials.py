@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numpy.typing import NDArray
@@ -171,7 +172,6 @@ def reconstruct_parallel(
     >>> np.array_equal(a.poses.R, b.poses.R) and np.array_equal(a.poses.p, b.poses.p)
     True
     """
-    from concurrent.futures import ThreadPoolExecutor
 
     if workers < 1 or block_frames < 1:
         raise ValueError(f"workers and block_frames must be at least 1, got {workers} and {block_frames}")

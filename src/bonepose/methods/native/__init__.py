@@ -216,7 +216,7 @@ def compiled_backend(backend: str, *, strict: bool = True) -> str | None:
                 "the C GOM backend is not available (no C compiler, the build failed, or BONEPOSE_NATIVE=0)"
             )
     if backend in ("auto", "numba"):
-        from bonepose.methods.jit import compiled
+        from bonepose.methods.jit import compiled  # Numba on first use, where the C library is not built
 
         if compiled():
             return "numba"
