@@ -212,16 +212,10 @@ def calibrate(
     for side in sides:
         if side not in markermap.sides:
             raise InputError(markermap.source, side, f"side {side!r} is not in the marker map")
-    labels: set[str] = set(markermap.pelvis.cluster) | set(markermap.pelvis.landmarks.values())
     if feet not in (None, "ball", "hinge"):
         raise InputError(markermap.source, "feet", f"expected None, 'ball' or 'hinge', got {feet!r}")
-    for side in sides:
-        for kind, seg in markermap.sides[side].items():
-            if kind == "foot" and feet is None:
-                continue
-            labels |= set(seg.cluster) | set(seg.landmarks.values())
     rejected: dict[str, int] = {}
-    pos = static_positions(static, sorted(labels), rejected)
+    pos = static_positions(static, sorted(_labels(markermap, sides, feet)), rejected)
 
     def lm(seg_landmarks: dict[str, str], key: str) -> Array:
         return pos[seg_landmarks[key]]
@@ -297,52 +291,15 @@ def calibrate(
                 )
             ankle = ankle_axes[side]
             ajc = np.asarray(ankle.centre_m, dtype=float)
-        _in_range(
-            static.source,
-            f"thigh{sfx} landmarks",
-            float(np.linalg.norm(hjc - kjc)),
-            SEGMENT_LENGTH_RANGE_M,
-            "the thigh's length (hip to knee centre)",
-        )
-        _in_range(
-            static.source,
-            f"shank{sfx} landmarks",
-            float(np.linalg.norm(kjc - ajc)),
-            SEGMENT_LENGTH_RANGE_M,
-            "the shank's length (knee to ankle centre)",
-        )
+        for seg_name, top, bottom, what in (("thigh", hjc, kjc, "hip to knee"), ("shank", kjc, ajc, "knee to ankle")):
+            length = float(np.linalg.norm(top - bottom))
+            where = f"{seg_name}{sfx} landmarks"
+            _in_range(static.source, where, length, SEGMENT_LENGTH_RANGE_M, f"the {seg_name}'s length ({what} centre)")
         R_th = _frame(static.source, f"thigh{sfx} landmarks", hjc - kjc, knee_axis, "yz")
         R_sh = _frame(static.source, f"shank{sfx} landmarks", kjc - ajc, sign * (m_lat - m_med), "yz")
-        lateral = sign * R_pel[:, 2]  # the pelvis's axis towards this side
-        for seg_name, seg in (("thigh", thigh), ("shank", shank)):
-            centroid = np.mean([pos[m] for m in seg.cluster], axis=0)
-            if float(np.dot(centroid - mid_asis, lateral)) <= 0:
-                raise InputError(
-                    markermap.source,
-                    f"{side}.{seg_name}",
-                    f"its cluster sits on the {'left' if sign > 0 else 'right'} of the pelvis in the static trial: are the right and left segments swapped in the map?",
-                )
-        for where, a_lat, a_med, key in (
-            ("thigh", e_lat, e_med, "epicondyle_med"),
-            ("shank", m_lat, m_med, "malleolus_med"),
-        ):
-            seg = thigh if where == "thigh" else shank
-            if key in seg.landmarks and float(np.dot(a_lat - a_med, lateral)) <= 0:
-                lat_key = key.replace("_med", "_lat")
-                raise InputError(
-                    markermap.source,
-                    f"{side}.{where}.landmarks",
-                    f"{seg.landmarks[lat_key]} ({lat_key}) is medial of {seg.landmarks[key]} ({key}) in the static trial: are the lateral and medial markers swapped?",
-                )
-        for seg_name, seg, top, bottom in (("thigh", thigh, hjc, kjc), ("shank", shank, kjc, ajc)):
-            for m in seg.cluster:
-                d = _distance_to_segment(pos[m], top, bottom)
-                if d > MARKER_TO_BONE_MAX_M:
-                    raise InputError(
-                        static.source,
-                        f"marker {m}",
-                        f"sits {d:.2f} m from the {seg_name}{sfx}'s bone line in the static trial; a cluster marker lies within {MARKER_TO_BONE_MAX_M:g} m of its segment",
-                    )
+        _check_side(
+            static, markermap, side, pos, sign * R_pel[:, 2], mid_asis, (hjc, kjc, ajc), (e_lat, e_med, m_lat, m_med)
+        )
         standing[side] = (R_pel, R_th, R_sh)
         frames[f"thigh{sfx}"] = _static_frame(R_th, hjc, knee_axis)
         frames[f"shank{sfx}"] = _static_frame(R_sh, kjc, sign * (m_lat - m_med))
@@ -382,15 +339,7 @@ def calibrate(
                 frames[f"foot{sfx}"]["hinge_axis"] = [float(x) for x in hinge_lab]
             points[f"TOE{sfx}"] = (f"foot{sfx}", _local(R_ft, ajc, toe))
     model_meta_check = _standing_check(standing)
-    for built in segments:
-        for a in range(len(built.markers)):
-            for b in range(a + 1, len(built.markers)):
-                if np.linalg.norm(built.marker_local[a] - built.marker_local[b]) < 1e-3:
-                    raise InputError(
-                        static.source,
-                        f"markers {built.markers[a]} and {built.markers[b]}",
-                        f"coincide (< 1 mm apart) in the static trial; segment {built.name} needs distinct markers",
-                    )
+    _check_distinct(segments, static.source)
     model = Model(
         segments=tuple(segments),
         points=points,
@@ -410,6 +359,78 @@ def calibrate(
         model.meta["static_outlier_frames"] = rejected
     model.meta["static_check"] = model_meta_check
     return model
+
+
+def _labels(markermap: MarkerMap, sides: tuple[str, ...], feet: str | None) -> set[str]:
+    """Every marker the static must hold: the pelvis's, and each side's segments' (the feet's with ``feet``)."""
+    labels: set[str] = set(markermap.pelvis.cluster) | set(markermap.pelvis.landmarks.values())
+    for side in sides:
+        for kind, seg in markermap.sides[side].items():
+            if kind == "foot" and feet is None:
+                continue
+            labels |= set(seg.cluster) | set(seg.landmarks.values())
+    return labels
+
+
+def _check_side(
+    static: MarkerTrial,
+    markermap: MarkerMap,
+    side: str,
+    pos: dict[str, Array],
+    lateral: Array,
+    mid_asis: Array,
+    centres: tuple[Array, Array, Array],
+    landmarks: tuple[Array, Array, Array, Array],
+) -> None:
+    """Refuse, in one line, a side whose clusters sit on the other side of the pelvis, whose lateral and medial
+    landmarks are swapped, or a cluster marker far from its bone line (``lateral``: the pelvis's axis towards
+    ``side``; ``centres``: hip, knee and ankle; ``landmarks``: the epicondyles' and malleoli's lateral, medial)."""
+    sfx, sign = SIDE_SUFFIX[side], SIDE_SIGN[side]
+    thigh, shank = markermap.sides[side]["thigh"], markermap.sides[side]["shank"]
+    hjc, kjc, ajc = centres
+    e_lat, e_med, m_lat, m_med = landmarks
+    for seg_name, seg in (("thigh", thigh), ("shank", shank)):
+        centroid = np.mean([pos[m] for m in seg.cluster], axis=0)
+        if float(np.dot(centroid - mid_asis, lateral)) <= 0:
+            raise InputError(
+                markermap.source,
+                f"{side}.{seg_name}",
+                f"its cluster sits on the {'left' if sign > 0 else 'right'} of the pelvis in the static trial: are the right and left segments swapped in the map?",
+            )
+    for where, a_lat, a_med, key in (
+        ("thigh", e_lat, e_med, "epicondyle_med"),
+        ("shank", m_lat, m_med, "malleolus_med"),
+    ):
+        seg = thigh if where == "thigh" else shank
+        if key in seg.landmarks and float(np.dot(a_lat - a_med, lateral)) <= 0:
+            lat_key = key.replace("_med", "_lat")
+            raise InputError(
+                markermap.source,
+                f"{side}.{where}.landmarks",
+                f"{seg.landmarks[lat_key]} ({lat_key}) is medial of {seg.landmarks[key]} ({key}) in the static trial: are the lateral and medial markers swapped?",
+            )
+    for seg_name, seg, top, bottom in (("thigh", thigh, hjc, kjc), ("shank", shank, kjc, ajc)):
+        for m in seg.cluster:
+            d = _distance_to_segment(pos[m], top, bottom)
+            if d > MARKER_TO_BONE_MAX_M:
+                raise InputError(
+                    static.source,
+                    f"marker {m}",
+                    f"sits {d:.2f} m from the {seg_name}{sfx}'s bone line in the static trial; a cluster marker lies within {MARKER_TO_BONE_MAX_M:g} m of its segment",
+                )
+
+
+def _check_distinct(segments: list[Segment], source: str) -> None:
+    """Refuse a segment two of whose markers coincide (< 1 mm apart) in the static pose."""
+    for built in segments:
+        for a in range(len(built.markers)):
+            for b in range(a + 1, len(built.markers)):
+                if np.linalg.norm(built.marker_local[a] - built.marker_local[b]) < 1e-3:
+                    raise InputError(
+                        source,
+                        f"markers {built.markers[a]} and {built.markers[b]}",
+                        f"coincide (< 1 mm apart) in the static trial; segment {built.name} needs distinct markers",
+                    )
 
 
 def _sensed(axis: Array, like: Array) -> Array:
