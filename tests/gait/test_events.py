@@ -206,3 +206,59 @@ def test_find_peaks_selects_as_scipy_does(kind):
         )
         want, _ = scipy_find_peaks(x, height=height, prominence=prominence, distance=distance)
         np.testing.assert_array_equal(find_peaks(x, height=height, prominence=prominence, distance=distance), want)
+
+
+def _one_event_file(tmp_path, times, name="ev1d.c3d"):
+    """The Vicon sample with one right foot strike at frame 26, its EVENT:TIMES stored as ``times`` gives."""
+    import ezc3d
+
+    c = ezc3d.c3d(str(PIG / "Movement_trial.c3d"))
+    first = int(c["header"]["points"]["first_frame"]) + 1
+    c.add_event(time=[0, (first - 1 + 26) / 120.0], context="Right", label="Foot Strike")
+    c.add_event(time=[0, (first - 1 + 90) / 120.0], context="Left", label="Foot Off")
+    t = np.asarray(c["parameters"]["EVENT"]["TIMES"]["value"], dtype=float)
+    c["parameters"]["EVENT"]["TIMES"]["value"] = times(t)
+    c.write(str(tmp_path / name))
+    return tmp_path / name
+
+
+@pytest.mark.parametrize(
+    "layout",
+    [
+        lambda t: t.T.ravel(),  # one dimension: each event's minutes then its seconds
+        lambda t: t[1].copy(),  # one dimension: the seconds alone
+    ],
+    ids=["minutes_seconds_pairs", "seconds_only"],
+)
+def test_a_one_dimensional_event_times_is_read(tmp_path, layout):
+    import ezc3d
+
+    path = _one_event_file(tmp_path, layout)
+    assert np.asarray(ezc3d.c3d(str(path))["parameters"]["EVENT"]["TIMES"]["value"]).ndim == 1
+    ev = read_c3d_events(path, 120.0, 323)
+    assert [(e.side, e.event, e.frame) for e in ev] == [("right", "heel_strike", 26), ("left", "toe_off", 90)]
+
+
+def test_an_unreadable_event_section_stops_only_a_run_that_asks_for_the_c3ds_events(tmp_path):
+    from bonepose.exceptions import InputError
+
+    path = _one_event_file(tmp_path, lambda t: t[1, :1].copy())  # one time for two events
+    with pytest.raises(InputError, match="EVENT"):
+        read_c3d_events(path, 120.0, 323)
+    from helpers import MAPS, run_cli
+
+    args = ["reconstruct", "--static", str(PIG / "Static_trial.c3d"), "--trial", str(path)]
+    args += [
+        "--markers",
+        str(MAPS / "plugin_gait.yaml"),
+        "--vsk",
+        str(PIG / "Test.vsk"),
+        "--no-report",
+        "--no-recording",
+    ]
+    ok = run_cli(*args, "--events", "markers", "--out", str(tmp_path / "markers"))
+    assert ok.returncode == 0, ok.stderr
+    assert "the C3D's own events are not used" in ok.stderr
+    refused = run_cli(*args, "--events", "c3d", "--out", str(tmp_path / "c3d"))
+    assert refused.returncode == 1 and refused.stderr.count("\n") == 1 and "EVENT" in refused.stderr
+    assert not (tmp_path / "c3d").exists()

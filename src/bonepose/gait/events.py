@@ -319,6 +319,7 @@ def read_c3d_events(path: str | Path, rate_hz: float, n_frames: int) -> list[Gai
     times = np.asarray(p.get("TIMES", {}).get("value", []), dtype=float)
     if not labels:
         return []
+    times = _two_rows(times, len(labels))
     if times.ndim != 2 or times.shape[1] != len(labels) or len(contexts) != len(labels):
         raise InputError(
             path,
@@ -335,6 +336,17 @@ def read_c3d_events(path: str | Path, rate_hz: float, n_frames: int) -> list[Gai
         if 0 <= frame < n_frames:
             out.append(GaitEvent(context, kinds[label], frame, frame / rate_hz, "c3d"))
     return sorted(out, key=lambda e: (e.frame, e.side, e.event))
+
+
+def _two_rows(times: Array, n: int) -> Array:
+    """EVENT:TIMES as the standard's (2, n) minutes and seconds. Some writers store it one-dimensional: 2n values,
+    each event's minutes then its seconds (the (2, n) array's column order), or n values of seconds alone."""
+    if times.ndim == 1 and n:
+        if times.size == 2 * n:
+            return times.reshape(n, 2).T
+        if times.size == n:
+            return np.vstack([np.zeros(n), times])
+    return times
 
 
 def events_table(events: list[GaitEvent]) -> dict[str, list]:

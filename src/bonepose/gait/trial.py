@@ -179,7 +179,12 @@ def gait_outputs(
         found["force_plate"], w = force_plate_events(plates, feet, time_s, rate_hz)
         warnings += w
     if is_c3d and trial_path is not None:
-        found["c3d"] = read_c3d_events(trial_path, rate_hz, len(time_s))
+        try:
+            found["c3d"] = read_c3d_events(trial_path, rate_hz, len(time_s))
+        except InputError as e:
+            if events == "c3d":
+                raise
+            warnings.append(f"the C3D's own events are not used: {e}")
     if events == "auto":
         c3d = found.get("c3d", [])
         use = (
