@@ -212,10 +212,12 @@ def cgm1_files(
     method: str = "pig",
     vertical: str | None = None,
     max_iter: int = 50,
+    family: tuple[str, ...] = CGM1_OUTPUTS,
 ) -> Cgm1Run:
     """Calibrate CGM1 on ``static`` with the subject's ``vsk``, compute ``trial``'s angles by ``method``
     (:data:`CGM1_METHODS`; GOM with :data:`CGM1_GOM_WEIGHTING` weights and at most ``max_iter`` iterations a
-    frame), write :data:`CGM1_OUTPUTS` into ``out`` as one set; return the run."""
+    frame), write :data:`CGM1_OUTPUTS` into ``out`` as one set, removing an earlier run's files of ``family`` that
+    it does not write (:class:`~bonepose.io.outset.OutputSet`); return the run."""
     if method not in CGM1_METHODS:
         raise InputError(None, "--method", f"is {method}; with --model cgm1 expected one of {', '.join(CGM1_METHODS)}")
     if vsk is None:
@@ -224,7 +226,7 @@ def cgm1_files(
     trial = check_input_file(trial, "movement trial", MAX_TRIAL_BYTES)
     markers = check_input_file(resolve_map(markers, "marker map"), "marker map", MAX_TEXT_BYTES)
     vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES)
-    outputs = OutputSet(out, CGM1_OUTPUTS)
+    outputs = OutputSet(out, CGM1_OUTPUTS, family=family)
     outputs.check([static, trial, markers, vsk])
     run = run_cgm1(
         static=static,

@@ -11,9 +11,13 @@
    the same folder stops with a clear error instead of mixing its files.
 3. The files are written into a hidden staging folder beside ``--out``.
 4. :meth:`OutputSet.commit` moves the set in: when ``--out`` does not exist
-   or holds nothing but an earlier set, by one atomic exchange of the two
-   folders (Linux ``renameat2``), else file by file; then the staging
-   folder (with the earlier set) is removed.
+   or holds nothing but an earlier run's outputs, by one atomic exchange of
+   the two folders (Linux ``renameat2``), else file by file; then the
+   staging folder (with the earlier set) is removed. Either way ``--out``
+   ends holding this run's outputs and no other run's: an earlier run's file
+   that this run does not write (any name of ``family``, the names every
+   bonepose run may write) is removed with the earlier set, and a file that
+   is no bonepose output is left as it was.
 
 Anything that stops the run before the commit (an error, Ctrl-C, SIGTERM,
 a full disk) removes the staging folder and leaves ``--out`` as it was. A
@@ -71,9 +75,11 @@ def _exchange(a: Path, b: Path) -> bool:
 class OutputSet:
     """The files ``names`` of one run, written into ``out`` together (see the module)."""
 
-    def __init__(self, out: str | Path, names: Iterable[str]) -> None:
+    def __init__(self, out: str | Path, names: Iterable[str], family: Iterable[str] = ()) -> None:
         self.out = normalise_out(out)
         self.names = tuple(names)
+        #: every name a bonepose run may write into such a folder: an earlier run's that this one does not write goes
+        self.family = frozenset(family) | set(self.names)
         self.parent = self.out.parent if str(self.out.parent) else Path(".")
         self.staging = self.parent / _STAGING.format(name=self.out.name, pid=os.getpid())
         self.lock_path = self.parent / _LOCK.format(name=self.out.name)
@@ -153,11 +159,15 @@ class OutputSet:
         if not out.exists():
             os.rename(self.staging, out)
             return
-        own = {p.name for p in out.iterdir()} <= set(self.names)
-        if own and _exchange(self.staging, out):
+        held = {p.name for p in out.iterdir()}
+        if held <= self.family and _exchange(self.staging, out):
             return  # the earlier set, now in the staging folder, is removed by close()
         for name in self.names:
             os.replace(self.staging / name, out / name)
+        for name in sorted((held & self.family) - set(self.names)):  # an earlier run's, not this one's
+            stale = out / name
+            if stale.is_file() and not stale.is_symlink():
+                os.replace(stale, self.staging / name)  # removed with the staging folder by close()
 
     def close(self) -> None:
         """Remove the staging folder (and what it holds) and release the lock; safe to call twice."""

@@ -37,6 +37,7 @@ __all__ = [
     "output_names",
     "CALIBRATION_OUTPUTS",
     "OUTPUTS",
+    "ALL_OUTPUTS",
     "GAIT_OUTPUTS",
     "MAX_FILL_FRAMES",
     "MAX_ITER_LIMIT",
@@ -63,6 +64,9 @@ OUTPUTS = (
 )
 #: What :func:`calibrate_files` writes.
 CALIBRATION_OUTPUTS = ("model.json", "calibration.json")
+#: Every file a bonepose run writes into its output folder (a trial's, with either model, or a calibration): a run
+#: removes an earlier run's that it does not write itself, so that a folder never mixes two runs.
+ALL_OUTPUTS = (*OUTPUTS, "markers.parquet", *CALIBRATION_OUTPUTS, "angles.c3d")
 
 
 def output_names(outputs: OutputOptions) -> tuple[str, ...]:
@@ -118,7 +122,7 @@ def calibrate_files(
     markers = check_input_file(resolve_map(markers, "marker map"), "marker map", MAX_TEXT_BYTES)
     vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES) if vsk else None
     functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
-    outputs = OutputSet(out, CALIBRATION_OUTPUTS)
+    outputs = OutputSet(out, CALIBRATION_OUTPUTS, family=ALL_OUTPUTS)
     outputs.check([static, markers, vsk, functional])
     mmap = marker_map(markers, vsk)
     moving = read_trial(functional, vertical=vertical) if functional else None
@@ -225,6 +229,7 @@ def _cgm1(inputs: TrialInputs, options: TrialOptions, out: Path | str) -> Cgm1Ru
         method=options.method,
         vertical=options.vertical,
         max_iter=options.max_iter,
+        family=ALL_OUTPUTS,
     )
 
 
@@ -243,7 +248,7 @@ def _reconstruct(
     from bonepose.lab.write import submit_side_jobs, warn, write_trial
 
     inputs = inputs.checked()
-    files = OutputSet(out, output_names(outputs))
+    files = OutputSet(out, output_names(outputs), family=ALL_OUTPUTS)
     files.check(inputs.paths())
     columns = load_mot_map(inputs.mot_map) if inputs.mot_map else GAIT2354
     band = read_normative(inputs.normative) if inputs.normative else None
