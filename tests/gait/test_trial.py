@@ -110,7 +110,7 @@ def test_the_vicon_stairs_warn_that_zenis_heel_strikes_are_not_the_plates(tmp_pa
     """Stair descent lands on the forefoot: the C3D's plates see the contacts 13 frames from Zeni's heel strikes, and the run says so."""
     r = run_cli(*PIG_ARGS, "--out", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr
-    assert "frames on average from the force plates'" in r.stderr
+    assert "frames) on average from the force plates'" in r.stderr and "ms (" in r.stderr
     s = json.loads((tmp_path / "out" / "summary.json").read_text(encoding="utf-8"))
     assert s["events"]["counts"]["force_plate"]["right"]["heel_strike"] >= 1 and s["cycles"]["right"] >= 1
     assert 0.4 < s["spatiotemporal"]["right"]["walking_speed_m_per_s"] < 0.6  # the SOURCE note's pelvis speed, 0.5 m/s
@@ -290,3 +290,27 @@ def test_no_report_skips_the_figure_and_refuses_a_normative_band(tmp_path):
         and "--normative: is drawn in the kinematics report, which --no-report turns off" in r.stderr
         and not (tmp_path / "bad").exists()
     )
+
+
+def test_a_standing_trial_has_no_events_and_no_cycles_and_says_so(tmp_path):
+    """The static trial given as the movement trial: no heel strike, cycle, cadence or stride is invented."""
+    import json
+
+    from helpers import MAPS, run_cli
+
+    s01 = ROOT / "resources" / "opensim_subject01"
+    out = tmp_path / "out"
+    r = run_cli(
+        "reconstruct", "--static", str(s01 / "subject01_static.trc"), "--trial", str(s01 / "subject01_static.trc"),
+        "--markers", str(MAPS / "opensim_gait2354.yaml"), "--feet", "ball", "--out", str(out), "--no-report",
+        "--no-recording",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    for side in ("right", "left"):
+        assert f"the {side} heel moves" in r.stderr and "no walking there" in r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["cycles"] == {"right": 0, "left": 0}
+    counts = summary["events"]["counts"]["markers"]
+    assert all(v == 0 for side in counts.values() for v in side.values())
+    assert (out / "events.csv").read_text().count("\n") == 1  # the header alone
+    assert (out / "cycles.csv").read_text().count("\n") == 1

@@ -40,7 +40,8 @@ Array = NDArray[np.float64]
 
 __all__ = [
     "EVENT_SOURCES",
-    "MAX_EVENT_DISAGREEMENT_FRAMES",
+    "MAX_EVENT_DISAGREEMENT_S",
+    "MIN_HEEL_EXCURSION_M",
     "NORMATIVE_COLUMNS",
     "AGREEMENT_COLUMNS",
     "event_agreement",
@@ -66,8 +67,12 @@ NORMATIVE_COLUMNS = ("joint", "component", "percent", "mean_deg", "sd_deg")
 
 #: Where the cycles' events come from.
 EVENT_SOURCES = ("auto", "markers", "force_plate", "c3d")
-#: A mean gap (frames) between the markers' heel strikes and the plates' above which a run is warned.
-MAX_EVENT_DISAGREEMENT_FRAMES = 2.0
+#: A mean gap (s) between the markers' heel strikes and the plates' above which a run is warned: Zeni's heel strikes
+#: fall within about 20 ms of the plates' in level walking, a forefoot landing (stairs) 100 ms or more from them.
+MAX_EVENT_DISAGREEMENT_S = 0.05
+#: A heel that moves less than this (m) fore and aft of the pelvis over the whole trial is not walking: standing
+#: sways it by a few centimetres, a step moves it by a stride's half (0.3 m and more, a child's included).
+MIN_HEEL_EXCURSION_M = 0.10
 
 
 @dataclass
@@ -116,6 +121,26 @@ def gait_markers(trial: MarkerTrial, mmap: MarkerMap, sides: tuple[str, ...]) ->
     return out
 
 
+def _walking_sides(
+    sides: list[str], heel: Mapping[str, Array], pelvis: Array, forward: Array, warnings: list[str]
+) -> list[str]:
+    """The sides whose heel (N, 3) m moves at least :data:`MIN_HEEL_EXCURSION_M` fore and aft of the pelvis (N, 3)
+    along ``forward`` over the trial; a warning for each that does not (no marker events are found there)."""
+    out = []
+    for s in sides:
+        rel = (heel[s] - pelvis) @ forward
+        rel = rel[np.isfinite(rel)]
+        excursion = float(np.ptp(rel)) if rel.size else 0.0
+        if excursion >= MIN_HEEL_EXCURSION_M:
+            out.append(s)
+        else:
+            warnings.append(
+                f"the {s} heel moves {1e3 * excursion:.0f} mm fore and aft of the pelvis over the trial (a step moves it "
+                f"{1e3 * MIN_HEEL_EXCURSION_M:.0f} mm or more): no walking there, so no marker events and no cycles"
+            )
+    return out
+
+
 def gait_outputs(
     model: Model,
     poses: Poses,
@@ -144,10 +169,11 @@ def gait_outputs(
 
     pelvis_point = markers.pelvis if markers.pelvis is not None else poses.p[:, 0]
     have = [s for s in sides if s in markers.heel and s in markers.toe]
+    walking = _walking_sides(have, markers.heel, pelvis_point, forward, warnings)
     found: dict[str, list[GaitEvent]] = {
         "markers": zeni_events(
-            {s: markers.heel[s] for s in have},
-            {s: markers.toe[s] for s in have},
+            {s: markers.heel[s] for s in walking},
+            {s: markers.toe[s] for s in walking},
             pelvis_point,
             forward,
             time_s,
@@ -211,10 +237,11 @@ def gait_outputs(
     all_events = sorted((e for v in found.values() for e in v), key=lambda e: (e.frame, e.side, e.event, e.source))
     agreement = _agreement(found["markers"], found["force_plate"]) if "force_plate" in found else None
     hs = (agreement or {}).get("heel_strike", {})
-    if hs.get("mean_frames") is not None and hs["mean_frames"] > MAX_EVENT_DISAGREEMENT_FRAMES:
+    if hs.get("mean_frames") is not None and hs["mean_frames"] / rate_hz > MAX_EVENT_DISAGREEMENT_S:
         warnings.append(
-            f"the markers' heel strikes fall {hs['mean_frames']:.1f} frames on average from the force plates' (a forefoot landing, as on stairs, "
-            f"is not Zeni's heel strike); the cycles use the {use} events (--events force_plate for the plates')"
+            f"the markers' heel strikes fall {1e3 * hs['mean_frames'] / rate_hz:.0f} ms ({hs['mean_frames']:.1f} frames) on average from the force plates' "
+            f"(above {1e3 * MAX_EVENT_DISAGREEMENT_S:.0f} ms: a forefoot landing, as on stairs, is not Zeni's heel strike); the cycles use the {use} events "
+            "(--events force_plate for the plates')"
         )
     summary = {
         "progression": {"rule": progression, "forward_lab_axis": [float(x) for x in forward]},
