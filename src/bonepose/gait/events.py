@@ -254,9 +254,14 @@ def force_plate_events(
 
 
 def read_grf_mot(path: str | Path) -> list[Plate]:
-    """The plates of an OpenSim GRF ``.mot`` (Y up, N and m): one per ``<prefix>vy`` column with its ``<prefix>px``/``py``/``pz``."""
+    """The plates of an OpenSim GRF ``.mot`` (Y up, N and m): one per ``<prefix>vy`` column with its
+    ``<prefix>px``/``py``/``pz``. The vertical force is taken as its magnitude, whichever body's force on the
+    other the file holds (as a C3D's plates are); one that is not a number in some row, or a file of one row, is
+    refused in one line."""
 
     t, cols = read_mot(path)
+    if t.size < 2:
+        raise InputError(path, "data", "one row: a plate's contacts need its force over time (two rows or more)")
     plates = []
     for name in cols:
         if not name.endswith("_vy"):
@@ -267,11 +272,19 @@ def read_grf_mot(path: str | Path) -> list[Plate]:
             raise InputError(
                 path, name, f"a vertical force without its centre of pressure columns ({', '.join(pnames)})"
             )
+        bad = ~np.isfinite(cols[name])
+        if bad.any():
+            raise InputError(
+                path,
+                name,
+                f"{int(bad.sum())} values are not numbers (the first at {t[np.flatnonzero(bad)[0]]:g} s): a plate's "
+                "force must be measured in every row",
+            )
         plates.append(
             Plate(
                 name=prefix.rstrip("_"),
                 time_s=t,
-                vertical_n=cols[name],
+                vertical_n=np.abs(cols[name]),
                 cop_m=np.column_stack([cols[p] for p in pnames]),
             )
         )

@@ -199,6 +199,14 @@ def gait_outputs(
     plates = []
     if grf is not None:
         plates = read_grf_mot(grf)
+        t0, t1 = float(plates[0].time_s[0]), float(plates[0].time_s[-1])
+        if t1 < time_s[0] or t0 > time_s[-1]:
+            raise InputError(
+                grf,
+                "time",
+                f"{t0:g}–{t1:g} s does not overlap the trial's {time_s[0]:g}–{time_s[-1]:g} s: the plates and the "
+                "markers must share one clock",
+            )
     elif is_c3d and trial_path is not None:
         plates = read_c3d_plates(trial_path, np.asarray((trial_meta or {}).get("lab_to_bonepose", np.eye(3))))
     if plates and feet:

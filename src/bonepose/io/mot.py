@@ -151,23 +151,57 @@ def write_mot(path: str | Path, time_s: NDArray, columns: dict[str, NDArray], *,
 
 
 def read_mot(path: str | Path) -> tuple[NDArray, dict[str, NDArray]]:
-    """Read a .mot/.sto file: (time (N,), {column: (N,)})."""
+    """Read a .mot/.sto file as OpenSim does: (time (N,) s, {column: (N,)}).
+
+    The header ends at a line ``endheader``; then the column names, tab-separated (trailing tabs ignored), and one
+    row of numbers per line, separated by tabs or spaces. The time column is the one named ``time`` in any case
+    (``Time``), and must increase. Text other than the numbers may be UTF-8 or Latin-1. Anything else is an
+    :class:`~bonepose.exceptions.InputError` naming the file and the row.
+    """
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        raw = path.read_bytes()
     except FileNotFoundError:
         raise InputError(path, None, "file not found") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        text = raw.decode("latin-1")  # a header written by a tool of another locale: the numbers are ASCII either way
+    lines = text.splitlines()
     try:
         end = next(k for k, line in enumerate(lines) if line.strip().lower() == "endheader")
     except StopIteration:
         raise InputError(path, "header", "no 'endheader' line") from None
-    names = lines[end + 1].split("\t")
-    rows = [line.split("\t") for line in lines[end + 2 :] if line.strip()]
-    try:
-        data = np.array([[float(x) for x in r] for r in rows])
-    except ValueError:
-        raise InputError(path, "data", "expected numbers after the column names") from None
-    if data.ndim != 2 or data.shape[1] != len(names):
-        raise InputError(path, "data", f"expected {len(names)} columns per row")
-    cols = {n.strip(): data[:, k] for k, n in enumerate(names)}
-    return cols.pop("time"), cols
+    if end + 1 >= len(lines) or not lines[end + 1].strip():
+        raise InputError(path, "header", "no column names after 'endheader'")
+    head = lines[end + 1]
+    names = [n.strip() for n in (head.split("\t") if "\t" in head else head.split())]
+    while names and not names[-1]:
+        names.pop()  # trailing tabs
+    rows = []
+    for k, line in enumerate(lines[end + 2 :], start=end + 3):
+        if not line.strip():
+            continue
+        fields = line.split()
+        if len(fields) != len(names):
+            raise InputError(path, f"line {k}", f"{len(fields)} values; expected {len(names)}, one per column name")
+        try:
+            rows.append([float(x) for x in fields])
+        except ValueError:
+            raise InputError(path, f"line {k}", "expected numbers after the column names") from None
+    if not rows:
+        raise InputError(path, "data", "no rows of numbers after the column names")
+    data = np.array(rows, dtype=float)
+    cols = dict(zip(names, data.T, strict=True))
+    time_name = next((n for n in names if n.lower() == "time"), None)
+    if time_name is None:
+        raise InputError(path, "columns", f"no time column (the first is {names[0]!r})")
+    t = cols.pop(time_name)
+    if not np.all(np.isfinite(t)):
+        raise InputError(path, time_name, "holds values that are not numbers")
+    if t.size > 1 and not np.all(np.diff(t) > 0):
+        k = int(np.flatnonzero(np.diff(t) <= 0)[0])
+        raise InputError(
+            path, time_name, f"does not increase: {t[k]:g} s then {t[k + 1]:g} s (rows {k + 1} and {k + 2})"
+        )
+    return t, cols
