@@ -129,6 +129,19 @@ KAD_TOLERANCE = 0.1
 _THETA, _BETA = 0.5, 0.314
 
 
+#: The largest tibial torsion (deg) taken as a measurement: the femoral and tibial torsions of adults and children
+#: lie within ±60°; a larger value is a unit or an entry mistake.
+MAX_TIBIAL_TORSION_DEG = 90.0
+
+
+def _torsion_deg(p: dict[str, float], name: str, path: str | Path) -> float:
+    """The ``.vsk``'s tibial torsion ``name`` (deg; 0 where absent), or an InputError for a value no leg has."""
+    v = p.get(name, 0.0)
+    if not (math.isfinite(v) and abs(v) <= MAX_TIBIAL_TORSION_DEG):
+        raise InputError(path, name, f"is {v:g}; expected a torsion in degrees within ±{MAX_TIBIAL_TORSION_DEG:g}")
+    return v
+
+
 @dataclass(frozen=True)
 class Subject:
     """A subject's measurements for CGM1 (m, rad), per side where they differ.
@@ -176,7 +189,9 @@ class Subject:
         def side(name: str, lo: float, hi: float) -> dict[str, float]:
             return {s: mm(f"{'Right' if s == 'right' else 'Left'}{name}", lo, hi) for s in SIDES}  # type: ignore[misc]
 
-        torsion = {s: math.radians(p.get(f"{'Right' if s == 'right' else 'Left'}TibialTorsion", 0.0)) for s in SIDES}
+        torsion = {
+            s: math.radians(_torsion_deg(p, f"{'Right' if s == 'right' else 'Left'}TibialTorsion", path)) for s in SIDES
+        }
         return cls(
             leg_length_m=side("LegLength", 300.0, 1500.0),
             knee_width_m=side("KneeWidth", 20.0, 300.0),

@@ -12,7 +12,8 @@ __all__ = ["read_vsk", "joint_widths", "WIDTH_RANGE_MM"]
 
 
 def read_vsk(path: str | Path) -> dict[str, float]:
-    """``{NAME: VALUE}`` of the file's ``StaticParameter`` elements that have a numeric value (Vicon's units: mm, kg)."""
+    """``{NAME: VALUE}`` of the file's ``StaticParameter`` elements that have a numeric value (Vicon's units: mm, kg);
+    a name given twice with two values is an InputError naming it."""
     path = Path(path)
     try:
         root = ET.parse(path).getroot()
@@ -22,12 +23,19 @@ def read_vsk(path: str | Path) -> dict[str, float]:
         raise InputError(path, None, f"not a VSK (XML) file: {e}") from None
     except IsADirectoryError:
         raise InputError(path, None, "is a folder; expected a .vsk file") from None
-    out = {}
+    out: dict[str, float] = {}
     for el in root.iter("StaticParameter"):
         try:
-            out[el.attrib["NAME"]] = float(el.attrib["VALUE"])
+            name, value = el.attrib["NAME"], float(el.attrib["VALUE"])
         except (KeyError, ValueError):
             continue
+        if name in out and out[name] != value:
+            raise InputError(
+                path,
+                name,
+                f"is given twice, as {out[name]:g} and {value:g}: keep the one the subject was measured with",
+            )
+        out[name] = value
     return out
 
 
