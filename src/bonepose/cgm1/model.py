@@ -96,6 +96,7 @@ Array = NDArray[np.float64]
 
 __all__ = [
     "Subject",
+    "MAX_TIBIAL_TORSION_DEG",
     "CGM1Markers",
     "CGM1Calibration",
     "CGM1Segments",
