@@ -319,7 +319,7 @@ def reconstruct_command(a: argparse.Namespace) -> None:
         normative=a.normative,
     )
     outputs = OutputOptions(report=not a.no_report, record=not a.no_recording, side_jobs=True)
-    reconstruct_files(inputs, options, a.out, outputs)
+    reconstruct_files(inputs, options, out=a.out, outputs=outputs)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -38,8 +38,8 @@ def test_a_calibrated_model_gives_the_trial_outputs_of_calibrating_with_the_tria
     reconstruct_files(
         TrialInputs(static=S01 / "subject01_static.trc", trial=S01 / "subject01_walk1.trc", markers=MAP),
         TrialOptions(calibration=CalibrationOptions(feet="ball")),
-        tmp_path / "a",
-        OutputOptions(report=False),
+        out=tmp_path / "a",
+        outputs=OutputOptions(report=False),
     )
     reconstruct_files(
         TrialInputs(calibrated=calibrated / "model.json", trial=S01 / "subject01_walk1.trc", markers=MAP),
@@ -71,8 +71,8 @@ def test_a_calibrated_model_refuses_calibration_options(calibrated, tmp_path, kw
         reconstruct_files(
             TrialInputs(calibrated=calibrated / "model.json", trial=S01 / "subject01_walk1.trc", markers=MAP, **files),
             TrialOptions(**kwargs),
-            tmp_path / "o",
-            OutputOptions(report=False),
+            out=tmp_path / "o",
+            outputs=OutputOptions(report=False),
         )
     assert not (tmp_path / "o").exists()
 

@@ -17,8 +17,8 @@ def main() -> None:
             grf=Path(i.grf[0]) if i.grf else None,
         ),
         TrialOptions(method=p.method, filter_hz=p.filter_hz, fill_gaps=p.fill_gaps),
-        Path(o[0]).parent,
-        OutputOptions(report=False, record=False, keep_markers=True),
+        out=Path(o[0]).parent,
+        outputs=OutputOptions(report=False, record=False, keep_markers=True),
     )
 
 

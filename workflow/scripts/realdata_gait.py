@@ -18,12 +18,12 @@ def main() -> None:
         "subject01": reconstruct_files(
             TrialInputs(static=i.os_static, trial=i.os_trial, markers=i.os_map, grf=Path(i.os_grf)),
             pre.with_calibration(feet="ball"),
-            root / "subject01",
+            out=root / "subject01",
         ),
         "pig": reconstruct_files(
             TrialInputs(static=i.pig_static, trial=i.pig_trial, markers=i.pig_map, vsk=Path(i.pig_vsk)),
             pre,
-            root / "pig",
+            out=root / "pig",
         ),
     }
     table: dict[str, list] = {}

@@ -16,8 +16,8 @@ def main() -> None:
     r = reconstruct_files(
         TrialInputs(static=i.static, trial=i.trial, markers=i.marker_map, vsk=i.vsk),
         TrialOptions(side="both", **snakemake.params.gom),
-        Path(o.poses).parent,
-        OutputOptions(report=False),
+        out=Path(o.poses).parent,
+        outputs=OutputOptions(report=False),
     )
     table, curves = pig_comparison(r.model, r.reconstruction.poses, r.time_s, i.trial)
     write_csv(o.table, table)

@@ -151,7 +151,8 @@ def calibrate_files(
 def reconstruct_files(
     inputs: TrialInputs,
     options: TrialOptions = TrialOptions(),
-    out: Path | str = "out",
+    *,
+    out: Path | str,
     outputs: OutputOptions = OutputOptions(),
 ) -> TrialRun | Cgm1Run:
     """Calibrate on ``inputs.static`` (or take ``inputs.calibrated``), reconstruct ``inputs.trial``, write
