@@ -11,7 +11,7 @@ from typing import cast
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["bootstrap_ci", "bootstrap_indices", "holm", "paired_tests", "BOOTSTRAP_RESAMPLES"]
+__all__ = ["bootstrap_ci", "bootstrap_indices", "summary_cell", "holm", "paired_tests", "BOOTSTRAP_RESAMPLES"]
 
 #: Resamples of the percentile bootstrap.
 BOOTSTRAP_RESAMPLES = 2000
@@ -45,6 +45,19 @@ def bootstrap_ci(
     a = (1.0 - level) / 2.0
     lo, hi = np.quantile(means, [a, 1.0 - a])
     return float(lo), float(hi)
+
+
+def summary_cell(
+    values: NDArray | list[float], rng: np.random.Generator, resamples: dict[int, NDArray]
+) -> tuple[float, float, float, float, int]:
+    """A table cell over trials: the mean of ``values``, its bootstrap interval (lo, hi), the SD (ddof 1; 0 for one
+    value) and the count. The resamples of each count are drawn from ``rng`` once and kept in ``resamples``, so
+    that every row of a table with that many trials is resampled by the same trials."""
+    v = np.asarray(values)
+    if v.size not in resamples:
+        resamples[v.size] = bootstrap_indices(rng, v.size)
+    lo, hi = bootstrap_ci(v, indices=resamples[v.size])
+    return float(v.mean()), lo, hi, float(v.std(ddof=1)) if v.size > 1 else 0.0, int(v.size)
 
 
 def holm(p: NDArray | list[float]) -> NDArray:

@@ -41,7 +41,7 @@ from bonepose.calibration.hip_centre import HARRINGTON_SD_M
 from bonepose.calibration.static import recalibrate, static_frames
 from bonepose.experiment.settings import SimulationSettings
 from bonepose.experiment.simulation import simulate_trials
-from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices, paired_tests
+from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices, paired_tests, summary_cell
 from bonepose.experiment.tables import trial_records
 from bonepose.experiment.truth import Truth
 from bonepose.methods import reconstruct, reconstruct_trials
@@ -240,20 +240,7 @@ def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
     for key in order:
         for method, measures in by[key].items():
             for mkey, vals in measures.items():
-                v = np.asarray(vals)
-                if v.size not in idx:
-                    idx[v.size] = bootstrap_indices(rng, v.size)
-                lo, hi = bootstrap_ci(v, indices=idx[v.size])
-                row = (
-                    *_written(key),
-                    method,
-                    *mkey,
-                    float(v.mean()),
-                    lo,
-                    hi,
-                    float(v.std(ddof=1)) if v.size > 1 else 0.0,
-                    int(v.size),
-                )
+                row = (*_written(key), method, *mkey, *summary_cell(vals, rng, idx))
                 for c, x in zip(cols, row, strict=True):
                     cols[c].append(x)
     return cols

@@ -47,7 +47,7 @@ from bonepose.cgm1.model import (
 from bonepose.exceptions import InputError
 from bonepose.experiment.settings import SimulationSettings, TruthSettings
 from bonepose.experiment.simulation import simulate_trials
-from bonepose.experiment.stats import bootstrap_ci, bootstrap_indices, paired_tests
+from bonepose.experiment.stats import paired_tests, summary_cell
 from bonepose.experiment.truth import Truth, smoothed_cycle
 from bonepose.io.inputs import read_trial
 from bonepose.io.markermap import load_markermap
@@ -185,20 +185,7 @@ def summary_table(records: dict[str, list], ci_seed: int) -> dict[str, list]:
     for art, methods in _groups(records).items():
         for method in STUDY_METHODS:
             for key, vals in methods[method].items():
-                v = np.asarray(vals)
-                if v.size not in idx:
-                    idx[v.size] = bootstrap_indices(rng, v.size)
-                lo, hi = bootstrap_ci(v, indices=idx[v.size])
-                row = (
-                    art,
-                    method,
-                    *key,
-                    float(v.mean()),
-                    lo,
-                    hi,
-                    float(v.std(ddof=1)) if v.size > 1 else 0.0,
-                    int(v.size),
-                )
+                row = (art, method, *key, *summary_cell(vals, rng, idx))
                 for c, x in zip(cols, row, strict=True):
                     cols[c].append(x)
     return cols
