@@ -91,8 +91,9 @@ class Cgm1Run:
 
 def _angles(
     method: str, tr: MarkerTrial, cal: CGM1Calibration, model: Model, options: GomOptions
-) -> tuple[dict[str, NDArray[np.float64]], NDArray[np.bool_], NDArray[np.bool_], Poses, dict]:
-    """The method's angles, the frames without every marker (GOM) and not converged, its poses and its counts."""
+) -> tuple[dict[str, NDArray[np.float64]], NDArray[np.bool_], Poses, dict]:
+    """The method's angles (NaN in a frame without every marker, with GOM, or not converged), the frames GOM did not
+    converge in, its poses and its counts."""
     per_segment = cgm1_segments(tr, cal)
     progression = progression_frame(per_segment)
     if method == "gom":
@@ -114,7 +115,7 @@ def _angles(
     for k in OUTPUT_NAMES:
         ang[k][incomplete | not_converged] = np.nan
     counts["progression_lab_axis"] = [float(x) for x in progression[:, 0]]  # taken out by run_cgm1
-    return ang, incomplete, not_converged, poses, counts
+    return ang, not_converged, poses, counts
 
 
 def run_cgm1(
@@ -135,7 +136,7 @@ def run_cgm1(
     cal = calibrate_cgm1(static_trial, mmap, subject)
     model = cgm1_model(static_trial, cal)
     tr = read_trial(trial, vertical=vertical)
-    ang, _, not_converged, poses, counts = _angles(method, tr, cal, model, gom_options)
+    ang, not_converged, poses, counts = _angles(method, tr, cal, model, gom_options)
     lab = tr.select(list(model.marker_labels), what="CGM1 marker")
     resid = np.linalg.norm(model.markers(poses) - lab, axis=2)
     n = tr.n_frames
