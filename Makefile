@@ -14,7 +14,7 @@ export UV_PROJECT_ENVIRONMENT := $(VENV)
 # text files and subprocess output are UTF-8 whatever the machine's locale (CI may have none)
 export PYTHONUTF8 := 1
 
-.PHONY: env browser-env slurm-env reproduce cohort docs lint test test-fast coverage bench bench-cohort view view-web gallery baselines clean lock
+.PHONY: env browser-env slurm-env reproduce cohort conformance docs lint test test-fast coverage bench bench-cohort view view-web gallery baselines clean lock
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
@@ -41,6 +41,12 @@ cohort: env
 	$(VENV)/bin/python -m bonepose.cohort.example results/cohort_example $(COHORT_ARGS)
 	$(VENV)/bin/snakemake --configfile config/cohort.yaml --cores $(CORES)
 	$(VENV)/bin/snakemake --configfile config/cohort.yaml --report results/cohort/report.html
+
+## bonepose's Plug-in Gait against Nexus's own outputs on the corpus's Nexus sets (config/conformance.yaml; the corpus is
+## ../shared/data/corpus, never in the repository: skipped with a message where it is absent): results/conformance/, and the
+## site's conformance table (docs/gallery/conformance_summary.csv).
+conformance: env
+	$(VENV)/bin/python -m bonepose._workflow.conformance --out results/conformance --docs docs/gallery/conformance_summary.csv
 
 ## The documentation site (docs/mkdocs.yml), offline and --strict: results/site/. The tests build it too (tests/system/test_docs.py).
 docs: env

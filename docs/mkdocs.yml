@@ -31,6 +31,7 @@ nav:
   - The peers: peers.md
   - Your own trials (CLI, marker maps): cli.md
   - Real data (OpenSim, Plug-in Gait): realdata.md
+  - Conformance (Plug-in Gait on other labs' files): conformance.md
   - Outputs: outputs.md
   - Recordings and the viewer: recordings.md
   - The cohort workflow: cohort.md

@@ -365,6 +365,27 @@ def distances_table(tables: Path) -> str:
     return "\n".join(lines)
 
 
+#: The conformance run's summary over the corpus (``make conformance`` writes it; the corpus is never in the repository).
+CONFORMANCE_SUMMARY = ROOT / "docs" / "gallery" / "conformance_summary.csv"
+
+
+def conformance_table(tables: Path) -> str:
+    """The corpus's Nexus trials: the worst output's mean and max |difference| from Nexus, and the time per trial."""
+    if not CONFORMANCE_SUMMARY.is_file():
+        return "*`make conformance` writes this table where the corpus is on the machine.*"
+    df = pd.read_csv(CONFORMANCE_SUMMARY)
+    lines = [
+        "| set | trial | frames | outputs | worst mean ° | worst max ° | within | calibration | s |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for _, r in df.iterrows():
+        lines.append(
+            f"| {r.set} | {r.trial} | {r.frames} | {r.outputs} | {r.worst_mean_abs_deg:.1e} | {r.worst_max_abs_deg:.1e} | "
+            f"{'yes' if r.within else '**no**'} | {'as Nexus' if r.calibration_within else '**differs**'} | {r.seconds:.2f} |"
+        )
+    return "\n".join(lines)
+
+
 TABLES: dict[str, Callable[[Path], str]] = {
     "angle_errors": angle_errors_table,
     "distances": distances_table,
@@ -374,6 +395,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "centre_study": centre_study_table,
     "cgm1_study": cgm1_study_table,
     "fidelity": fidelity_table,
+    "conformance": conformance_table,
 }
 
 

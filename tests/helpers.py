@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -28,6 +29,10 @@ RESOURCES = ROOT / "resources"
 S01 = RESOURCES / "opensim_subject01"
 PIG = RESOURCES / "pycgm_vicon"
 MAPS = ROOT / "src" / "bonepose" / "data" / "markermaps"
+#: Other labs' trials beside their references (never copied into the repository): ``$BONEPOSE_CORPUS``, else ``../shared``'s.
+CORPUS = Path(os.environ.get("BONEPOSE_CORPUS", ROOT.parent / "shared" / "data" / "corpus"))
+#: Skips a test where the corpus is not on the machine.
+needs_corpus = pytest.mark.skipif(not CORPUS.is_dir(), reason=f"the corpus ({CORPUS}) is not on this machine")
 STATIC = S01 / "subject01_static.trc"
 WALK = S01 / "subject01_walk1.trc"
 GAIT = MAPS / "opensim_gait2354.yaml"

@@ -98,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--model",
         default="bonepose",
         choices=["bonepose", "cgm1"],
-        help="bonepose (default: ISB frames, Grood & Suntay angles, the methods) or cgm1 (Plug-in Gait's own model and angles, by GOM or frame by frame (--method pig); needs --vsk and a Plug-in Gait map; writes angles.csv, angles.c3d, summary.json)",
+        help="bonepose (default: ISB frames, Grood & Suntay angles, the methods) or cgm1 (Plug-in Gait's own model and angles, by GOM or frame by frame (--method pig); a Plug-in Gait map, and the subject's measurements from --vsk or the static C3D's PROCESSING group; writes angles.csv, angles.c3d, summary.json)",
     )
     r.add_argument(
         "--method",
@@ -111,7 +111,17 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--feet", choices=["ball", "hinge"], help="add a foot on each side (the map needs one) on a ball or hinge ankle"
     )
-    r.add_argument("--vsk", type=Path, help="Vicon .vsk: knee and ankle widths for maps without medial markers")
+    r.add_argument(
+        "--vsk",
+        type=Path,
+        help="Vicon .vsk: the subject's measurements (knee and ankle widths for maps without medial markers; with "
+        "--model cgm1 every Plug-in Gait measurement, else read from the static C3D's PROCESSING group)",
+    )
+    r.add_argument(
+        "--foot-flat",
+        action="store_true",
+        help="with --model cgm1: Plug-in Gait's foot flat, the static's heel taken at the toe's height (the soles level)",
+    )
     r.add_argument("--vertical", choices=["Z", "Y"], help="the lab's vertical axis in C3D files (default Z; TRC is Y)")
     r.add_argument(
         "--weighting", default="trial_mean", choices=WEIGHTINGS, help="GOM weights W_i = I/e_i (default trial_mean)"
@@ -235,7 +245,55 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --method gom_sc: the centres it estimates (default hip; the knee and ankle along their axes)",
     )
     r.add_argument("--out", required=True, type=str, help="output folder (created)")
+    _conform_parser(sub)
     return ap
+
+
+def _conform_parser(sub: argparse._SubParsersAction) -> None:
+    c = sub.add_parser(
+        "conform",
+        help="check bonepose's Plug-in Gait against Nexus's outputs in a lab's own C3D files",
+        description=(
+            "Calibrate bonepose's CGM1 (Plug-in Gait) on --static, compute each --trial's angles frame by frame (--model cgm1 "
+            "--method pig), and compare them with the Plug-in Gait outputs Nexus stored in the trial (LHipAngles, "
+            "LHipAnglesV or LViconHipAngles ...). Writes to --out: conformance.csv (per trial, output, side and component: "
+            "frames, mean and max |difference|, signed mean, r), conformance_trials.csv, calibration.csv (the calibration "
+            "against the values Nexus stored in the static), summary.json; prints a one-line verdict. Exit 0: every output "
+            "within mean 0.001 and max 0.01 deg; 3: one is not; 1: a bad input."
+        ),
+    )
+    c.add_argument("--static", required=True, type=Path, help="the static trial Nexus calibrated on (.c3d)")
+    c.add_argument(
+        "--trial", required=True, type=Path, action="append", help="a movement trial with Nexus's outputs (repeat it)"
+    )
+    c.add_argument(
+        "--markers",
+        type=Path,
+        help="marker map (default: Plug-in Gait's, adapted to the static's labels: PSIS or SACR, KAD, medial malleoli)",
+    )
+    c.add_argument("--vsk", type=Path, help="the subject's .vsk (default: the static C3D's PROCESSING group)")
+    c.add_argument("--foot-flat", action="store_true", help="Plug-in Gait's foot flat, as the lab calibrated")
+    c.add_argument("--vertical", choices=["Z", "Y"], help="the lab's vertical axis (default Z)")
+    c.add_argument("--out", required=True, type=Path, help="folder for the tables")
+
+
+def conform_command(a: argparse.Namespace) -> int:
+    """``bonepose conform``: the tables, and the verdict on stdout; 0 when every output is within the tolerance, else 3."""
+    from bonepose.cgm1.conform import conform_files  # CGM1's modules, for this command only
+
+    result = conform_files(
+        static=a.static,
+        trials=a.trial,
+        out=a.out,
+        markers=a.markers,
+        vsk=a.vsk,
+        foot_flat=a.foot_flat,
+        vertical=a.vertical,
+    )
+    for note in result.notes:
+        logging.warning("note: %s", note)
+    print(result.verdict())
+    return 0 if result.within else 3
 
 
 def _point(text: str) -> tuple[float, float, float]:
@@ -307,6 +365,7 @@ def reconstruct_command(a: argparse.Namespace) -> None:
         filter_hz=a.filter_hz,
         fill_gaps=a.fill_gaps,
         calibration=calibration,
+        foot_flat=a.foot_flat,
     )
     inputs = TrialInputs(
         trial=a.trial,
@@ -336,6 +395,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if a.command == "reconstruct":
             reconstruct_command(a)
+        elif a.command == "conform":
+            return conform_command(a)
     except InputError as e:
         if a.debug:
             raise

@@ -17,6 +17,7 @@ from bonepose.cgm1.model import (
 from bonepose.io.inputs import read_trial
 from bonepose.io.markermap import load_markermap
 from bonepose.io.trial import MarkerTrial
+from bonepose.model import SIDE_SUFFIX
 from helpers import MAPS, ROOT
 
 PIG = ROOT / "resources" / "pycgm_vicon"
@@ -88,22 +89,29 @@ def test_gom_converges_on_every_frame_of_the_sample_below_plug_in_gaits_cost(sam
     assert np.median(cost_gom / cost_pig) < 0.5
 
 
-def test_a_tibial_torsion_turns_the_knees_rotation_and_nothing_else(sample):
+def test_a_tibial_torsion_turns_the_knee_and_the_foot_about_their_long_axes_and_nothing_else(sample):
     """τ = 15° (external) on both sides: the untorsioned tibia is the tibia turned back by τ about its long axis, so each knee's
-    rotation (internal +) grows by exactly 15° in Plug-in Gait's signs, its flexion and adduction stay, and so do the hip and pelvis."""
+    rotation (internal +) grows by exactly 15° in Plug-in Gait's signs while its flexion and adduction stay; the dynamic foot, whose Y is
+    the untorsioned tibia's, keeps its long axis and turns about it; the hip and the pelvis stay."""
     from dataclasses import replace
 
     cal, model, _, rec, _ = sample
-    twisted = replace(
-        cal, subject=replace(cal.subject, tibial_torsion_rad={"right": np.radians(15.0), "left": np.radians(15.0)})
-    )
+    zero = {"right": 0.0, "left": 0.0}
+    cal = replace(
+        cal, static_plantarflexion_rad=zero, static_rotation_rad=zero
+    )  # the uncorrected foot: Z from toe to AJC
+    twisted = replace(cal, tibial_torsion_rad={"right": np.radians(15.0), "left": np.radians(15.0)})
+    toes = {s: rec.poses.p[:, 0] * 0 + np.array([0.3, 0.0, 0.1 * (1 if s == "right" else -1)]) for s in SIDES}
+    toes = {s: model.point(rec.poses, "AJC" + SIDE_SUFFIX[s]) + toes[s] for s in SIDES}
     prog = np.eye(3)
-    base = cgm1_angles(segments_from_poses(model, rec.poses, cal), prog)
-    turned = cgm1_angles(segments_from_poses(model, rec.poses, twisted), prog)
-    for p in "RL":
+    a, b = segments_from_poses(model, rec.poses, cal, toes), segments_from_poses(model, rec.poses, twisted, toes)
+    base, turned = cgm1_angles(a, prog), cgm1_angles(b, prog)
+    for p, sfx in (("R", "_r"), ("L", "_l")):
         k0, k1 = base[p + "KneeAngles"], turned[p + "KneeAngles"]
         assert np.allclose(k1[:, :2], k0[:, :2], atol=1e-9)
         assert np.allclose((k1[:, 2] - k0[:, 2] + 180.0) % 360.0 - 180.0, 15.0, atol=1e-9)
+        assert np.allclose(b.R["foot" + sfx][:, :, 2], a.R["foot" + sfx][:, :, 2], atol=1e-12)
+        assert not np.allclose(b.R["foot" + sfx][:, :, 1], a.R["foot" + sfx][:, :, 1], atol=1e-3)
         for other in ("HipAngles", "PelvisAngles"):
             assert np.array_equal(turned[p + other], base[p + other])
 

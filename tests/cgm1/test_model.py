@@ -189,7 +189,6 @@ def test_the_cli_writes_plug_in_gaits_angles_into_a_c3d_and_a_table(tmp_path):
     s = json.loads((tmp_path / "out" / "summary.json").read_text(encoding="utf-8"))
     assert s["frames"] == 323 and not any(s["frames_missing_per_output"].values())
     for extra, message in (
-        ([], "needs the subject's .vsk"),
         (["--vsk", str(PIG / "Test.vsk"), "--knee-axis", "sara"], "--knee-axis: is not used with --model cgm1"),
     ):
         r = run_cli(*args, *extra, "--out", str(tmp_path / "bad"))
@@ -226,19 +225,22 @@ def _kad_map(tmp_path, sides=("right",), names=("kad_axis", "kad_1", "kad_2")):
 
 
 def _kad_static(theta_rad, side="right", arm_m=0.1, stretch=1.0):
-    """The Vicon static with a KAD on ``side`` and no KNE there: its vertex on the KNE marker, its axis arm along the wand-only KNE→KJC
-    line turned by ``theta_rad`` about the KNE→HJC line, the other arms perpendicular (KD1's ``stretch`` times longer)."""
+    """The Vicon static with a KAD on ``side`` and no KNE there: its vertex on the KNE marker, its axis arm along the line from the KJC
+    of the chord turned by ``theta_rad`` about the femur's axis (:func:`chord`'s rotation) through KNE, the other arms perpendicular
+    (KD1's ``stretch`` times longer)."""
     from bonepose.io.trial import MarkerTrial
-    from bonepose.so3 import exp_so3, normalize
+    from bonepose.so3 import normalize
 
     static = read_trial(PIG / "Static_trial.c3d")
-    cal = calibrate_cgm1(static, load_markermap(MAPS / "plugin_gait.yaml"), Subject.from_vsk(PIG / "Test.vsk"))
+    subject = Subject.from_vsk(PIG / "Test.vsk")
+    cal = calibrate_cgm1(static, load_markermap(MAPS / "plugin_gait.yaml"), subject)
     segs = cgm1_segments(static, cal)
     p, sfx = side[0].upper(), "_r" if side == "right" else "_l"
-    kne = static.select([p + "KNE"])[:, 0]
-    u = normalize(segs.centres["HJC" + sfx] - kne)
-    axis = np.einsum("nij,nj->ni", exp_so3(u * theta_rad), normalize(kne - segs.centres["KJC" + sfx]))
-    e1 = normalize(np.cross(axis, u))
+    kne, thi = static.select([p + "KNE"])[:, 0], static.select([p + "THI"])[:, 0]
+    hjc = segs.centres["HJC" + sfx]
+    kjc = chord(hjc, thi, kne, 0.5 * subject.knee_width_m[side] + 0.007, theta_rad)
+    axis = normalize(kne - kjc)
+    e1 = normalize(np.cross(axis, normalize(hjc - kne)))
     e2 = np.cross(axis, e1)
     keep = [lab for lab in static.labels if lab != p + "KNE"]
     kad = np.stack([kne + arm_m * axis, kne + stretch * arm_m * e1, kne + arm_m * e2], axis=1)
@@ -254,11 +256,12 @@ def _kad_static(theta_rad, side="right", arm_m=0.1, stretch=1.0):
 
 
 @pytest.mark.parametrize("theta_deg", [0.0, 10.0, -25.0])
-def test_the_kad_finds_its_vertex_and_turns_the_thigh_wand_onto_its_axis(tmp_path, theta_deg):
-    """The KAD's vertex is the KNE it sat on (1e-12 m); the thigh rotation offset is the KAD's turn from the wand's plane (1e-9 deg), and
-    the movement trial's KJC is the wand-only one turned by it about the KNE→HJC line."""
-    from bonepose.cgm1.model import cgm1_static_segments, kad_vertex
-    from bonepose.so3 import exp_so3, normalize
+def test_the_kad_finds_its_vertex_and_its_thigh_rotation_offset(tmp_path, theta_deg):
+    """The KAD's vertex is the KNE it sat on (1e-12 m); the thigh rotation offset is the KAD's turn from the wand's plane about the
+    femur's axis (1e-9 rad), and in the movement trial the wand's angle about the femur's axis from the KNE is that offset in every
+    frame, with the KJC at the knee's offset from KNE and a right angle HJC-KJC-KNE; the other side is the wand-only calibration's."""
+    from bonepose.cgm1.model import angle_about, cgm1_static_segments, kad_vertex
+    from bonepose.so3 import normalize
 
     static, wand_segs, kne = _kad_static(np.radians(theta_deg))
     subject = Subject.from_vsk(PIG / "Test.vsk")
@@ -266,17 +269,20 @@ def test_the_kad_finds_its_vertex_and_turns_the_thigh_wand_onto_its_axis(tmp_pat
     vertex, axis = kad_vertex(kax, kd1, kd2, wand_segs.R["pelvis"][..., 1])
     assert np.abs(vertex - kne).max() < 1e-12 and np.allclose(axis, normalize(kne - kax))
     cal = calibrate_cgm1(static, load_markermap(_kad_map(tmp_path)), subject)
-    assert cal.thigh_rotation_rad["right"] == pytest.approx(np.radians(theta_deg), abs=1e-11)
+    assert cal.thigh_rotation_rad["right"] == pytest.approx(np.radians(theta_deg), abs=1e-9)
     assert cal.thigh_rotation_rad["left"] == 0.0 and cal.shank_rotation_rad["left"] == 0.0
+    assert cal.nexus_offsets()["RThighRotation"] == cal.thigh_rotation_rad["right"]
     assert np.abs(cgm1_static_segments(static, cal).centres["HJC_r"] - wand_segs.centres["HJC_r"]).max() < 1e-12
     wand = calibrate_cgm1(read_trial(PIG / "Static_trial.c3d"), load_markermap(MAPS / "plugin_gait.yaml"), subject)
     movement = read_trial(PIG / "Movement_trial.c3d")
     a, b = cgm1_segments(movement, wand), cgm1_segments(movement, cal)
-    m = movement.select(["RKNE"])[:, 0]
-    u = normalize(a.centres["HJC_r"] - m)
-    turned = np.einsum("nij,nj->ni", exp_so3(u * np.radians(theta_deg)), a.centres["KJC_r"] - m) + m
-    assert np.abs(b.centres["KJC_r"] - turned).max() < 1e-9
-    for n in ("LKneeAngles", "LAnkleAngles", "LHipAngles"):  # the other side is the wand-only calibration's
+    m, thi = movement.select(["RKNE"])[:, 0], movement.select(["RTHI"])[:, 0]
+    hjc, kjc = b.centres["HJC_r"], b.centres["KJC_r"]
+    turn = angle_about(thi - kjc, m - kjc, normalize(hjc - kjc))
+    assert np.abs(turn - np.radians(theta_deg)).max() < 1e-9
+    assert np.allclose(np.linalg.norm(kjc - m, axis=1), 0.5 * 0.139 + 0.007, atol=1e-12)
+    assert np.abs(np.sum(normalize(hjc - kjc) * normalize(m - kjc), axis=1)).max() < 1e-12
+    for n in ("LKneeAngles", "LAnkleAngles", "LHipAngles"):
         pa, pb = cgm1_angles(a, progression_frame(a)), cgm1_angles(b, progression_frame(b))
         assert np.array_equal(pa[n], pb[n])
 

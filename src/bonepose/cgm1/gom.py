@@ -26,7 +26,7 @@ through ball joints at the hips and the knees.
   per segment, and a two-marker segment has none.
 - **The feet** are not solved: Plug-in Gait's dynamic foot has one marker
   of its own (the toe; the heel is a static marker) and takes its rotation
-  about its long axis from the tibia. Each foot is built from GOM's AJC and
+  about its long axis from the (untorsioned) tibia. Each foot is built from GOM's AJC and
   tibia by Plug-in Gait's definition (:func:`bonepose.cgm1.model.foot_frames`),
   with the static offsets.
 
@@ -141,14 +141,10 @@ def segments_from_poses(
         Rt = poses.R[:, i["shank" + s]] @ back
         R["femur" + s], origin["femur" + s] = poses.R[:, i["thigh" + s]] @ back, kjc
         R["tibia" + s], origin["tibia" + s] = Rt, ajc
-        R["tibia_untorsioned" + s], origin["tibia_untorsioned" + s] = (
-            untorsioned(Rt, cal.subject.tibial_torsion_rad[side], side),
-            ajc,
-        )
-        if toe is not None:
-            R["foot" + s] = foot_frames(
-                ajc, toe[side], Rt, side, (cal.static_plantarflexion_rad[side], cal.static_rotation_rad[side])
-            )
+        Ru = untorsioned(Rt, cal.tibial_torsion_rad[side], side)
+        R["tibia_untorsioned" + s], origin["tibia_untorsioned" + s] = Ru, ajc
+        if toe is not None:  # a movement trial's foot on the untorsioned tibia, as Plug-in Gait's
+            R["foot" + s] = foot_frames(ajc, toe[side], Ru, side, cal.offsets[side])
         else:
             R["foot" + s] = np.full_like(Rt, np.nan)
         origin["foot" + s] = ajc

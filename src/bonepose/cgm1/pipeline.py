@@ -12,10 +12,17 @@ It writes into ``--out``, as one set (:class:`bonepose.io.outset.OutputSet`):
 - ``angles.csv``: per frame and output (``RHipAngles`` ...), Plug-in Gait's
   three components in its own order, sagittal, frontal, transverse (deg);
 - ``angles.c3d``: the movement trial's markers, with the angles as points
-  under Plug-in Gait's labels, to open beside Plug-in Gait's own;
-- ``summary.json``: the subject's measurements, the hip centres in the
-  pelvis frame (m), the static foot offsets (deg), the sides calibrated
-  from a KAD and their thigh and shank rotation offsets (deg), the direction of
+  under Plug-in Gait's labels (each label once: outputs the trial already
+  held under those labels, Nexus's, are kept renamed with the suffix
+  ``_Nexus``, and ``BONEPOSE:NEXUS_RENAMED`` lists them), the trial's first
+  frame and its EVENT section, to open beside Plug-in Gait's own;
+- ``summary.json``: the subject's measurements, each with where it was read
+  (``subject_measurements``: the ``.vsk``, the static C3D's ``PROCESSING``
+  group, the marker map), the hip centres in the pelvis frame (m), each side's
+  calibration variant (``wand``, ``kad``, ``kad_med``) and foot flat, the
+  calibration as Nexus stores it (``nexus_parameters``, rad, Nexus's names and
+  signs), the static foot offsets (deg), the thigh and shank rotation offsets
+  (deg), the tibial torsion used (deg, + external), the direction of
   progression, the frames each output could not be computed for (a
   missing marker), and ``marker_rms_mm``: each marker's RMS distance (mm)
   from where the rigid CGM1 model puts it at the method's poses (Plug-in
@@ -39,17 +46,18 @@ from bonepose._shared.atomic import atomic_write_text
 from bonepose.cgm1.gom import cgm1_model, cgm1_start, reconstruct_cgm1_gom
 from bonepose.cgm1.model import (
     ANGLE_NAMES,
+    SIDES,
     CGM1Calibration,
-    Subject,
     calibrate_cgm1,
     cgm1_angles,
     cgm1_segments,
     progression_frame,
 )
+from bonepose.cgm1.subject import Subject
 from bonepose.exceptions import InputError
-from bonepose.io.c3d import write_c3d
+from bonepose.io.c3d import read_c3d_metadata, write_c3d
 from bonepose.io.inputs import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file, read_trial
-from bonepose.io.markermap import load_markermap
+from bonepose.io.markermap import MarkerMap, load_markermap
 from bonepose.io.outset import OutputSet
 from bonepose.io.shipped import resolve_map
 from bonepose.io.tables import write_csv
@@ -63,6 +71,8 @@ __all__ = ["CGM1_OUTPUTS", "CGM1_METHODS", "Cgm1Run", "cgm1_files", "run_cgm1", 
 log = logging.getLogger(__name__)
 
 CGM1_OUTPUTS = ("angles.csv", "angles.c3d", "summary.json")
+#: The suffix ``angles.c3d`` gives the angle outputs a trial already held under Plug-in Gait's labels (Nexus's own).
+NEXUS_SUFFIX = "_Nexus"
 #: The methods on the CGM1 model: Plug-in Gait's own frame by frame, and GOM.
 CGM1_METHODS = ("pig", "gom")
 
@@ -122,18 +132,20 @@ def run_cgm1(
     *,
     static: Path,
     trial: Path,
-    markers: Path,
-    vsk: Path,
+    markers: Path | MarkerMap,
+    vsk: Path | None = None,
     method: str = "pig",
     vertical: str | None = None,
     gom_options: GomOptions = GomOptions(),
+    foot_flat: bool = False,
 ) -> Cgm1Run:
-    """Calibrate CGM1 on ``static`` (checked files) with the subject's ``vsk`` and compute ``trial``'s angles by
-    ``method`` (:data:`CGM1_METHODS`), in memory."""
-    subject = Subject.from_vsk(vsk)
-    mmap = load_markermap(markers)
+    """Calibrate CGM1 on ``static`` (checked files) with the subject's measurements (the ``vsk``'s, else the static C3D's
+    ``PROCESSING`` group's: :meth:`~bonepose.cgm1.subject.Subject.from_sources`), the static foot levelled with
+    ``foot_flat``, and compute ``trial``'s angles by ``method`` (:data:`CGM1_METHODS`), in memory."""
+    mmap = markers if isinstance(markers, MarkerMap) else load_markermap(markers)
+    subject = Subject.from_sources(vsk=vsk, c3d=static, map_marker_diameter_m=mmap.marker_diameter_m)
     static_trial = read_trial(static, vertical=vertical)
-    cal = calibrate_cgm1(static_trial, mmap, subject)
+    cal = calibrate_cgm1(static_trial, mmap, subject, foot_flat=foot_flat)
     model = cgm1_model(static_trial, cal)
     tr = read_trial(trial, vertical=vertical)
     ang, not_converged, poses, counts = _angles(method, tr, cal, model, gom_options)
@@ -149,12 +161,15 @@ def run_cgm1(
         "method": _METHOD_TEXT[method],
         "static": str(static),
         "trial": str(trial),
-        "vsk": str(vsk),
+        "vsk": None if vsk is None else str(vsk),
+        "markers": mmap.source,
         "frames": int(n),
         "rate_hz": tr.rate_hz,
         "frames_missing_per_output": missing,
-        "subject_m": {k: v for k, v in asdict(subject).items() if k != "tibial_torsion_rad"},
-        "tibial_torsion_deg": {s: math.degrees(v) for s, v in subject.tibial_torsion_rad.items()},
+        "subject_measurements": subject.measurements(),
+        "subject_m": {
+            k: v for k, v in asdict(subject).items() if k not in ("tibial_torsion_rad", "sources", "body_mass_kg")
+        },
         **_calibration_block(cal),
         "progression_lab_axis": progression_axis,
         "components": "sagittal, frontal, transverse: Plug-in Gait's X, Y, Z of each output",
@@ -168,14 +183,23 @@ def run_cgm1(
 
 def _calibration_block(cal: CGM1Calibration) -> dict:
     """The summary's calibration: the pelvis, the hip centres, the static offsets, the KAD sides and offsets."""
+
+    def deg(values: dict[str, float]) -> dict[str, float]:
+        return {s: math.degrees(v) for s, v in values.items()}
+
     return {
         "inter_asis_m": cal.inter_asis_m,
         "hip_centres_pelvis_m": {s: [float(x) for x in c] for s, c in cal.hjc_pelvis_m.items()},
-        "static_plantarflexion_deg": {s: math.degrees(v) for s, v in cal.static_plantarflexion_rad.items()},
-        "static_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.static_rotation_rad.items()},
+        "calibration_variant": {s: cal.markers.variant(s) for s in SIDES},
+        "foot_flat": dict(cal.foot_flat),
+        "static_plantarflexion_deg": deg(cal.static_plantarflexion_rad),
+        "static_rotation_offset_deg": deg(cal.static_rotation_rad),
         "kad_sides": [s for s, k in cal.markers.kad.items() if k is not None],
-        "thigh_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.thigh_rotation_rad.items()},
-        "shank_rotation_offset_deg": {s: math.degrees(v) for s, v in cal.shank_rotation_rad.items()},
+        "thigh_rotation_offset_deg": deg(cal.thigh_rotation_rad),
+        "shank_rotation_offset_deg": deg(cal.shank_rotation_rad),
+        "tibial_torsion_deg": deg(cal.tibial_torsion_rad),
+        "ankle_abduction_offset_deg": deg(cal.ankle_abduction_rad),
+        "nexus_parameters": cal.nexus_offsets(),
     }
 
 
@@ -193,12 +217,22 @@ def write_cgm1(run: Cgm1Run, stage: Path) -> None:
         for j, c in enumerate(("sagittal_deg", "frontal_deg", "transverse_deg")):
             cols[c] += run.angles[k][:, j].tolist()
     write_csv(stage / "angles.csv", cols)
-    # the trial's own markers in its own axes (a C3D's vertical as read, a TRC's Y), then the angles
+    # the trial's own markers in its own axes (a C3D's vertical as read, a TRC's Y), then the angles; a C3D's first
+    # frame and events kept, and the outputs it held under Plug-in Gait's labels renamed
+    is_c3d = tr.meta.get("format") == "c3d"
+    meta = read_c3d_metadata(tr.source) if is_c3d else None
+    renamed = {k: k + NEXUS_SUFFIX for k in run.angles if k in tr.labels}
+    kept = MarkerTrial(
+        tuple(renamed.get(k, k) for k in tr.labels), tr.positions, tr.rate_hz, tr.time_s, tr.source, tr.meta
+    )
     write_c3d(
         stage / "angles.c3d",
-        tr,
-        vertical=tr.meta.get("vertical_axis", "Z") if tr.meta.get("format") == "c3d" else "Y",
+        kept,
+        vertical=tr.meta.get("vertical_axis", "Z") if is_c3d else "Y",
         angles=run.angles,
+        first_frame=1 if meta is None else meta.first_frame,
+        events=() if meta is None else meta.events,
+        note={"NEXUS_RENAMED": list(renamed.values())},
     )
     atomic_write_text(stage / "summary.json", json.dumps(run.summary, indent=2, allow_nan=False) + "\n")
 
@@ -213,20 +247,19 @@ def cgm1_files(
     method: str = "pig",
     vertical: str | None = None,
     max_iter: int = 50,
+    foot_flat: bool = False,
     family: tuple[str, ...] = CGM1_OUTPUTS,
 ) -> Cgm1Run:
-    """Calibrate CGM1 on ``static`` with the subject's ``vsk``, compute ``trial``'s angles by ``method``
+    """Calibrate CGM1 on ``static`` with the subject's measurements (``vsk``, else the static C3D's), compute ``trial``'s angles by ``method``
     (:data:`CGM1_METHODS`; GOM with :data:`CGM1_GOM_WEIGHTING` weights and at most ``max_iter`` iterations a
     frame), write :data:`CGM1_OUTPUTS` into ``out`` as one set, removing an earlier run's files of ``family`` that
     it does not write (:class:`~bonepose.io.outset.OutputSet`); return the run."""
     if method not in CGM1_METHODS:
         raise InputError(None, "--method", f"is {method}; with --model cgm1 expected one of {', '.join(CGM1_METHODS)}")
-    if vsk is None:
-        raise InputError(None, "--vsk", "--model cgm1 needs the subject's .vsk (leg lengths, knee and ankle widths)")
     static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
     trial = check_input_file(trial, "movement trial", MAX_TRIAL_BYTES)
     markers = check_input_file(resolve_map(markers, "marker map"), "marker map", MAX_TEXT_BYTES)
-    vsk = check_input_file(vsk, ".vsk", MAX_TEXT_BYTES)
+    vsk = None if vsk is None else check_input_file(vsk, ".vsk", MAX_TEXT_BYTES)
     outputs = OutputSet(out, CGM1_OUTPUTS, family=family)
     outputs.check([static, trial, markers, vsk])
     run = run_cgm1(
@@ -237,6 +270,7 @@ def cgm1_files(
         method=method,
         vertical=vertical,
         gom_options=GomOptions(weighting=CGM1_GOM_WEIGHTING, max_iter=max_iter),
+        foot_flat=foot_flat,
     )
     with outputs as stage:
         write_cgm1(run, stage)

@@ -20,6 +20,7 @@ import os
 import struct
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,10 +33,52 @@ from bonepose.io.trc import UNIT_SCALE
 from bonepose.io.trial import MarkerTrial
 from bonepose.so3 import finite_points
 
-__all__ = ["read_c3d", "read_c3d_points", "write_c3d", "validate_c3d", "Z_UP_TO_Y_UP"]
+__all__ = [
+    "read_c3d",
+    "read_c3d_points",
+    "read_c3d_metadata",
+    "c3d_labels",
+    "C3DMetadata",
+    "C3DEvent",
+    "write_c3d",
+    "validate_c3d",
+    "Z_UP_TO_Y_UP",
+    "SUBJECT_GROUPS",
+]
 
 #: Rotation from a Z-up lab (X forward, Y left) to bonepose's Y-up lab (X forward, Z right).
 Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+
+
+#: The parameter groups a subject's measurements are read from, in order: Nexus writes them into ``PROCESSING`` with the
+#: ``.vsk``'s names; some writers keep them with the subject in ``SUBJECTS``.
+SUBJECT_GROUPS = ("PROCESSING", "SUBJECTS")
+#: The EVENT section's parameters kept, each event's in one list.
+_EVENT_FIELDS = ("CONTEXTS", "LABELS", "DESCRIPTIONS", "SUBJECTS", "ICON_IDS", "GENERIC_FLAGS")
+
+
+@dataclass(frozen=True)
+class C3DEvent:
+    """One event of a C3D's EVENT section: its context (``Left``, ``Right``, ``General``), label, time from the
+    recording's start (s), and the description, subject, icon and flag it was stored with."""
+
+    context: str
+    label: str
+    time_s: float
+    description: str = ""
+    subject: str = ""
+    icon_id: int = 0
+    generic_flag: int = 0
+
+
+@dataclass(frozen=True)
+class C3DMetadata:
+    """What a C3D holds beside its points that bonepose keeps: the first frame (1-based, as the file counts), the
+    numeric scalar parameters of :data:`SUBJECT_GROUPS` by group and name, and the EVENT section."""
+
+    first_frame: int
+    groups: dict[str, dict[str, float]]
+    events: tuple[C3DEvent, ...]
 
 
 #: Processor types of the parameter section: Intel, DEC (VAX), MIPS (SGI).
@@ -252,6 +295,20 @@ def _extract(path: Path) -> dict:
             out["param_" + k] = np.array([str(x) for x in point[k]["value"]], dtype=str)
     if "meta_points" in c["data"]:
         out["residuals"] = np.asarray(c["data"]["meta_points"]["residuals"], dtype=float)
+    for group in SUBJECT_GROUPS:
+        for name, entry in c["parameters"].get(group, {}).items():
+            value = entry.get("value") if isinstance(entry, dict) else None
+            if isinstance(value, np.ndarray) and value.dtype.kind in "fiu" and value.size == 1:
+                out[f"group_{group}:{name}"] = np.asarray(value, dtype=float).reshape(1)
+    event = c["parameters"].get("EVENT", {})
+    for name in (*_EVENT_FIELDS, "TIMES"):
+        if name in event:
+            value = event[name]["value"]
+            out["event_" + name] = (
+                np.asarray(value, dtype=float)
+                if name in ("TIMES", "ICON_IDS", "GENERIC_FLAGS")
+                else np.array([str(x) for x in value], dtype=str)
+            )
     return out
 
 
@@ -321,10 +378,17 @@ def _open(path: Path) -> dict:
     data = {"points": raw["points"]}
     if "residuals" in raw:
         data["meta_points"] = {"residuals": raw["residuals"]}
+    groups: dict[str, dict[str, float]] = {}
+    for k, v in raw.items():
+        if k.startswith("group_"):
+            group, name = k[6:].split(":", 1)
+            groups.setdefault(group, {})[name] = float(v[0])
     return {
         "parameters": {"POINT": point},
         "data": data,
         "header": {"points": {"first_frame": int(raw["first_frame"][0])}},
+        "groups": groups,
+        "event": {k[6:]: v for k, v in raw.items() if k.startswith("event_")},
     }
 
 
@@ -397,27 +461,116 @@ def read_c3d(path: str | Path, *, vertical: str = "Z", labels: list[str] | None 
     )
 
 
-def read_c3d_points(path: str | Path, names: list[str]) -> dict[str, NDArray]:
-    """Raw (N, 3) values of named points (e.g. Plug-in Gait's ``RHipAngles``), no unit or axis change."""
+def read_c3d_metadata(path: str | Path) -> C3DMetadata:
+    """The file's :class:`C3DMetadata`: first frame, the subject groups' numeric parameters, the EVENT section.
+
+    Event times are the standard's minutes and seconds summed (s from the recording's start); EVENT:TIMES stored
+    one-dimensional (2n values, or n seconds) is read too. Events that the section does not describe completely (a
+    count that differs between its parameters) are an InputError naming EVENT.
+    """
+    path = Path(path)
+    c = _open(path)
+    ev = c["event"]
+    labels = [str(x).strip() for x in ev.get("LABELS", [])]
+    n = len(labels)
+    events: list[C3DEvent] = []
+    if n:
+        times = np.asarray(ev.get("TIMES", np.zeros((2, 0))), dtype=float)
+        if times.ndim == 1 and times.size == 2 * n:
+            times = times.reshape(n, 2).T
+        elif times.ndim == 1 and times.size == n:
+            times = np.vstack([np.zeros(n), times])
+        contexts = [str(x).strip() for x in ev.get("CONTEXTS", [])]
+        if times.shape != (2, n) or len(contexts) != n:
+            raise InputError(
+                path,
+                "EVENT",
+                f"{n} labels, {len(contexts)} contexts and times of shape {times.shape}: expected one of each per event",
+            )
+
+        def column(name: str, default: object) -> list:
+            values = list(ev.get(name, []))
+            return values if len(values) == n else [default] * n
+
+        for k, (context, label, desc, subject, icon, flag) in enumerate(
+            zip(
+                contexts,
+                labels,
+                column("DESCRIPTIONS", ""),
+                column("SUBJECTS", ""),
+                column("ICON_IDS", 0),
+                column("GENERIC_FLAGS", 0),
+                strict=True,
+            )
+        ):
+            events.append(
+                C3DEvent(
+                    context,
+                    label,
+                    60.0 * float(times[0, k]) + float(times[1, k]),
+                    str(desc).strip(),
+                    str(subject).strip(),
+                    int(float(icon)),
+                    int(float(flag)),
+                )
+            )
+    return C3DMetadata(first_frame=c["header"]["points"]["first_frame"] + 1, groups=c["groups"], events=tuple(events))
+
+
+def read_c3d_points(
+    path: str | Path, names: list[str], *, missing: str = "error", gaps: bool = False
+) -> dict[str, NDArray]:
+    """Raw (N, 3) values of named points (e.g. Plug-in Gait's ``RHipAngles``), no unit or axis change.
+
+    A name not in the file is an InputError, or with ``missing="skip"`` left out of the result. With ``gaps``, a
+    frame the file marks invalid (a negative residual, or the point stored as exactly (0, 0, 0), as Vicon writes a
+    gap) is NaN.
+    """
     path = Path(path)
     c = _open(path)
     labels = _labels(c, path)
     out = {}
     for name in names:
         if name not in labels:
+            if missing == "skip":
+                continue
             raise InputError(path, f"point {name}", f"not in the file; it has {len(labels)} points")
-        out[name] = c["data"]["points"][:3, labels.index(name), :].T.astype(float)
+        k = labels.index(name)
+        xyz = c["data"]["points"][:3, k, :].T.astype(float)
+        if gaps:
+            invalid = np.all(xyz == 0.0, axis=1)
+            if "meta_points" in c["data"]:
+                invalid |= c["data"]["meta_points"]["residuals"][0, k, :] < 0
+            xyz[invalid] = np.nan
+        out[name] = xyz
     return out
 
 
+def c3d_labels(path: str | Path) -> list[str]:
+    """Every point label of a C3D file (``POINT:LABELS``, ``LABELS2`` ...), in the file's order."""
+    path = Path(path)
+    return _labels(_open(path), path)
+
+
 def write_c3d(
-    path: str | Path, trial: MarkerTrial, *, vertical: str = "Z", angles: dict[str, NDArray] | None = None
+    path: str | Path,
+    trial: MarkerTrial,
+    *,
+    vertical: str = "Z",
+    angles: dict[str, NDArray] | None = None,
+    first_frame: int = 1,
+    events: tuple[C3DEvent, ...] | list[C3DEvent] = (),
+    note: dict[str, list[str]] | None = None,
 ) -> None:
     """Write a trial as C3D in mm (NaN becomes a gap: residual −1); for tests and export.
 
     ``angles`` (name → (N, 3) deg) are written after the markers as points
     holding degrees, the way Plug-in Gait stores its angle outputs, with no
-    unit or axis change, and are listed in ``POINT:ANGLES``.
+    unit or axis change, and are listed in ``POINT:ANGLES``. ``first_frame``
+    (1-based) and ``events`` (the EVENT section, times from the recording's
+    start) keep a trial's own; ``note`` is written as the ``BONEPOSE`` group's
+    string parameters. A label given twice is refused (a reader would take the
+    first).
     """
     import ezc3d  # ezc3d on first use: only C3D files need it
 
@@ -428,6 +581,9 @@ def write_c3d(
     if angles:
         xyz = np.concatenate([xyz, np.stack([np.asarray(a, dtype=float) for a in angles.values()], axis=1)], axis=1)
         labels += list(angles)
+    twice = sorted({lab for lab in labels if labels.count(lab) > 1})
+    if twice:
+        raise ValueError(f"write_c3d: labels given twice: {', '.join(twice)}")
     gap = ~finite_points(xyz)
     data = np.zeros((4, len(labels), trial.n_frames))
     data[:3] = np.transpose(np.where(gap[..., None], 0.0, xyz), (2, 1, 0))
@@ -438,6 +594,19 @@ def write_c3d(
     if angles:
         c.add_parameter("POINT", "ANGLES", list(angles))
         c.add_parameter("POINT", "ANGLE_UNITS", ["deg"])
+    c["header"]["points"]["first_frame"] = first_frame - 1  # ezc3d counts from 0
+    c["header"]["points"]["last_frame"] = first_frame - 2 + trial.n_frames
+    if events:
+        minutes = np.floor(np.array([e.time_s for e in events]) / 60.0)
+        seconds = np.array([e.time_s for e in events]) - 60.0 * minutes
+        c.add_parameter("EVENT", "USED", [len(events)])
+        c.add_parameter("EVENT", "CONTEXTS", [e.context for e in events])
+        c.add_parameter("EVENT", "LABELS", [e.label for e in events])
+        c.add_parameter("EVENT", "DESCRIPTIONS", [e.description for e in events])
+        c.add_parameter("EVENT", "SUBJECTS", [e.subject for e in events])
+        c.add_parameter("EVENT", "TIMES", np.vstack([minutes, seconds]))
+    for name, values in (note or {}).items():
+        c.add_parameter("BONEPOSE", name, list(values) or [""])
     c["data"]["points"] = data
     resid = np.where(gap.T, -1.0, 0.0)[None, :, :]
     c["data"]["meta_points"] = {

@@ -55,11 +55,12 @@ MODELS = ("bonepose", "cgm1")
 #: The methods on the CGM1 model: Plug-in Gait's own frame by frame, and GOM over its segments and joints.
 CGM1_METHODS = ("pig", "gom")
 #: The options CGM1 uses (it defines its own joint centres, segments, angles and outputs).
-CGM1_OPTIONS = ("model", "method", "vertical", "max_iter")
+CGM1_OPTIONS = ("model", "method", "vertical", "max_iter", "foot_flat")
 
 #: The command line's option of each field, as the errors name them.
 FLAGS = {
     "model": "--model",
+    "foot_flat": "--foot-flat",
     "feet": "--feet",
     "hip": "--hip-centre",
     "knee": "--knee-axis",
@@ -155,7 +156,8 @@ class TrialOptions:
     ``chunk_frames``: GOM solves this many frames at a time; ``gom_sc_centres``: the centres ``gom_sc``
     estimates (None: the hips); ``progression``: ``auto`` or ``+x`` ...; ``events``: one of
     :data:`EVENT_SOURCES`; ``filter_hz``: a zero-lag low-pass of the markers (Hz); ``fill_gaps``: the longest
-    gap filled (frames); ``calibration``: :class:`CalibrationOptions`.
+    gap filled (frames); ``calibration``: :class:`CalibrationOptions`; ``foot_flat``: CGM1's static foot levelled
+    (Plug-in Gait's foot flat).
     """
 
     model: str = "bonepose"
@@ -172,6 +174,7 @@ class TrialOptions:
     filter_hz: float | None = None
     fill_gaps: int | None = None
     calibration: CalibrationOptions = field(default_factory=CalibrationOptions)
+    foot_flat: bool = False
 
     def __post_init__(self) -> None:
         _choice("model", self.model, MODELS)
@@ -181,6 +184,8 @@ class TrialOptions:
             raise InputError(
                 None, "--method", "pig is Plug-in Gait's own frame-by-frame CGM1: use it with --model cgm1"
             )
+        elif self.foot_flat:
+            raise InputError(None, "--foot-flat", "is Plug-in Gait's static option: use it with --model cgm1")
         else:
             _choice("method", self.method, method_names())
         _choice("weighting", self.weighting, WEIGHTINGS)
@@ -324,10 +329,6 @@ class TrialInputs:
                     None,
                     FLAGS[unused[0]],
                     "is not used with --model cgm1: CGM1 defines its own joint centres, segments and angles",
-                )
-            if self.vsk is None:
-                raise InputError(
-                    None, "--vsk", "--model cgm1 needs the subject's .vsk (leg lengths, knee and ankle widths)"
                 )
             return
         if self.calibrated is not None:

@@ -230,6 +230,7 @@ def _cgm1(inputs: TrialInputs, options: TrialOptions, out: Path | str) -> Cgm1Ru
         method=options.method,
         vertical=options.vertical,
         max_iter=options.max_iter,
+        foot_flat=options.foot_flat,
         family=ALL_OUTPUTS,
     )
 
