@@ -134,3 +134,21 @@ def test_undetermined_segments_of_many_frames_are_each_frames_own(static, rng):
     assert together.shape == (400, model.n_segments) and together.any() and not together.all()
     alone = np.concatenate([undetermined_segments(model, present[k : k + 1]) for k in range(0, 400, 7)])
     np.testing.assert_array_equal(together[::7], alone)
+
+
+def test_a_two_marker_foot_on_a_ball_ankle_is_refused_and_a_hinge_takes_it(tmp_path):
+    """Plug-in Gait's feet have two markers (HEE, TOE): on a ball ankle nothing fixes the foot's rotation about their line (its
+    inversion was 47–75° off in a quarter of a walk's frames, unflagged), so --feet ball is one line naming the cluster; on a
+    hinge the ankle's axis fixes it, and the run goes on."""
+    from helpers import PIG, run_cli
+
+    args = [
+        "reconstruct", "--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"),
+        "--markers", "plugin_gait", "--vsk", str(PIG / "Test.vsk"), "--no-report", "--no-recording",
+    ]  # fmt: skip
+    r = run_cli(*args, "--feet", "ball", "--out", str(tmp_path / "ball"))
+    assert r.returncode == 1 and r.stderr.count("\n") == 1, r.stderr
+    assert "right.foot.cluster: has 2 markers (RHEE, RTOE)" in r.stderr and "--feet hinge" in r.stderr
+    assert not (tmp_path / "ball").exists()
+    r = run_cli(*args, "--feet", "hinge", "--out", str(tmp_path / "hinge"))
+    assert r.returncode == 0, r.stderr

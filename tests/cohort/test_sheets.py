@@ -113,3 +113,37 @@ def test_a_subject_without_trials_is_warned_about_and_left_out(tmp_path, caplog)
     trials.pop(2)
     s, _ = load_sheets(*_write(tmp_path, subjects, trials))
     assert [x.subject for x in s] == ["s01"] and "vicon: no trial in trials.tsv; not run" in caplog.text
+
+
+def _with_model(model: str, reference: str, foot_flat: str = ""):
+    subjects, trials = _good()
+    subjects[0] += ["model", "foot_flat"]
+    subjects[1] += ["", ""]
+    subjects[2] += [model, foot_flat]
+    trials[0].append("reference")
+    trials[1].append("")
+    trials[2].append(reference)
+    return subjects, trials
+
+
+def test_a_cgm1_subject_with_a_reference_loads(tmp_path):
+    s, t = load_sheets(*_write(tmp_path, *_with_model("cgm1", str(PIG / "Movement_trial.c3d"), "yes")))
+    assert s[0].model == "bonepose" and s[1].model == "cgm1" and s[1].foot_flat == "yes"
+    assert t[1].reference == PIG / "Movement_trial.c3d" and t[0].reference is None
+
+
+@pytest.mark.parametrize(
+    ("model", "reference", "foot_flat", "where", "message"),
+    [
+        ("bonepose", str(PIG / "Movement_trial.c3d"), "", "trials.tsv: row 3, column reference", "model cgm1"),
+        ("cgm1", str(S01 / "subject01_walk1.trc"), "", "trials.tsv: row 3, column reference", "expected a .c3d"),
+        ("bonepose", "", "yes", "subjects.tsv: row 3, column foot_flat", "the model must be cgm1"),
+        ("opensim", "", "", "subjects.tsv: row 3, column model", "expected one of bonepose, cgm1"),
+    ],
+)
+def test_a_reference_or_foot_flat_the_subjects_model_cannot_use_is_one_line(
+    tmp_path, model, reference, foot_flat, where, message
+):
+    with pytest.raises(InputError) as e:
+        load_sheets(*_write(tmp_path, *_with_model(model, reference, foot_flat)))
+    assert where in str(e.value) and message in str(e.value) and "\n" not in str(e.value)

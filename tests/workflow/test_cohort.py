@@ -175,7 +175,8 @@ def test_the_cohort_workflow_writes_every_output_once_and_the_same_bytes_on_one_
     ):
         for t in trials:
             names = {p.name for p in (out / subject / t).iterdir()}
-            assert names == {f for f in OUTPUTS if not f.startswith("kinematics.")} | {"markers.parquet"}, (
+            cgm1 = {"cgm1", "conformance"} if subject == "vicon" else set()  # model cgm1, its own trial the reference
+            assert names == {f for f in OUTPUTS if not f.startswith("kinematics.")} | {"markers.parquet"} | cgm1, (
                 subject,
                 t,
                 names,
@@ -184,6 +185,9 @@ def test_the_cohort_workflow_writes_every_output_once_and_the_same_bytes_on_one_
             assert (out / subject / f"kinematics_{c}.png").stat().st_size > 10_000
     trials = read_table(out / "tables" / "trials.csv")
     assert len(trials["trial"]) == 4 and all(v == 0 for v in trials["frames_flagged"])
+    conformance = read_table(out / "tables" / "conformance.csv")
+    assert set(conformance["subject"]) == {"vicon"} and len(conformance["output"]) == 30
+    assert max(conformance["max_abs_deg"]) < 1e-4 and (out / "figures" / "conformance.png").stat().st_size > 10_000
     st = read_table(out / "tables" / "spatiotemporal.csv")
     speed = {
         (s, c): v

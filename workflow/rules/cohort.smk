@@ -158,3 +158,82 @@ rule cohort_tables:
         f"{CR}/.benchmarks/cohort_tables.tsv"
     script:
         "../scripts/cohort_tables.py"
+
+
+rule cohort_cgm1:
+    """A `model: cgm1` subject's trial through Plug-in Gait's CGM1, frame by frame: angles.csv, angles.c3d, summary.json."""
+    input:
+        static=lambda wc: str(SUBJECT[wc.subject].static),
+        trial=lambda wc: str(TRIAL[(wc.subject, wc.trial)].file),
+        marker_map=lambda wc: str(SUBJECT[wc.subject].marker_map),
+        vsk=lambda wc: optional(SUBJECT[wc.subject].vsk),
+    output:
+        expand("{cr}/{{subject}}/{{trial}}/cgm1/{f}", cr=CR, f=CGM1_OUTPUTS),
+    params:
+        foot_flat=lambda wc: SUBJECT[wc.subject].foot_flat == "yes",
+        code=cohort_code("cohort_cgm1"),
+    group:
+        "cohort_subject"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
+    log:
+        f"{CR}/logs/cgm1/{{subject}}/{{trial}}.log",
+    benchmark:
+        f"{CR}/.benchmarks/cgm1/{{subject}}/{{trial}}.tsv"
+    script:
+        "../scripts/cohort_cgm1.py"
+
+
+rule cohort_conformance:
+    """A trial's CGM1 against the Nexus outputs of its reference C3D (bonepose conform)."""
+    input:
+        static=lambda wc: str(SUBJECT[wc.subject].static),
+        trial=lambda wc: str(TRIAL[(wc.subject, wc.trial)].file),
+        reference=lambda wc: str(TRIAL[(wc.subject, wc.trial)].reference),
+        marker_map=lambda wc: str(SUBJECT[wc.subject].marker_map),
+        vsk=lambda wc: optional(SUBJECT[wc.subject].vsk),
+    output:
+        expand("{cr}/{{subject}}/{{trial}}/conformance/{f}", cr=CR, f=CONFORM_OUTPUTS),
+    params:
+        foot_flat=lambda wc: SUBJECT[wc.subject].foot_flat == "yes",
+        code=cohort_code("cohort_conformance"),
+    group:
+        "cohort_subject"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
+    log:
+        f"{CR}/logs/conformance/{{subject}}/{{trial}}.log",
+    benchmark:
+        f"{CR}/.benchmarks/conformance/{{subject}}/{{trial}}.tsv"
+    script:
+        "../scripts/cohort_conformance.py"
+
+
+rule cohort_conformance_table:
+    """The cohort's conformance with Nexus: every referenced trial's table, and a figure."""
+    input:
+        [f"{CR}/{t.subject}/{t.trial}/conformance/conformance.csv" for t in REFERENCED],
+    output:
+        table=report(f"{CR}/tables/conformance.csv", caption="../report/cohort_conformance.rst", category="Cohort"),
+        figure=report(f"{CR}/figures/conformance.png", caption="../report/cohort_conformance_fig.rst", category="Cohort"),
+        svg=f"{CR}/figures/conformance.svg",
+    params:
+        trials=[(t.subject, t.trial, f"{CR}/{t.subject}/{t.trial}/conformance") for t in REFERENCED],
+        code=cohort_code("cohort_conformance_table"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
+    log:
+        f"{CR}/logs/cohort_conformance.log",
+    benchmark:
+        f"{CR}/.benchmarks/cohort_conformance.tsv"
+    script:
+        "../scripts/cohort_conformance_table.py"

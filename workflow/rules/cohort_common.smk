@@ -13,6 +13,8 @@ from snakemake.utils import validate
 from bonepose._workflow.codehash import code_hash
 from bonepose.exceptions import InputError
 from bonepose.lab.pipeline import CALIBRATION_OUTPUTS, OUTPUTS
+from bonepose.cgm1.conform import CONFORM_OUTPUTS
+from bonepose.cgm1.pipeline import CGM1_OUTPUTS
 from bonepose.cohort.sheets import load_sheets
 
 COHORT = config["cohort"]
@@ -35,6 +37,10 @@ CONDITIONS_OF = {s: list(dict.fromkeys(t.condition for t in ts)) for s, ts in TR
 # drawn per condition), and with the markers it reconstructed from, which the recording shows
 TRIAL_FILES = [f for f in OUTPUTS if f != "recording.rrd" and not f.startswith("kinematics.")] + ["markers.parquet"]
 SUBJECT_TABLES = ["cycles_by_condition.csv", "spatiotemporal.csv", "kinematics.csv"]
+# the trials of subjects on `model: cgm1`, also through Plug-in Gait frame by frame (<trial>/cgm1/), and those with a
+# `reference`, compared with its Nexus outputs (<trial>/conformance/, and the cohort's conformance table and figure)
+CGM1_TRIALS = [t for t in TRIAL_ROWS if SUBJECT[t.subject].model == "cgm1"]
+REFERENCED = [t for t in TRIAL_ROWS if t.reference is not None]
 COHORT_TABLES = ["spatiotemporal.csv", "kinematics.csv", "trials.csv"]
 
 
@@ -56,4 +62,7 @@ COHORT_OUT = (
     + [f"{CR}/{s}/{f}" for s in SUBJECT for f in SUBJECT_TABLES]
     + [f"{CR}/{s}/kinematics_{c}.{ext}" for s in SUBJECT for c in CONDITIONS_OF[s] for ext in ("png", "svg")]
     + [f"{CR}/tables/{f}" for f in COHORT_TABLES]
+    + [f"{CR}/{t.subject}/{t.trial}/cgm1/{f}" for t in CGM1_TRIALS for f in CGM1_OUTPUTS]
+    + [f"{CR}/{t.subject}/{t.trial}/conformance/{f}" for t in REFERENCED for f in CONFORM_OUTPUTS]
+    + ([f"{CR}/tables/conformance.csv", f"{CR}/figures/conformance.png", f"{CR}/figures/conformance.svg"] if REFERENCED else [])
 )

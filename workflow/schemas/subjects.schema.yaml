@@ -12,3 +12,5 @@ properties:
   hip_centre: {type: string, enum: ["", harrington, bell, hara, functional], default: harrington}
   side: {type: string, enum: ["", both, right, left], default: both}
   feet: {type: string, enum: ["", none, ball, hinge], default: none}
+  model: {type: string, enum: ["", bonepose, cgm1], default: bonepose, description: "also CGM1 (Plug-in Gait) frame by frame"}
+  foot_flat: {type: string, enum: ["", "no", "yes"], default: "no", description: "Plug-in Gait's foot flat (model cgm1)"}

@@ -9,3 +9,4 @@ properties:
   file: {type: string, pattern: "\\.(trc|c3d|TRC|C3D)$", description: the movement trial}
   condition: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$", description: "what the trial is of (walk, fast ...); cycles are averaged per condition"}
   grf: {type: string, description: "an OpenSim GRF .mot of its force plates (optional)"}
+  reference: {type: string, pattern: "^$|\\.(c3d|C3D)$", description: "a C3D with Nexus's Plug-in Gait outputs of the trial (optional)"}

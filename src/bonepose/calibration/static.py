@@ -214,6 +214,17 @@ def calibrate(
             raise InputError(markermap.source, side, f"side {side!r} is not in the marker map")
     if feet not in (None, "ball", "hinge"):
         raise InputError(markermap.source, "feet", f"expected None, 'ball' or 'hinge', got {feet!r}")
+    if feet == "ball":
+        for side in sides:
+            foot = markermap.sides[side].get("foot")
+            if foot is not None and len(foot.cluster) < 3:
+                raise InputError(
+                    markermap.source,
+                    f"{side}.foot.cluster",
+                    f"has {len(foot.cluster)} markers ({', '.join(foot.cluster)}): on a ball ankle they do not determine "
+                    "the foot's rotation about their line (its inversion); name a third foot marker, or use --feet hinge "
+                    "(the ankle's axis fixes that rotation)",
+                )
     rejected: dict[str, int] = {}
     pos = static_positions(static, sorted(_labels(markermap, sides, feet)), rejected)
 

@@ -232,17 +232,21 @@ def conform_trials(
     vsk: Path | None = None,
     foot_flat: bool = False,
     vertical: str | None = None,
+    references: list[Path] | None = None,
 ) -> Conformance:
     """Run bonepose's Plug-in Gait (``--model cgm1 --method pig``) on each of ``trials`` calibrated on ``static``, and compare
-    it with Nexus's outputs in the trials (see the module). ``markers`` None: :func:`plugin_gait_map` of the static."""
+    it with Nexus's outputs in the trials, or in ``references`` (one C3D per trial; see the module). ``markers`` None:
+    :func:`plugin_gait_map` of the static."""
+    if references is not None and len(references) != len(trials):
+        raise InputError(None, "references", f"{len(references)} for {len(trials)} trials: expected one per trial")
     mmap = plugin_gait_map(static) if markers is None else load_markermap(markers)
     out = Conformance(markers=mmap.name)
     names = [p + n for p in "RL" for n in ANGLE_NAMES]
     stored = read_c3d_metadata(static).groups.get("PROCESSING", {}) if static.suffix.lower() == ".c3d" else {}
-    for trial in trials:
+    for k, trial in enumerate(trials):
         started = time.perf_counter()
         run = run_cgm1(static=static, trial=trial, markers=mmap, vsk=vsk, vertical=vertical, foot_flat=foot_flat)
-        rows = _compare(trial.name, run.angles, nexus_angles(trial, names))
+        rows = _compare(trial.name, run.angles, nexus_angles(trial if references is None else references[k], names))
         seconds = time.perf_counter() - started
         out.rows += rows
         out.trials.append(
@@ -281,27 +285,30 @@ def conform_files(
     vsk: Path | None = None,
     foot_flat: bool = False,
     vertical: str | None = None,
+    references: list[Path] | None = None,
 ) -> Conformance:
     """:func:`conform_trials` on checked files, its tables written into ``out`` as one set (:data:`CONFORM_OUTPUTS`):
     ``conformance.csv`` (:data:`CONFORMANCE_COLUMNS`), ``conformance_trials.csv`` (per trial: frames, outputs, the worst
-    mean and max |difference| in deg, whether within, seconds), ``calibration.csv`` (each calibration value against the
+    mean and max |difference| in deg, whether within), ``calibration.csv`` (each calibration value against the
     one Nexus stored: rad, and the difference in deg) and ``summary.json`` (the verdict, the tolerance, the map, notes)."""
     static = check_input_file(static, "static trial", MAX_TRIAL_BYTES)
     trials = [check_input_file(t, "movement trial", MAX_TRIAL_BYTES) for t in trials]
     if not trials:
         raise InputError(None, "--trial", "give at least one movement trial that holds Nexus's outputs")
     vsk = None if vsk is None else check_input_file(vsk, ".vsk", MAX_TEXT_BYTES)
+    if references is not None:
+        references = [check_input_file(r, "reference", MAX_TRIAL_BYTES) for r in references]
     if markers is not None:
         markers = check_input_file(resolve_map(markers, "marker map"), "marker map", MAX_TEXT_BYTES)
     outputs = OutputSet(out, CONFORM_OUTPUTS)
-    outputs.check([static, *trials, vsk, None if markers is None else Path(markers)])
-    result = conform_trials(static, trials, markers=markers, vsk=vsk, foot_flat=foot_flat, vertical=vertical)
+    outputs.check([static, *trials, *(references or []), vsk, None if markers is None else Path(markers)])
+    result = conform_trials(
+        static, trials, markers=markers, vsk=vsk, foot_flat=foot_flat, vertical=vertical, references=references
+    )
     with outputs as stage:
         write_csv(stage / "conformance.csv", {c: [r[c] for r in result.rows] for c in CONFORMANCE_COLUMNS})
-        write_csv(
-            stage / "conformance_trials.csv",
-            {c: [t[c] for t in result.trials] for c in (result.trials[0] if result.trials else {})},
-        )
+        columns = [c for c in (result.trials[0] if result.trials else {}) if c != "seconds"]  # the same bytes each run
+        write_csv(stage / "conformance_trials.csv", {c: [t[c] for t in result.trials] for c in columns})
         cal_columns = ("parameter", "bonepose_rad", "nexus_rad", "difference_deg", "within")
         write_csv(stage / "calibration.csv", {c: [r[c] for r in result.calibration] for c in cal_columns})
         summary = {

@@ -12,6 +12,10 @@ vsk           the subject's Plug-in Gait ``.vsk`` (optional)
 hip_centre    ``harrington`` (the default), ``bell``, ``hara`` or ``functional``
 side          ``both`` (the default), ``right`` or ``left``
 feet          ``none`` (the default), ``ball`` or ``hinge``
+model         ``bonepose`` (the default) or ``cgm1``: the trials are also computed with
+              Plug-in Gait's CGM1 frame by frame (``--model cgm1 --method pig``; the
+              measurements from ``vsk``, else the static C3D's ``PROCESSING`` group)
+foot_flat     ``no`` (the default) or ``yes``: Plug-in Gait's foot flat (``cgm1`` only)
 ============  ===========================================================================
 
 ``trials.tsv`` (:data:`TRIAL_COLUMNS`; the first four required):
@@ -22,6 +26,9 @@ trial         an identifier, unique within the subject
 file          the movement trial (.trc or .c3d)
 condition     what the trial is of (``walk``, ``fast`` ...), by which cycles are averaged
 grf           an OpenSim GRF ``.mot`` for its force plates (optional)
+reference     a C3D holding Nexus's Plug-in Gait outputs of this trial (optional; often
+              the trial's own file): the CGM1 angles are compared with them
+              (:mod:`bonepose.cgm1.conform`); its subject's model must be ``cgm1``
 ============  ===========================================================================
 
 Relative paths are relative to the sheet's folder. An empty cell is a
@@ -44,17 +51,30 @@ from bonepose.exceptions import InputError
 
 __all__ = ["Subject", "Trial", "SUBJECT_COLUMNS", "TRIAL_COLUMNS", "load_sheets"]
 
-SUBJECT_COLUMNS = ("subject", "static", "marker_map", "functional", "vsk", "hip_centre", "side", "feet")
-TRIAL_COLUMNS = ("subject", "trial", "file", "condition", "grf")
+SUBJECT_COLUMNS = (
+    "subject",
+    "static",
+    "marker_map",
+    "functional",
+    "vsk",
+    "hip_centre",
+    "side",
+    "feet",
+    "model",
+    "foot_flat",
+)
+TRIAL_COLUMNS = ("subject", "trial", "file", "condition", "grf", "reference")
 _REQUIRED = {"subjects": SUBJECT_COLUMNS[:3], "trials": TRIAL_COLUMNS[:4]}
 _CHOICES = {
     "hip_centre": ("harrington", "bell", "hara", "functional"),
     "side": ("both", "right", "left"),
     "feet": ("none", "ball", "hinge"),
+    "model": ("bonepose", "cgm1"),
+    "foot_flat": ("no", "yes"),
 }
-_DEFAULTS = {"hip_centre": "harrington", "side": "both", "feet": "none"}
+_DEFAULTS = {"hip_centre": "harrington", "side": "both", "feet": "none", "model": "bonepose", "foot_flat": "no"}
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-_FILES = {"subjects": ("static", "marker_map", "functional", "vsk"), "trials": ("file", "grf")}
+_FILES = {"subjects": ("static", "marker_map", "functional", "vsk"), "trials": ("file", "grf", "reference")}
 _TRIAL_EXT = (".trc", ".c3d")
 
 
@@ -70,6 +90,8 @@ class Subject:
     hip_centre: str = "harrington"
     side: str = "both"
     feet: str = "none"
+    model: str = "bonepose"
+    foot_flat: str = "no"
 
 
 @dataclass(frozen=True)
@@ -81,6 +103,7 @@ class Trial:
     file: Path
     condition: str
     grf: Path | None = None
+    reference: Path | None = None
 
 
 def _read(path: Path, kind: str, columns: tuple[str, ...]) -> list[tuple[int, dict[str, str]]]:
@@ -165,6 +188,10 @@ def load_sheets(subjects_tsv: str | Path, trials_tsv: str | Path) -> tuple[list[
                 f"row {line}, column functional",
                 "empty; hip_centre functional fits the hip centres to a functional trial",
             )
+        if values["foot_flat"] == "yes" and values["model"] != "cgm1":
+            raise InputError(
+                sp, f"row {line}, column foot_flat", "yes is Plug-in Gait's option: the model must be cgm1"
+            )
         subjects[sid] = Subject(subject=sid, **files, **values)  # type: ignore[arg-type]
     trials: list[Trial] = []
     seen: set[tuple[str, str]] = set()
@@ -183,7 +210,15 @@ def load_sheets(subjects_tsv: str | Path, trials_tsv: str | Path) -> tuple[list[
         cond = _name(tp, line, "condition", row.get("condition", ""))
         f = _file(tp, line, "file", row.get("file", ""), True, True)
         g = _file(tp, line, "grf", row.get("grf", ""), False, False)
-        trials.append(Trial(subject=sid, trial=tid, file=f, condition=cond, grf=g))  # type: ignore[arg-type]
+        ref = _file(tp, line, "reference", row.get("reference", ""), False, False)
+        if ref is not None and (subjects[sid].model != "cgm1" or ref.suffix.lower() != ".c3d"):
+            raise InputError(
+                tp,
+                f"row {line}, column reference",
+                f"{row['reference']}: a reference is a C3D with Nexus's Plug-in Gait outputs, compared with CGM1's: "
+                f"expected a .c3d and subject {sid!r}'s model cgm1",
+            )
+        trials.append(Trial(subject=sid, trial=tid, file=f, condition=cond, grf=g, reference=ref))  # type: ignore[arg-type]
     unused = [s for s in subjects if not any(t.subject == s for t in trials)]
     if unused:
         logging.getLogger(__name__).warning("warning: %s: %s: no trial in %s; not run", sp, ", ".join(unused), tp.name)

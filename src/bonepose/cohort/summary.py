@@ -19,6 +19,11 @@ From each trial's outputs (:func:`bonepose.lab.pipeline.reconstruct_files`):
   where in the cycle each falls (%), and its range (deg). Columns:
   :data:`KINEMATIC_COLUMNS`.
 
+- :func:`cohort_conformance` puts together the trials' conformance with Nexus
+  (those with a ``reference``, :mod:`bonepose.cgm1.conform`): subject and trial,
+  then :data:`bonepose.cgm1.conform.CONFORMANCE_COLUMNS` (its ``trial``, the
+  file's name, as ``file``).
+
 Rows come in the order of the trials sheet (conditions in their first
 appearance), then side (right, left) and the joints' order.
 """
@@ -40,6 +45,7 @@ __all__ = [
     "subject_spatiotemporal",
     "kinematic_summary",
     "cohort_tables",
+    "cohort_conformance",
     "trial_row",
     "concat",
     "KINEMATIC_COLUMNS",
@@ -234,3 +240,16 @@ def cohort_tables(
             rows[c].append(v)
     out["trials"] = rows
     return out
+
+
+def cohort_conformance(trials: Sequence[tuple[str, str, Path]]) -> dict[str, list]:
+    """The trials' conformance tables, one after another (see the module): ``trials`` is (subject, trial, the folder holding
+    its ``conformance.csv``)."""
+    tables = []
+    for subject, trial, folder in trials:
+        t = read_table(Path(folder) / "conformance.csv")
+        n = len(next(iter(t.values()), []))
+        t = {"subject": [subject] * n, "trial": [trial] * n, "file": t.pop("trial"), **t}
+        t["frames"] = [int(v) for v in t["frames"]]
+        tables.append(t)
+    return concat(tables)

@@ -393,6 +393,9 @@ def _open(path: Path) -> dict:
 
 
 def _labels(c: Any, path: Path) -> list[str]:
+    """The point labels, with a subject's prefix removed: Nexus writes ``Name:LASI`` when a trial holds its subject's
+    name in the labels; where every prefixed label has the same prefix and removing it leaves the labels unique, the
+    markers are read under their own names (``LASI``)."""
     point = c["parameters"].get("POINT", {})
     if "LABELS" not in point:
         raise InputError(path, "POINT:LABELS", "no point data in the file")
@@ -401,6 +404,11 @@ def _labels(c: Any, path: Path) -> list[str]:
     while f"LABELS{k}" in point:  # more than 255 points spill into LABELS2, ...
         labels += [str(s).strip() for s in point[f"LABELS{k}"]["value"]]
         k += 1
+    prefixes = {lab.split(":", 1)[0] for lab in labels if ":" in lab}
+    if len(prefixes) == 1:
+        bare = [lab.split(":", 1)[1] if ":" in lab else lab for lab in labels]
+        if len(set(bare)) == len(set(labels)):
+            return bare
     return labels
 
 

@@ -15,6 +15,7 @@ __all__ = [
     "fig_cgm1_study",
     "fig_fidelity",
     "fig_realdata_overlay",
+    "fig_conformance",
 ]
 
 
@@ -281,4 +282,31 @@ def fig_fidelity(table: dict[str, list], paper_cm: dict[tuple[str, str], float],
             fontsize=10,
         )
         fig.tight_layout(rect=(0, 0, 1, 0.95))
+    return fig
+
+
+def fig_conformance(table: dict[str, list], tolerance_max_deg: float, tolerance_mean_deg: float) -> plt.Figure:
+    """Each trial's largest |difference| from Nexus per output (the worst of its sides and components), log scale, with the
+    tolerance; ``table`` is :func:`bonepose.cohort.summary.cohort_conformance`'s."""
+    keys = list(dict.fromkeys(zip(table["subject"], table["trial"], strict=True)))
+    outputs = list(dict.fromkeys(table["output"]))
+    worst: dict[tuple, float] = {}
+    for subject, trial, output, value in zip(
+        table["subject"], table["trial"], table["output"], table["max_abs_deg"], strict=True
+    ):
+        key = (subject, trial, output)
+        worst[key] = max(worst.get(key, 0.0), float(value))
+    with style():
+        fig, ax = plt.subplots(figsize=(max(5.0, 1.1 * len(outputs) + 2), 3.6), layout="constrained")
+        x = np.arange(len(outputs))
+        for k, (subject, trial) in enumerate(keys):
+            y = [max(worst.get((subject, trial, o), np.nan), 1e-9) for o in outputs]
+            ax.plot(x + 0.08 * (k - (len(keys) - 1) / 2), y, "o", ms=4, label=f"{subject} {trial}")
+        ax.axhline(tolerance_max_deg, color="black", lw=0.8, ls="--", label=f"tolerance (max {tolerance_max_deg:g}°)")
+        ax.axhline(tolerance_mean_deg, color="grey", lw=0.8, ls=":", label=f"mean {tolerance_mean_deg:g}°")
+        ax.set_yscale("log")
+        ax.set_xticks(x, [o.replace("Angles", "") for o in outputs], fontsize=8)
+        ax.set_ylabel("largest |bonepose − Nexus| (deg)")
+        ax.set_title("CGM1 against Nexus's Plug-in Gait, per trial and output", fontsize=10)
+        ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return fig
