@@ -602,8 +602,8 @@ def _kad_side(static: MarkerTrial, pos: dict[str, Array], cal_in: dict, side: st
 
 
 def _static_sides(static: MarkerTrial, markers: CGM1Markers, subject: Subject) -> tuple[dict[str, Array], dict, float]:
-    """The static's positions (each KAD side's KNE its vertex), each side's :class:`_KneeAnkle`, and the inter-ASIS distance."""
-    markers.check_static(static, None)
+    """The static's positions (each KAD side's KNE its vertex), each side's :class:`_KneeAnkle`, and the inter-ASIS distance
+    (the static checked by :func:`calibrate_cgm1`)."""
     labels = markers.static_labels()
     xyz = static.select(labels, what="CGM1 marker")
     pos = {lab: xyz[:, k] for k, lab in enumerate(labels)}
