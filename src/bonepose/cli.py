@@ -56,7 +56,7 @@ class _Parser(argparse.ArgumentParser):
     """argparse with bonepose's one-line error."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"bonepose: error: command line: {message}\n")
+        self.exit(1, f"bonepose: error: command line: {message}\n")  # bad input; 2 is kept for a bug
 
 
 class Terminated(Exception):
@@ -382,7 +382,8 @@ def reconstruct_command(a: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; return the exit status (1 bad input, 2 usage or internal error, 130 Ctrl-C, 143 SIGTERM)."""
+    """Run the command line; return the exit status (1 bad input, the command line's included; 2 an internal error; 3 `conform`: beyond the tolerance;
+    130 Ctrl-C; 143 SIGTERM)."""
     a = build_parser().parse_args(_join_points(sys.argv[1:] if argv is None else argv))
     shown = getattr(a, "progress", False) or (not getattr(a, "quiet", False) and sys.stderr.isatty())
     logging.basicConfig(

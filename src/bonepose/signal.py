@@ -80,14 +80,29 @@ def min_run_frames(order: int = FILTER_ORDER) -> int:
     return 3 * (2 * order + 1) + 1
 
 
-def check_filter(cutoff_hz: float, rate_hz: float, source: str | Path | None = None) -> None:
-    """Refuse, by name, a cut-off that is not between 0 and the trial's Nyquist frequency."""
+def check_filter(
+    cutoff_hz: float, rate_hz: float, source: str | Path | None = None, duration_s: float | None = None
+) -> None:
+    """Refuse, by name, a cut-off that is not between 0 and the trial's Nyquist frequency, or (given the trial's
+    ``duration_s``) one slower than a cycle over the whole trial: such a filter averages the movement away."""
     if not (np.isfinite(cutoff_hz) and 0 < cutoff_hz < rate_hz / 2):
         raise InputError(
             source,
             "--filter-hz",
             f"is {cutoff_hz:g} Hz; expected above 0 and below the trial's Nyquist frequency, {rate_hz / 2:g} Hz",
         )
+    slowest = 1.0 / duration_s if duration_s is not None and duration_s > 0 else MIN_CUTOFF_FRACTION * rate_hz / 2
+    if cutoff_hz < slowest:
+        raise InputError(
+            source,
+            "--filter-hz",
+            f"is {cutoff_hz:g} Hz; below {slowest:.3g} Hz, a cycle over the whole trial, it would average the movement "
+            "away (gait is low-passed at about 6 Hz)",
+        )
+
+
+#: Without a trial's duration, the slowest cut-off taken, as a fraction of Nyquist (the filter's design is singular far below).
+MIN_CUTOFF_FRACTION = 1e-4
 
 
 def lowpass(x: Array, rate_hz: float, cutoff_hz: float, order: int = FILTER_ORDER) -> Array:

@@ -664,7 +664,8 @@ def test_hostile_marker_maps_are_one_line(tmp_path, case):
         parts = ["marker map"]
     t0 = time.perf_counter()
     refused(run(tmp_path, markers=p), "map.yaml", *parts)
-    assert time.perf_counter() - t0 < 5.0
+    # a guard against an expansion that never ends, not a speed test (a loaded machine took 7 s)
+    assert time.perf_counter() - t0 < 60.0
 
 
 @pytest.mark.parametrize(
@@ -678,7 +679,8 @@ def test_hostile_marker_maps_are_one_line(tmp_path, case):
     ],
 )
 def test_out_of_range_arguments_are_one_line(tmp_path, flag, value):
-    refused(run(tmp_path, extra=(flag, value)), flag, status=2)
+    """A bad argument is bad input: exit 1 like every other (argparse's 2 would read as a bug)."""
+    refused(run(tmp_path, extra=(flag, value)), flag, status=1)
 
 
 def test_an_empty_out_is_one_line(tmp_path):
@@ -761,3 +763,103 @@ def test_two_runs_give_the_same_summary_bytes(tmp_path, clean):
     summary(res)
     assert (res[1] / "summary.json").read_bytes() == (clean[0] / "summary.json").read_bytes()
     assert "seconds" not in json.loads((res[1] / "summary.json").read_text())
+
+
+# Issue 38, class 10: option combinations and file fields end in one line, never an internal error (exit 2).
+@pytest.mark.parametrize(
+    ("extra", "parts"),
+    [
+        (["--method", "gom_sc", "--gom-sc-centres", "ankle"], ["--gom-sc-centres", "--feet ball"]),
+        (["--filter-hz", "1e-300"], ["--filter-hz", "average the movement away"]),
+        (["--filter-hz", "0.1"], ["--filter-hz", "a cycle over the whole trial"]),
+        (["--fill-gaps", "0"], ["command line", "--fill-gaps"]),
+        (["--foot-flat"], ["--foot-flat", "--model cgm1"]),
+    ],
+)
+def test_an_option_combination_or_value_no_run_can_use_is_one_line(tmp_path, extra, parts):
+    refused(run(tmp_path, extra=extra), *parts)
+
+
+def test_a_c3d_event_without_a_time_is_refused_where_the_events_are_asked_for_and_warned_about_otherwise(tmp_path):
+    import ezc3d
+    import numpy as np
+
+    from helpers import PIG
+
+    c = ezc3d.c3d(str(PIG / "Movement_trial.c3d"))
+    c.add_parameter("EVENT", "USED", [2])
+    c.add_parameter("EVENT", "LABELS", ["Foot Strike", "Foot Strike"])
+    c.add_parameter("EVENT", "CONTEXTS", ["Left", "Right"])
+    c.add_parameter("EVENT", "TIMES", np.array([[0.0, 0.0], [np.nan, 6.5]]))
+    walk = tmp_path / "nan_event.c3d"
+    c.write(str(walk))
+    common = dict(static=PIG / "Static_trial.c3d", trial=walk, markers="plugin_gait", vsk=PIG / "Test.vsk")
+    refused(run(tmp_path, **common, extra=["--events", "c3d", "--no-report", "--no-recording"]), "EVENT:TIMES", "nan")
+    res = run(tmp_path, **common, out=tmp_path / "auto", extra=["--no-report", "--no-recording"])
+    assert res[0].returncode == 0 and "the C3D's own events are not used" in res[0].stderr, res[0].stderr
+    cgm1 = run(tmp_path, **common, out=tmp_path / "cgm1", extra=["--model", "cgm1", "--method", "pig"])
+    assert cgm1[0].returncode == 0 and "1 event(s) without a finite time left out of angles.c3d" in cgm1[0].stderr
+
+
+def test_a_normative_band_saved_by_excel_is_read(tmp_path):
+    """A UTF-8 byte-order mark and CRLF line ends, as Excel writes a CSV."""
+    rows = ["joint,component,percent,mean_deg,sd_deg"] + [f"knee,sagittal,{p},{p / 5:.1f},5" for p in range(0, 101, 10)]
+    band = tmp_path / "band.csv"
+    band.write_bytes(b"\xef\xbb\xbf" + "\r\n".join(rows).encode() + b"\r\n")
+    res = run(tmp_path, extra=["--normative", str(band), "--no-recording"])
+    assert summary(res)["normative_band"] == str(band)
+
+
+# Issue 38, class 11: the cohort's sheets and config.
+def _sheets(tmp_path, subject="s01", trial="walk1", bom=False, crlf=False, static_name="subject01_static.trc"):
+    import shutil
+
+    data = tmp_path / "data"
+    data.mkdir(exist_ok=True)
+    shutil.copy(STATIC, data / static_name)
+    shutil.copy(WALK, data / "walk.trc")
+    end = "\r\n" if crlf else "\n"
+    head = "\ufeff" if bom else ""
+    (tmp_path / "subjects.tsv").write_text(
+        head + end.join(["subject\tstatic\tmarker_map", f"{subject}\tdata/{static_name}\t{GAIT}"]) + end,
+        encoding="utf-8",
+    )
+    (tmp_path / "trials.tsv").write_text(
+        head + end.join(["subject\ttrial\tfile\tcondition", f"{subject}\t{trial}\tdata/walk.trc\twalk"]) + end,
+        encoding="utf-8",
+    )
+    return tmp_path / "subjects.tsv", tmp_path / "trials.tsv"
+
+
+def test_sheets_saved_by_excel_are_read_and_a_quote_in_a_file_name_is_kept(tmp_path):
+    from bonepose.cohort.sheets import load_sheets
+
+    subjects, trials = load_sheets(*_sheets(tmp_path, bom=True, crlf=True, static_name='static "1".trc'))
+    assert subjects[0].subject == "s01" and subjects[0].static.name == 'static "1".trc' and trials[0].trial == "walk1"
+
+
+@pytest.mark.parametrize(
+    ("subject", "trial", "where"),
+    [
+        ("tables", "walk1", "column subject"),
+        ("figures", "walk1", "column subject"),
+        ("s01", "kinematics_walk.png", "column trial"),
+        ("s01", "spatiotemporal.csv", "column trial"),
+    ],
+)
+def test_an_id_that_is_an_output_path_of_the_cohort_is_refused_by_the_sheet_check(tmp_path, subject, trial, where):
+    from bonepose.cohort.sheets import load_sheets
+    from bonepose.exceptions import InputError
+
+    with pytest.raises(InputError) as e:
+        load_sheets(*_sheets(tmp_path, subject=subject, trial=trial))
+    assert where in str(e.value) and "rename" in str(e.value)
+
+
+def test_a_truth_cycle_that_ends_before_it_starts_is_one_line_before_any_job(tmp_path):
+    """Issue 38's regression: it ended in a traceback inside the workflow's truth job."""
+    from bonepose.exceptions import InputError
+    from bonepose.experiment.settings import TruthSettings
+
+    with pytest.raises(InputError, match="truth: cycle_start_s, cycle_end_s: are 1.2 and 0.3 s"):
+        TruthSettings(cycle_start_s=1.2, cycle_end_s=0.3, cutoff_hz=6.0, frames=47, rate_hz=50.0, filter_order=4)

@@ -283,3 +283,22 @@ def test_the_sheets_json_schemas_accept_the_example_and_refuse_what_load_sheets_
     bad.loc[0, "trial"] = "walk 1"
     with pytest.raises(WorkflowError):
         validate(bad, str(schemas / "trials.schema.yaml"))
+
+
+def test_the_cohort_configs_options_and_its_results_folder_are_checked_before_any_job(tmp_path):
+    """A method the registry does not hold is one line at parse time; a results folder that holds another pair of sheets'
+    run is refused (the two runs' outputs would stand side by side)."""
+    a = scratch_copy(tmp_path / "a")
+    cfg = a / "config" / "cohort.yaml"
+    text = cfg.read_text(encoding="utf-8")
+    cfg.write_text(text.replace("  method: gom", "  method: gomx"), encoding="utf-8")
+    r = cohort_run(a, "-n", subjects=1, trials=1)
+    lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.startswith("bonepose: error:")]
+    assert r.returncode != 0 and len(lines) == 1 and "the cohort config: --method" in lines[0], r.stderr[-2000:]
+    cfg.write_text(text, encoding="utf-8")
+    owner = a / "results" / "cohort" / ".cohort_sheets"
+    owner.parent.mkdir(parents=True)
+    owner.write_text("/elsewhere/subjects.tsv\n/elsewhere/trials.tsv\n", encoding="utf-8")
+    r = cohort_run(a, "-n", subjects=1, trials=1)
+    lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.startswith("bonepose: error:")]
+    assert r.returncode != 0 and len(lines) == 1 and "holds the run of other sheets" in lines[0], r.stderr[-2000:]

@@ -16,6 +16,7 @@ from bonepose.lab.pipeline import CALIBRATION_OUTPUTS, OUTPUTS
 from bonepose.cgm1.conform import CONFORM_OUTPUTS
 from bonepose.cgm1.pipeline import CGM1_OUTPUTS
 from bonepose.cohort.sheets import load_sheets
+from bonepose.lab.options import TrialOptions
 
 COHORT = config["cohort"]
 validate(COHORT, "../schemas/cohort.schema.yaml")
@@ -27,7 +28,27 @@ except InputError as e:
 for sheet, schema in ((COHORT["subjects"], "subjects"), (COHORT["trials"], "trials")):
     validate(pd.read_csv(sheet, sep="\t", dtype=str, keep_default_na=False), f"../schemas/{schema}.schema.yaml")
 
+try:  # the config's reconstruction options, checked as `bonepose reconstruct` checks them, before any job
+    TrialOptions(method=COHORT["method"], filter_hz=COHORT.get("filter_hz"), fill_gaps=COHORT.get("fill_gaps"))
+except InputError as e:
+    sys.exit(f"bonepose: error: the cohort config: {e}")
+
 CR = COHORT["results"].rstrip("/")
+# one results folder holds one cohort's run: its sheets are recorded there at the run's start, and a run of other sheets
+# into it is refused (their outputs would stand beside this one's)
+OWNER = Path(CR) / ".cohort_sheets"
+SHEETS = f"{Path(COHORT['subjects']).resolve()}\n{Path(COHORT['trials']).resolve()}\n"
+if OWNER.is_file() and OWNER.read_text(encoding="utf-8") != SHEETS:
+    sys.exit(
+        f"bonepose: error: {CR}: results: it holds the run of other sheets ({OWNER.read_text(encoding='utf-8').split(chr(10))[0]} ...); "
+        "give the cohort another results folder, or remove this one"
+    )
+
+
+onstart:
+    OWNER.parent.mkdir(parents=True, exist_ok=True)
+    OWNER.write_text(SHEETS, encoding="utf-8")
+
 SUBJECT = {s.subject: s for s in SUBJECTS}
 TRIALS_OF = {s: [t for t in TRIAL_ROWS if t.subject == s] for s in SUBJECT}
 TRIAL = {(t.subject, t.trial): t for t in TRIAL_ROWS}

@@ -5,8 +5,17 @@ from snakemake.utils import validate
 
 validate(config, "../schemas/config.schema.yaml")
 
+import sys
+
 from bonepose._workflow.codehash import code_hash
+from bonepose.exceptions import InputError
+from bonepose.experiment.settings import TruthSettings
 from bonepose.experiment.simulation import trial_names  # a light import
+
+try:  # the settings a job would refuse, refused before any job (one line, not a job's traceback)
+    TruthSettings(**config["truth"])
+except InputError as e:
+    sys.exit(f"bonepose: error: config.yaml: {e}")
 
 TRIALS = trial_names(int(config["trials"]))
 METHODS = list(config["methods"])
@@ -14,9 +23,9 @@ METHODS = list(config["methods"])
 PEERS = list(config["peers"])
 ALL_METHODS = METHODS + PEERS
 if "gom_sc" in METHODS:
-    raise ValueError("config.yaml: methods: gom_sc calibrates its own joint centres per trial, so its poses belong to a model of their own; run it in beyond.methods or the centre study, not among the paper's methods")
+    sys.exit("bonepose: error: config.yaml: methods: gom_sc calibrates its own joint centres per trial, so its poses belong to a model of their own; run it in beyond.methods or the centre study, not among the paper's methods")
 if PEERS and "gom" not in METHODS:
-    raise ValueError("config.yaml: peers are compared with GOM, so methods must include gom")
+    sys.exit("bonepose: error: config.yaml: peers: they are compared with GOM, so methods must include gom")
 # The side the paper's comparison, the figures and the beyond report show: the
 # modelled side, and with `side: both` the right (the paper's). The tables hold
 # every modelled side.

@@ -234,6 +234,10 @@ def write_cgm1(run: Cgm1Run, stage: Path) -> None:
         events=() if meta is None else meta.events,
         note={"NEXUS_RENAMED": list(renamed.values())},
     )
+    if meta is not None and meta.untimed_events:
+        log.warning(
+            "warning: %s: %d event(s) without a finite time left out of angles.c3d", tr.source, meta.untimed_events
+        )
     atomic_write_text(stage / "summary.json", json.dumps(run.summary, indent=2, allow_nan=False) + "\n")
 
 

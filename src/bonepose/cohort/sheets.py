@@ -74,6 +74,10 @@ _CHOICES = {
 }
 _DEFAULTS = {"hip_centre": "harrington", "side": "both", "feet": "none", "model": "bonepose", "foot_flat": "no"}
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+#: Names the cohort's own outputs take: a subject may not be named as the results folder's tables, figures or logs, nor a
+#: trial as a file of its subject's folder (``kinematics.csv``, ``kinematics_walk.png`` ...).
+_RESERVED_SUBJECTS = ("tables", "figures", "logs")
+_RESERVED_TRIAL_SUFFIXES = (".csv", ".png", ".svg", ".json", ".rrd", ".parquet")
 _FILES = {"subjects": ("static", "marker_map", "functional", "vsk"), "trials": ("file", "grf", "reference")}
 _TRIAL_EXT = (".trc", ".c3d")
 
@@ -108,12 +112,12 @@ class Trial:
 
 def _read(path: Path, kind: str, columns: tuple[str, ...]) -> list[tuple[int, dict[str, str]]]:
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a byte-order mark, as Excel writes one, is not part of the header
     except FileNotFoundError:
         raise InputError(path, None, "file not found") from None
     except (OSError, UnicodeDecodeError) as e:
         raise InputError(path, None, f"cannot be read as UTF-8 text ({e})") from None
-    rows = list(csv.reader(text.splitlines(), delimiter="\t"))
+    rows = list(csv.reader(text.splitlines(), delimiter="\t", quoting=csv.QUOTE_NONE))  # a quote in a file name stays
     if not rows or not any(c.strip() for c in rows[0]):
         raise InputError(path, "header", f"empty; expected a tab-separated header with {', '.join(_REQUIRED[kind])}")
     header = [c.strip() for c in rows[0]]
@@ -170,6 +174,12 @@ def load_sheets(subjects_tsv: str | Path, trials_tsv: str | Path) -> tuple[list[
     subjects: dict[str, Subject] = {}
     for line, row in _read(sp, "subjects", SUBJECT_COLUMNS):
         sid = _name(sp, line, "subject", row.get("subject", ""))
+        if sid.lower() in _RESERVED_SUBJECTS:
+            raise InputError(
+                sp,
+                f"row {line}, column subject",
+                f"{sid!r} is the name of the cohort's {sid.lower()} folder; rename the subject",
+            )
         if sid in subjects:
             raise InputError(sp, f"row {line}, column subject", f"{sid!r} is listed twice")
         values = {}
@@ -204,6 +214,12 @@ def load_sheets(subjects_tsv: str | Path, trials_tsv: str | Path) -> tuple[list[
                 f"{sid!r} has no row in {sp.name}, so no static trial to calibrate from",
             )
         tid = _name(tp, line, "trial", row.get("trial", ""))
+        if tid.lower().endswith(_RESERVED_TRIAL_SUFFIXES):
+            raise InputError(
+                tp,
+                f"row {line}, column trial",
+                f"{tid!r} ends like a file of the subject's folder (its tables and figures); rename the trial",
+            )
         if (sid, tid) in seen:
             raise InputError(tp, f"row {line}, column trial", f"{tid!r} is listed twice for subject {sid!r}")
         seen.add((sid, tid))

@@ -98,11 +98,15 @@ class TruthSettings:
 
     def __post_init__(self) -> None:
         if not self.cycle_end_s > self.cycle_start_s >= 0:
-            raise ValueError(
-                f"the cycle must satisfy 0 <= cycle_start_s < cycle_end_s, got {self.cycle_start_s} and {self.cycle_end_s}"
+            raise InputError(
+                None,
+                "truth: cycle_start_s, cycle_end_s",
+                f"are {self.cycle_start_s} and {self.cycle_end_s} s; expected 0 <= cycle_start_s < cycle_end_s",
             )
         if self.frames < 4 or self.rate_hz <= 0 or self.cutoff_hz <= 0 or self.filter_order < 1:
-            raise ValueError("truth settings out of range: frames >= 4, rate_hz > 0, cutoff_hz > 0, filter_order >= 1")
+            raise InputError(
+                None, "truth", "out of range: expected frames >= 4, rate_hz > 0, cutoff_hz > 0, filter_order >= 1"
+            )
 
     def check_against(self, walk: MarkerTrial) -> None:
         """Refuse, by name, a cycle outside ``walk`` (its times, s)."""

@@ -345,6 +345,10 @@ def read_c3d_events(path: str | Path, rate_hz: float, n_frames: int) -> list[Gai
         if label not in kinds or context not in ("right", "left"):
             continue
         t_abs = 60.0 * minutes + seconds
+        if not np.isfinite(t_abs):
+            raise InputError(
+                path, "EVENT:TIMES", f"the {context} {label} event's time is {t_abs}; expected a finite time (s)"
+            )
         frame = int(round(t_abs * rate_hz)) + 1 - first_frame
         if 0 <= frame < n_frames:
             out.append(GaitEvent(context, kinds[label], frame, frame / rate_hz, "c3d"))

@@ -310,7 +310,7 @@ def read_normative(path: Path) -> dict[str, list]:
     """A normative band (:data:`NORMATIVE_COLUMNS`, CSV); a missing column or a bad cell is an InputError naming it."""
 
     try:
-        with open(path, encoding="utf-8", newline="") as f:
+        with open(path, encoding="utf-8-sig", newline="") as f:  # a byte-order mark, as Excel writes one, is read past
             rows = list(csv.DictReader(f))
     except (OSError, UnicodeDecodeError, csv.Error) as e:
         raise InputError(path, None, f"cannot be read as CSV ({e})") from None

@@ -79,6 +79,8 @@ class C3DMetadata:
     first_frame: int
     groups: dict[str, dict[str, float]]
     events: tuple[C3DEvent, ...]
+    #: events of the section left out because their time is not a finite number
+    untimed_events: int = 0
 
 
 #: Processor types of the parameter section: Intel, DEC (VAX), MIPS (SGI).
@@ -473,8 +475,9 @@ def read_c3d_metadata(path: str | Path) -> C3DMetadata:
     """The file's :class:`C3DMetadata`: first frame, the subject groups' numeric parameters, the EVENT section.
 
     Event times are the standard's minutes and seconds summed (s from the recording's start); EVENT:TIMES stored
-    one-dimensional (2n values, or n seconds) is read too. Events that the section does not describe completely (a
-    count that differs between its parameters) are an InputError naming EVENT.
+    one-dimensional (2n values, or n seconds) is read too; an event whose time is not finite is left out and counted
+    (``untimed_events``). Events that the section does not describe completely (a count that differs between its
+    parameters) are an InputError naming EVENT.
     """
     path = Path(path)
     c = _open(path)
@@ -482,6 +485,7 @@ def read_c3d_metadata(path: str | Path) -> C3DMetadata:
     labels = [str(x).strip() for x in ev.get("LABELS", [])]
     n = len(labels)
     events: list[C3DEvent] = []
+    untimed = 0
     if n:
         times = np.asarray(ev.get("TIMES", np.zeros((2, 0))), dtype=float)
         if times.ndim == 1 and times.size == 2 * n:
@@ -511,6 +515,9 @@ def read_c3d_metadata(path: str | Path) -> C3DMetadata:
                 strict=True,
             )
         ):
+            if not np.all(np.isfinite(times[:, k])):
+                untimed += 1
+                continue
             events.append(
                 C3DEvent(
                     context,
@@ -522,7 +529,12 @@ def read_c3d_metadata(path: str | Path) -> C3DMetadata:
                     int(float(flag)),
                 )
             )
-    return C3DMetadata(first_frame=c["header"]["points"]["first_frame"] + 1, groups=c["groups"], events=tuple(events))
+    return C3DMetadata(
+        first_frame=c["header"]["points"]["first_frame"] + 1,
+        groups=c["groups"],
+        events=tuple(events),
+        untimed_events=untimed,
+    )
 
 
 def read_c3d_points(

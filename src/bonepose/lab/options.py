@@ -201,11 +201,23 @@ class TrialOptions:
         _whole("chunk_frames", self.chunk_frames, MAX_CHUNK_FRAMES)
         if self.fill_gaps is not None:
             _whole("fill_gaps", self.fill_gaps, MAX_FILL_FRAMES, " of frames")
+        if self.filter_hz is not None and not (
+            isinstance(self.filter_hz, (int, float))
+            and not isinstance(self.filter_hz, bool)
+            and 0 < self.filter_hz < float("inf")
+        ):
+            raise InputError(None, "--filter-hz", f"expected a cut-off in Hz above 0, got {self.filter_hz!r}")
         _choice("events", self.events, EVENT_SOURCES)
         if self.progression != "auto":
             parse_direction(self.progression)
         if self.gom_sc_centres is not None and self.method != "gom_sc":
             raise InputError(None, "--gom-sc-centres", "used only with --method gom_sc")
+        if self.method == "gom_sc" and "ankle" in (self.gom_sc_centres or ()) and self.calibration.feet is None:
+            raise InputError(
+                None,
+                "--gom-sc-centres",
+                "the ankle's centre is a joint of the foot: give the feet (--feet ball) to estimate it",
+            )
         if self.method == "gom_sc" and "ankle" in (self.gom_sc_centres or ()) and self.calibration.feet == "hinge":
             raise InputError(
                 None,

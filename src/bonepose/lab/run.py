@@ -172,7 +172,7 @@ def _read_movement(inputs: TrialInputs, options: TrialOptions) -> tuple[MarkerTr
     filled = np.zeros(tr.positions.shape[:2], dtype=bool)
     unfiltered = 0
     if options.filter_hz is not None:
-        check_filter(options.filter_hz, tr.rate_hz, inputs.trial)
+        check_filter(options.filter_hz, tr.rate_hz, inputs.trial, duration_s=tr.n_frames / tr.rate_hz)
     if options.fill_gaps is not None:
         tr.positions, filled = fill_gaps(tr.positions, options.fill_gaps)
         log.info("filled %d marker samples in gaps of at most %d frames", int(filled.sum()), options.fill_gaps)
