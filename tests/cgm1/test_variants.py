@@ -256,3 +256,67 @@ def test_the_sample_is_unchanged_by_continuity(static, subject):
     segs = cgm1_segments(read_trial(PIG / "Movement_trial.c3d"), cal)
     for name, a in cgm1_angles(segs, progression_frame(segs)).items():
         assert np.abs(a).max() < 180.0, name
+
+
+def test_a_kad_whose_axis_marker_is_swapped_with_an_arms_is_one_line(static, subject):
+    """KAX and KD2 swapped: still a cube corner, but the device's axis then points 90 deg from the knee's flexion axis (the
+    thigh offset came out −90° and the hips 88° off, exit 0). Here the KAD's axis is the sample's chord axis, 48° from the
+    pelvis's left-right axis, its KD2 arm 86°."""
+    kad = _kad_static(static, subject, "right", 0.1)
+    calibrate_cgm1(kad, _map(right={"kad"}), subject)  # as labelled: accepted
+    swapped = kad.positions.copy()
+    i, j = kad.labels.index("RKAX"), kad.labels.index("RKD2")
+    swapped[:, [i, j]] = swapped[:, [j, i]]
+    bad = MarkerTrial(kad.labels, swapped, kad.rate_hz, kad.time_s, "swapped", {})
+    with pytest.raises(InputError, match="are the markers mislabelled"):
+        calibrate_cgm1(bad, _map(right={"kad"}), subject)
+
+
+def test_a_ghost_asis_in_a_few_static_frames_is_left_out_and_a_static_in_the_wrong_unit_is_refused(tmp_path):
+    """30 of 498 frames with LASI 50 cm off: left out (the angles within 0.01 deg of the clean static's, counted and warned
+    about); a static whose file says cm but holds mm: one line about the units."""
+    import ezc3d
+
+    from bonepose.cgm1.pipeline import run_cgm1
+    from helpers import run_cli
+
+    c = ezc3d.c3d(str(PIG / "Static_trial.c3d"))
+    k = c["parameters"]["POINT"]["LABELS"]["value"].index("LASI")
+    c["data"]["points"][:3, k, 100:130] += np.array([[300.0], [400.0], [0.0]])
+    c.write(str(tmp_path / "ghost.c3d"))
+    args = {"trial": PIG / "Movement_trial.c3d", "markers": MAPS / "plugin_gait.yaml", "vsk": VSK}
+    clean, ghost = run_cgm1(static=PIG / "Static_trial.c3d", **args), run_cgm1(static=tmp_path / "ghost.c3d", **args)
+    assert ghost.summary["static_outlier_frames"] == {"LASI": 30} and clean.summary["static_outlier_frames"] == {}
+    assert max(np.nanmax(np.abs(clean.angles[n] - ghost.angles[n])) for n in clean.angles) < 0.01
+    c = ezc3d.c3d(str(PIG / "Static_trial.c3d"))
+    c["parameters"]["POINT"]["UNITS"]["value"] = ["cm"]
+    c.write(str(tmp_path / "cm.c3d"))
+    r = run_cli(
+        "reconstruct", "--model", "cgm1", "--method", "pig", "--static", str(tmp_path / "cm.c3d"),
+        "--trial", str(PIG / "Movement_trial.c3d"), "--markers", "plugin_gait", "--out", str(tmp_path / "out"),
+    )  # fmt: skip
+    assert r.returncode == 1 and r.stderr.count("\n") == 1 and "are the file's units right?" in r.stderr, r.stderr
+
+
+def test_pig_computes_the_side_that_has_its_markers_and_names_a_static_marker_missing_everywhere(tmp_path):
+    import ezc3d
+
+    from bonepose.cgm1.pipeline import run_cgm1
+
+    def without(src, label, out):
+        c = ezc3d.c3d(str(src))
+        k = c["parameters"]["POINT"]["LABELS"]["value"].index(label)
+        c["data"]["points"][:3, k, :] = 0.0
+        c["data"]["meta_points"]["residuals"][0, k, :] = -1
+        c.write(str(out))
+        return out
+
+    walk = without(PIG / "Movement_trial.c3d", "LTHI", tmp_path / "no_lthi.c3d")
+    run = run_cgm1(static=PIG / "Static_trial.c3d", trial=walk, markers=MAPS / "plugin_gait.yaml", vsk=VSK)
+    assert np.isfinite(run.angles["RKneeAngles"]).all() and np.isnan(run.angles["LKneeAngles"]).all()
+    assert run.summary["marker_rms_mm"]["LTHI"] is None
+    with pytest.raises(InputError, match="LTHI: missing in every frame: GOM solves the whole chain at once"):
+        run_cgm1(static=PIG / "Static_trial.c3d", trial=walk, markers=MAPS / "plugin_gait.yaml", vsk=VSK, method="gom")
+    static = without(PIG / "Static_trial.c3d", "RASI", tmp_path / "no_rasi.c3d")
+    with pytest.raises(InputError, match="marker RASI: missing in every frame of the static trial"):
+        run_cgm1(static=static, trial=PIG / "Movement_trial.c3d", markers=MAPS / "plugin_gait.yaml", vsk=VSK)

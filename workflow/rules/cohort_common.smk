@@ -3,6 +3,7 @@
 # sample sheets. Per subject: calibrate; per trial: reconstruct, events and cycles; per subject: the cycle
 # averages per condition, the report figures and the trials' recordings; then the cohort's tables.
 # Every rule of one subject is in the group `cohort_subject`, so a cluster runs a subject in one job.
+import os
 import re
 import sys
 from pathlib import Path
@@ -37,7 +38,8 @@ CR = COHORT["results"].rstrip("/")
 # one results folder holds one cohort's run: its sheets are recorded there at the run's start, and a run of other sheets
 # into it is refused (their outputs would stand beside this one's)
 OWNER = Path(CR) / ".cohort_sheets"
-SHEETS = f"{Path(COHORT['subjects']).resolve()}\n{Path(COHORT['trials']).resolve()}\n"
+# (relative to the results folder, so that a copy of the whole project holds the same bytes)
+SHEETS = "".join(f"{os.path.relpath(Path(COHORT[k]).resolve(), Path(CR).resolve())}\n" for k in ("subjects", "trials"))
 if OWNER.is_file() and OWNER.read_text(encoding="utf-8") != SHEETS:
     sys.exit(
         f"bonepose: error: {CR}: results: it holds the run of other sheets ({OWNER.read_text(encoding='utf-8').split(chr(10))[0]} ...); "

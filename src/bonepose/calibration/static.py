@@ -47,6 +47,7 @@ __all__ = [
     "static_frames",
     "StaticFrame",
     "static_positions",
+    "static_inliers",
     "JointAxis",
     "BELL_HJC",
     "INTER_ASIS_RANGE_M",
@@ -76,42 +77,37 @@ MIN_FRAME_ANGLE_DEG = 10.0
 STANDING_RANGE_DEG = {"knee": (-5.0, 15.0), "hip": (-10.0, 25.0)}
 
 
+def static_inliers(xyz: Array) -> NDArray[np.bool_]:
+    """The samples (N, M) of a static trial's positions (N, M, 3) m that are present and not outliers: a marker's sample
+    is an outlier when it is farther from the marker's median position than ``max(STATIC_OUTLIER_FLOOR_M,
+    STATIC_OUTLIER_K x 1.4826 x the median distance)``."""
+    ok = finite_points(xyz)
+    keep = np.zeros(ok.shape, dtype=bool)
+    for k in range(xyz.shape[1]):  # per marker
+        if ok[:, k].any():
+            d = np.linalg.norm(xyz[:, k] - np.median(xyz[ok[:, k], k], axis=0), axis=-1)
+            limit = max(STATIC_OUTLIER_FLOOR_M, STATIC_OUTLIER_K * 1.4826 * float(np.median(d[ok[:, k]])))
+            keep[:, k] = ok[:, k] & (d <= limit)
+    return keep
+
+
 def static_positions(
     static: MarkerTrial, labels: list[str], rejected: dict[str, int] | None = None
 ) -> dict[str, Array]:
-    """Mean position (3,) in m of each label over the static trial's frames, outlying frames left out.
-
-    A frame is an outlier for a marker when it is farther from the marker's
-    median position than ``max(STATIC_OUTLIER_FLOOR_M, STATIC_OUTLIER_K x
-    1.4826 x the median distance)``; ``rejected`` receives the count per
-    marker. Without outliers this is the plain mean.
-    """
+    """Mean position (3,) in m of each label over the static trial's frames, outlying frames left out
+    (:func:`static_inliers`); ``rejected`` receives the count per marker. Without outliers this is the plain mean."""
     xyz = static.select(labels, what="static-trial marker")
-    if (
-        xyz.shape[0] and finite_points(xyz).all()
-    ):  # every marker in every frame: the loop below, for all markers at once
-        med = np.median(xyz, axis=0)  # (M, 3)
-        d = np.linalg.norm(xyz - med, axis=-1)  # (N, M)
-        limit = np.maximum(STATIC_OUTLIER_FLOOR_M, STATIC_OUTLIER_K * 1.4826 * np.median(d, axis=0))
-        keep = d <= limit
-        mean = np.where(keep[..., None], xyz, 0.0).sum(axis=0) / keep.sum(axis=0)[:, None]
-        if rejected is not None:
-            rejected.update({lab: int(n) for lab, n in zip(labels, (~keep).sum(axis=0), strict=True) if n})
-        return {lab: mean[k] for k, lab in enumerate(labels)}
-    out = {}
+    ok = finite_points(xyz)
     for k, lab in enumerate(labels):
-        col = xyz[:, k]
-        ok = finite_points(col)
-        if not ok.any():
+        if not ok[:, k].any():
             raise InputError(static.source, f"marker {lab}", "missing in every frame of the static trial")
-        med = np.median(col[ok], axis=0)
-        d = np.linalg.norm(col - med, axis=-1)
-        limit = max(STATIC_OUTLIER_FLOOR_M, STATIC_OUTLIER_K * 1.4826 * float(np.median(d[ok])))
-        keep = ok & (d <= limit)
-        if rejected is not None and (ok & ~keep).any():
-            rejected[lab] = int((ok & ~keep).sum())
-        out[lab] = col[keep].mean(axis=0)
-    return out
+    keep = static_inliers(xyz)
+    if rejected is not None:
+        rejected.update({lab: int(n) for lab, n in zip(labels, (ok & ~keep).sum(axis=0), strict=True) if n})
+    if ok.all():  # every marker in every frame: one sum for all markers
+        mean = np.where(keep[..., None], xyz, 0.0).sum(axis=0) / keep.sum(axis=0)[:, None]
+        return {lab: mean[k] for k, lab in enumerate(labels)}
+    return {lab: xyz[keep[:, k], k].mean(axis=0) for k, lab in enumerate(labels)}
 
 
 def _angle_deg(a: Array, b: Array) -> float:

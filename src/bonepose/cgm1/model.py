@@ -101,6 +101,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.angles import cardan_yxz
+from bonepose.calibration.static import INTER_ASIS_RANGE_M, static_inliers
 from bonepose.cgm1.subject import Subject
 from bonepose.exceptions import InputError
 from bonepose.gait.progression import LAB_UP, MIN_TRAVEL_M, progression_direction
@@ -130,6 +131,7 @@ __all__ = [
     "KAD_LANDMARKS",
     "MED_LANDMARK",
     "KAD_TOLERANCE",
+    "MAX_KAD_AXIS_DEG",
     "VARIANTS",
     "kad_vertex",
     "angle_about",
@@ -150,6 +152,9 @@ MED_LANDMARK = "malleolus_med"
 _KAD_NAMES, _MED_NAME = ("KAX", "KD1", "KD2"), "MED"
 #: The largest spread of the KAD's three marker distances, relative to their mean, for them to be its cube corner.
 KAD_TOLERANCE = 0.1
+#: The largest angle (deg) between a static KAD's axis arm and the pelvis's left-right axis while another arm is nearer
+#: it: the device sits on the knee's flexion axis; an axis marker swapped with another arm's points 90 deg from it.
+MAX_KAD_AXIS_DEG = 60.0
 #: Each side's static calibration: the wands alone, the KAD, or the KAD with the medial malleolus.
 VARIANTS = ("wand", "kad", "kad_med")
 #: Davis et al. (1991)'s angles (rad).
@@ -369,7 +374,7 @@ class CGM1Calibration:
     """What the static trial gives CGM1: the hip centres in the pelvis frame (m), and per side the static foot offsets (rad),
     the thigh and shank rotation offsets (rad; zero without a KAD), the tibial torsion used (rad, + external: the
     subject's, or the static's with the medial malleoli), the ankle ab/adduction offset (rad; zero without them),
-    whether the static foot was levelled (foot flat)."""
+    whether the static foot was levelled (foot flat), and the static's samples left out as outliers per marker."""
 
     subject: Subject
     markers: CGM1Markers
@@ -382,6 +387,8 @@ class CGM1Calibration:
     tibial_torsion_rad: dict[str, float] = field(default_factory=lambda: {"right": 0.0, "left": 0.0})
     ankle_abduction_rad: dict[str, float] = field(default_factory=lambda: {"right": 0.0, "left": 0.0})
     foot_flat: dict[str, bool] = field(default_factory=lambda: {"right": False, "left": False})
+    #: per marker, the static's samples left out as outliers (:func:`bonepose.calibration.static.static_inliers`)
+    static_outlier_frames: dict[str, int] = field(default_factory=dict)
 
     @property
     def offsets(self) -> dict[str, tuple[float, float]]:
@@ -577,6 +584,16 @@ def _kad_side(static: MarkerTrial, pos: dict[str, Array], cal_in: dict, side: st
     kax, kd1, kd2 = (pos[k] for k in kad)
     medial = pelvis[0][..., 1] * (1.0 if side == "right" else -1.0)  # Plug-in Gait's Y points left
     vertex, _ = kad_vertex(kax, kd1, kd2, medial)
+    # the axis arm lies along the knee's flexion axis, near the left-right axis in standing; an arm swapped with it is
+    # 90 deg from it: refuse an axis arm farther than MAX_KAD_AXIS_DEG from left-right while another arm is nearer
+    lean = [float(np.nanmean(np.abs(np.sum(normalize(m - vertex) * medial, axis=-1)))) for m in (kax, kd1, kd2)]
+    if lean[0] < math.cos(math.radians(MAX_KAD_AXIS_DEG)) and lean[0] < max(lean[1:]):
+        raise InputError(
+            static.source,
+            f"{side} KAD markers {', '.join(kad)}",
+            f"the arm to {kad[lean.index(max(lean))]}, not the one to {kad[0]}, lies along the knee's left-right axis; "
+            "the axis marker sits on the flexion axis: are the markers mislabelled?",
+        )
     r = 0.5 * subject.marker_diameter_m
     knee, ankle = 0.5 * subject.knee_width_m[side] + r, 0.5 * subject.ankle_width_m[side] + r
     hjc = _hjc(pelvis, cal_in["hjc"][side])
@@ -601,12 +618,31 @@ def _kad_side(static: MarkerTrial, pos: dict[str, Array], cal_in: dict, side: st
     return _KneeAnkle(vertex, kjc, ajc, thigh, shank, torsion, abduction)
 
 
-def _static_sides(static: MarkerTrial, markers: CGM1Markers, subject: Subject) -> tuple[dict[str, Array], dict, float]:
-    """The static's positions (each KAD side's KNE its vertex), each side's :class:`_KneeAnkle`, and the inter-ASIS distance
-    (the static checked by :func:`calibrate_cgm1`)."""
+def _static_sides(
+    static: MarkerTrial, markers: CGM1Markers, subject: Subject
+) -> tuple[dict[str, Array], dict, float, dict[str, int]]:
+    """The static's positions (each KAD side's KNE its vertex; outlying samples NaN), each side's :class:`_KneeAnkle`, the
+    inter-ASIS distance, and the samples left out per marker (the static checked by :func:`calibrate_cgm1`)."""
     labels = markers.static_labels()
-    xyz = static.select(labels, what="CGM1 marker")
+    xyz = static.select(labels, what="CGM1 marker").copy()
+    present = np.all(np.isfinite(xyz), axis=-1)
+    for k in np.flatnonzero(~present.any(axis=0)).tolist():
+        raise InputError(static.source, f"marker {labels[k]}", "missing in every frame of the static trial")
+    keep = static_inliers(xyz)
+    rejected = {lab: int(n) for lab, n in zip(labels, (present & ~keep).sum(axis=0), strict=True) if n}
+    xyz[~keep] = (
+        np.nan
+    )  # a ghost or a swap in a few frames is left out of the static's means, as the default model does
     pos = {lab: xyz[:, k] for k, lab in enumerate(labels)}
+    width = float(np.nanmedian(np.linalg.norm(pos[markers.lasi] - pos[markers.rasi], axis=-1)))
+    lo, hi = INTER_ASIS_RANGE_M
+    if not lo <= width <= hi:
+        hint = " (are the file's units right?)" if width > 2 * hi or width < lo / 2 else ""
+        raise InputError(
+            static.source,
+            f"{markers.rasi}, {markers.lasi}",
+            f"the ASIS markers are {width:.3g} m apart; expected {lo:g} to {hi:g} m{hint}",
+        )
     pelvis = _pelvis(pos, markers)
     iad = _inter_asis(static, pos, markers, subject)
     hjc_pelvis = {s: davis_hjc(subject, s, iad) for s in SIDES}
@@ -623,7 +659,7 @@ def _static_sides(static: MarkerTrial, markers: CGM1Markers, subject: Subject) -
         kjc = chord(hjc, pos[m["THI"]], pos[m["KNE"]], 0.5 * subject.knee_width_m[side] + r)
         ajc = chord(kjc, pos[m["TIB"]], pos[m["ANK"]], 0.5 * subject.ankle_width_m[side] + r)
         sides[side] = _KneeAnkle(pos[m["KNE"]], kjc, ajc, torsion_rad=subject.tibial_torsion_rad[side])
-    return pos, sides, iad
+    return pos, sides, iad, rejected
 
 
 def _static_feet(
@@ -668,7 +704,7 @@ def calibrate_cgm1(
     markers = CGM1Markers.from_markermap(markermap)
     markers.check_static(static, markermap.source)
     flat = {s: bool(foot_flat[s] if isinstance(foot_flat, dict) else foot_flat) for s in SIDES}
-    pos, sides, iad = _static_sides(static, markers, subject)
+    pos, sides, iad, rejected = _static_sides(static, markers, subject)
     pelvis = _pelvis(pos, markers)
     hjc = {s: davis_hjc(subject, s, iad) for s in SIDES}
     torsion = {s: sides[s].torsion_rad for s in SIDES}
@@ -687,6 +723,7 @@ def calibrate_cgm1(
         tibial_torsion_rad=torsion,
         ankle_abduction_rad={s: sides[s].abduction_rad for s in SIDES},
         foot_flat=flat,
+        static_outlier_frames=rejected,
     )
 
 
@@ -698,7 +735,7 @@ def cgm1_static_positions(static: MarkerTrial, cal: CGM1Calibration) -> dict[str
 def cgm1_static_segments(static: MarkerTrial, cal: CGM1Calibration, *, feet: bool = True) -> CGM1Segments:
     """The static trial's CGM1 segments as calibrated (a KAD side's centres the KAD's, its KNE the KAD's vertex), with the
     foot offsets; without ``feet`` the feet are NaN."""
-    pos, sides, _ = _static_sides(static, cal.markers, cal.subject)
+    pos, sides, _, _ = _static_sides(static, cal.markers, cal.subject)
     if not feet:
         pos = {k: v for k, v in pos.items() if k not in cal.markers.foot_labels()}
     pelvis = _pelvis(pos, cal.markers)

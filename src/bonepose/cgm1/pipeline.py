@@ -154,6 +154,14 @@ def run_cgm1(
     n = tr.n_frames
     missing = {k: int((~np.all(np.isfinite(ang[k]), axis=1)).sum()) for k in OUTPUT_NAMES}
     if all(v == n for v in missing.values()):
+        absent = [m for j, m in enumerate(model.marker_labels) if not np.isfinite(lab[:, j]).any()]
+        if absent and method == "gom":
+            raise InputError(
+                trial,
+                f"markers {', '.join(absent)}",
+                "missing in every frame: GOM solves the whole chain at once, so no frame has an output "
+                "(--method pig computes each side from its own markers)",
+            )
         raise InputError(trial, "markers", "no frame has every marker CGM1 needs for any output")
     progression_axis = counts.pop("progression_lab_axis")
     summary = {
@@ -173,8 +181,11 @@ def run_cgm1(
         **_calibration_block(cal),
         "progression_lab_axis": progression_axis,
         "components": "sagittal, frontal, transverse: Plug-in Gait's X, Y, Z of each output",
-        "marker_rms_mm": {
-            m: float(1e3 * np.sqrt(np.nanmean(resid[:, j] ** 2))) for j, m in enumerate(model.marker_labels)
+        "marker_rms_mm": {  # None for a marker the trial never has
+            m: float(1e3 * np.sqrt(np.mean(resid[np.isfinite(resid[:, j]), j] ** 2)))
+            if np.isfinite(resid[:, j]).any()
+            else None
+            for j, m in enumerate(model.marker_labels)
         },
         **counts,
     }
@@ -200,6 +211,7 @@ def _calibration_block(cal: CGM1Calibration) -> dict:
         "tibial_torsion_deg": deg(cal.tibial_torsion_rad),
         "ankle_abduction_offset_deg": deg(cal.ankle_abduction_rad),
         "nexus_parameters": cal.nexus_offsets(),
+        "static_outlier_frames": dict(cal.static_outlier_frames),
     }
 
 
@@ -280,6 +292,12 @@ def cgm1_files(
         write_cgm1(run, stage)
         outputs.commit()
     n = run.trial.n_frames
+    left_out = run.summary["static_outlier_frames"]
+    if left_out:
+        log.warning(
+            "warning: static trial: frames of outlying markers left out of the calibration: %s (in summary.json)",
+            ", ".join(f"{m} in {k}" for m, k in left_out.items()),
+        )
     if run.not_converged.any():
         log.warning(
             "warning: GOM did not converge in %d of %d frames (empty in angles.csv, counted in summary.json)",

@@ -256,12 +256,18 @@ def _reconstruct(
     band = read_normative(inputs.normative) if inputs.normative else None
     run = run_trial(inputs, options)
     with files as stage:
-        submit_side_jobs(run, stage, figure, recording, band)
-        write_trial(run, stage, columns, keep_markers=outputs.keep_markers)
-        for job in (figure, recording):
-            if job is not None:
-                job.wait()
-        files.commit()
+        try:
+            submit_side_jobs(run, stage, figure, recording, band)
+            write_trial(run, stage, columns, keep_markers=outputs.keep_markers)
+            for job in (figure, recording):
+                if job is not None:
+                    job.wait()
+            files.commit()
+        except BaseException:  # a signal or an error: the side jobs stop writing before the staging folder goes
+            for job in (figure, recording):
+                if job is not None:
+                    job.cancel()
+            raise
     log.info(
         "wrote %s into %s: %d/%d frames converged",
         ", ".join(files.names),
