@@ -123,3 +123,19 @@ def test_a_drifting_marker_is_named(tmp_path):
     assert r.returncode == 0, r.stderr
     line = next(x for x in r.stderr.splitlines() if "markers fit poorly" in x)
     assert "worst first: L.Thigh.Front (RMS" in line
+
+
+def test_a_gap_over_frames_without_any_marker_is_not_filled():
+    """Every marker missing for 20 frames: filling each would invent the whole pose (the knee came out 46 deg off), so the
+    frames stay missing; a gap of one marker beside present ones is still filled."""
+    from bonepose.signal import fill_gaps
+
+    t = np.linspace(0.0, 1.0, 100)
+    pos = np.stack([np.c_[np.sin(t + k), np.cos(t + k), t] for k in range(3)], axis=1)
+    pos[40:60] = np.nan
+    out, filled = fill_gaps(pos, 50)
+    assert np.isnan(out[40:60]).all() and not filled.any()
+    pos[40:60] = np.stack([np.c_[np.sin(t + k), np.cos(t + k), t] for k in range(3)], axis=1)[40:60]
+    pos[45:50, 1] = np.nan
+    out, filled = fill_gaps(pos, 50)
+    assert filled[45:50, 1].all() and filled.sum() == 5

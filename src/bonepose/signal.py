@@ -4,8 +4,9 @@
   ``N`` missing frames inside a marker's trajectory is filled, each
   coordinate by the not-a-knot cubic spline through the marker's samples
   (``scipy.interpolate.CubicSpline``) on the :data:`SPLINE_SUPPORT` frames
-  present on each side of the gap. A gap longer than ``N``, or at the start
-  or the end of the trial, stays missing. Every filled sample is returned
+  present on each side of the gap. A gap longer than ``N``, at the start
+  or the end of the trial, or over a frame without any marker (where the
+  whole pose would be invented) stays missing. Every filled sample is returned
   in a mask, so it is flagged and counted.
 - **Low-pass** (:func:`lowpass_markers`, ``--filter-hz F``): a Butterworth
   filter of order :data:`FILTER_ORDER` at ``F`` Hz, run forward and backward
@@ -53,16 +54,18 @@ def true_runs(ok: NDArray[np.bool_]) -> list[tuple[int, int]]:
 
 
 def fill_gaps(positions: Array, max_frames: int) -> tuple[Array, NDArray[np.bool_]]:
-    """Fill every interior gap of at most ``max_frames`` frames (see the module): the filled positions, and the mask (N, M) of filled samples."""
+    """Fill every interior gap of at most ``max_frames`` frames (see the module): the filled positions, and the mask (N, M) of
+    filled samples. A gap that spans a frame without any marker is not filled: there the whole pose would be invented."""
     from scipy.interpolate import CubicSpline  # scipy's submodule on first use: start-up does not pay for it
 
     out = np.array(positions, dtype=float)
     filled = np.zeros(out.shape[:2], dtype=bool)
     n = out.shape[0]
+    blank = np.logical_not(np.any(finite_points(out), axis=1))  # frames without a single marker
     for m in range(out.shape[1]):
         ok = finite_points(out[:, m])
         for a, b in true_runs(~ok):
-            if a == 0 or b == n - 1 or b - a + 1 > max_frames:
+            if a == 0 or b == n - 1 or b - a + 1 > max_frames or bool(np.any(blank[a : b + 1])):
                 continue
             support = np.concatenate(
                 [np.flatnonzero(ok[:a])[-SPLINE_SUPPORT:], np.flatnonzero(ok[b + 1 :])[:SPLINE_SUPPORT] + b + 1]

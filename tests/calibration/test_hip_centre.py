@@ -91,9 +91,7 @@ def test_the_cli_uses_harrington_by_default_and_says_so(tmp_path):
     assert (
         s["joint_centres"]["hip_rule"] == "Harrington et al. 2007" and s["joint_centres"]["knee_axis"] == "epicondyles"
     )
-    assert (
-        -5.0 <= s["static_check"]["angles_deg"]["right"]["knee_flexion"] <= 15.0
-    )  # Bell's reads -5.6 deg of hyperextension
+    assert -5.0 <= s["static_check"]["angles_deg"]["right"]["knee_flexion"] <= 15.0  # Bell's reads -5.6 deg
 
 
 def test_a_functional_hip_from_walking_alone_is_refused_in_one_line_or_replaced_with_a_warning(tmp_path):

@@ -152,3 +152,34 @@ def test_a_two_marker_foot_on_a_ball_ankle_is_refused_and_a_hinge_takes_it(tmp_p
     assert not (tmp_path / "ball").exists()
     r = run_cli(*args, "--feet", "hinge", "--out", str(tmp_path / "hinge"))
     assert r.returncode == 0, r.stderr
+
+
+def test_the_standing_check_raises_no_alarm_on_the_corpus_statics():
+    """The standing ranges against the corpus's Nexus statics (the shipped sample alone without the corpus): no side of any
+    static, on any of the three hip rules, is outside them (the earlier ranges alarmed on 3 of 14 sides with Harrington)."""
+    from bonepose.calibration.hip_centre import HipCentre
+    from bonepose.calibration.static import STANDING_RANGE_DEG, calibrate
+    from bonepose.cgm1.conform import plugin_gait_map
+    from bonepose.io.c3d import read_c3d_metadata
+    from bonepose.io.inputs import read_trial
+    from helpers import CORPUS, PIG
+
+    statics = [PIG / "Static_trial.c3d"]
+    if CORPUS.is_dir():
+        statics += sorted((CORPUS / "nexus_openma").glob("PiG_Calibration*.c3d"))
+        statics += sorted((CORPUS / "nexus_biomechzoo").glob("*/Static/*.c3d"))
+    alarms, sides = 0, 0
+    for st in statics:
+        g = read_c3d_metadata(st).groups["PROCESSING"]
+        widths = {
+            (s, k): g[f"{s[0].upper()}{'Knee' if k == 'thigh' else 'Ankle'}Width"] / 1000
+            for s in ("right", "left")
+            for k in ("thigh", "shank")
+        }
+        mmap = plugin_gait_map(st).with_widths(widths)
+        for rule in ("harrington", "bell", "hara"):
+            check = calibrate(read_trial(st), mmap, ("right", "left"), hip=HipCentre(rule)).meta["static_check"]
+            alarms += len(check["warnings"])
+            sides += 2
+    assert alarms == 0, (alarms, sides)
+    assert STANDING_RANGE_DEG == {"knee": (-10.0, 15.0), "hip": (-20.0, 35.0)}

@@ -266,12 +266,18 @@ def test_a_marker_jumping_away_is_an_outlier_dropped_and_flagged(tmp_path, clean
 @pytest.mark.slow
 def test_infinite_cells_are_gaps_not_data(tmp_path, clean):
     t = _walk()
-    p = t.positions.copy()
-    p[30, t.labels.index("L.Shank.Rear")] = np.inf
-    path = _write(tmp_path, _with(t, p))
-    path.write_text(path.read_text().replace("\tinf\tinf\tinf", "\tinf\t-inf\tinf"))
-    s = summary(run(tmp_path, trial=path))
+    path = _write(tmp_path, t)
+    lines = path.read_text().splitlines()
+    row = next(k for k, ln in enumerate(lines) if ln.split("\t")[:1] == ["31"])  # frame 31: the 30th after the first
+    cells = lines[row].split("\t")
+    col = 2 + 3 * t.labels.index("L.Shank.Rear")
+    cells[col : col + 3] = ["inf", "-inf", "inf"]  # as a writer that does not check its numbers would write them
+    lines[row] = "\t".join(cells)
+    path.write_text("\n".join(lines) + "\n")
+    res = run(tmp_path, trial=path)
+    s = summary(res)
     assert s["missing_frames_per_marker"]["L.Shank.Rear"] == 1 and s["frames_converged"] == s["frames"]
+    assert "1 marker samples hold an infinite coordinate; they are read as gaps" in res[0].stderr  # not silent
 
 
 # ---- 3. well-formed but wrong --------------------------------------------------------
@@ -863,3 +869,24 @@ def test_a_truth_cycle_that_ends_before_it_starts_is_one_line_before_any_job(tmp
 
     with pytest.raises(InputError, match="truth: cycle_start_s, cycle_end_s: are 1.2 and 0.3 s"):
         TruthSettings(cycle_start_s=1.2, cycle_end_s=0.3, cutoff_hz=6.0, frames=47, rate_hz=50.0, filter_order=4)
+
+
+# Issue 38, class 6: a doubtful result is flagged and said on stderr.
+def test_a_filter_that_cannot_filter_the_trials_short_runs_says_so(tmp_path):
+    t = _walk()
+    p = t.positions.copy()
+    p[::20] = np.nan  # every marker missing every 20th frame: runs of 19 frames, shorter than the filter needs
+    res = run(tmp_path, trial=_write(tmp_path, _with(t, p)), extra=["--filter-hz", "6", "--no-recording"])
+    s = summary(res)
+    assert s["preprocessing"]["samples_too_short_to_filter"] > 0
+    assert "--filter-hz:" in res[0].stderr and "are not filtered" in res[0].stderr, res[0].stderr
+
+
+def test_fill_gaps_over_frames_without_any_marker_leaves_them_and_says_so(tmp_path):
+    t = _walk()
+    p = t.positions.copy()
+    p[60:80] = np.nan
+    res = run(tmp_path, trial=_write(tmp_path, _with(t, p)), extra=["--fill-gaps", "50", "--no-recording"])
+    s = summary(res)
+    assert s["frames_flagged"] >= 20
+    assert "--fill-gaps: 20 frames have no marker at all" in res[0].stderr, res[0].stderr

@@ -73,8 +73,14 @@ SEGMENT_LENGTH_RANGE_M = (0.18, 0.65)
 MARKER_TO_BONE_MAX_M = 0.25
 #: The least angle (deg) between the two landmark directions that define a frame.
 MIN_FRAME_ANGLE_DEG = 10.0
-#: Standing ranges of the static pose's own angles (deg) outside which a warning is given.
-STANDING_RANGE_DEG = {"knee": (-5.0, 15.0), "hip": (-10.0, 25.0)}
+#: Standing ranges of the static pose's own angles (deg) outside which a warning is given. Quiet standing puts the
+#: knee between some 10 deg of hyperextension and 15 deg of flexion, and the hip's ISB flexion near the pelvis's own
+#: anterior tilt, which in healthy adults spans about 0 to 30 deg (ASIS-PSIS plane; more where the PSIS markers sit on
+#: soft tissue), less a thigh's lean of a few degrees. On the corpus's Nexus statics (../shared/data/corpus: two adults
+#: and four children, seven statics, with the Vicon sample) the default model reads hip flexion from -15.5 to 32.0 deg
+#: and knee flexion from -7.4 to 6.6 deg over the Harrington, Bell and Hara rules: these ranges raise no alarm on
+#: them (the earlier -10..25 and -5..15 did on 3 of 14 sides), and a swapped or misplaced landmark still falls far out.
+STANDING_RANGE_DEG = {"knee": (-10.0, 15.0), "hip": (-20.0, 35.0)}
 
 
 def static_inliers(xyz: Array) -> NDArray[np.bool_]:
@@ -594,7 +600,9 @@ def _standing_check(standing: dict[str, tuple[Array, Array, Array]]) -> dict:
             lo, hi = STANDING_RANGE_DEG[joint]
             if not lo <= flex <= hi:
                 msgs.append(
-                    f"{joint} flexion reads {flex:.1f} deg, outside the standing range {lo:g} to {hi:g} deg (a joint centre or a landmark is likely off)"
+                    f"{joint} flexion reads {flex:.1f} deg, outside the standing range {lo:g} to {hi:g} deg: a joint centre or "
+                    "a landmark is likely off (check the map's ASIS/PSIS and epicondyle labels, the knee width, --vertical, "
+                    "or try another --hip-centre)"
                 )
         if msgs:
             out["warnings"][side] = "; ".join(msgs)

@@ -449,6 +449,7 @@ def read_c3d(path: str | Path, *, vertical: str = "Z", labels: list[str] | None 
         if "meta_points" in c["data"]
         else np.zeros(xyz.shape[:2])
     )
+    infinite = np.any(np.isinf(xyz), axis=-1) & (resid >= 0)  # stored as a value, not marked a gap
     gap = (resid < 0) | np.all(xyz == 0.0, axis=-1) | ~finite_points(xyz)
     xyz[gap] = np.nan
     if vertical == "Z":
@@ -467,6 +468,7 @@ def read_c3d(path: str | Path, *, vertical: str = "Z", labels: list[str] | None 
             "vertical_axis": vertical,
             "lab_to_bonepose": (Z_UP_TO_Y_UP if vertical == "Z" else np.eye(3)).tolist(),
             "gaps": int(gap.sum()),
+            "infinite_samples": int(infinite.sum()),
         },
     )
 

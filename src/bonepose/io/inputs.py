@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import stat as stat_
 from pathlib import Path
@@ -56,7 +57,14 @@ def read_trial(path: str | Path, *, vertical: str | None = None) -> MarkerTrial:
     p = Path(path)
     ext = p.suffix.lower()
     if ext == ".trc":
-        return read_trc(p)
-    if ext == ".c3d":
-        return read_c3d(p, vertical=vertical or "Z")
-    raise InputError(p, None, f"unknown trial format {ext!r}; expected .trc or .c3d")
+        trial = read_trc(p)
+    elif ext == ".c3d":
+        trial = read_c3d(p, vertical=vertical or "Z")
+    else:
+        raise InputError(p, None, f"unknown trial format {ext!r}; expected .trc or .c3d")
+    infinite = trial.meta.get("infinite_samples", 0)
+    if infinite:
+        logging.getLogger(__name__).warning(
+            "warning: %s: %d marker samples hold an infinite coordinate; they are read as gaps", p, infinite
+        )
+    return trial

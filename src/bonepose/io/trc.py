@@ -209,6 +209,7 @@ def read_trc(path: str | Path) -> MarkerTrial:
     pos = cells.reshape(cells.shape[0], n_markers, 3)
     del cells
     pos *= UNIT_SCALE[units]
+    infinite = int(np.any(np.isinf(pos), axis=-1).sum())
     pos[~np.isfinite(pos)] = np.nan  # inf is no position
     frames, dropped = _frame_index(time_col, rate, path)
     if dropped:
@@ -223,7 +224,13 @@ def read_trc(path: str | Path) -> MarkerTrial:
         rate_hz=float(rate),
         time_s=time_s,
         source=str(path),
-        meta={"format": "trc", "units": units, "vertical_axis": "Y", "dropped_frames": int(dropped)},
+        meta={
+            "format": "trc",
+            "units": units,
+            "vertical_axis": "Y",
+            "dropped_frames": int(dropped),
+            "infinite_samples": infinite,
+        },
     )
 
 

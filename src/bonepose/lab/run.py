@@ -42,7 +42,7 @@ from bonepose.methods.registry import spec
 from bonepose.methods.run import reconstruct_trials
 from bonepose.methods.selfcal import CentrePrior, self_calibrate
 from bonepose.model import Model, sides_of
-from bonepose.signal import FILTER_ORDER, check_filter, fill_gaps, lowpass_markers
+from bonepose.signal import FILTER_ORDER, check_filter, fill_gaps, lowpass_markers, min_run_frames
 from bonepose.so3 import finite_points
 
 __all__ = [
@@ -174,8 +174,14 @@ def _read_movement(inputs: TrialInputs, options: TrialOptions) -> tuple[MarkerTr
     if options.filter_hz is not None:
         check_filter(options.filter_hz, tr.rate_hz, inputs.trial, duration_s=tr.n_frames / tr.rate_hz)
     if options.fill_gaps is not None:
+        blank = int((~finite_points(tr.positions).any(axis=1)).sum())
         tr.positions, filled = fill_gaps(tr.positions, options.fill_gaps)
         log.info("filled %d marker samples in gaps of at most %d frames", int(filled.sum()), options.fill_gaps)
+        if blank:
+            log.warning(
+                "warning: --fill-gaps: %d frames have no marker at all and are left empty (a fill would invent the pose)",
+                blank,
+            )
     if options.filter_hz is not None:
         tr.positions, unfiltered = lowpass_markers(tr.positions, tr.rate_hz, options.filter_hz)
         log.info(
@@ -183,6 +189,16 @@ def _read_movement(inputs: TrialInputs, options: TrialOptions) -> tuple[MarkerTr
             options.filter_hz,
             FILTER_ORDER,
         )
+        if unfiltered:
+            present = int(finite_points(tr.positions).sum())
+            log.warning(
+                "warning: --filter-hz: %d of %d marker samples lie in runs shorter than the filter needs (%d frames, "
+                "%.3g s) and are not filtered (counted in summary.json)",
+                unfiltered,
+                present,
+                min_run_frames(FILTER_ORDER),
+                min_run_frames(FILTER_ORDER) / tr.rate_hz,
+            )
     return tr, filled, unfiltered
 
 
