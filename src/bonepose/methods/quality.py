@@ -4,8 +4,13 @@
 - :func:`marker_outliers`: a marker whose residual in a frame exceeds
   ``max(OUTLIER_K × its robust scale, OUTLIER_FLOOR_M)`` is an outlier
   there (the robust scale: 1.4826 × the median absolute residual of that
-  marker over the trial). :func:`drop_outliers` drops it for that frame and
-  solves the trial again: the policy of the methods whose registry row says
+  marker over the trial), and it stays one, with hysteresis, over the
+  frames next to those where its residual stays above
+  :data:`OUTLIER_RELEASE` of that limit: a marker pulled off by a ghost or a
+  swap is not taken back while it is still off (it was taken back one frame
+  after it fell under the limit, and the knee jumped 3.8°).
+  :func:`drop_outliers` drops it for those frames and solves the trial
+  again: the policy of the methods whose registry row says
   ``outliers="drop"`` (GOM), wherever they are run by name.
 - :data:`PLAUSIBLE_RMS_M`: a frame whose residual RMS over its present
   markers is above this is not "converged", whatever the solver said: no
@@ -33,6 +38,7 @@ __all__ = [
     "residuals",
     "OUTLIER_K",
     "OUTLIER_FLOOR_M",
+    "OUTLIER_RELEASE",
     "PLAUSIBLE_RMS_M",
     "implausible",
 ]
@@ -41,6 +47,8 @@ __all__ = [
 OUTLIER_K = 6.0
 #: ... and above this floor (m), so that a marker that fits to a tenth of a millimetre is not an outlier at 1 mm.
 OUTLIER_FLOOR_M = 0.03
+#: Hysteresis: an outlier stays one over the neighbouring frames whose residual is above this fraction of the limit.
+OUTLIER_RELEASE = 0.5
 #: A frame's residual RMS (m) above which its fit is implausible.
 PLAUSIBLE_RMS_M = 0.05
 
@@ -68,7 +76,17 @@ def marker_outliers(r: NDArray[np.float64]) -> NDArray[np.bool_]:
         mad = np.nanmedian(np.abs(r), axis=0)
     scale = np.where(np.isfinite(mad), 1.4826 * mad, 0.0)
     limit = np.maximum(OUTLIER_K * scale, OUTLIER_FLOOR_M)
-    return np.isfinite(r) & (r > limit[None, :])
+    strong = np.isfinite(r) & (r > limit[None, :])
+    if not strong.any():
+        return strong
+    # hysteresis: the runs of frames above the release level that hold an outlier are outliers throughout
+    high = np.isfinite(r) & (r > OUTLIER_RELEASE * limit[None, :])
+    starts = high & ~np.vstack([np.zeros((1, r.shape[1]), dtype=bool), high[:-1]])
+    run = np.cumsum(starts, axis=0) * high  # each column's runs numbered from 1, 0 outside them
+    ids = run + (np.arange(r.shape[1]) * (r.shape[0] + 1))[None, :]  # unique over columns
+    held = np.zeros(r.size + r.shape[1] + 1, dtype=bool)
+    held[ids[strong]] = True
+    return high & held[ids] & (run > 0)
 
 
 def drop_outliers(
