@@ -133,8 +133,9 @@ def test_a_mot_map_names_the_columns(tmp_path):
 
     _, cols = read_mot(tmp_path / "out" / "angles.mot")
     ang = [a for a in _rows(tmp_path / "out" / "angles.csv") if a["joint"] == "pelvis" and a["side"] == "left"]
-    assert list(cols) == ["hip_flex_r", "pelvis_up"]
+    assert list(cols) == ["hip_flex_r", "pelvis_up", "bonepose_flagged"]  # the map's columns, then the frames' flags
     assert np.allclose(cols["pelvis_up"], [-float(a["frontal_deg"]) for a in ang], atol=1e-6)
+    assert set(cols["bonepose_flagged"]) <= {0.0, 1.0}
 
 
 def test_the_shipped_gait2354_map_is_the_built_in_default():

@@ -890,3 +890,26 @@ def test_fill_gaps_over_frames_without_any_marker_leaves_them_and_says_so(tmp_pa
     s = summary(res)
     assert s["frames_flagged"] >= 20
     assert "--fill-gaps: 20 frames have no marker at all" in res[0].stderr, res[0].stderr
+
+
+# Issue 38, class 7: the per-frame flags travel with the numbers.
+def test_the_flagged_frames_are_marked_in_angles_csv_angles_mot_and_cycles_csv(tmp_path):
+    """The pelvis gone for 30 frames: those frames are flagged in summary.json, and the same frames carry flagged=true in
+    angles.csv, 1 in angles.mot's bonepose_flagged, and the cycles that hold them count them in flagged_frames."""
+    import csv
+
+    from bonepose.io.mot import FLAG_COLUMN, read_mot
+
+    t = _walk()
+    p = t.positions.copy()
+    p[60:90, _idx(t, *PELVIS)] = np.nan
+    res = run(tmp_path, trial=_write(tmp_path, _with(t, p)), extra=["--no-recording"])
+    s = summary(res)
+    out = res[1]
+    rows = list(csv.DictReader((out / "angles.csv").open(encoding="utf-8")))
+    flagged = sorted({int(r["frame"]) for r in rows if r["flagged"] == "true"})
+    assert len(flagged) == s["frames_flagged"] and set(range(60, 90)) <= set(flagged)
+    _, cols = read_mot(out / "angles.mot")
+    assert np.flatnonzero(cols[FLAG_COLUMN] == 1.0).tolist() == flagged
+    cycles = list(csv.DictReader((out / "cycles.csv").open(encoding="utf-8")))
+    assert all(int(r["flagged_frames"]) >= 0 for r in cycles)

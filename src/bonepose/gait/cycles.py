@@ -91,7 +91,10 @@ def normalise(values: Array, cycle: Cycle, time_s: Array, points: int = POINTS) 
 
 
 def cycle_tables(
-    angles: dict[tuple[str, str], Array], cycles: list[Cycle], time_s: Array
+    angles: dict[tuple[str, str], Array],
+    cycles: list[Cycle],
+    time_s: Array,
+    flagged: NDArray[np.bool_] | None = None,
 ) -> tuple[dict[str, list | Array], dict[str, list]]:
     """``cycles.csv`` (each cycle's normalised angles) and ``cycles_mean.csv`` (their mean and SD per side), in degrees.
 
@@ -100,10 +103,13 @@ def cycle_tables(
     sagittal/frontal/transverse in degrees (``_mean_deg`` and ``_sd_deg``
     in ``cycles_mean.csv``, the SD over the side's cycles, NaN with one).
     ``cycles.csv``'s numeric columns are arrays (a long trial has thousands of cycles), its text columns lists.
+    With ``flagged`` (N,) bool, ``cycles.csv`` ends with ``flagged_frames``: how many of the cycle's frames (heel strike
+    to heel strike) are flagged, on each of its rows, so that a cycle to doubt can be left out.
     """
 
     pct = np.linspace(0.0, 100.0, POINTS)
-    parts: list[tuple[str, str, Array, Array]] = []  # (side, joint, each row's cycle, the curves (cycles x POINTS, 3))
+    # (side, joint, each row's cycle, the curves (cycles x POINTS, 3), each row's cycle's flagged frames)
+    parts: list[tuple[str, str, Array, Array, Array]] = []
     mean: dict[str, list] = {
         c: []
         for c in ("side", "percent", "joint", "cycles", *(f"{c}_{m}_deg" for c in COMPONENTS for m in ("mean", "sd")))
@@ -124,6 +130,7 @@ def cycle_tables(
                     joint,
                     np.repeat(np.array([c.index for c in mine], dtype=np.int64), POINTS),
                     curves.reshape(-1, 3),
+                    np.repeat(np.array([_flagged_in(flagged, c) for c in mine], dtype=np.int64), POINTS),
                 )
             )
             if not mine:
@@ -139,13 +146,20 @@ def cycle_tables(
                 mean[f"{comp}_sd_deg"] += sd[:, j].tolist()
     rows = np.concatenate([p[3] for p in parts]) if parts else np.zeros((0, 3))
     per: dict[str, list | Array] = {
-        "side": [side for side, _, idx, _ in parts for _ in range(idx.size)],
+        "side": [side for side, _, idx, _, _ in parts for _ in range(idx.size)],
         "cycle": np.concatenate([p[2] for p in parts]) if parts else np.zeros(0, dtype=np.int64),
         "percent": np.tile(pct, rows.shape[0] // POINTS),
-        "joint": [joint for _, joint, idx, _ in parts for _ in range(idx.size)],
+        "joint": [joint for _, joint, idx, _, _ in parts for _ in range(idx.size)],
         **{f"{comp}_deg": rows[:, j] for j, comp in enumerate(COMPONENTS)},
     }
+    if flagged is not None:
+        per["flagged_frames"] = np.concatenate([p[4] for p in parts]) if parts else np.zeros(0, dtype=np.int64)
     return per, mean
+
+
+def _flagged_in(flagged: NDArray[np.bool_] | None, cycle: Cycle) -> int:
+    """How many of ``cycle``'s frames (start to end) are flagged (0 without a mask)."""
+    return 0 if flagged is None else int(np.count_nonzero(flagged[cycle.start : cycle.end + 1]))
 
 
 def _mean_sd(v: list[float]) -> tuple[float, float]:

@@ -154,8 +154,10 @@ def gait_outputs(
     progression: str = "auto",
     grf: Path | None = None,
     events: str = "auto",
+    flagged: NDArray[np.bool_] | None = None,
 ) -> GaitResult:
-    """The gait outputs of one reconstructed trial; ``posed`` (N,) marks the frames with every segment's pose."""
+    """The gait outputs of one reconstructed trial; ``posed`` (N,) marks the frames with every segment's pose, ``flagged``
+    (N,) the frames the outputs mark as doubtful (``cycles.csv``'s ``flagged_frames``)."""
     if events not in EVENT_SOURCES:
         raise InputError(None, "--events", f"expected one of {', '.join(EVENT_SOURCES)}, got {events!r}")
     warnings: list[str] = []
@@ -240,7 +242,7 @@ def gait_outputs(
             warnings.append(
                 f"no complete gait cycle on the {s} side (two heel strikes with a pose between them): cycles.csv and the report have none there"
             )
-    per, mean = cycle_tables(angles, cycles, time_s)
+    per, mean = cycle_tables(angles, cycles, time_s, flagged)
     st = spatiotemporal(cycles, found[use], markers.heel, forward, time_s)
     all_events = sorted((e for v in found.values() for e in v), key=lambda e: (e.frame, e.side, e.event, e.source))
     agreement = _agreement(found["markers"], found["force_plate"]) if "force_plate" in found else None

@@ -24,7 +24,9 @@ A map for another model is a YAML file (``--mot-map``; see
 ``angle`` is ``joint.side.component`` (joints: pelvis, hip, knee, ankle,
 foot_progression; components: sagittal, frontal, transverse); ``sign`` is
 +1 (the default) or −1. A column whose angle the trial has not (the ankle
-without feet) is left out.
+without feet) is left out. A lab trial's ``angles.mot`` ends with the column
+:data:`FLAG_COLUMN`: 1 in a frame that ``summary.json`` counts as flagged,
+else 0 (no model has a coordinate of that name, so OpenSim leaves it be).
 """
 
 from __future__ import annotations
@@ -40,7 +42,10 @@ from bonepose._shared.atomic import atomic_path
 from bonepose.exceptions import InputError
 from bonepose.io.shipped import resolve_map
 
-__all__ = ["write_mot", "read_mot", "MotMap", "GAIT2354", "load_mot_map", "mapped_columns"]
+__all__ = ["FLAG_COLUMN", "write_mot", "read_mot", "MotMap", "GAIT2354", "load_mot_map", "mapped_columns"]
+
+#: The last column of a lab trial's ``angles.mot``: 1 where the frame is flagged (summary.json's ``frames_flagged``), else 0.
+FLAG_COLUMN = "bonepose_flagged"
 
 
 @dataclass(frozen=True)

@@ -123,13 +123,17 @@ def write_angles(
     )
 
 
-def write_clinical_angles(path: str | Path, angles: dict[tuple[str, str], NDArray], time_s: NDArray) -> None:
+def write_clinical_angles(
+    path: str | Path, angles: dict[tuple[str, str], NDArray], time_s: NDArray, flagged: NDArray | None = None
+) -> None:
     """Write a lab trial's clinical angles ({(joint, side): (N, 3) rad}, :mod:`bonepose.gait.kinematics`) as ``angles.csv``, in degrees.
 
     Columns: frame, time_s, joint (pelvis, hip, knee, ankle,
     foot_progression), side, and sagittal_deg, frontal_deg, transverse_deg
     (what each is per joint, and its sign: the module's table; empty where
-    not defined or not computed).
+    not defined or not computed), then with ``flagged`` (N,) bool, ``flagged``:
+    ``true`` in a frame ``summary.json`` counts in ``frames_flagged`` (not
+    posed, not converged, or with an outlying marker left out).
     """
     keys = list(angles)
     t = np.asarray(time_s, dtype=float)
@@ -146,6 +150,11 @@ def write_clinical_angles(path: str | Path, angles: dict[tuple[str, str], NDArra
             "sagittal_deg": deg[:, 0],
             "frontal_deg": deg[:, 1],
             "transverse_deg": deg[:, 2],
+            **(
+                {"flagged": ["true" if f else "false" for f in np.asarray(flagged, dtype=bool)] * len(keys)}
+                if flagged is not None
+                else {}
+            ),
         },
     )
 

@@ -84,6 +84,13 @@ class TrialRun:
     flags: dict[str, NDArray] = field(default_factory=dict)
     gait: GaitResult | None = None
 
+    @property
+    def flagged(self) -> NDArray[np.bool_]:
+        """(N,) the frames summary.json counts in ``frames_flagged``: not posed, not converged, or with an outlier left out."""
+        rec = self.reconstruction
+        out = ~rec.valid | ~rec.converged
+        return out | self.outliers.any(axis=1) if self.outliers.size else out
+
 
 def json_safe(x: Any) -> Any:
     """``x`` with every non-finite float replaced by None (RFC 8259 has no NaN or Infinity)."""
@@ -353,6 +360,7 @@ def run_trial(inputs: TrialInputs, options: TrialOptions = TrialOptions()) -> Tr
     blocks, bad_fit = quality(model, rec, np.where(outliers[..., None], np.nan, mk))
     rec.converged &= ~bad_fit & np.isfinite(rec.cost)
     flags = {**rec.flags(), "markers_filled": filled.sum(axis=1)}
+    flagged = ~rec.valid | ~rec.converged | outliers.any(axis=1)  # as summary.json's frames_flagged counts them
     posed = np.all(np.isfinite(rec.poses.p), axis=(1, 2)) & rec.converged
     gait = gait_outputs(
         model,
@@ -366,6 +374,7 @@ def run_trial(inputs: TrialInputs, options: TrialOptions = TrialOptions()) -> Tr
         progression=options.progression,
         grf=inputs.grf,
         events=options.events,
+        flagged=flagged,
     )
     counts = _counts(model, rec, und, outliers, filled, unfiltered, options)
     summary = {
@@ -418,7 +427,7 @@ def _counts(
     options: TrialOptions,
 ) -> dict:
     """The summary's frame counts, outliers and preprocessing."""
-    flagged = ~rec.valid | ~rec.converged | outliers.any(axis=1)
+    flagged = ~rec.valid | ~rec.converged | outliers.any(axis=1)  # the frames the outputs' flagged columns mark
     n = rec.n_frames
     return {
         "frames_valid": int(rec.valid.sum()),

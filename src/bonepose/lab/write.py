@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from bonepose._shared.atomic import atomic_write_text
 from bonepose._shared.extras import require_extra
-from bonepose.io.mot import GAIT2354, MotMap, mapped_columns, write_mot
+from bonepose.io.mot import FLAG_COLUMN, GAIT2354, MotMap, mapped_columns, write_mot
 from bonepose.io.poses import read_model_markers, read_poses, write_markers, write_poses
 from bonepose.io.tables import read_table, write_clinical_angles, write_csv
 from bonepose.lab.run import TrialRun, json_safe, load_model
@@ -117,11 +117,12 @@ def write_trial(run: TrialRun, stage: Path, columns: MotMap | None = None, *, ke
     trial, method = Path(run.inputs.trial), run.options.method
     columns_map = columns if columns is not None else GAIT2354
     write_poses(stage / "poses.parquet", run.reconstruction.poses, run.time_s, run.flags)
-    write_clinical_angles(stage / "angles.csv", run.gait.angles, run.time_s)
+    flagged = run.flagged
+    write_clinical_angles(stage / "angles.csv", run.gait.angles, run.time_s, flagged)
     write_mot(
         stage / "angles.mot",
         run.time_s,
-        mapped_columns(run.gait.angles, columns_map),
+        {**mapped_columns(run.gait.angles, columns_map), FLAG_COLUMN: flagged.astype(float)},
         name=f"bonepose {method} {trial.name}",
     )
     for name, table in run.gait.tables.items():
