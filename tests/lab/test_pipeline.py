@@ -61,3 +61,25 @@ def test_a_folder_of_earlier_outputs_alone_is_swapped_whole(tmp_path: Path):
         assert r.returncode == 0, r.stderr
     assert _names(out) == {n for n in OUTPUTS if not n.startswith("kinematics.") and n != "recording.rrd"}
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging folder or lock left
+
+
+def test_without_a_vsk_the_widths_are_the_static_c3ds_own(tmp_path):
+    """The map's widths are one subject's: on a Nexus C3D without --vsk the knee and ankle widths come from its PROCESSING
+    group, so the Vicon sample without its .vsk gives the poses it gives with it, and says where the widths came from."""
+    import json
+
+    import numpy as np
+    import pandas as pd
+
+    from helpers import PIG, run_cli
+
+    args = [
+        "reconstruct", "--static", str(PIG / "Static_trial.c3d"), "--trial", str(PIG / "Movement_trial.c3d"),
+        "--markers", "plugin_gait", "--no-report", "--no-recording",
+    ]  # fmt: skip
+    assert run_cli(*args, "--vsk", str(PIG / "Test.vsk"), "--out", str(tmp_path / "vsk")).returncode == 0
+    assert run_cli(*args, "--out", str(tmp_path / "c3d")).returncode == 0
+    a, b = (pd.read_parquet(tmp_path / d / "poses.parquet") for d in ("vsk", "c3d"))
+    assert np.allclose(a[["px", "py", "pz"]].to_numpy(), b[["px", "py", "pz"]].to_numpy(), atol=1e-9, equal_nan=True)
+    name = json.loads((tmp_path / "c3d" / "summary.json").read_text(encoding="utf-8"))["marker_map"]
+    assert name.endswith("the knee and ankle widths from the static's PROCESSING group")

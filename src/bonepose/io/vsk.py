@@ -8,7 +8,12 @@ from pathlib import Path
 
 from bonepose.exceptions import InputError
 
-__all__ = ["read_vsk", "joint_widths", "WIDTH_RANGE_MM"]
+__all__ = [
+    "widths_of",
+    "read_vsk",
+    "joint_widths",
+    "WIDTH_RANGE_MM",
+]
 
 
 def read_vsk(path: str | Path) -> dict[str, float]:
@@ -45,15 +50,23 @@ WIDTH_RANGE_MM = (20.0, 300.0)
 
 def joint_widths(path: str | Path) -> dict[tuple[str, str], float]:
     """Knee and ankle widths in m: ``{(side, "thigh"|"shank"): width}``, each checked against :data:`WIDTH_RANGE_MM`."""
-    p = read_vsk(path)
+    return widths_of(read_vsk(path), path)
+
+
+def widths_of(params: dict[str, float], path: str | Path) -> dict[tuple[str, str], float]:
+    """The knee and ankle widths (m) of a subject's parameters in mm, by the ``.vsk``'s names (``RightKneeWidth``) or the
+    C3D ``PROCESSING`` group's (``RKneeWidth``), each checked against :data:`WIDTH_RANGE_MM`."""
     out = {}
     lo, hi = WIDTH_RANGE_MM
     for side, prefix in (("right", "Right"), ("left", "Left")):
         for seg, name in (("thigh", "KneeWidth"), ("shank", "AnkleWidth")):
             key = f"{prefix}{name}"
-            if key not in p:
+            short = prefix[0] + name
+            if key not in params and short in params:
+                key = short
+            if key not in params:
                 raise InputError(path, key, "missing: the knee and ankle widths are needed without medial markers")
-            v = p[key]
+            v = params[key]
             if not math.isfinite(v) or v <= 0:
                 raise InputError(path, key, f"is {v:g}; expected a width in mm between {lo:g} and {hi:g}")
             if v < 1.0:

@@ -124,7 +124,7 @@ def calibrate_files(
     functional = check_input_file(functional, "functional trial", MAX_TRIAL_BYTES) if functional else None
     outputs = OutputSet(out, CALIBRATION_OUTPUTS, family=ALL_OUTPUTS)
     outputs.check([static, markers, vsk, functional])
-    mmap = marker_map(markers, vsk)
+    mmap = marker_map(markers, vsk, static)
     moving = read_trial(functional, vertical=vertical) if functional else None
     model, warnings = calibrate_static(read_trial(static, vertical=vertical), mmap, sides_of(side), moving, calibration)
     info = {

@@ -17,7 +17,7 @@ from __future__ import annotations
 import logging
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -28,10 +28,11 @@ from bonepose.calibration.hip_centre import HipCentre
 from bonepose.calibration.static import calibrate
 from bonepose.exceptions import InputError
 from bonepose.gait.trial import GaitResult, gait_markers, gait_outputs
+from bonepose.io.c3d import read_c3d_metadata
 from bonepose.io.inputs import read_trial
 from bonepose.io.markermap import MarkerMap, load_markermap
 from bonepose.io.trial import MarkerTrial
-from bonepose.io.vsk import joint_widths
+from bonepose.io.vsk import joint_widths, widths_of
 from bonepose.lab.calibrate import calibrate_functional
 from bonepose.lab.options import CalibrationOptions, TrialInputs, TrialOptions
 from bonepose.methods.base import Reconstruction
@@ -134,12 +135,32 @@ def joint_centres(model: Model, warnings: list[str]) -> dict:
     }
 
 
-def marker_map(markers: Path | str, vsk: Path | None) -> MarkerMap:
-    """The marker map ``markers`` (a checked file), with the ``.vsk``'s joint widths where one is given."""
+def marker_map(markers: Path | str, vsk: Path | None, static: Path | str | None = None) -> MarkerMap:
+    """The marker map ``markers`` (a checked file), with the ``.vsk``'s joint widths where one is given; without one,
+    where the map gives widths instead of medial markers and the static is a C3D whose ``PROCESSING`` group holds the
+    subject's knee and ankle widths (as Nexus writes them), those (the map's own are one subject's); its name then
+    says so."""
     mmap = load_markermap(markers)
     if vsk:
-        mmap = mmap.with_widths(joint_widths(vsk))
-    return mmap
+        return mmap.with_widths(joint_widths(vsk))
+    if static is None or Path(static).suffix.lower() != ".c3d" or not _uses_widths(mmap):
+        return mmap
+    params = read_c3d_metadata(static).groups.get("PROCESSING", {})
+    names = [p + n for p in "RL" for n in ("KneeWidth", "AnkleWidth")]
+    if not all(params.get(n) for n in names):
+        return mmap
+    widened = mmap.with_widths(widths_of(params, static))
+    return replace(widened, name=f"{mmap.name}, the knee and ankle widths from the static's PROCESSING group")
+
+
+def _uses_widths(mmap: MarkerMap) -> bool:
+    """Whether a side's thigh or shank has a width in place of its medial marker."""
+    return any(
+        seg.width_m is not None and not ({"epicondyle_med", "malleolus_med"} & set(seg.landmarks))
+        for side in mmap.sides.values()
+        for kind, seg in side.items()
+        if kind in ("thigh", "shank")
+    )
 
 
 def calibrate_static(
@@ -343,7 +364,7 @@ def run_trial(inputs: TrialInputs, options: TrialOptions = TrialOptions()) -> Tr
     :class:`~bonepose.exceptions.InputError`.
     """
     inputs.check_against(options)
-    mmap = marker_map(inputs.markers, inputs.vsk)
+    mmap = marker_map(inputs.markers, inputs.vsk, inputs.static)
     tr, filled_all, unfiltered = _read_movement(inputs, options)
     model, sides, centre_warnings = _model(inputs, options, mmap, tr)
     mk = np.ascontiguousarray(tr.select(list(model.marker_labels), what="movement-trial marker"))
