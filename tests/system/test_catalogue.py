@@ -913,3 +913,22 @@ def test_the_flagged_frames_are_marked_in_angles_csv_angles_mot_and_cycles_csv(t
     assert np.flatnonzero(cols[FLAG_COLUMN] == 1.0).tolist() == flagged
     cycles = list(csv.DictReader((out / "cycles.csv").open(encoding="utf-8")))
     assert all(int(r["flagged_frames"]) >= 0 for r in cycles)
+
+
+def test_a_thigh_cluster_collapsed_to_one_point_is_flagged_per_frame(tmp_path):
+    """Issue 38, class 6: the right thigh's three markers at one point for 30 frames (the knee came out 18 deg off with only a
+    "fit poorly" warning): by SOM, those frames are flagged as not converged, counted and said on stderr, no other frame;
+    GOM leaves the collapsed markers out as outliers and flags the same frames."""
+    t = _walk()
+    p = t.positions.copy()
+    k = _idx(t, *THIGH_R)
+    p[50:80, k] = p[50:80, k[:1]]
+    walk = _write(tmp_path, _with(t, p))
+    res = run(tmp_path, trial=walk, extra=["--method", "som", "--no-recording"])  # no outlier rule: the check alone
+    s = summary(res)
+    assert s["frames_cluster_deformed"] == 30 and s["frames_flagged"] == 30
+    assert "a segment's markers 5 cm nearer or farther apart than in the static: 30 frames" in res[0].stderr
+    gom = summary(run(tmp_path, trial=walk, out=tmp_path / "gom", extra=["--no-recording"]))
+    assert gom["frames_flagged"] == 30 and gom["frames_with_outliers"] == 30  # GOM drops them as outliers first
+    clean = summary(run(tmp_path, out=tmp_path / "clean", extra=["--method", "som", "--no-recording"]))
+    assert clean["frames_cluster_deformed"] == 0

@@ -38,7 +38,7 @@ from bonepose.lab.options import CalibrationOptions, TrialInputs, TrialOptions
 from bonepose.methods.base import Reconstruction
 from bonepose.methods.checks import check_clusters, check_determined, undetermined_segments
 from bonepose.methods.gom import reconstruct_chunked
-from bonepose.methods.quality import drop_outliers, implausible, residuals
+from bonepose.methods.quality import deformed, drop_outliers, implausible, residuals
 from bonepose.methods.registry import spec
 from bonepose.methods.run import reconstruct_trials
 from bonepose.methods.selfcal import CentrePrior, self_calibrate
@@ -328,7 +328,8 @@ def _determined(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> N
 def quality(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> tuple[dict, NDArray[np.bool_]]:
     """Per-marker and per-segment quality of a result: the summary's blocks, and the frames to flag (N,)."""
     r = residuals(model, rec.poses, mk)
-    bad_fit = implausible(r)
+    warped = deformed(model, mk)
+    bad_fit = implausible(r) | warped
     seg = model.marker_segment
     present = finite_points(mk)
     undetermined = ~finite_points(rec.poses.p)  # (N, S)
@@ -348,6 +349,7 @@ def quality(model: Model, rec: Reconstruction, mk: NDArray[np.float64]) -> tuple
     blocks = {
         "residual_rms_mm": rms,
         "frames_implausible_fit": int(bad_fit.sum()),
+        "frames_cluster_deformed": int(warped.sum()),
         "frames_undetermined_per_segment": {
             s.name: int(undetermined[:, i].sum()) for i, s in enumerate(model.segments)
         },

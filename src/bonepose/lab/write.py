@@ -211,8 +211,10 @@ def warn(summary: dict, max_iter: int) -> None:
         )  # fmt: skip
     if summary["frames_implausible_fit"]:
         log.warning(
-            "warning: %d frames fit implausibly (residual RMS above 5 cm): flagged as not converged",
+            "warning: %d frames fit implausibly (residual RMS above 5 cm, or a segment's markers 5 cm nearer or farther "
+            "apart than in the static: %d frames): flagged as not converged",
             summary["frames_implausible_fit"],
+            summary.get("frames_cluster_deformed", 0),
         )
     for msg in summary.get("joint_centres", {}).get("warnings", []):
         log.warning("warning: %s", msg)

@@ -15,6 +15,10 @@
 - :data:`PLAUSIBLE_RMS_M`: a frame whose residual RMS over its present
   markers is above this is not "converged", whatever the solver said: no
   skin artefact moves markers by that much on average.
+- :func:`deformed`: a frame where two markers of one segment are
+  :data:`CLUSTER_DEFORMATION_M` nearer or farther apart than in the model
+  (a cluster collapsed to one point, a swap, a ghost): the rigid segment
+  cannot be placed from them, whatever the residuals say.
 
 Whether the markers present determine a segment's pose at all is
 :mod:`bonepose.methods.checks`.
@@ -41,6 +45,8 @@ __all__ = [
     "OUTLIER_RELEASE",
     "PLAUSIBLE_RMS_M",
     "implausible",
+    "CLUSTER_DEFORMATION_M",
+    "deformed",
 ]
 
 #: Outlier rule: residual above OUTLIER_K robust scales ...
@@ -49,6 +55,8 @@ OUTLIER_K = 6.0
 OUTLIER_FLOOR_M = 0.03
 #: Hysteresis: an outlier stays one over the neighbouring frames whose residual is above this fraction of the limit.
 OUTLIER_RELEASE = 0.5
+#: A change (m) in the distance between two markers of one segment, from the model's, that no skin artefact makes.
+CLUSTER_DEFORMATION_M = 0.05
 #: A frame's residual RMS (m) above which its fit is implausible.
 PLAUSIBLE_RMS_M = 0.05
 
@@ -117,3 +125,18 @@ def implausible(r: NDArray[np.float64]) -> NDArray[np.bool_]:
     with np.errstate(invalid="ignore", divide="ignore"):
         rms = np.sqrt(ss / np.maximum(n, 1))
     return (n > 0) & ~(rms <= PLAUSIBLE_RMS_M)
+
+
+def deformed(model: Model, markers: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(N,) True where two present markers (N, M, 3) m of one segment are more than :data:`CLUSTER_DEFORMATION_M` nearer
+    or farther apart than the model puts them."""
+    out = np.zeros(markers.shape[0], dtype=bool)
+    seg = model.marker_segment
+    for i, s in enumerate(model.segments):
+        idx = np.flatnonzero(seg == i)
+        for a in range(len(idx)):  # the pairs of one segment's markers: a few per segment
+            for b in range(a + 1, len(idx)):
+                rest = float(np.linalg.norm(s.marker_local[a] - s.marker_local[b]))
+                d = np.linalg.norm(markers[:, idx[a]] - markers[:, idx[b]], axis=-1)
+                out |= np.isfinite(d) & (np.abs(d - rest) > CLUSTER_DEFORMATION_M)
+    return out
