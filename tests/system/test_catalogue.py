@@ -932,3 +932,28 @@ def test_a_thigh_cluster_collapsed_to_one_point_is_flagged_per_frame(tmp_path):
     assert gom["frames_flagged"] == 30 and gom["frames_with_outliers"] == 30  # GOM drops them as outliers first
     clean = summary(run(tmp_path, out=tmp_path / "clean", extra=["--method", "som", "--no-recording"]))
     assert clean["frames_cluster_deformed"] == 0
+
+
+def test_a_c3d_whose_analog_rate_disagrees_with_its_header_is_one_line(tmp_path):
+    """Issue 38, class 10: ANALOG:RATE 0 where the header holds 9 analog samples a frame: the reader misread every frame
+    after the first (markers 118 m off, exit 0)."""
+    import struct
+
+    import ezc3d
+
+    from helpers import PIG
+
+    c = ezc3d.c3d(str(PIG / "Movement_trial.c3d"))
+    intel = tmp_path / "intel.c3d"
+    c.write(str(intel))  # Intel floats, so that ANALOG:RATE's 1080 Hz can be found and zeroed in the bytes
+    raw = bytearray(intel.read_bytes())
+    at = raw.find(struct.pack("<f", 1080.0), 512)
+    assert at > 0
+    raw[at : at + 4] = struct.pack("<f", 0.0)
+    bad = tmp_path / "analog_rate_0.c3d"
+    bad.write_bytes(bytes(raw))
+    refused(
+        run(tmp_path, static=PIG / "Static_trial.c3d", trial=bad, markers="plugin_gait", vsk=PIG / "Test.vsk"),
+        "ANALOG:RATE",
+        "0 Hz",
+    )

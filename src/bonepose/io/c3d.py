@@ -182,6 +182,16 @@ def _check_counts(values: dict, points: int, analog: int, frames: int, last: int
         a_used < 0 or (a_used > 0 and (analog % a_used != 0 or a_used > analog)) or (a_used == 0 and analog)
     ):
         raise InputError(path, "ANALOG:USED", f"is {a_used}; the header has {analog} analog samples per frame")
+    a_rate, p_rate = first_int(("ANALOG", "RATE")), first_int(("POINT", "RATE"))
+    if analog and a_used and p_rate is not None and a_rate is not None and math.isfinite(p_rate) and p_rate > 0:
+        per_frame = analog // a_used  # analog samples per channel in each point frame
+        if not (math.isfinite(a_rate) and abs(a_rate - per_frame * p_rate) <= 1e-3 * per_frame * p_rate):
+            raise InputError(
+                path,
+                "ANALOG:RATE",
+                f"is {a_rate:g} Hz; the header's {per_frame} analog samples per frame at {p_rate:g} Hz make "
+                f"{per_frame * p_rate:g} Hz (a reader would misread every frame after the first)",
+            )
     p_frames = first_int(("POINT", "FRAMES"))
     if (
         p_frames is not None and last < 65535 and int(p_frames) & 0xFFFF != frames & 0xFFFF
