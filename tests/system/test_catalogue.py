@@ -957,3 +957,15 @@ def test_a_c3d_whose_analog_rate_disagrees_with_its_header_is_one_line(tmp_path)
         "ANALOG:RATE",
         "0 Hz",
     )
+
+
+def test_a_marker_pulled_off_stays_out_while_it_is_off(tmp_path):
+    """Issue 38, class 8: a shank marker 12 cm off for 3 frames, then still 4 cm off for 4 (under the limit, above half of it): GOM keeps it out for all 7
+    (it took it back after the 3rd, where the knee jumped), and flags those frames."""
+    t = _walk()
+    p = t.positions.copy()
+    k = t.labels.index("R.Shank.Front")
+    p[40:43, k] += [0.12, 0.0, 0.0]
+    p[43:47, k] += [0.04, 0.0, 0.0]
+    s = summary(run(tmp_path, trial=_write(tmp_path, _with(t, p)), extra=["--no-recording"]))
+    assert s["outliers_per_marker"]["R.Shank.Front"] == 7 and s["frames_with_outliers"] == 7
