@@ -190,7 +190,8 @@ def _compare(trial: str, ours: dict[str, NDArray], theirs: dict[str, tuple[str, 
     return rows
 
 
-def _calibration_rows(static: Path, stored: dict[str, float], ours: dict[str, float]) -> list[dict]:
+def _calibration_rows(stored: dict[str, float], ours: dict[str, float]) -> list[dict]:
+    """Each calibration value of ``ours`` that Nexus stored too, against it (rad; the difference in deg)."""
     rows = []
     for name, value in ours.items():
         if name in stored:
@@ -261,7 +262,7 @@ def conform_trials(
             }
         )
         if not out.calibration:
-            out.calibration = _calibration_rows(static, stored, run.summary["nexus_parameters"])
+            out.calibration = _calibration_rows(stored, run.summary["nexus_parameters"])
     if not out.rows:
         out.notes.append("no trial holds Nexus's angle outputs (LHipAngles, LHipAnglesV or LViconHipAngles ...)")
     plant = [r for r in out.calibration if r["parameter"].endswith("StaticPlantFlex")]
