@@ -55,7 +55,7 @@ from bonepose.cgm1.model import (
 )
 from bonepose.cgm1.subject import Subject
 from bonepose.exceptions import InputError
-from bonepose.io.c3d import read_c3d_metadata, write_c3d
+from bonepose.io.c3d import trial_metadata, write_c3d
 from bonepose.io.inputs import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file, read_trial
 from bonepose.io.markermap import MarkerMap, load_markermap
 from bonepose.io.outset import OutputSet
@@ -143,8 +143,8 @@ def run_cgm1(
     ``PROCESSING`` group's: :meth:`~bonepose.cgm1.subject.Subject.from_sources`), the static foot levelled with
     ``foot_flat``, and compute ``trial``'s angles by ``method`` (:data:`CGM1_METHODS`), in memory."""
     mmap = markers if isinstance(markers, MarkerMap) else load_markermap(markers)
-    subject = Subject.from_sources(vsk=vsk, c3d=static, map_marker_diameter_m=mmap.marker_diameter_m)
     static_trial = read_trial(static, vertical=vertical)
+    subject = Subject.from_sources(vsk=vsk, c3d=static_trial, map_marker_diameter_m=mmap.marker_diameter_m)
     cal = calibrate_cgm1(static_trial, mmap, subject, foot_flat=foot_flat)
     model = cgm1_model(static_trial, cal)
     tr = read_trial(trial, vertical=vertical)
@@ -232,7 +232,7 @@ def write_cgm1(run: Cgm1Run, stage: Path) -> None:
     # the trial's own markers in its own axes (a C3D's vertical as read, a TRC's Y), then the angles; a C3D's first
     # frame and events kept, and the outputs it held under Plug-in Gait's labels renamed
     is_c3d = tr.meta.get("format") == "c3d"
-    meta = read_c3d_metadata(tr.source) if is_c3d else None
+    meta = trial_metadata(tr) if is_c3d else None
     renamed = {k: k + NEXUS_SUFFIX for k in run.angles if k in tr.labels}
     kept = MarkerTrial(
         tuple(renamed.get(k, k) for k in tr.labels), tr.positions, tr.rate_hz, tr.time_s, tr.source, tr.meta

@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from bonepose.exceptions import InputError
-from bonepose.io.c3d import SUBJECT_GROUPS, read_c3d_metadata
+from bonepose.io.c3d import SUBJECT_GROUPS, read_c3d_metadata, trial_metadata
+from bonepose.io.trial import MarkerTrial
 from bonepose.io.vsk import read_vsk
 from bonepose.model import LEGS
 
@@ -117,16 +118,21 @@ class Subject:
         cls,
         *,
         vsk: Path | None = None,
-        c3d: Path | None = None,
+        c3d: Path | MarkerTrial | None = None,
         map_marker_diameter_m: float | None = None,
     ) -> Subject:
         """The measurements from a ``.vsk`` and the static trial's C3D (the ``.vsk`` wins where both hold one), the
-        marker diameter else from the marker map, else Plug-in Gait's 14 mm. A required measurement found in neither
+        marker diameter else from the marker map, else Plug-in Gait's 14 mm. ``c3d`` is the file, or the trial read from
+        it (its kept metadata: no second read). A required measurement found in neither
         is one InputError naming it and the places looked in; an implausible one names its value and range."""
         places: list[tuple[str, Path, dict[str, float]]] = []
         if vsk is not None:
             places.append((".vsk", vsk, read_vsk(vsk)))
-        if c3d is not None and Path(c3d).suffix.lower() == ".c3d":
+        if isinstance(c3d, MarkerTrial):
+            if c3d.meta.get("format") == "c3d":
+                groups = trial_metadata(c3d).groups
+                places += [(f"C3D {g}", Path(c3d.source), groups.get(g, {})) for g in SUBJECT_GROUPS]
+        elif c3d is not None and Path(c3d).suffix.lower() == ".c3d":
             groups = read_c3d_metadata(c3d).groups
             places += [(f"C3D {g}", Path(c3d), groups.get(g, {})) for g in SUBJECT_GROUPS]
         values: dict[str, float] = {}

@@ -38,6 +38,7 @@ __all__ = [
     "read_c3d_points",
     "read_c3d_metadata",
     "c3d_labels",
+    "trial_metadata",
     "C3DMetadata",
     "C3DEvent",
     "write_c3d",
@@ -479,8 +480,18 @@ def read_c3d(path: str | Path, *, vertical: str = "Z", labels: list[str] | None 
             "lab_to_bonepose": (Z_UP_TO_Y_UP if vertical == "Z" else np.eye(3)).tolist(),
             "gaps": int(gap.sum()),
             "infinite_samples": int(infinite.sum()),
+            **_kept_metadata(c, path),
         },
     )
+
+
+def _kept_metadata(c: dict, path: Path) -> dict:
+    """``{"c3d": C3DMetadata}`` for a trial's meta (read from the same opening), or nothing where its EVENT section is
+    incomplete: :func:`trial_metadata` then reads it again and raises, where a caller needs it."""
+    try:
+        return {"c3d": _metadata(c, path)}
+    except InputError:
+        return {}
 
 
 def read_c3d_metadata(path: str | Path) -> C3DMetadata:
@@ -492,7 +503,18 @@ def read_c3d_metadata(path: str | Path) -> C3DMetadata:
     parameters) are an InputError naming EVENT.
     """
     path = Path(path)
-    c = _open(path)
+    return _metadata(_open(path), path)
+
+
+def trial_metadata(trial: MarkerTrial) -> C3DMetadata:
+    """A C3D trial's :class:`C3DMetadata`: the one :func:`read_c3d` kept, or (where the file's EVENT section is not
+    complete, or the trial was made otherwise) the file's, read again so that its error is raised."""
+    kept = trial.meta.get("c3d")
+    return kept if isinstance(kept, C3DMetadata) else read_c3d_metadata(trial.source)
+
+
+def _metadata(c: dict, path: Path) -> C3DMetadata:
+    """:func:`read_c3d_metadata` of an opened file (:func:`_open`)."""
     ev = c["event"]
     labels = [str(x).strip() for x in ev.get("LABELS", [])]
     n = len(labels)
