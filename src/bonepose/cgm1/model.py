@@ -502,6 +502,14 @@ def _dynamic_centres(pos: dict[str, Array], cal: CGM1Calibration, pelvis: tuple[
     return out
 
 
+def _kad_distances(kax: Array, kd1: Array, kd2: Array) -> Array:
+    """The KAD's three marker-to-marker distances (N, 3) m: KAX–KD1, KAX–KD2, KD1–KD2."""
+    return np.stack(
+        [np.linalg.norm(kax - kd1, axis=-1), np.linalg.norm(kax - kd2, axis=-1), np.linalg.norm(kd1 - kd2, axis=-1)],
+        axis=-1,
+    )
+
+
 def kad_vertex(kax: Array, kd1: Array, kd2: Array, medial: Array) -> tuple[Array, Array]:
     """The KAD's vertex (N, 3) m and the knee's flexion axis (N, 3), unit, from the lateral marker KAX toward it.
 
@@ -512,10 +520,7 @@ def kad_vertex(kax: Array, kd1: Array, kd2: Array, medial: Array) -> tuple[Array
     mean distance over √2). The vertex stands in for the KNE marker in the
     static trial.
     """
-    d = np.stack(
-        [np.linalg.norm(kax - kd1, axis=-1), np.linalg.norm(kax - kd2, axis=-1), np.linalg.norm(kd1 - kd2, axis=-1)],
-        axis=-1,
-    )
+    d = _kad_distances(kax, kd1, kd2)
     arm = d.mean(axis=-1, keepdims=True) / math.sqrt(2.0)
     n = normalize(cross(kd1 - kax, kd2 - kax))
     n = n * np.sign(np.sum(n * medial, axis=-1, keepdims=True))
@@ -536,10 +541,7 @@ def _inter_asis(static: MarkerTrial, pos: dict[str, Array], markers: CGM1Markers
 def _check_kad(static: MarkerTrial, side: str, kad: tuple[str, str, str], pos: dict[str, Array]) -> None:
     """Refuse KAD markers that are not three corners of a cube (a mislabelled or loose device)."""
     kax, kd1, kd2 = (pos[k] for k in kad)
-    d = np.stack(
-        [np.linalg.norm(kax - kd1, axis=-1), np.linalg.norm(kax - kd2, axis=-1), np.linalg.norm(kd1 - kd2, axis=-1)],
-        axis=-1,
-    )
+    d = _kad_distances(kax, kd1, kd2)
     ok = np.all(np.isfinite(d), axis=-1)
     if not ok.any():
         raise InputError(
