@@ -49,6 +49,7 @@ nav:
       - Gait: api/gait.md
       - A lab's trial: api/lab.md
       - CGM1 (Plug-in Gait): api/cgm1.md
+      - OpenSim models: api/osim.md
       - The paper's experiment: api/experiment.md
       - Studies: api/studies.md
       - Figures and recordings: api/viz.md
