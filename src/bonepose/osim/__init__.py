@@ -3,7 +3,9 @@
 - :mod:`.functions`: the functions of a coordinate that drive a joint's axes (OpenSim's splines, lines, polynomials);
 - :mod:`.model`: an OpenSim 4 ``.osim`` file's bodies, frames, joints, coordinates, markers and couplers
   (:func:`read_osim`);
-- :mod:`.kinematics`: forward kinematics, batched over frames (:func:`forward`, :func:`marker_positions`).
+- :mod:`.kinematics`: forward kinematics and the markers' Jacobian, batched over frames;
+- :mod:`.ik`: OpenSim's inverse kinematics, solved to its optimum (:func:`solve_ik`);
+- :mod:`.setup`: OpenSim's IK setup files (:func:`read_ik_setup`).
 """
 
 from bonepose._shared.lazy import attach_stub

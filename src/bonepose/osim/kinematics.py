@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from bonepose.osim.model import GROUND, Axis, Joint, OsimModel
 
-__all__ = ["BodyPoses", "axis_rotation", "forward", "marker_positions", "mobilizer"]
+__all__ = ["BodyPoses", "axis_rotation", "forward", "marker_jacobian", "marker_positions", "mobilizer"]
 
 Array = NDArray[np.float64]
 
@@ -43,28 +43,46 @@ def _axis_value(a: Axis, q: Array) -> Array:
 
 def mobilizer(joint: Joint, q: Array) -> tuple[Array, Array]:
     """(R (N, 3, 3), p (N, 3)): the joint's child frame M in its parent frame F at coordinates ``q`` (N, n)."""
-    n = len(q)
-    R = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
-    p = np.zeros((n, 3))
-    for a in joint.axes:
-        v = _axis_value(a, q)
-        if a.rotation:
-            R = R @ axis_rotation(a.axis, v)
-        else:
-            p = p + v[:, None] * a.axis
+    R, p, _ = _mobilizer(joint, q)
     return R, p
 
 
-def forward(model: OsimModel, q: Array) -> BodyPoses:
-    """Every body's pose at coordinates ``q`` (N, n_coordinates) (rad, m)."""
+def _mobilizer(joint: Joint, q: Array) -> tuple[Array, Array, list[Array]]:
+    """The mobilizer, and each axis's direction in F as the axes are applied (N, 3): a rotation axis turned by the
+    rotations before it, a translation axis as given."""
+    n = len(q)
+    R = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+    p = np.zeros((n, 3))
+    dirs = []
+    for a in joint.axes:
+        v = _axis_value(a, q)
+        if a.rotation:
+            dirs.append(R @ a.axis)
+            R = R @ axis_rotation(a.axis, v)
+        else:
+            dirs.append(np.broadcast_to(a.axis, (n, 3)))
+            p = p + v[:, None] * a.axis
+    return R, p, dirs
+
+
+@dataclass(frozen=True)
+class _JointState:
+    """One joint over frames: the child frame's origin in ground (N, 3) and each axis's direction in ground (N, 3)."""
+
+    origin: Array
+    axes: list[Array]
+
+
+def _forward(model: OsimModel, q: Array) -> tuple[BodyPoses, list[_JointState]]:
     q = np.atleast_2d(np.asarray(q, dtype=np.float64))
     if q.shape[1] != len(model.coordinates):
         raise ValueError(f"q has {q.shape[1]} coordinates; the model has {len(model.coordinates)}")
     n = len(q)
     Rs = {GROUND: np.broadcast_to(np.eye(3), (n, 3, 3))}
     ps = {GROUND: np.zeros((n, 3))}
+    states = []
     for j in model.joints:
-        Rm, pm = mobilizer(j, q)
+        Rm, pm, dirs = _mobilizer(j, q)
         RP, pP = Rs[j.parent], ps[j.parent]
         RF = RP @ j.parent_R  # the parent frame F in ground
         pF = pP + RP @ j.parent_p
@@ -73,7 +91,59 @@ def forward(model: OsimModel, q: Array) -> BodyPoses:
         Rc = RM @ j.child_R.T  # the child body: M = body · child offset
         Rs[j.child] = Rc
         ps[j.child] = pM - np.einsum("nij,j->ni", Rc, j.child_p)
-    return BodyPoses(R=Rs, p=ps)
+        states.append(_JointState(pM, [np.einsum("nij,nj->ni", RF, d) for d in dirs]))
+    return BodyPoses(R=Rs, p=ps), states
+
+
+def forward(model: OsimModel, q: Array) -> BodyPoses:
+    """Every body's pose at coordinates ``q`` (N, n_coordinates) (rad, m)."""
+    return _forward(model, q)[0]
+
+
+def marker_jacobian(model: OsimModel, q: Array) -> tuple[Array, Array]:
+    """(markers (N, M, 3) m, their derivatives (N, M, 3, n_coordinates)) at ``q``, each coordinate moved alone (the
+    couplers are the caller's chain rule). A rotation axis turns the markers below it about the axis through the
+    child frame's origin, ``dx/dθ = u × (x − o)``; a translation axis moves them along it; each times the axis
+    function's derivative."""
+    q = np.atleast_2d(np.asarray(q, dtype=np.float64))
+    poses, states = _forward(model, q)
+    x = marker_positions(model, q, poses)
+    n, nm = x.shape[:2]
+    J = np.zeros((n, nm, 3, len(model.coordinates)))
+    below = _markers_below(model)
+    for j, st in zip(model.joints, states, strict=True):
+        idx = below[j.name]
+        if not idx:
+            continue
+        for a, u in zip(j.axes, st.axes, strict=True):
+            if a.coordinate is None:
+                continue
+            df = a.function.derivative(q[:, a.coordinate])
+            if a.rotation:
+                d = np.cross(u[:, None, :], x[:, idx] - st.origin[:, None, :])
+            else:
+                d = np.broadcast_to(u[:, None, :], (n, len(idx), 3))
+            Jk = J[..., a.coordinate]  # a view
+            Jk[:, idx] += df[:, None, None] * d
+    return x, J
+
+
+def _markers_below(model: OsimModel) -> dict[str, list[int]]:
+    """Each joint's markers: those on its child body and on every body below it."""
+    children: dict[str, list[str]] = {}
+    for j in model.joints:
+        children.setdefault(j.parent, []).append(j.child)
+    on: dict[str, list[int]] = {}
+    for k, m in enumerate(model.markers):
+        on.setdefault(m.body, []).append(k)
+
+    def subtree(body: str) -> list[int]:
+        out = list(on.get(body, []))
+        for c in children.get(body, []):
+            out += subtree(c)
+        return out
+
+    return {j.name: sorted(subtree(j.child)) for j in model.joints}
 
 
 def marker_positions(model: OsimModel, q: Array, poses: BodyPoses | None = None) -> Array:

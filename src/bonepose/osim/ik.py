@@ -1,0 +1,303 @@
+"""OpenSim's inverse kinematics on an OpenSim model (:mod:`.model`), solved to its optimum, batched over frames.
+
+The objective is OpenSim's (its ``InverseKinematicsSolver`` on Simbody's assembler), frame by frame:
+
+    F(q) = ½ Σᵢ wᵢ |xᵢ(q) − x̂ᵢ|² / Σᵢ wᵢ  +  ½ Σⱼ Wⱼ (qⱼ − q̂ⱼ)²
+
+over the markers ``i`` the frame observes (a missing marker drops out of both sums) and the coordinate tasks ``j``;
+locked coordinates stay at their default values, clamped ones within their ranges, and each coupler's dependent
+coordinate follows its independent one exactly (OpenSim's constraint weight of infinity). A marker of the model and
+the trial that the task set does not name takes weight 1 (OpenSim's default weight); one it names with weight 0 or
+``apply`` false is not used.
+
+It is minimised by a damped Gauss–Newton (Levenberg–Marquardt) iteration with the chain's analytic Jacobian
+(:func:`~bonepose.osim.kinematics.marker_jacobian`), on all frames at once, each with its own damping; a coordinate at
+a bound that the gradient pushes outward is held there. Every frame starts from the model's default pose, as OpenSim's
+first frame does; a frame whose optimum lies on another branch than its neighbour's is solved again from the
+neighbour's and keeps the lower cost, as OpenSim's frame-to-frame tracking would reach it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bonepose.exceptions import InputError
+from bonepose.io.trial import MarkerTrial
+from bonepose.osim.kinematics import marker_jacobian
+from bonepose.osim.model import OsimModel
+
+__all__ = ["DEFAULT_MARKER_WEIGHT", "IKResult", "IKTasks", "frames_in_range", "solve_ik"]
+
+Array = NDArray[np.float64]
+
+#: OpenSim's weight of a marker the task set does not name.
+DEFAULT_MARKER_WEIGHT = 1.0
+#: A step (rad or m) below which a frame has converged.
+STEP_TOL = 1e-12
+#: Frames whose solutions differ from their neighbour's by more than this (rad, or m) are solved again from it.
+BRANCH_JUMP = 0.5
+
+
+@dataclass(frozen=True)
+class IKTasks:
+    """What OpenSim's ``IKTaskSet`` asks: ``marker_weights`` {marker: weight} (a weight of 0 drops it) and
+    ``coordinates`` {coordinate: (weight, value or None for its default)}."""
+
+    marker_weights: dict[str, float] = field(default_factory=dict)
+    coordinates: dict[str, tuple[float, float | None]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Per frame: ``q`` (N, n_coordinates) in the model's units (rad, m), ``cost`` OpenSim's F, ``marker_sq_m2`` the
+    weighted squared marker error Σ wᵢ |xᵢ − x̂ᵢ|², ``marker_rms_m`` / ``marker_max_m`` over the markers used,
+    ``markers_used``, ``iterations``, ``converged``, and ``at_bound`` (N, n_coordinates) clamped coordinates held at a
+    bound."""
+
+    coordinate_names: list[str]
+    markers: list[str]
+    time_s: Array
+    q: Array
+    cost: Array
+    marker_sq_m2: Array
+    marker_rms_m: Array
+    marker_max_m: Array
+    markers_used: NDArray[np.int64]
+    iterations: NDArray[np.int64]
+    converged: NDArray[np.bool_]
+    at_bound: NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class _Problem:
+    model: OsimModel
+    x_obs: Array  # (N, M, 3) observed markers, NaN where missing
+    w: Array  # (M,) marker weights
+    free: NDArray[np.intp]  # indices of the free coordinates
+    q_fixed: Array  # (nq,) every coordinate's value where it is not free
+    task_idx: NDArray[np.intp]
+    task_w: Array
+    task_v: Array
+    lo: Array
+    hi: Array
+
+    def expand(self, x: Array) -> Array:
+        q = np.broadcast_to(self.q_fixed, (len(x), len(self.q_fixed))).copy()
+        q[:, self.free] = x
+        return self.model.couple(q)
+
+    def dq_dx(self, q: Array) -> Array:
+        """(N, nq, nf): each coordinate's derivative with respect to the free ones (couplers by the chain rule)."""
+        n, nq, nf = len(q), len(self.q_fixed), len(self.free)
+        D = np.zeros((n, nq, nf))
+        D[:, self.free, np.arange(nf)] = 1.0
+        for c in self.model.couplers:
+            D[:, c.dependent] = c.scale * c.function.derivative(q[:, c.independent])[:, None] * D[:, c.independent]
+        return D
+
+    def evaluate(self, x: Array, rows: NDArray[np.intp], jacobian: bool) -> tuple[Array, Array | None, Array, Array]:
+        """At the frames ``rows`` (x (n, nf)): (residuals (n, R), their Jacobian (n, R, nf) or None, the weighted
+        squared marker error (n,), the per-marker distances (n, M), NaN where missing). Half the residuals' squared
+        norm is F · Σw."""
+        q = self.expand(x)
+        xm, Jq = marker_jacobian(self.model, q)
+        obs = self.x_obs[rows]
+        seen = np.isfinite(obs).all(axis=2) & (self.w > 0)
+        sw = np.sqrt(np.where(seen, self.w, 0.0))
+        d = np.where(seen[..., None], xm - np.nan_to_num(obs), 0.0)
+        wsum = np.maximum((self.w * seen).sum(axis=1), 1e-300)
+        rm = (sw[..., None] * d).reshape(len(x), -1)
+        ct = np.sqrt(wsum[:, None] * self.task_w) * (q[:, self.task_idx] - self.task_v)
+        r = np.concatenate([rm, ct], axis=1)
+        sq = (sw**2 * (d**2).sum(axis=2)).sum(axis=1)
+        dist = np.where(seen, np.linalg.norm(d, axis=2), np.nan)
+        if not jacobian:
+            return r, None, sq, dist
+        D = self.dq_dx(q)
+        Jm = np.einsum("nmkq,nqf->nmkf", Jq * sw[..., None, None], D).reshape(len(x), -1, len(self.free))
+        Jt = np.sqrt(wsum[:, None, None] * self.task_w[None, :, None]) * D[:, self.task_idx]
+        return r, np.concatenate([Jm, Jt], axis=1), sq, dist
+
+
+def _problem(model: OsimModel, trial: MarkerTrial, tasks: IKTasks) -> tuple[_Problem, list[str]]:
+    names = model.marker_names
+    used = [m for m in names if m in trial.labels and tasks.marker_weights.get(m, DEFAULT_MARKER_WEIGHT) > 0]
+    if not used:
+        raise InputError(
+            trial.source, "markers", f"none of the model's markers ({', '.join(names[:8])} ...) is in the trial"
+        )
+    idx = [names.index(m) for m in used]
+    sub = OsimModel(
+        name=model.name,
+        source=model.source,
+        bodies=model.bodies,
+        joints=model.joints,
+        coordinates=model.coordinates,
+        markers=tuple(model.markers[k] for k in idx),
+        couplers=model.couplers,
+        gravity_m_s2=model.gravity_m_s2,
+    )
+    coords = model.coordinate_names
+    dependent = {c.dependent for c in model.couplers}
+    free = np.array([k for k, c in enumerate(model.coordinates) if not c.locked and k not in dependent], dtype=np.intp)
+    for name in tasks.coordinates:
+        if name not in coords:
+            raise InputError(None, f"coordinate task {name}", f"is not a coordinate of the model {model.source}")
+    tnames = [n for n, (w, _) in tasks.coordinates.items() if w > 0]
+    task_idx = np.array([coords.index(n) for n in tnames], dtype=np.intp)
+    defaults = np.array([c.default for c in model.coordinates])
+    task_v = np.array(
+        [defaults[coords.index(n)] if v is None else v for n, (w, v) in tasks.coordinates.items() if w > 0]
+    )
+    lo = np.array([c.range[0] if c.clamped else -np.inf for c in model.coordinates])[free]
+    hi = np.array([c.range[1] if c.clamped else np.inf for c in model.coordinates])[free]
+    x_obs = trial.select(used)
+    prob = _Problem(
+        model=sub,
+        x_obs=x_obs,
+        w=np.array([tasks.marker_weights.get(m, DEFAULT_MARKER_WEIGHT) for m in used]),
+        free=free,
+        q_fixed=defaults,
+        task_idx=task_idx,
+        task_w=np.array([tasks.coordinates[n][0] for n in tnames]),
+        task_v=task_v.reshape(-1),
+        lo=lo,
+        hi=hi,
+    )
+    return prob, used
+
+
+def _lm(
+    prob: _Problem, x0: Array, rows: NDArray[np.intp], max_iter: int
+) -> tuple[Array, NDArray[np.int64], NDArray[np.bool_]]:
+    """Levenberg–Marquardt from ``x0`` (n, nf) at the frames ``rows``, all at once; each frame's damping its own."""
+    n, nf = x0.shape
+    x = np.clip(x0, prob.lo, prob.hi)
+    r, J, _, _ = prob.evaluate(x, rows, True)
+    assert J is not None
+    cost = 0.5 * np.einsum("nr,nr->n", r, r)
+    mu = np.full(n, 1e-3)
+    active = np.ones(n, dtype=bool)
+    iters = np.zeros(n, dtype=np.int64)
+    converged = np.zeros(n, dtype=bool)
+    eye = np.eye(nf)
+    for _ in range(max_iter):
+        a = np.flatnonzero(active)
+        if not len(a):
+            break
+        Ja, ra, xa = J[a], r[a], x[a]
+        H = np.einsum("nri,nrj->nij", Ja, Ja)
+        g = np.einsum("nri,nr->ni", Ja, ra)
+        held = ((xa <= prob.lo) & (g > 0)) | ((xa >= prob.hi) & (g < 0))
+        keep = ~held
+        Hk = H * (keep[:, :, None] & keep[:, None, :]) + eye * held[:, :, None]
+        gk = g * keep
+        scale = np.maximum(np.einsum("nii->ni", H), 1e-12)
+        A = Hk + mu[a, None, None] * eye * scale[:, :, None]
+        step = -np.linalg.solve(A, gk[..., None])[..., 0]
+        xn = np.clip(xa + step, prob.lo, prob.hi)
+        rn, Jn, _, _ = prob.evaluate(xn, rows[a], True)
+        assert Jn is not None
+        cn = 0.5 * np.einsum("nr,nr->n", rn, rn)
+        better = cn <= cost[a]
+        iters[a] += 1
+        acc = a[better]
+        x[acc], r[acc], J[acc], cost[acc] = xn[better], rn[better], Jn[better], cn[better]
+        mu[acc] = np.maximum(mu[acc] / 3.0, 1e-12)
+        mu[a[~better]] *= 4.0
+        moved = np.abs(xn - xa).max(axis=1)
+        done = (better & (moved < STEP_TOL)) | (mu[a] > 1e12)
+        converged[a[done & better]] = True
+        converged[a[done & ~better]] = moved[done & ~better] < STEP_TOL
+        active[a[done]] = False
+    return x, iters, converged
+
+
+def solve_ik(
+    model: OsimModel,
+    trial: MarkerTrial,
+    tasks: IKTasks | None = None,
+    *,
+    time_range: tuple[float, float] | None = None,
+    frames: slice | NDArray[np.intp] | None = None,
+    max_iter: int = 200,
+) -> IKResult:
+    """OpenSim's inverse kinematics of ``trial`` (in the model's axes and m) on ``model``, at its optimum (see the
+    module). ``time_range`` (s): the frames nearest its ends and those between, as OpenSim takes them; or ``frames``
+    (all by default)."""
+    tasks = IKTasks() if tasks is None else tasks
+    if time_range is not None:
+        frames = frames_in_range(trial.time_s, time_range)
+    if frames is not None:
+        trial = MarkerTrial(
+            labels=trial.labels,
+            positions=trial.positions[frames],
+            rate_hz=trial.rate_hz,
+            time_s=trial.time_s[frames],
+            source=trial.source,
+            meta=trial.meta,
+        )
+    prob, used = _problem(model, trial, tasks)
+    n = trial.n_frames
+    x0 = np.broadcast_to(model.default_coordinates()[prob.free], (n, len(prob.free))).copy()
+    every = np.arange(n, dtype=np.intp)
+    x, iters, conv = _lm(prob, x0, every, max_iter)
+    x, iters, conv = _neighbours(prob, x, iters, conv, max_iter)
+    r, _, sq, dist = prob.evaluate(x, every, False)
+    seen = np.isfinite(dist)
+    wsum = np.maximum((prob.w * seen).sum(axis=1), 1e-300)
+    q = prob.expand(x)
+    at_bound = np.zeros(q.shape, dtype=bool)
+    at_bound[:, prob.free] = (x <= prob.lo) | (x >= prob.hi)
+    with np.errstate(invalid="ignore"):
+        rms = np.sqrt(np.nanmean(dist**2, axis=1))
+        worst = np.nanmax(np.where(seen, dist, -np.inf), axis=1)
+    return IKResult(
+        coordinate_names=model.coordinate_names,
+        markers=used,
+        time_s=trial.time_s,
+        q=q,
+        cost=0.5 * np.einsum("nr,nr->n", r, r) / wsum,
+        marker_sq_m2=sq,
+        marker_rms_m=rms,
+        marker_max_m=np.where(seen.any(axis=1), worst, np.nan),
+        markers_used=seen.sum(axis=1),
+        iterations=iters,
+        converged=conv,
+        at_bound=at_bound,
+    )
+
+
+def frames_in_range(time_s: Array, time_range: tuple[float, float]) -> NDArray[np.intp]:
+    """The frames from the one nearest ``time_range[0]`` to the one nearest ``time_range[1]`` (an open end: the trial's
+    end), as OpenSim's IK tool takes a setup's time range."""
+    t0, t1 = time_range
+    i0 = 0 if not np.isfinite(t0) else int(np.argmin(np.abs(time_s - t0)))
+    i1 = len(time_s) - 1 if not np.isfinite(t1) else int(np.argmin(np.abs(time_s - t1)))
+    return np.arange(i0, i1 + 1, dtype=np.intp)
+
+
+def _neighbours(
+    prob: _Problem, x: Array, iters: NDArray[np.int64], conv: NDArray[np.bool_], max_iter: int
+) -> tuple[Array, NDArray[np.int64], NDArray[np.bool_]]:
+    """Frames far from their predecessor, solved again from it (forward, then backward), each keeping the lower cost."""
+    for order in (range(1, len(x)), range(len(x) - 2, -1, -1)):
+        for _ in range(3):
+            prev = np.array([k - 1 if order.step == 1 else k + 1 for k in order], dtype=np.intp)
+            here = np.array(list(order), dtype=np.intp)
+            jump = np.abs(x[here] - x[prev]).max(axis=1) > BRANCH_JUMP
+            if not jump.any():
+                break
+            k, p = here[jump], prev[jump]
+            xr, ir, cr = _lm(prob, x[p], k, max_iter)
+            old = 0.5 * (prob.evaluate(x[k], k, False)[0] ** 2).sum(axis=1)
+            new = 0.5 * (prob.evaluate(xr, k, False)[0] ** 2).sum(axis=1)
+            better = new < old - 1e-15 * np.maximum(old, 1.0)
+            if not better.any():
+                break
+            x[k[better]], conv[k[better]] = xr[better], cr[better]
+            iters[k[better]] += ir[better]
+    return x, iters, conv
