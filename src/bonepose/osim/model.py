@@ -49,6 +49,7 @@ __all__ = [
     "Marker",
     "OsimModel",
     "body_fixed_xyz",
+    "parse_xml",
     "read_osim",
 ]
 
@@ -278,17 +279,22 @@ def _function_in(r: _Reader, el: ET.Element, wrapper: str | None) -> Function:
     return _function(r, funcs[0])
 
 
-def read_osim(path: str | Path) -> OsimModel:
-    """The OpenSim 4 model in ``path`` (see the module); a bad or unsupported file is an :class:`InputError`."""
-    path = Path(path)
+def parse_xml(path: Path, what: str) -> ET.Element:
+    """The root element of the XML file ``path``, or an :class:`InputError` that says it is not ``what``."""
     try:
-        root = ET.parse(path).getroot()
+        return ET.parse(path).getroot()
     except FileNotFoundError:
         raise InputError(path, None, "file not found") from None
     except IsADirectoryError:
-        raise InputError(path, None, "is a folder; expected an OpenSim model (.osim)") from None
+        raise InputError(path, None, f"is a folder; expected {what}") from None
     except ET.ParseError as e:
-        raise InputError(path, f"line {e.position[0]}", f"not well-formed XML ({e}): expected an .osim file") from None
+        raise InputError(path, f"line {e.position[0]}", f"not well-formed XML ({e}): expected {what}") from None
+
+
+def read_osim(path: str | Path) -> OsimModel:
+    """The OpenSim 4 model in ``path`` (see the module); a bad or unsupported file is an :class:`InputError`."""
+    path = Path(path)
+    root = parse_xml(path, "an OpenSim model (.osim)")
     if root.tag != "OpenSimDocument":
         raise InputError(path, f"<{root.tag}>", "expected an OpenSim model (<OpenSimDocument> holding a <Model>)")
     version = root.attrib.get("Version", "")

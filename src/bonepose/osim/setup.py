@@ -17,7 +17,7 @@ from pathlib import Path, PureWindowsPath
 
 from bonepose.exceptions import InputError
 from bonepose.osim.ik import IKTasks
-from bonepose.osim.model import OsimModel
+from bonepose.osim.model import OsimModel, parse_xml
 
 __all__ = ["IKSetup", "read_ik_setup"]
 
@@ -77,14 +77,7 @@ def _number(source: Path, el: ET.Element, tag: str, where: str, default: float) 
 def read_ik_setup(path: str | Path) -> IKSetup:
     """The IK setup in ``path`` (see the module)."""
     path = Path(path)
-    try:
-        root = ET.parse(path).getroot()
-    except FileNotFoundError:
-        raise InputError(path, None, "file not found") from None
-    except IsADirectoryError:
-        raise InputError(path, None, "is a folder; expected an OpenSim IK setup (.xml)") from None
-    except ET.ParseError as e:
-        raise InputError(path, f"line {e.position[0]}", f"not well-formed XML ({e})") from None
+    root = parse_xml(path, "an OpenSim IK setup (.xml)")
     tool = root if root.tag == "InverseKinematicsTool" else root.find("InverseKinematicsTool")
     if tool is None:
         raise InputError(path, f"<{root.tag}>", "no <InverseKinematicsTool>: expected an OpenSim IK setup file")
