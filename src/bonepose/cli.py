@@ -86,13 +86,25 @@ def build_parser() -> argparse.ArgumentParser:
             "kinematics.png/.svg (the gait lab's report figure)."
         ),
     )
-    r.add_argument("--static", required=True, type=Path, help="static (standing) trial, .trc or .c3d")
+    r.add_argument("--static", type=Path, help="static (standing) trial, .trc or .c3d (not with --osim)")
     r.add_argument("--trial", required=True, type=Path, help="movement trial, .trc or .c3d")
     r.add_argument(
         "--markers",
-        required=True,
         type=Path,
-        help=f"marker map: a YAML file, or the name of one bonepose ships ({', '.join(shipped_maps('marker map'))})",
+        help=f"marker map: a YAML file, or the name of one bonepose ships ({', '.join(shipped_maps('marker map'))}); "
+        "not with --osim",
+    )
+    r.add_argument(
+        "--osim",
+        type=Path,
+        help="a lab's own scaled OpenSim 4 model (.osim): solve OpenSim's inverse kinematics on it to its optimum, "
+        "with --ik-setup's tasks and time range (else every model marker the trial holds, weight 1); writes ik.mot, "
+        "marker_errors.csv, summary.json. No --static or --markers: the model holds its markers",
+    )
+    r.add_argument(
+        "--ik-setup",
+        type=Path,
+        help="with --osim: an OpenSim IK setup (.xml): marker weights, coordinate tasks, time range",
     )
     r.add_argument(
         "--model",
@@ -339,7 +351,43 @@ def _hip(a: argparse.Namespace) -> HipCentre:
     return HipCentre(a.hip_centre, given, source="--hip-given")
 
 
+#: The reconstruct options an OpenSim-model run takes (the model holds the rest).
+_OSIM_OPTIONS = (
+    "command",
+    "debug",
+    "trial",
+    "osim",
+    "ik_setup",
+    "vertical",
+    "out",
+    "quiet",
+    "progress",
+    "no_report",
+    "no_recording",
+)
+
+
+def _osim_command(a: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
+    from bonepose.osim.pipeline import osim_files  # the OpenSim model's modules, for its runs only
+
+    defaults = vars(ap.parse_args(["reconstruct", "--trial", "t", "--out", "o"]))
+    given = [k for k, v in vars(a).items() if k not in _OSIM_OPTIONS and v != defaults.get(k)]
+    if given:
+        raise InputError(
+            None, "--" + given[0].replace("_", "-"), "is not used with --osim: the OpenSim model defines its own"
+        )
+    osim_files(model=a.osim, trial=a.trial, out=a.out, setup=a.ik_setup, vertical=a.vertical)
+
+
 def reconstruct_command(a: argparse.Namespace) -> None:
+    if a.osim is not None:
+        _osim_command(a, build_parser())
+        return
+    if a.ik_setup is not None:
+        raise InputError(None, "--ik-setup", "is used only with --osim")
+    lacking = [f for f, v in (("--static", a.static), ("--markers", a.markers)) if v is None]
+    if lacking:
+        raise InputError(None, "command line", f"the following arguments are required: {', '.join(lacking)}")
     # the pipeline after the parser: --help and usage errors stay instant
     from bonepose.lab.options import CalibrationOptions, OutputOptions, TrialInputs, TrialOptions
     from bonepose.lab.pipeline import reconstruct_files

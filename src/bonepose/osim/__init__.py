@@ -5,7 +5,8 @@
   (:func:`read_osim`);
 - :mod:`.kinematics`: forward kinematics and the markers' Jacobian, batched over frames;
 - :mod:`.ik`: OpenSim's inverse kinematics, solved to its optimum (:func:`solve_ik`);
-- :mod:`.setup`: OpenSim's IK setup files (:func:`read_ik_setup`).
+- :mod:`.setup`: OpenSim's IK setup files (:func:`read_ik_setup`);
+- :mod:`.pipeline`: a trial on the model, in memory and into files (``bonepose reconstruct --osim``).
 """
 
 from bonepose._shared.lazy import attach_stub

@@ -19,9 +19,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
+from bonepose.io.mot import read_mot
 from bonepose.peers.deps import require
 
-__all__ = ["CONVERGED_ACCURACY", "OpenSimIK", "opensim_ik", "read_opensim_mot"]
+__all__ = ["CONVERGED_ACCURACY", "OpenSimIK", "opensim_ik"]
 
 #: The accuracy at which OpenSim 4.6's IK is converged on the corpus (1e-9 and 1e-11 agree to 2e-4°).
 CONVERGED_ACCURACY = 1e-9
@@ -35,19 +36,6 @@ class OpenSimIK:
     time_s: NDArray[np.float64]
     values: dict[str, NDArray[np.float64]]
     seconds: float
-
-
-def read_opensim_mot(path: Path) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
-    """(time (N,), {column: (N,)}) of an OpenSim ``.mot`` / ``.sto`` (its header up to ``endheader``)."""
-    lines = Path(path).read_text(encoding="utf-8", errors="replace").splitlines()
-    try:
-        k = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
-    except StopIteration:
-        raise InputError(path, None, "no endheader line: expected an OpenSim .mot or .sto") from None
-    cols = lines[k + 1].split("\t") if "\t" in lines[k + 1] else lines[k + 1].split()
-    data = np.array([[float(v) for v in line.split()] for line in lines[k + 2 :] if line.strip()], dtype=np.float64)
-    data = data.reshape(-1, len(cols))
-    return data[:, 0], {c.strip(): data[:, j] for j, c in enumerate(cols) if j}
 
 
 def opensim_ik(
@@ -71,7 +59,7 @@ def opensim_ik(
         tool.run()
         seconds = time.perf_counter() - started
         del tool, om
-        t, values = read_opensim_mot(target)
+        t, values = read_mot(target)
     return OpenSimIK(time_s=t, values=values, seconds=seconds)
 
 

@@ -1,0 +1,83 @@
+"""``bonepose reconstruct --osim``: a lab's own OpenSim model through the command line, and its bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from bonepose.io.mot import read_mot
+from bonepose.io.trc import read_trc, write_trc
+from bonepose.io.trial import MarkerTrial
+from helpers import S01, run_cli
+
+MODEL = S01 / "subject01_simbody.osim"
+SETUP = S01 / "subject01_Setup_IK.xml"
+WALK = S01 / "subject01_walk1.trc"
+
+
+def _short_walk(tmp_path: Path, frames: int = 12, edit=None, units: str = "mm") -> Path:
+    tr = read_trc(WALK)
+    k = slice(30, 30 + frames)
+    labels, x = list(tr.labels), tr.positions[k].copy()
+    if edit is not None:
+        labels, x = edit(labels, x)
+    out = tmp_path / "walk.trc"
+    write_trc(out, MarkerTrial(tuple(labels), x, tr.rate_hz, tr.time_s[k]), units=units)
+    return out
+
+
+def test_the_shipped_subject_on_its_own_model(tmp_path: Path) -> None:
+    r = run_cli("reconstruct", "--osim", str(MODEL), "--ik-setup", str(SETUP), "--trial", str(_short_walk(tmp_path)),
+                "--out", str(tmp_path / "out"))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["ik.mot", "marker_errors.csv", "summary.json"]
+    t, cols = read_mot(tmp_path / "out" / "ik.mot")
+    assert len(t) == 12 and "knee_angle_r" in cols and "bonepose_flagged" in cols
+    assert -80 < cols["knee_angle_r"].min() and cols["knee_angle_r"].max() < 5  # degrees, not radians
+    assert 0.8 < cols["pelvis_ty"].mean() < 1.2  # metres
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["frames"] == 12 and s["frames_converged"] == 12 and s["markers_lacking_in_trial"] == []
+    assert 5 < s["marker_rms_mm_mean"] < 40
+
+
+def test_a_marker_the_trial_lacks_is_named(tmp_path: Path) -> None:
+    def rename(labels, x):
+        labels[labels.index("R.ASIS")] = "RASIS_other"
+        return labels, x
+
+    r = run_cli("reconstruct", "--osim", str(MODEL), "--ik-setup", str(SETUP),
+                "--trial", str(_short_walk(tmp_path, edit=rename)), "--out", str(tmp_path / "out"))  # fmt: skip
+    assert r.returncode == 0 and "the setup weighs 1 markers the trial lacks: R.ASIS" in r.stderr
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["markers_lacking_in_trial"] == ["R.ASIS"]
+
+
+def test_other_units_and_axes_are_refused(tmp_path: Path) -> None:
+    def metres_as_mm(labels, x):
+        return labels, x / 1000.0  # a file that says mm and holds metres
+
+    r = run_cli("reconstruct", "--osim", str(MODEL), "--trial", str(_short_walk(tmp_path, edit=metres_as_mm)),
+                "--out", str(tmp_path / "out"))  # fmt: skip
+    assert r.returncode == 1 and "markers: fit the model with a median RMS error of" in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+    def z_up(labels, x):
+        return labels, np.stack([x[..., 0], -x[..., 2], x[..., 1]], axis=-1)
+
+    r = run_cli("reconstruct", "--osim", str(MODEL), "--trial", str(_short_walk(tmp_path, edit=z_up)),
+                "--out", str(tmp_path / "out"))  # fmt: skip
+    assert r.returncode == 1 and "axes: the model fits these markers only lying down" in r.stderr, r.stderr
+
+
+def test_options_the_model_does_not_take(tmp_path: Path) -> None:
+    walk = str(_short_walk(tmp_path))
+    r = run_cli("reconstruct", "--osim", str(MODEL), "--trial", walk, "--out", str(tmp_path / "o"), "--method", "som")
+    assert r.returncode == 1 and "--method: is not used with --osim" in r.stderr
+    r = run_cli("reconstruct", "--osim", str(MODEL), "--trial", walk, "--out", str(tmp_path / "o"), "--static", walk)
+    assert r.returncode == 1 and "--static: is not used with --osim" in r.stderr
+    r = run_cli("reconstruct", "--ik-setup", str(SETUP), "--trial", walk, "--out", str(tmp_path / "o"))
+    assert r.returncode == 1 and "--ik-setup: is used only with --osim" in r.stderr
+    r = run_cli("reconstruct", "--osim", str(tmp_path / "none.osim"), "--trial", walk, "--out", str(tmp_path / "o"))
+    assert r.returncode == 1 and "none.osim" in r.stderr and "\n" not in r.stderr.strip()
