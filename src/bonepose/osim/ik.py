@@ -19,13 +19,15 @@ neighbour's and keeps the lower cost, as OpenSim's frame-to-frame tracking would
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
 from bonepose.io.trial import MarkerTrial
+from bonepose.methods.jit import compiled
+from bonepose.osim.kernel import COST_NOISE, flatten, track
 from bonepose.osim.kinematics import marker_jacobian
 from bonepose.osim.model import OsimModel
 
@@ -37,6 +39,13 @@ Array = NDArray[np.float64]
 DEFAULT_MARKER_WEIGHT = 1.0
 #: A step (rad or m) below which a frame has converged.
 STEP_TOL = 1e-12
+#: The damping each frame starts from (times the normal equations' diagonal), and its factor after a step that lowers
+#: the cost.
+MU0 = 1e-8
+MU_DOWN = 0.1
+#: The compiled kernel takes Newton steps (the residuals' curvature included) once a step has moved no coordinate by
+#: more than this (rad, m); Gauss–Newton before.
+NEWTON_STEP = 0.05
 #: Frames whose solutions differ from their neighbour's by more than this (rad, or m) are solved again from it.
 BRANCH_JUMP = 0.5
 
@@ -202,16 +211,15 @@ def _lm(
         rn, Jn, _, _ = prob.evaluate(xn, rows[a], True)
         assert Jn is not None
         cn = 0.5 * np.einsum("nr,nr->n", rn, rn)
-        better = cn <= cost[a]
+        better = cn <= cost[a] * (1.0 + COST_NOISE)
         iters[a] += 1
         acc = a[better]
         x[acc], r[acc], J[acc], cost[acc] = xn[better], rn[better], Jn[better], cn[better]
         mu[acc] = np.maximum(mu[acc] / 3.0, 1e-12)
         mu[a[~better]] *= 4.0
         moved = np.abs(xn - xa).max(axis=1)
-        done = (better & (moved < STEP_TOL)) | (mu[a] > 1e12)
-        converged[a[done & better]] = True
-        converged[a[done & ~better]] = moved[done & ~better] < STEP_TOL
+        done = (moved < STEP_TOL) | (mu[a] > 1e12)
+        converged[a[done]] = moved[done] < STEP_TOL
         active[a[done]] = False
     return x, iters, converged
 
@@ -224,10 +232,12 @@ def solve_ik(
     time_range: tuple[float, float] | None = None,
     frames: slice | NDArray[np.intp] | None = None,
     max_iter: int = 200,
+    numpy: bool = False,
 ) -> IKResult:
     """OpenSim's inverse kinematics of ``trial`` (in the model's axes and m) on ``model``, at its optimum (see the
     module). ``time_range`` (s): the frames nearest its ends and those between, as OpenSim takes them; or ``frames``
-    (all by default)."""
+    (all by default). Compiled (:mod:`.kernel`: each frame from the one before, as OpenSim tracks) where Numba is
+    installed, else (or with ``numpy``) batched in numpy."""
     tasks = IKTasks() if tasks is None else tasks
     if time_range is not None:
         frames = frames_in_range(trial.time_s, time_range)
@@ -244,8 +254,11 @@ def solve_ik(
     n = trial.n_frames
     x0 = np.broadcast_to(model.default_coordinates()[prob.free], (n, len(prob.free))).copy()
     every = np.arange(n, dtype=np.intp)
-    x, iters, conv = _lm(prob, x0, every, max_iter)
-    x, iters, conv = _neighbours(prob, x, iters, conv, max_iter)
+    if compiled() and not numpy:
+        x, iters, conv = _track(prob, x0[0], max_iter)
+    else:
+        x, iters, conv = _lm(prob, x0, every, max_iter)
+        x, iters, conv = _neighbours(prob, x, iters, conv, max_iter)
     r, _, sq, dist = prob.evaluate(x, every, False)
     seen = np.isfinite(dist)
     wsum = np.maximum((prob.w * seen).sum(axis=1), 1e-300)
@@ -269,6 +282,27 @@ def solve_ik(
         converged=conv,
         at_bound=at_bound,
     )
+
+
+def _track(prob: _Problem, x0: Array, max_iter: int) -> tuple[Array, NDArray[np.int64], NDArray[np.bool_]]:
+    """The compiled kernel over the frames in turn, from ``x0`` (nf,)."""
+    fm = flatten(prob.model)
+    n, nf = prob.x_obs.shape[0], len(prob.free)
+    free_of = np.full(len(prob.q_fixed), -1, dtype=np.int64)
+    free_of[prob.free] = np.arange(nf)
+    out_x = np.empty((n, nf))
+    out_iter = np.zeros(n, dtype=np.int64)
+    out_conv = np.zeros(n, dtype=np.int64)
+    f64 = np.ascontiguousarray
+    track(
+        f64(prob.x_obs, dtype=np.float64), f64(prob.w, dtype=np.float64), f64(x0, dtype=np.float64),
+        f64(prob.free, dtype=np.int64), free_of, f64(prob.q_fixed, dtype=np.float64),
+        f64(prob.lo, dtype=np.float64), f64(prob.hi, dtype=np.float64),
+        f64(prob.task_idx, dtype=np.int64), f64(prob.task_w, dtype=np.float64), f64(prob.task_v, dtype=np.float64),
+        *(getattr(fm, k.name) for k in fields(fm)),
+        max_iter, STEP_TOL, MU0, MU_DOWN, NEWTON_STEP, BRANCH_JUMP, out_x, out_iter, out_conv,
+    )  # fmt: skip
+    return out_x, out_iter, out_conv.astype(bool)
 
 
 def frames_in_range(time_s: Array, time_range: tuple[float, float]) -> NDArray[np.intp]:
