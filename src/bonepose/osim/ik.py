@@ -19,6 +19,7 @@ neighbour's and keeps the lower cost, as OpenSim's frame-to-frame tracking would
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -294,7 +295,8 @@ def _track(prob: _Problem, x0: Array, max_iter: int) -> tuple[Array, NDArray[np.
     out_iter = np.zeros(n, dtype=np.int64)
     out_conv = np.zeros(n, dtype=np.int64)
     f64 = np.ascontiguousarray
-    track(
+    kernel: Callable[..., None] = track  # Numba's dispatcher, typed for mypy as what it is: a call
+    kernel(
         f64(prob.x_obs, dtype=np.float64), f64(prob.w, dtype=np.float64), f64(x0, dtype=np.float64),
         f64(prob.free, dtype=np.int64), free_of, f64(prob.q_fixed, dtype=np.float64),
         f64(prob.lo, dtype=np.float64), f64(prob.hi, dtype=np.float64),
