@@ -29,6 +29,7 @@ $(VENV)/.synced: $(UV) uv.lock pyproject.toml
 env: $(VENV)/.synced
 	@$(VENV)/bin/python -m compileall -q src
 	@$(VENV)/bin/python -m bonepose.methods.warm
+	@$(VENV)/bin/python -m bonepose.osim.warm
 
 ## Reproduce the paper with the default config.yaml.
 reproduce: env

@@ -19,6 +19,9 @@ neighbour's and keeps the lower cost, as OpenSim's frame-to-frame tracking would
 
 from __future__ import annotations
 
+import glob
+import logging
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 
@@ -28,8 +31,9 @@ from numpy.typing import NDArray
 from bonepose.exceptions import InputError
 from bonepose.io.trial import MarkerTrial
 from bonepose.methods.jit import compiled
+from bonepose.osim import kernel as kernel_module
 from bonepose.osim.kernel import COST_NOISE, flatten, track
-from bonepose.osim.kinematics import marker_jacobian
+from bonepose.osim.kinematics import marker_jacobian, marker_positions
 from bonepose.osim.model import OsimModel
 
 __all__ = ["DEFAULT_MARKER_WEIGHT", "IKResult", "IKTasks", "frames_in_range", "solve_ik"]
@@ -108,24 +112,37 @@ class _Problem:
             D[:, c.dependent] = c.scale * c.function.derivative(q[:, c.independent])[:, None] * D[:, c.independent]
         return D
 
-    def evaluate(self, x: Array, rows: NDArray[np.intp], jacobian: bool) -> tuple[Array, Array | None, Array, Array]:
-        """At the frames ``rows`` (x (n, nf)): (residuals (n, R), their Jacobian (n, R, nf) or None, the weighted
-        squared marker error (n,), the per-marker distances (n, M), NaN where missing). Half the residuals' squared
-        norm is F · Σw."""
-        q = self.expand(x)
-        xm, Jq = marker_jacobian(self.model, q)
+    def residuals(self, q: Array, xm: Array, rows: NDArray[np.intp]) -> tuple[Array, Array, Array]:
+        """At coordinates ``q`` (n, nq) whose model markers are ``xm`` (n, M, 3), at the frames ``rows``: (the
+        residuals (n, R), the weighted squared marker error (n,), the per-marker distances (n, M), NaN where
+        missing)."""
         obs = self.x_obs[rows]
         seen = np.isfinite(obs).all(axis=2) & (self.w > 0)
         sw = np.sqrt(np.where(seen, self.w, 0.0))
         d = np.where(seen[..., None], xm - np.nan_to_num(obs), 0.0)
         wsum = np.maximum((self.w * seen).sum(axis=1), 1e-300)
-        rm = (sw[..., None] * d).reshape(len(x), -1)
+        rm = (sw[..., None] * d).reshape(len(q), -1)
         ct = np.sqrt(wsum[:, None] * self.task_w) * (q[:, self.task_idx] - self.task_v)
-        r = np.concatenate([rm, ct], axis=1)
         sq = (sw**2 * (d**2).sum(axis=2)).sum(axis=1)
         dist = np.where(seen, np.linalg.norm(d, axis=2), np.nan)
+        return np.concatenate([rm, ct], axis=1), sq, dist
+
+    def evaluate(self, x: Array, rows: NDArray[np.intp], jacobian: bool) -> tuple[Array, Array | None, Array, Array]:
+        """At the frames ``rows`` (x (n, nf)): (residuals (n, R), their Jacobian (n, R, nf) or None, the weighted
+        squared marker error (n,), the per-marker distances (n, M), NaN where missing). Half the residuals' squared
+        norm is F · Σw."""
+        q = self.expand(x)
+        if jacobian:
+            xm, Jq = marker_jacobian(self.model, q)
+        else:
+            xm, Jq = marker_positions(self.model, q), np.empty(0)
+        r, sq, dist = self.residuals(q, xm, rows)
         if not jacobian:
             return r, None, sq, dist
+        obs = self.x_obs[rows]
+        seen = np.isfinite(obs).all(axis=2) & (self.w > 0)
+        sw = np.sqrt(np.where(seen, self.w, 0.0))
+        wsum = np.maximum((self.w * seen).sum(axis=1), 1e-300)
         D = self.dq_dx(q)
         Jm = np.einsum("nmkq,nqf->nmkf", Jq * sw[..., None, None], D).reshape(len(x), -1, len(self.free))
         Jt = np.sqrt(wsum[:, None, None] * self.task_w[None, :, None]) * D[:, self.task_idx]
@@ -256,14 +273,16 @@ def solve_ik(
     x0 = np.broadcast_to(model.default_coordinates()[prob.free], (n, len(prob.free))).copy()
     every = np.arange(n, dtype=np.intp)
     if compiled() and not numpy:
-        x, iters, conv = _track(prob, x0[0], max_iter)
+        x, xm, iters, conv = _track(prob, x0[0], max_iter)
+        q = prob.expand(x)
     else:
         x, iters, conv = _lm(prob, x0, every, max_iter)
         x, iters, conv = _neighbours(prob, x, iters, conv, max_iter)
-    r, _, sq, dist = prob.evaluate(x, every, False)
+        q = prob.expand(x)
+        xm = marker_positions(prob.model, q)
+    r, sq, dist = prob.residuals(q, xm, every)
     seen = np.isfinite(dist)
     wsum = np.maximum((prob.w * seen).sum(axis=1), 1e-300)
-    q = prob.expand(x)
     at_bound = np.zeros(q.shape, dtype=bool)
     at_bound[:, prob.free] = (x <= prob.lo) | (x >= prob.hi)
     with np.errstate(invalid="ignore"):
@@ -285,13 +304,18 @@ def solve_ik(
     )
 
 
-def _track(prob: _Problem, x0: Array, max_iter: int) -> tuple[Array, NDArray[np.int64], NDArray[np.bool_]]:
+def _track(prob: _Problem, x0: Array, max_iter: int) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.bool_]]:
     """The compiled kernel over the frames in turn, from ``x0`` (nf,)."""
+    if not kernel_cached():
+        logging.getLogger(__name__).info(
+            "compiling OpenSim IK's kernel (once, about %d s; later runs use the cache)", COMPILE_SECONDS
+        )
     fm = flatten(prob.model)
     n, nf = prob.x_obs.shape[0], len(prob.free)
     free_of = np.full(len(prob.q_fixed), -1, dtype=np.int64)
     free_of[prob.free] = np.arange(nf)
     out_x = np.empty((n, nf))
+    out_xm = np.empty((n, len(prob.w), 3))
     out_iter = np.zeros(n, dtype=np.int64)
     out_conv = np.zeros(n, dtype=np.int64)
     f64 = np.ascontiguousarray
@@ -302,9 +326,21 @@ def _track(prob: _Problem, x0: Array, max_iter: int) -> tuple[Array, NDArray[np.
         f64(prob.lo, dtype=np.float64), f64(prob.hi, dtype=np.float64),
         f64(prob.task_idx, dtype=np.int64), f64(prob.task_w, dtype=np.float64), f64(prob.task_v, dtype=np.float64),
         *(getattr(fm, k.name) for k in fields(fm)),
-        max_iter, STEP_TOL, MU0, MU_DOWN, NEWTON_STEP, BRANCH_JUMP, out_x, out_iter, out_conv,
+        max_iter, STEP_TOL, MU0, MU_DOWN, NEWTON_STEP, BRANCH_JUMP, out_x, out_xm, out_iter, out_conv,
     )  # fmt: skip
-    return out_x, out_iter, out_conv.astype(bool)
+    return out_x, out_xm, out_iter, out_conv.astype(bool)
+
+
+#: About how long the kernel's first compile takes on a 2-core machine (``python -m bonepose.osim.warm`` does it).
+COMPILE_SECONDS = 8
+
+
+def kernel_cached() -> bool:
+    """Whether the compiled kernel is in this process or in Numba's cache on disk."""
+    if getattr(track, "signatures", None):
+        return True
+    root = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(os.path.dirname(kernel_module.__file__), "__pycache__")
+    return bool(glob.glob(os.path.join(root, "**", "kernel.track-*.nbi"), recursive=True))
 
 
 def frames_in_range(time_s: Array, time_range: tuple[float, float]) -> NDArray[np.intp]:

@@ -451,9 +451,10 @@ def track(
     f_kind: IntArray, f_scale: Array, f_off: IntArray, f_n: IntArray, fp: Array,
     b_joint: IntArray, m_body: IntArray, m_loc: Array,
     c_dep: IntArray, c_ind: IntArray, c_fun: IntArray, c_scale: Array,
-    max_iter: int, step_tol: float, mu0: float, mu_down: float, newton_step: float, jump: float, out_x: Array, out_iter: IntArray, out_conv: IntArray,
+    max_iter: int, step_tol: float, mu0: float, mu_down: float, newton_step: float, jump: float, out_x: Array, out_xm: Array, out_iter: IntArray, out_conv: IntArray,
 ) -> None:  # fmt: skip
-    """Each frame of ``obs`` (N, M, 3) from the one before (the first from ``x0``): x into ``out_x`` (N, nf)."""
+    """Each frame of ``obs`` (N, M, 3) from the one before (the first from ``x0``): x into ``out_x`` (N, nf) and the
+    model's markers there into ``out_xm`` (N, M, 3)."""
     n_frames, nm = obs.shape[0], obs.shape[1]
     nf, nq = free.shape[0], qfix.shape[0]
     nb, nj, na = b_joint.shape[0], j_parent.shape[0], ax_rot.shape[0]
@@ -582,3 +583,10 @@ def track(
             out_x[fr, i] = x[i]
         out_iter[fr] = best_it
         out_conv[fr] = best_conv
+        _evaluate(x, False, o, w, free, free_of, qfix, task_k, task_w, task_v, j_parent, j_child, j_pR, j_pp, j_cR,
+                  j_cp, j_ax0, ax_rot, ax_dir, ax_coord, ax_fun, f_kind, f_scale, f_off, f_n, fp, b_joint, m_body,
+                  m_loc, c_dep, c_ind, c_fun, c_scale, q, dq_dep, d2q_dep, BR, Bp, AXW, JO, av, adv, ad2, XM, H, H2, g,
+                  ecol, eax, ejnt, echain, echain2, evec, tmp, tmp2, RM)  # fmt: skip
+        for m in range(nm):
+            for a in range(3):
+                out_xm[fr, m, a] = XM[m, a]
