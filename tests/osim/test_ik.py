@@ -150,3 +150,25 @@ def test_a_rajagopal_subject_as_opensim_46_solves_it() -> None:
         d / "dynamic" / "2014001_C4_05.trc",
         frames=20,
     )
+
+
+def test_the_c_and_numba_kernels_give_the_same_bits_and_numpy_the_same_optimum() -> None:
+    """The compiled kernels do the same operations in the same order (no fused multiply-adds in the C); the numpy
+    path is another algorithm (batched, from the default pose) to the same optimum."""
+    from bonepose.osim import native
+    from bonepose.osim.ik import numba_available
+
+    model = read_osim(MODEL)
+    trial = read_trc(WALK)
+    frames = np.arange(30, 45)
+    su = read_ik_setup(SETUP)
+    ref = solve_ik(model, trial, su.tasks, frames=frames, numpy=True)
+    got = {b: solve_ik(model, trial, su.tasks, frames=frames, backend=b) for b in ("c", "numba")
+           if (native.available() if b == "c" else numba_available())}  # fmt: skip
+    if not got:
+        pytest.skip("neither a C compiler nor Numba here")
+    for b, r in got.items():
+        assert np.abs(r.q - ref.q).max() < 1e-8, b
+        assert r.converged.all() and np.allclose(r.marker_rms_m, ref.marker_rms_m, rtol=0, atol=1e-12)
+    if len(got) == 2:
+        assert np.array_equal(got["c"].q, got["numba"].q)

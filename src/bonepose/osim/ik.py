@@ -20,8 +20,10 @@ neighbour's and keeps the lower cost, as OpenSim's frame-to-frame tracking would
 from __future__ import annotations
 
 import glob
+import importlib.util
 import logging
 import os
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 
@@ -30,27 +32,35 @@ from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
 from bonepose.io.trial import MarkerTrial
-from bonepose.methods.jit import compiled
-from bonepose.osim import kernel as kernel_module
-from bonepose.osim.kernel import COST_NOISE, flatten, track
+from bonepose.osim import native
+from bonepose.osim.flat import COST_NOISE, flatten
 from bonepose.osim.kinematics import marker_jacobian, marker_positions
 from bonepose.osim.model import OsimModel
 
-__all__ = ["DEFAULT_MARKER_WEIGHT", "IKResult", "IKTasks", "frames_in_range", "solve_ik"]
+__all__ = [
+    "COMPILE_SECONDS",
+    "DEFAULT_MARKER_WEIGHT",
+    "IKResult",
+    "IKTasks",
+    "frames_in_range",
+    "kernel_cached",
+    "numba_available",
+    "solve_ik",
+]
 
 Array = NDArray[np.float64]
 
 #: OpenSim's weight of a marker the task set does not name.
 DEFAULT_MARKER_WEIGHT = 1.0
 #: A step (rad or m) below which a frame has converged.
-STEP_TOL = 1e-12
+STEP_TOL = 1e-10
 #: The damping each frame starts from (times the normal equations' diagonal), and its factor after a step that lowers
 #: the cost.
 MU0 = 1e-8
 MU_DOWN = 0.1
 #: The compiled kernel takes Newton steps (the residuals' curvature included) once a step has moved no coordinate by
 #: more than this (rad, m); Gauss–Newton before.
-NEWTON_STEP = 0.05
+NEWTON_STEP = 0.2
 #: Frames whose solutions differ from their neighbour's by more than this (rad, or m) are solved again from it.
 BRANCH_JUMP = 0.5
 
@@ -251,11 +261,13 @@ def solve_ik(
     frames: slice | NDArray[np.intp] | None = None,
     max_iter: int = 200,
     numpy: bool = False,
+    backend: str | None = None,
 ) -> IKResult:
     """OpenSim's inverse kinematics of ``trial`` (in the model's axes and m) on ``model``, at its optimum (see the
     module). ``time_range`` (s): the frames nearest its ends and those between, as OpenSim takes them; or ``frames``
-    (all by default). Compiled (:mod:`.kernel`: each frame from the one before, as OpenSim tracks) where Numba is
-    installed, else (or with ``numpy``) batched in numpy."""
+    (all by default). Compiled, each frame from the one before as OpenSim tracks: in C (:mod:`.native`) where a C
+    compiler built it, else by Numba (:mod:`.kernel`); else (or with ``numpy``) batched in numpy. ``backend``
+    ("c", "numba") asks for one."""
     tasks = IKTasks() if tasks is None else tasks
     if time_range is not None:
         frames = frames_in_range(trial.time_s, time_range)
@@ -272,8 +284,9 @@ def solve_ik(
     n = trial.n_frames
     x0 = np.broadcast_to(model.default_coordinates()[prob.free], (n, len(prob.free))).copy()
     every = np.arange(n, dtype=np.intp)
-    if compiled() and not numpy:
-        x, xm, iters, conv = _track(prob, x0[0], max_iter)
+    kind = "numpy" if numpy else backend or ("c" if native.available() else "numba" if numba_available() else "numpy")
+    if kind != "numpy":
+        x, xm, iters, conv = _track(prob, x0[0], max_iter, kind)
         q = prob.expand(x)
     else:
         x, iters, conv = _lm(prob, x0, every, max_iter)
@@ -304,29 +317,44 @@ def solve_ik(
     )
 
 
-def _track(prob: _Problem, x0: Array, max_iter: int) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.bool_]]:
-    """The compiled kernel over the frames in turn, from ``x0`` (nf,)."""
+def _track(
+    prob: _Problem, x0: Array, max_iter: int, kind: str
+) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.bool_]]:
+    """The compiled kernel (``kind`` "c" or "numba") over the frames in turn, from ``x0`` (nf,)."""
+    fm = flatten(prob.model)
+    nf = len(prob.free)
+    free_of = np.full(len(prob.q_fixed), -1, dtype=np.int64)
+    free_of[prob.free] = np.arange(nf)
+    if kind == "c":
+        problem = {"free_": prob.free, "free_of": free_of, "task_k": prob.task_idx, "w": prob.w, "qfix": prob.q_fixed,
+                   "lo": prob.lo, "hi": prob.hi, "task_w": prob.task_w, "task_v": prob.task_v}  # fmt: skip
+        x, xm, it, cv = native.track(
+            fm, problem, prob.x_obs, x0, max_iter=max_iter, step_tol=STEP_TOL, mu0=MU0, mu_down=MU_DOWN,
+            newton_step=NEWTON_STEP, jump=BRANCH_JUMP, cost_noise=COST_NOISE,
+        )  # fmt: skip
+        return x, xm, it, cv.astype(bool)
+    from bonepose.osim import (
+        kernel,  # Numba's kernel, imported only where it runs: Numba's import costs a quarter second
+    )
+
     if not kernel_cached():
         logging.getLogger(__name__).info(
             "compiling OpenSim IK's kernel (once, about %d s; later runs use the cache)", COMPILE_SECONDS
         )
-    fm = flatten(prob.model)
-    n, nf = prob.x_obs.shape[0], len(prob.free)
-    free_of = np.full(len(prob.q_fixed), -1, dtype=np.int64)
-    free_of[prob.free] = np.arange(nf)
+    n = prob.x_obs.shape[0]
     out_x = np.empty((n, nf))
     out_xm = np.empty((n, len(prob.w), 3))
     out_iter = np.zeros(n, dtype=np.int64)
     out_conv = np.zeros(n, dtype=np.int64)
     f64 = np.ascontiguousarray
-    kernel: Callable[..., None] = track  # Numba's dispatcher, typed for mypy as what it is: a call
-    kernel(
+    run: Callable[..., None] = kernel.track  # Numba's dispatcher, typed for mypy as what it is: a call
+    run(
         f64(prob.x_obs, dtype=np.float64), f64(prob.w, dtype=np.float64), f64(x0, dtype=np.float64),
         f64(prob.free, dtype=np.int64), free_of, f64(prob.q_fixed, dtype=np.float64),
         f64(prob.lo, dtype=np.float64), f64(prob.hi, dtype=np.float64),
         f64(prob.task_idx, dtype=np.int64), f64(prob.task_w, dtype=np.float64), f64(prob.task_v, dtype=np.float64),
         *(getattr(fm, k.name) for k in fields(fm)),
-        max_iter, STEP_TOL, MU0, MU_DOWN, NEWTON_STEP, BRANCH_JUMP, out_x, out_xm, out_iter, out_conv,
+        max_iter, STEP_TOL, MU0, MU_DOWN, NEWTON_STEP, BRANCH_JUMP, COST_NOISE, out_x, out_xm, out_iter, out_conv,
     )  # fmt: skip
     return out_x, out_xm, out_iter, out_conv.astype(bool)
 
@@ -335,11 +363,17 @@ def _track(prob: _Problem, x0: Array, max_iter: int) -> tuple[Array, Array, NDAr
 COMPILE_SECONDS = 8
 
 
+def numba_available() -> bool:
+    """Numba is installed and not turned off (``BONEPOSE_NUMBA=0``), found without importing it."""
+    return os.environ.get("BONEPOSE_NUMBA", "1") != "0" and importlib.util.find_spec("numba") is not None
+
+
 def kernel_cached() -> bool:
-    """Whether the compiled kernel is in this process or in Numba's cache on disk."""
-    if getattr(track, "signatures", None):
+    """Whether Numba's kernel is in Numba's cache on disk (or compiled in this process)."""
+    kernel = sys.modules.get("bonepose.osim.kernel")
+    if kernel is not None and getattr(kernel.track, "signatures", None):
         return True
-    root = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(os.path.dirname(kernel_module.__file__), "__pycache__")
+    root = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(os.path.dirname(__file__), "__pycache__")
     return bool(glob.glob(os.path.join(root, "**", "kernel.track-*.nbi"), recursive=True))
 
 

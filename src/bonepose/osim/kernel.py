@@ -1,7 +1,6 @@
 """OpenSim IK's compiled kernel: every frame solved in turn from the one before, as OpenSim tracks a trial.
 
-The model is flattened into arrays (:func:`flatten`): its joints in tree order with their offset frames and axes, each
-axis's function as a kind and its parameters, the markers on their bodies, the couplers. Per frame, the same
+The model comes flattened into arrays (:func:`bonepose.osim.flat.flatten`). Per frame, the same
 Levenberg–Marquardt iteration as :func:`bonepose.osim.ik._lm` (the same objective, damping rule, held bounds and
 stopping test), but with the normal equations summed marker by marker over the coordinates above each marker only,
 and a Cholesky solve; no array is allocated inside the frame loop. Numba compiles it (the ``fast`` extra); without
@@ -11,142 +10,16 @@ Numba, :func:`bonepose.osim.ik.solve_ik` takes the numpy path.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from bonepose.methods.jit import njit
-from bonepose.osim.functions import Constant, Function, Linear, Multiplier, PiecewiseLinear, Polynomial, Spline
-from bonepose.osim.model import GROUND, OsimModel
 
-__all__ = ["FlatModel", "flatten", "track"]
+__all__ = ["track"]
 
 Array = NDArray[np.float64]
 IntArray = NDArray[np.int64]
-
-_CONST, _LINEAR, _SPLINE, _PIECEWISE, _POLY = 0, 1, 2, 3, 4
-#: A cost that rises by less than this fraction of itself has not risen (its sums' rounding).
-COST_NOISE = 1e-13
-
-
-@dataclass(frozen=True)
-class FlatModel:
-    """The model as the kernel reads it (see the module); every array C-contiguous float64 or int64."""
-
-    j_parent: IntArray  # (J,) parent body, -1 the ground
-    j_child: IntArray  # (J,)
-    j_pR: Array  # (J, 3, 3) parent frame on the parent body
-    j_pp: Array  # (J, 3)
-    j_cR: Array  # (J, 3, 3) child frame on the child body
-    j_cp: Array  # (J, 3)
-    j_ax0: IntArray  # (J + 1,) each joint's first axis
-    ax_rot: IntArray  # (A,)
-    ax_dir: Array  # (A, 3)
-    ax_coord: IntArray  # (A,) -1: none
-    ax_fun: IntArray  # (A,)
-    f_kind: IntArray  # (F,)
-    f_scale: Array  # (F,)
-    f_off: IntArray  # (F,)
-    f_n: IntArray  # (F,)
-    fp: Array  # the functions' parameters
-    b_joint: IntArray  # (B,) the joint whose child each body is
-    m_body: IntArray  # (M,)
-    m_loc: Array  # (M, 3)
-    c_dep: IntArray  # (C,)
-    c_ind: IntArray
-    c_fun: IntArray
-    c_scale: Array
-
-
-def _flat_function(
-    f: Function, kinds: list[int], scales: list[float], offs: list[int], ns: list[int], fp: list[float]
-) -> int:
-    scale = 1.0
-    while isinstance(f, Multiplier):
-        scale *= f.scale
-        f = f.inner
-    offs.append(len(fp))
-    scales.append(scale)
-    if isinstance(f, Constant):
-        kinds.append(_CONST)
-        ns.append(1)
-        fp.append(f.c)
-    elif isinstance(f, Linear):
-        kinds.append(_LINEAR)
-        ns.append(2)
-        fp += [f.slope, f.intercept]
-    elif isinstance(f, Spline):
-        b, c, d = f._coef
-        kinds.append(_SPLINE)
-        ns.append(len(f.x))
-        fp += [*f.x, *f.y, *b.tolist(), *c.tolist(), *d.tolist()]
-    elif isinstance(f, PiecewiseLinear):
-        kinds.append(_PIECEWISE)
-        ns.append(len(f.x))
-        fp += [*f.x, *f.y]
-    elif isinstance(f, Polynomial):
-        kinds.append(_POLY)
-        ns.append(len(f.coefficients))
-        fp += list(f.coefficients)
-    else:  # pragma: no cover - the reader makes only these
-        raise TypeError(f"no kernel form for {type(f).__name__}")
-    return len(kinds) - 1
-
-
-def flatten(model: OsimModel) -> FlatModel:
-    """The model's arrays for the kernel."""
-    bodies = {b.name: k for k, b in enumerate(model.bodies)}
-    kinds: list[int] = []
-    scales: list[float] = []
-    offs: list[int] = []
-    ns: list[int] = []
-    fp: list[float] = []
-    ax_rot, ax_dir, ax_coord, ax_fun, ax0 = [], [], [], [], [0]
-    for j in model.joints:
-        for a in j.axes:
-            ax_rot.append(int(a.rotation))
-            ax_dir.append(a.axis)
-            ax_coord.append(-1 if a.coordinate is None else a.coordinate)
-            ax_fun.append(_flat_function(a.function, kinds, scales, offs, ns, fp))
-        ax0.append(len(ax_rot))
-    c_fun = [_flat_function(c.function, kinds, scales, offs, ns, fp) for c in model.couplers]
-    b_joint = np.full(len(model.bodies), -1, dtype=np.int64)
-    for k, j in enumerate(model.joints):
-        b_joint[bodies[j.child]] = k
-
-    def ints(v: list[int] | list[bool]) -> IntArray:
-        return np.ascontiguousarray(np.array(v, dtype=np.int64).reshape(-1))
-
-    def floats(v: object, shape: tuple[int, ...]) -> Array:
-        return np.ascontiguousarray(np.array(v, dtype=np.float64).reshape(shape))
-
-    nj, na = len(model.joints), len(ax_rot)
-    return FlatModel(
-        j_parent=ints([-1 if j.parent == GROUND else bodies[j.parent] for j in model.joints]),
-        j_child=ints([bodies[j.child] for j in model.joints]),
-        j_pR=floats([j.parent_R for j in model.joints], (nj, 3, 3)),
-        j_pp=floats([j.parent_p for j in model.joints], (nj, 3)),
-        j_cR=floats([j.child_R for j in model.joints], (nj, 3, 3)),
-        j_cp=floats([j.child_p for j in model.joints], (nj, 3)),
-        j_ax0=ints(ax0),
-        ax_rot=ints(ax_rot),
-        ax_dir=floats(ax_dir, (na, 3)),
-        ax_coord=ints(ax_coord),
-        ax_fun=ints(ax_fun),
-        f_kind=ints(kinds),
-        f_scale=floats(scales, (len(scales),)),
-        f_off=ints(offs),
-        f_n=ints(ns),
-        fp=floats(fp, (len(fp),)),
-        b_joint=b_joint,
-        m_body=ints([bodies[m.body] for m in model.markers]),
-        m_loc=floats([m.location_m for m in model.markers], (len(model.markers), 3)),
-        c_dep=ints([c.dependent for c in model.couplers]),
-        c_ind=ints([c.independent for c in model.couplers]),
-        c_fun=ints(c_fun),
-        c_scale=floats([c.scale for c in model.couplers], (len(model.couplers),)),
-    )
 
 
 @njit(cache=True)
@@ -234,7 +107,7 @@ def _evaluate(
     c_dep: IntArray, c_ind: IntArray, c_fun: IntArray, c_scale: Array,
     q: Array, dq_dep: Array, d2q_dep: Array, BR: Array, Bp: Array, AXW: Array, JO: Array, av: Array, adv: Array,
     ad2: Array, XM: Array, H: Array, H2: Array, g: Array, ecol: IntArray, eax: IntArray, ejnt: IntArray, echain: Array, echain2: Array,
-    evec: Array, tmp: Array, tmp2: Array, RM: Array,
+    evec: Array, mcol: IntArray, mvec: Array, tmp: Array, tmp2: Array, RM: Array,
 ) -> tuple[float, float]:  # fmt: skip
     """The cost ½Σwᵢ|rᵢ|² + ½S ΣWⱼ(qⱼ−q̂ⱼ)² at ``x``; with ``want_jac``, in place: g its gradient, H the
     Gauss–Newton part of its Hessian (JᵀWJ) and H2 the rest (the residuals times the markers' second derivatives:
@@ -357,16 +230,37 @@ def _evaluate(
             pb = j_parent[j]
             j = b_joint[pb] if pb >= 0 else -1
         wm = w[m]
+        # Gauss–Newton: the entries of one coordinate summed into its column first (a knee's five axes, one column)
+        nmg = 0
+        for e in range(ne):
+            slot = -1
+            for t in range(nmg):
+                if mcol[t] == ecol[e]:
+                    slot = t
+                    break
+            if slot < 0:
+                slot = nmg
+                mcol[slot] = ecol[e]
+                mvec[slot, 0] = 0.0
+                mvec[slot, 1] = 0.0
+                mvec[slot, 2] = 0.0
+                nmg += 1
+            mvec[slot, 0] += echain[e] * evec[e, 0]
+            mvec[slot, 1] += echain[e] * evec[e, 1]
+            mvec[slot, 2] += echain[e] * evec[e, 2]
+        for a in range(nmg):
+            ca = mcol[a]
+            g[ca] += wm * (mvec[a, 0] * r0 + mvec[a, 1] * r1 + mvec[a, 2] * r2)
+            for b in range(a, nmg):
+                hv = wm * (mvec[a, 0] * mvec[b, 0] + mvec[a, 1] * mvec[b, 1] + mvec[a, 2] * mvec[b, 2])
+                H[ca, mcol[b]] += hv
+                if b != a:
+                    H[mcol[b], ca] += hv
         for e in range(ne):
             ce = ecol[e]
             fe = echain[e]
             rv = evec[e, 0] * r0 + evec[e, 1] * r1 + evec[e, 2] * r2
-            g[ce] += wm * fe * rv
             H2[ce, ce] += wm * echain2[e] * rv
-            for f in range(ne):
-                H[ce, ecol[f]] += (
-                    wm * fe * echain[f] * (evec[e, 0] * evec[f, 0] + evec[e, 1] * evec[f, 1] + evec[e, 2] * evec[f, 2])
-                )
             # d/dθ_e of column f, for θ_e turned before θ_f on the way from the ground (the entries run up from the
             # marker: an earlier entry of another joint is below e; of the same joint, its axes in their order)
             if ax_rot[eax[e]] == 0:
@@ -451,7 +345,7 @@ def track(
     f_kind: IntArray, f_scale: Array, f_off: IntArray, f_n: IntArray, fp: Array,
     b_joint: IntArray, m_body: IntArray, m_loc: Array,
     c_dep: IntArray, c_ind: IntArray, c_fun: IntArray, c_scale: Array,
-    max_iter: int, step_tol: float, mu0: float, mu_down: float, newton_step: float, jump: float, out_x: Array, out_xm: Array, out_iter: IntArray, out_conv: IntArray,
+    max_iter: int, step_tol: float, mu0: float, mu_down: float, newton_step: float, jump: float, cost_noise: float, out_x: Array, out_xm: Array, out_iter: IntArray, out_conv: IntArray,
 ) -> None:  # fmt: skip
     """Each frame of ``obs`` (N, M, 3) from the one before (the first from ``x0``): x into ``out_x`` (N, nf) and the
     model's markers there into ``out_xm`` (N, M, 3)."""
@@ -484,6 +378,8 @@ def track(
     echain = np.zeros(na)
     echain2 = np.zeros(na)
     evec = np.zeros((na, 3))
+    mcol = np.zeros(na, dtype=np.int64)
+    mvec = np.zeros((na, 3))
     tmp = np.zeros((3, 3))
     tmp2 = np.zeros((3, 3))
     RM = np.zeros((3, 3))
@@ -495,8 +391,17 @@ def track(
     xdef = x.copy()
     xdef_start = np.zeros(nf)
     xbest = np.zeros(nf)
+    xprev = np.zeros(nf)
     for fr in range(n_frames):
         o = obs[fr]
+        if fr >= 2:  # the start: the two frames before, extrapolated (within the bounds)
+            for i in range(nf):
+                v = x[i] + (x[i] - xprev[i])
+                xprev[i] = x[i]
+                x[i] = min(max(v, lo[i]), hi[i])
+        else:
+            for i in range(nf):
+                xprev[i] = x[i]
         best = np.inf
         best_it = 0
         best_conv = 0
@@ -514,7 +419,7 @@ def track(
             cost, S = _evaluate(x, True, o, w, free, free_of, qfix, task_k, task_w, task_v, j_parent, j_child, j_pR, j_pp,
                                 j_cR, j_cp, j_ax0, ax_rot, ax_dir, ax_coord, ax_fun, f_kind, f_scale, f_off, f_n, fp,
                                 b_joint, m_body, m_loc, c_dep, c_ind, c_fun, c_scale, q, dq_dep, d2q_dep, BR, Bp, AXW, JO,
-                                av, adv, ad2, XM, H, H2, g, ecol, eax, ejnt, echain, echain2, evec, tmp, tmp2, RM)  # fmt: skip
+                                av, adv, ad2, XM, H, H2, g, ecol, eax, ejnt, echain, echain2, evec, mcol, mvec, tmp, tmp2, RM)  # fmt: skip
             mu = mu0
             it = 0
             conv = 0
@@ -549,9 +454,9 @@ def track(
                 cn, Sn = _evaluate(xn, True, o, w, free, free_of, qfix, task_k, task_w, task_v, j_parent, j_child, j_pR,
                                    j_pp, j_cR, j_cp, j_ax0, ax_rot, ax_dir, ax_coord, ax_fun, f_kind, f_scale, f_off, f_n,
                                    fp, b_joint, m_body, m_loc, c_dep, c_ind, c_fun, c_scale, q, dq_dep, d2q_dep, BR, Bp,
-                                   AXW, JO, av, adv, ad2, XM, Hn, H2n, gn, ecol, eax, ejnt, echain, echain2, evec, tmp,
+                                   AXW, JO, av, adv, ad2, XM, Hn, H2n, gn, ecol, eax, ejnt, echain, echain2, evec, mcol, mvec, tmp,
                                    tmp2, RM)  # fmt: skip
-                if cn <= cost + COST_NOISE * cost:  # a rise within the cost's rounding is no rise
+                if cn <= cost + cost_noise * cost:  # a rise within the cost's rounding is no rise
                     for i in range(nf):
                         x[i] = xn[i]
                         g[i] = gn[i]
@@ -586,7 +491,7 @@ def track(
         _evaluate(x, False, o, w, free, free_of, qfix, task_k, task_w, task_v, j_parent, j_child, j_pR, j_pp, j_cR,
                   j_cp, j_ax0, ax_rot, ax_dir, ax_coord, ax_fun, f_kind, f_scale, f_off, f_n, fp, b_joint, m_body,
                   m_loc, c_dep, c_ind, c_fun, c_scale, q, dq_dep, d2q_dep, BR, Bp, AXW, JO, av, adv, ad2, XM, H, H2, g,
-                  ecol, eax, ejnt, echain, echain2, evec, tmp, tmp2, RM)  # fmt: skip
+                  ecol, eax, ejnt, echain, echain2, evec, mcol, mvec, tmp, tmp2, RM)  # fmt: skip
         for m in range(nm):
             for a in range(3):
                 out_xm[fr, m, a] = XM[m, a]

@@ -1,7 +1,8 @@
-"""Compile OpenSim IK's kernel ahead of the first run: ``python -m bonepose.osim.warm`` (``make env`` runs it).
+"""Build OpenSim IK's kernels ahead of the first run: ``python -m bonepose.osim.warm`` (``make env`` runs it).
 
-The kernel (:mod:`bonepose.osim.kernel`) is compiled by Numba on first use (about :data:`bonepose.osim.ik.COMPILE_SECONDS` s) and
-cached on disk beside it (or in ``NUMBA_CACHE_DIR``). This solves three frames of a two-body model with a spline,
+The C kernel (:mod:`bonepose.osim.native`) is built by the C compiler on first use, and the Numba kernel
+(:mod:`bonepose.osim.kernel`) compiled on first use (about :data:`bonepose.osim.ik.COMPILE_SECONDS` s), each
+cached on disk. This solves three frames of a two-body model with a spline,
 a coupler and a coordinate task, which compiles every path of the kernel, and prints how long it took.
 """
 
@@ -15,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from bonepose.io.trial import MarkerTrial
-from bonepose.methods.jit import compiled
-from bonepose.osim.ik import IKTasks, solve_ik
+from bonepose.osim import native
+from bonepose.osim.ik import IKTasks, numba_available, solve_ik
 from bonepose.osim.kinematics import marker_positions
 from bonepose.osim.model import read_osim
 
@@ -55,8 +56,10 @@ _MODEL = """<?xml version="1.0" encoding="UTF-8" ?>
 
 
 def warm() -> float:
-    """Compile (or load from the cache) the kernel; return the seconds it took (0 without Numba)."""
-    if not compiled():
+    """Build or compile (or load from the caches) the C and the Numba kernels; return the seconds it took (0 with
+    neither)."""
+    backends = [b for b, ok in (("c", native.available()), ("numba", numba_available())) if ok]
+    if not backends:
         return 0.0
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
@@ -67,14 +70,15 @@ def warm() -> float:
     q[:, model.coordinate_names.index("k")] = [0.2, 0.25, 0.3]
     x = marker_positions(model, model.couple(q)) + 1e-3
     trial = MarkerTrial(tuple(model.marker_names), x, 100.0, np.arange(3) / 100.0)
-    solve_ik(model, trial, IKTasks(coordinates={"k": (0.1, 0.2)}))
+    for backend in backends:
+        solve_ik(model, trial, IKTasks(coordinates={"k": (0.1, 0.2)}), backend=backend)
     return time.perf_counter() - t0
 
 
 def main() -> int:
     seconds = warm()
     if seconds:
-        print(f"bonepose: OpenSim IK's kernel is compiled ({seconds:.1f} s); runs load it from the cache")
+        print(f"bonepose: OpenSim IK's kernels are built ({seconds:.1f} s); runs load them from the cache")
     return 0
 
 

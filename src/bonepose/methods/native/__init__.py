@@ -41,6 +41,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +55,8 @@ __all__ = [
     "compiled_backend",
     "library_path",
     "build",
+    "build_single",
+    "load",
     "lanes",
     "lane_counts",
     "solve_frames",
@@ -83,20 +86,51 @@ def _compiler() -> str | None:
     return shutil.which(cc.split()[0]) and cc
 
 
-def library_path(cc: str | None = None) -> Path:
-    """Where the library for this source, compiler and architecture is (or would be) kept."""
+def _keyed_path(source: Path, stem: str, flags: tuple[str, ...], cc: str | None) -> Path:
+    """Where the library ``stem`` built from ``source`` by this compiler, these flags and architecture is kept."""
     key = hashlib.sha256()
     for part in (
-        SOURCE.read_bytes(),
+        source.read_bytes(),
         (cc or _compiler() or "").encode(),
-        " ".join(FLAGS + AVX2_FLAGS).encode(),
+        " ".join(flags).encode(),
         platform.machine().encode(),
         sys.platform.encode(),
     ):
         key.update(part)
         key.update(b"\0")
     suffix = ".dll" if sys.platform == "win32" else ".dylib" if sys.platform == "darwin" else ".so"
-    return cache_dir(Path(__file__).parent) / f"bonepose_kernels-{key.hexdigest()[:16]}{suffix}"
+    return cache_dir(source.parent) / f"{stem}-{key.hexdigest()[:16]}{suffix}"
+
+
+def library_path(cc: str | None = None) -> Path:
+    """Where the library for this source, compiler and architecture is (or would be) kept."""
+    return _keyed_path(SOURCE, "bonepose_kernels", FLAGS + AVX2_FLAGS, cc)
+
+
+def _built(
+    out: Path, stem: str, source: Path, compile_into: Callable[[Path], bool], what: str, announce: bool
+) -> Path | None:
+    """``out``, built by ``compile_into`` if it is not there (atomically: concurrent builds are safe); None on failure.
+    Older builds of ``stem`` in the source's own cache folder go (they are of older sources)."""
+    if out.exists():
+        return out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if announce:
+        _log.info("compiling %s (once, about %d s; later runs load them)", what, BUILD_SECONDS)
+    fd, tmp = tempfile.mkstemp(prefix=out.stem + ".", suffix=out.suffix + ".tmp", dir=out.parent)
+    os.close(fd)
+    try:
+        if not compile_into(Path(tmp)):
+            return None
+        os.replace(tmp, out)
+        if out.parent == source.parent / "__pycache__":
+            for stale in out.parent.glob(f"{stem}-*"):
+                if stale != out and not stale.name.endswith(".tmp"):
+                    stale.unlink(missing_ok=True)
+        return out
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 def build(announce: bool = True) -> Path | None:
@@ -105,28 +139,35 @@ def build(announce: bool = True) -> Path | None:
     if cc is None:
         _log.debug("no C compiler (%s): the C kernels are not built", os.environ.get("CC") or "cc")
         return None
-    out = library_path(cc)
-    if out.exists():
-        return out
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if announce:
-        _log.info("compiling the solver's C kernels (once, about %d s; later runs load them)", BUILD_SECONDS)
-    fd, tmp = tempfile.mkstemp(prefix=out.stem + ".", suffix=out.suffix + ".tmp", dir=out.parent)
-    os.close(fd)
-    try:
-        if not _compile(cc.split(), Path(tmp)):
-            return None
-        os.replace(tmp, out)
-        if (
-            out.parent == Path(__file__).parent / "__pycache__"
-        ):  # this package's own cache: older builds are of older sources
-            for stale in out.parent.glob("bonepose_kernels-*"):
-                if stale != out and not stale.name.endswith(".tmp"):
-                    stale.unlink(missing_ok=True)
-        return out
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    return _built(
+        library_path(cc),
+        "bonepose_kernels",
+        SOURCE,
+        lambda tmp: _compile(cc.split(), tmp),
+        "the solver's C kernels",
+        announce,
+    )
+
+
+def build_single(source: Path, stem: str, what: str, announce: bool = True) -> Path | None:
+    """Build (once, cached as :func:`build` caches GOM's) the one-source library ``stem`` from ``source`` with
+    :data:`FLAGS`; its path, or None without a compiler or where the build fails."""
+    cc = _compiler()
+    if cc is None:
+        return None
+
+    def compile_into(tmp: Path) -> bool:
+        r = subprocess.run(
+            [*cc.split(), *FLAGS, "-shared", "-o", str(tmp), str(source), "-lm"],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        if r.returncode != 0:
+            _log.debug("building %s failed: %s", what, r.stderr.strip()[:500])
+        return r.returncode == 0
+
+    return _built(_keyed_path(source, stem, FLAGS, cc), stem, source, compile_into, what, announce)
 
 
 def _x86_64() -> bool:
@@ -165,23 +206,30 @@ def _compile(cc: list[str], out: Path) -> bool:
     return not failed(r, r.stderr)
 
 
+def load(build_library: Callable[[], Path | None], abi_symbol: str, abi: int, what: str) -> ctypes.CDLL | None:
+    """The library ``build_library`` builds (or finds), loaded, if its ``abi_symbol()`` returns ``abi``; None where
+    there is no compiler, the build or the load fails, the ABI differs, or ``BONEPOSE_NATIVE=0``."""
+    if os.environ.get("BONEPOSE_NATIVE", "1") == "0":
+        return None
+    try:
+        path = build_library()
+        if path is None:
+            return None
+        lib = ctypes.CDLL(str(path))
+    except OSError as e:
+        _log.debug("loading %s failed: %s", what, e)
+        return None
+    return lib if getattr(lib, abi_symbol)() == abi else None
+
+
 def library() -> ctypes.CDLL | None:
     """The loaded library, built first if needed; None where it cannot be had or ``BONEPOSE_NATIVE=0``."""
     global _lib, _tried
     if _tried:
         return _lib
     _tried = True
-    if os.environ.get("BONEPOSE_NATIVE", "1") == "0":
-        return None
-    try:
-        path = build()
-        if path is None:
-            return None
-        lib = ctypes.CDLL(str(path))
-    except OSError as e:
-        _log.debug("loading the C kernels failed: %s", e)
-        return None
-    if lib.bp_abi_version() != ABI_VERSION:
+    lib = load(build, "bp_abi_version", ABI_VERSION, "the C kernels")
+    if lib is None:
         return None
     for name in ("bp_gom_solve_frames", "bp_gom_solve_lanes2", "bp_gom_solve_lanes4"):
         if hasattr(lib, name):
