@@ -106,6 +106,7 @@ bench: env
 	$(VENV)/bin/python benchmarks/bench_io.py
 	$(VENV)/bin/python benchmarks/bench_parallel.py
 	$(VENV)/bin/python benchmarks/bench_cli.py
+	$(VENV)/bin/python benchmarks/bench_ik.py
 
 ## The cohort workflow at 10, 40 and 200 trials, in two layouts (about 10 minutes): results/bench/cohort.csv
 bench-cohort: env

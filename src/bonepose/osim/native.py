@@ -10,7 +10,6 @@ Built once by the C compiler into the package's cache, as GOM's C kernels are
 from __future__ import annotations
 
 import ctypes
-import logging
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +23,6 @@ __all__ = ["SOURCE", "available", "library", "track"]
 SOURCE = Path(__file__).with_name("ik.c")
 ABI_VERSION = 1
 
-_log = logging.getLogger(__name__)
 _lib: ctypes.CDLL | None = None
 _tried = False
 
