@@ -29,7 +29,7 @@ from bonepose.calibration.hip_centre import (
 )
 from bonepose.exceptions import InputError
 from bonepose.io.shipped import shipped_maps
-from bonepose.lab.options import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
+from bonepose.lab.limits import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
 from bonepose.methods.gom.options import WEIGHTINGS
 from bonepose.methods.registry import method_names
 from bonepose.model import SIDES

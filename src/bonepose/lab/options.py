@@ -26,6 +26,7 @@ from bonepose.gait.progression import parse_direction
 from bonepose.gait.trial import EVENT_SOURCES
 from bonepose.io.inputs import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file
 from bonepose.io.shipped import resolve_map
+from bonepose.lab.limits import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
 from bonepose.methods.gom.options import WEIGHTINGS, GomOptions, Weighting
 from bonepose.methods.registry import method_names
 from bonepose.model import SIDES
@@ -39,16 +40,8 @@ __all__ = [
     "MODELS",
     "CGM1_METHODS",
     "CGM1_OPTIONS",
-    "MAX_ITER_LIMIT",
-    "MAX_CHUNK_FRAMES",
-    "MAX_FILL_FRAMES",
 ]
 
-#: The range of --max-iter and of --chunk-frames.
-MAX_ITER_LIMIT = 10_000
-MAX_CHUNK_FRAMES = 10_000_000
-#: The longest gap --fill-gaps fills (frames).
-MAX_FILL_FRAMES = 10_000
 
 #: The models a lab trial is reconstructed on: bonepose's own, or CGM1 (Plug-in Gait, :mod:`bonepose.cgm1`).
 MODELS = ("bonepose", "cgm1")

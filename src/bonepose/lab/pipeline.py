@@ -19,10 +19,8 @@ from bonepose.exceptions import InputError
 from bonepose.io.inputs import MAX_TEXT_BYTES, MAX_TRIAL_BYTES, check_input_file, read_trial
 from bonepose.io.outset import OutputSet
 from bonepose.io.shipped import resolve_map
+from bonepose.lab.limits import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
 from bonepose.lab.options import (
-    MAX_CHUNK_FRAMES,
-    MAX_FILL_FRAMES,
-    MAX_ITER_LIMIT,
     CalibrationOptions,
     OutputOptions,
     TrialInputs,
