@@ -30,7 +30,7 @@ from bonepose.calibration.hip_centre import (
 from bonepose.exceptions import InputError
 from bonepose.io.shipped import shipped_maps
 from bonepose.lab.limits import MAX_CHUNK_FRAMES, MAX_FILL_FRAMES, MAX_ITER_LIMIT
-from bonepose.methods.gom.options import WEIGHTINGS
+from bonepose.methods.gom.options import WEIGHTINGS, GomOptions, Weighting
 from bonepose.methods.registry import method_names
 from bonepose.model import SIDES
 
@@ -136,7 +136,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--vertical", choices=["Z", "Y"], help="the lab's vertical axis in C3D files (default Z; TRC is Y)")
     r.add_argument(
-        "--weighting", default="trial_mean", choices=WEIGHTINGS, help="GOM weights W_i = I/e_i (default trial_mean)"
+        "--weighting",
+        choices=WEIGHTINGS,
+        help="GOM weights W_i = I/e_i (default trial_mean); with --osim, trial_mean weighs each body's markers by GOM's "
+        "rule instead of the setup's weights (the default there: OpenSim's own answer)",
     )
     r.add_argument(
         "--max-iter",
@@ -351,6 +354,10 @@ def _hip(a: argparse.Namespace) -> HipCentre:
     return HipCentre(a.hip_centre, given, source="--hip-given")
 
 
+#: --weighting's default for bonepose's model, GOM's own (the parser leaves it unset: an OpenSim model's default is its
+#: setup's weights).
+GOM_DEFAULT_WEIGHTING: Weighting = GomOptions().weighting
+
 #: The reconstruct options an OpenSim-model run takes (the model holds the rest).
 _OSIM_OPTIONS = (
     "command",
@@ -359,6 +366,7 @@ _OSIM_OPTIONS = (
     "osim",
     "ik_setup",
     "vertical",
+    "weighting",
     "out",
     "quiet",
     "progress",
@@ -376,7 +384,9 @@ def _osim_command(a: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
         raise InputError(
             None, "--" + given[0].replace("_", "-"), "is not used with --osim: the OpenSim model defines its own"
         )
-    osim_files(model=a.osim, trial=a.trial, out=a.out, setup=a.ik_setup, vertical=a.vertical)
+    osim_files(
+        model=a.osim, trial=a.trial, out=a.out, setup=a.ik_setup, vertical=a.vertical, weighting=a.weighting or "setup"
+    )
 
 
 def reconstruct_command(a: argparse.Namespace) -> None:
@@ -404,7 +414,7 @@ def reconstruct_command(a: argparse.Namespace) -> None:
         method=a.method,
         side=a.side,
         vertical=a.vertical,
-        weighting=a.weighting,
+        weighting=a.weighting or GOM_DEFAULT_WEIGHTING,
         max_iter=a.max_iter,
         chunk_frames=a.chunk_frames,
         gom_sc_centres=a.gom_sc_centres,

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import bonepose.cli
 from bonepose.calibration.hip_centre import DEFAULT_HIP_CENTRE, HipCentre
 from bonepose.exceptions import InputError
 from bonepose.lab.options import CGM1_OPTIONS, FLAGS, CalibrationOptions, OutputOptions, TrialInputs, TrialOptions
@@ -28,8 +29,12 @@ def _parser_defaults() -> dict:
 def test_the_command_lines_defaults_are_the_librarys():
     a = _parser_defaults()
     options, calibration = TrialOptions(), CalibrationOptions()
-    for name in ("model", "method", "side", "vertical", "weighting", "max_iter", "chunk_frames", "gom_sc_centres"):
+    for name in ("model", "method", "side", "vertical", "max_iter", "chunk_frames", "gom_sc_centres"):
         assert a[name] == getattr(options, name), name
+    # --weighting is left unset by the parser, so that each model takes its own default: bonepose's GOM the
+    # library's (trial_mean), an OpenSim model its setup's weights
+    assert a["weighting"] is None
+    assert TrialOptions(weighting=bonepose.cli.GOM_DEFAULT_WEIGHTING).weighting == options.weighting
     for name in ("progression", "events", "filter_hz", "fill_gaps"):
         assert a[name] == getattr(options, name), name
     assert a["feet"] == calibration.feet and a["functional_fallback"] == calibration.functional_fallback

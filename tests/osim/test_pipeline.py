@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from bonepose.io.mot import read_mot
 from bonepose.io.trc import read_trc, write_trc
@@ -81,3 +82,27 @@ def test_options_the_model_does_not_take(tmp_path: Path) -> None:
     assert r.returncode == 1 and "--ik-setup: is used only with --osim" in r.stderr
     r = run_cli("reconstruct", "--osim", str(tmp_path / "none.osim"), "--trial", walk, "--out", str(tmp_path / "o"))
     assert r.returncode == 1 and "none.osim" in r.stderr and "\n" not in r.stderr.strip()
+
+
+def test_gom_weights_on_the_model(tmp_path: Path) -> None:
+    """--weighting trial_mean: each body's markers weigh 1/e of the body's rigid-fit residual (the largest 1), in
+    place of the setup's; the setup's dropped markers stay dropped; other weightings are refused with --osim."""
+    from bonepose.osim.ik import residual_weights
+    from bonepose.osim.model import read_osim
+    from bonepose.osim.setup import read_ik_setup
+
+    walk = _short_walk(tmp_path)
+    r = run_cli("reconstruct", "--osim", str(MODEL), "--ik-setup", str(SETUP), "--trial", str(walk),
+                "--out", str(tmp_path / "gom"), "--weighting", "trial_mean")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "gom" / "summary.json").read_text())
+    w = s["marker_weights"]
+    assert s["weighting"] == "trial_mean" and max(w.values()) == 1.0 and min(w.values()) > 0
+    model, su = read_osim(MODEL), read_ik_setup(SETUP)
+    assert w == pytest.approx(residual_weights(model, read_trc(walk), su.tasks))
+    bodies = {model.markers[model.marker_names.index(n)].body for n in w}
+    per_body = {b: {w[n] for n in w if model.markers[model.marker_names.index(n)].body == b} for b in bodies}
+    assert all(len(v) == 1 for v in per_body.values()) and len({next(iter(v)) for v in per_body.values()}) > 2
+    r = run_cli("reconstruct", "--osim", str(MODEL), "--trial", str(walk), "--out", str(tmp_path / "o"),
+                "--weighting", "per_frame")  # fmt: skip
+    assert r.returncode == 1 and "--weighting: is per_frame; with --osim expected setup or trial_mean" in r.stderr

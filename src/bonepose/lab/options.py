@@ -157,7 +157,7 @@ class TrialOptions:
     method: str = "gom"
     side: str | None = None
     vertical: str | None = None
-    weighting: Weighting = "trial_mean"
+    weighting: Weighting = GomOptions().weighting
     max_iter: int = 50
     xtol: float = 1e-12
     chunk_frames: int = 5000

@@ -32,10 +32,12 @@ from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
 from bonepose.io.trial import MarkerTrial
+from bonepose.methods.gom.options import RESIDUAL_FLOOR_M2
 from bonepose.osim import native
 from bonepose.osim.flat import COST_NOISE, flatten
 from bonepose.osim.kinematics import marker_jacobian, marker_positions
 from bonepose.osim.model import OsimModel
+from bonepose.so3 import rigid_fit
 
 __all__ = [
     "COMPILE_SECONDS",
@@ -45,6 +47,7 @@ __all__ = [
     "frames_in_range",
     "kernel_cached",
     "numba_available",
+    "residual_weights",
     "solve_ik",
 ]
 
@@ -375,6 +378,34 @@ def kernel_cached() -> bool:
         return True
     root = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(os.path.dirname(__file__), "__pycache__")
     return bool(glob.glob(os.path.join(root, "**", "kernel.track-*.nbi"), recursive=True))
+
+
+def residual_weights(model: OsimModel, trial: MarkerTrial, tasks: IKTasks) -> dict[str, float]:
+    """GOM's weights on an OpenSim model (Lu & O'Connor's W_i = I/e_i): each body's markers weighted by the inverse
+    of the body's rigid-fit residual (the sum of squared distances, m², of the model's marker positions on the body
+    fitted to the trial's by a least-squares rigid transform), its mean over the frames that see three or more of
+    them, floored at GOM's :data:`~bonepose.methods.gom.options.RESIDUAL_FLOOR_M2`, the largest 1; a body that no frame fits takes the
+    smallest weight of the others. A marker the tasks drop (weight 0) stays dropped. {marker: weight}."""
+    names = [m.name for m in model.markers if m.name in trial.labels]
+    names = [n for n in names if tasks.marker_weights.get(n, DEFAULT_MARKER_WEIGHT) > 0]
+    by_body: dict[str, list[int]] = {}
+    for k, n in enumerate(names):
+        by_body.setdefault(model.markers[model.marker_names.index(n)].body, []).append(k)
+    obs = trial.select(names)
+    e: dict[str, float] = {}
+    for body, idx in by_body.items():
+        if len(idx) < 3:
+            continue
+        local = np.stack([model.markers[model.marker_names.index(names[k])].location_m for k in idx])
+        R, _, res = rigid_fit(local, obs[:, idx])
+        res = res[np.isfinite(R).all(axis=(1, 2)) & np.isfinite(res)]
+        if len(res):
+            e[body] = float(res.mean())
+    if not e:
+        return {n: 1.0 for n in names}
+    inv = {b: 1.0 / max(v, RESIDUAL_FLOOR_M2) for b, v in e.items()}
+    low, top = min(inv.values()), max(inv.values())
+    return {n: inv.get(model.markers[model.marker_names.index(n)].body, low) / top for n in names}
 
 
 def frames_in_range(time_s: Array, time_range: tuple[float, float]) -> NDArray[np.intp]:

@@ -37,12 +37,21 @@ from bonepose.io.mot import FLAG_COLUMN, write_mot
 from bonepose.io.outset import OutputSet
 from bonepose.io.tables import write_csv
 from bonepose.io.trial import MarkerTrial
-from bonepose.osim.ik import DEFAULT_MARKER_WEIGHT, IKResult, IKTasks, frames_in_range, solve_ik
+from bonepose.osim.ik import DEFAULT_MARKER_WEIGHT, IKResult, IKTasks, frames_in_range, residual_weights, solve_ik
 from bonepose.osim.kinematics import forward, marker_positions
 from bonepose.osim.model import OsimModel, read_osim
 from bonepose.osim.setup import IKSetup, read_ik_setup
 
-__all__ = ["FIT_LIMIT_M", "OSIM_OUTPUTS", "TILT_LIMIT_DEG", "OsimRun", "osim_files", "run_osim"]
+__all__ = [
+    "FIT_LIMIT_M",
+    "OSIM_OUTPUTS",
+    "OSIM_WEIGHTINGS",
+    "TILT_LIMIT_DEG",
+    "OsimRun",
+    "osim_files",
+    "run_osim",
+    "write_osim",
+]
 
 log = logging.getLogger(__name__)
 
@@ -76,10 +85,23 @@ def _root_tilt_deg(model: OsimModel, q: NDArray[np.float64]) -> NDArray[np.float
     return np.degrees(np.arccos(np.clip(body_up @ up, -1.0, 1.0)))
 
 
+#: The marker weightings of an OpenSim-model run: the setup's (OpenSim's own answer), or GOM's W_i = I/e_i from each
+#: body's rigid-fit residual (:func:`~bonepose.osim.ik.residual_weights`).
+OSIM_WEIGHTINGS = ("setup", "trial_mean")
+
+
 def run_osim(
-    *, model: Path, trial: Path, setup: Path | None = None, vertical: str | None = None, max_iter: int = 200
+    *,
+    model: Path,
+    trial: Path,
+    setup: Path | None = None,
+    vertical: str | None = None,
+    max_iter: int = 200,
+    weighting: str = "setup",
 ) -> OsimRun:
-    """Read and solve (see the module), in memory."""
+    """Read and solve (see the module), in memory; ``weighting`` one of :data:`OSIM_WEIGHTINGS`."""
+    if weighting not in OSIM_WEIGHTINGS:
+        raise InputError(None, "--weighting", f"is {weighting}; with --osim expected {' or '.join(OSIM_WEIGHTINGS)}")
     started = time.perf_counter()
     m = read_osim(model)
     su = None if setup is None else read_ik_setup(setup)
@@ -104,6 +126,9 @@ def run_osim(
             ", ".join(named_lacking),
         )
     idx = frames_in_range(tr.time_s, su.time_range) if su is not None and su.time_range else None
+    if weighting == "trial_mean":
+        sub = tr if idx is None else MarkerTrial(tr.labels, tr.positions[idx], tr.rate_hz, tr.time_s[idx], tr.source)
+        tasks = IKTasks(marker_weights=residual_weights(m, sub, tasks), coordinates=tasks.coordinates)
     res = solve_ik(m, tr, tasks, frames=idx, max_iter=max_iter)
     fit = float(np.nanmedian(res.marker_rms_m)) if np.isfinite(res.marker_rms_m).any() else math.inf
     if not fit <= FIT_LIMIT_M:
@@ -143,6 +168,8 @@ def run_osim(
         "markers_lacking_in_trial": named_lacking,
         "model_markers_not_in_trial": [n for n in lacking if n not in named_lacking],
         "coordinate_tasks": {k: [w, v] for k, (w, v) in tasks.coordinates.items()},
+        "weighting": weighting,
+        "marker_weights": {n: tasks.marker_weights.get(n, DEFAULT_MARKER_WEIGHT) for n in res.markers},
         "frames_converged": int(res.converged.sum()),
         "frames_not_converged": int((~res.converged).sum()),
         "frames_marker_missing": int(missing.sum()),
@@ -209,6 +236,7 @@ def osim_files(
     out: Path | str,
     setup: Path | None = None,
     vertical: str | None = None,
+    weighting: str = "setup",
     family: tuple[str, ...] = OSIM_OUTPUTS,
 ) -> OsimRun:
     """Check the files, solve (:func:`run_osim`), write :data:`OSIM_OUTPUTS` into ``out`` as one set (removing an
@@ -218,7 +246,7 @@ def osim_files(
     setup = None if setup is None else check_input_file(Path(setup), "IK setup", MAX_TEXT_BYTES)
     outputs = OutputSet(out, OSIM_OUTPUTS, family=family)
     outputs.check([model, trial, setup])
-    run = run_osim(model=model, trial=trial, setup=setup, vertical=vertical)
+    run = run_osim(model=model, trial=trial, setup=setup, vertical=vertical, weighting=weighting)
     with outputs as stage:
         write_osim(run, stage)
         outputs.commit()
