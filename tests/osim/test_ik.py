@@ -51,7 +51,9 @@ def test_noise_free_markers_give_the_coordinates_back() -> None:
     q[:, model.coordinate_names.index("pelvis_ty")] += 0.9
     res = solve_ik(model, _trial_from(model, q))
     assert res.converged.all()
-    assert np.abs(res.q - q).max() < 1e-9
+    assert np.array_equal(res.undetermined.any(axis=0), ~moves & np.array([not c.locked for c in model.coordinates]))
+    assert np.isnan(res.q[:, ~moves & ~np.array([c.locked for c in model.coordinates])]).all()  # the toes: no marker
+    assert np.abs(res.q - q)[:, moves].max() < 1e-9
     assert res.marker_rms_m.max() < 1e-10
 
 

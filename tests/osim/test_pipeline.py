@@ -106,3 +106,25 @@ def test_gom_weights_on_the_model(tmp_path: Path) -> None:
     r = run_cli("reconstruct", "--osim", str(MODEL), "--trial", str(walk), "--out", str(tmp_path / "o"),
                 "--weighting", "per_frame")  # fmt: skip
     assert r.returncode == 1 and "--weighting: is per_frame; with --osim expected setup or trial_mean" in r.stderr
+
+
+def test_a_coordinate_no_marker_moves_is_left_empty_and_flagged(tmp_path: Path) -> None:
+    """The right foot's markers off in three frames: its ankle is empty there (not the frame before's angle passed
+    off as a solution) and the frames flagged; the toes, which no marker moves at all, are said once."""
+    foot = ["R.Heel", "R.Midfoot.Sup", "R.Midfoot.Lat", "R.Toe.Lat", "R.Toe.Med", "R.Toe.Tip"]
+
+    def drop(labels, x):
+        for name in foot:
+            x[3:6, labels.index(name)] = np.nan
+        return labels, x
+
+    r = run_cli("reconstruct", "--osim", str(MODEL), "--trial", str(_short_walk(tmp_path, edit=drop)),
+                "--out", str(tmp_path / "out"))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "in 3 of 12 frames no marker moves a coordinate (ankle_angle_r" in r.stderr
+    assert "no marker of the trial moves mtp_angle_r, mtp_angle_l" in r.stderr
+    t, cols = read_mot(tmp_path / "out" / "ik.mot")
+    assert np.isnan(cols["ankle_angle_r"][3:6]).all() and np.isfinite(cols["ankle_angle_r"][[0, 1, 2, 6]]).all()
+    assert cols["bonepose_flagged"][3:6].all() and np.isfinite(cols["knee_angle_r"]).all()
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["frames_undetermined"] == 3 and s["coordinates_no_marker_moves"] == ["mtp_angle_r", "mtp_angle_l"]

@@ -35,7 +35,7 @@ from bonepose.io.trial import MarkerTrial
 from bonepose.methods.gom.options import RESIDUAL_FLOOR_M2
 from bonepose.osim import native
 from bonepose.osim.flat import COST_NOISE, flatten
-from bonepose.osim.kinematics import marker_jacobian, marker_positions
+from bonepose.osim.kinematics import marker_jacobian, marker_positions, markers_below
 from bonepose.osim.model import OsimModel
 from bonepose.so3 import rigid_fit
 
@@ -81,8 +81,9 @@ class IKTasks:
 class IKResult:
     """Per frame: ``q`` (N, n_coordinates) in the model's units (rad, m), ``cost`` OpenSim's F, ``marker_sq_m2`` the
     weighted squared marker error Σ wᵢ |xᵢ − x̂ᵢ|², ``marker_rms_m`` / ``marker_max_m`` over the markers used,
-    ``markers_used``, ``iterations``, ``converged``, and ``at_bound`` (N, n_coordinates) clamped coordinates held at a
-    bound."""
+    ``markers_used``, ``iterations``, ``converged``, ``at_bound`` (N, n_coordinates) clamped coordinates held at a
+    bound, and ``undetermined`` (N, n_coordinates) coordinates no observed marker moves in the frame (NaN in ``q``:
+    never the start's value passed off as a solution)."""
 
     coordinate_names: list[str]
     markers: list[str]
@@ -96,6 +97,7 @@ class IKResult:
     iterations: NDArray[np.int64]
     converged: NDArray[np.bool_]
     at_bound: NDArray[np.bool_]
+    undetermined: NDArray[np.bool_]
 
 
 @dataclass(frozen=True)
@@ -301,6 +303,8 @@ def solve_ik(
     wsum = np.maximum((prob.w * seen).sum(axis=1), 1e-300)
     at_bound = np.zeros(q.shape, dtype=bool)
     at_bound[:, prob.free] = (x <= prob.lo) | (x >= prob.hi)
+    undetermined = _undetermined(prob, seen)
+    q = np.where(undetermined, np.nan, q)
     with np.errstate(invalid="ignore"):
         rms = np.sqrt(np.nanmean(dist**2, axis=1))
         worst = np.nanmax(np.where(seen, dist, -np.inf), axis=1)
@@ -317,7 +321,29 @@ def solve_ik(
         iterations=iters,
         converged=conv,
         at_bound=at_bound,
+        undetermined=undetermined,
     )
+
+
+def _undetermined(prob: _Problem, seen: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """(N, nq): the free coordinates that no observed marker of the frame moves (no marker below their joint) and no
+    coordinate task holds, and the couplers' dependents of such coordinates; their values would be the start's."""
+    model = prob.model
+    below = markers_below(model)
+    out = np.zeros((seen.shape[0], len(model.coordinates)), dtype=bool)
+    tasked = set(prob.task_idx.tolist())
+    free = set(prob.free.tolist())
+    for j in model.joints:
+        ks = {a.coordinate for a in j.axes if a.coordinate is not None} & free - tasked
+        if not ks:
+            continue
+        idx = below[j.name]
+        none = ~seen[:, idx].any(axis=1) if idx else np.ones(seen.shape[0], dtype=bool)
+        for k in ks:
+            out[:, k] |= none
+    for c in model.couplers:
+        out[:, c.dependent] |= out[:, c.independent]
+    return out
 
 
 def _track(

@@ -15,7 +15,15 @@ from numpy.typing import NDArray
 
 from bonepose.osim.model import GROUND, Axis, Joint, OsimModel
 
-__all__ = ["BodyPoses", "axis_rotation", "forward", "marker_jacobian", "marker_positions", "mobilizer"]
+__all__ = [
+    "BodyPoses",
+    "axis_rotation",
+    "forward",
+    "marker_jacobian",
+    "marker_positions",
+    "markers_below",
+    "mobilizer",
+]
 
 Array = NDArray[np.float64]
 
@@ -110,7 +118,7 @@ def marker_jacobian(model: OsimModel, q: Array) -> tuple[Array, Array]:
     x = marker_positions(model, q, poses)
     n, nm = x.shape[:2]
     J = np.zeros((n, nm, 3, len(model.coordinates)))
-    below = _markers_below(model)
+    below = markers_below(model)
     for j, st in zip(model.joints, states, strict=True):
         idx = below[j.name]
         if not idx:
@@ -128,7 +136,7 @@ def marker_jacobian(model: OsimModel, q: Array) -> tuple[Array, Array]:
     return x, J
 
 
-def _markers_below(model: OsimModel) -> dict[str, list[int]]:
+def markers_below(model: OsimModel) -> dict[str, list[int]]:
     """Each joint's markers: those on its child body and on every body below it."""
     children: dict[str, list[str]] = {}
     for j in model.joints:

@@ -7,7 +7,8 @@ inverse kinematics to its optimum (:func:`~bonepose.osim.ik.solve_ik`). :func:`o
 
 - ``ik.mot``: the model's coordinates over time, as OpenSim's IK tool writes them (rotational coordinates in
   degrees, translational and coupled ones in the model's units, m or rad), and ``bonepose_flagged`` (1 where a frame
-  is to be doubted: not converged, a used marker missing, or a clamped coordinate held at its bound);
+  is to be doubted: not converged, a used marker missing, a clamped coordinate held at its bound, or a coordinate
+  that no marker of the frame moves, which is left empty: NaN);
 - ``marker_errors.csv``: per frame, the markers used, the marker error's RMS and largest (m), OpenSim's objective,
   and the flags;
 - ``summary.json``: the model, the setup, the frames, convergence, the flags' counts, each marker's RMS error (mm),
@@ -147,8 +148,13 @@ def run_osim(
             "median): a trial in other axes than the model (OpenSim's models are Y up; for a Z-up C3D, --vertical Z)",
         )
     missing = res.markers_used < len(res.markers)
-    bound = res.at_bound.any(axis=1)
-    flagged = ~res.converged | missing | bound
+    # a coordinate at its bound, or that no marker moves, in every frame is the model's or the marker set's matter:
+    # said once (summary.json, a warning), not as a flag on every frame
+    always_bound: NDArray[np.bool_] = np.asarray(res.at_bound.all(axis=0) & (len(res.q) > 0))
+    never_moved: NDArray[np.bool_] = np.asarray(res.undetermined.all(axis=0) & (len(res.q) > 0))
+    bound = res.at_bound[:, ~always_bound].any(axis=1)
+    undetermined = res.undetermined[:, ~never_moved].any(axis=1)
+    flagged = ~res.converged | missing | bound | undetermined
     per_marker = _marker_rms_mm(m, tr, res, idx)
     summary = {
         "model": str(model),
@@ -174,8 +180,18 @@ def run_osim(
         "frames_not_converged": int((~res.converged).sum()),
         "frames_marker_missing": int(missing.sum()),
         "frames_at_bound": int(bound.sum()),
+        "coordinates_at_bound_throughout": [n for k, n in enumerate(m.coordinate_names) if always_bound[k]],
+        "coordinates_no_marker_moves": [n for k, n in enumerate(m.coordinate_names) if never_moved[k]],
+        "frames_undetermined": int(undetermined.sum()),
+        "frames_undetermined_per_coordinate": {
+            n: int(res.undetermined[:, k].sum())
+            for k, n in enumerate(m.coordinate_names)
+            if res.undetermined[:, k].any()
+        },
         "frames_at_bound_per_coordinate": {
-            n: int(res.at_bound[:, k].sum()) for k, n in enumerate(m.coordinate_names) if res.at_bound[:, k].any()
+            n: int(res.at_bound[:, k].sum())
+            for k, n in enumerate(m.coordinate_names)
+            if res.at_bound[:, k].any() and not always_bound[k]
         },
         "frames_flagged": int(flagged.sum()),
         "iterations_max": int(res.iterations.max(initial=0)),
@@ -259,6 +275,23 @@ def osim_files(
             s["frames_at_bound"],
             n,
             ", ".join(s["frames_at_bound_per_coordinate"]),
+        )
+    if s["coordinates_no_marker_moves"]:
+        log.warning(
+            "warning: no marker of the trial moves %s: empty in ik.mot throughout",
+            ", ".join(s["coordinates_no_marker_moves"]),
+        )
+    if s["coordinates_at_bound_throughout"]:
+        log.warning(
+            "warning: %s held at a bound of its range in every frame (the model's clamped range)",
+            ", ".join(s["coordinates_at_bound_throughout"]),
+        )
+    if s["frames_undetermined"]:
+        log.warning(
+            "warning: in %d of %d frames no marker moves a coordinate (%s): empty in ik.mot, flagged",
+            s["frames_undetermined"],
+            n,
+            ", ".join(s["frames_undetermined_per_coordinate"]),
         )
     if s["frames_marker_missing"]:
         log.warning(
