@@ -14,7 +14,7 @@ export UV_PROJECT_ENVIRONMENT := $(VENV)
 # text files and subprocess output are UTF-8 whatever the machine's locale (CI may have none)
 export PYTHONUTF8 := 1
 
-.PHONY: env browser-env slurm-env reproduce cohort conformance docs lint test test-fast coverage bench bench-cohort view view-web gallery baselines clean lock
+.PHONY: env browser-env slurm-env reproduce cohort conformance osim-study docs lint test test-fast coverage bench bench-cohort view view-web gallery baselines clean lock
 
 $(UV):
 	$(PYTHON) -m venv $(TOOLS)
@@ -48,6 +48,11 @@ cohort: env
 ## site's conformance table (docs/gallery/conformance_summary.csv).
 conformance: env
 	$(VENV)/bin/python -m bonepose._workflow.conformance --out results/conformance --docs docs/gallery/conformance_summary.csv
+
+## bonepose's own model against OpenSim IK on each corpus subject's own OpenSim model (config/osim_study.yaml): results/osim_study/,
+## and the site's table (docs/gallery/osim_study.csv); skipped with a message where the corpus is absent.
+osim-study: env
+	$(VENV)/bin/python -m bonepose._workflow.osim_study --out results/osim_study --docs docs/gallery/osim_study.csv
 
 ## The documentation site (docs/mkdocs.yml), offline and --strict: results/site/. The tests build it too (tests/system/test_docs.py).
 docs: env

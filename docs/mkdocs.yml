@@ -32,6 +32,7 @@ nav:
   - Your own trials (CLI, marker maps): cli.md
   - Real data (OpenSim, Plug-in Gait): realdata.md
   - Conformance (Plug-in Gait on other labs' files): conformance.md
+  - OpenSim models: opensim.md
   - Outputs: outputs.md
   - Recordings and the viewer: recordings.md
   - The cohort workflow: cohort.md

@@ -386,6 +386,37 @@ def conformance_table(tables: Path) -> str:
     return "\n".join(lines)
 
 
+#: The OpenSim-models study's rows over the corpus (``make osim-study`` writes them; the corpus is never in the repository).
+OSIM_STUDY = ROOT / "docs" / "gallery" / "osim_study.csv"
+#: The rules in the order the page lists them.
+_OSIM_RULES = ("bell", "harrington", "hara", "functional", "harrington+gom_sc", "harrington+sara", "given", "given+sara")
+
+
+def osim_study_table(tables: Path) -> str:
+    """Per hip-centre rule, over the corpus's subjects, trials and sides: bonepose's model against OpenSim IK on each
+    subject's own model (mean, and the range over subjects' trials and sides)."""
+    if not OSIM_STUDY.is_file():
+        return "*`make osim-study` writes this table where the corpus is on the machine.*"
+    df = pd.read_csv(OSIM_STUDY)
+    lines = [
+        "| hip centre, knee axis | runs | knee flexion offset ° | knee flexion r | hip adduction offset ° | "
+        "hip adduction r | hip centre from the model's, cm |",
+        "|---|---|---|---|---|---|---|",
+    ]
+
+    def cell(v: pd.Series, fmt: str) -> str:
+        return f"{v.mean():{fmt}} ({v.min():{fmt}} to {v.max():{fmt}})"
+
+    for rule in [r for r in _OSIM_RULES if r in set(df.hip_centre)]:
+        d = df[df.hip_centre == rule]
+        lines.append(
+            f"| {rule} | {len(d)} | {cell(d.knee_flexion_offset_deg, '+.1f')} | {cell(d.knee_flexion_r, '.3f')} | "
+            f"{cell(d.hip_adduction_offset_deg, '+.1f')} | {cell(d.hip_adduction_r, '.3f')} | "
+            f"{cell(d.hjc_distance_cm, '.1f')} |"
+        )
+    return "\n".join(lines)
+
+
 TABLES: dict[str, Callable[[Path], str]] = {
     "angle_errors": angle_errors_table,
     "distances": distances_table,
@@ -396,6 +427,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "cgm1_study": cgm1_study_table,
     "fidelity": fidelity_table,
     "conformance": conformance_table,
+    "osim_study": osim_study_table,
 }
 
 

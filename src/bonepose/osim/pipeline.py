@@ -49,6 +49,7 @@ __all__ = [
     "OSIM_WEIGHTINGS",
     "TILT_LIMIT_DEG",
     "OsimRun",
+    "ik_columns",
     "osim_files",
     "run_osim",
     "write_osim",
@@ -219,12 +220,18 @@ def _marker_rms_mm(m: OsimModel, tr: MarkerTrial, res: IKResult, idx: NDArray[np
     return out
 
 
+def ik_columns(model: OsimModel, q: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
+    """The coordinates (N, n) as OpenSim's IK tool writes them: rotational ones in degrees, the others (translational,
+    coupled) in the model's units."""
+    return {
+        c.name: np.degrees(q[:, k]) if c.motion == "rotational" else q[:, k] for k, c in enumerate(model.coordinates)
+    }
+
+
 def write_osim(run: OsimRun, stage: Path) -> None:
     """Write :data:`OSIM_OUTPUTS` of ``run`` into ``stage``."""
     m, res = run.model, run.result
-    cols: dict[str, NDArray[np.float64]] = {}
-    for k, c in enumerate(m.coordinates):
-        cols[c.name] = np.degrees(res.q[:, k]) if c.motion == "rotational" else res.q[:, k]
+    cols = ik_columns(m, res.q)
     cols[FLAG_COLUMN] = run.flagged.astype(np.float64)
     write_mot(stage / "ik.mot", res.time_s, cols, name="Coordinates")
     first = int(np.searchsorted(run.trial.time_s, res.time_s[0])) if len(res.time_s) else 0

@@ -14,15 +14,22 @@ run is one row per side of :data:`~bonepose.studies.realdata.HIP_RULE_COLUMNS`
 from __future__ import annotations
 
 import logging
+import tempfile
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from bonepose.calibration.hip_centre import HipCentre
+from bonepose.io.mot import write_mot
+from bonepose.io.tables import write_csv
 from bonepose.lab.options import CalibrationOptions, TrialInputs, TrialOptions
 from bonepose.lab.run import TrialRun, run_trial
+from bonepose.osim.kinematics import forward
+from bonepose.osim.model import OsimModel
+from bonepose.osim.pipeline import OsimRun, ik_columns, run_osim
 from bonepose.studies.realdata import (
     hip_rule_rows,
     opensim_comparison,
@@ -31,7 +38,15 @@ from bonepose.studies.realdata import (
     pig_hip_centres,
 )
 
-__all__ = ["opensim_hip_rules", "pig_hip_rules", "given_until_still", "REGRESSION_RULES"]
+__all__ = [
+    "opensim_hip_rules",
+    "osim_hip_rules",
+    "osim_reference_files",
+    "knee_flexion_sign",
+    "pig_hip_rules",
+    "given_until_still",
+    "REGRESSION_RULES",
+]
 
 log = logging.getLogger(__name__)
 
@@ -161,3 +176,56 @@ def pig_hip_rules(
         ("Plug-in Gait (RFEP, LFEP)", "Plug-in Gait's own hip centres (RFEP, LFEP)"),
         ("epicondyles",),
     )
+
+
+def knee_flexion_sign(model: OsimModel) -> float:
+    """The sign of knee flexion in an OpenSim model's ``knee_angle_r``: its range lies mostly on flexion's side (up to
+    120° on Rajagopal's walker knee; down to -120° on Gait2354/2392's)."""
+    c = model.coordinates[model.coordinate_names.index("knee_angle_r")]
+    return 1.0 if abs(c.range[1]) >= abs(c.range[0]) else -1.0
+
+
+def osim_reference_files(run: OsimRun, folder: Path) -> tuple[Path, Path]:
+    """An OpenSim-model run's IK as the files the comparisons read: ``ik.mot`` (degrees for rotations) and the body
+    poses' CSV (``time``, ``femur_r_px`` ... the femurs' and tibias' origins in ground, m)."""
+    mot = folder / "ik.mot"
+    write_mot(mot, run.result.time_s, ik_columns(run.model, run.result.q), name="Coordinates")
+    poses = forward(run.model, np.nan_to_num(run.result.q))
+    cols: dict[str, NDArray] = {"time": run.result.time_s}
+    for body in ("femur_r", "femur_l", "tibia_r", "tibia_l"):
+        for k, axis in enumerate("xyz"):
+            cols[f"{body}_p{axis}"] = poses.p[body][:, k]
+    csv = folder / "body_poses.csv"
+    write_csv(csv, cols)
+    return mot, csv
+
+
+def osim_hip_rules(
+    *,
+    static: Path | str,
+    trial: Path | str,
+    markers: Path | str,
+    osim: Path | str,
+    setup: Path | str | None = None,
+    options: TrialOptions = TrialOptions(),
+) -> list[dict]:
+    """A subject's rows on its own OpenSim model: each hip-centre rule of bonepose's model against OpenSim's IK on the
+    scaled model (solved by :mod:`bonepose.osim`, with ``setup``'s tasks and time range) and the model's hip
+    centres, with the anatomical knee axes and SARA's."""
+    run = run_osim(model=Path(osim), trial=Path(trial), setup=None if setup is None else Path(setup))
+    sign = knee_flexion_sign(run.model)
+    with tempfile.TemporaryDirectory() as tmp:
+        mot, csv = osim_reference_files(run, Path(tmp))
+
+        def compare(r: TrialRun) -> dict[str, list]:
+            return opensim_comparison(r.model, r.reconstruction.poses, r.time_s, mot, csv, sign)[0]
+
+        return _rules(
+            f"osim_ik:{run.model.name}",
+            TrialInputs(static=Path(static), trial=Path(trial), markers=markers),
+            options,
+            compare,
+            lambda r: opensim_hip_centres(r.model, r.reconstruction.poses, r.time_s, csv),
+            ("the subject's scaled OpenSim model", "the scaled model's hip centres"),
+            ("epicondyles", "sara"),
+        )

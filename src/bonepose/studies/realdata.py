@@ -124,14 +124,17 @@ def match_times(ours_t: NDArray, ref_t: NDArray, tol: float = 1e-4) -> tuple[NDA
     return j[ok], np.flatnonzero(ok)
 
 
-def opensim_reference(mot_time: NDArray, mot: dict[str, NDArray], side: str) -> dict[tuple[str, str], NDArray]:
-    """{(joint, component): (N,) deg} in bonepose's signs, from an OpenSim IK .mot."""
+def opensim_reference(
+    mot_time: NDArray, mot: dict[str, NDArray], side: str, knee_sign: float = -1.0
+) -> dict[tuple[str, str], NDArray]:
+    """{(joint, component): (N,) deg} in bonepose's signs, from an OpenSim IK .mot. ``knee_sign``: the sign of knee
+    flexion in the model's ``knee_angle`` (-1 on Gait2354/2392, +1 on Rajagopal's walker knee)."""
     s = "r" if side == "right" else "l"
     return {
         ("hip", "flexion"): mot[f"hip_flexion_{s}"],
         ("hip", "adduction"): mot[f"hip_adduction_{s}"],
         ("hip", "rotation"): mot[f"hip_rotation_{s}"],
-        ("knee", "flexion"): -mot[f"knee_angle_{s}"],
+        ("knee", "flexion"): knee_sign * mot[f"knee_angle_{s}"],
     }
 
 
@@ -164,7 +167,12 @@ def _joint_of(model: Model, kind: str, side: str) -> str:
 
 
 def opensim_comparison(
-    model: Model, poses: Poses, time_s: NDArray, ik_mot: str | Path, body_poses_csv: str | Path
+    model: Model,
+    poses: Poses,
+    time_s: NDArray,
+    ik_mot: str | Path,
+    body_poses_csv: str | Path,
+    knee_sign: float = -1.0,
 ) -> tuple[dict[str, list], dict]:
     """A bilateral reconstruction against OpenSim IK: the table (:data:`COLUMNS`) and the overlay curves.
 
@@ -181,7 +189,7 @@ def opensim_comparison(
     rows: list[dict] = []
     curves: dict = {}
     for side in ("right", "left"):
-        ref = opensim_reference(t_ref, mot, side)
+        ref = opensim_reference(t_ref, mot, side, knee_sign)
         agree, curves[side] = {}, {}
         for (j, c), r in ref.items():
             ours = ang[_joint_of(model, j, side)][:, COMPONENTS.index(c)]

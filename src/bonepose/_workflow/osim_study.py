@@ -1,0 +1,76 @@
+"""``make osim-study``: bonepose's own model against OpenSim IK on each corpus subject's own model
+(``config/osim_study.yaml``).
+
+For every subject and trial, :func:`bonepose.studies.hip_rules.osim_hip_rules`: each hip-centre rule (Bell,
+Harrington, Hara, SCoRE where the walk determines it, the scaled model's own centres, gom_sc from Harrington's)
+with the anatomical and SARA's knee axes, against OpenSim's IK on the subject's scaled model, solved to its optimum
+by :mod:`bonepose.osim`. One row per rule and side goes into ``results/osim_study/hip_rules.csv`` (the columns of
+:data:`bonepose.studies.realdata.HIP_RULE_COLUMNS`, with the subject and trial), which ``--docs`` also writes for the
+documentation site. Without the corpus (it is never in the repository), the run is skipped with a message, exit 0.
+
+Usage: python -m bonepose._workflow.osim_study [--config FILE] [--corpus DIR] [--out DIR] [--docs FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from bonepose.exceptions import InputError
+from bonepose.io.tables import write_csv
+from bonepose.studies.hip_rules import osim_hip_rules
+from bonepose.studies.realdata import HIP_RULE_COLUMNS
+
+ROOT = Path(__file__).resolve().parents[3]
+COLUMNS = ("subject", "trial", *HIP_RULE_COLUMNS)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--config", type=Path, default=ROOT / "config" / "osim_study.yaml")
+    ap.add_argument("--corpus", type=Path, help="the corpus folder (default: the config's, from the repository)")
+    ap.add_argument("--out", type=Path, default=Path("results/osim_study"))
+    ap.add_argument("--docs", type=Path, help="also write the table here (the site's OpenSim-models page)")
+    a = ap.parse_args(argv)
+    config = yaml.safe_load(a.config.read_text(encoding="utf-8"))
+    corpus = a.corpus or (ROOT / config["corpus"]).resolve()
+    if not corpus.is_dir():
+        print(f"osim-study: skipped: the corpus ({corpus}) is not on this machine")
+        return 0
+    rows: dict[str, list] = {c: [] for c in COLUMNS}
+    for subject in config["subjects"]:
+        for t in subject["trials"]:
+            started = time.perf_counter()
+            try:
+                got = osim_hip_rules(
+                    static=corpus / subject["static"],
+                    trial=corpus / t["trial"],
+                    markers=subject["markers"],
+                    osim=corpus / subject["osim"],
+                    setup=corpus / t["setup"],
+                )
+            except InputError as e:
+                print(f"bonepose: error: {e}", file=sys.stderr)
+                return 1
+            for r in got:
+                for c in COLUMNS:
+                    rows[c].append(
+                        subject["name"] if c == "subject" else Path(t["trial"]).stem if c == "trial" else r[c]
+                    )
+            print(
+                f"{subject['name']} {Path(t['trial']).stem}: {len(got)} rows in {time.perf_counter() - started:.1f} s"
+            )
+    a.out.mkdir(parents=True, exist_ok=True)
+    write_csv(a.out / "hip_rules.csv", rows)
+    if a.docs is not None:
+        write_csv(a.docs, rows)
+    print(f"osim-study: {len(rows['subject'])} rows in {a.out / 'hip_rules.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
