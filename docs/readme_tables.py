@@ -389,7 +389,16 @@ def conformance_table(tables: Path) -> str:
 #: The OpenSim-models study's rows over the corpus (``make osim-study`` writes them; the corpus is never in the repository).
 OSIM_STUDY = ROOT / "docs" / "gallery" / "osim_study.csv"
 #: The rules in the order the page lists them.
-_OSIM_RULES = ("bell", "harrington", "hara", "functional", "harrington+gom_sc", "harrington+sara", "given", "given+sara")
+_OSIM_RULES = (
+    "bell",
+    "harrington",
+    "hara",
+    "functional",
+    "harrington+gom_sc",
+    "harrington+sara",
+    "given",
+    "given+sara",
+)
 
 
 def osim_study_table(tables: Path) -> str:
