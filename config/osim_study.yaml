@@ -18,3 +18,6 @@ subjects:
               {trial: opensim_schreiber2019/2014014/dynamic/2014014_C5_04.trc, setup: opensim_schreiber2019/2014014/ik/C5_04/C5_04_ikSetup.xml}]}
   - {name: "subject01 (Gait2392)", markers: opensim_gait2354, static: opensim_gait2392_subject01/subject01_static.trc, osim: opensim_gait2392_subject01/subject01_simbody.osim,
      trials: [{trial: opensim_gait2392_subject01/subject01_walk1.trc, setup: opensim_gait2392_subject01/subject01_Setup_IK.xml}]}
+# How GOM's weighting changes OpenSim IK's answer under the paper's simulated artefact: on one subject's walk
+# (its IK as the truth), `trials` artefact draws from `seed`, each solved with the setup's weights and with GOM's.
+weighting: {subject: "2014001", trial: 0, trials: 20, seed: 1999}

@@ -426,6 +426,32 @@ def osim_study_table(tables: Path) -> str:
     return "\n".join(lines)
 
 
+#: GOM's weighting on OpenSim IK under the simulated artefact (``make osim-study`` writes it).
+OSIM_WEIGHTING = ROOT / "docs" / "gallery" / "osim_weighting.csv"
+
+
+def osim_weighting_table(tables: Path) -> str:
+    """Per coordinate of the lower body: OpenSim IK's RMS error against the truth with the setup's weights and with
+    GOM's, and in how many trials GOM's was smaller."""
+    if not OSIM_WEIGHTING.is_file():
+        return "*`make osim-study` writes this table where the corpus is on the machine.*"
+    df = pd.read_csv(OSIM_WEIGHTING)
+    lines = [
+        "| coordinate | setup's weights | GOM's weights | trials GOM's smaller |",
+        "|---|---|---|---|",
+    ]
+    for name in dict.fromkeys(df.coordinate):
+        if not any(k in name for k in ("pelvis", "hip", "knee", "ankle")):
+            continue
+        d = df[df.coordinate == name].set_index("weighting")
+        s, g = d.loc["setup"], d.loc["trial_mean"]
+        lines.append(
+            f"| {name} | {s.rms_error_mean:.2f} ± {s.rms_error_sd:.2f} {s.unit} | "
+            f"{g.rms_error_mean:.2f} ± {g.rms_error_sd:.2f} {g.unit} | {g.trials_gom_smaller} of {g.trials} |"
+        )
+    return "\n".join(lines)
+
+
 TABLES: dict[str, Callable[[Path], str]] = {
     "angle_errors": angle_errors_table,
     "distances": distances_table,
@@ -437,6 +463,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "fidelity": fidelity_table,
     "conformance": conformance_table,
     "osim_study": osim_study_table,
+    "osim_weighting": osim_weighting_table,
 }
 
 

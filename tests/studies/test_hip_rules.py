@@ -41,3 +41,18 @@ def test_the_study_over_the_corpus(tmp_path) -> None:
     assert main(["--out", str(tmp_path)]) == 0
     text = (tmp_path / "hip_rules.csv").read_text().splitlines()
     assert text[0].split(",")[: len(COLUMNS)] == list(COLUMNS) and len(text) == 1 + 9 * 16
+
+
+def test_gom_weighting_under_the_paper_artefact_on_the_shipped_model() -> None:
+    """Three artefact draws on subject01's model: a row per kept coordinate and weighting, errors finite and of the
+    artefact's size (under 5 deg), the same draws for both weightings (the counts bounded by the trials)."""
+    from bonepose.studies.osim_weighting import WEIGHTING_COLUMNS, weighting_rows
+
+    rows = weighting_rows(model=S01 / "subject01_simbody.osim", trial=WALK, setup=S01 / "subject01_Setup_IK.xml",
+                          trials=3, seed=7)  # fmt: skip
+    assert rows and all(set(WEIGHTING_COLUMNS) <= set(r) for r in rows)
+    knee = {r["weighting"]: r for r in rows if r["coordinate"] == "knee_angle_r"}
+    assert set(knee) == {"setup", "trial_mean"}
+    assert all(0 < r["rms_error_mean"] < 5 and 0 <= r["trials_gom_smaller"] <= 3 for r in knee.values())
+    assert rows == weighting_rows(model=S01 / "subject01_simbody.osim", trial=WALK,
+                                  setup=S01 / "subject01_Setup_IK.xml", trials=3, seed=7)  # fmt: skip

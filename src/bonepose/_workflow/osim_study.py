@@ -6,7 +6,9 @@ Harrington, Hara, SCoRE where the walk determines it, the scaled model's own cen
 with the anatomical and SARA's knee axes, against OpenSim's IK on the subject's scaled model, solved to its optimum
 by :mod:`bonepose.osim`. One row per rule and side goes into ``results/osim_study/hip_rules.csv`` (the columns of
 :data:`bonepose.studies.realdata.HIP_RULE_COLUMNS`, with the subject and trial), which ``--docs`` also writes for the
-documentation site. Without the corpus (it is never in the repository), the run is skipped with a message, exit 0.
+documentation site; and, on the config's ``weighting`` subject, how GOM's weighting changes OpenSim IK's answer
+under the paper's simulated artefact (:func:`bonepose.studies.osim_weighting.weighting_rows`, into
+``weighting.csv`` and, with ``--docs``, ``osim_weighting.csv`` beside the table). Without the corpus (it is never in the repository), the run is skipped with a message, exit 0.
 
 Usage: python -m bonepose._workflow.osim_study [--config FILE] [--corpus DIR] [--out DIR] [--docs FILE]
 """
@@ -23,6 +25,7 @@ import yaml
 from bonepose.exceptions import InputError
 from bonepose.io.tables import write_csv
 from bonepose.studies.hip_rules import osim_hip_rules
+from bonepose.studies.osim_weighting import WEIGHTING_COLUMNS, weighting_rows
 from bonepose.studies.realdata import HIP_RULE_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -69,6 +72,25 @@ def main(argv: list[str] | None = None) -> int:
     if a.docs is not None:
         write_csv(a.docs, rows)
     print(f"osim-study: {len(rows['subject'])} rows in {a.out / 'hip_rules.csv'}")
+    w = config.get("weighting")
+    if w:
+        subject = next(s for s in config["subjects"] if s["name"] == w["subject"])
+        t = subject["trials"][int(w["trial"])]
+        started = time.perf_counter()
+        got = weighting_rows(
+            model=corpus / subject["osim"],
+            trial=corpus / t["trial"],
+            setup=corpus / t["setup"],
+            trials=int(w["trials"]),
+            seed=int(w["seed"]),
+        )
+        table = {c: [r[c] for r in got] for c in WEIGHTING_COLUMNS}
+        write_csv(a.out / "weighting.csv", table)
+        if a.docs is not None:
+            write_csv(a.docs.with_name("osim_weighting.csv"), table)
+        print(
+            f"osim-study: GOM's weighting on {w['subject']}: {len(got)} rows in {time.perf_counter() - started:.1f} s"
+        )
     return 0
 
 
