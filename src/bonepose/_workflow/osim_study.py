@@ -28,6 +28,8 @@ from bonepose.studies.hip_rules import osim_hip_rules
 from bonepose.studies.osim_weighting import WEIGHTING_COLUMNS, weighting_rows
 from bonepose.studies.realdata import HIP_RULE_COLUMNS
 
+__all__ = ["COLUMNS", "main"]
+
 ROOT = Path(__file__).resolve().parents[3]
 COLUMNS = ("subject", "trial", *HIP_RULE_COLUMNS)
 
