@@ -174,3 +174,14 @@ def test_the_c_and_numba_kernels_give_the_same_bits_and_numpy_the_same_optimum()
         assert r.converged.all() and np.allclose(r.marker_rms_m, ref.marker_rms_m, rtol=0, atol=1e-12)
     if len(got) == 2:
         assert np.array_equal(got["c"].q, got["numba"].q)
+
+
+def test_warm_builds_the_kernels() -> None:
+    """``make env``'s step: every available kernel solves the warm-up model (from the caches here: a second)."""
+    from bonepose.osim import native
+    from bonepose.osim.ik import numba_available
+    from bonepose.osim.warm import main, warm
+
+    seconds = warm()
+    assert (seconds > 0) == (native.available() or numba_available())
+    assert main() == 0

@@ -56,3 +56,10 @@ def test_gom_weighting_under_the_paper_artefact_on_the_shipped_model() -> None:
     assert all(0 < r["rms_error_mean"] < 5 and 0 <= r["trials_gom_smaller"] <= 3 for r in knee.values())
     assert rows == weighting_rows(model=S01 / "subject01_simbody.osim", trial=WALK,
                                   setup=S01 / "subject01_Setup_IK.xml", trials=3, seed=7)  # fmt: skip
+
+
+def test_the_study_without_the_corpus_is_skipped_with_a_message(tmp_path, capsys) -> None:
+    from bonepose._workflow.osim_study import main
+
+    assert main(["--corpus", str(tmp_path / "absent"), "--out", str(tmp_path / "out")]) == 0
+    assert "osim-study: skipped: the corpus" in capsys.readouterr().out and not (tmp_path / "out").exists()
