@@ -93,6 +93,7 @@ lint: env
 ## with their line coverage of src/bonepose (a floor of 85%, pyproject's [tool.coverage]), then the slow group.
 test: env browser-env slurm-env lint
 	$(VENV)/bin/python -m pytest -m "not slow" -n 2 --cov=bonepose --cov-report=term
+	@$(VENV)/bin/coverage report --fail-under=85 > /dev/null || { echo "the fast tiers' line coverage is under its floor of 85%"; exit 1; }
 	$(VENV)/bin/python -m pytest -m slow
 
 ## The whole suite's coverage, the slow group's subprocesses included (about 8 minutes; `make test` floors the fast tiers').
