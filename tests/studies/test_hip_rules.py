@@ -63,3 +63,14 @@ def test_the_study_without_the_corpus_is_skipped_with_a_message(tmp_path, capsys
 
     assert main(["--corpus", str(tmp_path / "absent"), "--out", str(tmp_path / "out")]) == 0
     assert "osim-study: skipped: the corpus" in capsys.readouterr().out and not (tmp_path / "out").exists()
+
+
+def test_the_figure_draws_from_the_tables() -> None:
+    from bonepose.viz.studies import fig_osim_study
+
+    rules = {"hip_centre": ["bell", "given", "bell", "given"], "knee_flexion_offset_deg": [-3.0, -1.0, -4.0, 0.5],
+             "hjc_distance_cm": [3.0, 0.3, 2.5, 0.2]}  # fmt: skip
+    weighting = {"coordinate": ["knee_angle_r"] * 2, "weighting": ["setup", "trial_mean"], "rms_error_mean": [1.3, 1.0]}
+    fig = fig_osim_study(rules, weighting)
+    assert len(fig.axes) == 3
+    assert len(fig_osim_study(rules, None).axes) == 2

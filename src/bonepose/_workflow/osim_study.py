@@ -8,7 +8,8 @@ by :mod:`bonepose.osim`. One row per rule and side goes into ``results/osim_stud
 :data:`bonepose.studies.realdata.HIP_RULE_COLUMNS`, with the subject and trial), which ``--docs`` also writes for the
 documentation site; and, on the config's ``weighting`` subject, how GOM's weighting changes OpenSim IK's answer
 under the paper's simulated artefact (:func:`bonepose.studies.osim_weighting.weighting_rows`, into
-``weighting.csv`` and, with ``--docs``, ``osim_weighting.csv`` beside the table). Without the corpus (it is never in the repository), the run is skipped with a message, exit 0.
+``weighting.csv`` and, with ``--docs``, ``osim_weighting.csv`` beside the table, and the figure of both,
+``osim_study.png``). Without the corpus (it is never in the repository), the run is skipped with a message, exit 0.
 
 Usage: python -m bonepose._workflow.osim_study [--config FILE] [--corpus DIR] [--out DIR] [--docs FILE]
 """
@@ -93,6 +94,11 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"osim-study: GOM's weighting on {w['subject']}: {len(got)} rows in {time.perf_counter() - started:.1f} s"
         )
+    if a.docs is not None:
+        from bonepose.viz.studies import fig_osim_study  # matplotlib, for the site's figure only
+
+        fig = fig_osim_study(rows, table if w else None)
+        fig.savefig(a.docs.with_name("osim_study.png"), dpi=150)
     return 0
 
 

@@ -310,3 +310,47 @@ def fig_conformance(table: dict[str, list], tolerance_max_deg: float, tolerance_
         ax.set_title("CGM1 against Nexus's Plug-in Gait, per trial and output", fontsize=10)
         ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return fig
+
+
+def fig_osim_study(rules: dict[str, list], weighting: dict[str, list] | None) -> plt.Figure:
+    """The OpenSim-models study: (a) per hip-centre rule, bonepose's knee-flexion offset from OpenSim IK on each
+    subject's own model and its hip centre's distance from the model's (each trial and side a dot, the mean a bar);
+    (b) OpenSim IK's RMS error under the paper's artefact with the setup's weights and with GOM's, per coordinate.
+    ``rules`` and ``weighting`` are ``make osim-study``'s tables (columns as lists)."""
+    order = [r for r in ("bell", "harrington", "hara", "given", "harrington+gom_sc") if r in set(rules["hip_centre"])]
+    panels = 3 if weighting else 2
+    with style():
+        fig, axes = plt.subplots(1, panels, figsize=(4.0 * panels, 3.4), layout="constrained")
+        for ax, key, ylabel in (
+            (axes[0], "knee_flexion_offset_deg", "knee flexion, bonepose − OpenSim (deg)"),
+            (axes[1], "hjc_distance_cm", "hip centre from the model's (cm)"),
+        ):
+            for k, rule in enumerate(order):
+                v = np.array([float(x) for x, r in zip(rules[key], rules["hip_centre"], strict=True) if r == rule])
+                ax.bar(k, np.nanmean(v), color=COLOURS.get("gom", "#4477aa") if rule == "given" else "#bbbbbb")
+                ax.plot(k + 0.25 * (np.linspace(-1, 1, len(v)) if len(v) > 1 else 0), v, "k.", ms=3)
+            ax.axhline(0.0, color="black", lw=0.6)
+            ax.set_xticks(range(len(order)), order, rotation=30, ha="right", fontsize=8)
+            ax.set_ylabel(ylabel, fontsize=8)
+        axes[0].set_title("(a) bonepose's model on each subject", fontsize=9, loc="left")
+        if weighting:
+            ax = axes[2]
+            names = [n for n in dict.fromkeys(weighting["coordinate"]) if any(j in n for j in ("hip", "knee", "ankle"))]
+            for j, w in enumerate(("setup", "trial_mean")):
+                y = [
+                    float(e)
+                    for n in names
+                    for c, ww, e in zip(
+                        weighting["coordinate"], weighting["weighting"], weighting["rms_error_mean"], strict=True
+                    )
+                    if c == n and ww == w
+                ]
+                ax.barh(np.arange(len(names)) + 0.4 * j - 0.2, y, height=0.4,
+                        label="setup's weights" if w == "setup" else "GOM's weights")  # fmt: skip
+            ax.set_yticks(range(len(names)), names, fontsize=7)
+            ax.invert_yaxis()
+            ax.set_xlabel("RMS error under the paper's artefact (deg)", fontsize=8)
+            ax.set_xlim(0.0, 1.45 * max(float(e) for e in weighting["rms_error_mean"]))
+            ax.legend(fontsize=7, frameon=False, loc="lower right")
+            ax.set_title("(b) OpenSim IK, GOM's weights", fontsize=9, loc="left")
+    return fig
