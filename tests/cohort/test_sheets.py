@@ -147,3 +147,36 @@ def test_a_reference_or_foot_flat_the_subjects_model_cannot_use_is_one_line(
     with pytest.raises(InputError) as e:
         load_sheets(*_write(tmp_path, *_with_model(model, reference, foot_flat)))
     assert where in str(e.value) and message in str(e.value) and "\n" not in str(e.value)
+
+
+def _with_osim(osim: str, reference: str, setup: str):
+    subjects, trials = _good()
+    subjects[0] = [*subjects[0], "osim"]
+    subjects[1] = [*subjects[1], osim]
+    subjects[2] = [*subjects[2], ""]
+    trials[0] = [*trials[0], "reference", "ik_setup"]
+    trials[1] = [*trials[1], reference, setup]
+    trials[2] = [*trials[2], "", ""]
+    return subjects, trials
+
+
+def test_a_subject_with_its_own_opensim_model_loads(tmp_path):
+    s, t = load_sheets(*_write(tmp_path, *_with_osim(
+        str(S01 / "subject01_simbody.osim"), str(S01 / "subject01_walk1_ik_reference.mot"),
+        str(S01 / "subject01_Setup_IK.xml"))))  # fmt: skip
+    assert s[0].osim == S01 / "subject01_simbody.osim" and s[1].osim is None
+    assert t[0].reference.suffix == ".mot" and t[0].ik_setup == S01 / "subject01_Setup_IK.xml"
+
+
+@pytest.mark.parametrize(
+    ("osim", "reference", "setup", "where", "message"),
+    [
+        ("", str(S01 / "subject01_walk1_ik_reference.mot"), "", "row 2, column reference", "has no osim"),
+        ("", "", str(S01 / "subject01_Setup_IK.xml"), "row 2, column ik_setup", "has none"),
+        (str(S01 / "subject01_Setup_IK.xml"), "", "", "row 2, column osim", "expected an OpenSim model (.osim)"),
+    ],
+)
+def test_an_opensim_reference_or_setup_without_the_model_is_one_line(tmp_path, osim, reference, setup, where, message):
+    with pytest.raises(InputError) as e:
+        load_sheets(*_write(tmp_path, *_with_osim(osim, reference, setup)))
+    assert where in str(e.value) and message in str(e.value) and "\n" not in str(e.value)

@@ -176,6 +176,7 @@ def test_the_cohort_workflow_writes_every_output_once_and_the_same_bytes_on_one_
         for t in trials:
             names = {p.name for p in (out / subject / t).iterdir()}
             cgm1 = {"cgm1", "conformance"} if subject == "vicon" else set()  # model cgm1, its own trial the reference
+            cgm1 |= {"osim"} if subject == "subject01" else set()  # its own OpenSim model, OpenSim's IK the reference
             assert names == {f for f in OUTPUTS if not f.startswith("kinematics.")} | {"markers.parquet"} | cgm1, (
                 subject,
                 t,
@@ -188,6 +189,12 @@ def test_the_cohort_workflow_writes_every_output_once_and_the_same_bytes_on_one_
     conformance = read_table(out / "tables" / "conformance.csv")
     assert set(conformance["subject"]) == {"vicon"} and len(conformance["output"]) == 30
     assert max(conformance["max_abs_deg"]) < 1e-4 and (out / "figures" / "conformance.png").stat().st_size > 10_000
+    osim = read_table(out / "tables" / "osim_conformance.csv")
+    assert set(osim["subject"]) == {"subject01"} and "knee_angle_r" in osim["coordinate"]
+    # against the shipped IK of an older OpenSim at its default accuracy (short of the optimum): within half a degree
+    assert max(v for v, u in zip(osim["max_abs"], osim["unit"], strict=True) if u == "deg") < 0.5
+    assert sorted(p.name for p in (out / "subject01" / "walk1" / "osim").iterdir()) == [
+        "ik.mot", "marker_errors.csv", "osim_conformance.csv", "summary.json"]  # fmt: skip
     st = read_table(out / "tables" / "spatiotemporal.csv")
     speed = {
         (s, c): v

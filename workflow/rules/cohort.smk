@@ -237,3 +237,75 @@ rule cohort_conformance_table:
         f"{CR}/.benchmarks/cohort_conformance.tsv"
     script:
         "../scripts/cohort_conformance_table.py"
+
+
+rule cohort_osim:
+    """A trial of a subject with its own OpenSim model (`osim`): OpenSim's IK on it, to its optimum (bonepose reconstruct --osim)."""
+    input:
+        osim=lambda wc: str(SUBJECT[wc.subject].osim),
+        trial=lambda wc: str(TRIAL[(wc.subject, wc.trial)].file),
+        setup=lambda wc: optional(TRIAL[(wc.subject, wc.trial)].ik_setup),
+    output:
+        expand("{cr}/{{subject}}/{{trial}}/osim/{f}", cr=CR, f=OSIM_OUTPUTS),
+    params:
+        code=cohort_code("cohort_osim"),
+    group:
+        "cohort_subject"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
+    log:
+        f"{CR}/logs/osim/{{subject}}/{{trial}}.log",
+    benchmark:
+        f"{CR}/.benchmarks/osim/{{subject}}/{{trial}}.tsv"
+    script:
+        "../scripts/cohort_osim.py"
+
+
+rule cohort_osim_conformance:
+    """A trial's IK on its subject's OpenSim model against its reference .mot (bonepose.osim.conform)."""
+    input:
+        osim=lambda wc: str(SUBJECT[wc.subject].osim),
+        ik=f"{CR}/{{subject}}/{{trial}}/osim/ik.mot",
+        reference=lambda wc: str(TRIAL[(wc.subject, wc.trial)].reference),
+    output:
+        f"{CR}/{{subject}}/{{trial}}/osim/osim_conformance.csv",
+    params:
+        code=cohort_code("cohort_osim_conformance"),
+    group:
+        "cohort_subject"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
+    log:
+        f"{CR}/logs/osim_conformance/{{subject}}/{{trial}}.log",
+    benchmark:
+        f"{CR}/.benchmarks/osim_conformance/{{subject}}/{{trial}}.tsv"
+    script:
+        "../scripts/cohort_osim_conformance.py"
+
+
+rule cohort_osim_conformance_table:
+    """The cohort's OpenSim IK against its references: every referenced trial's rows in one table."""
+    input:
+        [f"{CR}/{t.subject}/{t.trial}/osim/osim_conformance.csv" for t in OSIM_REFERENCED],
+    output:
+        report(f"{CR}/tables/osim_conformance.csv", caption="../report/cohort_osim_conformance.rst", category="Cohort"),
+    params:
+        trials=[(t.subject, t.trial) for t in OSIM_REFERENCED],
+        code=cohort_code("cohort_osim_conformance_table"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+        cpus_per_task=1,
+    log:
+        f"{CR}/logs/cohort_osim_conformance.log",
+    benchmark:
+        f"{CR}/.benchmarks/cohort_osim_conformance.tsv"
+    script:
+        "../scripts/cohort_osim_conformance_table.py"

@@ -16,6 +16,7 @@ from bonepose.exceptions import InputError
 from bonepose.lab.pipeline import CALIBRATION_OUTPUTS, OUTPUTS
 from bonepose.cgm1.conform import CONFORM_OUTPUTS
 from bonepose.cgm1.pipeline import CGM1_OUTPUTS
+from bonepose.osim.pipeline import OSIM_OUTPUTS
 from bonepose.cohort.sheets import load_sheets
 from bonepose.lab.options import TrialOptions
 
@@ -63,7 +64,11 @@ SUBJECT_TABLES = ["cycles_by_condition.csv", "spatiotemporal.csv", "kinematics.c
 # the trials of subjects on `model: cgm1`, also through Plug-in Gait frame by frame (<trial>/cgm1/), and those with a
 # `reference`, compared with its Nexus outputs (<trial>/conformance/, and the cohort's conformance table and figure)
 CGM1_TRIALS = [t for t in TRIAL_ROWS if SUBJECT[t.subject].model == "cgm1"]
-REFERENCED = [t for t in TRIAL_ROWS if t.reference is not None]
+REFERENCED = [t for t in TRIAL_ROWS if t.reference is not None and t.reference.suffix.lower() == ".c3d"]
+# the trials of subjects with their own OpenSim model (`osim`), also solved by OpenSim's IK on it (<trial>/osim/), and
+# those with a `reference` .mot, compared with it (<trial>/osim/osim_conformance.csv, and the cohort's table)
+OSIM_TRIALS = [t for t in TRIAL_ROWS if SUBJECT[t.subject].osim is not None]
+OSIM_REFERENCED = [t for t in OSIM_TRIALS if t.reference is not None and t.reference.suffix.lower() in (".mot", ".sto")]
 COHORT_TABLES = ["spatiotemporal.csv", "kinematics.csv", "trials.csv"]
 
 
@@ -88,4 +93,7 @@ COHORT_OUT = (
     + [f"{CR}/{t.subject}/{t.trial}/cgm1/{f}" for t in CGM1_TRIALS for f in CGM1_OUTPUTS]
     + [f"{CR}/{t.subject}/{t.trial}/conformance/{f}" for t in REFERENCED for f in CONFORM_OUTPUTS]
     + ([f"{CR}/tables/conformance.csv", f"{CR}/figures/conformance.png", f"{CR}/figures/conformance.svg"] if REFERENCED else [])
+    + [f"{CR}/{t.subject}/{t.trial}/osim/{f}" for t in OSIM_TRIALS for f in OSIM_OUTPUTS]
+    + [f"{CR}/{t.subject}/{t.trial}/osim/osim_conformance.csv" for t in OSIM_REFERENCED]
+    + ([f"{CR}/tables/osim_conformance.csv"] if OSIM_REFERENCED else [])
 )

@@ -14,3 +14,4 @@ properties:
   feet: {type: string, enum: ["", none, ball, hinge], default: none}
   model: {type: string, enum: ["", bonepose, cgm1], default: bonepose, description: "also CGM1 (Plug-in Gait) frame by frame"}
   foot_flat: {type: string, enum: ["", "no", "yes"], default: "no", description: "Plug-in Gait's foot flat (model cgm1)"}
+  osim: {type: string, pattern: "^$|\\.(osim|OSIM)$", description: "the subject's own scaled OpenSim model (optional)"}

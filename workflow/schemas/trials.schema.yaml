@@ -9,4 +9,5 @@ properties:
   file: {type: string, pattern: "\\.(trc|c3d|TRC|C3D)$", description: the movement trial}
   condition: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$", description: "what the trial is of (walk, fast ...); cycles are averaged per condition"}
   grf: {type: string, description: "an OpenSim GRF .mot of its force plates (optional)"}
-  reference: {type: string, pattern: "^$|\\.(c3d|C3D)$", description: "a C3D with Nexus's Plug-in Gait outputs of the trial (optional)"}
+  reference: {type: string, pattern: "^$|\\.(c3d|C3D|mot|MOT|sto|STO)$", description: "a C3D with Nexus's Plug-in Gait outputs of the trial, or an OpenSim .mot of its coordinates (optional)"}
+  ik_setup: {type: string, pattern: "^$|\\.(xml|XML)$", description: "an OpenSim IK setup for the trial on its subject's osim (optional)"}

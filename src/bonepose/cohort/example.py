@@ -88,6 +88,9 @@ class ExampleSources:
     os_walk: str = "resources/opensim_subject01/subject01_walk1.trc"
     os_grf: str = "resources/opensim_subject01/subject01_walk1_grf.mot"
     os_map: str = "src/bonepose/data/markermaps/opensim_gait2354.yaml"
+    os_model: str = "resources/opensim_subject01/subject01_simbody.osim"
+    os_setup: str = "resources/opensim_subject01/subject01_Setup_IK.xml"
+    os_ik: str = "resources/opensim_subject01/subject01_walk1_ik_reference.mot"
     pig_static: str = "resources/pycgm_vicon/Static_trial.c3d"
     pig_trial: str = "resources/pycgm_vicon/Movement_trial.c3d"
     pig_map: str = "src/bonepose/data/markermaps/plugin_gait.yaml"
@@ -157,11 +160,19 @@ def write_example(
     pelvis = [static.labels.index(lab) for lab in base.segments[0].markers]
     centre = np.nanmean(static.positions[:, pelvis], axis=(0, 1)) * np.array([1.0, 0.0, 1.0])
     stride_hz = 1.0 / 1.2  # subject01's stride (about 1.2 s), for the artefact's frequency limit
-    subject_rows = [("subject", "static", "marker_map", "feet", "vsk", "model")]
-    trial_rows = [("subject", "trial", "file", "condition", "grf", "reference")]
+    subject_rows = [("subject", "static", "marker_map", "feet", "vsk", "model", "osim")]
+    trial_rows = [("subject", "trial", "file", "condition", "grf", "reference", "ik_setup")]
     if real:
         subject_rows += [
-            ("subject01", rel(src.path(src.os_static)), rel(src.path(src.os_map)), "ball", "", "bonepose"),
+            (
+                "subject01",
+                rel(src.path(src.os_static)),
+                rel(src.path(src.os_map)),
+                "ball",
+                "",
+                "bonepose",
+                rel(src.path(src.os_model)),
+            ),
             (
                 "vicon",
                 rel(src.path(src.pig_static)),
@@ -169,11 +180,20 @@ def write_example(
                 "none",
                 rel(src.path(src.pig_vsk)),
                 "cgm1",
+                "",
             ),
         ]
         trial_rows += [
-            ("subject01", "walk1", rel(src.path(src.os_walk)), "walk", rel(src.path(src.os_grf)), ""),
-            ("vicon", "stairs1", rel(src.path(src.pig_trial)), "stairs", "", rel(src.path(src.pig_trial))),
+            (
+                "subject01",
+                "walk1",
+                rel(src.path(src.os_walk)),
+                "walk",
+                rel(src.path(src.os_grf)),
+                rel(src.path(src.os_ik)),
+                rel(src.path(src.os_setup)),
+            ),
+            ("vicon", "stairs1", rel(src.path(src.pig_trial)), "stairs", "", rel(src.path(src.pig_trial)), ""),
         ]
     for k, rng in enumerate(np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(subjects)):
         name = f"synth{k + 1:03d}"
@@ -192,7 +212,7 @@ def write_example(
         model = calibrate(st, mmap, sides, feet="ball", hip=HipCentre("bell"))
         limits = amplitude_limits(model, AMPLITUDE_MAX_M)
         qs = Coordinates(root_position=_scaled(q.root_position, centre, s, w), rotations=q.rotations)
-        subject_rows.append((name, rel(folder / "static.trc"), rel(src.path(src.os_map)), "ball", "", "bonepose"))
+        subject_rows.append((name, rel(folder / "static.trc"), rel(src.path(src.os_map)), "ball", "", "bonepose", ""))
         for j, condition in enumerate(_conditions(trials)):
             v = rng.uniform(*SPEEDS[condition])
             n = max(8, int(round(walk.positions.shape[0] / v)))
@@ -214,7 +234,7 @@ def write_example(
             trial_name = f"{condition}{j + 1}"
             moving = MarkerTrial(model.marker_labels, markers, walk.rate_hz, truth.time_s, source=name)
             _put(folder / f"{trial_name}.trc", partial(write_trc, trial=moving))
-            trial_rows.append((name, trial_name, rel(folder / f"{trial_name}.trc"), condition, "", ""))
+            trial_rows.append((name, trial_name, rel(folder / f"{trial_name}.trc"), condition, "", "", ""))
     out.mkdir(parents=True, exist_ok=True)
     sheets = out / "subjects.tsv", out / "trials.tsv"
     for path, rows in zip(sheets, (subject_rows, trial_rows), strict=True):

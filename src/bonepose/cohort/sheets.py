@@ -16,6 +16,8 @@ model         ``bonepose`` (the default) or ``cgm1``: the trials are also comput
               Plug-in Gait's CGM1 frame by frame (``--model cgm1 --method pig``; the
               measurements from ``vsk``, else the static C3D's ``PROCESSING`` group)
 foot_flat     ``no`` (the default) or ``yes``: Plug-in Gait's foot flat (``cgm1`` only)
+osim          the subject's own scaled OpenSim model (``.osim``, optional): the trials are
+              also solved by OpenSim's IK on it (``bonepose reconstruct --osim``)
 ============  ===========================================================================
 
 ``trials.tsv`` (:data:`TRIAL_COLUMNS`; the first four required):
@@ -28,7 +30,11 @@ condition     what the trial is of (``walk``, ``fast`` ...), by which cycles are
 grf           an OpenSim GRF ``.mot`` for its force plates (optional)
 reference     a C3D holding Nexus's Plug-in Gait outputs of this trial (optional; often
               the trial's own file): the CGM1 angles are compared with them
-              (:mod:`bonepose.cgm1.conform`); its subject's model must be ``cgm1``
+              (:mod:`bonepose.cgm1.conform`); its subject's model must be ``cgm1``. Or an
+              OpenSim ``.mot`` of the trial's coordinates (OpenSim's own IK, say), compared
+              with bonepose's IK on the subject's ``osim`` (:mod:`bonepose.osim.conform`)
+ik_setup      an OpenSim IK setup (``.xml``) for the trial on its subject's ``osim``
+              (optional: the marker weights, coordinate tasks and time range)
 ============  ===========================================================================
 
 Relative paths are relative to the sheet's folder. An empty cell is a
@@ -62,8 +68,9 @@ SUBJECT_COLUMNS = (
     "feet",
     "model",
     "foot_flat",
+    "osim",
 )
-TRIAL_COLUMNS = ("subject", "trial", "file", "condition", "grf", "reference")
+TRIAL_COLUMNS = ("subject", "trial", "file", "condition", "grf", "reference", "ik_setup")
 _REQUIRED = {"subjects": SUBJECT_COLUMNS[:3], "trials": TRIAL_COLUMNS[:4]}
 _CHOICES = {
     "hip_centre": ("harrington", "bell", "hara", "functional"),
@@ -78,7 +85,7 @@ _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 #: trial as a file of its subject's folder (``kinematics.csv``, ``kinematics_walk.png`` ...).
 _RESERVED_SUBJECTS = ("tables", "figures", "logs")
 _RESERVED_TRIAL_SUFFIXES = (".csv", ".png", ".svg", ".json", ".rrd", ".parquet")
-_FILES = {"subjects": ("static", "marker_map", "functional", "vsk"), "trials": ("file", "grf", "reference")}
+_FILES = {"subjects": ("static", "marker_map", "functional", "vsk", "osim"), "trials": ("file", "grf", "reference")}
 _TRIAL_EXT = (".trc", ".c3d")
 
 
@@ -96,6 +103,7 @@ class Subject:
     feet: str = "none"
     model: str = "bonepose"
     foot_flat: str = "no"
+    osim: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -108,6 +116,7 @@ class Trial:
     condition: str
     grf: Path | None = None
     reference: Path | None = None
+    ik_setup: Path | None = None
 
 
 def _read(path: Path, kind: str, columns: tuple[str, ...]) -> list[tuple[int, dict[str, str]]]:
@@ -198,6 +207,8 @@ def load_sheets(subjects_tsv: str | Path, trials_tsv: str | Path) -> tuple[list[
                 f"row {line}, column functional",
                 "empty; hip_centre functional fits the hip centres to a functional trial",
             )
+        if files["osim"] is not None and files["osim"].suffix.lower() != ".osim":
+            raise InputError(sp, f"row {line}, column osim", f"{row['osim']}: expected an OpenSim model (.osim)")
         if values["foot_flat"] == "yes" and values["model"] != "cgm1":
             raise InputError(
                 sp, f"row {line}, column foot_flat", "yes is Plug-in Gait's option: the model must be cgm1"
@@ -227,14 +238,30 @@ def load_sheets(subjects_tsv: str | Path, trials_tsv: str | Path) -> tuple[list[
         f = _file(tp, line, "file", row.get("file", ""), True, True)
         g = _file(tp, line, "grf", row.get("grf", ""), False, False)
         ref = _file(tp, line, "reference", row.get("reference", ""), False, False)
-        if ref is not None and (subjects[sid].model != "cgm1" or ref.suffix.lower() != ".c3d"):
+        osim = subjects[sid].osim is not None
+        if ref is not None and ref.suffix.lower() in (".mot", ".sto"):
+            if not osim:
+                raise InputError(
+                    tp,
+                    f"row {line}, column reference",
+                    f"{row['reference']}: an OpenSim motion is compared with the IK on the subject's model: "
+                    f"subject {sid!r} has no osim",
+                )
+        elif ref is not None and (subjects[sid].model != "cgm1" or ref.suffix.lower() != ".c3d"):
             raise InputError(
                 tp,
                 f"row {line}, column reference",
-                f"{row['reference']}: a reference is a C3D with Nexus's Plug-in Gait outputs, compared with CGM1's: "
-                f"expected a .c3d and subject {sid!r}'s model cgm1",
+                f"{row['reference']}: a reference is a C3D with Nexus's Plug-in Gait outputs, compared with CGM1's "
+                f"(expected a .c3d and subject {sid!r}'s model cgm1), or an OpenSim .mot (its subject's osim)",
             )
-        trials.append(Trial(subject=sid, trial=tid, file=f, condition=cond, grf=g, reference=ref))  # type: ignore[arg-type]
+        setup = _file(tp, line, "ik_setup", row.get("ik_setup", ""), False, False)
+        if setup is not None and not osim:
+            raise InputError(
+                tp, f"row {line}, column ik_setup", f"an IK setup is for the subject's osim; subject {sid!r} has none"
+            )
+        trials.append(
+            Trial(subject=sid, trial=tid, file=f, condition=cond, grf=g, reference=ref, ik_setup=setup)  # type: ignore[arg-type]
+        )
     unused = [s for s in subjects if not any(t.subject == s for t in trials)]
     if unused:
         logging.getLogger(__name__).warning("warning: %s: %s: no trial in %s; not run", sp, ", ".join(unused), tp.name)

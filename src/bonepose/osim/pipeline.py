@@ -24,7 +24,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -104,7 +103,6 @@ def run_osim(
     """Read and solve (see the module), in memory; ``weighting`` one of :data:`OSIM_WEIGHTINGS`."""
     if weighting not in OSIM_WEIGHTINGS:
         raise InputError(None, "--weighting", f"is {weighting}; with --osim expected {' or '.join(OSIM_WEIGHTINGS)}")
-    started = time.perf_counter()
     m = read_osim(model)
     su = None if setup is None else read_ik_setup(setup)
     if su is not None:
@@ -200,7 +198,6 @@ def run_osim(
         "marker_max_mm": _finite_or_none(1e3 * np.nanmax(res.marker_max_m)),
         "marker_rms_mm": per_marker,
         "model_up_from_lab_deg_median": float(np.median(tilt)),
-        "seconds": time.perf_counter() - started,
     }
     return OsimRun(model=m, setup=su, trial=tr, result=res, flagged=flagged, summary=summary)
 
