@@ -10,11 +10,15 @@ coordinate follows its independent one exactly (OpenSim's constraint weight of i
 the trial that the task set does not name takes weight 1 (OpenSim's default weight); one it names with weight 0 or
 ``apply`` false is not used.
 
-It is minimised by a damped Gauss–Newton (Levenberg–Marquardt) iteration with the chain's analytic Jacobian
-(:func:`~bonepose.osim.kinematics.marker_jacobian`), on all frames at once, each with its own damping; a coordinate at
-a bound that the gradient pushes outward is held there. Every frame starts from the model's default pose, as OpenSim's
-first frame does; a frame whose optimum lies on another branch than its neighbour's is solved again from the
-neighbour's and keeps the lower cost, as OpenSim's frame-to-frame tracking would reach it.
+Where a C compiler or Numba is at hand it is minimised frame after frame, as OpenSim tracks a trial: each frame
+starts from the two before, extrapolated (the first from the model's default pose, as OpenSim's first frame does),
+and takes damped Newton steps with the chain's analytic first and second derivatives once a step has been short,
+Gauss–Newton before (:mod:`.kernel` in Numba, :mod:`.native` in C: the same operations, the same bits); a frame that
+went far from its start is solved again from the default pose and keeps the lower cost. Without either, a batched
+damped Gauss–Newton in numpy with the markers' Jacobian (:func:`~bonepose.osim.kinematics.marker_jacobian`) solves
+every frame at once from the default pose, then again from a neighbour's where two neighbours differ by more than
+:data:`BRANCH_JUMP`. Both hold a coordinate at a bound that the gradient pushes outward there, and stop at a step
+below :data:`STEP_TOL`.
 """
 
 from __future__ import annotations
