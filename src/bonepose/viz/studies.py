@@ -16,6 +16,7 @@ __all__ = [
     "fig_fidelity",
     "fig_realdata_overlay",
     "fig_conformance",
+    "fig_osim_study",
 ]
 
 
