@@ -78,6 +78,10 @@ def _distance_to_optimum(model, poses, markers):
     return np.abs(np.linalg.solve(H, g[..., None])[..., 0]).max()
 
 
+#: The least-squares reference of each trial, as the backends' cases share it.
+_REFERENCES: dict[int, object] = {}
+
+
 @pytest.mark.parametrize("backend", [pytest.param("c", marks=NEEDS_C), "numba", "numpy"])
 @pytest.mark.parametrize("k", [0, 7, 13])
 def test_batched_gom_matches_least_squares_reference(model, trials, k, backend):
@@ -86,9 +90,11 @@ def test_batched_gom_matches_least_squares_reference(model, trials, k, backend):
     its Newton polish, not GOM's code, takes it the rest of the way.)"""
     markers = trials[k].markers
     fast = gom.reconstruct(model, markers, GomOptions(backend=backend))
-    with np.errstate(all="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        ref = reconstruct_reference(model, markers)
+    if k not in _REFERENCES:  # the reference is the same for every backend: solved once per trial and worker
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            _REFERENCES[k] = reconstruct_reference(model, markers)
+    ref = _REFERENCES[k]
     assert ref.converged.all()
     a_fast = joint_angles(model, fast.poses)
     a_ref = joint_angles(model, ref.poses)
