@@ -11,18 +11,14 @@ Usage: python -m bonepose._workflow.conformance [--config FILE] [--corpus DIR] [
 
 from __future__ import annotations
 
-import argparse
 import re
 import sys
-from pathlib import Path
 
-import yaml
-
+from bonepose._workflow.corpus import corpus_run
 from bonepose.cgm1.conform import conform_files
 from bonepose.exceptions import InputError
 from bonepose.io.tables import write_csv
 
-ROOT = Path(__file__).resolve().parents[3]
 SUMMARY_COLUMNS = (
     "set",
     "trial",
@@ -41,17 +37,17 @@ def _slug(name: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--config", type=Path, default=ROOT / "config" / "conformance.yaml")
-    ap.add_argument("--corpus", type=Path, help="the corpus folder (default: the config's, from the repository)")
-    ap.add_argument("--out", type=Path, default=Path("results/conformance"))
-    ap.add_argument("--docs", type=Path, help="also write the summary here (the site's conformance table)")
-    a = ap.parse_args(argv)
-    config = yaml.safe_load(a.config.read_text(encoding="utf-8"))
-    corpus = a.corpus or (ROOT / config["corpus"]).resolve()
-    if not corpus.is_dir():
-        print(f"conformance: skipped: the corpus ({corpus}) is not on this machine")
+    found = corpus_run(
+        argv,
+        name="conformance",
+        description=__doc__.split("\n\n")[0],
+        config="config/conformance.yaml",
+        out="results/conformance",
+        docs="the summary here (the site's conformance table)",
+    )
+    if found is None:
         return 0
+    a, config, corpus = found
     rows: dict[str, list] = {c: [] for c in SUMMARY_COLUMNS}
     verdicts = []
     for entry in config["sets"]:

@@ -16,13 +16,11 @@ Usage: python -m bonepose._workflow.osim_study [--config FILE] [--corpus DIR] [-
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
 
-import yaml
-
+from bonepose._workflow.corpus import corpus_run
 from bonepose.exceptions import InputError
 from bonepose.io.tables import write_csv
 from bonepose.studies.hip_rules import osim_hip_rules
@@ -31,22 +29,21 @@ from bonepose.studies.realdata import HIP_RULE_COLUMNS
 
 __all__ = ["COLUMNS", "main"]
 
-ROOT = Path(__file__).resolve().parents[3]
 COLUMNS = ("subject", "trial", *HIP_RULE_COLUMNS)
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--config", type=Path, default=ROOT / "config" / "osim_study.yaml")
-    ap.add_argument("--corpus", type=Path, help="the corpus folder (default: the config's, from the repository)")
-    ap.add_argument("--out", type=Path, default=Path("results/osim_study"))
-    ap.add_argument("--docs", type=Path, help="also write the table here (the site's OpenSim-models page)")
-    a = ap.parse_args(argv)
-    config = yaml.safe_load(a.config.read_text(encoding="utf-8"))
-    corpus = a.corpus or (ROOT / config["corpus"]).resolve()
-    if not corpus.is_dir():
-        print(f"osim-study: skipped: the corpus ({corpus}) is not on this machine")
+    found = corpus_run(
+        argv,
+        name="osim-study",
+        description=__doc__.split("\n\n")[0],
+        config="config/osim_study.yaml",
+        out="results/osim_study",
+        docs="the table here (the site's OpenSim-models page)",
+    )
+    if found is None:
         return 0
+    a, config, corpus = found
     rows: dict[str, list] = {c: [] for c in COLUMNS}
     for subject in config["subjects"]:
         for t in subject["trials"]:
