@@ -12,10 +12,9 @@ from numpy.typing import NDArray
 
 from bonepose.exceptions import InputError
 from bonepose.io.mot import read_mot
-from bonepose.osim.ik import IKResult
 from bonepose.osim.model import OsimModel
 
-__all__ = ["MOT_CONFORMANCE_COLUMNS", "conformance_of", "mot_conformance", "read_ik_mot"]
+__all__ = ["MOT_CONFORMANCE_COLUMNS", "conformance_of", "read_ik_mot"]
 
 MOT_CONFORMANCE_COLUMNS = ("coordinate", "unit", "frames", "mean_abs", "max_abs", "signed_mean", "r")
 
@@ -32,31 +31,32 @@ def _in_degrees(path: Path) -> bool:
     return True
 
 
-def read_ik_mot(model: OsimModel, path: Path) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(time (N,), q (N, n_coordinates) in the model's units) of an IK ``.mot`` of ``model`` (``ik.mot``, or
-    OpenSim's), its rotational coordinates in degrees unless the header says ``inDegrees=no``; a coordinate the file
-    lacks is NaN."""
+def _read(model: OsimModel, path: Path) -> tuple[NDArray[np.float64], NDArray[np.float64], set[str]]:
+    """:func:`read_ik_mot`, and the names of the columns the file holds."""
     t, cols = read_mot(path)
     degrees = _in_degrees(path)
     q = np.full((len(t), len(model.coordinates)), np.nan)
     for k, c in enumerate(model.coordinates):
         if c.name in cols:
             q[:, k] = np.radians(cols[c.name]) if degrees and c.motion == "rotational" else cols[c.name]
+    return t, q, set(cols)
+
+
+def read_ik_mot(model: OsimModel, path: Path) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(time (N,), q (N, n_coordinates) in the model's units) of an IK ``.mot`` of ``model`` (``ik.mot``, or
+    OpenSim's), its rotational coordinates in degrees unless the header says ``inDegrees=no``; a coordinate the file
+    lacks is NaN."""
+    t, q, _ = _read(model, path)
     return t, q
-
-
-def mot_conformance(model: OsimModel, result: IKResult, reference: Path) -> dict[str, list]:
-    """The table (see the module), one row per coordinate of the model that the reference holds and that is not
-    locked; a reference that shares no frame or no coordinate with the result is an :class:`InputError`."""
-    return conformance_of(model, result.time_s, result.q, reference)
 
 
 def conformance_of(
     model: OsimModel, time_s: NDArray[np.float64], q: NDArray[np.float64], reference: Path
 ) -> dict[str, list]:
-    """:func:`mot_conformance` of coordinates ``q`` (N, n) in the model's units at ``time_s`` (N,)."""
-    t_ref, cols = read_mot(reference)
-    q_ref = read_ik_mot(model, reference)[1]
+    """The table (see the module) of coordinates ``q`` (N, n) in the model's units at ``time_s`` (N,) against
+    ``reference``: one row per coordinate of the model that the reference holds and that is not locked; a reference
+    that shares no frame or no coordinate with them is an :class:`InputError`."""
+    t_ref, q_ref, held = _read(model, reference)
     step = float(np.median(np.diff(time_s))) if len(time_s) > 1 else 1.0
     tol = 0.1 * step
     j = np.clip(np.searchsorted(time_s, t_ref - tol), 0, len(time_s) - 1)
@@ -66,7 +66,7 @@ def conformance_of(
     ours_i, ref_i = j[both], np.flatnonzero(both)
     out: dict[str, list] = {c: [] for c in MOT_CONFORMANCE_COLUMNS}
     for k, c in enumerate(model.coordinates):
-        if c.name not in cols or c.locked:
+        if c.name not in held or c.locked:
             continue
         scale, unit = (1e3, "mm") if c.motion == "translational" else (180.0 / np.pi, "deg")
         ours, theirs = scale * q[ours_i, k], scale * q_ref[ref_i, k]

@@ -29,7 +29,7 @@ import logging
 import os
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -176,16 +176,7 @@ def _problem(model: OsimModel, trial: MarkerTrial, tasks: IKTasks) -> tuple[_Pro
             trial.source, "markers", f"none of the model's markers ({', '.join(names[:8])} ...) is in the trial"
         )
     idx = [names.index(m) for m in used]
-    sub = OsimModel(
-        name=model.name,
-        source=model.source,
-        bodies=model.bodies,
-        joints=model.joints,
-        coordinates=model.coordinates,
-        markers=tuple(model.markers[k] for k in idx),
-        couplers=model.couplers,
-        gravity_m_s2=model.gravity_m_s2,
-    )
+    sub = replace(model, markers=tuple(model.markers[k] for k in idx))
     coords = model.coordinate_names
     dependent = {c.dependent for c in model.couplers}
     free = np.array([k for k, c in enumerate(model.coordinates) if not c.locked and k not in dependent], dtype=np.intp)
